@@ -1,0 +1,17 @@
+//! Horizontal ground.
+
+use super::{Extent, Profile, Terrain};
+
+/// Horizontal ground z = 0.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Flat;
+
+impl Terrain for Flat {
+    fn profile(&self, _x: f64) -> Profile {
+        Profile::default()
+    }
+
+    fn curved_extent(&self) -> Option<Extent> {
+        None
+    }
+}
