@@ -16,11 +16,11 @@
 //! are generic over the right-hand side.
 
 pub mod dopri5;
-pub mod rk4;
 pub mod equilibrium;
 pub mod geometry;
 pub mod linearize;
 pub mod params;
+pub mod rk4;
 pub mod robot;
 pub mod state;
 pub mod terrain;

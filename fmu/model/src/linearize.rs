@@ -85,6 +85,7 @@ pub fn horizontal_closed_form(p: &Params) -> (Matrix4<f64>, Vector4<f64>) {
 }
 
 #[cfg(test)]
+#[allow(non_snake_case)]
 mod tests {
     use super::*;
     use approx::assert_abs_diff_eq;
