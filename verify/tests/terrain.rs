@@ -1,0 +1,88 @@
+//! Terrain derivatives against finite differences, and the bump facts of MODEL.md §7.
+
+use proptest::prelude::*;
+use twr_model::terrain::{Bump, Profile, maximize_over_extent, tightest_hollow, validate_terrain};
+use twr_model::{Params, Terrain, TerrainKind};
+use twr_verify::{central_difference, terrain};
+
+/// A finite-difference step a thousand times finer than the terrain's features.
+fn step_for(t: &TerrainKind) -> f64 {
+    t.curved_extent()
+        .map_or(1e-3, |e| e.resolution.max(1e-4) * 0.05)
+}
+
+/// The largest |d^k f| of the terrain over its curved extent (1 for planes).
+fn peak(t: &TerrainKind, k: usize) -> f64 {
+    let get = move |p: &Profile| [p.f, p.df, p.d2f, p.d3f][k].abs();
+    maximize_over_extent(t, get).map_or(1.0, |(_, v)| v.max(1e-12))
+}
+
+proptest! {
+    /// f' , f'', f''' are the derivatives of f, f', f'' (to 1e-6 of each one's peak).
+    #[test]
+    fn derivatives_match_finite_differences(t in terrain(), at in 0.0f64..1.0) {
+        let x = t.curved_extent().map_or(10.0 * (at - 0.5), |e| e.start + at * (e.end - e.start));
+        let h = step_for(&t);
+        let p = t.profile(x);
+        let checks = [
+            (p.df, central_difference(|x| t.profile(x).f, x, h), 1),
+            (p.d2f, central_difference(|x| t.profile(x).df, x, h), 2),
+            (p.d3f, central_difference(|x| t.profile(x).d2f, x, h), 3),
+        ];
+        for (analytic, numeric, k) in checks {
+            let scale = peak(&t, k);
+            prop_assert!((analytic - numeric).abs() <= 1e-6 * scale,
+                "{} derivative {k} at x = {x}: {analytic} vs {numeric} (peak {scale})", t.name());
+        }
+    }
+
+    /// The validation finds the true tightest hollow: no sampled point is tighter.
+    #[test]
+    fn validation_finds_the_tightest_hollow(t in terrain(), at in prop::collection::vec(0.0f64..1.0, 50)) {
+        if let (Some(e), Some((_, radius))) = (t.curved_extent(), tightest_hollow(&t)) {
+            for a in at {
+                let kappa = t.profile(e.start + a * (e.end - e.start)).curvature();
+                prop_assert!(kappa <= 1.0 / radius * (1.0 + 1e-9));
+            }
+            prop_assert_eq!(validate_terrain(&t, radius * 0.999).is_ok(), true);
+            let err = validate_terrain(&t, radius * 1.001).unwrap_err();
+            prop_assert!((err.radius - radius).abs() < 1e-12);
+        }
+    }
+}
+
+/// MODEL.md §7: the 0.184 m bump at c = 2 m, h = 1 m.
+#[test]
+fn thesis_bump_facts() {
+    let bump = Bump::thesis();
+    assert!((bump.profile(2.0).f - 0.184).abs() < 1e-15);
+    for x in [0.5, 1.0, 3.0, 3.5] {
+        assert_eq!(bump.profile(x), Profile::default());
+    }
+    // Smooth at the ends: every derivative tends to zero.
+    let near = bump.profile(1.0 + 0.01);
+    assert!(near.f.abs() < 1e-8 && near.df.abs() < 1e-5 && near.d3f.abs() < 1e-1);
+
+    let (x_up, up) = maximize_over_extent(&bump, |p| p.df).unwrap();
+    let (x_down, down) = maximize_over_extent(&bump, |p| -p.df).unwrap();
+    assert!(
+        (up.atan().to_degrees() - 21.77).abs() < 0.005,
+        "{}",
+        up.atan().to_degrees()
+    );
+    assert!((down.atan().to_degrees() - 21.77).abs() < 0.005);
+    assert!(
+        (x_up - 1.240).abs() < 5e-4 && (x_down - 2.760).abs() < 5e-4,
+        "{x_up} {x_down}"
+    );
+
+    let (_, hollow) = tightest_hollow(&bump).unwrap();
+    assert!((hollow - 0.2659).abs() < 5e-5, "{hollow}");
+    assert!(hollow > Params::table_2_1().r);
+    let (_, crest_curvature) = maximize_over_extent(&bump, |p| -p.curvature()).unwrap();
+    assert!(
+        (1.0 / crest_curvature - 1.496).abs() < 5e-4,
+        "{}",
+        1.0 / crest_curvature
+    );
+}
