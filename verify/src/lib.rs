@@ -127,3 +127,40 @@ pub fn torque_signal() -> impl Strategy<Value = TorqueSignal> {
 pub fn central_difference(f: impl Fn(f64) -> f64, x: f64, h: f64) -> f64 {
     (8.0 * (f(x + h) - f(x - h)) - (f(x + 2.0 * h) - f(x - 2.0 * h))) / (12.0 * h)
 }
+
+/// Runs a property over `cases` random inputs and reports the worst value of the measured
+/// quantity (a drift, a residual, a relative error), failing (with proptest's shrinking)
+/// as soon as one case exceeds `bound`. The report, `name: worst … (bound …) over N cases`,
+/// shows with `cargo test -- --nocapture`; it is how the team quotes what was measured.
+pub fn check_property<S: Strategy>(
+    name: &str,
+    cases: u32,
+    strategy: S,
+    bound: f64,
+    measure: impl Fn(S::Value) -> Result<f64, TestCaseError>,
+) -> f64 {
+    use proptest::test_runner::{Config, TestRunner};
+    let mut runner = TestRunner::new(Config {
+        cases,
+        failure_persistence: None,
+        ..Config::default()
+    });
+    let worst = std::cell::Cell::new(0f64);
+    let outcome = runner.run(&strategy, |input| {
+        let value = measure(input)?;
+        prop_assert!(
+            value <= bound,
+            "{name}: measured {value:e} exceeds the bound {bound:e}"
+        );
+        worst.set(worst.get().max(value));
+        Ok(())
+    });
+    if let Err(e) = outcome {
+        panic!("property `{name}` failed: {e}");
+    }
+    println!(
+        "{name}: worst {:.3e} (bound {bound:.0e}) over {cases} cases",
+        worst.get()
+    );
+    worst.get()
+}

@@ -4,7 +4,7 @@
 use proptest::prelude::*;
 use twr_model::terrain::Incline;
 use twr_model::{NoEquilibrium, Params, Robot, State, equilibrium, slope_limit};
-use twr_verify::params;
+use twr_verify::{check_property, params};
 
 /// The existence limit written out from MODEL.md §5, independent of the model code.
 fn limit_of(p: &Params) -> f64 {
@@ -12,23 +12,39 @@ fn limit_of(p: &Params) -> f64 {
     ratio.min(1.0).asin()
 }
 
-proptest! {
-    /// At rest at (θ_e, 0, 0) with torque T_e the nonlinear model does not accelerate,
-    /// and θ_e is the corrected (2.19).
-    #[test]
-    fn equilibrium_is_a_fixed_point(p in params(), fraction in -0.999f64..0.999, x in -5.0f64..5.0) {
-        let alpha = fraction * limit_of(&p).min(1.4);
-        let eq = equilibrium(&p, alpha).unwrap();
-        let m_t = p.M + p.n_w as f64 * p.m;
-        let expected = (m_t * p.r * alpha.sin() / (p.M * p.l)).asin();
-        prop_assert!((eq.theta_e - expected).abs() <= 1e-12 * (1.0 + expected.abs()));
-        prop_assert!((eq.torque_e - m_t * p.g * p.r * alpha.sin()).abs() <= 1e-12 * (1.0 + eq.torque_e.abs()));
-        let robot = Robot::new(p, Incline::new(alpha).unwrap()).unwrap();
-        let s = State { x, theta: eq.theta_e, ..State::default() };
-        let a = robot.accelerations(&s, eq.torque_e);
-        prop_assert!(a.x_ddot.abs() < 1e-10 && a.theta_ddot.abs() < 1e-10, "{a:?}");
-    }
+/// At rest at (θ_e, 0, 0) with torque T_e the nonlinear model does not accelerate
+/// (|ẍ|, |θ̈| < 1e-10), and θ_e, T_e are the corrected (2.19).
+#[test]
+fn equilibrium_is_a_fixed_point() {
+    let inputs = (params(), -0.999f64..0.999, -5.0f64..5.0);
+    check_property(
+        "equilibrium: max |acceleration| at (theta_e, T_e)",
+        256,
+        inputs,
+        1e-10,
+        |(p, fraction, x)| {
+            let alpha = fraction * limit_of(&p).min(1.4);
+            let eq = equilibrium(&p, alpha).unwrap();
+            let m_t = p.M + p.n_w as f64 * p.m;
+            let expected = (m_t * p.r * alpha.sin() / (p.M * p.l)).asin();
+            prop_assert!((eq.theta_e - expected).abs() <= 1e-12 * (1.0 + expected.abs()));
+            prop_assert!(
+                (eq.torque_e - m_t * p.g * p.r * alpha.sin()).abs()
+                    <= 1e-12 * (1.0 + eq.torque_e.abs())
+            );
+            let robot = Robot::new(p, Incline::new(alpha).unwrap()).unwrap();
+            let s = State {
+                x,
+                theta: eq.theta_e,
+                ..State::default()
+            };
+            let a = robot.accelerations(&s, eq.torque_e);
+            Ok(a.x_ddot.abs().max(a.theta_ddot.abs()))
+        },
+    );
+}
 
+proptest! {
     /// Beyond the limit there is no equilibrium, and the error says where the limit is.
     #[test]
     fn no_equilibrium_beyond_the_limit(p in params(), fraction in 0.001f64..0.999, sign in prop::bool::ANY) {

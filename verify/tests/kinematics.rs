@@ -4,38 +4,49 @@
 
 use proptest::prelude::*;
 use twr_model::Terrain;
-use twr_verify::{central_difference, robot, state};
+use twr_verify::{central_difference, check_property, robot, state};
 
 const H: f64 = 1e-4;
 
-proptest! {
-    #[test]
-    fn wheel_rate_is_arc_rate_minus_contact_angle_rate(robot in robot(), s in state()) {
-        let r = robot.params().r;
-        let terrain = robot.terrain();
-        let height = |x: f64| terrain.profile(x).f;
-        // ṡ = |dC/dx| ẋ with C = (x, f(x)); α̇ = dα/dx ẋ with α = atan f'.
-        let dz = central_difference(height, s.x, H);
-        let s_dot = (1.0 + dz * dz).sqrt() * s.x_dot;
-        let alpha_dot = central_difference(|x| terrain.profile(x).df.atan(), s.x, H) * s.x_dot;
-        let expected = s_dot / r - alpha_dot;
-        let phi_dot = robot.wheel_rate(&s);
-        prop_assert!((phi_dot - expected).abs() <= 1e-6 * (1.0 + expected.abs()), "{phi_dot} vs {expected}");
-        prop_assert!((robot.alpha_dot(&s) - alpha_dot).abs() <= 1e-6 * (1.0 + alpha_dot.abs()));
-    }
+#[test]
+fn wheel_rate_is_arc_rate_minus_contact_angle_rate() {
+    check_property(
+        "phi_dot vs s_dot/r − alpha_dot (relative)",
+        256,
+        (robot(), state()),
+        1e-6,
+        |(robot, s)| {
+            let r = robot.params().r;
+            let terrain = robot.terrain();
+            // ṡ = |dC/dx| ẋ with C = (x, f(x)); α̇ = dα/dx ẋ with α = atan f'.
+            let dz = central_difference(|x| terrain.profile(x).f, s.x, H);
+            let s_dot = (1.0 + dz * dz).sqrt() * s.x_dot;
+            let alpha_dot = central_difference(|x| terrain.profile(x).df.atan(), s.x, H) * s.x_dot;
+            let expected = s_dot / r - alpha_dot;
+            prop_assert!((robot.alpha_dot(&s) - alpha_dot).abs() <= 1e-6 * (1.0 + alpha_dot.abs()));
+            Ok((robot.wheel_rate(&s) - expected).abs() / (1.0 + expected.abs()))
+        },
+    );
+}
 
-    #[test]
-    fn wheel_centre_speed_is_r_times_wheel_rate(robot in robot(), s in state()) {
-        let r = robot.params().r;
-        let vx = central_difference(|x| robot.wheel_centre(x)[0], s.x, H) * s.x_dot;
-        let vz = central_difference(|x| robot.wheel_centre(x)[1], s.x, H) * s.x_dot;
-        let speed = vx.hypot(vz);
-        let expected = r * robot.wheel_rate(&s).abs();
-        prop_assert!((speed - expected).abs() <= 1e-6 * (1.0 + expected), "{speed} vs {expected}");
-        // The wheel centre stays at distance r from the contact point, along the normal.
-        let p = robot.terrain().profile(s.x);
-        let w = robot.wheel_centre(s.x);
-        prop_assert!(((w[0] - s.x).hypot(w[1] - p.f) - r).abs() < 1e-12);
-        prop_assert!(((w[0] - s.x) + p.df * (w[1] - p.f)).abs() < 1e-12);
-    }
+#[test]
+fn wheel_centre_speed_is_r_times_wheel_rate() {
+    check_property(
+        "wheel-centre speed vs r |phi_dot| (relative)",
+        256,
+        (robot(), state()),
+        1e-6,
+        |(robot, s)| {
+            let r = robot.params().r;
+            // The wheel centre stays at distance r from the contact point, along the normal.
+            let p = robot.terrain().profile(s.x);
+            let w = robot.wheel_centre(s.x);
+            prop_assert!(((w[0] - s.x).hypot(w[1] - p.f) - r).abs() < 1e-12);
+            prop_assert!(((w[0] - s.x) + p.df * (w[1] - p.f)).abs() < 1e-12);
+            let vx = central_difference(|x| robot.wheel_centre(x)[0], s.x, H) * s.x_dot;
+            let vz = central_difference(|x| robot.wheel_centre(x)[1], s.x, H) * s.x_dot;
+            let expected = r * robot.wheel_rate(&s).abs();
+            Ok((vx.hypot(vz) - expected).abs() / (1.0 + expected))
+        },
+    );
 }

@@ -5,7 +5,7 @@ use nalgebra::{Matrix4, Vector4};
 use proptest::prelude::*;
 use twr_model::terrain::Incline;
 use twr_model::{Params, Robot, State, horizontal_closed_form, linearize, slope_limit};
-use twr_verify::{central_difference, params, params_with_friction};
+use twr_verify::{central_difference, check_property, params, params_with_friction};
 
 /// A and B by finite differences of [ẋ, ẍ, θ̇, θ̈] in (ẋ, θ, θ̇) and T.
 #[allow(non_snake_case)]
@@ -51,64 +51,73 @@ fn finite_difference(p: Params, alpha: f64, v_ref: f64) -> (Matrix4<f64>, Vector
     (A, Vector4::new(0.0, b(0), 0.0, b(1)))
 }
 
-/// Largest entry error relative to the largest entry of its row.
-fn row_relative_error(analytic: &[f64], numeric: &[f64]) -> f64 {
-    let scale = analytic
-        .iter()
-        .fold(0f64, |m, v| m.max(v.abs()))
-        .max(1e-300);
-    analytic
-        .iter()
-        .zip(numeric)
-        .map(|(a, n)| (a - n).abs() / scale)
-        .fold(0.0, f64::max)
-}
-
+/// Largest entry error relative to the largest entry of its row, over A and B.
 #[allow(non_snake_case)]
-fn assert_matches(
-    lin_A: &Matrix4<f64>,
-    lin_B: &Vector4<f64>,
-    A: &Matrix4<f64>,
-    B: &Vector4<f64>,
-    tol: f64,
-) -> Result<(), TestCaseError> {
-    for row in 0..4 {
-        let a: Vec<f64> = lin_A.row(row).iter().copied().collect();
-        let n: Vec<f64> = A.row(row).iter().copied().collect();
-        let e = row_relative_error(&a, &n);
-        prop_assert!(e <= tol, "row {row}: {a:?} vs {n:?} ({e:e})");
-    }
-    let e = row_relative_error(lin_B.as_slice(), B.as_slice());
-    prop_assert!(e <= tol, "B: {lin_B:?} vs {B:?} ({e:e})");
-    Ok(())
+fn mismatch(A1: &Matrix4<f64>, B1: &Vector4<f64>, A2: &Matrix4<f64>, B2: &Vector4<f64>) -> f64 {
+    let row_error = |a: &[f64], n: &[f64]| {
+        let scale = a.iter().fold(0f64, |m, v| m.max(v.abs())).max(1e-300);
+        a.iter()
+            .zip(n)
+            .map(|(a, n)| (a - n).abs() / scale)
+            .fold(0.0, f64::max)
+    };
+    let rows = (0..4).map(|i| {
+        let a: Vec<f64> = A1.row(i).iter().copied().collect();
+        let n: Vec<f64> = A2.row(i).iter().copied().collect();
+        row_error(&a, &n)
+    });
+    rows.fold(row_error(B1.as_slice(), B2.as_slice()), f64::max)
 }
 
-proptest! {
-    /// Analytic A, B equal finite differences of the nonlinear model at random slope
-    /// equilibria and speeds, with friction.
-    #[test]
-    #[allow(non_snake_case)]
-    fn analytic_matches_finite_differences(p in params_with_friction(), fraction in -0.95f64..0.95, v_ref in -3.0f64..3.0) {
-        let alpha = fraction * slope_limit(&p).min(0.6);
-        let lin = linearize(&p, alpha, v_ref).unwrap();
-        let (A, B) = finite_difference(p, alpha, v_ref);
-        assert_matches(&lin.A, &lin.B, &A, &B, 1e-6)?;
-        // The operating point is a steady roll of the nonlinear model.
-        let robot = Robot::new(p, Incline::new(alpha).unwrap()).unwrap();
-        let a = robot.accelerations(&State { x_dot: v_ref, theta: lin.point.theta_e, ..State::default() }, lin.point.torque_e);
-        prop_assert!(a.x_ddot.abs() < 1e-10 && a.theta_ddot.abs() < 1e-10, "{a:?}");
-    }
+/// Analytic A, B equal finite differences of the nonlinear model at random slope
+/// equilibria and speeds, with friction; the operating point is a steady roll.
+#[test]
+#[allow(non_snake_case)]
+fn analytic_matches_finite_differences() {
+    let inputs = (params_with_friction(), -0.95f64..0.95, -3.0f64..3.0);
+    check_property(
+        "linearization vs finite differences (row-relative)",
+        256,
+        inputs,
+        1e-6,
+        |(p, fraction, v_ref)| {
+            let alpha = fraction * slope_limit(&p).min(0.6);
+            let lin = linearize(&p, alpha, v_ref).unwrap();
+            let robot = Robot::new(p, Incline::new(alpha).unwrap()).unwrap();
+            let steady = State {
+                x_dot: v_ref,
+                theta: lin.point.theta_e,
+                ..State::default()
+            };
+            let a = robot.accelerations(&steady, lin.point.torque_e);
+            prop_assert!(
+                a.x_ddot.abs() < 1e-10 && a.theta_ddot.abs() < 1e-10,
+                "{a:?}"
+            );
+            let (A, B) = finite_difference(p, alpha, v_ref);
+            Ok(mismatch(&lin.A, &lin.B, &A, &B))
+        },
+    );
+}
 
-    /// On horizontal ground without friction the linearization is the corrected (2.21).
-    #[test]
-    #[allow(non_snake_case)]
-    fn horizontal_is_corrected_2_21(p in params(), v_ref in -3.0f64..3.0) {
-        let lin = linearize(&p, 0.0, v_ref).unwrap();
-        let (A, B) = horizontal_closed_form(&p);
-        assert_matches(&lin.A, &lin.B, &A, &B, 1e-12)?;
-        let (A_fd, B_fd) = finite_difference(p, 0.0, v_ref);
-        assert_matches(&A, &B, &A_fd, &B_fd, 1e-6)?;
-    }
+/// On horizontal ground without friction the linearization is the corrected (2.21).
+#[test]
+#[allow(non_snake_case)]
+fn horizontal_is_corrected_2_21() {
+    let inputs = (params(), -3.0f64..3.0);
+    check_property(
+        "horizontal linearization vs closed form (2.21)",
+        256,
+        inputs,
+        1e-12,
+        |(p, v_ref)| {
+            let lin = linearize(&p, 0.0, v_ref).unwrap();
+            let (A, B) = horizontal_closed_form(&p);
+            let (A_fd, B_fd) = finite_difference(p, 0.0, v_ref);
+            prop_assert!(mismatch(&A, &B, &A_fd, &B_fd) <= 1e-6);
+            Ok(mismatch(&lin.A, &lin.B, &A, &B))
+        },
+    );
 }
 
 /// The thesis prints A[3,2] = g (c M0 r + M I)/(ab − c²) = 81.52 for Table 2-1; the model's

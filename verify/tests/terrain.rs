@@ -3,7 +3,7 @@
 use proptest::prelude::*;
 use twr_model::terrain::{Bump, Profile, maximize_over_extent, tightest_hollow, validate_terrain};
 use twr_model::{Params, Terrain, TerrainKind};
-use twr_verify::{central_difference, terrain};
+use twr_verify::{central_difference, check_property, terrain};
 
 /// A finite-difference step a thousand times finer than the terrain's features.
 fn step_for(t: &TerrainKind) -> f64 {
@@ -17,25 +17,34 @@ fn peak(t: &TerrainKind, k: usize) -> f64 {
     maximize_over_extent(t, get).map_or(1.0, |(_, v)| v.max(1e-12))
 }
 
-proptest! {
-    /// f' , f'', f''' are the derivatives of f, f', f'' (to 1e-6 of each one's peak).
-    #[test]
-    fn derivatives_match_finite_differences(t in terrain(), at in 0.0f64..1.0) {
-        let x = t.curved_extent().map_or(10.0 * (at - 0.5), |e| e.start + at * (e.end - e.start));
-        let h = step_for(&t);
-        let p = t.profile(x);
-        let checks = [
-            (p.df, central_difference(|x| t.profile(x).f, x, h), 1),
-            (p.d2f, central_difference(|x| t.profile(x).df, x, h), 2),
-            (p.d3f, central_difference(|x| t.profile(x).d2f, x, h), 3),
-        ];
-        for (analytic, numeric, k) in checks {
-            let scale = peak(&t, k);
-            prop_assert!((analytic - numeric).abs() <= 1e-6 * scale,
-                "{} derivative {k} at x = {x}: {analytic} vs {numeric} (peak {scale})", t.name());
-        }
-    }
+/// f', f'', f''' are the derivatives of f, f', f'' (to 1e-6 of each one's peak).
+#[test]
+fn derivatives_match_finite_differences() {
+    check_property(
+        "terrain derivatives vs finite differences (of peak)",
+        512,
+        (terrain(), 0.0f64..1.0),
+        1e-6,
+        |(t, at)| {
+            let x = t
+                .curved_extent()
+                .map_or(10.0 * (at - 0.5), |e| e.start + at * (e.end - e.start));
+            let h = step_for(&t);
+            let p = t.profile(x);
+            let checks = [
+                (p.df, central_difference(|x| t.profile(x).f, x, h), 1),
+                (p.d2f, central_difference(|x| t.profile(x).df, x, h), 2),
+                (p.d3f, central_difference(|x| t.profile(x).d2f, x, h), 3),
+            ];
+            Ok(checks
+                .iter()
+                .map(|&(analytic, numeric, k)| (analytic - numeric).abs() / peak(&t, k))
+                .fold(0.0, f64::max))
+        },
+    );
+}
 
+proptest! {
     /// The validation finds the true tightest hollow: no sampled point is tighter.
     #[test]
     fn validation_finds_the_tightest_hollow(t in terrain(), at in prop::collection::vec(0.0f64..1.0, 50)) {
