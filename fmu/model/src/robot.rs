@@ -285,7 +285,8 @@ impl<T: Terrain> Robot<T> {
         // Ẅ = ẅ t + σ ẋ α̇ n; the body adds l θ̈ (cos θ, −sin θ) − l θ̇² (sin θ, cos θ).
         let centripetal = g.sigma * g.dalpha_dx * s.x_dot * s.x_dot;
         ContactForces {
-            tangential: d.M_t * a.w_ddot + d.Ml * (a.theta_ddot * c - omega2 * sn)
+            tangential: d.M_t * a.w_ddot
+                + d.Ml * (a.theta_ddot * c - omega2 * sn)
                 + d.M_t * p.g * g.sin_alpha,
             normal: d.M_t * centripetal - d.Ml * (a.theta_ddot * sn + omega2 * c)
                 + d.M_t * p.g * g.cos_alpha,
