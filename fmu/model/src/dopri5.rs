@@ -397,6 +397,28 @@ impl Dopri5 {
         self.max_steps = max_steps;
     }
 
+    /// The step-size history carried from one call to the next: (proposed next step,
+    /// ln of the last error norm). Saved with an FMU state so that a restored run
+    /// continues bit-identically.
+    pub fn warm_start(&self) -> (f64, f64) {
+        (self.h_next, self.ln_err_prev)
+    }
+
+    /// Restores a history returned by [`Dopri5::warm_start`]; non-finite or negative
+    /// values are replaced by a cold start.
+    pub fn set_warm_start(&mut self, (h_next, ln_err_prev): (f64, f64)) {
+        self.h_next = if h_next.is_finite() && h_next > 0.0 {
+            h_next
+        } else {
+            0.0
+        };
+        self.ln_err_prev = if ln_err_prev.is_finite() {
+            ln_err_prev.max(LN_ERR_PREV_MIN)
+        } else {
+            LN_ERR_PREV_MIN
+        };
+    }
+
     /// Forgets the step-size history and zeroes the stats, so that what follows is
     /// bit-identical to a fresh integrator with the same settings (tolerance, step cap and
     /// step budget are kept).

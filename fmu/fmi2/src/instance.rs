@@ -1,0 +1,622 @@
+//! One FMU instance: the calling sequence, value access and FMU states, in safe Rust.
+//! The C layer ([`crate::ffi`]) converts pointers to slices and `Err` to fmi2Error.
+//!
+//! A rejected call changes nothing: arguments are checked before anything is written, and
+//! the instance stays in its state (so a bad value can be corrected and the call retried).
+//! Only a failure inside the model's doStep moves the instance to the Error state.
+
+use crate::bytes::{ByteReader, ByteWriter, FNV_OFFSET, fnv1a};
+use crate::logger::Logger;
+use crate::model::{Experiment, Model, StepOutcome};
+use crate::state_machine::{Function, MachineState};
+use crate::types::{Fmi2Status, Fmi2StatusKind};
+use crate::values::{Value, Values};
+use crate::variable::{BaseType, Causality, VarType, Variability, Variable};
+
+/// Why a call was rejected: the message (naming the variable and the reason) goes to the
+/// logger with the function's name in front.
+pub type CallError = String;
+
+/// A saved FMU state: everything needed to continue from it, pointer-free.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Snapshot {
+    state: MachineState,
+    values: Values,
+    experiment: Experiment,
+    time: f64,
+    last_successful_time: f64,
+    terminated: bool,
+    /// The model's dynamic state, if it was initialized.
+    model: Option<Vec<u8>>,
+}
+
+/// Magic bytes in front of every serialized FMU state.
+const STATE_MAGIC: &[u8; 8] = b"TWRFMUST";
+/// Version of the serialized layout; bump it when the layout changes.
+const STATE_FORMAT: u32 = 1;
+
+/// A live instance of model `M`.
+pub struct Instance<M: Model> {
+    /// The importer's logger and the categories switched on.
+    pub logger: Logger,
+    state: MachineState,
+    values: Values,
+    experiment: Experiment,
+    model: Option<M>,
+    time: f64,
+    last_successful_time: f64,
+    terminated: bool,
+    /// Outputs no longer match the inputs (an input changed since they were computed).
+    outputs_stale: bool,
+}
+
+impl<M: Model> Instance<M> {
+    /// A new instance with start values, in state Instantiated.
+    pub fn new(logger: Logger) -> Self {
+        Instance {
+            logger,
+            state: MachineState::Instantiated,
+            values: Values::start(M::variables()),
+            experiment: Experiment::default(),
+            model: None,
+            time: 0.0,
+            last_successful_time: 0.0,
+            terminated: false,
+            outputs_stale: true,
+        }
+    }
+
+    /// The calling-sequence state.
+    pub fn state(&self) -> MachineState {
+        self.state
+    }
+
+    /// Rejects `function` if the current state does not allow it.
+    pub fn check_state(&self, function: Function) -> Result<(), CallError> {
+        if function.allowed_in(self.state) {
+            Ok(())
+        } else {
+            Err(format!(
+                "not allowed in state {} (FMI 2.0 calling sequence)",
+                self.state.name()
+            ))
+        }
+    }
+
+    /// Marks the instance as failed inside the model.
+    pub fn enter_error(&mut self) {
+        self.state = MachineState::Error;
+    }
+
+    /// fmi2SetupExperiment.
+    pub fn setup_experiment(
+        &mut self,
+        tolerance: Option<f64>,
+        start_time: f64,
+        stop_time: Option<f64>,
+    ) -> Result<(), CallError> {
+        if !start_time.is_finite() {
+            return Err(format!("startTime = {start_time} is not finite"));
+        }
+        if let Some(tol) = tolerance
+            && !(tol.is_finite() && tol > 0.0)
+        {
+            return Err(format!("tolerance = {tol} must be finite and > 0"));
+        }
+        if let Some(stop) = stop_time
+            && !(stop.is_finite() && stop >= start_time)
+        {
+            return Err(format!(
+                "stopTime = {stop} must be finite and >= startTime = {start_time}"
+            ));
+        }
+        self.experiment = Experiment {
+            start_time,
+            stop_time,
+            tolerance,
+        };
+        Ok(())
+    }
+
+    /// fmi2EnterInitializationMode.
+    pub fn enter_initialization_mode(&mut self) {
+        self.state = MachineState::InitializationMode;
+        self.time = self.experiment.start_time;
+        self.last_successful_time = self.time;
+    }
+
+    /// fmi2ExitInitializationMode: builds the model from the parameters.
+    pub fn exit_initialization_mode(&mut self) -> Result<(), CallError> {
+        let model = M::initialize(&self.values, &self.experiment)?;
+        model.update_outputs(&mut self.values);
+        self.model = Some(model);
+        self.outputs_stale = false;
+        self.state = MachineState::StepComplete;
+        self.logger.event(&format!(
+            "initialized at t = {} s{}",
+            self.time,
+            self.experiment
+                .stop_time
+                .map_or(String::new(), |s| format!(", stop time {s} s"))
+        ));
+        Ok(())
+    }
+
+    /// fmi2Terminate.
+    pub fn terminate(&mut self) {
+        self.state = MachineState::Terminated;
+    }
+
+    /// fmi2Reset: start values, state Instantiated; the logging settings are kept.
+    pub fn reset(&mut self) {
+        let logger = self.logger.clone();
+        *self = Instance::new(logger);
+    }
+
+    fn variable(&self, vr: u32, base: BaseType) -> Result<&'static Variable, CallError> {
+        let variables = M::variables();
+        let v = variables
+            .get(vr as usize)
+            .ok_or_else(|| format!("unknown value reference {vr}"))?;
+        if v.ty.base() != base {
+            return Err(format!(
+                "variable `{}` (vr {vr}) is a {}, not a {}",
+                v.name,
+                v.ty.base().name(),
+                base.name()
+            ));
+        }
+        Ok(v)
+    }
+
+    /// Brings outputs up to date before they are read. During initialization the model is
+    /// built from the current parameters just for this (it may fail: parameters are
+    /// still being set).
+    fn refresh_outputs(&mut self) -> Result<(), CallError> {
+        if !self.outputs_stale {
+            return Ok(());
+        }
+        match &self.model {
+            Some(model) => model.update_outputs(&mut self.values),
+            None if self.state == MachineState::InitializationMode => {
+                let model = M::initialize(&self.values, &self.experiment)?;
+                model.update_outputs(&mut self.values);
+            }
+            None => return Ok(()),
+        }
+        self.outputs_stale = false;
+        Ok(())
+    }
+
+    /// Checks that every vr is a variable of `base` and returns them; outputs are
+    /// refreshed if any is requested.
+    fn readable(&mut self, vrs: &[u32], base: BaseType) -> Result<(), CallError> {
+        let mut needs_outputs = false;
+        for &vr in vrs {
+            let v = self.variable(vr, base)?;
+            needs_outputs |= matches!(
+                v.causality,
+                Causality::Output | Causality::CalculatedParameter
+            );
+        }
+        if needs_outputs {
+            self.refresh_outputs()?;
+        }
+        Ok(())
+    }
+
+    /// fmi2GetReal.
+    pub fn get_real(&mut self, vrs: &[u32], out: &mut [f64]) -> Result<(), CallError> {
+        self.readable(vrs, BaseType::Real)?;
+        for (&vr, o) in vrs.iter().zip(out) {
+            *o = self.values.real(vr);
+        }
+        Ok(())
+    }
+
+    /// fmi2GetInteger.
+    pub fn get_integer(&mut self, vrs: &[u32], out: &mut [i32]) -> Result<(), CallError> {
+        self.readable(vrs, BaseType::Integer)?;
+        for (&vr, o) in vrs.iter().zip(out) {
+            *o = self.values.integer(vr);
+        }
+        Ok(())
+    }
+
+    /// fmi2GetBoolean.
+    pub fn get_boolean(&mut self, vrs: &[u32], out: &mut [bool]) -> Result<(), CallError> {
+        self.readable(vrs, BaseType::Boolean)?;
+        for (&vr, o) in vrs.iter().zip(out) {
+            *o = self.values.boolean(vr);
+        }
+        Ok(())
+    }
+
+    /// fmi2GetString: the strings, borrowed until the next call on this instance.
+    pub fn get_string(&mut self, vrs: &[u32]) -> Result<Vec<&str>, CallError> {
+        self.readable(vrs, BaseType::String)?;
+        Ok(vrs.iter().map(|&vr| self.values.string(vr)).collect())
+    }
+
+    /// Whether `v` may be set now (FMI 2.0 §2.2.7 and the CS state machine).
+    fn settable(&self, v: &Variable) -> Result<(), CallError> {
+        let ok = match (v.causality, self.state) {
+            (Causality::Input, _) => true,
+            (Causality::Parameter, MachineState::Instantiated)
+            | (Causality::Parameter, MachineState::InitializationMode) => true,
+            (Causality::Parameter, MachineState::StepComplete) => {
+                v.variability == Variability::Tunable
+            }
+            _ => false,
+        };
+        if ok {
+            Ok(())
+        } else {
+            Err(format!(
+                "variable `{}` (vr {}, causality {}, variability {}) cannot be set in state {}",
+                v.name,
+                v.vr,
+                v.causality.as_str(),
+                v.variability.as_str(),
+                self.state.name()
+            ))
+        }
+    }
+
+    /// Validates all (vr, value) pairs first, then writes them all: nothing is written if
+    /// any is rejected.
+    fn set_all(
+        &mut self,
+        vrs: &[u32],
+        base: BaseType,
+        mut check: impl FnMut(&Variable, usize) -> Result<Value, CallError>,
+    ) -> Result<(), CallError> {
+        let mut checked = Vec::with_capacity(vrs.len());
+        for (i, &vr) in vrs.iter().enumerate() {
+            let v = self.variable(vr, base)?;
+            self.settable(v)?;
+            checked.push((vr, check(v, i)?));
+        }
+        // Inputs feed outputs through; parameters change them during initialization.
+        self.outputs_stale |= !checked.is_empty();
+        for (vr, value) in checked {
+            *self.values.slot_mut(vr) = value;
+        }
+        Ok(())
+    }
+
+    /// fmi2SetReal: rejects NaN, ±Inf and values outside [min, max].
+    pub fn set_real(&mut self, vrs: &[u32], values: &[f64]) -> Result<(), CallError> {
+        self.set_all(vrs, BaseType::Real, |v, i| {
+            let x = values[i];
+            if !x.is_finite() {
+                return Err(format!(
+                    "variable `{}` (vr {}): {x} is not a finite number",
+                    v.name, v.vr
+                ));
+            }
+            if let VarType::Real { min, max, .. } = v.ty {
+                if let Some(lo) = min
+                    && x < lo
+                {
+                    return Err(format!(
+                        "variable `{}` (vr {}): {x} is below its minimum {lo}",
+                        v.name, v.vr
+                    ));
+                }
+                if let Some(hi) = max
+                    && x > hi
+                {
+                    return Err(format!(
+                        "variable `{}` (vr {}): {x} is above its maximum {hi}",
+                        v.name, v.vr
+                    ));
+                }
+            }
+            Ok(Value::Real(x))
+        })
+    }
+
+    /// fmi2SetInteger: enumerations must name an item; bounds are checked.
+    pub fn set_integer(&mut self, vrs: &[u32], values: &[i32]) -> Result<(), CallError> {
+        self.set_all(vrs, BaseType::Integer, |v, i| {
+            let x = values[i];
+            match v.ty {
+                VarType::Enumeration(e) if e.item(x).is_none() => Err(format!(
+                    "variable `{}` (vr {}): {x} is not an item of enumeration {} (1..={})",
+                    v.name,
+                    v.vr,
+                    e.name,
+                    e.items.len()
+                )),
+                VarType::Integer { min, max }
+                    if min.is_some_and(|m| x < m) || max.is_some_and(|m| x > m) =>
+                {
+                    Err(format!(
+                        "variable `{}` (vr {}): {x} is outside [{}, {}]",
+                        v.name,
+                        v.vr,
+                        min.map_or("-inf".into(), |m| m.to_string()),
+                        max.map_or("inf".into(), |m| m.to_string())
+                    ))
+                }
+                _ => Ok(Value::Integer(x)),
+            }
+        })
+    }
+
+    /// fmi2SetBoolean.
+    pub fn set_boolean(&mut self, vrs: &[u32], values: &[bool]) -> Result<(), CallError> {
+        self.set_all(vrs, BaseType::Boolean, |_, i| Ok(Value::Boolean(values[i])))
+    }
+
+    /// fmi2SetString: `values[i]` is `Err` for a NULL or non-UTF-8 string.
+    pub fn set_string(
+        &mut self,
+        vrs: &[u32],
+        values: &[Result<&str, CallError>],
+    ) -> Result<(), CallError> {
+        self.set_all(vrs, BaseType::String, |v, i| match &values[i] {
+            Ok(s) => Ok(Value::String((*s).to_owned())),
+            Err(e) => Err(format!("variable `{}` (vr {}): {e}", v.name, v.vr)),
+        })
+    }
+
+    /// fmi2DoStep from `t` to `t + h`.
+    pub fn do_step(&mut self, t: f64, h: f64) -> Result<Fmi2Status, CallError> {
+        if !(h.is_finite() && h > 0.0) {
+            return Err(format!(
+                "communicationStepSize = {h} must be finite and > 0"
+            ));
+        }
+        if !t.is_finite() {
+            return Err(format!("currentCommunicationPoint = {t} is not finite"));
+        }
+        // The importer's time must continue ours, within rounding of t and a small
+        // fraction of the step (not a relative tolerance on t, which grows with time).
+        let slack = 1e-6 * h + 16.0 * f64::EPSILON * t.abs().max(self.time.abs());
+        if (t - self.time).abs() > slack {
+            return Err(format!(
+                "currentCommunicationPoint = {t} does not continue the last communication point {}",
+                self.time
+            ));
+        }
+        if let Some(stop) = self.experiment.stop_time
+            && t + h > stop + slack
+        {
+            return Err(format!(
+                "step to {} would pass the stop time {stop} set in fmi2SetupExperiment",
+                t + h
+            ));
+        }
+        let model = self
+            .model
+            .as_mut()
+            .ok_or_else(|| "the model is not initialized".to_owned())?;
+        match model.do_step(&self.values, t, h) {
+            Ok(StepOutcome::Complete) => {
+                self.time = t + h;
+                self.last_successful_time = self.time;
+                model.update_outputs(&mut self.values);
+                self.outputs_stale = false;
+                Ok(Fmi2Status::Ok)
+            }
+            Ok(StepOutcome::Ended { time, reason }) => {
+                self.time = time;
+                self.last_successful_time = time;
+                self.terminated = true;
+                model.update_outputs(&mut self.values);
+                self.outputs_stale = false;
+                self.state = MachineState::StepFailed;
+                self.logger.log(
+                    Fmi2Status::Discard,
+                    "logStatusDiscard",
+                    &format!("fmi2DoStep: run ended at t = {time} s: {reason}"),
+                );
+                Ok(Fmi2Status::Discard)
+            }
+            Err(e) => {
+                self.state = MachineState::Error;
+                Err(e)
+            }
+        }
+    }
+
+    /// fmi2GetRealStatus.
+    pub fn real_status(&self, kind: Fmi2StatusKind) -> Result<f64, CallError> {
+        match kind {
+            Fmi2StatusKind::LastSuccessfulTime => Ok(self.last_successful_time),
+            other => Err(format!("status kind {other:?} is not a Real status")),
+        }
+    }
+
+    /// fmi2GetBooleanStatus.
+    pub fn boolean_status(&self, kind: Fmi2StatusKind) -> Result<bool, CallError> {
+        match kind {
+            Fmi2StatusKind::Terminated => Ok(self.terminated),
+            other => Err(format!("status kind {other:?} is not a Boolean status")),
+        }
+    }
+
+    /// fmi2GetFMUstate.
+    pub fn snapshot(&self) -> Snapshot {
+        let model = self.model.as_ref().map(|m| {
+            let mut w = ByteWriter::new();
+            m.save(&mut w);
+            w.into_bytes()
+        });
+        Snapshot {
+            state: self.state,
+            values: self.values.clone(),
+            experiment: self.experiment,
+            time: self.time,
+            last_successful_time: self.last_successful_time,
+            terminated: self.terminated,
+            model,
+        }
+    }
+
+    /// fmi2SetFMUstate: all or nothing.
+    pub fn restore(&mut self, snapshot: &Snapshot) -> Result<(), CallError> {
+        let model = match &snapshot.model {
+            Some(bytes) => {
+                let mut model = M::initialize(&snapshot.values, &snapshot.experiment)
+                    .map_err(|e| format!("the saved state's parameters are invalid: {e}"))?;
+                let mut reader = ByteReader::new(bytes);
+                model.restore(&mut reader)?;
+                if reader.remaining() != 0 {
+                    return Err("the saved model state has trailing bytes".into());
+                }
+                Some(model)
+            }
+            None => None,
+        };
+        self.state = snapshot.state;
+        self.values = snapshot.values.clone();
+        self.experiment = snapshot.experiment;
+        self.time = snapshot.time;
+        self.last_successful_time = snapshot.last_successful_time;
+        self.terminated = snapshot.terminated;
+        self.model = model;
+        self.outputs_stale = true;
+        Ok(())
+    }
+
+    /// The bytes of a snapshot: magic, format version, guid, payload length, payload,
+    /// FNV-1a checksum of the payload.
+    pub fn serialize(snapshot: &Snapshot) -> Vec<u8> {
+        let mut p = ByteWriter::new();
+        p.u8(snapshot.state as u8);
+        p.f64(snapshot.experiment.start_time);
+        write_option(&mut p, snapshot.experiment.stop_time);
+        write_option(&mut p, snapshot.experiment.tolerance);
+        p.f64(snapshot.time);
+        p.f64(snapshot.last_successful_time);
+        p.bool(snapshot.terminated);
+        let values = snapshot.values.as_slice();
+        p.u64(values.len() as u64);
+        for v in values {
+            match v {
+                Value::Real(x) => p.f64(*x),
+                Value::Integer(i) => p.i32(*i),
+                Value::Boolean(b) => p.bool(*b),
+                Value::String(s) => p.str(s),
+            }
+        }
+        match &snapshot.model {
+            Some(m) => {
+                p.bool(true);
+                p.bytes(m);
+            }
+            None => p.bool(false),
+        }
+        let payload = p.into_bytes();
+        let mut out = ByteWriter::new();
+        for &b in STATE_MAGIC {
+            out.u8(b);
+        }
+        out.u32(STATE_FORMAT);
+        out.str(&crate::guid::<M>());
+        out.bytes(&payload);
+        out.u64(fnv1a(FNV_OFFSET, &payload));
+        out.into_bytes()
+    }
+
+    /// Reads bytes written by [`Instance::serialize`] for this model; rejects truncated,
+    /// corrupted or foreign bytes with the reason.
+    pub fn deserialize(bytes: &[u8]) -> Result<Snapshot, CallError> {
+        let truncated = |_| "the state bytes are truncated".to_owned();
+        let mut r = ByteReader::new(bytes);
+        let mut magic = [0u8; 8];
+        for m in &mut magic {
+            *m = r
+                .u8()
+                .map_err(|_| "the bytes are not an FMU state of twr-fmi (too short)".to_owned())?;
+        }
+        if &magic != STATE_MAGIC {
+            return Err("the bytes are not an FMU state of twr-fmi (wrong magic)".into());
+        }
+        let format = r.u32().map_err(truncated)?;
+        if format != STATE_FORMAT {
+            return Err(format!(
+                "state format version {format} is not supported (this FMU reads version {STATE_FORMAT})"
+            ));
+        }
+        let guid = r.str().map_err(truncated)?;
+        if guid != crate::guid::<M>() {
+            return Err(format!(
+                "the state belongs to another FMU (guid {guid}, this FMU is {})",
+                crate::guid::<M>()
+            ));
+        }
+        let payload = r.bytes().map_err(truncated)?;
+        let checksum = r.u64().map_err(truncated)?;
+        if r.remaining() != 0 {
+            return Err("the state bytes have trailing data".into());
+        }
+        if checksum != fnv1a(FNV_OFFSET, payload) {
+            return Err("the state bytes are corrupted (checksum mismatch)".into());
+        }
+        Self::read_payload(payload).map_err(|_| "the state payload is malformed".to_owned())
+    }
+
+    fn read_payload(payload: &[u8]) -> Result<Snapshot, crate::bytes::Truncated> {
+        use crate::bytes::Truncated;
+        let mut r = ByteReader::new(payload);
+        let state = MachineState::from_index(r.u8()?).ok_or(Truncated)?;
+        let experiment = Experiment {
+            start_time: r.f64()?,
+            stop_time: read_option(&mut r)?,
+            tolerance: read_option(&mut r)?,
+        };
+        let time = r.f64()?;
+        let last_successful_time = r.f64()?;
+        let terminated = r.bool()?;
+        let n = r.u64()?;
+        let variables = M::variables();
+        if n != variables.len() as u64 {
+            return Err(Truncated);
+        }
+        let mut values = Values::start(variables);
+        for v in variables {
+            let value = match v.ty.base() {
+                BaseType::Real => Value::Real(r.f64()?),
+                BaseType::Integer => Value::Integer(r.i32()?),
+                BaseType::Boolean => Value::Boolean(r.bool()?),
+                BaseType::String => Value::String(r.str()?.to_owned()),
+            };
+            *values.slot_mut(v.vr) = value;
+        }
+        let model = if r.bool()? {
+            Some(r.bytes()?.to_vec())
+        } else {
+            None
+        };
+        if r.remaining() != 0 {
+            return Err(Truncated);
+        }
+        Ok(Snapshot {
+            state,
+            values,
+            experiment,
+            time,
+            last_successful_time,
+            terminated,
+            model,
+        })
+    }
+}
+
+fn write_option(w: &mut ByteWriter, v: Option<f64>) {
+    match v {
+        Some(x) => {
+            w.bool(true);
+            w.f64(x);
+        }
+        None => w.bool(false),
+    }
+}
+
+fn read_option(r: &mut ByteReader) -> Result<Option<f64>, crate::bytes::Truncated> {
+    Ok(if r.bool()? { Some(r.f64()?) } else { None })
+}

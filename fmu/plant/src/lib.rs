@@ -1,0 +1,348 @@
+//! TwrPlant: the two-wheeled robot on flat, inclined or uneven terrain as an FMI 2.0
+//! Co-Simulation FMU. The physics is `twr-model`; the FMI glue is `twr-fmi2`; this file only
+//! declares the interface (MODEL.md §12) and maps doStep onto the model.
+
+use std::f64::consts::FRAC_PI_2;
+use twr_fmi2::bytes::{ByteReader, ByteWriter};
+use twr_fmi2::{
+    DefaultExperiment, Enumeration, Experiment, Model, ModelInfo, StepOutcome, Values, Variable,
+    declare_variables, export_fmi2,
+};
+use twr_model::dopri5::{Dopri5, Tolerance};
+use twr_model::terrain::{Bump, Flat, Incline, Table, Wavy};
+use twr_model::{Params, Robot, STATE_DIM, State, TerrainKind, slope_limit};
+
+/// The `terrain` parameter's enumeration.
+pub static TERRAIN: Enumeration = Enumeration {
+    name: "TerrainKind",
+    items: &[
+        ("flat", "Horizontal ground z = 0"),
+        ("incline", "Plane of slope `slope` through the origin"),
+        (
+            "bump",
+            "Corrected (6.1) bump: bump_height, bump_center, bump_half_width",
+        ),
+        (
+            "wavy",
+            "Footpath z = wave_height/2 (1 - cos(2 pi x / wavelength))",
+        ),
+        (
+            "table",
+            "Points `table_points` smoothed by a Gaussian of width table_smoothing",
+        ),
+    ],
+};
+
+const T_FEED: &[&str] = &["T"];
+
+declare_variables! {
+    T => Variable::real_input(0.0, "N.m", "Total motor torque on the wheels, > 0 drives forward; the body receives -T; saturated at +-T_max"),
+    x => Variable::real_output("m", "Horizontal position of the wheel-terrain contact point"),
+    x_dot => Variable::real_output("m/s", "Horizontal speed of the contact point"),
+    theta => Variable::real_output("rad", "Body pitch from vertical, > 0 with the centre of mass ahead of the axle"),
+    theta_dot => Variable::real_output("rad/s", "Pitch rate"),
+    phi => Variable::real_output("rad", "Wheel angle relative to the world, > 0 rolling forward"),
+    phi_dot => Variable::real_output("rad/s", "Wheel rate sigma x_dot / r (no slip on a curve)"),
+    alpha => Variable::real_output("rad", "Contact angle atan f'(x), > 0 uphill toward +x"),
+    alpha_dot => Variable::real_output("rad/s", "Rate of the contact angle"),
+    z => Variable::real_output("m", "Terrain height f(x) at the contact point"),
+    E => Variable::real_output("J", "Mechanical energy K + V, heights from z = 0"),
+    P_motor => Variable::real_output("W", "Motor power T (phi_dot - theta_dot)").feedthrough(T_FEED),
+    N => Variable::real_output("N", "Normal contact force (all wheels), <= 0 means lift-off").feedthrough(T_FEED),
+    F_t => Variable::real_output("N", "Tangential contact force along the ground, > 0 pushing forward").feedthrough(T_FEED),
+    fallen => Variable::boolean_output("The body has reached the ground: |theta + alpha| >= pi/2 (sticky)"),
+    lifted => Variable::boolean_output("The wheels lift off: N <= 0").feedthrough(T_FEED),
+    slipping => Variable::boolean_output("Friction cannot hold: |F_t| > mu N").feedthrough(T_FEED),
+    alpha_limit => Variable::real_calculated_parameter("rad", "Steepest slope with an equilibrium, asin(M l / ((M + n_w m) r))"),
+    M => Variable::real_parameter(43.0, "kg", "Body mass (Table 2-1)"),
+    I_p => Variable::real_parameter(0.56, "kg.m2", "Body pitch inertia about its centre of mass"),
+    l => Variable::real_parameter(0.024, "m", "Axle to body centre of mass"),
+    m => Variable::real_parameter(2.77, "kg", "Mass of one wheel"),
+    I => Variable::real_parameter(0.0891, "kg.m2", "Spin inertia of one wheel"),
+    r => Variable::real_parameter(0.196, "m", "Wheel radius"),
+    n_w => Variable::integer_parameter(2, "Number of wheels"),
+    g => Variable::real_parameter(9.81, "m/s2", "Gravitational acceleration"),
+    b => Variable::real_parameter(0.0, "N.m.s/rad", "Viscous friction between body and wheels (total); the Table 2-1 motors have 0.0584"),
+    mu => Variable::real_parameter(0.8, "1", "Coulomb friction coefficient wheel-ground, for the slipping flag"),
+    T_max => Variable::real_parameter(1000.0, "N.m", "Motor torque limit: T is saturated at +-T_max"),
+    terrain => Variable::enumeration_parameter(&TERRAIN, 1, "Terrain kind"),
+    slope => Variable::real_parameter(0.0, "rad", "Slope of the incline, > 0 uphill toward +x"),
+    bump_height => Variable::real_parameter(0.184, "m", "Crest height of the bump"),
+    bump_center => Variable::real_parameter(2.0, "m", "Centre of the bump"),
+    bump_half_width => Variable::real_parameter(1.0, "m", "Half-width of the bump"),
+    wave_height => Variable::real_parameter(0.05, "m", "Crest-to-trough height of the wavy footpath"),
+    wavelength => Variable::real_parameter(2.0, "m", "Wavelength of the wavy footpath"),
+    table_points => Variable::string_parameter("0 0; 1 0; 1.5 0.05; 2.5 0.05; 3 0", "Terrain points 'x z; x z; ...' [m], x increasing, flat outside"),
+    table_smoothing => Variable::real_parameter(0.1, "m", "Gaussian smoothing width of the table terrain"),
+    x0 => Variable::real_parameter(0.0, "m", "Initial x"),
+    x_dot0 => Variable::real_parameter(0.0, "m/s", "Initial x_dot"),
+    theta0 => Variable::real_parameter(0.0, "rad", "Initial pitch, |theta0| < pi/2"),
+    theta_dot0 => Variable::real_parameter(0.0, "rad/s", "Initial pitch rate"),
+    stop_on_fall => Variable::boolean_parameter(true, "End the run (fmi2Discard) at the instant the body reaches the ground"),
+    rtol => Variable::real_parameter(1e-8, "1", "Relative tolerance of the adaptive integrator (the experiment's tolerance, if tighter, wins)"),
+}
+
+/// The plant: the nonlinear model integrated between communication points.
+#[derive(Clone, Debug)]
+pub struct Plant {
+    robot: Robot<TerrainKind>,
+    solver: Dopri5,
+    y: [f64; STATE_DIM],
+    torque_limit: f64,
+    mu: f64,
+    stop_on_fall: bool,
+    fallen: bool,
+}
+
+fn finite_positive(values: &Values, vr: u32, name: &str) -> Result<f64, String> {
+    let v = values.real(vr);
+    if v.is_finite() && v > 0.0 {
+        Ok(v)
+    } else {
+        Err(format!("parameter `{name}` = {v} must be > 0"))
+    }
+}
+
+fn table_points(text: &str) -> Result<Vec<(f64, f64)>, String> {
+    text.split([';', '\n'])
+        .map(str::trim)
+        .filter(|p| !p.is_empty())
+        .map(|p| {
+            let xz: Vec<f64> = p
+                .split([' ', ',', '\t'])
+                .filter(|s| !s.is_empty())
+                .map(|s| s.parse::<f64>())
+                .collect::<Result<_, _>>()
+                .map_err(|e| format!("parameter `table_points`: `{p}`: {e}"))?;
+            match xz[..] {
+                [x, z] => Ok((x, z)),
+                _ => Err(format!(
+                    "parameter `table_points`: `{p}` is not a pair 'x z'"
+                )),
+            }
+        })
+        .collect()
+}
+
+fn terrain(values: &Values) -> Result<TerrainKind, String> {
+    let named = |e: twr_model::ParamError| e.to_string();
+    Ok(match values.integer(vr::terrain) {
+        1 => TerrainKind::Flat(Flat),
+        2 => TerrainKind::Incline(Incline::new(values.real(vr::slope)).map_err(named)?),
+        3 => TerrainKind::Bump(
+            Bump::new(
+                values.real(vr::bump_height),
+                values.real(vr::bump_center),
+                values.real(vr::bump_half_width),
+            )
+            .map_err(named)?,
+        ),
+        4 => TerrainKind::Wavy(
+            Wavy::new(values.real(vr::wave_height), values.real(vr::wavelength)).map_err(named)?,
+        ),
+        _ => TerrainKind::Table(
+            Table::new(
+                &table_points(values.string(vr::table_points))?,
+                values.real(vr::table_smoothing),
+            )
+            .map_err(named)?,
+        ),
+    })
+}
+
+impl Plant {
+    fn state(&self) -> State {
+        State::from_array(&self.y)
+    }
+
+    fn torque(&self, values: &Values) -> f64 {
+        values
+            .real(vr::T)
+            .clamp(-self.torque_limit, self.torque_limit)
+    }
+
+    /// |θ + α| − π/2: the body lies on the local ground at zero.
+    fn fall_margin(&self, y: &[f64; STATE_DIM]) -> f64 {
+        (y[2] + self.robot.geometry(y[0]).alpha()).abs() - FRAC_PI_2
+    }
+}
+
+impl Model for Plant {
+    const INFO: ModelInfo = ModelInfo {
+        model_identifier: "TwrPlant",
+        description: "Two-wheeled robot (pendulum body on wheels, no slip) on flat, inclined or uneven terrain",
+        documentation: "The corrected Lagrangian model of MODEL.md: generalised coordinates x (contact point) and theta (pitch), wheel angle phi from exact no-slip rolling on the curve z = f(x). Input T is the total motor torque on the wheels; m and I are per wheel.\n\n\
+            doStep integrates the nonlinear equations with an adaptive Dormand-Prince 5(4) integrator (tolerance rtol) to the next communication point; T is held over the step. With stop_on_fall the step ends at the instant |theta + alpha| reaches pi/2 and returns fmi2Discard, with fmi2Terminated true and fmi2LastSuccessfulTime at that instant.\n\n\
+            Impossible parameters (non-positive masses or lengths, a terrain hollow tighter than the wheel, |theta0| >= pi/2) make fmi2ExitInitializationMode fail with a message naming the parameter and the limit.",
+        version: env!("CARGO_PKG_VERSION"),
+        default_experiment: DefaultExperiment {
+            start_time: 0.0,
+            stop_time: 5.0,
+            tolerance: 1e-8,
+            step_size: 1e-3,
+        },
+    };
+
+    fn variables() -> &'static [Variable] {
+        &VARIABLES
+    }
+
+    fn initialize(values: &Values, experiment: &Experiment) -> Result<Self, String> {
+        let n_w = values.integer(vr::n_w);
+        let params = Params {
+            M: values.real(vr::M),
+            I_p: values.real(vr::I_p),
+            l: values.real(vr::l),
+            m: values.real(vr::m),
+            I: values.real(vr::I),
+            r: values.real(vr::r),
+            n_w: u32::try_from(n_w).map_err(|_| format!("parameter `n_w` = {n_w} must be >= 1"))?,
+            g: values.real(vr::g),
+            b: values.real(vr::b),
+        };
+        let robot = Robot::new(params, terrain(values)?).map_err(|e| e.to_string())?;
+        let theta0 = values.real(vr::theta0);
+        if theta0.abs() >= FRAC_PI_2 {
+            return Err(format!(
+                "parameter `theta0` = {theta0} rad: |theta0| must be below pi/2 = 1.5708 rad (90 deg)"
+            ));
+        }
+        let mu = values.real(vr::mu);
+        if !(mu >= 0.0) {
+            return Err(format!("parameter `mu` = {mu} must be >= 0"));
+        }
+        let rtol = values.real(vr::rtol);
+        let rtol = experiment.tolerance.map_or(rtol, |t| t.min(rtol));
+        let tol = Tolerance {
+            rtol,
+            atol: rtol * 1e-3,
+        };
+        let solver = Dopri5::new(tol).map_err(|e| {
+            format!(
+                "parameter `rtol` = {rtol}: {e} (must be in [{:e}, 1))",
+                Tolerance::MIN_RTOL
+            )
+        })?;
+        let y = State {
+            x: values.real(vr::x0),
+            x_dot: values.real(vr::x_dot0),
+            theta: theta0,
+            theta_dot: values.real(vr::theta_dot0),
+            phi: 0.0,
+        }
+        .to_array();
+        let mut plant = Plant {
+            robot,
+            solver,
+            y,
+            torque_limit: finite_positive(values, vr::T_max, "T_max")?,
+            mu,
+            stop_on_fall: values.boolean(vr::stop_on_fall),
+            fallen: false,
+        };
+        plant.fallen = plant.fall_margin(&y) >= 0.0;
+        Ok(plant)
+    }
+
+    fn update_outputs(&self, values: &mut Values) {
+        let s = self.state();
+        let torque = self.torque(values);
+        let robot = &self.robot;
+        let geometry = robot.geometry(s.x);
+        let phi_dot = geometry.sigma * s.x_dot / robot.params().r;
+        let contact = robot.contact_forces(&s, torque);
+        let outputs = [
+            (vr::x, s.x),
+            (vr::x_dot, s.x_dot),
+            (vr::theta, s.theta),
+            (vr::theta_dot, s.theta_dot),
+            (vr::phi, s.phi),
+            (vr::phi_dot, phi_dot),
+            (vr::alpha, geometry.alpha()),
+            (vr::alpha_dot, geometry.dalpha_dx * s.x_dot),
+            (vr::z, geometry.z),
+            (vr::E, robot.energy(&s).total()),
+            (vr::P_motor, torque * (phi_dot - s.theta_dot)),
+            (vr::N, contact.normal),
+            (vr::F_t, contact.tangential),
+            (vr::alpha_limit, slope_limit(robot.params())),
+        ];
+        for (vr, value) in outputs {
+            values.set_real(vr, value);
+        }
+        values.set_boolean(vr::fallen, self.fallen);
+        values.set_boolean(vr::lifted, contact.lifted());
+        values.set_boolean(vr::slipping, contact.slipping(self.mu));
+    }
+
+    fn do_step(&mut self, values: &Values, t: f64, h: f64) -> Result<StepOutcome, String> {
+        let torque = self.torque(values);
+        let robot = &self.robot;
+        let mut f = |_t: f64, y: &[f64; STATE_DIM]| robot.derivative(y, torque);
+        let stop_on_fall = self.stop_on_fall && !self.fallen;
+        let margin = |y: &[f64; STATE_DIM]| (y[2] + robot.geometry(y[0]).alpha()).abs() - FRAC_PI_2;
+        let (t_end, y) = self
+            .solver
+            .integrate_observed(&mut f, t, &self.y, t + h, |t0, _, t1, y1, dense| {
+                if !stop_on_fall || margin(y1) < 0.0 {
+                    return None;
+                }
+                // Bisect the dense output for the instant the body touches the ground.
+                let (mut lo, mut hi) = (t0, t1);
+                for _ in 0..60 {
+                    let mid = 0.5 * (lo + hi);
+                    if margin(&dense.eval(mid)) < 0.0 {
+                        lo = mid;
+                    } else {
+                        hi = mid;
+                    }
+                }
+                Some(hi)
+            })
+            .map_err(|e| format!("integration from t = {t} s failed: {e}"))?;
+        self.y = y;
+        if self.fall_margin(&y) >= -1e-9 {
+            self.fallen = true;
+        }
+        if stop_on_fall && t_end < t + h {
+            self.fallen = true;
+            return Ok(StepOutcome::Ended {
+                time: t_end,
+                reason: format!(
+                    "the body reached the ground (theta = {:.4} rad, x = {:.4} m)",
+                    y[2], y[0]
+                ),
+            });
+        }
+        Ok(StepOutcome::Complete)
+    }
+
+    fn save(&self, out: &mut ByteWriter) {
+        for v in self.y {
+            out.f64(v);
+        }
+        out.bool(self.fallen);
+        let (h, ln_err) = self.solver.warm_start();
+        out.f64(h);
+        out.f64(ln_err);
+    }
+
+    fn restore(&mut self, input: &mut ByteReader) -> Result<(), String> {
+        let bad = |_| "the saved plant state is truncated".to_owned();
+        for v in &mut self.y {
+            *v = input.f64().map_err(bad)?;
+        }
+        self.fallen = input.bool().map_err(bad)?;
+        let h = input.f64().map_err(bad)?;
+        let ln_err = input.f64().map_err(bad)?;
+        self.solver.set_warm_start((h, ln_err));
+        Ok(())
+    }
+}
+
+export_fmi2!(Plant);
+
+/// The artifacts `twr pack` puts in `TwrPlant.fmu`.
+pub fn artifacts() -> twr_fmi2::FmuArtifacts {
+    twr_fmi2::artifacts::<Plant>()
+}

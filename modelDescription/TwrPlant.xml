@@ -1,0 +1,236 @@
+<?xml version="1.0" encoding="UTF-8"?>
+<fmiModelDescription fmiVersion="2.0" modelName="TwrPlant" guid="{f64a9ca6-5b82-72be-ffca-a4b17ae50b6c}" description="Two-wheeled robot (pendulum body on wheels, no slip) on flat, inclined or uneven terrain" version="0.1.0" generationTool="twr-fmi2 0.1.0" variableNamingConvention="flat" numberOfEventIndicators="0">
+  <CoSimulation modelIdentifier="TwrPlant" needsExecutionTool="false" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false" maxOutputDerivativeOrder="0" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="false"/>
+  <UnitDefinitions>
+    <Unit name="1">
+      <BaseUnit/>
+    </Unit>
+    <Unit name="J">
+      <BaseUnit kg="1" m="2" s="-2"/>
+    </Unit>
+    <Unit name="N">
+      <BaseUnit kg="1" m="1" s="-2"/>
+    </Unit>
+    <Unit name="N.m">
+      <BaseUnit kg="1" m="2" s="-2"/>
+    </Unit>
+    <Unit name="N.m.s/rad">
+      <BaseUnit kg="1" m="2" s="-1" rad="-1"/>
+    </Unit>
+    <Unit name="W">
+      <BaseUnit kg="1" m="2" s="-3"/>
+    </Unit>
+    <Unit name="kg">
+      <BaseUnit kg="1"/>
+    </Unit>
+    <Unit name="kg.m2">
+      <BaseUnit kg="1" m="2"/>
+    </Unit>
+    <Unit name="m">
+      <BaseUnit m="1"/>
+    </Unit>
+    <Unit name="m/s">
+      <BaseUnit m="1" s="-1"/>
+    </Unit>
+    <Unit name="m/s2">
+      <BaseUnit m="1" s="-2"/>
+    </Unit>
+    <Unit name="rad">
+      <BaseUnit rad="1"/>
+    </Unit>
+    <Unit name="rad/s">
+      <BaseUnit s="-1" rad="1"/>
+    </Unit>
+  </UnitDefinitions>
+  <TypeDefinitions>
+    <SimpleType name="TerrainKind">
+      <Enumeration>
+        <Item name="flat" value="1" description="Horizontal ground z = 0"/>
+        <Item name="incline" value="2" description="Plane of slope `slope` through the origin"/>
+        <Item name="bump" value="3" description="Corrected (6.1) bump: bump_height, bump_center, bump_half_width"/>
+        <Item name="wavy" value="4" description="Footpath z = wave_height/2 (1 - cos(2 pi x / wavelength))"/>
+        <Item name="table" value="5" description="Points `table_points` smoothed by a Gaussian of width table_smoothing"/>
+      </Enumeration>
+    </SimpleType>
+  </TypeDefinitions>
+  <LogCategories>
+    <Category name="logEvents" description="Model events: initialization summary, falls, ends of runs"/>
+    <Category name="logStatusWarning" description="Calls that return fmi2Warning, with the reason"/>
+    <Category name="logStatusDiscard" description="Steps that return fmi2Discard, with the reason"/>
+    <Category name="logStatusError" description="Calls that return fmi2Error, with the function, variable and reason"/>
+  </LogCategories>
+  <DefaultExperiment startTime="0.0" stopTime="5.0" tolerance="1e-8" stepSize="0.001"/>
+  <ModelVariables>
+    <ScalarVariable name="T" valueReference="0" description="Total motor torque on the wheels, &gt; 0 drives forward; the body receives -T; saturated at +-T_max" causality="input" variability="continuous">
+      <Real unit="N.m" start="0.0"/>
+    </ScalarVariable>
+    <ScalarVariable name="x" valueReference="1" description="Horizontal position of the wheel-terrain contact point" causality="output" variability="continuous" initial="calculated">
+      <Real unit="m"/>
+    </ScalarVariable>
+    <ScalarVariable name="x_dot" valueReference="2" description="Horizontal speed of the contact point" causality="output" variability="continuous" initial="calculated">
+      <Real unit="m/s"/>
+    </ScalarVariable>
+    <ScalarVariable name="theta" valueReference="3" description="Body pitch from vertical, &gt; 0 with the centre of mass ahead of the axle" causality="output" variability="continuous" initial="calculated">
+      <Real unit="rad"/>
+    </ScalarVariable>
+    <ScalarVariable name="theta_dot" valueReference="4" description="Pitch rate" causality="output" variability="continuous" initial="calculated">
+      <Real unit="rad/s"/>
+    </ScalarVariable>
+    <ScalarVariable name="phi" valueReference="5" description="Wheel angle relative to the world, &gt; 0 rolling forward" causality="output" variability="continuous" initial="calculated">
+      <Real unit="rad"/>
+    </ScalarVariable>
+    <ScalarVariable name="phi_dot" valueReference="6" description="Wheel rate sigma x_dot / r (no slip on a curve)" causality="output" variability="continuous" initial="calculated">
+      <Real unit="rad/s"/>
+    </ScalarVariable>
+    <ScalarVariable name="alpha" valueReference="7" description="Contact angle atan f&apos;(x), &gt; 0 uphill toward +x" causality="output" variability="continuous" initial="calculated">
+      <Real unit="rad"/>
+    </ScalarVariable>
+    <ScalarVariable name="alpha_dot" valueReference="8" description="Rate of the contact angle" causality="output" variability="continuous" initial="calculated">
+      <Real unit="rad/s"/>
+    </ScalarVariable>
+    <ScalarVariable name="z" valueReference="9" description="Terrain height f(x) at the contact point" causality="output" variability="continuous" initial="calculated">
+      <Real unit="m"/>
+    </ScalarVariable>
+    <ScalarVariable name="E" valueReference="10" description="Mechanical energy K + V, heights from z = 0" causality="output" variability="continuous" initial="calculated">
+      <Real unit="J"/>
+    </ScalarVariable>
+    <ScalarVariable name="P_motor" valueReference="11" description="Motor power T (phi_dot - theta_dot)" causality="output" variability="continuous" initial="calculated">
+      <Real unit="W"/>
+    </ScalarVariable>
+    <ScalarVariable name="N" valueReference="12" description="Normal contact force (all wheels), &lt;= 0 means lift-off" causality="output" variability="continuous" initial="calculated">
+      <Real unit="N"/>
+    </ScalarVariable>
+    <ScalarVariable name="F_t" valueReference="13" description="Tangential contact force along the ground, &gt; 0 pushing forward" causality="output" variability="continuous" initial="calculated">
+      <Real unit="N"/>
+    </ScalarVariable>
+    <ScalarVariable name="fallen" valueReference="14" description="The body has reached the ground: |theta + alpha| &gt;= pi/2 (sticky)" causality="output" variability="discrete" initial="calculated">
+      <Boolean/>
+    </ScalarVariable>
+    <ScalarVariable name="lifted" valueReference="15" description="The wheels lift off: N &lt;= 0" causality="output" variability="discrete" initial="calculated">
+      <Boolean/>
+    </ScalarVariable>
+    <ScalarVariable name="slipping" valueReference="16" description="Friction cannot hold: |F_t| &gt; mu N" causality="output" variability="discrete" initial="calculated">
+      <Boolean/>
+    </ScalarVariable>
+    <ScalarVariable name="alpha_limit" valueReference="17" description="Steepest slope with an equilibrium, asin(M l / ((M + n_w m) r))" causality="calculatedParameter" variability="fixed" initial="calculated">
+      <Real unit="rad"/>
+    </ScalarVariable>
+    <ScalarVariable name="M" valueReference="18" description="Body mass (Table 2-1)" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="kg" start="43.0"/>
+    </ScalarVariable>
+    <ScalarVariable name="I_p" valueReference="19" description="Body pitch inertia about its centre of mass" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="kg.m2" start="0.56"/>
+    </ScalarVariable>
+    <ScalarVariable name="l" valueReference="20" description="Axle to body centre of mass" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="m" start="0.024"/>
+    </ScalarVariable>
+    <ScalarVariable name="m" valueReference="21" description="Mass of one wheel" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="kg" start="2.77"/>
+    </ScalarVariable>
+    <ScalarVariable name="I" valueReference="22" description="Spin inertia of one wheel" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="kg.m2" start="0.0891"/>
+    </ScalarVariable>
+    <ScalarVariable name="r" valueReference="23" description="Wheel radius" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="m" start="0.196"/>
+    </ScalarVariable>
+    <ScalarVariable name="n_w" valueReference="24" description="Number of wheels" causality="parameter" variability="fixed" initial="exact">
+      <Integer start="2"/>
+    </ScalarVariable>
+    <ScalarVariable name="g" valueReference="25" description="Gravitational acceleration" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="m/s2" start="9.81"/>
+    </ScalarVariable>
+    <ScalarVariable name="b" valueReference="26" description="Viscous friction between body and wheels (total); the Table 2-1 motors have 0.0584" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="N.m.s/rad" start="0.0"/>
+    </ScalarVariable>
+    <ScalarVariable name="mu" valueReference="27" description="Coulomb friction coefficient wheel-ground, for the slipping flag" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="1" start="0.8"/>
+    </ScalarVariable>
+    <ScalarVariable name="T_max" valueReference="28" description="Motor torque limit: T is saturated at +-T_max" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="N.m" start="1000.0"/>
+    </ScalarVariable>
+    <ScalarVariable name="terrain" valueReference="29" description="Terrain kind" causality="parameter" variability="fixed" initial="exact">
+      <Enumeration declaredType="TerrainKind" start="1"/>
+    </ScalarVariable>
+    <ScalarVariable name="slope" valueReference="30" description="Slope of the incline, &gt; 0 uphill toward +x" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="rad" start="0.0"/>
+    </ScalarVariable>
+    <ScalarVariable name="bump_height" valueReference="31" description="Crest height of the bump" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="m" start="0.184"/>
+    </ScalarVariable>
+    <ScalarVariable name="bump_center" valueReference="32" description="Centre of the bump" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="m" start="2.0"/>
+    </ScalarVariable>
+    <ScalarVariable name="bump_half_width" valueReference="33" description="Half-width of the bump" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="m" start="1.0"/>
+    </ScalarVariable>
+    <ScalarVariable name="wave_height" valueReference="34" description="Crest-to-trough height of the wavy footpath" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="m" start="0.05"/>
+    </ScalarVariable>
+    <ScalarVariable name="wavelength" valueReference="35" description="Wavelength of the wavy footpath" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="m" start="2.0"/>
+    </ScalarVariable>
+    <ScalarVariable name="table_points" valueReference="36" description="Terrain points &apos;x z; x z; ...&apos; [m], x increasing, flat outside" causality="parameter" variability="fixed" initial="exact">
+      <String start="0 0; 1 0; 1.5 0.05; 2.5 0.05; 3 0"/>
+    </ScalarVariable>
+    <ScalarVariable name="table_smoothing" valueReference="37" description="Gaussian smoothing width of the table terrain" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="m" start="0.1"/>
+    </ScalarVariable>
+    <ScalarVariable name="x0" valueReference="38" description="Initial x" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="m" start="0.0"/>
+    </ScalarVariable>
+    <ScalarVariable name="x_dot0" valueReference="39" description="Initial x_dot" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="m/s" start="0.0"/>
+    </ScalarVariable>
+    <ScalarVariable name="theta0" valueReference="40" description="Initial pitch, |theta0| &lt; pi/2" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="rad" start="0.0"/>
+    </ScalarVariable>
+    <ScalarVariable name="theta_dot0" valueReference="41" description="Initial pitch rate" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="rad/s" start="0.0"/>
+    </ScalarVariable>
+    <ScalarVariable name="stop_on_fall" valueReference="42" description="End the run (fmi2Discard) at the instant the body reaches the ground" causality="parameter" variability="fixed" initial="exact">
+      <Boolean start="true"/>
+    </ScalarVariable>
+    <ScalarVariable name="rtol" valueReference="43" description="Relative tolerance of the adaptive integrator (the experiment&apos;s tolerance, if tighter, wins)" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="1" start="1e-8"/>
+    </ScalarVariable>
+  </ModelVariables>
+  <ModelStructure>
+    <Outputs>
+      <Unknown index="2" dependencies=""/>
+      <Unknown index="3" dependencies=""/>
+      <Unknown index="4" dependencies=""/>
+      <Unknown index="5" dependencies=""/>
+      <Unknown index="6" dependencies=""/>
+      <Unknown index="7" dependencies=""/>
+      <Unknown index="8" dependencies=""/>
+      <Unknown index="9" dependencies=""/>
+      <Unknown index="10" dependencies=""/>
+      <Unknown index="11" dependencies=""/>
+      <Unknown index="12" dependencies="1" dependenciesKind="dependent"/>
+      <Unknown index="13" dependencies="1" dependenciesKind="dependent"/>
+      <Unknown index="14" dependencies="1" dependenciesKind="dependent"/>
+      <Unknown index="15" dependencies=""/>
+      <Unknown index="16" dependencies="1" dependenciesKind="dependent"/>
+      <Unknown index="17" dependencies="1" dependenciesKind="dependent"/>
+    </Outputs>
+    <InitialUnknowns>
+      <Unknown index="2"/>
+      <Unknown index="3"/>
+      <Unknown index="4"/>
+      <Unknown index="5"/>
+      <Unknown index="6"/>
+      <Unknown index="7"/>
+      <Unknown index="8"/>
+      <Unknown index="9"/>
+      <Unknown index="10"/>
+      <Unknown index="11"/>
+      <Unknown index="12"/>
+      <Unknown index="13"/>
+      <Unknown index="14"/>
+      <Unknown index="15"/>
+      <Unknown index="16"/>
+      <Unknown index="17"/>
+      <Unknown index="18"/>
+    </InitialUnknowns>
+  </ModelStructure>
+</fmiModelDescription>
