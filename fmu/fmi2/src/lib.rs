@@ -45,7 +45,7 @@ pub fn guid<M: Model>() -> String {
 /// The artifacts of model `M` for packing.
 pub fn artifacts<M: Model>() -> FmuArtifacts {
     FmuArtifacts {
-        model_identifier: M::INFO.model_identifier,
+        model_identifier: M::INFO.model_identifier.to_owned(),
         model_description: model_description::<M>(),
         documentation_html: documentation_html::<M>(),
     }
@@ -55,7 +55,7 @@ pub fn artifacts<M: Model>() -> FmuArtifacts {
 #[derive(Clone, Debug, PartialEq, Eq)]
 pub struct FmuArtifacts {
     /// The modelIdentifier: the shared library is `binaries/linux64/<id>.so`.
-    pub model_identifier: &'static str,
+    pub model_identifier: String,
     /// The complete `modelDescription.xml`.
     pub model_description: String,
     /// `documentation/index.html`: model summary and variable table.

@@ -385,14 +385,16 @@ impl Variable {
 /// `pub static VARIABLES: [Variable; N]`.
 ///
 /// ```
-/// use twr_fmi2::declare_variables;
-/// use twr_fmi2::variable::Variable;
-/// declare_variables! {
-///     u => Variable::real_input(0.0, "N.m", "Torque"),
-///     y => Variable::real_output("rad", "Angle"),
+/// mod pendulum {
+///     use twr_fmi2::declare_variables;
+///     use twr_fmi2::variable::Variable;
+///     declare_variables! {
+///         u => Variable::real_input(0.0, "N.m", "Torque"),
+///         y => Variable::real_output("rad", "Angle"),
+///     }
 /// }
-/// assert_eq!(vr::y, 1);
-/// assert_eq!(VARIABLES[1].name, "y");
+/// assert_eq!(pendulum::vr::y, 1);
+/// assert_eq!(pendulum::VARIABLES[1].name, "y");
 /// ```
 #[macro_export]
 macro_rules! declare_variables {

@@ -208,7 +208,7 @@ impl Model for Plant {
             ));
         }
         let mu = values.real(vr::mu);
-        if !(mu >= 0.0) {
+        if mu.is_nan() || mu < 0.0 {
             return Err(format!("parameter `mu` = {mu} must be >= 0"));
         }
         let rtol = values.real(vr::rtol);

@@ -208,7 +208,8 @@ fn a_fall_ends_the_step_at_the_ground_contact() {
 #[test]
 fn impossible_parameters_fail_initialization_with_the_reason() {
     let lib = library();
-    let cases: [(&str, Box<dyn Fn(&Fmi2Instance)>, &str); 4] = [
+    type Setter = Box<dyn Fn(&Fmi2Instance)>;
+    let cases: [(&str, Setter, &str); 4] = [
         (
             "mass",
             Box::new(|i| i.set_real(&[vr::M], &[-1.0]).unwrap()),

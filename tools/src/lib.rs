@@ -1,0 +1,15 @@
+//! The `twr` tools as a library: pack `.fmu` archives, read model descriptions, and run
+//! an FMU with fmpy's fixed-step semantics.
+
+pub mod fmu_archive;
+pub mod input;
+pub mod modeldescription;
+pub mod registry;
+pub mod simulate;
+pub mod trajectory;
+
+pub use fmu_archive::{OpenedFmu, open, pack};
+pub use input::InputTable;
+pub use modeldescription::ModelDescription;
+pub use simulate::{SimulationOptions, simulate};
+pub use trajectory::{EndReason, Trajectory};

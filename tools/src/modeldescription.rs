@@ -1,0 +1,923 @@
+//! A reader of any FMI 2.0 `modelDescription.xml` (Co-Simulation and Model Exchange
+//! attributes alike), with the standard's defaults for omitted attributes.
+
+use std::collections::HashMap;
+use std::path::Path;
+use std::str::FromStr;
+
+use anyhow::{Context, Result, anyhow, bail};
+use quick_xml::Reader;
+use quick_xml::events::{BytesStart, Event};
+
+/// `causality` of a ScalarVariable (default `local`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum Causality {
+    /// Independent parameter, set before initialization.
+    Parameter,
+    /// Parameter computed by the FMU from other parameters.
+    CalculatedParameter,
+    /// Input from the environment.
+    Input,
+    /// Output to the environment.
+    Output,
+    /// Internal variable.
+    Local,
+    /// The independent variable (time).
+    Independent,
+}
+
+/// `variability` of a ScalarVariable (default `continuous`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum Variability {
+    /// Never changes.
+    Constant,
+    /// Fixed after initialization.
+    Fixed,
+    /// Changes only at events, set by the environment.
+    Tunable,
+    /// Changes only at events.
+    Discrete,
+    /// Changes continuously.
+    Continuous,
+}
+
+/// `initial` of a ScalarVariable.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum Initial {
+    /// The start value is the initial value.
+    Exact,
+    /// The start value is a guess the FMU may change.
+    Approx,
+    /// The FMU computes the initial value.
+    Calculated,
+}
+
+macro_rules! xml_enum {
+    ($ty:ident { $($text:literal => $variant:ident),* $(,)? }) => {
+        impl FromStr for $ty {
+            type Err = anyhow::Error;
+            fn from_str(s: &str) -> Result<Self> {
+                match s {
+                    $($text => Ok($ty::$variant),)*
+                    other => Err(anyhow!(concat!("unknown ", stringify!($ty), " \"{}\""), other)),
+                }
+            }
+        }
+
+        impl $ty {
+            /// The attribute value as written in the XML.
+            pub fn as_str(self) -> &'static str {
+                match self {
+                    $($ty::$variant => $text,)*
+                }
+            }
+        }
+    };
+}
+
+xml_enum!(Causality {
+    "parameter" => Parameter,
+    "calculatedParameter" => CalculatedParameter,
+    "input" => Input,
+    "output" => Output,
+    "local" => Local,
+    "independent" => Independent,
+});
+xml_enum!(Variability {
+    "constant" => Constant,
+    "fixed" => Fixed,
+    "tunable" => Tunable,
+    "discrete" => Discrete,
+    "continuous" => Continuous,
+});
+xml_enum!(Initial {
+    "exact" => Exact,
+    "approx" => Approx,
+    "calculated" => Calculated,
+});
+
+/// The typed part of a ScalarVariable (its `Real`, `Integer`, ... child element).
+#[derive(Clone, Debug, PartialEq)]
+pub enum VariableKind {
+    /// `<Real>`.
+    Real {
+        /// `declaredType` (a SimpleType name).
+        declared_type: Option<String>,
+        /// `start`.
+        start: Option<f64>,
+        /// `unit` (falls back to the declared type's unit in [`ModelDescription::unit_of`]).
+        unit: Option<String>,
+        /// `min`.
+        min: Option<f64>,
+        /// `max`.
+        max: Option<f64>,
+        /// `derivative`: 1-based index of the variable this is the derivative of.
+        derivative: Option<usize>,
+    },
+    /// `<Integer>`.
+    Integer {
+        /// `declaredType`.
+        declared_type: Option<String>,
+        /// `start`.
+        start: Option<i32>,
+        /// `min`.
+        min: Option<i32>,
+        /// `max`.
+        max: Option<i32>,
+    },
+    /// `<Boolean>`.
+    Boolean {
+        /// `declaredType`.
+        declared_type: Option<String>,
+        /// `start`.
+        start: Option<bool>,
+    },
+    /// `<String>`.
+    String {
+        /// `declaredType`.
+        declared_type: Option<String>,
+        /// `start`.
+        start: Option<String>,
+    },
+    /// `<Enumeration>` (values cross the ABI as `fmi2Integer`).
+    Enumeration {
+        /// `declaredType` (required).
+        declared_type: String,
+        /// `start`.
+        start: Option<i32>,
+        /// `min`.
+        min: Option<i32>,
+        /// `max`.
+        max: Option<i32>,
+    },
+}
+
+/// The four FMI 2.0 base types as they cross the ABI.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum BaseType {
+    /// `fmi2Real`.
+    Real,
+    /// `fmi2Integer` (Integer and Enumeration variables).
+    Integer,
+    /// `fmi2Boolean`.
+    Boolean,
+    /// `fmi2String`.
+    String,
+}
+
+impl VariableKind {
+    /// The type the value crosses the ABI as.
+    pub fn base_type(&self) -> BaseType {
+        match self {
+            VariableKind::Real { .. } => BaseType::Real,
+            VariableKind::Integer { .. } | VariableKind::Enumeration { .. } => BaseType::Integer,
+            VariableKind::Boolean { .. } => BaseType::Boolean,
+            VariableKind::String { .. } => BaseType::String,
+        }
+    }
+
+    /// The element name (`Real`, `Integer`, `Boolean`, `String`, `Enumeration`).
+    pub fn type_name(&self) -> &'static str {
+        match self {
+            VariableKind::Real { .. } => "Real",
+            VariableKind::Integer { .. } => "Integer",
+            VariableKind::Boolean { .. } => "Boolean",
+            VariableKind::String { .. } => "String",
+            VariableKind::Enumeration { .. } => "Enumeration",
+        }
+    }
+
+    /// `declaredType`, if any.
+    pub fn declared_type(&self) -> Option<&str> {
+        match self {
+            VariableKind::Real { declared_type, .. }
+            | VariableKind::Integer { declared_type, .. }
+            | VariableKind::Boolean { declared_type, .. }
+            | VariableKind::String { declared_type, .. } => declared_type.as_deref(),
+            VariableKind::Enumeration { declared_type, .. } => Some(declared_type),
+        }
+    }
+
+    /// Whether a `start` attribute is present.
+    pub fn has_start(&self) -> bool {
+        match self {
+            VariableKind::Real { start, .. } => start.is_some(),
+            VariableKind::Integer { start, .. } | VariableKind::Enumeration { start, .. } => {
+                start.is_some()
+            }
+            VariableKind::Boolean { start, .. } => start.is_some(),
+            VariableKind::String { start, .. } => start.is_some(),
+        }
+    }
+}
+
+/// One `<ScalarVariable>`.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ScalarVariable {
+    /// `name`.
+    pub name: String,
+    /// `valueReference`.
+    pub value_reference: u32,
+    /// `description`.
+    pub description: Option<String>,
+    /// `causality` (default `local`).
+    pub causality: Causality,
+    /// `variability` (default `continuous`).
+    pub variability: Variability,
+    /// `initial` as written (see [`ScalarVariable::effective_initial`]).
+    pub initial: Option<Initial>,
+    /// The typed child element.
+    pub kind: VariableKind,
+}
+
+impl ScalarVariable {
+    /// `initial`, or its default from causality and variability (FMI 2.0 section 2.2.7;
+    /// inputs count as `exact`, as fmpy does). `None` where no initial applies.
+    pub fn effective_initial(&self) -> Option<Initial> {
+        if self.initial.is_some() {
+            return self.initial;
+        }
+        use Causality as C;
+        use Variability as V;
+        match (self.variability, self.causality) {
+            (V::Constant, C::Output | C::Local) => Some(Initial::Exact),
+            (V::Fixed | V::Tunable, C::Parameter) => Some(Initial::Exact),
+            (V::Fixed | V::Tunable, C::CalculatedParameter | C::Local) => Some(Initial::Calculated),
+            (V::Discrete | V::Continuous, C::Input) => Some(Initial::Exact),
+            (V::Discrete | V::Continuous, C::Output | C::Local) => Some(Initial::Calculated),
+            _ => None,
+        }
+    }
+}
+
+/// `<BaseUnit>`: exponents of the SI base units, and `factor`/`offset`.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct BaseUnit {
+    /// Exponents of kg, m, s, A, K, mol, cd, rad.
+    pub exponents: [i32; 8],
+    /// `factor` (default 1).
+    pub factor: f64,
+    /// `offset` (default 0).
+    pub offset: f64,
+}
+
+/// `<DisplayUnit>`.
+#[derive(Clone, Debug, PartialEq)]
+pub struct DisplayUnit {
+    /// `name`.
+    pub name: String,
+    /// `factor` (default 1).
+    pub factor: f64,
+    /// `offset` (default 0).
+    pub offset: f64,
+}
+
+/// `<Unit>` of `<UnitDefinitions>`.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Unit {
+    /// `name`, e.g. `N.m`.
+    pub name: String,
+    /// The optional `<BaseUnit>`.
+    pub base_unit: Option<BaseUnit>,
+    /// The `<DisplayUnit>`s.
+    pub display_units: Vec<DisplayUnit>,
+}
+
+/// `<Item>` of an enumeration type.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct EnumerationItem {
+    /// `name`.
+    pub name: String,
+    /// `value`.
+    pub value: i32,
+    /// `description`.
+    pub description: Option<String>,
+}
+
+/// The typed part of a `<SimpleType>`.
+#[derive(Clone, Debug, PartialEq)]
+pub enum SimpleTypeKind {
+    /// `<Real>`.
+    Real {
+        /// `quantity`.
+        quantity: Option<String>,
+        /// `unit`.
+        unit: Option<String>,
+        /// `min`.
+        min: Option<f64>,
+        /// `max`.
+        max: Option<f64>,
+    },
+    /// `<Integer>`.
+    Integer {
+        /// `min`.
+        min: Option<i32>,
+        /// `max`.
+        max: Option<i32>,
+    },
+    /// `<Boolean>`.
+    Boolean,
+    /// `<String>`.
+    String,
+    /// `<Enumeration>` with its items.
+    Enumeration {
+        /// `quantity`.
+        quantity: Option<String>,
+        /// The `<Item>`s in document order.
+        items: Vec<EnumerationItem>,
+    },
+}
+
+/// `<SimpleType>` of `<TypeDefinitions>`.
+#[derive(Clone, Debug, PartialEq)]
+pub struct TypeDefinition {
+    /// `name`.
+    pub name: String,
+    /// `description`.
+    pub description: Option<String>,
+    /// The typed child.
+    pub kind: SimpleTypeKind,
+}
+
+/// `<DefaultExperiment>` (times in s).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct DefaultExperiment {
+    /// `startTime` (s).
+    pub start_time: Option<f64>,
+    /// `stopTime` (s).
+    pub stop_time: Option<f64>,
+    /// `tolerance` (relative).
+    pub tolerance: Option<f64>,
+    /// `stepSize` (s).
+    pub step_size: Option<f64>,
+}
+
+/// `<CoSimulation>` attributes (flags default to false).
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct CoSimulation {
+    /// `modelIdentifier`: the shared library is `binaries/<platform>/<id>.so`.
+    pub model_identifier: String,
+    /// `needsExecutionTool`.
+    pub needs_execution_tool: bool,
+    /// `canHandleVariableCommunicationStepSize`.
+    pub can_handle_variable_communication_step_size: bool,
+    /// `canInterpolateInputs`.
+    pub can_interpolate_inputs: bool,
+    /// `maxOutputDerivativeOrder` (default 0).
+    pub max_output_derivative_order: u32,
+    /// `canRunAsynchronuously` (sic, as spelled by the standard).
+    pub can_run_asynchronuously: bool,
+    /// `canBeInstantiatedOnlyOncePerProcess`.
+    pub can_be_instantiated_only_once_per_process: bool,
+    /// `canNotUseMemoryManagementFunctions`.
+    pub can_not_use_memory_management_functions: bool,
+    /// `canGetAndSetFMUstate`.
+    pub can_get_and_set_fmu_state: bool,
+    /// `canSerializeFMUstate`.
+    pub can_serialize_fmu_state: bool,
+    /// `providesDirectionalDerivative`.
+    pub provides_directional_derivative: bool,
+}
+
+/// `<Unknown>` of `<ModelStructure>`.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct Unknown {
+    /// 1-based index into `<ModelVariables>`.
+    pub index: usize,
+    /// `dependencies` (1-based indices); `None` when the attribute is absent.
+    pub dependencies: Option<Vec<usize>>,
+}
+
+/// A parsed `modelDescription.xml`.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct ModelDescription {
+    /// `fmiVersion` (`2.0`).
+    pub fmi_version: String,
+    /// `modelName`.
+    pub model_name: String,
+    /// `guid`, passed to `fmi2Instantiate`.
+    pub guid: String,
+    /// `description`.
+    pub description: Option<String>,
+    /// `generationTool`.
+    pub generation_tool: Option<String>,
+    /// `<CoSimulation>`, if the FMU supports it.
+    pub co_simulation: Option<CoSimulation>,
+    /// `modelIdentifier` of `<ModelExchange>`, if the FMU supports it.
+    pub model_exchange_identifier: Option<String>,
+    /// `<UnitDefinitions>`.
+    pub units: Vec<Unit>,
+    /// `<TypeDefinitions>`.
+    pub type_definitions: Vec<TypeDefinition>,
+    /// `<DefaultExperiment>` (all fields `None` when absent).
+    pub default_experiment: DefaultExperiment,
+    /// `<ModelVariables>` in document order (index i is the XML's index i + 1).
+    pub variables: Vec<ScalarVariable>,
+    /// `<ModelStructure><Outputs>`.
+    pub outputs: Vec<Unknown>,
+    /// `<ModelStructure><Derivatives>`.
+    pub derivatives: Vec<Unknown>,
+    /// `<ModelStructure><InitialUnknowns>`.
+    pub initial_unknowns: Vec<Unknown>,
+}
+
+impl ModelDescription {
+    /// Reads and parses a `modelDescription.xml` file.
+    pub fn from_file(path: &Path) -> Result<Self> {
+        let xml = std::fs::read_to_string(path)
+            .with_context(|| format!("cannot read {}", path.display()))?;
+        Self::parse(&xml).with_context(|| format!("invalid model description {}", path.display()))
+    }
+
+    /// Parses the text of a `modelDescription.xml`.
+    pub fn parse(xml: &str) -> Result<Self> {
+        Parser::default().run(xml)
+    }
+
+    /// The `<CoSimulation>` `modelIdentifier`, or an error for a Model-Exchange-only FMU.
+    pub fn model_identifier(&self) -> Result<&str> {
+        self.co_simulation
+            .as_ref()
+            .map(|cs| cs.model_identifier.as_str())
+            .ok_or_else(|| anyhow!("{} does not support Co-Simulation", self.model_name))
+    }
+
+    /// The variable called `name`.
+    pub fn find(&self, name: &str) -> Option<&ScalarVariable> {
+        self.variables.iter().find(|v| v.name == name)
+    }
+
+    /// The variables with causality `output`, in document order.
+    pub fn output_variables(&self) -> impl Iterator<Item = &ScalarVariable> {
+        self.variables
+            .iter()
+            .filter(|v| v.causality == Causality::Output)
+    }
+
+    /// The type definition called `name`.
+    pub fn type_definition(&self, name: &str) -> Option<&TypeDefinition> {
+        self.type_definitions.iter().find(|t| t.name == name)
+    }
+
+    /// The items of the enumeration type `declared_type`.
+    pub fn enumeration_items(&self, declared_type: &str) -> Option<&[EnumerationItem]> {
+        match &self.type_definition(declared_type)?.kind {
+            SimpleTypeKind::Enumeration { items, .. } => Some(items),
+            _ => None,
+        }
+    }
+
+    /// The unit of a variable: its own `unit`, else its declared type's.
+    pub fn unit_of<'a>(&'a self, variable: &'a ScalarVariable) -> Option<&'a str> {
+        if let VariableKind::Real {
+            unit: Some(unit), ..
+        } = &variable.kind
+        {
+            return Some(unit);
+        }
+        match &self.type_definition(variable.kind.declared_type()?)?.kind {
+            SimpleTypeKind::Real { unit, .. } => unit.as_deref(),
+            _ => None,
+        }
+    }
+}
+
+/// Attributes of one element, unescaped.
+struct Attributes {
+    element: String,
+    values: HashMap<String, String>,
+}
+
+impl Attributes {
+    fn read(e: &BytesStart<'_>) -> Result<Self> {
+        let element = String::from_utf8_lossy(e.local_name().as_ref()).into_owned();
+        let mut values = HashMap::new();
+        for attribute in e.attributes() {
+            let attribute = attribute.with_context(|| format!("bad attribute in <{element}>"))?;
+            let key = String::from_utf8_lossy(attribute.key.local_name().as_ref()).into_owned();
+            let value = attribute
+                .unescape_value()
+                .with_context(|| format!("bad value of {key} in <{element}>"))?
+                .into_owned();
+            values.insert(key, value);
+        }
+        Ok(Attributes { element, values })
+    }
+
+    fn string(&self, key: &str) -> Option<String> {
+        self.values.get(key).cloned()
+    }
+
+    fn required(&self, key: &str) -> Result<String> {
+        self.string(key)
+            .ok_or_else(|| anyhow!("<{}> lacks the attribute {key}", self.element))
+    }
+
+    fn parsed<T: FromStr>(&self, key: &str) -> Result<Option<T>>
+    where
+        T::Err: std::fmt::Display,
+    {
+        self.values
+            .get(key)
+            .map(|v| {
+                v.trim()
+                    .parse::<T>()
+                    .map_err(|e| anyhow!("<{}> {key}=\"{v}\": {e}", self.element))
+            })
+            .transpose()
+    }
+
+    fn real(&self, key: &str) -> Result<Option<f64>> {
+        self.parsed::<f64>(key)
+    }
+
+    fn boolean(&self, key: &str) -> Result<Option<bool>> {
+        self.values
+            .get(key)
+            .map(|v| {
+                parse_xml_bool(v)
+                    .ok_or_else(|| anyhow!("<{}> {key}=\"{v}\" is not a boolean", self.element))
+            })
+            .transpose()
+    }
+
+    fn flag(&self, key: &str) -> Result<bool> {
+        Ok(self.boolean(key)?.unwrap_or(false))
+    }
+
+    fn indices(&self, key: &str) -> Result<Option<Vec<usize>>> {
+        self.values
+            .get(key)
+            .map(|v| {
+                v.split_whitespace()
+                    .map(|i| {
+                        i.parse::<usize>()
+                            .map_err(|e| anyhow!("<{}> {key}: \"{i}\": {e}", self.element))
+                    })
+                    .collect()
+            })
+            .transpose()
+    }
+}
+
+/// `xs:boolean`: `true`, `false`, `1`, `0`.
+pub fn parse_xml_bool(s: &str) -> Option<bool> {
+    match s.trim() {
+        "true" | "1" => Some(true),
+        "false" | "0" => Some(false),
+        _ => None,
+    }
+}
+
+/// The variable being read between `<ScalarVariable>` and `</ScalarVariable>`.
+struct PendingVariable {
+    attributes: Attributes,
+    kind: Option<VariableKind>,
+}
+
+#[derive(Default)]
+struct Parser {
+    md: ModelDescription,
+    stack: Vec<String>,
+    root_seen: bool,
+    variable: Option<PendingVariable>,
+    simple_type: Option<(Attributes, Option<SimpleTypeKind>)>,
+}
+
+impl Parser {
+    fn run(mut self, xml: &str) -> Result<ModelDescription> {
+        let mut reader = Reader::from_str(xml);
+        loop {
+            let position = reader.buffer_position();
+            let event = reader
+                .read_event()
+                .with_context(|| format!("XML error near byte {position}"))?;
+            match event {
+                Event::Start(e) => {
+                    let attributes = Attributes::read(&e)?;
+                    let name = attributes.element.clone();
+                    self.open(attributes)
+                        .with_context(|| format!("in <{name}> near byte {position}"))?;
+                    self.stack.push(name);
+                }
+                Event::Empty(e) => {
+                    let attributes = Attributes::read(&e)?;
+                    let name = attributes.element.clone();
+                    self.open(attributes)
+                        .and_then(|()| {
+                            self.stack.push(name.clone());
+                            let closed = self.close();
+                            self.stack.pop();
+                            closed
+                        })
+                        .with_context(|| format!("in <{name}> near byte {position}"))?;
+                }
+                Event::End(_) => {
+                    self.close()
+                        .with_context(|| format!("near byte {position}"))?;
+                    self.stack.pop();
+                }
+                Event::Eof => break,
+                _ => {}
+            }
+        }
+        if let Some(open) = self.stack.last() {
+            bail!("the document ends inside <{open}>");
+        }
+        if !self.root_seen {
+            bail!("no <fmiModelDescription> element");
+        }
+        self.check()?;
+        Ok(self.md)
+    }
+
+    fn parent(&self) -> Option<&str> {
+        self.stack.last().map(String::as_str)
+    }
+
+    /// Whether the open elements end with `path` (innermost last).
+    fn inside(&self, path: &[&str]) -> bool {
+        self.stack.len() >= path.len()
+            && self.stack[self.stack.len() - path.len()..]
+                .iter()
+                .zip(path)
+                .all(|(a, b)| a == b)
+    }
+
+    fn open(&mut self, a: Attributes) -> Result<()> {
+        match a.element.as_str() {
+            "fmiModelDescription" if self.stack.is_empty() => {
+                self.root_seen = true;
+                self.md.fmi_version = a.required("fmiVersion")?;
+                if self.md.fmi_version != "2.0" {
+                    bail!("fmiVersion \"{}\" is not 2.0", self.md.fmi_version);
+                }
+                self.md.model_name = a.required("modelName")?;
+                self.md.guid = a.required("guid")?;
+                self.md.description = a.string("description");
+                self.md.generation_tool = a.string("generationTool");
+            }
+            "CoSimulation" if self.parent() == Some("fmiModelDescription") => {
+                self.md.co_simulation = Some(CoSimulation {
+                    model_identifier: a.required("modelIdentifier")?,
+                    needs_execution_tool: a.flag("needsExecutionTool")?,
+                    can_handle_variable_communication_step_size: a
+                        .flag("canHandleVariableCommunicationStepSize")?,
+                    can_interpolate_inputs: a.flag("canInterpolateInputs")?,
+                    max_output_derivative_order: a.parsed("maxOutputDerivativeOrder")?.unwrap_or(0),
+                    can_run_asynchronuously: a.flag("canRunAsynchronuously")?,
+                    can_be_instantiated_only_once_per_process: a
+                        .flag("canBeInstantiatedOnlyOncePerProcess")?,
+                    can_not_use_memory_management_functions: a
+                        .flag("canNotUseMemoryManagementFunctions")?,
+                    can_get_and_set_fmu_state: a.flag("canGetAndSetFMUstate")?,
+                    can_serialize_fmu_state: a.flag("canSerializeFMUstate")?,
+                    provides_directional_derivative: a.flag("providesDirectionalDerivative")?,
+                });
+            }
+            "ModelExchange" if self.parent() == Some("fmiModelDescription") => {
+                self.md.model_exchange_identifier = Some(a.required("modelIdentifier")?);
+            }
+            "Unit" if self.parent() == Some("UnitDefinitions") => {
+                self.md.units.push(Unit {
+                    name: a.required("name")?,
+                    base_unit: None,
+                    display_units: Vec::new(),
+                });
+            }
+            "BaseUnit" if self.parent() == Some("Unit") => {
+                let mut exponents = [0; 8];
+                for (e, key) in exponents
+                    .iter_mut()
+                    .zip(["kg", "m", "s", "A", "K", "mol", "cd", "rad"])
+                {
+                    *e = a.parsed(key)?.unwrap_or(0);
+                }
+                let base = BaseUnit {
+                    exponents,
+                    factor: a.real("factor")?.unwrap_or(1.0),
+                    offset: a.real("offset")?.unwrap_or(0.0),
+                };
+                self.last_unit()?.base_unit = Some(base);
+            }
+            "DisplayUnit" if self.parent() == Some("Unit") => {
+                let display = DisplayUnit {
+                    name: a.required("name")?,
+                    factor: a.real("factor")?.unwrap_or(1.0),
+                    offset: a.real("offset")?.unwrap_or(0.0),
+                };
+                self.last_unit()?.display_units.push(display);
+            }
+            "SimpleType" if self.parent() == Some("TypeDefinitions") => {
+                self.simple_type = Some((a, None));
+            }
+            "Real" | "Integer" | "Boolean" | "String" | "Enumeration"
+                if self.parent() == Some("SimpleType") =>
+            {
+                let kind = match a.element.as_str() {
+                    "Real" => SimpleTypeKind::Real {
+                        quantity: a.string("quantity"),
+                        unit: a.string("unit"),
+                        min: a.real("min")?,
+                        max: a.real("max")?,
+                    },
+                    "Integer" => SimpleTypeKind::Integer {
+                        min: a.parsed("min")?,
+                        max: a.parsed("max")?,
+                    },
+                    "Boolean" => SimpleTypeKind::Boolean,
+                    "String" => SimpleTypeKind::String,
+                    _ => SimpleTypeKind::Enumeration {
+                        quantity: a.string("quantity"),
+                        items: Vec::new(),
+                    },
+                };
+                if let Some((_, slot)) = &mut self.simple_type {
+                    *slot = Some(kind);
+                }
+            }
+            "Item" if self.inside(&["SimpleType", "Enumeration"]) => {
+                let item = EnumerationItem {
+                    name: a.required("name")?,
+                    value: a
+                        .parsed("value")?
+                        .ok_or_else(|| anyhow!("<Item> lacks the attribute value"))?,
+                    description: a.string("description"),
+                };
+                if let Some((_, Some(SimpleTypeKind::Enumeration { items, .. }))) =
+                    &mut self.simple_type
+                {
+                    items.push(item);
+                }
+            }
+            "DefaultExperiment" if self.parent() == Some("fmiModelDescription") => {
+                self.md.default_experiment = DefaultExperiment {
+                    start_time: a.real("startTime")?,
+                    stop_time: a.real("stopTime")?,
+                    tolerance: a.real("tolerance")?,
+                    step_size: a.real("stepSize")?,
+                };
+            }
+            "ScalarVariable" if self.parent() == Some("ModelVariables") => {
+                self.variable = Some(PendingVariable {
+                    attributes: a,
+                    kind: None,
+                });
+            }
+            "Real" | "Integer" | "Boolean" | "String" | "Enumeration"
+                if self.parent() == Some("ScalarVariable") =>
+            {
+                let kind = variable_kind(&a)?;
+                if let Some(variable) = &mut self.variable {
+                    variable.kind = Some(kind);
+                }
+            }
+            "Unknown"
+                if self.inside(&["ModelStructure", "Outputs"])
+                    || self.inside(&["ModelStructure", "Derivatives"])
+                    || self.inside(&["ModelStructure", "InitialUnknowns"]) =>
+            {
+                let unknown = Unknown {
+                    index: a
+                        .parsed("index")?
+                        .ok_or_else(|| anyhow!("<Unknown> lacks the attribute index"))?,
+                    dependencies: a.indices("dependencies")?,
+                };
+                match self.parent() {
+                    Some("Outputs") => self.md.outputs.push(unknown),
+                    Some("Derivatives") => self.md.derivatives.push(unknown),
+                    _ => self.md.initial_unknowns.push(unknown),
+                }
+            }
+            // Annotations, log categories, source files, ...: not needed.
+            _ => {}
+        }
+        Ok(())
+    }
+
+    /// Called at the end of the innermost open element.
+    fn close(&mut self) -> Result<()> {
+        match self.parent() {
+            Some("ScalarVariable") if self.stack.len() >= 2 => {
+                if let Some(pending) = self.variable.take() {
+                    let variable = finish_variable(pending)?;
+                    self.md.variables.push(variable);
+                }
+            }
+            Some("SimpleType") => {
+                if let Some((a, kind)) = self.simple_type.take() {
+                    let name = a.required("name")?;
+                    let kind =
+                        kind.ok_or_else(|| anyhow!("<SimpleType name=\"{name}\"> has no type"))?;
+                    self.md.type_definitions.push(TypeDefinition {
+                        name,
+                        description: a.string("description"),
+                        kind,
+                    });
+                }
+            }
+            _ => {}
+        }
+        Ok(())
+    }
+
+    fn last_unit(&mut self) -> Result<&mut Unit> {
+        self.md
+            .units
+            .last_mut()
+            .ok_or_else(|| anyhow!("unit element outside <Unit>"))
+    }
+
+    /// Cross-references that a later lookup relies on.
+    fn check(&self) -> Result<()> {
+        let n = self.md.variables.len();
+        for (list, what) in [
+            (&self.md.outputs, "Outputs"),
+            (&self.md.derivatives, "Derivatives"),
+            (&self.md.initial_unknowns, "InitialUnknowns"),
+        ] {
+            for unknown in list {
+                if unknown.index == 0 || unknown.index > n {
+                    bail!(
+                        "ModelStructure/{what}: index {} is outside 1..={n}",
+                        unknown.index
+                    );
+                }
+            }
+        }
+        for variable in &self.md.variables {
+            if let Some(declared) = variable.kind.declared_type()
+                && self.md.type_definition(declared).is_none()
+            {
+                bail!(
+                    "variable \"{}\" has declaredType \"{declared}\", which is not defined",
+                    variable.name
+                );
+            }
+        }
+        Ok(())
+    }
+}
+
+fn variable_kind(a: &Attributes) -> Result<VariableKind> {
+    let declared_type = a.string("declaredType");
+    Ok(match a.element.as_str() {
+        "Real" => VariableKind::Real {
+            declared_type,
+            start: a.real("start")?,
+            unit: a.string("unit"),
+            min: a.real("min")?,
+            max: a.real("max")?,
+            derivative: a.parsed("derivative")?,
+        },
+        "Integer" => VariableKind::Integer {
+            declared_type,
+            start: a.parsed("start")?,
+            min: a.parsed("min")?,
+            max: a.parsed("max")?,
+        },
+        "Boolean" => VariableKind::Boolean {
+            declared_type,
+            start: a.boolean("start")?,
+        },
+        "String" => VariableKind::String {
+            declared_type,
+            start: a.string("start"),
+        },
+        _ => VariableKind::Enumeration {
+            declared_type: declared_type
+                .ok_or_else(|| anyhow!("<Enumeration> lacks the attribute declaredType"))?,
+            start: a.parsed("start")?,
+            min: a.parsed("min")?,
+            max: a.parsed("max")?,
+        },
+    })
+}
+
+fn finish_variable(pending: PendingVariable) -> Result<ScalarVariable> {
+    let a = pending.attributes;
+    let name = a.required("name")?;
+    let context = || format!("variable \"{name}\"");
+    let value_reference = a
+        .parsed::<u32>("valueReference")
+        .with_context(context)?
+        .ok_or_else(|| anyhow!("variable \"{name}\" lacks valueReference"))?;
+    let kind = pending.kind.ok_or_else(|| {
+        anyhow!("variable \"{name}\" has no Real/Integer/Boolean/String/Enumeration element")
+    })?;
+    Ok(ScalarVariable {
+        value_reference,
+        description: a.string("description"),
+        causality: a
+            .parsed("causality")
+            .with_context(context)?
+            .unwrap_or(Causality::Local),
+        variability: a
+            .parsed("variability")
+            .with_context(context)?
+            .unwrap_or(Variability::Continuous),
+        initial: a.parsed("initial").with_context(context)?,
+        kind,
+        name,
+    })
+}

@@ -1,0 +1,458 @@
+//! A fixed-step run of one Co-Simulation FMU with the semantics of `fmpy.simulate_fmu`
+//! (fmpy 0.3.32, `simulateCS`), so that both give the same numbers bit for bit:
+//!
+//! - defaults: start time from DefaultExperiment or 0; stop time from DefaultExperiment or
+//!   start + 1 s; tolerance from DefaultExperiment (passed only if known); the communication
+//!   step from DefaultExperiment `stepSize`, doubled until there are at most 1000 steps, or
+//!   else fmpy's `auto_interval` (500–1000 steps);
+//! - instantiate → setupExperiment(tolerance?, start, stop) → start values settable in
+//!   Instantiated → enterInitializationMode → remaining start values → inputs at t0 →
+//!   exitInitializationMode → outputs recorded at t0;
+//! - step n: the communication point `start + (n+1)·h` (computed, not accumulated), cut
+//!   to the next input event and to the stop time; inputs set at t; doStep(t, next − t);
+//!   outputs recorded at `next`;
+//! - fmi2Discard: fmi2GetBooleanStatus(fmi2Terminated), fmi2GetRealStatus(
+//!   fmi2LastSuccessfulTime), a last row at that time, stop.
+
+use std::sync::Arc;
+
+use anyhow::{Context, Result, anyhow, bail, ensure};
+use twr_fmi2::import::{Fmi2Instance, Fmi2Library, InstantiateOptions};
+use twr_fmi2::types::{Fmi2Status, Fmi2StatusKind};
+
+use crate::fmu_archive::OpenedFmu;
+use crate::input::{BoundInput, InputTable, isclose};
+use crate::modeldescription::{
+    BaseType, Causality, Initial, ModelDescription, ScalarVariable, Variability, VariableKind,
+    parse_xml_bool,
+};
+use crate::trajectory::{EndReason, Trajectory};
+
+/// What to simulate; `None` fields take fmpy's defaults (see the module documentation).
+#[derive(Clone, Debug, Default)]
+pub struct SimulationOptions {
+    /// Start time (s).
+    pub start_time: Option<f64>,
+    /// Stop time (s).
+    pub stop_time: Option<f64>,
+    /// Communication step size = output interval (s).
+    pub step_size: Option<f64>,
+    /// Relative tolerance passed to fmi2SetupExperiment.
+    pub tolerance: Option<f64>,
+    /// Start values as `(name, text)`: Real, Integer, Boolean (`true`/`false`/`1`/`0`),
+    /// String, Enumeration (item name or number).
+    pub start_values: Vec<(String, String)>,
+    /// Input signals.
+    pub input: Option<InputTable>,
+    /// `loggingOn` of fmi2Instantiate.
+    pub logging_on: bool,
+    /// Print the FMU's log messages to stderr as they arrive.
+    pub echo_log: bool,
+}
+
+/// Start, stop (s), step (s) and tolerance after applying the defaults.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Experiment {
+    /// Start time (s).
+    pub start_time: f64,
+    /// Stop time (s).
+    pub stop_time: f64,
+    /// Communication step (s).
+    pub step_size: f64,
+    /// Relative tolerance, if any.
+    pub tolerance: Option<f64>,
+}
+
+impl Experiment {
+    /// Applies fmpy's defaults to the options.
+    pub fn resolve(md: &ModelDescription, options: &SimulationOptions) -> Result<Self> {
+        let de = md.default_experiment;
+        let start_time = options.start_time.or(de.start_time).unwrap_or(0.0);
+        let stop_time = options
+            .stop_time
+            .or(de.stop_time)
+            .unwrap_or(start_time + 1.0);
+        ensure!(
+            stop_time > start_time,
+            "the stop time {stop_time} s is not after the start time {start_time} s"
+        );
+        let tolerance = options.tolerance.or(de.tolerance);
+        let step_size = match options.step_size {
+            Some(h) => h,
+            None => match de.step_size {
+                Some(mut h) => {
+                    while (stop_time - start_time) / h > 1000.0 {
+                        h *= 2.0;
+                    }
+                    h
+                }
+                None => auto_interval(stop_time - start_time),
+            },
+        };
+        ensure!(
+            step_size > 0.0 && step_size.is_finite(),
+            "the step size {step_size} s is not positive"
+        );
+        Ok(Experiment {
+            start_time,
+            stop_time,
+            step_size,
+            tolerance,
+        })
+    }
+}
+
+/// fmpy's `auto_interval`: a round interval that divides `t` (s) into 500–1000 steps.
+pub fn auto_interval(t: f64) -> f64 {
+    let mut h = 10f64.powf(round_half_even(t.log10()) - 3.0);
+    let n_samples = t / h;
+    if n_samples >= 2500.0 {
+        h *= 5.0;
+    } else if n_samples >= 2000.0 {
+        h *= 4.0;
+    } else if n_samples >= 1000.0 {
+        h *= 2.0;
+    } else if n_samples <= 200.0 {
+        h /= 5.0;
+    } else if n_samples <= 250.0 {
+        h /= 4.0;
+    } else if n_samples <= 500.0 {
+        h /= 2.0;
+    }
+    h
+}
+
+/// `numpy.round` (ties to even).
+fn round_half_even(x: f64) -> f64 {
+    let r = x.round();
+    if (x - x.trunc()).abs() == 0.5 {
+        2.0 * (x / 2.0).round()
+    } else {
+        r
+    }
+}
+
+/// A start value converted to the variable's type.
+#[derive(Clone, Debug, PartialEq)]
+pub enum StartValue {
+    /// For a Real variable.
+    Real(f64),
+    /// For an Integer or Enumeration variable.
+    Integer(i32),
+    /// For a Boolean variable.
+    Boolean(bool),
+    /// For a String variable.
+    String(String),
+}
+
+impl StartValue {
+    /// Parses `text` for `variable`: Boolean takes `true`/`false`/`1`/`0` (any case),
+    /// Enumeration an item name or its number.
+    pub fn parse(md: &ModelDescription, variable: &ScalarVariable, text: &str) -> Result<Self> {
+        let text = text.trim();
+        let bad = |what: &str| anyhow!("\"{text}\" is not {what} (variable \"{}\")", variable.name);
+        Ok(match &variable.kind {
+            VariableKind::Real { .. } => StartValue::Real(text.parse().map_err(|_| bad("a Real"))?),
+            VariableKind::Integer { .. } => {
+                StartValue::Integer(text.parse().map_err(|_| bad("an Integer"))?)
+            }
+            VariableKind::Boolean { .. } => StartValue::Boolean(
+                parse_xml_bool(&text.to_ascii_lowercase()).ok_or_else(|| bad("a Boolean"))?,
+            ),
+            VariableKind::String { .. } => StartValue::String(text.to_owned()),
+            VariableKind::Enumeration { declared_type, .. } => {
+                let items = md.enumeration_items(declared_type).unwrap_or_default();
+                match items.iter().find(|item| item.name == text) {
+                    Some(item) => StartValue::Integer(item.value),
+                    None => StartValue::Integer(text.parse().map_err(|_| {
+                        let names: Vec<&str> = items.iter().map(|i| i.name.as_str()).collect();
+                        bad(&format!(
+                            "an item of {declared_type} ({})",
+                            names.join(", ")
+                        ))
+                    })?),
+                }
+            }
+        })
+    }
+
+    fn set(&self, instance: &Fmi2Instance, vr: u32) -> Result<()> {
+        match self {
+            StartValue::Real(v) => instance.set_real(&[vr], &[*v])?,
+            StartValue::Integer(v) => instance.set_integer(&[vr], &[*v])?,
+            StartValue::Boolean(v) => instance.set_boolean(&[vr], &[*v])?,
+            StartValue::String(v) => instance.set_string(&[vr], &[v.as_str()])?,
+        }
+        Ok(())
+    }
+}
+
+/// fmpy's `settable_in_instantiated`.
+fn settable_in_instantiated(v: &ScalarVariable) -> bool {
+    v.causality == Causality::Input
+        || (v.variability != Variability::Constant
+            && matches!(
+                v.effective_initial(),
+                Some(Initial::Approx | Initial::Exact)
+            ))
+}
+
+/// fmpy's `settable_in_initialization_mode`.
+fn settable_in_initialization_mode(v: &ScalarVariable) -> bool {
+    v.causality == Causality::Input
+        || (v.causality != Causality::Parameter && v.variability == Variability::Tunable)
+        || (v.variability != Variability::Constant && v.effective_initial() == Some(Initial::Exact))
+}
+
+/// The recorded outputs, grouped by type for one batched get per type.
+struct Recorder {
+    names: Vec<String>,
+    real: (Vec<u32>, Vec<usize>, Vec<f64>),
+    integer: (Vec<u32>, Vec<usize>, Vec<i32>),
+    boolean: (Vec<u32>, Vec<usize>, Vec<bool>),
+    rows: Vec<Vec<f64>>,
+}
+
+impl Recorder {
+    /// Outputs in model-description order; String outputs are skipped (as fmpy does).
+    fn new(md: &ModelDescription) -> Self {
+        let mut recorder = Recorder {
+            names: vec!["time".to_owned()],
+            real: Default::default(),
+            integer: Default::default(),
+            boolean: Default::default(),
+            rows: Vec::new(),
+        };
+        for v in md.output_variables().filter(|v| v.name != "time") {
+            let column = recorder.names.len();
+            let vr = v.value_reference;
+            match v.kind.base_type() {
+                BaseType::Real => push3(&mut recorder.real, vr, column, 0.0),
+                BaseType::Integer => push3(&mut recorder.integer, vr, column, 0),
+                BaseType::Boolean => push3(&mut recorder.boolean, vr, column, false),
+                BaseType::String => continue,
+            }
+            recorder.names.push(v.name.clone());
+        }
+        recorder
+    }
+
+    fn sample(&mut self, instance: &Fmi2Instance, time: f64) -> Result<()> {
+        let mut row = vec![0.0; self.names.len()];
+        row[0] = time;
+        let (vrs, columns, values) = &mut self.real;
+        if !vrs.is_empty() {
+            instance.get_real(vrs, values)?;
+            for (&c, &v) in columns.iter().zip(values.iter()) {
+                row[c] = v;
+            }
+        }
+        let (vrs, columns, values) = &mut self.integer;
+        if !vrs.is_empty() {
+            instance.get_integer(vrs, values)?;
+            for (&c, &v) in columns.iter().zip(values.iter()) {
+                row[c] = f64::from(v);
+            }
+        }
+        let (vrs, columns, values) = &mut self.boolean;
+        if !vrs.is_empty() {
+            instance.get_boolean(vrs, values)?;
+            for (&c, &v) in columns.iter().zip(values.iter()) {
+                row[c] = if v { 1.0 } else { 0.0 };
+            }
+        }
+        self.rows.push(row);
+        Ok(())
+    }
+}
+
+fn push3<T>(group: &mut (Vec<u32>, Vec<usize>, Vec<T>), vr: u32, column: usize, zero: T) {
+    group.0.push(vr);
+    group.1.push(column);
+    group.2.push(zero);
+}
+
+/// Runs an opened FMU.
+pub fn simulate(fmu: &OpenedFmu, options: &SimulationOptions) -> Result<Trajectory> {
+    let library = Arc::new(Fmi2Library::load(&fmu.library_path)?);
+    simulate_library(&library, &fmu.model_description, &fmu.resource_uri, options)
+}
+
+/// Runs a loaded library described by `md` (for tests that load a cdylib directly).
+pub fn simulate_library(
+    library: &Arc<Fmi2Library>,
+    md: &ModelDescription,
+    resource_uri: &str,
+    options: &SimulationOptions,
+) -> Result<Trajectory> {
+    let experiment = Experiment::resolve(md, options)?;
+    let id = md.model_identifier()?;
+    let cs = md
+        .co_simulation
+        .as_ref()
+        .expect("checked by model_identifier");
+
+    // Convert every start value before touching the FMU.
+    let mut pending: Vec<(String, StartValue)> = Vec::new();
+    for (name, text) in &options.start_values {
+        let variable = md
+            .find(name)
+            .ok_or_else(|| anyhow!("the model has no variable \"{name}\""))?;
+        pending.push((name.clone(), StartValue::parse(md, variable, text)?));
+    }
+
+    let mut warnings = Vec::new();
+    let mut input = match &options.input {
+        Some(table) => {
+            let (bound, w) = BoundInput::bind(table, md)?;
+            warnings.extend(w);
+            Some(bound)
+        }
+        None => None,
+    };
+
+    let instance = Fmi2Instance::instantiate_with(
+        library,
+        id,
+        &md.guid,
+        resource_uri,
+        InstantiateOptions {
+            logging_on: options.logging_on,
+            visible: false,
+            echo_to_stderr: options.echo_log,
+        },
+    )?;
+    let t0 = experiment.start_time;
+    let stop = experiment.stop_time;
+    instance.setup_experiment(experiment.tolerance, t0, Some(stop))?;
+    apply_start_values(&instance, md, &mut pending, settable_in_instantiated)?;
+    instance.enter_initialization_mode()?;
+    apply_start_values(&instance, md, &mut pending, settable_in_initialization_mode)?;
+    if !pending.is_empty() {
+        let names: Vec<&str> = pending.iter().map(|(n, _)| n.as_str()).collect();
+        bail!(
+            "the start values for the following variables could not be set: {}",
+            names.join(", ")
+        );
+    }
+    if let Some(input) = &mut input {
+        input.apply(&instance, t0, false)?;
+    }
+    instance.exit_initialization_mode()?;
+
+    let mut recorder = Recorder::new(md);
+    recorder.sample(&instance, t0)?;
+
+    let variable_step = cs.can_handle_variable_communication_step_size;
+    let h = experiment.step_size;
+    let mut time = t0;
+    let mut n_steps: u64 = 0;
+    let mut ended = EndReason::StopTime;
+    loop {
+        if time > stop || isclose(time, stop) {
+            break;
+        }
+        let next_regular = t0 + (n_steps + 1) as f64 * h;
+        let mut next = next_regular;
+        let next_event = input.as_ref().map_or(f64::INFINITY, |i| i.next_event(time));
+        if variable_step && next > next_event && !isclose(next, next_event) {
+            next = next_event;
+        }
+        if next > stop && !isclose(next, stop) {
+            if variable_step {
+                next = stop;
+            } else {
+                break;
+            }
+        }
+        if let Some(input) = &mut input {
+            input.apply(&instance, time, true)?;
+        }
+        match instance
+            .do_step(time, next - time, true)
+            .with_context(|| format!("at t = {time} s"))?
+        {
+            Fmi2Status::Ok | Fmi2Status::Warning => {
+                time = next;
+                recorder.sample(&instance, time)?;
+            }
+            Fmi2Status::Discard => {
+                let terminated = instance.get_boolean_status(Fmi2StatusKind::Terminated)?;
+                let last = instance.get_real_status(Fmi2StatusKind::LastSuccessfulTime)?;
+                recorder.sample(&instance, last)?;
+                ended = if terminated {
+                    EndReason::Terminated { time: last }
+                } else {
+                    EndReason::Discarded { time: last }
+                };
+                break;
+            }
+            status => bail!(
+                "fmi2DoStep returned {} at t = {time} s (asynchronous steps are not supported)",
+                status.name()
+            ),
+        }
+        if isclose(time, next_regular) {
+            n_steps += 1;
+        }
+    }
+    instance.terminate()?;
+
+    Ok(Trajectory {
+        names: recorder.names,
+        rows: recorder.rows,
+        ended,
+        warnings,
+    })
+}
+
+/// Sets, in model-description order, the pending values whose variables `settable`
+/// accepts, and removes them from `pending` (as fmpy's `apply_start_values`).
+fn apply_start_values(
+    instance: &Fmi2Instance,
+    md: &ModelDescription,
+    pending: &mut Vec<(String, StartValue)>,
+    settable: fn(&ScalarVariable) -> bool,
+) -> Result<()> {
+    for variable in &md.variables {
+        let Some(i) = pending.iter().position(|(n, _)| *n == variable.name) else {
+            continue;
+        };
+        if !settable(variable) {
+            continue;
+        }
+        let (name, value) = pending.remove(i);
+        value
+            .set(instance, variable.value_reference)
+            .with_context(|| format!("setting the start value of \"{name}\""))?;
+    }
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn auto_interval_matches_fmpy() {
+        // Values printed by fmpy.util.auto_interval.
+        assert_eq!(auto_interval(1.0), 0.002);
+        assert_eq!(auto_interval(10.0), 0.02);
+        assert_eq!(auto_interval(3.0), 0.005);
+        assert_eq!(auto_interval(2.0), 0.004);
+        assert_eq!(auto_interval(0.7), 0.001);
+        assert_eq!(auto_interval(5.0), 0.005);
+        assert_eq!(auto_interval(100.0), 0.2);
+        assert_eq!(auto_interval(30.0), 0.05);
+    }
+
+    #[test]
+    fn round_half_even_is_numpys() {
+        assert_eq!(round_half_even(0.5), 0.0);
+        assert_eq!(round_half_even(1.5), 2.0);
+        assert_eq!(round_half_even(2.5), 2.0);
+        assert_eq!(round_half_even(-0.5), -0.0);
+        assert_eq!(round_half_even(0.49), 0.0);
+        assert_eq!(round_half_even(0.51), 1.0);
+    }
+}
