@@ -29,10 +29,28 @@ impl RegistryEntry {
 }
 
 /// Every FMU of the workspace.
-pub const REGISTRY: &[RegistryEntry] = &[RegistryEntry {
-    lib_name: "twr_plant",
-    model_identifier: "TwrPlant",
-}];
+pub const REGISTRY: &[RegistryEntry] = &[
+    RegistryEntry {
+        lib_name: "twr_plant",
+        model_identifier: "TwrPlant",
+    },
+    RegistryEntry {
+        lib_name: "twr_baseline",
+        model_identifier: "TwrBaseline",
+    },
+    RegistryEntry {
+        lib_name: "twr_gain_scheduled",
+        model_identifier: "TwrGainScheduled",
+    },
+    RegistryEntry {
+        lib_name: "twr_lfbc",
+        model_identifier: "TwrLfbc",
+    },
+    RegistryEntry {
+        lib_name: "twr_pd",
+        model_identifier: "TwrPd",
+    },
+];
 
 /// The modelDescription and documentation the built library carries: packed from the very
 /// binary they describe, so an archive can never pair a stale XML with a new binary.

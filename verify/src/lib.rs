@@ -145,7 +145,7 @@ pub fn check_property<S: Strategy>(
         failure_persistence: None,
         ..Config::default()
     });
-    let worst = std::cell::Cell::new(0f64);
+    let worst = std::cell::Cell::new(f64::NEG_INFINITY);
     let outcome = runner.run(&strategy, |input| {
         let value = measure(input)?;
         prop_assert!(

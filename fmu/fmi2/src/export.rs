@@ -15,21 +15,30 @@ macro_rules! export_fmi2 {
             use $crate::types::*;
             type M = $model;
 
+            // NULL if generating the text panics (a broken table): never unwind into C.
             #[unsafe(no_mangle)]
             pub extern "C" fn twrModelDescription() -> Fmi2String {
-                static XML: std::sync::OnceLock<std::ffi::CString> = std::sync::OnceLock::new();
+                static XML: std::sync::OnceLock<Option<std::ffi::CString>> =
+                    std::sync::OnceLock::new();
                 XML.get_or_init(|| {
-                    std::ffi::CString::new($crate::model_description::<M>()).unwrap_or_default()
+                    std::panic::catch_unwind($crate::model_description::<M>)
+                        .ok()
+                        .and_then(|x| std::ffi::CString::new(x).ok())
                 })
-                .as_ptr()
+                .as_ref()
+                .map_or(std::ptr::null(), |s| s.as_ptr())
             }
             #[unsafe(no_mangle)]
             pub extern "C" fn twrDocumentation() -> Fmi2String {
-                static HTML: std::sync::OnceLock<std::ffi::CString> = std::sync::OnceLock::new();
+                static HTML: std::sync::OnceLock<Option<std::ffi::CString>> =
+                    std::sync::OnceLock::new();
                 HTML.get_or_init(|| {
-                    std::ffi::CString::new($crate::documentation_html::<M>()).unwrap_or_default()
+                    std::panic::catch_unwind($crate::documentation_html::<M>)
+                        .ok()
+                        .and_then(|x| std::ffi::CString::new(x).ok())
                 })
-                .as_ptr()
+                .as_ref()
+                .map_or(std::ptr::null(), |s| s.as_ptr())
             }
 
             #[unsafe(no_mangle)]

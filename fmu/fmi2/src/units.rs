@@ -13,170 +13,29 @@ pub struct BaseUnit {
     pub rad: i8,
 }
 
-/// The known units: name (as written in `unit=`) and base units.
+const fn unit(kg: i8, m: i8, s: i8, rad: i8) -> BaseUnit {
+    BaseUnit { kg, m, s, rad }
+}
+
+/// The known units: name (as written in `unit=`) and base units (kg, m, s, rad).
 pub const UNITS: &[(&str, BaseUnit)] = &[
-    (
-        "m",
-        BaseUnit {
-            kg: 0,
-            m: 1,
-            s: 0,
-            rad: 0,
-        },
-    ),
-    (
-        "m/s",
-        BaseUnit {
-            kg: 0,
-            m: 1,
-            s: -1,
-            rad: 0,
-        },
-    ),
-    (
-        "m/s2",
-        BaseUnit {
-            kg: 0,
-            m: 1,
-            s: -2,
-            rad: 0,
-        },
-    ),
-    (
-        "s",
-        BaseUnit {
-            kg: 0,
-            m: 0,
-            s: 1,
-            rad: 0,
-        },
-    ),
-    (
-        "rad",
-        BaseUnit {
-            kg: 0,
-            m: 0,
-            s: 0,
-            rad: 1,
-        },
-    ),
-    (
-        "rad/s",
-        BaseUnit {
-            kg: 0,
-            m: 0,
-            s: -1,
-            rad: 1,
-        },
-    ),
-    (
-        "kg",
-        BaseUnit {
-            kg: 1,
-            m: 0,
-            s: 0,
-            rad: 0,
-        },
-    ),
-    (
-        "kg.m2",
-        BaseUnit {
-            kg: 1,
-            m: 2,
-            s: 0,
-            rad: 0,
-        },
-    ),
-    (
-        "N",
-        BaseUnit {
-            kg: 1,
-            m: 1,
-            s: -2,
-            rad: 0,
-        },
-    ),
-    (
-        "N.m",
-        BaseUnit {
-            kg: 1,
-            m: 2,
-            s: -2,
-            rad: 0,
-        },
-    ),
-    (
-        "N.m/rad",
-        BaseUnit {
-            kg: 1,
-            m: 2,
-            s: -2,
-            rad: -1,
-        },
-    ),
-    (
-        "N.m.s/rad",
-        BaseUnit {
-            kg: 1,
-            m: 2,
-            s: -1,
-            rad: -1,
-        },
-    ),
-    (
-        "N.m.s",
-        BaseUnit {
-            kg: 1,
-            m: 2,
-            s: -1,
-            rad: 0,
-        },
-    ),
-    (
-        "N.m.s2",
-        BaseUnit {
-            kg: 1,
-            m: 2,
-            s: 0,
-            rad: 0,
-        },
-    ),
-    (
-        "N.s",
-        BaseUnit {
-            kg: 1,
-            m: 1,
-            s: -1,
-            rad: 0,
-        },
-    ),
-    (
-        "J",
-        BaseUnit {
-            kg: 1,
-            m: 2,
-            s: -2,
-            rad: 0,
-        },
-    ),
-    (
-        "W",
-        BaseUnit {
-            kg: 1,
-            m: 2,
-            s: -3,
-            rad: 0,
-        },
-    ),
-    (
-        "1",
-        BaseUnit {
-            kg: 0,
-            m: 0,
-            s: 0,
-            rad: 0,
-        },
-    ),
+    ("m", unit(0, 1, 0, 0)),
+    ("m/s", unit(0, 1, -1, 0)),
+    ("m/s2", unit(0, 1, -2, 0)),
+    ("s", unit(0, 0, 1, 0)),
+    ("rad", unit(0, 0, 0, 1)),
+    ("rad/s", unit(0, 0, -1, 1)),
+    ("kg", unit(1, 0, 0, 0)),
+    ("kg.m2", unit(1, 2, 0, 0)),
+    ("N", unit(1, 1, -2, 0)),
+    ("N.s", unit(1, 1, -1, 0)),
+    ("N.m", unit(1, 2, -2, 0)),
+    ("N.m/m", unit(1, 1, -2, 0)),
+    ("N.m/rad", unit(1, 2, -2, -1)),
+    ("N.m.s/rad", unit(1, 2, -1, -1)),
+    ("J", unit(1, 2, -2, 0)),
+    ("W", unit(1, 2, -3, 0)),
+    ("1", unit(0, 0, 0, 0)),
 ];
 
 /// The base units of `name`, if it is a known unit.

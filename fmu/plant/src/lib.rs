@@ -9,7 +9,7 @@ use twr_fmi2::{
     declare_variables, export_fmi2,
 };
 use twr_model::dopri5::{Dopri5, Tolerance};
-use twr_model::terrain::{Bump, Flat, Incline, Table, Wavy};
+use twr_model::terrain::TerrainSpec;
 use twr_model::{Params, Robot, STATE_DIM, State, TerrainKind, slope_limit};
 
 /// The `terrain` parameter's enumeration.
@@ -103,51 +103,19 @@ fn finite_positive(values: &Values, vr: u32, name: &str) -> Result<f64, String> 
     }
 }
 
-fn table_points(text: &str) -> Result<Vec<(f64, f64)>, String> {
-    text.split([';', '\n'])
-        .map(str::trim)
-        .filter(|p| !p.is_empty())
-        .map(|p| {
-            let xz: Vec<f64> = p
-                .split([' ', ',', '\t'])
-                .filter(|s| !s.is_empty())
-                .map(|s| s.parse::<f64>())
-                .collect::<Result<_, _>>()
-                .map_err(|e| format!("parameter `table_points`: `{p}`: {e}"))?;
-            match xz[..] {
-                [x, z] => Ok((x, z)),
-                _ => Err(format!(
-                    "parameter `table_points`: `{p}` is not a pair 'x z'"
-                )),
-            }
-        })
-        .collect()
-}
-
 fn terrain(values: &Values) -> Result<TerrainKind, String> {
-    let named = |e: twr_model::ParamError| e.to_string();
-    Ok(match values.integer(vr::terrain) {
-        1 => TerrainKind::Flat(Flat),
-        2 => TerrainKind::Incline(Incline::new(values.real(vr::slope)).map_err(named)?),
-        3 => TerrainKind::Bump(
-            Bump::new(
-                values.real(vr::bump_height),
-                values.real(vr::bump_center),
-                values.real(vr::bump_half_width),
-            )
-            .map_err(named)?,
-        ),
-        4 => TerrainKind::Wavy(
-            Wavy::new(values.real(vr::wave_height), values.real(vr::wavelength)).map_err(named)?,
-        ),
-        _ => TerrainKind::Table(
-            Table::new(
-                &table_points(values.string(vr::table_points))?,
-                values.real(vr::table_smoothing),
-            )
-            .map_err(named)?,
-        ),
-    })
+    TerrainSpec {
+        kind: TERRAIN.item(values.integer(vr::terrain)).unwrap_or("?"),
+        slope: values.real(vr::slope),
+        bump_height: values.real(vr::bump_height),
+        bump_center: values.real(vr::bump_center),
+        bump_half_width: values.real(vr::bump_half_width),
+        wave_height: values.real(vr::wave_height),
+        wavelength: values.real(vr::wavelength),
+        table_points: values.string(vr::table_points),
+        table_smoothing: values.real(vr::table_smoothing),
+    }
+    .build()
 }
 
 impl Plant {

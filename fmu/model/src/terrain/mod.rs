@@ -3,12 +3,14 @@
 mod bump;
 mod flat;
 mod incline;
+mod spec;
 mod table;
 mod wavy;
 
 pub use bump::Bump;
 pub use flat::Flat;
 pub use incline::Incline;
+pub use spec::{TerrainSpec, parse_points};
 pub use table::Table;
 pub use wavy::Wavy;
 

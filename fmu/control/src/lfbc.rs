@@ -1,0 +1,389 @@
+//! The corrected control-Lyapunov-function controller (LFBC), MODEL.md §8.
+//!
+//! The thesis' law ((3.19)-(3.29), (4.8)-(4.22), (5.8)-(5.16)) drops the motor reaction
+//! torque from the pitch equation; this is the construction derived for the correct model
+//! on a plane of slope α:
+//! - the torque-free combination r·(wheel eq.) + (pitch eq.) with D(θ) = r m_eff + M l cos(θ+α);
+//! - ξ = w + G(θ), G'(θ) = r ln(D/D_max), D_max = r m_eff + M l, so that exactly
+//!   θ̈ = A(θ) − v/H(θ) and ξ̈ = v, with H = (J + M l r cos(θ+α))/D − G' > 0 and
+//!   A = (M g l sin θ − M_t g r sin α)/(D H);
+//! - time normalized by ω = √A'(θ_e), lengths by H_0 = H(θ_e): θ'' = a_n − b_n v_n, b_n = H_0/H;
+//! - V0 = ½(k1 b_n² − 1)θ'² + ∫_{θ_e}^θ a_n, W = k1 b_n θ' + (ξ' − ξ'_ref), V1 = k_d V0 + ½W²,
+//!   z = (k_d + k1) b_n θ' + (ξ' − ξ'_ref),
+//!   v_n = −(k_z z + k1 (b_n' θ'² + b_n a_n)) / (1 − k1 b_n²)  ⇒  dV1/ds = −k_z z²,
+//!   valid while k1 b_n² > 1; then ξ̈ = v is inverted for the motor torque exactly.
+//!
+//! On uneven terrain the law is evaluated on the plane tangent at the contact point (the
+//! local α); the α̇ and curvature terms are left out.
+
+use crate::measurement::{Measurement, saturate};
+use std::fmt;
+use twr_model::terrain::Incline;
+use twr_model::{NoEquilibrium, ParamError, Params, Robot, State, equilibrium};
+
+/// LFBC gains.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct LfbcGains {
+    /// k1 > 1: weight of the pitch rate in W (the law is valid where k1 b_n² > 1).
+    pub k1: f64,
+    /// k_d > 0: weight of V0 in V1.
+    pub kd: f64,
+    /// k_z > 0: rate of decrease of V1, dV1/ds = −k_z z².
+    pub kz: f64,
+}
+
+impl LfbcGains {
+    /// The default k_z for a given k1: 1/(3^1.5 √(k1 − 1)).
+    pub fn default_kz(k1: f64) -> f64 {
+        1.0 / (3f64.powf(1.5) * (k1 - 1.0).sqrt())
+    }
+}
+
+impl Default for LfbcGains {
+    /// k1 = 1.5, k_d = 4, k_z = 1/(3^1.5 √0.5).
+    fn default() -> Self {
+        LfbcGains {
+            k1: 1.5,
+            kd: 4.0,
+            kz: Self::default_kz(1.5),
+        }
+    }
+}
+
+/// Why an LFBC cannot be built.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum LfbcError {
+    /// A robot parameter is invalid.
+    Param(ParamError),
+    /// A gain is outside its range (named, with the requirement).
+    Gain {
+        /// `k1`, `kd`, `kz`, `T_max` or `guard`.
+        name: &'static str,
+        /// The value given.
+        value: f64,
+        /// What it must satisfy.
+        requirement: &'static str,
+    },
+    /// The design slope has no equilibrium.
+    NoEquilibrium(NoEquilibrium),
+}
+
+impl fmt::Display for LfbcError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            LfbcError::Param(e) => e.fmt(f),
+            LfbcError::Gain {
+                name,
+                value,
+                requirement,
+            } => write!(f, "LFBC gain `{name}` = {value} must be {requirement}"),
+            LfbcError::NoEquilibrium(e) => e.fmt(f),
+        }
+    }
+}
+
+impl std::error::Error for LfbcError {}
+
+/// The construction at one slope: everything that does not depend on the state.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct LfbcDesign {
+    /// Slope α [rad].
+    pub alpha: f64,
+    /// Equilibrium pitch θ_e [rad].
+    pub theta_e: f64,
+    /// Holding torque T_e [N m].
+    pub torque_e: f64,
+    /// Time scale ω = √A'(θ_e) [1/s].
+    pub omega: f64,
+    /// Length scale H_0 = H(θ_e) [m].
+    pub h0: f64,
+    /// σ = 1/cos α: wheel-centre path speed per unit ẋ [-].
+    pub sigma: f64,
+}
+
+/// The state-dependent terms of the law at one measurement.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct LfbcTerms {
+    /// Normalized pitch rate θ' = θ̇/ω.
+    pub p: f64,
+    /// Normalized path-speed error ξ' − ξ'_ref.
+    pub q: f64,
+    /// b_n(θ) = H_0/H(θ).
+    pub b_n: f64,
+    /// db_n/dθ [1/rad].
+    pub db_n: f64,
+    /// a_n(θ) = A(θ)/ω².
+    pub a_n: f64,
+    /// z = (k_d + k1) b_n θ' + q.
+    pub z: f64,
+    /// V1 = k_d V0 + ½ W² (dimensionless).
+    pub v1: f64,
+    /// k1 b_n² − 1: positive in the law's domain.
+    pub margin: f64,
+}
+
+/// The LFBC's torque and diagnostics.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct LfbcOutput {
+    /// Motor torque T [N m], saturated at ±T_max.
+    pub torque: f64,
+    /// The guard was active: k1 b_n² − 1 was below `guard` and was replaced by it.
+    pub guarded: bool,
+    /// The law's terms (V1, z, ...).
+    pub terms: LfbcTerms,
+}
+
+/// The guaranteed region at a slope: the sublevel set {V1 < level} of the states with θ in
+/// (theta_min, theta_max); V1 cannot increase, and on the θ bounds V1 ≥ level, so no
+/// trajectory starting inside leaves it.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct LfbcRegion {
+    /// Lower pitch bound [rad]: where k1 b_n² = 1 or the body lies on the ground.
+    pub theta_min: f64,
+    /// Upper pitch bound [rad].
+    pub theta_max: f64,
+    /// The level: k_d · min(Φ(theta_min), Φ(theta_max)), Φ = ∫ a_n.
+    pub level: f64,
+}
+
+/// The corrected LFBC for one robot.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Lfbc {
+    params: Params,
+    gains: LfbcGains,
+    t_max: f64,
+    guard: f64,
+}
+
+/// Geometry of the construction at pitch θ on slope α.
+#[allow(non_snake_case)]
+struct Shape {
+    D: f64,
+    G1: f64,
+    G2: f64,
+    H: f64,
+    H1: f64,
+}
+
+impl Lfbc {
+    /// Builds the controller; `t_max` [N m] saturates the torque, `guard` (e.g. 0.05) is
+    /// the smallest k1 b_n² − 1 used in the law (the fallback near the singular set).
+    pub fn new(
+        params: Params,
+        gains: LfbcGains,
+        t_max: f64,
+        guard: f64,
+    ) -> Result<Self, LfbcError> {
+        params.validate().map_err(LfbcError::Param)?;
+        let checks = [
+            (
+                "k1",
+                gains.k1,
+                gains.k1 > 1.0,
+                "> 1 (the law needs k1 b_n^2 > 1 at equilibrium)",
+            ),
+            ("kd", gains.kd, gains.kd > 0.0, "> 0"),
+            ("kz", gains.kz, gains.kz > 0.0, "> 0"),
+            ("T_max", t_max, t_max > 0.0, "> 0"),
+            (
+                "guard",
+                guard,
+                guard > 0.0 && guard < gains.k1 - 1.0,
+                "in (0, k1 - 1)",
+            ),
+        ];
+        for (name, value, ok, requirement) in checks {
+            if !(value.is_finite() && ok) {
+                return Err(LfbcError::Gain {
+                    name,
+                    value,
+                    requirement,
+                });
+            }
+        }
+        Ok(Lfbc {
+            params,
+            gains,
+            t_max,
+            guard,
+        })
+    }
+
+    /// The gains.
+    pub fn gains(&self) -> LfbcGains {
+        self.gains
+    }
+
+    #[allow(non_snake_case)]
+    fn shape(&self, theta: f64, alpha: f64) -> Shape {
+        let p = &self.params;
+        let (r, Ml) = (p.r, p.M * p.l);
+        let (s, c) = (theta + alpha).sin_cos();
+        let D = r * p.m_eff() + Ml * c;
+        let D_max = r * p.m_eff() + Ml;
+        let G1 = r * (D / D_max).ln();
+        let inertia = p.J() + r * Ml * c;
+        Shape {
+            D,
+            G1,
+            G2: -r * Ml * s / D,
+            H: inertia / D - G1,
+            H1: inertia * Ml * s / (D * D),
+        }
+    }
+
+    /// A(θ) = (M g l sin θ − M_t g r sin α)/(D H) [1/s²].
+    fn accel(&self, theta: f64, alpha: f64) -> f64 {
+        let p = &self.params;
+        let sh = self.shape(theta, alpha);
+        (p.M * p.g * p.l * theta.sin() - p.M_t() * p.g * p.r * alpha.sin()) / (sh.D * sh.H)
+    }
+
+    /// The construction at slope `alpha` [rad].
+    pub fn design(&self, alpha: f64) -> Result<LfbcDesign, NoEquilibrium> {
+        let p = &self.params;
+        let eq = equilibrium(p, alpha)?;
+        let sh = self.shape(eq.theta_e, alpha);
+        // A'(θ_e): the numerator of A vanishes there, so only its derivative counts.
+        let stiffness = p.M * p.g * p.l * eq.theta_e.cos() / (sh.D * sh.H);
+        Ok(LfbcDesign {
+            alpha,
+            theta_e: eq.theta_e,
+            torque_e: eq.torque_e,
+            omega: stiffness.sqrt(),
+            h0: sh.H,
+            sigma: 1.0 / alpha.cos(),
+        })
+    }
+
+    /// Φ(θ) = ∫_{θ_e}^{θ} a_n: 8 panels of 8-point Gauss-Legendre.
+    pub fn potential(&self, design: &LfbcDesign, theta: f64) -> f64 {
+        const X: [f64; 4] = [
+            0.183_434_642_495_649_8,
+            0.525_532_409_916_329,
+            0.796_666_477_413_626_7,
+            0.960_289_856_497_536_3,
+        ];
+        const W: [f64; 4] = [
+            0.362_683_783_378_362,
+            0.313_706_645_877_887_3,
+            0.222_381_034_453_374_5,
+            0.101_228_536_290_376_3,
+        ];
+        let panels = 8;
+        let width = (theta - design.theta_e) / panels as f64;
+        let mut sum = 0.0;
+        for k in 0..panels {
+            let mid = design.theta_e + (k as f64 + 0.5) * width;
+            for (x, w) in X.iter().zip(W) {
+                let d = 0.5 * width * x;
+                sum += w * (self.accel(mid - d, design.alpha) + self.accel(mid + d, design.alpha));
+            }
+        }
+        0.5 * width * sum / (design.omega * design.omega)
+    }
+
+    /// The law's terms at measurement `m` for the construction `design`.
+    pub fn terms(&self, design: &LfbcDesign, m: &Measurement) -> LfbcTerms {
+        let LfbcGains { k1, kd, .. } = self.gains;
+        let sh = self.shape(m.theta, design.alpha);
+        let w = design.omega;
+        let p = m.theta_dot / w;
+        let xi_dot = design.sigma * m.x_dot + sh.G1 * m.theta_dot;
+        let q = (xi_dot - design.sigma * m.v_ref) / (w * design.h0);
+        let b_n = design.h0 / sh.H;
+        let db_n = -design.h0 * sh.H1 / (sh.H * sh.H);
+        let a_n = self.accel(m.theta, design.alpha) / (w * w);
+        let margin = k1 * b_n * b_n - 1.0;
+        let big_w = k1 * b_n * p + q;
+        let v0 = 0.5 * margin * p * p + self.potential(design, m.theta);
+        LfbcTerms {
+            p,
+            q,
+            b_n,
+            db_n,
+            a_n,
+            z: (kd + k1) * b_n * p + q,
+            v1: kd * v0 + 0.5 * big_w * big_w,
+            margin,
+        }
+    }
+
+    /// The motor torque at `m`, the construction taken at the measured (local) slope.
+    pub fn torque(&self, m: &Measurement) -> Result<LfbcOutput, NoEquilibrium> {
+        let design = self.design(m.alpha)?;
+        Ok(self.torque_with(&design, m))
+    }
+
+    /// The motor torque at `m` for a given construction.
+    pub fn torque_with(&self, design: &LfbcDesign, m: &Measurement) -> LfbcOutput {
+        let LfbcGains { k1, kz, .. } = self.gains;
+        let terms = self.terms(design, m);
+        let guarded = terms.margin < self.guard;
+        let denominator = -terms.margin.max(self.guard);
+        let v_n = -(kz * terms.z + k1 * (terms.db_n * terms.p * terms.p + terms.b_n * terms.a_n))
+            / denominator;
+        let v = v_n * design.omega * design.omega * design.h0;
+        // ξ̈ = ẅ + G' θ̈ + G'' θ̇² is affine in the motor torque: invert it exactly with the
+        // plane model (which also carries the friction b).
+        let sh = self.shape(m.theta, design.alpha);
+        let robot = Robot::new(
+            self.params,
+            Incline::new(design.alpha).expect("|alpha| < pi/2 has an equilibrium"),
+        )
+        .expect("parameters validated in Lfbc::new; planes have no hollow");
+        let state = State {
+            x: 0.0,
+            x_dot: m.x_dot,
+            theta: m.theta,
+            theta_dot: m.theta_dot,
+            phi: 0.0,
+        };
+        let xi_ddot = |torque: f64| {
+            let a = robot.accelerations(&state, torque);
+            a.w_ddot + sh.G1 * a.theta_ddot + sh.G2 * m.theta_dot * m.theta_dot
+        };
+        let at_zero = xi_ddot(0.0);
+        let gain = xi_ddot(1.0) - at_zero;
+        LfbcOutput {
+            torque: saturate((v - at_zero) / gain, self.t_max),
+            guarded,
+            terms,
+        }
+    }
+
+    /// The guaranteed region at slope `alpha`: the pitch interval around θ_e where
+    /// k1 b_n² > 1 and the body is off the ground, and the level of V1 below which a
+    /// trajectory stays inside it.
+    pub fn region(&self, alpha: f64) -> Result<LfbcRegion, NoEquilibrium> {
+        let design = self.design(alpha)?;
+        let k1 = self.gains.k1;
+        let ground = std::f64::consts::FRAC_PI_2 - 1e-9;
+        let inside = |theta: f64| {
+            let b_n = design.h0 / self.shape(theta, alpha).H;
+            k1 * b_n * b_n > 1.0 && (theta + alpha).abs() < ground
+        };
+        let edge = |direction: f64| {
+            let (mut good, mut step) = (design.theta_e, 1e-2);
+            while step > 1e-12 {
+                let next = good + direction * step;
+                if inside(next) {
+                    good = next;
+                } else {
+                    step *= 0.5;
+                }
+            }
+            good
+        };
+        let (theta_min, theta_max) = (edge(-1.0), edge(1.0));
+        let level = self.gains.kd
+            * self
+                .potential(&design, theta_min)
+                .min(self.potential(&design, theta_max));
+        Ok(LfbcRegion {
+            theta_min,
+            theta_max,
+            level,
+        })
+    }
+}

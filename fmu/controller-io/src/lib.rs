@@ -1,0 +1,98 @@
+//! What the four controller FMUs share: the `preset` enumeration, and reading the robot
+//! parameters and the measurement from the FMI value store by value reference.
+
+use twr_control::Measurement;
+use twr_fmi2::{Enumeration, Values};
+use twr_model::{Params, Preset};
+
+/// The `preset` parameter: `custom` uses the parameters M, I_p, l, m, I, r, n_w, g, b; a
+/// named preset replaces them (MODEL.md §10).
+pub static PRESET: Enumeration = Enumeration {
+    name: "RobotPreset",
+    items: &[
+        (
+            "custom",
+            "The parameters M, I_p, l, m, I, r, n_w, g, b as set",
+        ),
+        (
+            "table-2-1",
+            "Table 2-1: M = 43 kg, I_p = 0.56 kg m2, l = 0.024 m (b = 0)",
+        ),
+        (
+            "chapter-4",
+            "Chapter 4 body: M = 45 kg, I_p = 1.3 kg m2, l = 0.19 m, Table 2-1 wheels (b = 0)",
+        ),
+    ],
+};
+
+/// Value references of the robot parameters of a controller FMU.
+#[allow(non_snake_case, missing_docs)]
+pub struct RobotVrs {
+    pub preset: u32,
+    pub M: u32,
+    pub I_p: u32,
+    pub l: u32,
+    pub m: u32,
+    pub I: u32,
+    pub r: u32,
+    pub n_w: u32,
+    pub g: u32,
+    pub b: u32,
+}
+
+/// The robot parameters: the preset's, or the individual ones for `custom`; validated.
+pub fn robot_params(values: &Values, vr: &RobotVrs) -> Result<Params, String> {
+    let params = match PRESET.item(values.integer(vr.preset)) {
+        Some("table-2-1") => Preset::Table2_1.params(),
+        Some("chapter-4") => Preset::Chapter4.params(),
+        _ => {
+            let n_w = values.integer(vr.n_w);
+            Params {
+                M: values.real(vr.M),
+                I_p: values.real(vr.I_p),
+                l: values.real(vr.l),
+                m: values.real(vr.m),
+                I: values.real(vr.I),
+                r: values.real(vr.r),
+                n_w: u32::try_from(n_w)
+                    .map_err(|_| format!("parameter `n_w` = {n_w} must be >= 1"))?,
+                g: values.real(vr.g),
+                b: values.real(vr.b),
+            }
+        }
+    };
+    params.validate().map_err(|e| e.to_string())?;
+    Ok(params)
+}
+
+/// Value references of the measurement inputs; `alpha` is `None` for a controller that
+/// does not read it (α = 0 or its design slope).
+#[allow(missing_docs)]
+pub struct InputVrs {
+    pub x_dot: u32,
+    pub theta: u32,
+    pub theta_dot: u32,
+    pub alpha: Option<u32>,
+    pub v_ref: u32,
+}
+
+/// The measurement from the inputs; `alpha_default` when there is no alpha input.
+pub fn measurement(values: &Values, vr: &InputVrs, alpha_default: f64) -> Measurement {
+    Measurement {
+        x_dot: values.real(vr.x_dot),
+        theta: values.real(vr.theta),
+        theta_dot: values.real(vr.theta_dot),
+        alpha: vr.alpha.map_or(alpha_default, |a| values.real(a)),
+        v_ref: values.real(vr.v_ref),
+    }
+}
+
+/// A positive parameter (e.g. `T_max`), or an error naming it.
+pub fn positive(values: &Values, vr: u32, name: &str) -> Result<f64, String> {
+    let v = values.real(vr);
+    if v.is_finite() && v > 0.0 {
+        Ok(v)
+    } else {
+        Err(format!("parameter `{name}` = {v} must be > 0"))
+    }
+}

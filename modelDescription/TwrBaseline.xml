@@ -1,0 +1,166 @@
+<?xml version="1.0" encoding="UTF-8"?>
+<fmiModelDescription fmiVersion="2.0" modelName="TwrBaseline" guid="{e119a191-0dd1-424e-84a6-8887ddf7e850}" description="Baseline LQR with integral of the speed error for the two-wheeled robot" version="0.1.0" generationTool="twr-fmi2 0.1.0" variableNamingConvention="flat" numberOfEventIndicators="0">
+  <CoSimulation modelIdentifier="TwrBaseline" needsExecutionTool="false" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false" maxOutputDerivativeOrder="0" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="false"/>
+  <UnitDefinitions>
+    <Unit name="1">
+      <BaseUnit/>
+    </Unit>
+    <Unit name="N.m">
+      <BaseUnit kg="1" m="2" s="-2"/>
+    </Unit>
+    <Unit name="N.m.s/rad">
+      <BaseUnit kg="1" m="2" s="-1" rad="-1"/>
+    </Unit>
+    <Unit name="N.m/m">
+      <BaseUnit kg="1" m="1" s="-2"/>
+    </Unit>
+    <Unit name="N.m/rad">
+      <BaseUnit kg="1" m="2" s="-2" rad="-1"/>
+    </Unit>
+    <Unit name="N.s">
+      <BaseUnit kg="1" m="1" s="-1"/>
+    </Unit>
+    <Unit name="kg">
+      <BaseUnit kg="1"/>
+    </Unit>
+    <Unit name="kg.m2">
+      <BaseUnit kg="1" m="2"/>
+    </Unit>
+    <Unit name="m">
+      <BaseUnit m="1"/>
+    </Unit>
+    <Unit name="m/s">
+      <BaseUnit m="1" s="-1"/>
+    </Unit>
+    <Unit name="m/s2">
+      <BaseUnit m="1" s="-2"/>
+    </Unit>
+    <Unit name="rad">
+      <BaseUnit rad="1"/>
+    </Unit>
+    <Unit name="rad/s">
+      <BaseUnit s="-1" rad="1"/>
+    </Unit>
+  </UnitDefinitions>
+  <TypeDefinitions>
+    <SimpleType name="RobotPreset">
+      <Enumeration>
+        <Item name="custom" value="1" description="The parameters M, I_p, l, m, I, r, n_w, g, b as set"/>
+        <Item name="table-2-1" value="2" description="Table 2-1: M = 43 kg, I_p = 0.56 kg m2, l = 0.024 m (b = 0)"/>
+        <Item name="chapter-4" value="3" description="Chapter 4 body: M = 45 kg, I_p = 1.3 kg m2, l = 0.19 m, Table 2-1 wheels (b = 0)"/>
+      </Enumeration>
+    </SimpleType>
+  </TypeDefinitions>
+  <LogCategories>
+    <Category name="logEvents" description="Model events: initialization summary, falls, ends of runs"/>
+    <Category name="logStatusWarning" description="Calls that return fmi2Warning, with the reason"/>
+    <Category name="logStatusDiscard" description="Steps that return fmi2Discard, with the reason"/>
+    <Category name="logStatusError" description="Calls that return fmi2Error, with the function, variable and reason"/>
+  </LogCategories>
+  <DefaultExperiment startTime="0.0" stopTime="10.0" tolerance="1e-8" stepSize="0.001"/>
+  <ModelVariables>
+    <ScalarVariable name="x_dot" valueReference="0" description="Measured horizontal speed (plant output x_dot)" causality="input" variability="continuous">
+      <Real unit="m/s" start="0.0"/>
+    </ScalarVariable>
+    <ScalarVariable name="theta" valueReference="1" description="Measured pitch (plant output theta)" causality="input" variability="continuous">
+      <Real unit="rad" start="0.0"/>
+    </ScalarVariable>
+    <ScalarVariable name="theta_dot" valueReference="2" description="Measured pitch rate (plant output theta_dot)" causality="input" variability="continuous">
+      <Real unit="rad/s" start="0.0"/>
+    </ScalarVariable>
+    <ScalarVariable name="v_ref" valueReference="3" description="Speed reference" causality="input" variability="continuous">
+      <Real unit="m/s" start="0.0"/>
+    </ScalarVariable>
+    <ScalarVariable name="T" valueReference="4" description="Motor torque T = T_e - K X, saturated at +-T_max" causality="output" variability="continuous" initial="calculated">
+      <Real unit="N.m"/>
+    </ScalarVariable>
+    <ScalarVariable name="speed_error_integral" valueReference="5" description="Integral of x_dot - v_ref since initialization (the controller&apos;s state)" causality="output" variability="continuous" initial="calculated">
+      <Real unit="m"/>
+    </ScalarVariable>
+    <ScalarVariable name="K1" valueReference="6" description="LQR gain on the speed-error integral" causality="calculatedParameter" variability="fixed" initial="calculated">
+      <Real unit="N.m/m"/>
+    </ScalarVariable>
+    <ScalarVariable name="K2" valueReference="7" description="LQR gain on x_dot - v_ref" causality="calculatedParameter" variability="fixed" initial="calculated">
+      <Real unit="N.s"/>
+    </ScalarVariable>
+    <ScalarVariable name="K3" valueReference="8" description="LQR gain on theta - theta_e" causality="calculatedParameter" variability="fixed" initial="calculated">
+      <Real unit="N.m/rad"/>
+    </ScalarVariable>
+    <ScalarVariable name="K4" valueReference="9" description="LQR gain on theta_dot" causality="calculatedParameter" variability="fixed" initial="calculated">
+      <Real unit="N.m.s/rad"/>
+    </ScalarVariable>
+    <ScalarVariable name="theta_e" valueReference="10" description="Equilibrium pitch on the design slope" causality="calculatedParameter" variability="fixed" initial="calculated">
+      <Real unit="rad"/>
+    </ScalarVariable>
+    <ScalarVariable name="T_e" valueReference="11" description="Holding torque on the design slope" causality="calculatedParameter" variability="fixed" initial="calculated">
+      <Real unit="N.m"/>
+    </ScalarVariable>
+    <ScalarVariable name="design_slope" valueReference="12" description="Slope the LQR is designed for (&gt; 0 uphill)" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="rad" start="0.0"/>
+    </ScalarVariable>
+    <ScalarVariable name="Q1" valueReference="13" description="Q weight of the speed-error integral" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="1" start="1.0"/>
+    </ScalarVariable>
+    <ScalarVariable name="Q2" valueReference="14" description="Q weight of the speed error" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="1" start="1.0"/>
+    </ScalarVariable>
+    <ScalarVariable name="Q3" valueReference="15" description="Q weight of the pitch error" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="1" start="1.0"/>
+    </ScalarVariable>
+    <ScalarVariable name="Q4" valueReference="16" description="Q weight of the pitch rate" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="1" start="1.0"/>
+    </ScalarVariable>
+    <ScalarVariable name="R" valueReference="17" description="R weight of the torque" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="1" start="1.0"/>
+    </ScalarVariable>
+    <ScalarVariable name="T_max" valueReference="18" description="Torque limit (default not binding)" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="N.m" start="10000.0"/>
+    </ScalarVariable>
+    <ScalarVariable name="preset" valueReference="19" description="Robot parameters: custom (the values below) or a named preset" causality="parameter" variability="fixed" initial="exact">
+      <Enumeration declaredType="RobotPreset" start="1"/>
+    </ScalarVariable>
+    <ScalarVariable name="M" valueReference="20" description="Body mass" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="kg" start="43.0"/>
+    </ScalarVariable>
+    <ScalarVariable name="I_p" valueReference="21" description="Body pitch inertia about its centre of mass" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="kg.m2" start="0.56"/>
+    </ScalarVariable>
+    <ScalarVariable name="l" valueReference="22" description="Axle to body centre of mass" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="m" start="0.024"/>
+    </ScalarVariable>
+    <ScalarVariable name="m" valueReference="23" description="Mass of one wheel" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="kg" start="2.77"/>
+    </ScalarVariable>
+    <ScalarVariable name="I" valueReference="24" description="Spin inertia of one wheel" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="kg.m2" start="0.0891"/>
+    </ScalarVariable>
+    <ScalarVariable name="r" valueReference="25" description="Wheel radius" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="m" start="0.196"/>
+    </ScalarVariable>
+    <ScalarVariable name="n_w" valueReference="26" description="Number of wheels" causality="parameter" variability="fixed" initial="exact">
+      <Integer start="2"/>
+    </ScalarVariable>
+    <ScalarVariable name="g" valueReference="27" description="Gravitational acceleration" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="m/s2" start="9.81"/>
+    </ScalarVariable>
+    <ScalarVariable name="b" valueReference="28" description="Viscous friction body-wheels (total)" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="N.m.s/rad" start="0.0"/>
+    </ScalarVariable>
+  </ModelVariables>
+  <ModelStructure>
+    <Outputs>
+      <Unknown index="5" dependencies="1 2 3 4" dependenciesKind="dependent dependent dependent dependent"/>
+      <Unknown index="6" dependencies=""/>
+    </Outputs>
+    <InitialUnknowns>
+      <Unknown index="5"/>
+      <Unknown index="6"/>
+      <Unknown index="7"/>
+      <Unknown index="8"/>
+      <Unknown index="9"/>
+      <Unknown index="10"/>
+      <Unknown index="11"/>
+      <Unknown index="12"/>
+    </InitialUnknowns>
+  </ModelStructure>
+</fmiModelDescription>

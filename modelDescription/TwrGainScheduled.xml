@@ -1,0 +1,245 @@
+<?xml version="1.0" encoding="UTF-8"?>
+<fmiModelDescription fmiVersion="2.0" modelName="TwrGainScheduled" guid="{791f095c-4f08-519d-d1c5-4643dd064f0a}" description="Gain-scheduled LQR over the wheel-terrain contact angle for the two-wheeled robot" version="0.1.0" generationTool="twr-fmi2 0.1.0" variableNamingConvention="flat" numberOfEventIndicators="0">
+  <CoSimulation modelIdentifier="TwrGainScheduled" needsExecutionTool="false" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false" maxOutputDerivativeOrder="0" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="false"/>
+  <UnitDefinitions>
+    <Unit name="1">
+      <BaseUnit/>
+    </Unit>
+    <Unit name="N.m">
+      <BaseUnit kg="1" m="2" s="-2"/>
+    </Unit>
+    <Unit name="N.m.s/rad">
+      <BaseUnit kg="1" m="2" s="-1" rad="-1"/>
+    </Unit>
+    <Unit name="N.m/m">
+      <BaseUnit kg="1" m="1" s="-2"/>
+    </Unit>
+    <Unit name="N.m/rad">
+      <BaseUnit kg="1" m="2" s="-2" rad="-1"/>
+    </Unit>
+    <Unit name="N.s">
+      <BaseUnit kg="1" m="1" s="-1"/>
+    </Unit>
+    <Unit name="kg">
+      <BaseUnit kg="1"/>
+    </Unit>
+    <Unit name="kg.m2">
+      <BaseUnit kg="1" m="2"/>
+    </Unit>
+    <Unit name="m">
+      <BaseUnit m="1"/>
+    </Unit>
+    <Unit name="m/s">
+      <BaseUnit m="1" s="-1"/>
+    </Unit>
+    <Unit name="m/s2">
+      <BaseUnit m="1" s="-2"/>
+    </Unit>
+    <Unit name="rad">
+      <BaseUnit rad="1"/>
+    </Unit>
+    <Unit name="rad/s">
+      <BaseUnit s="-1" rad="1"/>
+    </Unit>
+  </UnitDefinitions>
+  <TypeDefinitions>
+    <SimpleType name="AlphaSource">
+      <Enumeration>
+        <Item name="input" value="1" description="The alpha input (e.g. the plant output alpha)"/>
+        <Item name="wheel_angle" value="2" description="The phi input and the terrain parameters: x from dx/dphi = r/sigma(x), alpha = atan f&apos;(x)"/>
+      </Enumeration>
+    </SimpleType>
+    <SimpleType name="TerrainKind">
+      <Enumeration>
+        <Item name="flat" value="1" description="Horizontal ground"/>
+        <Item name="incline" value="2" description="Plane of slope `slope`"/>
+        <Item name="bump" value="3" description="Corrected (6.1) bump"/>
+        <Item name="wavy" value="4" description="Periodic footpath"/>
+        <Item name="table" value="5" description="Smoothed table of points"/>
+      </Enumeration>
+    </SimpleType>
+    <SimpleType name="RobotPreset">
+      <Enumeration>
+        <Item name="custom" value="1" description="The parameters M, I_p, l, m, I, r, n_w, g, b as set"/>
+        <Item name="table-2-1" value="2" description="Table 2-1: M = 43 kg, I_p = 0.56 kg m2, l = 0.024 m (b = 0)"/>
+        <Item name="chapter-4" value="3" description="Chapter 4 body: M = 45 kg, I_p = 1.3 kg m2, l = 0.19 m, Table 2-1 wheels (b = 0)"/>
+      </Enumeration>
+    </SimpleType>
+  </TypeDefinitions>
+  <LogCategories>
+    <Category name="logEvents" description="Model events: initialization summary, falls, ends of runs"/>
+    <Category name="logStatusWarning" description="Calls that return fmi2Warning, with the reason"/>
+    <Category name="logStatusDiscard" description="Steps that return fmi2Discard, with the reason"/>
+    <Category name="logStatusError" description="Calls that return fmi2Error, with the function, variable and reason"/>
+  </LogCategories>
+  <DefaultExperiment startTime="0.0" stopTime="10.0" tolerance="1e-8" stepSize="0.001"/>
+  <ModelVariables>
+    <ScalarVariable name="x_dot" valueReference="0" description="Measured horizontal speed (plant output x_dot)" causality="input" variability="continuous">
+      <Real unit="m/s" start="0.0"/>
+    </ScalarVariable>
+    <ScalarVariable name="theta" valueReference="1" description="Measured pitch (plant output theta)" causality="input" variability="continuous">
+      <Real unit="rad" start="0.0"/>
+    </ScalarVariable>
+    <ScalarVariable name="theta_dot" valueReference="2" description="Measured pitch rate (plant output theta_dot)" causality="input" variability="continuous">
+      <Real unit="rad/s" start="0.0"/>
+    </ScalarVariable>
+    <ScalarVariable name="alpha" valueReference="3" description="Measured contact angle (plant output alpha), used when alpha_source = input" causality="input" variability="continuous">
+      <Real unit="rad" start="0.0"/>
+    </ScalarVariable>
+    <ScalarVariable name="phi" valueReference="4" description="Wheel angle (plant output phi), used when alpha_source = wheel_angle" causality="input" variability="continuous">
+      <Real unit="rad" start="0.0"/>
+    </ScalarVariable>
+    <ScalarVariable name="v_ref" valueReference="5" description="Speed reference" causality="input" variability="continuous">
+      <Real unit="m/s" start="0.0"/>
+    </ScalarVariable>
+    <ScalarVariable name="T" valueReference="6" description="Motor torque T = T_e(alpha) - K(alpha) X, saturated at +-T_max" causality="output" variability="continuous" initial="calculated">
+      <Real unit="N.m"/>
+    </ScalarVariable>
+    <ScalarVariable name="alpha_used" valueReference="7" description="The scheduling angle used" causality="output" variability="continuous" initial="calculated">
+      <Real unit="rad"/>
+    </ScalarVariable>
+    <ScalarVariable name="K1" valueReference="8" description="Interpolated gain on the speed-error integral" causality="output" variability="continuous" initial="calculated">
+      <Real unit="N.m/m"/>
+    </ScalarVariable>
+    <ScalarVariable name="K2" valueReference="9" description="Interpolated gain on x_dot - v_ref" causality="output" variability="continuous" initial="calculated">
+      <Real unit="N.s"/>
+    </ScalarVariable>
+    <ScalarVariable name="K3" valueReference="10" description="Interpolated gain on theta - theta_e" causality="output" variability="continuous" initial="calculated">
+      <Real unit="N.m/rad"/>
+    </ScalarVariable>
+    <ScalarVariable name="K4" valueReference="11" description="Interpolated gain on theta_dot" causality="output" variability="continuous" initial="calculated">
+      <Real unit="N.m.s/rad"/>
+    </ScalarVariable>
+    <ScalarVariable name="theta_e" valueReference="12" description="Interpolated equilibrium pitch" causality="output" variability="continuous" initial="calculated">
+      <Real unit="rad"/>
+    </ScalarVariable>
+    <ScalarVariable name="T_e" valueReference="13" description="Interpolated holding torque" causality="output" variability="continuous" initial="calculated">
+      <Real unit="N.m"/>
+    </ScalarVariable>
+    <ScalarVariable name="speed_error_integral" valueReference="14" description="Integral of x_dot - v_ref (the controller&apos;s state)" causality="output" variability="continuous" initial="calculated">
+      <Real unit="m"/>
+    </ScalarVariable>
+    <ScalarVariable name="grid_points" valueReference="15" description="Number of grid slopes with a design" causality="calculatedParameter" variability="fixed" initial="calculated">
+      <Real unit="1"/>
+    </ScalarVariable>
+    <ScalarVariable name="grid_excluded" valueReference="16" description="Number of grid slopes excluded (no equilibrium); see the log" causality="calculatedParameter" variability="fixed" initial="calculated">
+      <Real unit="1"/>
+    </ScalarVariable>
+    <ScalarVariable name="alpha_min" valueReference="17" description="Smallest grid slope" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="rad" start="-0.5235987755982988"/>
+    </ScalarVariable>
+    <ScalarVariable name="alpha_max" valueReference="18" description="Largest grid slope" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="rad" start="0.5235987755982988"/>
+    </ScalarVariable>
+    <ScalarVariable name="alpha_step" valueReference="19" description="Grid step" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="rad" start="0.08726646259971647"/>
+    </ScalarVariable>
+    <ScalarVariable name="Q1" valueReference="20" description="Q weight of the speed-error integral" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="1" start="1.0"/>
+    </ScalarVariable>
+    <ScalarVariable name="Q2" valueReference="21" description="Q weight of the speed error" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="1" start="1.0"/>
+    </ScalarVariable>
+    <ScalarVariable name="Q3" valueReference="22" description="Q weight of the pitch error" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="1" start="1.0"/>
+    </ScalarVariable>
+    <ScalarVariable name="Q4" valueReference="23" description="Q weight of the pitch rate" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="1" start="1.0"/>
+    </ScalarVariable>
+    <ScalarVariable name="R" valueReference="24" description="R weight of the torque" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="1" start="1.0"/>
+    </ScalarVariable>
+    <ScalarVariable name="T_max" valueReference="25" description="Torque limit (default not binding)" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="N.m" start="10000.0"/>
+    </ScalarVariable>
+    <ScalarVariable name="alpha_source" valueReference="26" description="Where the scheduling angle comes from" causality="parameter" variability="fixed" initial="exact">
+      <Enumeration declaredType="AlphaSource" start="1"/>
+    </ScalarVariable>
+    <ScalarVariable name="terrain" valueReference="27" description="Known terrain for alpha_source = wheel_angle" causality="parameter" variability="fixed" initial="exact">
+      <Enumeration declaredType="TerrainKind" start="1"/>
+    </ScalarVariable>
+    <ScalarVariable name="slope" valueReference="28" description="Incline slope" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="rad" start="0.0"/>
+    </ScalarVariable>
+    <ScalarVariable name="bump_height" valueReference="29" description="Bump crest height" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="m" start="0.184"/>
+    </ScalarVariable>
+    <ScalarVariable name="bump_center" valueReference="30" description="Bump centre" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="m" start="2.0"/>
+    </ScalarVariable>
+    <ScalarVariable name="bump_half_width" valueReference="31" description="Bump half-width" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="m" start="1.0"/>
+    </ScalarVariable>
+    <ScalarVariable name="wave_height" valueReference="32" description="Wavy crest-to-trough height" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="m" start="0.05"/>
+    </ScalarVariable>
+    <ScalarVariable name="wavelength" valueReference="33" description="Wavy wavelength" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="m" start="2.0"/>
+    </ScalarVariable>
+    <ScalarVariable name="table_points" valueReference="34" description="Table points &apos;x z; ...&apos; [m]" causality="parameter" variability="fixed" initial="exact">
+      <String start="0 0; 1 0; 1.5 0.05; 2.5 0.05; 3 0"/>
+    </ScalarVariable>
+    <ScalarVariable name="table_smoothing" valueReference="35" description="Table smoothing width" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="m" start="0.1"/>
+    </ScalarVariable>
+    <ScalarVariable name="x0" valueReference="36" description="Contact point at initialization (wheel_angle)" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="m" start="0.0"/>
+    </ScalarVariable>
+    <ScalarVariable name="preset" valueReference="37" description="Robot parameters: custom (the values below) or a named preset" causality="parameter" variability="fixed" initial="exact">
+      <Enumeration declaredType="RobotPreset" start="1"/>
+    </ScalarVariable>
+    <ScalarVariable name="M" valueReference="38" description="Body mass" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="kg" start="43.0"/>
+    </ScalarVariable>
+    <ScalarVariable name="I_p" valueReference="39" description="Body pitch inertia about its centre of mass" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="kg.m2" start="0.56"/>
+    </ScalarVariable>
+    <ScalarVariable name="l" valueReference="40" description="Axle to body centre of mass" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="m" start="0.024"/>
+    </ScalarVariable>
+    <ScalarVariable name="m" valueReference="41" description="Mass of one wheel" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="kg" start="2.77"/>
+    </ScalarVariable>
+    <ScalarVariable name="I" valueReference="42" description="Spin inertia of one wheel" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="kg.m2" start="0.0891"/>
+    </ScalarVariable>
+    <ScalarVariable name="r" valueReference="43" description="Wheel radius" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="m" start="0.196"/>
+    </ScalarVariable>
+    <ScalarVariable name="n_w" valueReference="44" description="Number of wheels" causality="parameter" variability="fixed" initial="exact">
+      <Integer start="2"/>
+    </ScalarVariable>
+    <ScalarVariable name="g" valueReference="45" description="Gravitational acceleration" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="m/s2" start="9.81"/>
+    </ScalarVariable>
+    <ScalarVariable name="b" valueReference="46" description="Viscous friction body-wheels (total)" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="N.m.s/rad" start="0.0"/>
+    </ScalarVariable>
+  </ModelVariables>
+  <ModelStructure>
+    <Outputs>
+      <Unknown index="7" dependencies="1 2 3 4 5 6" dependenciesKind="dependent dependent dependent dependent dependent dependent"/>
+      <Unknown index="8" dependencies="1 2 3 4 5 6" dependenciesKind="dependent dependent dependent dependent dependent dependent"/>
+      <Unknown index="9" dependencies="1 2 3 4 5 6" dependenciesKind="dependent dependent dependent dependent dependent dependent"/>
+      <Unknown index="10" dependencies="1 2 3 4 5 6" dependenciesKind="dependent dependent dependent dependent dependent dependent"/>
+      <Unknown index="11" dependencies="1 2 3 4 5 6" dependenciesKind="dependent dependent dependent dependent dependent dependent"/>
+      <Unknown index="12" dependencies="1 2 3 4 5 6" dependenciesKind="dependent dependent dependent dependent dependent dependent"/>
+      <Unknown index="13" dependencies="1 2 3 4 5 6" dependenciesKind="dependent dependent dependent dependent dependent dependent"/>
+      <Unknown index="14" dependencies="1 2 3 4 5 6" dependenciesKind="dependent dependent dependent dependent dependent dependent"/>
+      <Unknown index="15" dependencies=""/>
+    </Outputs>
+    <InitialUnknowns>
+      <Unknown index="7"/>
+      <Unknown index="8"/>
+      <Unknown index="9"/>
+      <Unknown index="10"/>
+      <Unknown index="11"/>
+      <Unknown index="12"/>
+      <Unknown index="13"/>
+      <Unknown index="14"/>
+      <Unknown index="15"/>
+      <Unknown index="16"/>
+      <Unknown index="17"/>
+    </InitialUnknowns>
+  </ModelStructure>
+</fmiModelDescription>

@@ -1,0 +1,171 @@
+<?xml version="1.0" encoding="UTF-8"?>
+<fmiModelDescription fmiVersion="2.0" modelName="TwrLfbc" guid="{ee2e734d-a047-c114-8a55-d70923edb1b0}" description="Corrected control-Lyapunov-function controller (LFBC) for the two-wheeled robot" version="0.1.0" generationTool="twr-fmi2 0.1.0" variableNamingConvention="flat" numberOfEventIndicators="0">
+  <CoSimulation modelIdentifier="TwrLfbc" needsExecutionTool="false" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false" maxOutputDerivativeOrder="0" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="false"/>
+  <UnitDefinitions>
+    <Unit name="1">
+      <BaseUnit/>
+    </Unit>
+    <Unit name="N.m">
+      <BaseUnit kg="1" m="2" s="-2"/>
+    </Unit>
+    <Unit name="N.m.s/rad">
+      <BaseUnit kg="1" m="2" s="-1" rad="-1"/>
+    </Unit>
+    <Unit name="kg">
+      <BaseUnit kg="1"/>
+    </Unit>
+    <Unit name="kg.m2">
+      <BaseUnit kg="1" m="2"/>
+    </Unit>
+    <Unit name="m">
+      <BaseUnit m="1"/>
+    </Unit>
+    <Unit name="m/s">
+      <BaseUnit m="1" s="-1"/>
+    </Unit>
+    <Unit name="m/s2">
+      <BaseUnit m="1" s="-2"/>
+    </Unit>
+    <Unit name="rad">
+      <BaseUnit rad="1"/>
+    </Unit>
+    <Unit name="rad/s">
+      <BaseUnit s="-1" rad="1"/>
+    </Unit>
+  </UnitDefinitions>
+  <TypeDefinitions>
+    <SimpleType name="RobotPreset">
+      <Enumeration>
+        <Item name="custom" value="1" description="The parameters M, I_p, l, m, I, r, n_w, g, b as set"/>
+        <Item name="table-2-1" value="2" description="Table 2-1: M = 43 kg, I_p = 0.56 kg m2, l = 0.024 m (b = 0)"/>
+        <Item name="chapter-4" value="3" description="Chapter 4 body: M = 45 kg, I_p = 1.3 kg m2, l = 0.19 m, Table 2-1 wheels (b = 0)"/>
+      </Enumeration>
+    </SimpleType>
+  </TypeDefinitions>
+  <LogCategories>
+    <Category name="logEvents" description="Model events: initialization summary, falls, ends of runs"/>
+    <Category name="logStatusWarning" description="Calls that return fmi2Warning, with the reason"/>
+    <Category name="logStatusDiscard" description="Steps that return fmi2Discard, with the reason"/>
+    <Category name="logStatusError" description="Calls that return fmi2Error, with the function, variable and reason"/>
+  </LogCategories>
+  <DefaultExperiment startTime="0.0" stopTime="10.0" tolerance="1e-8" stepSize="0.001"/>
+  <ModelVariables>
+    <ScalarVariable name="x_dot" valueReference="0" description="Measured horizontal speed (plant output x_dot)" causality="input" variability="continuous">
+      <Real unit="m/s" start="0.0"/>
+    </ScalarVariable>
+    <ScalarVariable name="theta" valueReference="1" description="Measured pitch (plant output theta)" causality="input" variability="continuous">
+      <Real unit="rad" start="0.0"/>
+    </ScalarVariable>
+    <ScalarVariable name="theta_dot" valueReference="2" description="Measured pitch rate (plant output theta_dot)" causality="input" variability="continuous">
+      <Real unit="rad/s" start="0.0"/>
+    </ScalarVariable>
+    <ScalarVariable name="alpha" valueReference="3" description="Measured contact angle (plant output alpha); the law is built on the tangent plane" causality="input" variability="continuous">
+      <Real unit="rad" start="0.0"/>
+    </ScalarVariable>
+    <ScalarVariable name="v_ref" valueReference="4" description="Speed reference" causality="input" variability="continuous">
+      <Real unit="m/s" start="0.0"/>
+    </ScalarVariable>
+    <ScalarVariable name="T" valueReference="5" description="Motor torque from the exact inversion of the CLF law, saturated at +-T_max" causality="output" variability="continuous" initial="calculated">
+      <Real unit="N.m"/>
+    </ScalarVariable>
+    <ScalarVariable name="V1" valueReference="6" description="Lyapunov function V1 = kd V0 + W^2/2 at the inputs (non-increasing in the domain)" causality="output" variability="continuous" initial="calculated">
+      <Real unit="1"/>
+    </ScalarVariable>
+    <ScalarVariable name="z" valueReference="7" description="z = (kd + k1) b_n theta&apos; + (xi&apos; - xi&apos;_ref): dV1/ds = -kz z^2" causality="output" variability="continuous" initial="calculated">
+      <Real unit="1"/>
+    </ScalarVariable>
+    <ScalarVariable name="guarded" valueReference="8" description="k1 b_n^2 - 1 fell below `guard`: the fallback law is active" causality="output" variability="discrete" initial="calculated">
+      <Boolean/>
+    </ScalarVariable>
+    <ScalarVariable name="theta_e" valueReference="9" description="Equilibrium pitch on the design slope" causality="calculatedParameter" variability="fixed" initial="calculated">
+      <Real unit="rad"/>
+    </ScalarVariable>
+    <ScalarVariable name="T_e" valueReference="10" description="Holding torque on the design slope" causality="calculatedParameter" variability="fixed" initial="calculated">
+      <Real unit="N.m"/>
+    </ScalarVariable>
+    <ScalarVariable name="omega" valueReference="11" description="Time scale sqrt(A&apos;(theta_e)) on the design slope [1/s]" causality="calculatedParameter" variability="fixed" initial="calculated">
+      <Real unit="rad/s"/>
+    </ScalarVariable>
+    <ScalarVariable name="H0" valueReference="12" description="Length scale H(theta_e) on the design slope" causality="calculatedParameter" variability="fixed" initial="calculated">
+      <Real unit="m"/>
+    </ScalarVariable>
+    <ScalarVariable name="region_theta_min" valueReference="13" description="Guaranteed region on the design slope: lower pitch bound" causality="calculatedParameter" variability="fixed" initial="calculated">
+      <Real unit="rad"/>
+    </ScalarVariable>
+    <ScalarVariable name="region_theta_max" valueReference="14" description="Guaranteed region on the design slope: upper pitch bound" causality="calculatedParameter" variability="fixed" initial="calculated">
+      <Real unit="rad"/>
+    </ScalarVariable>
+    <ScalarVariable name="region_level" valueReference="15" description="Guaranteed region: states with V1 below this level and pitch within the bounds" causality="calculatedParameter" variability="fixed" initial="calculated">
+      <Real unit="1"/>
+    </ScalarVariable>
+    <ScalarVariable name="k1" valueReference="16" description="Gain k1 &gt; 1 (law valid where k1 b_n^2 &gt; 1)" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="1" start="1.5"/>
+    </ScalarVariable>
+    <ScalarVariable name="kd" valueReference="17" description="Gain kd &gt; 0 (weight of V0)" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="1" start="4.0"/>
+    </ScalarVariable>
+    <ScalarVariable name="kz" valueReference="18" description="Gain kz &gt; 0 (default 1/(3^1.5 sqrt(k1 - 1)) for k1 = 1.5)" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="1" start="0.2721655269759087"/>
+    </ScalarVariable>
+    <ScalarVariable name="guard" valueReference="19" description="Smallest k1 b_n^2 - 1 used in the law (fallback near the singular set)" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="1" start="0.05"/>
+    </ScalarVariable>
+    <ScalarVariable name="design_slope" valueReference="20" description="Slope at which the design values and the region are reported" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="rad" start="0.0"/>
+    </ScalarVariable>
+    <ScalarVariable name="T_max" valueReference="21" description="Torque limit (default not binding)" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="N.m" start="10000.0"/>
+    </ScalarVariable>
+    <ScalarVariable name="preset" valueReference="22" description="Robot parameters: custom (the values below) or a named preset" causality="parameter" variability="fixed" initial="exact">
+      <Enumeration declaredType="RobotPreset" start="1"/>
+    </ScalarVariable>
+    <ScalarVariable name="M" valueReference="23" description="Body mass" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="kg" start="43.0"/>
+    </ScalarVariable>
+    <ScalarVariable name="I_p" valueReference="24" description="Body pitch inertia about its centre of mass" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="kg.m2" start="0.56"/>
+    </ScalarVariable>
+    <ScalarVariable name="l" valueReference="25" description="Axle to body centre of mass" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="m" start="0.024"/>
+    </ScalarVariable>
+    <ScalarVariable name="m" valueReference="26" description="Mass of one wheel" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="kg" start="2.77"/>
+    </ScalarVariable>
+    <ScalarVariable name="I" valueReference="27" description="Spin inertia of one wheel" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="kg.m2" start="0.0891"/>
+    </ScalarVariable>
+    <ScalarVariable name="r" valueReference="28" description="Wheel radius" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="m" start="0.196"/>
+    </ScalarVariable>
+    <ScalarVariable name="n_w" valueReference="29" description="Number of wheels" causality="parameter" variability="fixed" initial="exact">
+      <Integer start="2"/>
+    </ScalarVariable>
+    <ScalarVariable name="g" valueReference="30" description="Gravitational acceleration" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="m/s2" start="9.81"/>
+    </ScalarVariable>
+    <ScalarVariable name="b" valueReference="31" description="Viscous friction body-wheels (total)" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="N.m.s/rad" start="0.0"/>
+    </ScalarVariable>
+  </ModelVariables>
+  <ModelStructure>
+    <Outputs>
+      <Unknown index="6" dependencies="1 2 3 4 5" dependenciesKind="dependent dependent dependent dependent dependent"/>
+      <Unknown index="7" dependencies="1 2 3 4 5" dependenciesKind="dependent dependent dependent dependent dependent"/>
+      <Unknown index="8" dependencies="1 2 3 4 5" dependenciesKind="dependent dependent dependent dependent dependent"/>
+      <Unknown index="9" dependencies="1 2 3 4 5" dependenciesKind="dependent dependent dependent dependent dependent"/>
+    </Outputs>
+    <InitialUnknowns>
+      <Unknown index="6"/>
+      <Unknown index="7"/>
+      <Unknown index="8"/>
+      <Unknown index="9"/>
+      <Unknown index="10"/>
+      <Unknown index="11"/>
+      <Unknown index="12"/>
+      <Unknown index="13"/>
+      <Unknown index="14"/>
+      <Unknown index="15"/>
+      <Unknown index="16"/>
+    </InitialUnknowns>
+  </ModelStructure>
+</fmiModelDescription>

@@ -1,0 +1,127 @@
+<?xml version="1.0" encoding="UTF-8"?>
+<fmiModelDescription fmiVersion="2.0" modelName="TwrPd" guid="{d161062b-8b9b-abb0-fdc8-afc36f4fc530}" description="PD control of the pitch of the two-wheeled robot (model validation)" version="0.1.0" generationTool="twr-fmi2 0.1.0" variableNamingConvention="flat" numberOfEventIndicators="0">
+  <CoSimulation modelIdentifier="TwrPd" needsExecutionTool="false" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false" maxOutputDerivativeOrder="0" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="false"/>
+  <UnitDefinitions>
+    <Unit name="N.m">
+      <BaseUnit kg="1" m="2" s="-2"/>
+    </Unit>
+    <Unit name="N.m.s/rad">
+      <BaseUnit kg="1" m="2" s="-1" rad="-1"/>
+    </Unit>
+    <Unit name="N.m/rad">
+      <BaseUnit kg="1" m="2" s="-2" rad="-1"/>
+    </Unit>
+    <Unit name="kg">
+      <BaseUnit kg="1"/>
+    </Unit>
+    <Unit name="kg.m2">
+      <BaseUnit kg="1" m="2"/>
+    </Unit>
+    <Unit name="m">
+      <BaseUnit m="1"/>
+    </Unit>
+    <Unit name="m/s">
+      <BaseUnit m="1" s="-1"/>
+    </Unit>
+    <Unit name="m/s2">
+      <BaseUnit m="1" s="-2"/>
+    </Unit>
+    <Unit name="rad">
+      <BaseUnit rad="1"/>
+    </Unit>
+    <Unit name="rad/s">
+      <BaseUnit s="-1" rad="1"/>
+    </Unit>
+  </UnitDefinitions>
+  <TypeDefinitions>
+    <SimpleType name="RobotPreset">
+      <Enumeration>
+        <Item name="custom" value="1" description="The parameters M, I_p, l, m, I, r, n_w, g, b as set"/>
+        <Item name="table-2-1" value="2" description="Table 2-1: M = 43 kg, I_p = 0.56 kg m2, l = 0.024 m (b = 0)"/>
+        <Item name="chapter-4" value="3" description="Chapter 4 body: M = 45 kg, I_p = 1.3 kg m2, l = 0.19 m, Table 2-1 wheels (b = 0)"/>
+      </Enumeration>
+    </SimpleType>
+  </TypeDefinitions>
+  <LogCategories>
+    <Category name="logEvents" description="Model events: initialization summary, falls, ends of runs"/>
+    <Category name="logStatusWarning" description="Calls that return fmi2Warning, with the reason"/>
+    <Category name="logStatusDiscard" description="Steps that return fmi2Discard, with the reason"/>
+    <Category name="logStatusError" description="Calls that return fmi2Error, with the function, variable and reason"/>
+  </LogCategories>
+  <DefaultExperiment startTime="0.0" stopTime="5.0" tolerance="1e-8" stepSize="0.001"/>
+  <ModelVariables>
+    <ScalarVariable name="x_dot" valueReference="0" description="Measured horizontal speed (not used by the PD; for uniform wiring)" causality="input" variability="continuous">
+      <Real unit="m/s" start="0.0"/>
+    </ScalarVariable>
+    <ScalarVariable name="theta" valueReference="1" description="Measured pitch (plant output theta)" causality="input" variability="continuous">
+      <Real unit="rad" start="0.0"/>
+    </ScalarVariable>
+    <ScalarVariable name="theta_dot" valueReference="2" description="Measured pitch rate (plant output theta_dot)" causality="input" variability="continuous">
+      <Real unit="rad/s" start="0.0"/>
+    </ScalarVariable>
+    <ScalarVariable name="v_ref" valueReference="3" description="Speed reference (not used by the PD; for uniform wiring)" causality="input" variability="continuous">
+      <Real unit="m/s" start="0.0"/>
+    </ScalarVariable>
+    <ScalarVariable name="T" valueReference="4" description="Motor torque T = T_e + kp (theta - theta_e) + kd theta_dot, saturated at +-T_max" causality="output" variability="continuous" initial="calculated">
+      <Real unit="N.m"/>
+    </ScalarVariable>
+    <ScalarVariable name="theta_e" valueReference="5" description="Equilibrium pitch on the design slope" causality="calculatedParameter" variability="fixed" initial="calculated">
+      <Real unit="rad"/>
+    </ScalarVariable>
+    <ScalarVariable name="T_e" valueReference="6" description="Holding torque on the design slope" causality="calculatedParameter" variability="fixed" initial="calculated">
+      <Real unit="N.m"/>
+    </ScalarVariable>
+    <ScalarVariable name="kp" valueReference="7" description="Proportional gain on the pitch error (must exceed the gravity stiffness to balance)" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="N.m/rad" start="30.0"/>
+    </ScalarVariable>
+    <ScalarVariable name="kd" valueReference="8" description="Derivative gain on the pitch rate" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="N.m.s/rad" start="5.0"/>
+    </ScalarVariable>
+    <ScalarVariable name="design_slope" valueReference="9" description="Slope whose equilibrium is held (&gt; 0 uphill)" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="rad" start="0.0"/>
+    </ScalarVariable>
+    <ScalarVariable name="T_max" valueReference="10" description="Torque limit (default not binding)" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="N.m" start="10000.0"/>
+    </ScalarVariable>
+    <ScalarVariable name="preset" valueReference="11" description="Robot parameters: custom (the values below) or a named preset" causality="parameter" variability="fixed" initial="exact">
+      <Enumeration declaredType="RobotPreset" start="1"/>
+    </ScalarVariable>
+    <ScalarVariable name="M" valueReference="12" description="Body mass" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="kg" start="43.0"/>
+    </ScalarVariable>
+    <ScalarVariable name="I_p" valueReference="13" description="Body pitch inertia about its centre of mass" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="kg.m2" start="0.56"/>
+    </ScalarVariable>
+    <ScalarVariable name="l" valueReference="14" description="Axle to body centre of mass" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="m" start="0.024"/>
+    </ScalarVariable>
+    <ScalarVariable name="m" valueReference="15" description="Mass of one wheel" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="kg" start="2.77"/>
+    </ScalarVariable>
+    <ScalarVariable name="I" valueReference="16" description="Spin inertia of one wheel" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="kg.m2" start="0.0891"/>
+    </ScalarVariable>
+    <ScalarVariable name="r" valueReference="17" description="Wheel radius" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="m" start="0.196"/>
+    </ScalarVariable>
+    <ScalarVariable name="n_w" valueReference="18" description="Number of wheels" causality="parameter" variability="fixed" initial="exact">
+      <Integer start="2"/>
+    </ScalarVariable>
+    <ScalarVariable name="g" valueReference="19" description="Gravitational acceleration" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="m/s2" start="9.81"/>
+    </ScalarVariable>
+    <ScalarVariable name="b" valueReference="20" description="Viscous friction body-wheels (total)" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="N.m.s/rad" start="0.0"/>
+    </ScalarVariable>
+  </ModelVariables>
+  <ModelStructure>
+    <Outputs>
+      <Unknown index="5" dependencies="2 3" dependenciesKind="dependent dependent"/>
+    </Outputs>
+    <InitialUnknowns>
+      <Unknown index="5"/>
+      <Unknown index="6"/>
+      <Unknown index="7"/>
+    </InitialUnknowns>
+  </ModelStructure>
+</fmiModelDescription>

@@ -1,0 +1,33 @@
+//! Every registered FMU's checked-in `modelDescription/<id>.xml` is what its built binary
+//! generates from its variable table. Regenerate with
+//! `TWR_BLESS=1 cargo test -p twr-tools --test checked_in_model_descriptions`.
+
+use std::path::Path;
+use twr_fmi2::import::{Fmi2Library, built_library};
+use twr_tools::registry::REGISTRY;
+
+#[test]
+fn checked_in_model_descriptions_are_current() {
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../modelDescription");
+    let mut stale = Vec::new();
+    for entry in REGISTRY {
+        let library = built_library(entry.lib_name)
+            .unwrap_or_else(|| panic!("build the FMUs first: cargo build -p {}", entry.package()));
+        let generated = Fmi2Library::load(&library)
+            .unwrap()
+            .artifacts(entry.model_identifier)
+            .expect("built with twr-fmi2")
+            .model_description;
+        let path = dir.join(format!("{}.xml", entry.model_identifier));
+        if std::env::var_os("TWR_BLESS").is_some() {
+            std::fs::write(&path, &generated).unwrap();
+        }
+        if std::fs::read_to_string(&path).unwrap_or_default() != generated {
+            stale.push(path.display().to_string());
+        }
+    }
+    assert!(
+        stale.is_empty(),
+        "{stale:?} differ from the generator: run `TWR_BLESS=1 cargo test -p twr-tools --test checked_in_model_descriptions` and commit"
+    );
+}

@@ -1,0 +1,199 @@
+//! Plant FMU + controller FMU in a plain co-simulation loop (outputs read at t, controller
+//! inputs set, T read and given to the plant, both stepped) against the same closed loop
+//! in process (twr-model integrated with the same integrator, twr-control sampled at the
+//! same instants): the two must agree, and the controllers must balance the robot.
+
+use std::sync::Arc;
+use twr_control::{Lfbc, LfbcGains, Measurement, Weights, design, pd, state_feedback};
+use twr_fmi2::import::{Fmi2Instance, Fmi2Library, built_library};
+use twr_fmi2::types::Fmi2Status;
+use twr_model::dopri5::{Dopri5, Tolerance};
+use twr_model::terrain::Flat;
+use twr_model::{Params, Robot, STATE_DIM, State, equilibrium};
+use twr_tools::ModelDescription;
+
+const H: f64 = 1e-3;
+const STEPS: usize = 3000;
+
+struct Fmu {
+    inst: Fmi2Instance,
+    md: ModelDescription,
+}
+
+impl Fmu {
+    fn load(lib_name: &str, id: &str) -> Fmu {
+        let path = built_library(lib_name)
+            .unwrap_or_else(|| panic!("build the FMUs first: cargo build -p {lib_name}"));
+        let lib = Arc::new(Fmi2Library::load(&path).unwrap());
+        let artifacts = lib.artifacts(id).unwrap();
+        let md = ModelDescription::parse(&artifacts.model_description).unwrap();
+        let inst = Fmi2Instance::instantiate(&lib, id, &md.guid, "file:///tmp", false).unwrap();
+        Fmu { inst, md }
+    }
+    fn vr(&self, name: &str) -> u32 {
+        self.md
+            .find(name)
+            .unwrap_or_else(|| panic!("no variable {name}"))
+            .value_reference
+    }
+    fn get(&self, name: &str) -> f64 {
+        let mut v = [0.0];
+        self.inst.get_real(&[self.vr(name)], &mut v).unwrap();
+        v[0]
+    }
+    fn set(&self, name: &str, value: f64) {
+        self.inst.set_real(&[self.vr(name)], &[value]).unwrap();
+    }
+    fn init(&self) {
+        self.inst.setup_experiment(None, 0.0, None).unwrap();
+    }
+    fn start(&self) {
+        self.inst.enter_initialization_mode().unwrap();
+        self.inst.exit_initialization_mode().unwrap();
+    }
+}
+
+/// Runs plant + controller FMUs; returns [θ, ẋ, T] per step.
+fn cosimulate(controller: &Fmu, theta0: f64) -> Vec<[f64; 3]> {
+    let plant = Fmu::load("twr_plant", "TwrPlant");
+    plant.init();
+    plant.set("theta0", theta0);
+    plant.start();
+    controller.start();
+    let wires = ["x_dot", "theta", "theta_dot", "alpha", "phi"];
+    let mut rows = Vec::with_capacity(STEPS);
+    for k in 0..STEPS {
+        let t = k as f64 * H;
+        for name in wires {
+            if controller.md.find(name).is_some() {
+                controller.set(name, plant.get(name));
+            }
+        }
+        let torque = controller.get("T");
+        plant.set("T", torque);
+        rows.push([plant.get("theta"), plant.get("x_dot"), torque]);
+        assert_eq!(
+            plant.inst.do_step(t, H, true).unwrap(),
+            Fmi2Status::Ok,
+            "the robot fell"
+        );
+        assert_eq!(controller.inst.do_step(t, H, true).unwrap(), Fmi2Status::Ok);
+    }
+    rows
+}
+
+/// The same loop in process: `control(measurement, integral)` sampled each step.
+fn in_process(theta0: f64, control: impl Fn(&Measurement, f64) -> f64) -> Vec<[f64; 3]> {
+    let p = Params::table_2_1();
+    let robot = Robot::new(p, Flat).unwrap();
+    let mut solver = Dopri5::new(Tolerance {
+        rtol: 1e-8,
+        atol: 1e-11,
+    })
+    .unwrap();
+    let mut y = State {
+        theta: theta0,
+        ..State::default()
+    }
+    .to_array();
+    let mut integral = 0.0;
+    let mut rows = Vec::with_capacity(STEPS);
+    for k in 0..STEPS {
+        let t = k as f64 * H;
+        let m = Measurement {
+            x_dot: y[1],
+            theta: y[2],
+            theta_dot: y[3],
+            alpha: 0.0,
+            v_ref: 0.0,
+        };
+        let torque = control(&m, integral);
+        rows.push([y[2], y[1], torque]);
+        let mut f = |_t: f64, y: &[f64; STATE_DIM]| robot.derivative(y, torque);
+        y = solver.integrate(&mut f, t, &y, t + H).unwrap();
+        integral += m.x_dot * H;
+    }
+    rows
+}
+
+fn compare(name: &str, fmu: &[[f64; 3]], local: &[[f64; 3]]) {
+    let worst = fmu
+        .iter()
+        .zip(local)
+        .flat_map(|(a, b)| {
+            a.iter()
+                .zip(b)
+                .map(|(x, y)| (x - y).abs() / (1.0 + y.abs()))
+        })
+        .fold(0.0, f64::max);
+    let last = fmu.last().unwrap();
+    let peak = fmu.iter().map(|r| r[2].abs()).fold(0.0, f64::max);
+    println!(
+        "{name}: FMU loop vs in-process worst difference {worst:.2e}; final theta {:.2e} rad, x_dot {:.2e} m/s; peak |T| {peak:.3} N m",
+        last[0], last[1]
+    );
+    assert!(
+        worst <= 1e-9,
+        "{name}: FMU loop and in-process differ by {worst:e}"
+    );
+    assert!(
+        last[0].abs() < 1f64.to_radians(),
+        "{name} did not balance: theta {}",
+        last[0]
+    );
+}
+
+#[test]
+fn baseline_fmu_balances_the_plant_fmu_like_in_process() {
+    let controller = Fmu::load("twr_baseline", "TwrBaseline");
+    controller.init();
+    let fmu = cosimulate(&controller, 5f64.to_radians());
+    let d = design(&Params::table_2_1(), 0.0, &Weights::default()).unwrap();
+    let local = in_process(5f64.to_radians(), |m, i| {
+        state_feedback(&d.k, d.theta_e, d.torque_e, i, m, 1e4)
+    });
+    compare("baseline from 5 deg", &fmu, &local);
+}
+
+#[test]
+fn lfbc_fmu_balances_the_plant_fmu_like_in_process() {
+    let controller = Fmu::load("twr_lfbc", "TwrLfbc");
+    controller.init();
+    let fmu = cosimulate(&controller, 57f64.to_radians());
+    let lfbc = Lfbc::new(Params::table_2_1(), LfbcGains::default(), 1e4, 0.05).unwrap();
+    let local = in_process(57f64.to_radians(), |m, _| lfbc.torque(m).unwrap().torque);
+    compare("LFBC from 57 deg", &fmu, &local);
+}
+
+#[test]
+fn gain_scheduled_fmu_balances_the_plant_fmu_like_in_process() {
+    let controller = Fmu::load("twr_gain_scheduled", "TwrGainScheduled");
+    controller.init();
+    let fmu = cosimulate(&controller, 5f64.to_radians());
+    let deg = std::f64::consts::PI / 180.0;
+    let schedule = twr_control::GainSchedule::new(
+        &Params::table_2_1(),
+        -30.0 * deg,
+        30.0 * deg,
+        5.0 * deg,
+        &Weights::default(),
+    )
+    .unwrap();
+    let local = in_process(5f64.to_radians(), |m, i| {
+        let (k, theta_e, torque_e) = schedule.at(m.alpha);
+        state_feedback(&k, theta_e, torque_e, i, m, 1e4)
+    });
+    compare("gain-scheduled from 5 deg", &fmu, &local);
+}
+
+#[test]
+fn pd_fmu_holds_the_pitch_like_in_process() {
+    let controller = Fmu::load("twr_pd", "TwrPd");
+    controller.init();
+    let fmu = cosimulate(&controller, 5f64.to_radians());
+    let eq = equilibrium(&Params::table_2_1(), 0.0).unwrap();
+    let local = in_process(5f64.to_radians(), |m, _| {
+        pd(30.0, 5.0, eq.theta_e, eq.torque_e, m, 1e4)
+    });
+    compare("PD from 5 deg", &fmu, &local);
+}
