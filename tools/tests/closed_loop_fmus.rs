@@ -197,3 +197,89 @@ fn pd_fmu_holds_the_pitch_like_in_process() {
     });
     compare("PD from 5 deg", &fmu, &local);
 }
+
+#[test]
+fn infeasible_designs_fail_initialization_with_the_reason() {
+    let cases: [(&str, &str, &[(&str, f64)], &str); 4] = [
+        (
+            "twr_baseline",
+            "TwrBaseline",
+            &[("design_slope", 0.2)],
+            "6.227 deg",
+        ),
+        ("twr_pd", "TwrPd", &[("design_slope", -0.2)], "6.227 deg"),
+        ("twr_lfbc", "TwrLfbc", &[("k1", 1.0)], "`k1` = 1"),
+        (
+            "twr_gain_scheduled",
+            "TwrGainScheduled",
+            &[("alpha_min", 0.2), ("alpha_max", 0.4)],
+            "no feasible design",
+        ),
+    ];
+    for (lib, id, settings, expected) in cases {
+        let fmu = Fmu::load(lib, id);
+        fmu.init();
+        for (name, value) in settings {
+            fmu.set(name, *value);
+        }
+        fmu.inst.enter_initialization_mode().unwrap();
+        let err = fmu.inst.exit_initialization_mode().unwrap_err().to_string();
+        println!("{id}: {err}");
+        assert!(err.contains(expected), "{id}: {err}");
+    }
+}
+
+/// With alpha_source = wheel_angle the gain schedule finds α from φ and the terrain alone;
+/// over the bump it matches the plant's own contact angle.
+#[test]
+fn gain_schedule_tracks_alpha_from_the_wheel_angle_over_the_bump() {
+    let plant = Fmu::load("twr_plant", "TwrPlant");
+    let controller = Fmu::load("twr_gain_scheduled", "TwrGainScheduled");
+    plant.init();
+    controller.init();
+    // The chapter-4 body stands on the whole bump (max slope 21.8 deg).
+    for (name, value) in [("M", 45.0), ("I_p", 1.3), ("l", 0.19)] {
+        plant.set(name, value);
+    }
+    plant
+        .inst
+        .set_integer(&[plant.vr("terrain")], &[3])
+        .unwrap();
+    controller
+        .inst
+        .set_integer(&[controller.vr("preset")], &[3])
+        .unwrap();
+    controller
+        .inst
+        .set_integer(&[controller.vr("alpha_source")], &[2])
+        .unwrap();
+    controller
+        .inst
+        .set_integer(&[controller.vr("terrain")], &[3])
+        .unwrap();
+    controller.set("v_ref", 0.4);
+    plant.start();
+    controller.start();
+    let mut worst = 0f64;
+    let mut x = 0.0;
+    for k in 0..12_000 {
+        let t = k as f64 * H;
+        for name in ["x_dot", "theta", "theta_dot", "phi"] {
+            controller.set(name, plant.get(name));
+        }
+        plant.set("T", controller.get("T"));
+        worst = worst.max((controller.get("alpha_used") - plant.get("alpha")).abs());
+        assert_eq!(
+            plant.inst.do_step(t, H, true).unwrap(),
+            Fmi2Status::Ok,
+            "fell at x = {x}"
+        );
+        controller.inst.do_step(t, H, true).unwrap();
+        x = plant.get("x");
+    }
+    println!(
+        "gain schedule over the bump at 0.4 m/s: reached x = {x:.3} m, |alpha from phi - plant alpha| <= {worst:.2e} rad"
+    );
+    assert!(x > 3.5, "the robot did not cross the bump (x = {x})");
+    assert!(worst < 1e-6, "odometry alpha off by {worst}");
+}
