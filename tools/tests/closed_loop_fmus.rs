@@ -283,3 +283,59 @@ fn gain_schedule_tracks_alpha_from_the_wheel_angle_over_the_bump() {
     assert!(x > 3.5, "the robot did not cross the bump (x = {x})");
     assert!(worst < 1e-6, "odometry alpha off by {worst}");
 }
+
+/// The LFBC built on the local tangent plane carries the chapter-4 robot over the bump.
+#[test]
+fn lfbc_crosses_the_bump_on_the_local_alpha() {
+    let plant = Fmu::load("twr_plant", "TwrPlant");
+    let controller = Fmu::load("twr_lfbc", "TwrLfbc");
+    plant.init();
+    controller.init();
+    for (name, value) in [("M", 45.0), ("I_p", 1.3), ("l", 0.19)] {
+        plant.set(name, value);
+    }
+    plant
+        .inst
+        .set_integer(&[plant.vr("terrain")], &[3])
+        .unwrap();
+    controller
+        .inst
+        .set_integer(&[controller.vr("preset")], &[3])
+        .unwrap();
+    controller.set("v_ref", 0.5);
+    plant.start();
+    controller.start();
+    let (mut ise, mut peak, mut guarded) = (0.0, 0f64, 0);
+    let mut x = 0.0;
+    for k in 0..10_000 {
+        let t = k as f64 * H;
+        for name in ["x_dot", "theta", "theta_dot", "alpha"] {
+            controller.set(name, plant.get(name));
+        }
+        let torque = controller.get("T");
+        plant.set("T", torque);
+        peak = peak.max(torque.abs());
+        let mut g = [false];
+        controller
+            .inst
+            .get_boolean(&[controller.vr("guarded")], &mut g)
+            .unwrap();
+        guarded += usize::from(g[0]);
+        let alpha = plant.get("alpha");
+        let theta_e = twr_model::equilibrium(&Params::chapter_4(), alpha)
+            .unwrap()
+            .theta_e;
+        ise += (plant.get("theta") - theta_e).powi(2) * H;
+        assert_eq!(
+            plant.inst.do_step(t, H, true).unwrap(),
+            Fmi2Status::Ok,
+            "fell at x = {x}"
+        );
+        controller.inst.do_step(t, H, true).unwrap();
+        x = plant.get("x");
+    }
+    println!(
+        "LFBC over the bump at 0.5 m/s (chapter-4): x = {x:.3} m after 10 s, ISE {ise:.4e} rad2 s, peak |T| {peak:.2} N m, guarded samples {guarded}"
+    );
+    assert!(x > 3.5, "did not cross the bump: x = {x}");
+}
