@@ -200,7 +200,8 @@ fn pd_fmu_holds_the_pitch_like_in_process() {
 
 #[test]
 fn infeasible_designs_fail_initialization_with_the_reason() {
-    let cases: [(&str, &str, &[(&str, f64)], &str); 4] = [
+    type Case<'a> = (&'a str, &'a str, &'a [(&'a str, f64)], &'a str);
+    let cases: [Case; 4] = [
         (
             "twr_baseline",
             "TwrBaseline",

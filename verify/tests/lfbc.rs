@@ -10,22 +10,46 @@ use twr_model::{Params, Robot, STATE_DIM, State};
 use twr_verify::check_property;
 
 fn measurement(y: &[f64; STATE_DIM], alpha: f64) -> Measurement {
-    Measurement { x_dot: y[1], theta: y[2], theta_dot: y[3], alpha, v_ref: 0.0 }
+    Measurement {
+        x_dot: y[1],
+        theta: y[2],
+        theta_dot: y[3],
+        alpha,
+        v_ref: 0.0,
+    }
 }
 
 /// Integrates the closed loop (controller inside the right-hand side: continuous time)
 /// for 4 s and returns the largest increase of V1 between accepted steps, relative to V1(0).
-fn largest_v1_rise(params: Params, alpha: f64, theta: f64, theta_dot: f64, x_dot: f64) -> Result<f64, TestCaseError> {
+fn largest_v1_rise(
+    params: Params,
+    alpha: f64,
+    theta: f64,
+    theta_dot: f64,
+    x_dot: f64,
+) -> Result<f64, TestCaseError> {
     let lfbc = Lfbc::new(params, LfbcGains::default(), 1e9, 1e-3).unwrap();
     let region = lfbc.region(alpha).unwrap();
     let design = lfbc.design(alpha).unwrap();
     let robot = Robot::new(params, Incline::new(alpha).unwrap()).unwrap();
-    let y0 = State { x_dot, theta: design.theta_e + theta, theta_dot, ..State::default() }.to_array();
+    let y0 = State {
+        x_dot,
+        theta: design.theta_e + theta,
+        theta_dot,
+        ..State::default()
+    }
+    .to_array();
     let v1_0 = lfbc.torque_with(&design, &measurement(&y0, alpha)).terms.v1;
     // Only states inside the guaranteed region are drawn.
     prop_assume!(v1_0 < region.level);
-    let mut f = |_t: f64, y: &[f64; STATE_DIM]| robot.derivative(y, lfbc.torque_with(&design, &measurement(y, alpha)).torque);
-    let mut solver = Dopri5::new(Tolerance { rtol: 1e-11, atol: 1e-13 }).unwrap();
+    let mut f = |_t: f64, y: &[f64; STATE_DIM]| {
+        robot.derivative(y, lfbc.torque_with(&design, &measurement(y, alpha)).torque)
+    };
+    let mut solver = Dopri5::new(Tolerance {
+        rtol: 1e-11,
+        atol: 1e-13,
+    })
+    .unwrap();
     let (mut prev, mut rise) = (v1_0, 0f64);
     let mut inside = true;
     solver
@@ -44,25 +68,49 @@ fn largest_v1_rise(params: Params, alpha: f64, theta: f64, theta_dot: f64, x_dot
 #[test]
 fn v1_never_increases_on_flat_ground_table_2_1() {
     let inputs = (-1.4f64..1.4, -2.0f64..2.0, -1.0f64..1.0);
-    check_property("LFBC V1 rise, flat, Table 2-1 (relative to V1(0))", 64, inputs, 1e-9, |(theta, theta_dot, x_dot)| {
-        largest_v1_rise(Params::table_2_1(), 0.0, theta, theta_dot, x_dot)
-    });
+    check_property(
+        "LFBC V1 rise, flat, Table 2-1 (relative to V1(0))",
+        64,
+        inputs,
+        1e-9,
+        |(theta, theta_dot, x_dot)| {
+            largest_v1_rise(Params::table_2_1(), 0.0, theta, theta_dot, x_dot)
+        },
+    );
 }
 
 #[test]
 fn v1_never_increases_on_a_10_degree_slope_chapter_4() {
     let inputs = (-0.8f64..0.8, -2.0f64..2.0, -1.0f64..1.0);
-    check_property("LFBC V1 rise, 10 deg slope, chapter-4 (relative to V1(0))", 64, inputs, 1e-9, |(theta, theta_dot, x_dot)| {
-        largest_v1_rise(Params::chapter_4(), 10f64.to_radians(), theta, theta_dot, x_dot)
-    });
+    check_property(
+        "LFBC V1 rise, 10 deg slope, chapter-4 (relative to V1(0))",
+        64,
+        inputs,
+        1e-9,
+        |(theta, theta_dot, x_dot)| {
+            largest_v1_rise(
+                Params::chapter_4(),
+                10f64.to_radians(),
+                theta,
+                theta_dot,
+                x_dot,
+            )
+        },
+    );
 }
 
 #[test]
 fn guaranteed_regions() {
-    for (name, p, alpha) in [("Table 2-1, flat", Params::table_2_1(), 0.0), ("chapter-4, 10 deg", Params::chapter_4(), 10f64.to_radians())] {
+    for (name, p, alpha) in [
+        ("Table 2-1, flat", Params::table_2_1(), 0.0),
+        ("chapter-4, 10 deg", Params::chapter_4(), 10f64.to_radians()),
+    ] {
         let lfbc = Lfbc::new(p, LfbcGains::default(), 1e9, 1e-3).unwrap();
         let r = lfbc.region(alpha).unwrap();
-        println!("{name}: theta in ({:.4}, {:.4}) rad, V1 < {:.4}", r.theta_min, r.theta_max, r.level);
+        println!(
+            "{name}: theta in ({:.4}, {:.4}) rad, V1 < {:.4}",
+            r.theta_min, r.theta_max, r.level
+        );
         assert!(r.theta_min < 0.0 && r.theta_max > 0.0 && r.level > 0.0);
     }
 }
@@ -70,7 +118,10 @@ fn guaranteed_regions() {
 /// k1 ≤ 1 is refused: the law's domain k1 b_n² > 1 would not contain the equilibrium.
 #[test]
 fn k1_at_most_one_is_refused() {
-    let gains = LfbcGains { k1: 1.0, ..LfbcGains::default() };
+    let gains = LfbcGains {
+        k1: 1.0,
+        ..LfbcGains::default()
+    };
     let err = Lfbc::new(Params::table_2_1(), gains, 1e9, 1e-3).unwrap_err();
     assert!(err.to_string().contains("k1"), "{err}");
 }

@@ -53,17 +53,14 @@ fn recovers_from_large_pitch() {
             t = t1;
         }
         println!(
-            "theta0 = {deg} deg: peak |T| = {peak:.3} N m, |theta| < 1 deg from t = {settle:.3} s, final x = {:.3} m, x_dot = {:.2e}, max V1 rise {v1_rise:.2e}, T(0) = {:.3}",
-            y[0],
-            y[1],
-            control(
-                &State {
-                    theta: deg.to_radians(),
-                    ..State::default()
-                }
-                .to_array()
-            )
-            .torque
+            "theta0 = {deg} deg: peak |T| = {peak:.3} N m, |theta| < 1 deg from t = {settle:.3} s, final x = {:.3} m, x_dot = {:.2e}, max V1 rise between samples {v1_rise:.2e}",
+            y[0], y[1]
         );
+        assert!(
+            (peak - expected_peak).abs() <= 0.02 * expected_peak,
+            "peak |T| {peak} vs {expected_peak}"
+        );
+        assert!(settle <= 3.0, "|theta| < 1 deg only from {settle} s");
+        assert!(v1_rise <= 0.0, "V1 rose by {v1_rise}");
     }
 }
