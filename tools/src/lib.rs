@@ -1,10 +1,17 @@
 //! The `twr` tools as a library: pack `.fmu` archives, read model descriptions, and run
 //! an FMU with fmpy's fixed-step semantics.
 
+pub mod cosim;
+pub mod crosscheck;
+pub mod demo;
 pub mod fmu_archive;
 pub mod input;
+pub mod metrics;
 pub mod modeldescription;
+pub mod plot;
 pub mod registry;
+pub mod report;
+pub mod scenario;
 pub mod simulate;
 pub mod trajectory;
 

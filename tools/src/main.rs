@@ -40,6 +40,64 @@ enum Command {
         #[arg(long)]
         target_dir: Option<PathBuf>,
     },
+    /// Write the FMI cross-check files (rules v4.1) of every .fmu in a directory.
+    Crosscheck {
+        /// Directory of the .fmu archives.
+        #[arg(long, default_value = "target/fmu")]
+        fmu_dir: PathBuf,
+        /// Output root: <out>/fmus/2.0/cs/linux64/twr-fmi/<version>/<Model>/.
+        #[arg(long, default_value = "target/crosscheck")]
+        out: PathBuf,
+    },
+    /// Co-simulate a plant FMU with a controller FMU: inputs wired to outputs of the same
+    /// name, fixed communication step; per step: controller inputs from the plant, the
+    /// controller's T to the plant, record, then step the plant and the controller.
+    Cosim {
+        /// The plant .fmu.
+        #[arg(long)]
+        plant: PathBuf,
+        /// The controller .fmu.
+        #[arg(long)]
+        controller: PathBuf,
+        /// A start value, COMPONENT.NAME=VALUE (COMPONENT: plant or controller; repeatable).
+        #[arg(long = "set", value_name = "COMPONENT.NAME=VALUE")]
+        set: Vec<String>,
+        /// Explicit connection FROM=TO, e.g. plant.theta=controller.theta (repeatable).
+        #[arg(long = "connect", value_name = "FROM=TO")]
+        connect: Vec<String>,
+        /// Constant speed reference for controller.v_ref [m/s].
+        #[arg(long, default_value_t = 0.0)]
+        v_ref: f64,
+        /// Stop time [s].
+        #[arg(long, default_value_t = 10.0)]
+        stop: f64,
+        /// Communication step [s].
+        #[arg(long, default_value_t = 1e-3)]
+        step: f64,
+        /// Result CSV (time, then plant.* and controller.* outputs).
+        #[arg(long, default_value = "cosim.csv")]
+        out: PathBuf,
+    },
+    /// Run scenario files (TOML, see tools/scenarios/): co-simulations, metrics, CSV,
+    /// figures and a summary table.
+    Run {
+        /// Scenario files.
+        #[arg(required = true)]
+        scenarios: Vec<PathBuf>,
+        /// Directory of the packed FMUs [default: <target>/fmu].
+        #[arg(long)]
+        fmu_dir: Option<PathBuf>,
+        /// Output directory [default: <target>/runs].
+        #[arg(long)]
+        out: Option<PathBuf>,
+    },
+    /// The default demo: builds and packs the FMUs if needed, runs every controller on flat
+    /// ground, on a slope and over the bump, prints the summary, writes CSV and figures.
+    Demo {
+        /// Output directory [default: <target>/demo].
+        #[arg(long)]
+        out: Option<PathBuf>,
+    },
     /// Run one Co-Simulation FMU with fixed communication steps (fmpy's semantics).
     Simulate {
         /// The .fmu archive (or an unpacked FMU directory).
@@ -110,6 +168,44 @@ fn run(cli: Cli) -> Result<()> {
             }
             Ok(())
         }
+        Command::Cosim {
+            plant,
+            controller,
+            set,
+            connect,
+            v_ref,
+            stop,
+            step,
+            out,
+        } => cosim_command(&plant, &controller, &set, &connect, v_ref, stop, step, &out),
+        Command::Run {
+            scenarios,
+            fmu_dir,
+            out,
+        } => {
+            let target = default_target_dir();
+            let out = out.unwrap_or_else(|| target.join("runs"));
+            let summary = twr_tools::report::run_files(
+                &scenarios,
+                &fmu_dir.unwrap_or_else(|| target.join("fmu")),
+                &out,
+            )?;
+            println!("{summary}");
+            println!("wrote CSV, figures and summary.md to {}", out.display());
+            Ok(())
+        }
+        Command::Demo { out } => {
+            let target = default_target_dir();
+            let out = out.unwrap_or_else(|| target.join("demo"));
+            let summary = twr_tools::demo::run(&target, &out)?;
+            println!("{summary}");
+            println!(
+                "wrote CSV, figures (PNG, SVG) and summary.md to {}",
+                out.display()
+            );
+            Ok(())
+        }
+        Command::Crosscheck { fmu_dir, out } => twr_tools::crosscheck::command(&fmu_dir, &out),
         Command::Simulate {
             fmu,
             start,
@@ -165,6 +261,78 @@ fn run(cli: Cli) -> Result<()> {
 
 /// `$CARGO_TARGET_DIR`, else the target directory holding this executable
 /// (`<target>/<profile>/twr`), else `./target`.
+#[allow(clippy::too_many_arguments)]
+fn cosim_command(
+    plant: &Path,
+    controller: &Path,
+    set: &[String],
+    connect: &[String],
+    v_ref: f64,
+    stop: f64,
+    step: f64,
+    out: &Path,
+) -> Result<()> {
+    use twr_tools::cosim::{ComponentSpec, CosimSpec, Signal, cosimulate};
+    let plant_fmu = twr_tools::open(plant)?;
+    let controller_fmu = twr_tools::open(controller)?;
+    let mut start = [Vec::new(), Vec::new()];
+    for s in set {
+        let (path, value) = s
+            .split_once('=')
+            .ok_or_else(|| anyhow!("--set {s}: expected COMPONENT.NAME=VALUE"))?;
+        let (component, name) = path
+            .split_once('.')
+            .ok_or_else(|| anyhow!("--set {s}: expected COMPONENT.NAME=VALUE"))?;
+        let i = match component {
+            "plant" => 0,
+            "controller" => 1,
+            other => anyhow::bail!("--set {s}: unknown component {other} (plant or controller)"),
+        };
+        start[i].push((name.to_owned(), value.to_owned()));
+    }
+    let connections = connect
+        .iter()
+        .map(|c| {
+            c.split_once('=')
+                .map(|(a, b)| (a.to_owned(), b.to_owned()))
+                .ok_or_else(|| anyhow!("--connect {c}: expected FROM=TO"))
+        })
+        .collect::<Result<Vec<_>>>()?;
+    let [plant_start, controller_start] = start;
+    let spec = CosimSpec {
+        components: vec![
+            ComponentSpec {
+                name: "plant".into(),
+                fmu: &plant_fmu,
+                start_values: plant_start,
+            },
+            ComponentSpec {
+                name: "controller".into(),
+                fmu: &controller_fmu,
+                start_values: controller_start,
+            },
+        ],
+        connections,
+        signals: if controller_fmu.model_description.find("v_ref").is_some() {
+            vec![("controller.v_ref".into(), Signal::Constant(v_ref))]
+        } else {
+            Vec::new()
+        },
+        start_time: 0.0,
+        stop_time: stop,
+        step,
+    };
+    let trajectory = cosimulate(&spec)?;
+    trajectory.write_csv_file(out)?;
+    println!(
+        "{} steps, {}; wrote {}",
+        trajectory.rows.len().saturating_sub(1),
+        trajectory.ended,
+        out.display()
+    );
+    Ok(())
+}
+
 fn default_target_dir() -> PathBuf {
     if let Some(dir) = std::env::var_os("CARGO_TARGET_DIR") {
         return PathBuf::from(dir);

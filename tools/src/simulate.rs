@@ -176,7 +176,7 @@ impl StartValue {
         })
     }
 
-    fn set(&self, instance: &Fmi2Instance, vr: u32) -> Result<()> {
+    pub(crate) fn set(&self, instance: &Fmi2Instance, vr: u32) -> Result<()> {
         match self {
             StartValue::Real(v) => instance.set_real(&[vr], &[*v])?,
             StartValue::Integer(v) => instance.set_integer(&[vr], &[*v])?,
@@ -188,7 +188,7 @@ impl StartValue {
 }
 
 /// fmpy's `settable_in_instantiated`.
-fn settable_in_instantiated(v: &ScalarVariable) -> bool {
+pub(crate) fn settable_in_instantiated(v: &ScalarVariable) -> bool {
     v.causality == Causality::Input
         || (v.variability != Variability::Constant
             && matches!(
@@ -198,15 +198,16 @@ fn settable_in_instantiated(v: &ScalarVariable) -> bool {
 }
 
 /// fmpy's `settable_in_initialization_mode`.
-fn settable_in_initialization_mode(v: &ScalarVariable) -> bool {
+pub(crate) fn settable_in_initialization_mode(v: &ScalarVariable) -> bool {
     v.causality == Causality::Input
         || (v.causality != Causality::Parameter && v.variability == Variability::Tunable)
         || (v.variability != Variability::Constant && v.effective_initial() == Some(Initial::Exact))
 }
 
 /// The recorded outputs, grouped by type for one batched get per type.
-struct Recorder {
-    names: Vec<String>,
+pub(crate) struct Recorder {
+    /// `time`, then the recorded outputs' names.
+    pub(crate) names: Vec<String>,
     real: (Vec<u32>, Vec<usize>, Vec<f64>),
     integer: (Vec<u32>, Vec<usize>, Vec<i32>),
     boolean: (Vec<u32>, Vec<usize>, Vec<bool>),
@@ -215,7 +216,7 @@ struct Recorder {
 
 impl Recorder {
     /// Outputs in model-description order; String outputs are skipped (as fmpy does).
-    fn new(md: &ModelDescription) -> Self {
+    pub(crate) fn new(md: &ModelDescription) -> Self {
         let mut recorder = Recorder {
             names: vec!["time".to_owned()],
             real: Default::default(),
@@ -238,8 +239,15 @@ impl Recorder {
     }
 
     fn sample(&mut self, instance: &Fmi2Instance, time: f64) -> Result<()> {
-        let mut row = vec![0.0; self.names.len()];
+        let mut row = self.read(instance)?;
         row[0] = time;
+        self.rows.push(row);
+        Ok(())
+    }
+
+    /// The current outputs as a row (column 0, time, left at 0), one batched get per type.
+    pub(crate) fn read(&mut self, instance: &Fmi2Instance) -> Result<Vec<f64>> {
+        let mut row = vec![0.0; self.names.len()];
         let (vrs, columns, values) = &mut self.real;
         if !vrs.is_empty() {
             instance.get_real(vrs, values)?;
@@ -261,8 +269,7 @@ impl Recorder {
                 row[c] = if v { 1.0 } else { 0.0 };
             }
         }
-        self.rows.push(row);
-        Ok(())
+        Ok(row)
     }
 }
 
@@ -408,7 +415,7 @@ pub fn simulate_library(
 
 /// Sets, in model-description order, the pending values whose variables `settable`
 /// accepts, and removes them from `pending` (as fmpy's `apply_start_values`).
-fn apply_start_values(
+pub(crate) fn apply_start_values(
     instance: &Fmi2Instance,
     md: &ModelDescription,
     pending: &mut Vec<(String, StartValue)>,

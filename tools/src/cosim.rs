@@ -1,0 +1,371 @@
+//! The co-simulation master: any number of FMI 2.0 Co-Simulation FMUs, inputs wired to
+//! outputs of the same name (explicit connections override), external time signals for
+//! inputs nobody drives, fixed communication steps, every output recorded at every step.
+//!
+//! The order at each communication point t_k = t_0 + k h (computed, not accumulated):
+//! 1. external signals are applied at t_k;
+//! 2. for each component in *propagation order* (the reverse of the list: the controller
+//!    before the plant for `[plant, controller]`), its connected inputs are set from the
+//!    current outputs of their sources, so a controller's direct-feedthrough output is
+//!    fresh when the plant reads it;
+//! 3. every output of every component is recorded at t_k (after all inputs are set);
+//! 4. every component does fmi2DoStep(t_k, h), in list order.
+//!
+//! The run ends at the stop time, or when a component returns fmi2Discard (e.g. the
+//! plant's body reached the ground): the last row is recorded at its last successful time.
+
+use std::collections::{HashMap, HashSet};
+use std::sync::Arc;
+
+use anyhow::{Context, Result, anyhow, bail};
+use twr_fmi2::import::{Fmi2Instance, Fmi2Library, InstantiateOptions};
+use twr_fmi2::types::{Fmi2Status, Fmi2StatusKind};
+
+use crate::fmu_archive::OpenedFmu;
+use crate::modeldescription::{BaseType, Causality};
+use crate::simulate::{
+    Recorder, StartValue, apply_start_values, settable_in_initialization_mode,
+    settable_in_instantiated,
+};
+use crate::trajectory::{EndReason, Trajectory};
+
+/// A time signal for an input: constant, steps (held), or a ramp.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Signal {
+    /// The same value at all times.
+    Constant(f64),
+    /// `(t_i, v_i)` sorted by time: v_i from t_i on (v_0 before t_0).
+    Steps(Vec<(f64, f64)>),
+    /// v0 until t0, linear to v1 at t1, v1 after.
+    Ramp {
+        /// Ramp start [s].
+        t0: f64,
+        /// Ramp end [s].
+        t1: f64,
+        /// Value before t0.
+        v0: f64,
+        /// Value after t1.
+        v1: f64,
+    },
+}
+
+impl Signal {
+    /// The value at time `t` [s].
+    pub fn at(&self, t: f64) -> f64 {
+        match self {
+            Signal::Constant(v) => *v,
+            Signal::Steps(steps) => {
+                let i = steps.partition_point(|(ti, _)| *ti <= t);
+                steps[i.saturating_sub(1)].1
+            }
+            Signal::Ramp { t0, t1, v0, v1 } => {
+                if t <= *t0 {
+                    *v0
+                } else if t >= *t1 {
+                    *v1
+                } else {
+                    v0 + (v1 - v0) * (t - t0) / (t1 - t0)
+                }
+            }
+        }
+    }
+}
+
+/// One FMU of a co-simulation.
+#[derive(Clone, Debug)]
+pub struct ComponentSpec<'a> {
+    /// Instance name (prefix of its columns: `plant.x`).
+    pub name: String,
+    /// The opened FMU.
+    pub fmu: &'a OpenedFmu,
+    /// Start values NAME → text (typed by the model description).
+    pub start_values: Vec<(String, String)>,
+}
+
+/// A co-simulation set-up.
+#[derive(Clone, Debug)]
+pub struct CosimSpec<'a> {
+    /// The components, plant first (see the module doc for the order).
+    pub components: Vec<ComponentSpec<'a>>,
+    /// Explicit connections `(from "component.output", to "component.input")`; they
+    /// replace the by-name wiring of that input.
+    pub connections: Vec<(String, String)>,
+    /// External signals for inputs `"component.input"`.
+    pub signals: Vec<(String, Signal)>,
+    /// Start time [s].
+    pub start_time: f64,
+    /// Stop time [s].
+    pub stop_time: f64,
+    /// Communication step [s] (default 1 ms in the CLI).
+    pub step: f64,
+}
+
+struct Live {
+    name: String,
+    instance: Fmi2Instance,
+    recorder: Recorder,
+}
+
+/// Where an input's value comes from.
+enum Source {
+    Output {
+        component: usize,
+        vr: u32,
+        base: BaseType,
+    },
+    Signal(Signal),
+}
+
+struct Wire {
+    component: usize,
+    vr: u32,
+    base: BaseType,
+    source: Source,
+}
+
+fn split(path: &str) -> Result<(&str, &str)> {
+    path.split_once('.')
+        .ok_or_else(|| anyhow!("\"{path}\" is not COMPONENT.VARIABLE"))
+}
+
+/// Runs the co-simulation; the trajectory's columns are `time`, then each component's
+/// recorded outputs as `component.name`.
+pub fn cosimulate(spec: &CosimSpec) -> Result<Trajectory> {
+    if !(spec.step.is_finite() && spec.step > 0.0) {
+        bail!("the communication step {} s must be > 0", spec.step);
+    }
+    if spec.stop_time.is_nan() || spec.stop_time <= spec.start_time {
+        bail!(
+            "the stop time {} s must be after the start time {} s",
+            spec.stop_time,
+            spec.start_time
+        );
+    }
+    let index: HashMap<&str, usize> = spec
+        .components
+        .iter()
+        .enumerate()
+        .map(|(i, c)| (c.name.as_str(), i))
+        .collect();
+    let md_of = |i: usize| &spec.components[i].fmu.model_description;
+
+    // Wiring: explicit connections, then signals, then outputs of the same name.
+    let mut wires: Vec<Wire> = Vec::new();
+    let mut wired: HashSet<(usize, u32)> = HashSet::new();
+    let mut add =
+        |wires: &mut Vec<Wire>, component: usize, input: &str, source: Source| -> Result<()> {
+            let v = md_of(component)
+                .find(input)
+                .filter(|v| v.causality == Causality::Input)
+                .ok_or_else(|| {
+                    anyhow!(
+                        "{} has no input \"{input}\"",
+                        spec.components[component].name
+                    )
+                })?;
+            if wired.insert((component, v.value_reference)) {
+                wires.push(Wire {
+                    component,
+                    vr: v.value_reference,
+                    base: v.kind.base_type(),
+                    source,
+                });
+            }
+            Ok(())
+        };
+    for (from, to) in &spec.connections {
+        let (fc, fv) = split(from)?;
+        let (tc, tv) = split(to)?;
+        let f = *index
+            .get(fc)
+            .ok_or_else(|| anyhow!("no component \"{fc}\""))?;
+        let t = *index
+            .get(tc)
+            .ok_or_else(|| anyhow!("no component \"{tc}\""))?;
+        let out = md_of(f)
+            .find(fv)
+            .filter(|v| v.causality == Causality::Output)
+            .ok_or_else(|| anyhow!("{fc} has no output \"{fv}\""))?;
+        let source = Source::Output {
+            component: f,
+            vr: out.value_reference,
+            base: out.kind.base_type(),
+        };
+        add(&mut wires, t, tv, source)?;
+    }
+    for (to, signal) in &spec.signals {
+        let (tc, tv) = split(to)?;
+        let t = *index
+            .get(tc)
+            .ok_or_else(|| anyhow!("no component \"{tc}\""))?;
+        add(&mut wires, t, tv, Source::Signal(signal.clone()))?;
+    }
+    for (t, _) in spec.components.iter().enumerate() {
+        for input in md_of(t)
+            .variables
+            .iter()
+            .filter(|v| v.causality == Causality::Input)
+        {
+            let source = (0..spec.components.len())
+                .filter(|&f| f != t)
+                .find_map(|f| {
+                    md_of(f)
+                        .find(&input.name)
+                        .filter(|v| {
+                            v.causality == Causality::Output
+                                && v.kind.base_type() == input.kind.base_type()
+                        })
+                        .map(|v| Source::Output {
+                            component: f,
+                            vr: v.value_reference,
+                            base: v.kind.base_type(),
+                        })
+                });
+            if let Some(source) = source {
+                add(&mut wires, t, &input.name, source)?;
+            }
+        }
+    }
+    // Propagation order: the reverse of the component list.
+    wires.sort_by_key(|w| std::cmp::Reverse(w.component));
+
+    // Instantiate and initialize, as fmpy does for each component.
+    let mut live = Vec::new();
+    for c in &spec.components {
+        let md = &c.fmu.model_description;
+        let library = Arc::new(Fmi2Library::load(&c.fmu.library_path)?);
+        let instance = Fmi2Instance::instantiate_with(
+            &library,
+            &c.name,
+            &md.guid,
+            &c.fmu.resource_uri,
+            InstantiateOptions::default(),
+        )
+        .with_context(|| format!("instantiating {}", c.name))?;
+        let mut pending = Vec::new();
+        for (name, text) in &c.start_values {
+            let v = md
+                .find(name)
+                .ok_or_else(|| anyhow!("{} has no variable \"{name}\"", c.name))?;
+            pending.push((name.clone(), StartValue::parse(md, v, text)?));
+        }
+        instance.setup_experiment(None, spec.start_time, Some(spec.stop_time))?;
+        apply_start_values(&instance, md, &mut pending, settable_in_instantiated)?;
+        instance.enter_initialization_mode()?;
+        apply_start_values(&instance, md, &mut pending, settable_in_initialization_mode)?;
+        if let Some((name, _)) = pending.first() {
+            bail!("{}: the start value of \"{name}\" could not be set", c.name);
+        }
+        live.push(Live {
+            name: c.name.clone(),
+            instance,
+            recorder: Recorder::new(md),
+        });
+    }
+    let propagate = |live: &[Live], t: f64| -> Result<()> {
+        for w in &wires {
+            let target = &live[w.component].instance;
+            match &w.source {
+                Source::Signal(s) => target.set_real(&[w.vr], &[s.at(t)])?,
+                Source::Output {
+                    component,
+                    vr,
+                    base,
+                } => {
+                    let source = &live[*component].instance;
+                    match (base, w.base) {
+                        (BaseType::Real, BaseType::Real) => {
+                            let mut v = [0.0];
+                            source.get_real(&[*vr], &mut v)?;
+                            target.set_real(&[w.vr], &v)?;
+                        }
+                        (BaseType::Boolean, BaseType::Boolean) => {
+                            let mut v = [false];
+                            source.get_boolean(&[*vr], &mut v)?;
+                            target.set_boolean(&[w.vr], &v)?;
+                        }
+                        (BaseType::Integer, BaseType::Integer) => {
+                            let mut v = [0];
+                            source.get_integer(&[*vr], &mut v)?;
+                            target.set_integer(&[w.vr], &v)?;
+                        }
+                        _ => bail!("cannot connect a {base:?} output to a {:?} input", w.base),
+                    }
+                }
+            }
+        }
+        Ok(())
+    };
+    propagate(&live, spec.start_time)?;
+    for l in &live {
+        l.instance
+            .exit_initialization_mode()
+            .with_context(|| format!("initializing {}", l.name))?;
+    }
+
+    let mut names = vec!["time".to_owned()];
+    for l in &live {
+        names.extend(
+            l.recorder.names[1..]
+                .iter()
+                .map(|n| format!("{}.{n}", l.name)),
+        );
+    }
+    let record = |live: &mut [Live], t: f64| -> Result<Vec<f64>> {
+        let mut row = vec![t];
+        for l in live.iter_mut() {
+            row.extend_from_slice(&l.recorder.read(&l.instance)?[1..]);
+        }
+        Ok(row)
+    };
+
+    let mut rows = Vec::new();
+    let steps = ((spec.stop_time - spec.start_time) / spec.step - 1e-9).ceil() as u64;
+    let mut ended = EndReason::StopTime;
+    'run: for k in 0..=steps {
+        let t = spec.start_time + k as f64 * spec.step;
+        propagate(&live, t)?;
+        rows.push(record(&mut live, t)?);
+        if k == steps {
+            break;
+        }
+        for i in 0..live.len() {
+            let status = live[i]
+                .instance
+                .do_step(t, spec.step, true)
+                .with_context(|| format!("{} at t = {t} s", live[i].name))?;
+            match status {
+                Fmi2Status::Ok | Fmi2Status::Warning => {}
+                Fmi2Status::Discard => {
+                    let l = &live[i];
+                    let terminated = l.instance.get_boolean_status(Fmi2StatusKind::Terminated)?;
+                    let last = l
+                        .instance
+                        .get_real_status(Fmi2StatusKind::LastSuccessfulTime)?;
+                    rows.push(record(&mut live, last)?);
+                    ended = if terminated {
+                        EndReason::Terminated { time: last }
+                    } else {
+                        EndReason::Discarded { time: last }
+                    };
+                    break 'run;
+                }
+                other => bail!(
+                    "{}: fmi2DoStep returned {} at t = {t} s",
+                    live[i].name,
+                    other.name()
+                ),
+            }
+        }
+    }
+    for l in &live {
+        // A component that ended the run may refuse terminate in its state; that is fine.
+        let _ = l.instance.terminate();
+    }
+    Ok(Trajectory {
+        names,
+        rows,
+        ended,
+        warnings: Vec::new(),
+    })
+}

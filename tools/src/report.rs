@@ -1,0 +1,236 @@
+//! Running scenario files: co-simulations, metrics, CSV per run, a figure per file and a
+//! summary table (markdown, also printed).
+
+use std::collections::HashMap;
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+
+use anyhow::{Context, Result, anyhow};
+
+use crate::cosim::{ComponentSpec, CosimSpec, cosimulate};
+use crate::fmu_archive::{OpenedFmu, open};
+use crate::metrics::{Metrics, Verdict, metrics};
+use crate::plot::{Panel, RunSeries, plot_runs};
+use crate::scenario::{Run, ScenarioFile};
+use crate::trajectory::Trajectory;
+
+/// One run's outcome.
+#[derive(Clone, Debug)]
+pub struct RunResult {
+    /// The run as resolved from the file.
+    pub run: Run,
+    /// The recorded signals (none if infeasible).
+    pub trajectory: Option<Trajectory>,
+    /// The metrics (none if infeasible).
+    pub metrics: Option<Metrics>,
+    /// The verdict.
+    pub verdict: Verdict,
+    /// The CSV written.
+    pub csv: Option<PathBuf>,
+}
+
+/// Opened FMUs by model identifier, unpacked once.
+pub struct FmuCache {
+    dir: PathBuf,
+    opened: HashMap<String, OpenedFmu>,
+}
+
+impl FmuCache {
+    /// FMUs are `<dir>/<id>.fmu`.
+    pub fn new(dir: &Path) -> Self {
+        FmuCache {
+            dir: dir.to_path_buf(),
+            opened: HashMap::new(),
+        }
+    }
+
+    fn load(&mut self, id: &str) -> Result<()> {
+        if !self.opened.contains_key(id) {
+            let path = self.dir.join(format!("{id}.fmu"));
+            let fmu = open(&path).with_context(|| {
+                format!(
+                    "opening {} (build and pack the FMUs: twr pack)",
+                    path.display()
+                )
+            })?;
+            self.opened.insert(id.to_owned(), fmu);
+        }
+        Ok(())
+    }
+}
+
+/// The panels of the thesis-style transient figures.
+pub const PANELS: [Panel<'static>; 5] = [
+    Panel {
+        signal: "plant.theta",
+        label: "pitch θ [rad]",
+    },
+    Panel {
+        signal: "plant.theta_dot",
+        label: "pitch rate θ̇ [rad/s]",
+    },
+    Panel {
+        signal: "plant.x_dot",
+        label: "speed ẋ [m/s]",
+    },
+    Panel {
+        signal: "controller.T",
+        label: "torque T [N m]",
+    },
+    Panel {
+        signal: "ISE",
+        label: "ISE [rad² s]",
+    },
+];
+
+/// Runs every run of `file` with the FMUs of `fmus`, writing `<out>/<run>.csv` and the
+/// figure `<out>/<stem>.png|svg`.
+pub fn run_scenario(
+    file: &ScenarioFile,
+    stem: &str,
+    fmus: &mut FmuCache,
+    out: &Path,
+) -> Result<Vec<RunResult>> {
+    std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
+    let mut results = Vec::new();
+    for run in file.runs()? {
+        if let Some(why) = &run.infeasible {
+            results.push(RunResult {
+                verdict: Verdict::Infeasible(why.clone()),
+                run,
+                trajectory: None,
+                metrics: None,
+                csv: None,
+            });
+            continue;
+        }
+        fmus.load("TwrPlant")?;
+        fmus.load(&run.controller)?;
+        let (plant, controller) = (&fmus.opened["TwrPlant"], &fmus.opened[&run.controller]);
+        let spec = CosimSpec {
+            components: vec![
+                ComponentSpec {
+                    name: "plant".into(),
+                    fmu: plant,
+                    start_values: run.plant.clone(),
+                },
+                ComponentSpec {
+                    name: "controller".into(),
+                    fmu: controller,
+                    start_values: run.controller_parameters.clone(),
+                },
+            ],
+            connections: Vec::new(),
+            signals: if controller.model_description.find("v_ref").is_some() {
+                vec![("controller.v_ref".into(), run.v_ref.clone())]
+            } else {
+                Vec::new()
+            },
+            start_time: 0.0,
+            stop_time: run.stop_time,
+            step: run.step,
+        };
+        let trajectory = cosimulate(&spec).with_context(|| format!("run {}", run.name))?;
+        let m = metrics(
+            &trajectory,
+            &run.preset.params(),
+            run.distance,
+            run.settle_tolerance,
+        );
+        let csv = out.join(format!("{}.csv", run.name));
+        trajectory.write_csv_file(&csv)?;
+        results.push(RunResult {
+            verdict: m.verdict.clone(),
+            run,
+            trajectory: Some(trajectory),
+            metrics: Some(m),
+            csv: Some(csv),
+        });
+    }
+    let columns: Vec<_> = results
+        .iter()
+        .filter_map(|r| {
+            let t = r.trajectory.as_ref()?;
+            Some((
+                r,
+                t.column("time")?,
+                PANELS[..4]
+                    .iter()
+                    .map(|p| t.column(p.signal).unwrap_or_default())
+                    .collect::<Vec<_>>(),
+            ))
+        })
+        .collect();
+    if !columns.is_empty() {
+        let series: Vec<RunSeries> = columns
+            .iter()
+            .map(|(r, time, signals)| {
+                let mut s: Vec<(&str, &[f64])> = PANELS[..4]
+                    .iter()
+                    .zip(signals)
+                    .map(|(p, v)| (p.signal, v.as_slice()))
+                    .collect();
+                s.push((
+                    "ISE",
+                    r.metrics
+                        .as_ref()
+                        .map_or(&[][..], |m| m.ise_curve.as_slice()),
+                ));
+                RunSeries {
+                    label: &r.run.name,
+                    time,
+                    signals: s,
+                }
+            })
+            .collect();
+        plot_runs(&out.join(stem), &file.title, &PANELS, &series)?;
+    }
+    Ok(results)
+}
+
+fn opt(v: Option<f64>, digits: usize) -> String {
+    v.map_or("–".to_owned(), |x| format!("{x:.digits$}"))
+}
+
+/// The summary table of a set of results, as markdown.
+pub fn summary_markdown(title: &str, results: &[RunResult]) -> String {
+    let mut s = format!(
+        "### {title}\n\n| run | controller | preset | verdict | ISE [rad² s] | travel time [s] | ∫Tω [J] | ∫\\|Tω\\| [J] | peak \\|T\\| [N m] | settling [s] |\n|---|---|---|---|---|---|---|---|---|---|\n"
+    );
+    for r in results {
+        let m = r.metrics.as_ref();
+        let _ = writeln!(
+            s,
+            "| {} | {} | {} | {} | {} | {} | {} | {} | {} | {} |",
+            r.run.name,
+            r.run.controller,
+            r.run.preset,
+            r.verdict,
+            opt(m.map(|m| m.ise), 5),
+            opt(m.and_then(|m| m.travel_time), 3),
+            opt(m.map(|m| m.energy), 3),
+            opt(m.map(|m| m.energy_abs), 3),
+            opt(m.map(|m| m.peak_torque), 2),
+            opt(m.and_then(|m| m.settling_time), 3),
+        );
+    }
+    s
+}
+
+/// Runs scenario files, writes `<out>/summary.md` and returns its text.
+pub fn run_files(files: &[PathBuf], fmu_dir: &Path, out: &Path) -> Result<String> {
+    let mut fmus = FmuCache::new(fmu_dir);
+    let mut summary = String::from("# twr run summary\n\n");
+    for path in files {
+        let file = ScenarioFile::from_file(path)?;
+        let stem = path
+            .file_stem()
+            .and_then(|s| s.to_str())
+            .ok_or_else(|| anyhow!("bad file name {}", path.display()))?;
+        let results = run_scenario(&file, stem, &mut fmus, out)?;
+        summary.push_str(&summary_markdown(&file.title, &results));
+        summary.push('\n');
+    }
+    std::fs::write(out.join("summary.md"), &summary)?;
+    Ok(summary)
+}
