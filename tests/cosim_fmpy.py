@@ -1,0 +1,225 @@
+"""Plant + controller co-simulation scripted with fmpy's FMU2Slave: an independent master
+with exactly the step order of `twr cosim`, to cross-check it (tests/test_cosim_fmpy.py).
+
+Wiring by name: every controller input is the plant output of the same name, except the
+constants of CONSTANT_INPUTS (v_ref = 0); every plant input is the controller output of
+the same name (T). Both FMUs: instantiate, setupExperiment(no tolerance, start, stop),
+start values, enterInitializationMode, exitInitializationMode. Then at t_k = start + k h
+(computed, not accumulated), k = 0..N with t_N = stop:
+
+  1. read all plant outputs;
+  2. set the controller inputs from them;
+  3. read all controller outputs (T is direct feedthrough);
+  4. set the plant inputs from them;
+  5. record t_k, every plant output (`plant.<name>`), every controller output
+     (`controller.<name>`), in model-description order, Booleans as 0/1, read again now
+     that all inputs are set (the plant's P_motor, N and F_t depend on T directly);
+  6. (k < N) doStep(t_k, h) on the plant, then on the controller.
+
+Usage:
+    python tests/cosim_fmpy.py --plant target/fmu/TwrPlant.fmu \
+        --controller target/fmu/TwrBaseline.fmu --set plant.theta0=0.08726646259971647 \
+        --stop 5 --step 0.001 --out fmpy_cosim.csv
+"""
+
+import argparse
+import math
+import shutil
+import sys
+
+from fmpy import extract, read_model_description
+from fmpy.fmi2 import FMU2Slave
+
+# Controller inputs that no plant output feeds, and their constant values.
+CONSTANT_INPUTS = {"v_ref": 0.0}
+
+
+class Component:
+    """One FMU instance: its model description, outputs and inputs by name."""
+
+    def __init__(self, role, path):
+        self.role = role
+        self.md = read_model_description(path)
+        self.unzipdir = extract(path)
+        self.variables = {v.name: v for v in self.md.modelVariables}
+        self.outputs = [v for v in self.md.modelVariables if v.causality == "output"]
+        self.inputs = [v for v in self.md.modelVariables if v.causality == "input"]
+        unsupported = [v.name for v in self.outputs + self.inputs if v.type == "String"]
+        if unsupported:
+            raise SystemExit(f"{role}: String inputs/outputs are not supported: {unsupported}")
+        # One get call per type; `columns` puts the values back in model-description order.
+        self.groups = {}
+        for i, v in enumerate(self.outputs):
+            kind = "Real" if v.type == "Real" else ("Boolean" if v.type == "Boolean" else "Integer")
+            vrs, columns = self.groups.setdefault(kind, ([], []))
+            vrs.append(v.valueReference)
+            columns.append(i)
+        self.fmu = FMU2Slave(
+            guid=self.md.guid,
+            unzipDirectory=self.unzipdir,
+            modelIdentifier=self.md.coSimulation.modelIdentifier,
+            instanceName=role,
+        )
+
+    def read_outputs(self):
+        """All outputs, in model-description order (Booleans and Integers as float)."""
+        values = [0.0] * len(self.outputs)
+        for kind, (vrs, columns) in self.groups.items():
+            if kind == "Real":
+                got = self.fmu.getReal(vrs)
+            elif kind == "Boolean":
+                got = [1.0 if b else 0.0 for b in self.fmu.getBoolean(vrs)]
+            else:
+                got = [float(n) for n in self.fmu.getInteger(vrs)]
+            for c, value in zip(columns, got):
+                values[c] = value
+        return values
+
+    def set_start_value(self, name, text):
+        if name not in self.variables:
+            raise SystemExit(f"{self.role} has no variable {name!r}")
+        v = self.variables[name]
+        if v.type == "Real":
+            self.fmu.setReal([v.valueReference], [float(text)])
+        elif v.type == "Boolean":
+            value = {"true": True, "1": True, "false": False, "0": False}[text.strip().lower()]
+            self.fmu.setBoolean([v.valueReference], [value])
+        elif v.type == "Enumeration":
+            items = {item.name: int(item.value) for item in v.declaredType.items}
+            self.fmu.setInteger([v.valueReference], [items[text] if text in items else int(text)])
+        elif v.type == "Integer":
+            self.fmu.setInteger([v.valueReference], [int(text)])
+        else:
+            self.fmu.setString([v.valueReference], [text])
+
+
+def real_inputs(component, names):
+    """Value references of Real inputs `names` of `component`."""
+    vrs = []
+    for name in names:
+        v = component.variables[name]
+        if v.type != "Real":
+            raise SystemExit(f"{component.role} input {name} is a {v.type}: only Real inputs are wired")
+        vrs.append(v.valueReference)
+    return vrs
+
+
+def cosimulate(plant_path, controller_path, start_values, stop, step, start=0.0):
+    """Runs the loop; returns (header, rows). `start_values` maps `plant.NAME` or
+    `controller.NAME` to the value as text."""
+    plant = Component("plant", plant_path)
+    controller = Component("controller", controller_path)
+    components = {"plant": plant, "controller": controller}
+
+    # Wiring by name.
+    plant_output_index = {v.name: i for i, v in enumerate(plant.outputs)}
+    controller_output_index = {v.name: i for i, v in enumerate(controller.outputs)}
+    wired = [v.name for v in controller.inputs if v.name in plant_output_index]
+    constants = [v.name for v in controller.inputs if v.name not in plant_output_index]
+    for name in constants:
+        if name not in CONSTANT_INPUTS:
+            raise SystemExit(f"controller input {name} has no source (no plant output of that name)")
+    for v in plant.inputs:
+        if v.name not in controller_output_index:
+            raise SystemExit(f"plant input {v.name} has no source (no controller output of that name)")
+    wired_vrs = real_inputs(controller, wired)
+    wired_from = [plant_output_index[name] for name in wired]
+    constant_vrs = real_inputs(controller, constants)
+    constant_values = [CONSTANT_INPUTS[name] for name in constants]
+    plant_input_vrs = real_inputs(plant, [v.name for v in plant.inputs])
+    plant_input_from = [controller_output_index[v.name] for v in plant.inputs]
+
+    steps = round((stop - start) / step)
+    if steps < 1 or not math.isclose(start + steps * step, stop, rel_tol=1e-9, abs_tol=1e-12 * step):
+        raise SystemExit(f"the stop time {stop} s is not start + a whole number of steps of {step} s")
+
+    for c in (plant, controller):
+        c.fmu.instantiate()
+    for c in (plant, controller):
+        c.fmu.setupExperiment(startTime=start, stopTime=stop)
+    for key, text in start_values.items():
+        role, _, name = key.partition(".")
+        if role not in components or not name:
+            raise SystemExit(f"--set {key}: expected plant.NAME or controller.NAME")
+        components[role].set_start_value(name, text)
+    for c in (plant, controller):
+        c.fmu.enterInitializationMode()
+    for c in (plant, controller):
+        c.fmu.exitInitializationMode()
+
+    header = ["time"]
+    header += [f"plant.{v.name}" for v in plant.outputs]
+    header += [f"controller.{v.name}" for v in controller.outputs]
+    rows = []
+    for k in range(steps + 1):
+        t = start + k * step
+        y_plant = plant.read_outputs()
+        if wired_vrs:
+            controller.fmu.setReal(wired_vrs, [y_plant[i] for i in wired_from])
+        if constant_vrs:
+            controller.fmu.setReal(constant_vrs, constant_values)
+        y_controller = controller.read_outputs()
+        if plant_input_vrs:
+            plant.fmu.setReal(plant_input_vrs, [y_controller[i] for i in plant_input_from])
+        # Re-read after all inputs are set: T-dependent plant outputs (P_motor, N, F_t)
+        # are those of the torque applied over the coming step.
+        rows.append([t, *plant.read_outputs(), *controller.read_outputs()])
+        if k == steps:
+            break
+        for c in (plant, controller):
+            try:
+                c.fmu.doStep(currentCommunicationPoint=t, communicationStepSize=step)
+            except Exception as e:  # fmpy raises FMICallException for fmi2Discard/Error
+                raise SystemExit(f"{c.role}: doStep at t = {t!r} s failed: {e}")
+    for c in (plant, controller):
+        c.fmu.terminate()
+        c.fmu.freeInstance()
+        shutil.rmtree(c.unzipdir, ignore_errors=True)
+    return header, rows
+
+
+def write_csv(path, header, rows, boolean_columns=()):
+    """Quoted header; Reals in round-trip precision, Booleans and Integers as integers."""
+    integral = set(boolean_columns)
+    with open(path, "w") as f:
+        f.write(",".join(f'"{name}"' for name in header) + "\n")
+        for row in rows:
+            f.write(",".join(str(int(v)) if i in integral else repr(float(v)) for i, v in enumerate(row)) + "\n")
+
+
+def integral_columns(plant_path, controller_path):
+    """Indices (in the row) of the Boolean and Integer outputs."""
+    indices = []
+    i = 1
+    for path in (plant_path, controller_path):
+        for v in read_model_description(path).modelVariables:
+            if v.causality == "output" and v.type != "String":
+                if v.type != "Real":
+                    indices.append(i)
+                i += 1
+    return indices
+
+
+def main(argv=None):
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("--plant", required=True)
+    parser.add_argument("--controller", required=True)
+    parser.add_argument("--set", action="append", default=[], metavar="ROLE.NAME=VALUE")
+    parser.add_argument("--start", type=float, default=0.0)
+    parser.add_argument("--stop", type=float, required=True)
+    parser.add_argument("--step", type=float, required=True)
+    parser.add_argument("--out", required=True)
+    args = parser.parse_args(argv)
+    start_values = {}
+    for item in args.set:
+        key, sep, value = item.partition("=")
+        if not sep:
+            parser.error(f"--set {item}: expected ROLE.NAME=VALUE")
+        start_values[key.strip()] = value
+    header, rows = cosimulate(args.plant, args.controller, start_values, args.stop, args.step, args.start)
+    write_csv(args.out, header, rows, integral_columns(args.plant, args.controller))
+    print(f"{len(rows) - 1} steps to t = {rows[-1][0]!r} s; wrote {args.out}")
+
+
+if __name__ == "__main__":
+    sys.exit(main())
