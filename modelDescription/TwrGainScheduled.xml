@@ -1,5 +1,5 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="2.0" modelName="TwrGainScheduled" guid="{791f095c-4f08-519d-d1c5-4643dd064f0a}" description="Gain-scheduled LQR over the wheel-terrain contact angle for the two-wheeled robot" version="0.1.0" generationTool="twr-fmi2 0.1.0" variableNamingConvention="flat" numberOfEventIndicators="0">
+<fmiModelDescription fmiVersion="2.0" modelName="TwrGainScheduled" guid="{182a5fbc-0614-a989-de0e-c94d56959a96}" description="Gain-scheduled LQR over the wheel-terrain contact angle for the two-wheeled robot" version="0.1.0" generationTool="twr-fmi2 0.1.0" variableNamingConvention="flat" numberOfEventIndicators="0">
   <CoSimulation modelIdentifier="TwrGainScheduled" needsExecutionTool="false" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false" maxOutputDerivativeOrder="0" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="false"/>
   <UnitDefinitions>
     <Unit name="1">
@@ -149,41 +149,41 @@
     <ScalarVariable name="R" valueReference="24" description="R weight of the torque" causality="parameter" variability="fixed" initial="exact">
       <Real unit="1" start="1.0"/>
     </ScalarVariable>
-    <ScalarVariable name="T_max" valueReference="25" description="Torque limit (default not binding)" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="N.m" start="10000.0"/>
-    </ScalarVariable>
-    <ScalarVariable name="alpha_source" valueReference="26" description="Where the scheduling angle comes from" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="alpha_source" valueReference="25" description="Where the scheduling angle comes from" causality="parameter" variability="fixed" initial="exact">
       <Enumeration declaredType="AlphaSource" start="1"/>
     </ScalarVariable>
-    <ScalarVariable name="terrain" valueReference="27" description="Known terrain for alpha_source = wheel_angle" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="terrain" valueReference="26" description="Known terrain for alpha_source = wheel_angle" causality="parameter" variability="fixed" initial="exact">
       <Enumeration declaredType="TerrainKind" start="1"/>
     </ScalarVariable>
-    <ScalarVariable name="slope" valueReference="28" description="Incline slope" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="slope" valueReference="27" description="Incline slope" causality="parameter" variability="fixed" initial="exact">
       <Real unit="rad" start="0.0"/>
     </ScalarVariable>
-    <ScalarVariable name="bump_height" valueReference="29" description="Bump crest height" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="bump_height" valueReference="28" description="Bump crest height" causality="parameter" variability="fixed" initial="exact">
       <Real unit="m" start="0.184"/>
     </ScalarVariable>
-    <ScalarVariable name="bump_center" valueReference="30" description="Bump centre" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="bump_center" valueReference="29" description="Bump centre" causality="parameter" variability="fixed" initial="exact">
       <Real unit="m" start="2.0"/>
     </ScalarVariable>
-    <ScalarVariable name="bump_half_width" valueReference="31" description="Bump half-width" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="bump_half_width" valueReference="30" description="Bump half-width" causality="parameter" variability="fixed" initial="exact">
       <Real unit="m" start="1.0"/>
     </ScalarVariable>
-    <ScalarVariable name="wave_height" valueReference="32" description="Wavy crest-to-trough height" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="wave_height" valueReference="31" description="Wavy crest-to-trough height" causality="parameter" variability="fixed" initial="exact">
       <Real unit="m" start="0.05"/>
     </ScalarVariable>
-    <ScalarVariable name="wavelength" valueReference="33" description="Wavy wavelength" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="wavelength" valueReference="32" description="Wavy wavelength" causality="parameter" variability="fixed" initial="exact">
       <Real unit="m" start="2.0"/>
     </ScalarVariable>
-    <ScalarVariable name="table_points" valueReference="34" description="Table points &apos;x z; ...&apos; [m]" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="table_points" valueReference="33" description="Table points &apos;x z; ...&apos; [m]" causality="parameter" variability="fixed" initial="exact">
       <String start="0 0; 1 0; 1.5 0.05; 2.5 0.05; 3 0"/>
     </ScalarVariable>
-    <ScalarVariable name="table_smoothing" valueReference="35" description="Table smoothing width" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="table_smoothing" valueReference="34" description="Table smoothing width" causality="parameter" variability="fixed" initial="exact">
       <Real unit="m" start="0.1"/>
     </ScalarVariable>
-    <ScalarVariable name="x0" valueReference="36" description="Contact point at initialization (wheel_angle)" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="x0" valueReference="35" description="Contact point at initialization (wheel_angle)" causality="parameter" variability="fixed" initial="exact">
       <Real unit="m" start="0.0"/>
+    </ScalarVariable>
+    <ScalarVariable name="T_max" valueReference="36" description="Torque limit (default not binding)" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="N.m" start="10000.0"/>
     </ScalarVariable>
     <ScalarVariable name="preset" valueReference="37" description="Robot parameters: custom (the values below) or a named preset" causality="parameter" variability="fixed" initial="exact">
       <Enumeration declaredType="RobotPreset" start="1"/>

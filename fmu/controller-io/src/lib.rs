@@ -96,3 +96,41 @@ pub fn positive(values: &Values, vr: u32, name: &str) -> Result<f64, String> {
         Err(format!("parameter `{name}` = {v} must be > 0"))
     }
 }
+
+/// Declares a controller FMU's variables (as [`twr_fmi2::declare_variables!`]) followed by
+/// the ones every controller has — `T_max`, `preset` and the robot parameters M, I_p, l,
+/// m, I, r, n_w, g, b (Table 2-1 defaults) — and the constant `ROBOT` of their value
+/// references.
+#[macro_export]
+macro_rules! declare_controller_variables {
+    ($($name:ident => $spec:expr),+ $(,)?) => {
+        ::twr_fmi2::declare_variables! {
+            $($name => $spec,)+
+            T_max => ::twr_fmi2::Variable::real_parameter(10000.0, "N.m", "Torque limit (default not binding)"),
+            preset => ::twr_fmi2::Variable::enumeration_parameter(&$crate::PRESET, 1, "Robot parameters: custom (the values below) or a named preset"),
+            M => ::twr_fmi2::Variable::real_parameter(43.0, "kg", "Body mass"),
+            I_p => ::twr_fmi2::Variable::real_parameter(0.56, "kg.m2", "Body pitch inertia about its centre of mass"),
+            l => ::twr_fmi2::Variable::real_parameter(0.024, "m", "Axle to body centre of mass"),
+            m => ::twr_fmi2::Variable::real_parameter(2.77, "kg", "Mass of one wheel"),
+            I => ::twr_fmi2::Variable::real_parameter(0.0891, "kg.m2", "Spin inertia of one wheel"),
+            r => ::twr_fmi2::Variable::real_parameter(0.196, "m", "Wheel radius"),
+            n_w => ::twr_fmi2::Variable::integer_parameter(2, "Number of wheels"),
+            g => ::twr_fmi2::Variable::real_parameter(9.81, "m/s2", "Gravitational acceleration"),
+            b => ::twr_fmi2::Variable::real_parameter(0.0, "N.m.s/rad", "Viscous friction body-wheels (total)"),
+        }
+
+        /// Value references of the robot parameters.
+        pub const ROBOT: $crate::RobotVrs = $crate::RobotVrs {
+            preset: vr::preset,
+            M: vr::M,
+            I_p: vr::I_p,
+            l: vr::l,
+            m: vr::m,
+            I: vr::I,
+            r: vr::r,
+            n_w: vr::n_w,
+            g: vr::g,
+            b: vr::b,
+        };
+    };
+}

@@ -4,11 +4,13 @@
 //! (the thesis' experiments, ch. 7.3 and 7.6).
 
 use twr_control::{GainSchedule, Measurement, Weights, WheelOdometry, state_feedback};
-use twr_controller_io::{InputVrs, PRESET, RobotVrs, measurement, positive, robot_params};
+use twr_controller_io::{
+    InputVrs, declare_controller_variables, measurement, positive, robot_params,
+};
 use twr_fmi2::bytes::{ByteReader, ByteWriter};
 use twr_fmi2::{
     DefaultExperiment, Enumeration, Experiment, Model, ModelInfo, StepOutcome, Values, Variable,
-    declare_variables, export_fmi2,
+    export_fmi2,
 };
 use twr_model::TerrainKind;
 use twr_model::terrain::TerrainSpec;
@@ -40,7 +42,7 @@ pub static TERRAIN: Enumeration = Enumeration {
 const FEED: &[&str] = &["x_dot", "theta", "theta_dot", "alpha", "phi", "v_ref"];
 const DEG: f64 = std::f64::consts::PI / 180.0;
 
-declare_variables! {
+declare_controller_variables! {
     x_dot => Variable::real_input(0.0, "m/s", "Measured horizontal speed (plant output x_dot)"),
     theta => Variable::real_input(0.0, "rad", "Measured pitch (plant output theta)"),
     theta_dot => Variable::real_input(0.0, "rad/s", "Measured pitch rate (plant output theta_dot)"),
@@ -66,7 +68,6 @@ declare_variables! {
     Q3 => Variable::real_parameter(1.0, "1", "Q weight of the pitch error"),
     Q4 => Variable::real_parameter(1.0, "1", "Q weight of the pitch rate"),
     R => Variable::real_parameter(1.0, "1", "R weight of the torque"),
-    T_max => Variable::real_parameter(10000.0, "N.m", "Torque limit (default not binding)"),
     alpha_source => Variable::enumeration_parameter(&ALPHA_SOURCE, 1, "Where the scheduling angle comes from"),
     terrain => Variable::enumeration_parameter(&TERRAIN, 1, "Known terrain for alpha_source = wheel_angle"),
     slope => Variable::real_parameter(0.0, "rad", "Incline slope"),
@@ -78,30 +79,8 @@ declare_variables! {
     table_points => Variable::string_parameter("0 0; 1 0; 1.5 0.05; 2.5 0.05; 3 0", "Table points 'x z; ...' [m]"),
     table_smoothing => Variable::real_parameter(0.1, "m", "Table smoothing width"),
     x0 => Variable::real_parameter(0.0, "m", "Contact point at initialization (wheel_angle)"),
-    preset => Variable::enumeration_parameter(&PRESET, 1, "Robot parameters: custom (the values below) or a named preset"),
-    M => Variable::real_parameter(43.0, "kg", "Body mass"),
-    I_p => Variable::real_parameter(0.56, "kg.m2", "Body pitch inertia about its centre of mass"),
-    l => Variable::real_parameter(0.024, "m", "Axle to body centre of mass"),
-    m => Variable::real_parameter(2.77, "kg", "Mass of one wheel"),
-    I => Variable::real_parameter(0.0891, "kg.m2", "Spin inertia of one wheel"),
-    r => Variable::real_parameter(0.196, "m", "Wheel radius"),
-    n_w => Variable::integer_parameter(2, "Number of wheels"),
-    g => Variable::real_parameter(9.81, "m/s2", "Gravitational acceleration"),
-    b => Variable::real_parameter(0.0, "N.m.s/rad", "Viscous friction body-wheels (total)"),
 }
 
-const ROBOT: RobotVrs = RobotVrs {
-    preset: vr::preset,
-    M: vr::M,
-    I_p: vr::I_p,
-    l: vr::l,
-    m: vr::m,
-    I: vr::I,
-    r: vr::r,
-    n_w: vr::n_w,
-    g: vr::g,
-    b: vr::b,
-};
 const INPUTS: InputVrs = InputVrs {
     x_dot: vr::x_dot,
     theta: vr::theta,

@@ -3,17 +3,18 @@
 //! position are not controlled.
 
 use twr_control::pd;
-use twr_controller_io::{InputVrs, PRESET, RobotVrs, measurement, positive, robot_params};
+use twr_controller_io::{
+    InputVrs, declare_controller_variables, measurement, positive, robot_params,
+};
 use twr_fmi2::bytes::{ByteReader, ByteWriter};
 use twr_fmi2::{
-    DefaultExperiment, Experiment, Model, ModelInfo, StepOutcome, Values, Variable,
-    declare_variables, export_fmi2,
+    DefaultExperiment, Experiment, Model, ModelInfo, StepOutcome, Values, Variable, export_fmi2,
 };
 use twr_model::equilibrium;
 
 const FEED: &[&str] = &["theta", "theta_dot"];
 
-declare_variables! {
+declare_controller_variables! {
     x_dot => Variable::real_input(0.0, "m/s", "Measured horizontal speed (not used by the PD; for uniform wiring)"),
     theta => Variable::real_input(0.0, "rad", "Measured pitch (plant output theta)"),
     theta_dot => Variable::real_input(0.0, "rad/s", "Measured pitch rate (plant output theta_dot)"),
@@ -24,31 +25,8 @@ declare_variables! {
     kp => Variable::real_parameter(30.0, "N.m/rad", "Proportional gain on the pitch error (must exceed the gravity stiffness to balance)"),
     kd => Variable::real_parameter(5.0, "N.m.s/rad", "Derivative gain on the pitch rate"),
     design_slope => Variable::real_parameter(0.0, "rad", "Slope whose equilibrium is held (> 0 uphill)"),
-    T_max => Variable::real_parameter(10000.0, "N.m", "Torque limit (default not binding)"),
-    preset => Variable::enumeration_parameter(&PRESET, 1, "Robot parameters: custom (the values below) or a named preset"),
-    M => Variable::real_parameter(43.0, "kg", "Body mass"),
-    I_p => Variable::real_parameter(0.56, "kg.m2", "Body pitch inertia about its centre of mass"),
-    l => Variable::real_parameter(0.024, "m", "Axle to body centre of mass"),
-    m => Variable::real_parameter(2.77, "kg", "Mass of one wheel"),
-    I => Variable::real_parameter(0.0891, "kg.m2", "Spin inertia of one wheel"),
-    r => Variable::real_parameter(0.196, "m", "Wheel radius"),
-    n_w => Variable::integer_parameter(2, "Number of wheels"),
-    g => Variable::real_parameter(9.81, "m/s2", "Gravitational acceleration"),
-    b => Variable::real_parameter(0.0, "N.m.s/rad", "Viscous friction body-wheels (total)"),
 }
 
-const ROBOT: RobotVrs = RobotVrs {
-    preset: vr::preset,
-    M: vr::M,
-    I_p: vr::I_p,
-    l: vr::l,
-    m: vr::m,
-    I: vr::I,
-    r: vr::r,
-    n_w: vr::n_w,
-    g: vr::g,
-    b: vr::b,
-};
 const INPUTS: InputVrs = InputVrs {
     x_dot: vr::x_dot,
     theta: vr::theta,
