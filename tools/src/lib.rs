@@ -9,6 +9,7 @@ pub mod input;
 pub mod metrics;
 pub mod modeldescription;
 pub mod plot;
+pub mod region;
 pub mod registry;
 pub mod report;
 pub mod scenario;

@@ -128,6 +128,54 @@ enum Command {
         #[arg(long)]
         log: bool,
     },
+    /// Region of attraction: sweep a grid of two variables (theta0, theta_dot0, x_dot0,
+    /// v_ref, slope; `_deg` for degrees) of one scenario run, map converged / fell / ...
+    Region {
+        /// The scenario file.
+        scenario: PathBuf,
+        /// The run of the file [default: the first].
+        #[arg(long)]
+        run: Option<String>,
+        /// x axis VAR:MIN:MAX:N, e.g. theta0_deg:-90:90:100.
+        #[arg(long)]
+        x: String,
+        /// y axis VAR:MIN:MAX:N.
+        #[arg(long)]
+        y: String,
+        /// Simulated time per point at most [s].
+        #[arg(long, default_value_t = 10.0)]
+        horizon: f64,
+        /// Pitch tolerance |theta - theta_e| [deg].
+        #[arg(long, default_value_t = 1.0)]
+        tol_theta_deg: f64,
+        /// Pitch-rate tolerance [rad/s].
+        #[arg(long, default_value_t = 0.05)]
+        tol_rate: f64,
+        /// Only the points with index % N == I.
+        #[arg(long, value_name = "I/N")]
+        shard: Option<String>,
+        /// Communication step [s] [default: the run's].
+        #[arg(long)]
+        step: Option<f64>,
+        /// Worker threads [default: the number of cores].
+        #[arg(long)]
+        threads: Option<usize>,
+        /// Directory of the packed FMUs [default: <target>/fmu].
+        #[arg(long)]
+        fmu_dir: Option<PathBuf>,
+        /// Output directory [default: <target>/region/<run>].
+        #[arg(long)]
+        out: Option<PathBuf>,
+    },
+    /// Merge the shard CSVs of `twr region --shard` into one CSV and map.
+    RegionMerge {
+        /// The shard CSVs.
+        #[arg(required = true)]
+        parts: Vec<PathBuf>,
+        /// Merged CSV (the map is written beside it).
+        #[arg(long)]
+        out: PathBuf,
+    },
 }
 
 fn main() -> ExitCode {
@@ -205,6 +253,38 @@ fn run(cli: Cli) -> Result<()> {
             );
             Ok(())
         }
+        Command::Region {
+            scenario,
+            run,
+            x,
+            y,
+            horizon,
+            tol_theta_deg,
+            tol_rate,
+            shard,
+            step,
+            threads,
+            fmu_dir,
+            out,
+        } => {
+            let target = default_target_dir();
+            twr_tools::region::command(&twr_tools::region::RegionOptions {
+                scenario,
+                run,
+                x,
+                y,
+                horizon,
+                tol_theta_deg,
+                tol_rate,
+                shard,
+                step,
+                fmu_dir: fmu_dir.unwrap_or_else(|| target.join("fmu")),
+                out,
+                target,
+                threads,
+            })
+        }
+        Command::RegionMerge { parts, out } => twr_tools::region::merge_command(&parts, &out),
         Command::Crosscheck { fmu_dir, out } => twr_tools::crosscheck::command(&fmu_dir, &out),
         Command::Simulate {
             fmu,

@@ -136,7 +136,7 @@ fn with_extension(stem: &Path, ext: &str) -> PathBuf {
 }
 
 /// Registers DejaVu Sans as plotters' `sans-serif` once per process.
-fn register_embedded_font() -> Result<()> {
+pub(crate) fn register_embedded_font() -> Result<()> {
     static REGISTERED: OnceLock<bool> = OnceLock::new();
     let ok = *REGISTERED
         .get_or_init(|| register_font(FONT, FontStyle::Normal, dejavu::sans::regular()).is_ok());

@@ -1,0 +1,177 @@
+//! `twr region`: grid sweeps on small grids (verdicts, shards and merge, the LFBC's
+//! guaranteed set, instance reuse).
+
+use std::path::{Path, PathBuf};
+use std::sync::OnceLock;
+
+use twr_tools::region::{Criterion, RegionCsv, SweepResult, SweepSpec, Verdict, merge, sweep};
+use twr_tools::registry::{REGISTRY, pack_registered};
+use twr_tools::scenario::ScenarioFile;
+
+/// The FMUs packed once into a temporary directory, from the libraries cargo built.
+fn fmu_dir() -> &'static Path {
+    static DIR: OnceLock<tempfile::TempDir> = OnceLock::new();
+    DIR.get_or_init(|| {
+        let dir = tempfile::tempdir().unwrap();
+        let exe = std::env::current_exe().unwrap();
+        // target/<profile>/deps/<test>: this profile first, then release and debug.
+        let profile = exe.parent().unwrap().parent().unwrap();
+        let target = profile.parent().unwrap();
+        let dirs: Vec<PathBuf> = [
+            profile.to_path_buf(),
+            target.join("release"),
+            target.join("debug"),
+        ]
+        .into_iter()
+        .flat_map(|d| [d.join("deps"), d])
+        .collect();
+        pack_registered(REGISTRY, &dirs, dir.path()).unwrap();
+        dir
+    })
+    .path()
+}
+
+/// The baseline on flat ground with a 3 N m torque limit (so that it can fall).
+const BASELINE: &str = r#"
+title = "baseline, flat, T_max = 3 N m"
+preset = "table-2-1"
+controller = "TwrBaseline"
+controller_parameters = { T_max = 3.0 }
+[[run]]
+name = "flat"
+"#;
+
+fn run_sweep(
+    scenario: &str,
+    run: Option<&str>,
+    x: &str,
+    y: &str,
+    shard: (usize, usize),
+) -> SweepResult {
+    let file = if scenario.ends_with(".toml") {
+        ScenarioFile::from_file(&Path::new(env!("CARGO_MANIFEST_DIR")).join(scenario)).unwrap()
+    } else {
+        ScenarioFile::parse(scenario).unwrap()
+    };
+    let run = twr_tools::region::select_run(&file, run).unwrap();
+    let plant = twr_tools::open(&fmu_dir().join("TwrPlant.fmu")).unwrap();
+    let controller = twr_tools::open(&fmu_dir().join(format!("{}.fmu", run.controller))).unwrap();
+    sweep(&SweepSpec {
+        scenario: "test".into(),
+        run,
+        plant: &plant,
+        controller: &controller,
+        x: x.parse().unwrap(),
+        y: y.parse().unwrap(),
+        criterion: Criterion::default(),
+        shard,
+        threads: Some(2),
+        progress: false,
+    })
+    .unwrap()
+}
+
+const X: &str = "theta0_deg:-80:80:5";
+const Y: &str = "theta_dot0:-0.5:0.5:6";
+
+#[test]
+fn baseline_converges_upright_and_falls_at_80_deg() {
+    let r = run_sweep(BASELINE, None, X, Y, (0, 1));
+    assert_eq!(r.csv.points.len(), 30);
+    for p in &r.csv.points {
+        if p.x == 0.0 {
+            assert_eq!(p.verdict, Verdict::Converged, "{p:?}");
+            assert!(p.t_end >= 1.0 && p.t_end < 10.0, "{p:?}");
+        }
+        if p.x.abs() == 80.0 {
+            assert_eq!(p.verdict, Verdict::Fell, "{p:?}");
+            assert!(p.t_end < 1.0, "{p:?}");
+        }
+    }
+}
+
+#[test]
+fn merged_shards_equal_the_unsharded_sweep() {
+    let whole = run_sweep(BASELINE, None, X, Y, (0, 1)).csv;
+    let a = run_sweep(BASELINE, None, X, Y, (0, 2)).csv;
+    let b = run_sweep(BASELINE, None, X, Y, (1, 2)).csv;
+    assert_eq!(a.points.len() + b.points.len(), 30);
+    // Through the CSV text, as `twr region-merge` reads them.
+    let parse = |c: &RegionCsv| c.to_csv().parse::<RegionCsv>().unwrap();
+    let merged = merge(&[parse(&b), parse(&a)]).unwrap();
+    assert_eq!(merged, whole);
+    assert_eq!(merged.to_csv(), whole.to_csv());
+    // Incomplete and duplicated inputs are refused.
+    assert!(merge(std::slice::from_ref(&a)).is_err());
+    assert!(merge(&[a.clone(), a, b]).is_err());
+}
+
+#[test]
+fn every_point_of_the_lfbc_guaranteed_set_converges() {
+    let r = run_sweep(
+        "scenarios/ch4-lfbc.toml",
+        Some("ch4-lfbc-57deg-rest"),
+        "theta0_deg:-75:75:6",
+        "theta_dot0:-2:2:5",
+        (0, 1),
+    );
+    let set = r
+        .csv
+        .header
+        .guaranteed_set()
+        .expect("LFBC on (theta0, theta_dot0) has a guaranteed set");
+    let mut inside = 0;
+    for p in &r.csv.points {
+        if set.contains(p.x.to_radians(), p.y) {
+            inside += 1;
+            assert_eq!(p.verdict, Verdict::Converged, "{p:?}");
+        }
+    }
+    assert!(inside >= 10, "only {inside} points inside the set");
+}
+
+#[test]
+fn each_worker_thread_reuses_one_instance_per_fmu() {
+    let r = run_sweep(BASELINE, None, X, Y, (0, 1));
+    let s = r.stats;
+    assert_eq!(s.threads, 2);
+    assert_eq!(s.plant_instances, 2);
+    assert_eq!(s.controller_instances, 2);
+    assert_eq!(s.simulated, 30);
+}
+
+#[test]
+fn slopes_without_equilibrium_are_infeasible_and_not_simulated() {
+    // Table 2-1 has equilibria only for |alpha| < 6.227 deg.
+    let r = run_sweep(
+        BASELINE,
+        None,
+        "slope_deg:-10:10:5",
+        "theta0_deg:0:5:2",
+        (0, 1),
+    );
+    for p in &r.csv.points {
+        let expected_infeasible = p.x.abs() > 6.3;
+        assert_eq!(
+            p.verdict == Verdict::Infeasible,
+            expected_infeasible,
+            "{p:?}"
+        );
+    }
+    assert_eq!(r.stats.simulated, 6);
+}
+
+#[test]
+fn axes_parse_with_units() {
+    let a: twr_tools::region::Axis = "theta0_deg:-90:90:100".parse().unwrap();
+    assert_eq!(a.n, 100);
+    assert!((a.si(99) - std::f64::consts::FRAC_PI_2).abs() < 1e-12);
+    assert_eq!(a.unit(), "deg");
+    assert!(
+        "v_ref_deg:0:1:2"
+            .parse::<twr_tools::region::Axis>()
+            .is_err()
+    );
+    assert!("speed:0:1:2".parse::<twr_tools::region::Axis>().is_err());
+    assert!("theta0:1:0:2".parse::<twr_tools::region::Axis>().is_err());
+}
