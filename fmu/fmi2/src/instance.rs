@@ -397,8 +397,9 @@ impl<M: Model> Instance<M> {
             Ok(StepOutcome::Complete) => {
                 self.time = t + h;
                 self.last_successful_time = self.time;
-                model.update_outputs(&mut self.values);
-                self.outputs_stale = false;
+                // Computed when first read: a master usually sets new inputs first, and
+                // outputs with direct feedthrough would be computed twice.
+                self.outputs_stale = true;
                 Ok(Fmi2Status::Ok)
             }
             Ok(StepOutcome::Ended { time, reason }) => {
