@@ -153,6 +153,43 @@ pub struct Lfbc {
     gains: LfbcGains,
     t_max: f64,
     guard: f64,
+    table: Option<PotentialTable>,
+}
+
+/// Φ tabulated on one slope: node values and their exact derivatives a_n, for cubic
+/// Hermite interpolation (error about h⁴/384 · max |d⁴Φ/dθ⁴|, below 1e-12 here).
+#[derive(Clone, Debug, PartialEq)]
+struct PotentialTable {
+    alpha: f64,
+    theta_first: f64,
+    step: f64,
+    phi: Vec<f64>,
+    dphi: Vec<f64>,
+}
+
+/// Intervals of the Φ table over the pitch range with the body off the ground.
+const TABLE_INTERVALS: usize = 2048;
+
+impl PotentialTable {
+    /// Cubic Hermite interpolation; `None` outside the table.
+    fn eval(&self, theta: f64) -> Option<f64> {
+        let u = (theta - self.theta_first) / self.step;
+        if !(0.0..TABLE_INTERVALS as f64).contains(&u) {
+            return None;
+        }
+        let i = u as usize;
+        let s = u - i as f64;
+        let h00 = (1.0 + 2.0 * s) * (1.0 - s) * (1.0 - s);
+        let h10 = s * (1.0 - s) * (1.0 - s);
+        let h01 = s * s * (3.0 - 2.0 * s);
+        let h11 = s * s * (s - 1.0);
+        Some(
+            h00 * self.phi[i]
+                + h10 * self.step * self.dphi[i]
+                + h01 * self.phi[i + 1]
+                + h11 * self.step * self.dphi[i + 1],
+        )
+    }
 }
 
 /// Geometry of the construction at pitch θ on slope α.
@@ -206,7 +243,52 @@ impl Lfbc {
             gains,
             t_max,
             guard,
+            table: None,
         })
+    }
+
+    /// Tabulates Φ on slope `alpha` so that V1 costs an interpolation there instead of a
+    /// quadrature (the torque never needs Φ; V1 is a diagnostic). Other slopes keep the
+    /// quadrature. Cumulative 4-point Gauss-Legendre per interval, shifted so that
+    /// Φ(θ_e) = 0: cheap enough for every initialization.
+    pub fn tabulate(&mut self, alpha: f64) -> Result<(), NoEquilibrium> {
+        const X: [f64; 2] = [0.339_981_043_584_856_3, 0.861_136_311_594_052_6];
+        const W: [f64; 2] = [0.652_145_154_862_546_1, 0.347_854_845_137_453_9];
+        let design = self.design(alpha)?;
+        let half = std::f64::consts::FRAC_PI_2;
+        let first = -half - alpha;
+        let step = 2.0 * half / TABLE_INTERVALS as f64;
+        let w2 = design.omega * design.omega;
+        let a_n = |t: f64| self.accel(t, alpha) / w2;
+        let mut phi = Vec::with_capacity(TABLE_INTERVALS + 1);
+        let mut sum = 0.0;
+        phi.push(sum);
+        for i in 0..TABLE_INTERVALS {
+            let mid = first + step * (i as f64 + 0.5);
+            let part: f64 = X
+                .iter()
+                .zip(W)
+                .map(|(x, w)| w * (a_n(mid - 0.5 * step * x) + a_n(mid + 0.5 * step * x)))
+                .sum();
+            sum += 0.5 * step * part;
+            phi.push(sum);
+        }
+        let dphi = (0..=TABLE_INTERVALS)
+            .map(|i| a_n(first + step * i as f64))
+            .collect();
+        let mut table = PotentialTable {
+            alpha,
+            theta_first: first,
+            step,
+            phi,
+            dphi,
+        };
+        let offset = table
+            .eval(design.theta_e)
+            .expect("theta_e lies inside the table");
+        table.phi.iter_mut().for_each(|p| *p -= offset);
+        self.table = Some(table);
+        Ok(())
     }
 
     /// The gains.
@@ -256,8 +338,19 @@ impl Lfbc {
         })
     }
 
-    /// Φ(θ) = ∫_{θ_e}^{θ} a_n: 8 panels of 8-point Gauss-Legendre.
+    /// Φ(θ) = ∫_{θ_e}^{θ} a_n: from the table on a tabulated slope, else by quadrature.
     pub fn potential(&self, design: &LfbcDesign, theta: f64) -> f64 {
+        if let Some(t) = &self.table
+            && t.alpha == design.alpha
+            && let Some(phi) = t.eval(theta)
+        {
+            return phi;
+        }
+        self.quadrature(design, theta)
+    }
+
+    /// Φ(θ) by 8 panels of 8-point Gauss-Legendre.
+    fn quadrature(&self, design: &LfbcDesign, theta: f64) -> f64 {
         const X: [f64; 4] = [
             0.183_434_642_495_649_8,
             0.525_532_409_916_329,
@@ -385,5 +478,29 @@ impl Lfbc {
             theta_max,
             level,
         })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn tabulated_potential_equals_the_quadrature() {
+        for (params, alpha) in [(Params::table_2_1(), 0.0), (Params::chapter_4(), 0.17)] {
+            let mut lfbc = Lfbc::new(params, LfbcGains::default(), 1e9, 1e-3).unwrap();
+            let design = lfbc.design(alpha).unwrap();
+            let theta = |k: usize| -1.5 - alpha + 0.015 * k as f64;
+            let exact: Vec<f64> = (0..200)
+                .map(|k| lfbc.potential(&design, theta(k)))
+                .collect();
+            lfbc.tabulate(alpha).unwrap();
+            let worst = (0..200)
+                .map(|k| {
+                    (lfbc.potential(&design, theta(k)) - exact[k]).abs() / (1.0 + exact[k].abs())
+                })
+                .fold(0.0, f64::max);
+            assert!(worst < 1e-12, "table vs quadrature {worst:e}");
+        }
     }
 }

@@ -78,9 +78,10 @@ impl Model for LfbcFmu {
             kz: values.real(vr::kz),
         };
         let t_max = positive(values, vr::T_max, "T_max")?;
-        let lfbc =
+        let mut lfbc =
             Lfbc::new(params, gains, t_max, values.real(vr::guard)).map_err(|e| e.to_string())?;
         let slope = values.real(vr::design_slope);
+        lfbc.tabulate(slope).map_err(|e| e.to_string())?;
         let design = lfbc.design(slope).map_err(|e| e.to_string())?;
         let region = lfbc.region(slope).map_err(|e| e.to_string())?;
         Ok(LfbcFmu {
