@@ -68,9 +68,10 @@ pub struct Metrics {
 /// θ_e at contact angle α: the corrected (2.19), held at ±π/2 beyond the slope limit
 /// (there the robot has no equilibrium and any pitch is an error).
 pub fn theta_e(params: &Params, alpha: f64) -> f64 {
-    (params.M_t() * params.r * alpha.sin() / (params.M * params.l))
-        .clamp(-1.0, 1.0)
-        .asin()
+    match twr_model::equilibrium(params, alpha) {
+        Ok(eq) => eq.theta_e,
+        Err(_) => std::f64::consts::FRAC_PI_2.copysign(alpha),
+    }
 }
 
 /// Computes the metrics of a co-simulation trajectory with columns `plant.*` and
