@@ -1,6 +1,6 @@
 //! `twr demo`: the README's main job.
 
-use std::path::Path;
+use std::path::{Path, PathBuf};
 use std::process::Command;
 
 use anyhow::{Context, Result};
@@ -16,9 +16,9 @@ pub const SUITE: [(&str, &str); 3] = [
     ("demo-bump", include_str!("../scenarios/demo-bump.toml")),
 ];
 
-/// Builds the FMU crates (release; quick when up to date) when run from a source tree,
-/// packs them into `<target>/fmu`, runs the suite into `out` and returns the summary.
-pub fn run(target: &Path, out: &Path) -> Result<String> {
+/// Builds the FMU crates (release; quick when up to date) when run from a source tree and
+/// packs them into `<target>/fmu`, which it returns.
+pub fn build_and_pack(target: &Path) -> Result<PathBuf> {
     let workspace = Path::new(env!("CARGO_MANIFEST_DIR")).join("..");
     if workspace.join("Cargo.toml").is_file() {
         let mut cargo = Command::new(std::env::var_os("CARGO").unwrap_or_else(|| "cargo".into()));
@@ -34,6 +34,12 @@ pub fn run(target: &Path, out: &Path) -> Result<String> {
     let fmu_dir = target.join("fmu");
     let release = target.join("release");
     pack_registered(REGISTRY, &[release.clone(), release.join("deps")], &fmu_dir)?;
+    Ok(fmu_dir)
+}
+
+/// [`build_and_pack`], then runs the suite into `out` and returns the summary.
+pub fn run(target: &Path, out: &Path) -> Result<String> {
+    let fmu_dir = build_and_pack(target)?;
     let mut fmus = FmuCache::new(&fmu_dir);
     let mut summary = String::from("# twr demo\n\n");
     for (stem, text) in SUITE {

@@ -12,6 +12,7 @@ pub mod plot;
 pub mod region;
 pub mod registry;
 pub mod report;
+pub mod reproduce;
 pub mod scenario;
 pub mod simulate;
 pub mod trajectory;

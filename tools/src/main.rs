@@ -130,45 +130,76 @@ enum Command {
     },
     /// Region of attraction: sweep a grid of two variables (theta0, theta_dot0, x_dot0,
     /// v_ref, slope; `_deg` for degrees) of one scenario run, map converged / fell / ...
-    Region {
-        /// The scenario file.
-        scenario: PathBuf,
-        /// The run of the file [default: the first].
+    /// `twr region merge PARTS --out CSV` joins the CSVs of `--shard` runs.
+    Region(RegionArgs),
+    /// Regenerate the thesis' figure set (region maps of Figs 3-5, 5-4..5-7, 5-10, 5-14 and
+    /// the transients of chapters 4-6) and REPORT.md with the claims table.
+    Reproduce {
+        /// Output directory [default: <target>/reproduce].
         #[arg(long)]
-        run: Option<String>,
-        /// x axis VAR:MIN:MAX:N, e.g. theta0_deg:-90:90:100.
-        #[arg(long)]
-        x: String,
-        /// y axis VAR:MIN:MAX:N.
-        #[arg(long)]
-        y: String,
-        /// Simulated time per point at most [s].
+        out: Option<PathBuf>,
+        /// Grid points per axis of each region map.
+        #[arg(long, default_value_t = 60)]
+        grid: usize,
+        /// Simulated time per region point at most [s].
         #[arg(long, default_value_t = 10.0)]
         horizon: f64,
-        /// Pitch tolerance |theta - theta_e| [deg].
-        #[arg(long, default_value_t = 1.0)]
-        tol_theta_deg: f64,
-        /// Pitch-rate tolerance [rad/s].
-        #[arg(long, default_value_t = 0.05)]
-        tol_rate: f64,
-        /// Only the points with index % N == I.
-        #[arg(long, value_name = "I/N")]
-        shard: Option<String>,
-        /// Communication step [s] [default: the run's].
-        #[arg(long)]
-        step: Option<f64>,
         /// Worker threads [default: the number of cores].
         #[arg(long)]
         threads: Option<usize>,
-        /// Directory of the packed FMUs [default: <target>/fmu].
+        /// Use the packed FMUs of this directory instead of building and packing them.
         #[arg(long)]
         fmu_dir: Option<PathBuf>,
-        /// Output directory [default: <target>/region/<run>].
-        #[arg(long)]
-        out: Option<PathBuf>,
     },
+}
+
+#[derive(clap::Args)]
+#[command(args_conflicts_with_subcommands = true, subcommand_negates_reqs = true)]
+struct RegionArgs {
+    #[command(subcommand)]
+    action: Option<RegionAction>,
+    /// The scenario file.
+    #[arg(required = true)]
+    scenario: Option<PathBuf>,
+    /// The run of the file [default: the first].
+    #[arg(long)]
+    run: Option<String>,
+    /// x axis VAR:MIN:MAX:N, e.g. theta0_deg:-90:90:100.
+    #[arg(long, required = true)]
+    x: Option<String>,
+    /// y axis VAR:MIN:MAX:N.
+    #[arg(long, required = true)]
+    y: Option<String>,
+    /// Simulated time per point at most [s].
+    #[arg(long, default_value_t = 10.0)]
+    horizon: f64,
+    /// Pitch tolerance |theta - theta_e| [deg].
+    #[arg(long, default_value_t = 1.0)]
+    tol_theta_deg: f64,
+    /// Pitch-rate tolerance [rad/s].
+    #[arg(long, default_value_t = 0.05)]
+    tol_rate: f64,
+    /// Only the points with index % N == I.
+    #[arg(long, value_name = "I/N")]
+    shard: Option<String>,
+    /// Communication step [s] [default: the run's].
+    #[arg(long)]
+    step: Option<f64>,
+    /// Worker threads [default: the number of cores].
+    #[arg(long)]
+    threads: Option<usize>,
+    /// Directory of the packed FMUs [default: <target>/fmu].
+    #[arg(long)]
+    fmu_dir: Option<PathBuf>,
+    /// Output directory [default: <target>/region/<run>].
+    #[arg(long)]
+    out: Option<PathBuf>,
+}
+
+#[derive(Subcommand)]
+enum RegionAction {
     /// Merge the shard CSVs of `twr region --shard` into one CSV and map.
-    RegionMerge {
+    Merge {
         /// The shard CSVs.
         #[arg(required = true)]
         parts: Vec<PathBuf>,
@@ -176,6 +207,29 @@ enum Command {
         #[arg(long)]
         out: PathBuf,
     },
+}
+
+fn region_command(a: RegionArgs) -> Result<()> {
+    if let Some(RegionAction::Merge { parts, out }) = a.action {
+        return twr_tools::region::merge_command(&parts, &out);
+    }
+    let missing = |what: &str| anyhow!("twr region: {what} is required");
+    let target = default_target_dir();
+    twr_tools::region::command(&twr_tools::region::RegionOptions {
+        scenario: a.scenario.ok_or_else(|| missing("SCENARIO"))?,
+        run: a.run,
+        x: a.x.ok_or_else(|| missing("--x"))?,
+        y: a.y.ok_or_else(|| missing("--y"))?,
+        horizon: a.horizon,
+        tol_theta_deg: a.tol_theta_deg,
+        tol_rate: a.tol_rate,
+        shard: a.shard,
+        step: a.step,
+        fmu_dir: a.fmu_dir.unwrap_or_else(|| target.join("fmu")),
+        out: a.out,
+        target,
+        threads: a.threads,
+    })
 }
 
 fn main() -> ExitCode {
@@ -253,38 +307,31 @@ fn run(cli: Cli) -> Result<()> {
             );
             Ok(())
         }
-        Command::Region {
-            scenario,
-            run,
-            x,
-            y,
+        Command::Region(args) => region_command(args),
+        Command::Reproduce {
+            out,
+            grid,
             horizon,
-            tol_theta_deg,
-            tol_rate,
-            shard,
-            step,
             threads,
             fmu_dir,
-            out,
         } => {
             let target = default_target_dir();
-            twr_tools::region::command(&twr_tools::region::RegionOptions {
-                scenario,
-                run,
-                x,
-                y,
-                horizon,
-                tol_theta_deg,
-                tol_rate,
-                shard,
-                step,
-                fmu_dir: fmu_dir.unwrap_or_else(|| target.join("fmu")),
-                out,
-                target,
+            let fmu_dir = match fmu_dir {
+                Some(dir) => dir,
+                None => twr_tools::demo::build_and_pack(&target)?,
+            };
+            let out = out.unwrap_or_else(|| target.join("reproduce"));
+            anyhow::ensure!(grid >= 2, "--grid {grid}: at least 2 points per axis");
+            twr_tools::reproduce::run(&twr_tools::reproduce::ReproduceOptions {
+                out: out.clone(),
+                fmu_dir,
+                grid,
+                criterion: twr_tools::reproduce::criterion_with_horizon(horizon),
                 threads,
-            })
+            })?;
+            println!("wrote {}", out.join("REPORT.md").display());
+            Ok(())
         }
-        Command::RegionMerge { parts, out } => twr_tools::region::merge_command(&parts, &out),
         Command::Crosscheck { fmu_dir, out } => twr_tools::crosscheck::command(&fmu_dir, &out),
         Command::Simulate {
             fmu,

@@ -346,8 +346,8 @@ pub struct RegionHeader {
     pub criterion: Criterion,
     /// Communication step [s].
     pub step: f64,
-    /// For the LFBC guaranteed set: the run's (x_dot0, alpha, v_ref).
-    pub lfbc_point: Option<[f64; 3]>,
+    /// For the LFBC guaranteed set: the run's operating point and gains.
+    pub lfbc: Option<LfbcSetup>,
     /// This shard `(i, n)`; `(0, 1)` for everything.
     pub shard: (usize, usize),
 }
@@ -442,8 +442,42 @@ fn constant_v_ref(run: &Run) -> f64 {
     run.v_ref.at(0.0)
 }
 
+/// The operating point and gains of an LFBC run, for its guaranteed set.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct LfbcSetup {
+    /// Initial speed ẋ0 [m/s].
+    pub x_dot: f64,
+    /// Slope α [rad].
+    pub alpha: f64,
+    /// Speed reference [m/s].
+    pub v_ref: f64,
+    /// The controller's gains (its start values or the FMU's defaults).
+    pub gains: LfbcGains,
+    /// The controller's `guard`.
+    pub guard: f64,
+}
+
+impl LfbcSetup {
+    /// The run's values; gains the run does not set take TwrLfbc's start values.
+    pub fn of_run(run: &Run) -> Self {
+        let defaults = LfbcGains::default();
+        let c = &run.controller_parameters;
+        LfbcSetup {
+            x_dot: real(&run.plant, "x_dot0").unwrap_or(0.0),
+            alpha: run_slope(run),
+            v_ref: constant_v_ref(run),
+            gains: LfbcGains {
+                k1: real(c, "k1").unwrap_or(defaults.k1),
+                kd: real(c, "kd").unwrap_or(defaults.kd),
+                kz: real(c, "kz").unwrap_or(defaults.kz),
+            },
+            guard: real(c, "guard").unwrap_or(0.05),
+        }
+    }
+}
+
 /// The LFBC's guaranteed set in the (θ, θ̇) plane at a fixed ẋ, α and v_ref:
-/// {V1 < level} with θ in (theta_min, theta_max), default gains.
+/// {V1 < level} with θ in (theta_min, theta_max), for the run's gains.
 #[derive(Clone, Debug)]
 pub struct GuaranteedSet {
     lfbc: Lfbc,
@@ -455,10 +489,17 @@ pub struct GuaranteedSet {
 }
 
 impl GuaranteedSet {
-    /// Builds the set for robot `params` at ẋ = `x_dot`, slope `alpha`, speed reference `v_ref`.
-    pub fn new(params: Params, x_dot: f64, alpha: f64, v_ref: f64) -> Result<Self> {
-        let lfbc = Lfbc::new(params, LfbcGains::default(), 1e9, 0.05)
-            .map_err(|e| anyhow!("building the LFBC: {e}"))?;
+    /// Builds the set for robot `params` at the run's operating point, with its gains.
+    pub fn new(params: Params, setup: &LfbcSetup) -> Result<Self> {
+        let LfbcSetup {
+            x_dot,
+            alpha,
+            v_ref,
+            gains,
+            guard,
+        } = *setup;
+        let lfbc =
+            Lfbc::new(params, gains, 1e9, guard).map_err(|e| anyhow!("building the LFBC: {e}"))?;
         let design = lfbc.design(alpha).map_err(|e| anyhow!("{e}"))?;
         let region = lfbc.region(alpha).map_err(|e| anyhow!("{e}"))?;
         Ok(GuaranteedSet {
@@ -502,9 +543,9 @@ impl GuaranteedSet {
 impl RegionHeader {
     /// The guaranteed set to outline: TwrLfbc with (theta0, theta_dot0) axes.
     pub fn guaranteed_set(&self) -> Option<GuaranteedSet> {
-        let [x_dot, alpha, v_ref] = self.lfbc_point?;
+        let setup = self.lfbc?;
         let preset: twr_model::Preset = self.preset.parse().ok()?;
-        GuaranteedSet::new(preset.params(), x_dot, alpha, v_ref).ok()
+        GuaranteedSet::new(preset.params(), &setup).ok()
     }
 
     fn is_lfbc_plane(controller: &str, x: &Axis, y: &Axis) -> bool {
@@ -531,8 +572,11 @@ impl RegionHeader {
             format!("hold = {}", self.criterion.hold),
             format!("step = {}", self.step),
         ];
-        if let Some([a, b, c]) = self.lfbc_point {
-            lines.push(format!("lfbc_point = {a} {b} {c}"));
+        if let Some(s) = self.lfbc {
+            lines.push(format!(
+                "lfbc = {} {} {} {} {} {} {}",
+                s.x_dot, s.alpha, s.v_ref, s.gains.k1, s.gains.kd, s.gains.kz, s.guard
+            ));
         }
         lines.push(format!("criterion: {}", self.criterion));
         lines.push(format!("shard = {}/{}", self.shard.0, self.shard.1));
@@ -585,14 +629,27 @@ impl FromStr for RegionCsv {
                 .parse()
                 .map_err(|_| anyhow!("header \"{k}\" is not a number"))
         };
-        let lfbc_point = match kv.get("lfbc_point") {
+        let lfbc = match kv.get("lfbc") {
             Some(v) => {
                 let n: Vec<f64> = v
                     .split_whitespace()
                     .map(|t| t.parse())
                     .collect::<std::result::Result<_, _>>()?;
-                ensure!(n.len() == 3, "bad lfbc_point");
-                Some([n[0], n[1], n[2]])
+                ensure!(
+                    n.len() == 7,
+                    "bad lfbc line: x_dot alpha v_ref k1 kd kz guard expected"
+                );
+                Some(LfbcSetup {
+                    x_dot: n[0],
+                    alpha: n[1],
+                    v_ref: n[2],
+                    gains: LfbcGains {
+                        k1: n[3],
+                        kd: n[4],
+                        kz: n[5],
+                    },
+                    guard: n[6],
+                })
             }
             None => None,
         };
@@ -610,7 +667,7 @@ impl FromStr for RegionCsv {
                 hold: num("hold")?,
             },
             step: num("step")?,
-            lfbc_point,
+            lfbc,
             shard: parse_shard(&get("shard")?)?,
         };
         let mut points = Vec::with_capacity(rows.len());
@@ -970,6 +1027,8 @@ impl Worker<'_> {
         let w = self.wiring;
         let steps = (c.horizon / h - 1e-9).ceil() as u64;
         let mut held_since: Option<f64> = None;
+        // θ_e(α) costs two asin; α is constant on a plane, so keep the last one.
+        let mut theta_e_at = (0.0f64, theta_e(&self.params, 0.0));
         let ended = |verdict, t_end, k| {
             Ok(Outcome {
                 verdict,
@@ -995,7 +1054,10 @@ impl Worker<'_> {
             if f_t.abs() > mu * n_force {
                 return ended(Verdict::Slipped, t, k);
             }
-            let ok = (theta - theta_e(&self.params, alpha)).abs() < c.tol_theta
+            if alpha.to_bits() != theta_e_at.0.to_bits() {
+                theta_e_at = (alpha, theta_e(&self.params, alpha));
+            }
+            let ok = (theta - theta_e_at.1).abs() < c.tol_theta
                 && o[w.theta_dot].abs() < c.tol_rate;
             if ok {
                 let since = *held_since.get_or_insert(t);
@@ -1163,14 +1225,8 @@ pub fn sweep(spec: &SweepSpec) -> Result<SweepResult> {
         simulated += n;
     }
     points.sort_by_key(|p| p.index);
-    let lfbc_point =
-        RegionHeader::is_lfbc_plane(&spec.run.controller, &spec.x, &spec.y).then(|| {
-            [
-                real(&spec.run.plant, "x_dot0").unwrap_or(0.0),
-                run_slope(&spec.run),
-                constant_v_ref(&spec.run),
-            ]
-        });
+    let lfbc = RegionHeader::is_lfbc_plane(&spec.run.controller, &spec.x, &spec.y)
+        .then(|| LfbcSetup::of_run(&spec.run));
     let header = RegionHeader {
         scenario: spec.scenario.clone(),
         run: spec.run.name.clone(),
@@ -1180,7 +1236,7 @@ pub fn sweep(spec: &SweepSpec) -> Result<SweepResult> {
         y: spec.y,
         criterion: c,
         step: h,
-        lfbc_point,
+        lfbc,
         shard: spec.shard,
     };
     Ok(SweepResult {
@@ -1502,7 +1558,7 @@ pub fn command(o: &RegionOptions) -> Result<()> {
     Ok(())
 }
 
-/// `twr region-merge`: joins shard CSVs into `out` and draws the map beside it.
+/// `twr region merge`: joins shard CSVs into `out` and draws the map beside it.
 pub fn merge_command(parts: &[PathBuf], out: &Path) -> Result<()> {
     let parts = parts
         .iter()

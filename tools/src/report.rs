@@ -44,7 +44,8 @@ impl FmuCache {
         }
     }
 
-    fn load(&mut self, id: &str) -> Result<()> {
+    /// Opens `<dir>/<id>.fmu` unless it is open.
+    pub fn load(&mut self, id: &str) -> Result<()> {
         if !self.opened.contains_key(id) {
             let path = self.dir.join(format!("{id}.fmu"));
             let fmu = open(&path).with_context(|| {
@@ -56,6 +57,13 @@ impl FmuCache {
             self.opened.insert(id.to_owned(), fmu);
         }
         Ok(())
+    }
+
+    /// An FMU opened by [`FmuCache::load`].
+    pub fn opened(&self, id: &str) -> Result<&OpenedFmu> {
+        self.opened
+            .get(id)
+            .ok_or_else(|| anyhow!("FMU {id} is not loaded"))
     }
 }
 

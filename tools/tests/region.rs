@@ -1,35 +1,14 @@
 //! `twr region`: grid sweeps on small grids (verdicts, shards and merge, the LFBC's
 //! guaranteed set, instance reuse).
 
-use std::path::{Path, PathBuf};
-use std::sync::OnceLock;
+mod common;
+
+use std::path::Path;
+
+use common::fmu_dir;
 
 use twr_tools::region::{Criterion, RegionCsv, SweepResult, SweepSpec, Verdict, merge, sweep};
-use twr_tools::registry::{REGISTRY, pack_registered};
 use twr_tools::scenario::ScenarioFile;
-
-/// The FMUs packed once into a temporary directory, from the libraries cargo built.
-fn fmu_dir() -> &'static Path {
-    static DIR: OnceLock<tempfile::TempDir> = OnceLock::new();
-    DIR.get_or_init(|| {
-        let dir = tempfile::tempdir().unwrap();
-        let exe = std::env::current_exe().unwrap();
-        // target/<profile>/deps/<test>: this profile first, then release and debug.
-        let profile = exe.parent().unwrap().parent().unwrap();
-        let target = profile.parent().unwrap();
-        let dirs: Vec<PathBuf> = [
-            profile.to_path_buf(),
-            target.join("release"),
-            target.join("debug"),
-        ]
-        .into_iter()
-        .flat_map(|d| [d.join("deps"), d])
-        .collect();
-        pack_registered(REGISTRY, &dirs, dir.path()).unwrap();
-        dir
-    })
-    .path()
-}
 
 /// The baseline on flat ground with a 3 N m torque limit (so that it can fall).
 const BASELINE: &str = r#"
@@ -96,7 +75,7 @@ fn merged_shards_equal_the_unsharded_sweep() {
     let a = run_sweep(BASELINE, None, X, Y, (0, 2)).csv;
     let b = run_sweep(BASELINE, None, X, Y, (1, 2)).csv;
     assert_eq!(a.points.len() + b.points.len(), 30);
-    // Through the CSV text, as `twr region-merge` reads them.
+    // Through the CSV text, as `twr region merge` reads them.
     let parse = |c: &RegionCsv| c.to_csv().parse::<RegionCsv>().unwrap();
     let merged = merge(&[parse(&b), parse(&a)]).unwrap();
     assert_eq!(merged, whole);
@@ -174,4 +153,59 @@ fn axes_parse_with_units() {
     );
     assert!("speed:0:1:2".parse::<twr_tools::region::Axis>().is_err());
     assert!("theta0:1:0:2".parse::<twr_tools::region::Axis>().is_err());
+}
+
+/// The outline follows the run's LFBC gains, not the defaults: with k1 = 3 the law is
+/// valid on a wider pitch band (k1 b_n² > 1 holds farther out), and points inside that
+/// set converge in simulation with those gains, unless the torque they need breaks the
+/// guarantee's assumptions of the model (wheels on the ground without slip): with k1 = 3
+/// the far corners ask for more traction than μ N gives.
+#[test]
+fn the_guaranteed_set_uses_the_runs_gains() {
+    const LFBC_K1_3: &str = r#"
+title = "LFBC, k1 = 3"
+preset = "chapter-4"
+controller = "TwrLfbc"
+controller_parameters = { k1 = 3.0, kz = 0.2 }
+[[run]]
+name = "k1-3"
+"#;
+    let r = run_sweep(
+        LFBC_K1_3,
+        None,
+        "theta0_deg:-75:75:6",
+        "theta_dot0:-2:2:5",
+        (0, 1),
+    );
+    let setup = r.csv.header.lfbc.expect("an LFBC plane records its gains");
+    assert_eq!(setup.gains.k1, 3.0);
+    assert_eq!(setup.gains.kz, 0.2);
+    assert_eq!(setup.gains.kd, 4.0);
+    // Survives the CSV round trip.
+    let back: RegionCsv = r.csv.to_csv().parse().unwrap();
+    assert_eq!(back.header.lfbc, Some(setup));
+    let set = r.csv.header.guaranteed_set().unwrap();
+    let default_set = twr_tools::region::GuaranteedSet::new(
+        twr_model::Params::chapter_4(),
+        &twr_tools::region::LfbcSetup {
+            gains: twr_control::LfbcGains::default(),
+            ..setup
+        },
+    )
+    .unwrap();
+    assert_ne!(set.region, default_set.region);
+    let mut converged = 0;
+    for p in &r.csv.points {
+        if set.contains(p.x.to_radians(), p.y) {
+            assert!(
+                matches!(
+                    p.verdict,
+                    Verdict::Converged | Verdict::Slipped | Verdict::Lifted
+                ),
+                "{p:?}"
+            );
+            converged += usize::from(p.verdict == Verdict::Converged);
+        }
+    }
+    assert!(converged >= 5, "only {converged} points inside the set converged");
 }

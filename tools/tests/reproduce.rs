@@ -1,0 +1,61 @@
+//! `twr reproduce` on a coarse grid: every figure of the set is produced, REPORT.md has a
+//! row per claim, and the claims that follow from the corrected physics alone come out so.
+
+mod common;
+
+use twr_tools::reproduce::{
+    Finding, REGION_FIGURES, ReproduceOptions, criterion_with_horizon, run,
+};
+
+#[test]
+fn reproduce_writes_every_figure_and_the_claims_table() {
+    let out = tempfile::tempdir().unwrap();
+    let result = run(&ReproduceOptions {
+        out: out.path().to_path_buf(),
+        fmu_dir: common::fmu_dir().to_path_buf(),
+        grid: 4,
+        criterion: criterion_with_horizon(6.0),
+        threads: Some(2),
+    })
+    .unwrap();
+    let report = &result.report;
+    assert_eq!(
+        *report,
+        std::fs::read_to_string(out.path().join("REPORT.md")).unwrap()
+    );
+    for fig in ["3-5", "5-4", "5-5", "5-6", "5-7", "5-10", "5-14"] {
+        assert!(
+            report.contains(&format!("Fig. {fig}")),
+            "Fig. {fig} missing"
+        );
+    }
+    for fig in REGION_FIGURES {
+        for ext in ["csv", "png", "svg"] {
+            let path = out.path().join("regions").join(format!("{}.{ext}", fig.id));
+            assert!(path.is_file(), "{} missing", path.display());
+        }
+    }
+    for stem in ["ch4-lfbc", "ch5-gain-scheduled", "ch6-bump"] {
+        assert!(out.path().join(format!("transients/{stem}.png")).is_file());
+    }
+    let rows: Vec<&str> = report
+        .lines()
+        .filter(|l| l.starts_with("| ") && (l.contains("**agrees**") || l.contains("**refuted**")))
+        .collect();
+    let claims = &result.claims;
+    assert_eq!(rows.len(), claims.len());
+    assert!(claims.len() >= 12, "{} claims", claims.len());
+    let finding = |needle: &str| {
+        claims
+            .iter()
+            .find(|c| c.claim.contains(needle))
+            .unwrap_or_else(|| panic!("no claim containing {needle:?}"))
+            .finding
+    };
+    // Facts of the corrected model, independent of the grid.
+    assert_eq!(finding("10-30° ramps"), Finding::Refuted);
+    assert_eq!(finding("(M + m)"), Finding::Refuted);
+    assert_eq!(finding("A[3,2]"), Finding::Refuted);
+    assert_eq!(finding("printed gains"), Finding::Agrees);
+    assert_eq!(finding("recovers from 57°"), Finding::Agrees);
+}
