@@ -498,8 +498,10 @@ impl GuaranteedSet {
             gains,
             guard,
         } = *setup;
-        let lfbc =
+        let mut lfbc =
             Lfbc::new(params, gains, 1e9, guard).map_err(|e| anyhow!("building the LFBC: {e}"))?;
+        // The outline evaluates V1 on a fine grid: interpolate Φ instead of a quadrature each.
+        lfbc.tabulate(alpha).map_err(|e| anyhow!("{e}"))?;
         let design = lfbc.design(alpha).map_err(|e| anyhow!("{e}"))?;
         let region = lfbc.region(alpha).map_err(|e| anyhow!("{e}"))?;
         Ok(GuaranteedSet {
@@ -1057,8 +1059,8 @@ impl Worker<'_> {
             if alpha.to_bits() != theta_e_at.0.to_bits() {
                 theta_e_at = (alpha, theta_e(&self.params, alpha));
             }
-            let ok = (theta - theta_e_at.1).abs() < c.tol_theta
-                && o[w.theta_dot].abs() < c.tol_rate;
+            let ok =
+                (theta - theta_e_at.1).abs() < c.tol_theta && o[w.theta_dot].abs() < c.tol_rate;
             if ok {
                 let since = *held_since.get_or_insert(t);
                 if t - since >= c.hold - 1e-9 {

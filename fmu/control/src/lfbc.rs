@@ -19,7 +19,7 @@
 use crate::measurement::{Measurement, saturate};
 use std::fmt;
 use twr_model::terrain::Incline;
-use twr_model::{NoEquilibrium, ParamError, Params, Robot, State, equilibrium};
+use twr_model::{Kinematics, NoEquilibrium, ParamError, Params, Robot, State, equilibrium};
 
 /// LFBC gains.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -158,9 +158,15 @@ pub struct Lfbc {
 
 /// Φ tabulated on one slope: node values and their exact derivatives a_n, for cubic
 /// Hermite interpolation (error about h⁴/384 · max |d⁴Φ/dθ⁴|, below 1e-12 here).
+/// It also keeps what the law needs on that slope at every evaluation (the design, the
+/// plane model, sin α), so that an evaluation on the tabulated slope — every one on
+/// flat ground — builds none of them again.
 #[derive(Clone, Debug, PartialEq)]
 struct PotentialTable {
     alpha: f64,
+    design: LfbcDesign,
+    robot: Robot<Incline>,
+    sin_alpha: f64,
     theta_first: f64,
     step: f64,
     phi: Vec<f64>,
@@ -259,7 +265,8 @@ impl Lfbc {
         let first = -half - alpha;
         let step = 2.0 * half / TABLE_INTERVALS as f64;
         let w2 = design.omega * design.omega;
-        let a_n = |t: f64| self.accel(t, alpha) / w2;
+        let sin_alpha = alpha.sin();
+        let a_n = |t: f64| self.accel_with(t.sin(), sin_alpha, &self.shape(t, alpha)) / w2;
         let mut phi = Vec::with_capacity(TABLE_INTERVALS + 1);
         let mut sum = 0.0;
         phi.push(sum);
@@ -278,6 +285,9 @@ impl Lfbc {
             .collect();
         let mut table = PotentialTable {
             alpha,
+            design,
+            robot: self.plane(alpha),
+            sin_alpha,
             theta_first: first,
             step,
             phi,
@@ -296,11 +306,16 @@ impl Lfbc {
         self.gains
     }
 
-    #[allow(non_snake_case)]
     fn shape(&self, theta: f64, alpha: f64) -> Shape {
+        let (s, c) = (theta + alpha).sin_cos();
+        self.shape_from(s, c)
+    }
+
+    /// The shape from s = sin(θ+α), c = cos(θ+α).
+    #[allow(non_snake_case)]
+    fn shape_from(&self, s: f64, c: f64) -> Shape {
         let p = &self.params;
         let (r, Ml) = (p.r, p.M * p.l);
-        let (s, c) = (theta + alpha).sin_cos();
         let D = r * p.m_eff() + Ml * c;
         let D_max = r * p.m_eff() + Ml;
         let G1 = r * (D / D_max).ln();
@@ -316,9 +331,30 @@ impl Lfbc {
 
     /// A(θ) = (M g l sin θ − M_t g r sin α)/(D H) [1/s²].
     fn accel(&self, theta: f64, alpha: f64) -> f64 {
+        self.accel_with(theta.sin(), alpha.sin(), &self.shape(theta, alpha))
+    }
+
+    /// A(θ) from sin θ, sin α and the shape at (θ, α).
+    fn accel_with(&self, sin_theta: f64, sin_alpha: f64, sh: &Shape) -> f64 {
         let p = &self.params;
-        let sh = self.shape(theta, alpha);
-        (p.M * p.g * p.l * theta.sin() - p.M_t() * p.g * p.r * alpha.sin()) / (sh.D * sh.H)
+        (p.M * p.g * p.l * sin_theta - p.M_t() * p.g * p.r * sin_alpha) / (sh.D * sh.H)
+    }
+
+    /// The plane model of slope `alpha` used to invert the law for the torque.
+    fn plane(&self, alpha: f64) -> Robot<Incline> {
+        Robot::new(
+            self.params,
+            Incline::new(alpha).expect("|alpha| < pi/2 has an equilibrium"),
+        )
+        .expect("parameters validated in Lfbc::new; planes have no hollow")
+    }
+
+    /// The table if it was built for slope `alpha` (bitwise: ±0 differ in sign only, but
+    /// the design must be exactly the one computed for `alpha`).
+    fn table_at(&self, alpha: f64) -> Option<&PotentialTable> {
+        self.table
+            .as_ref()
+            .filter(|t| t.alpha.to_bits() == alpha.to_bits())
     }
 
     /// The construction at slope `alpha` [rad].
@@ -378,15 +414,31 @@ impl Lfbc {
 
     /// The law's terms at measurement `m` for the construction `design`.
     pub fn terms(&self, design: &LfbcDesign, m: &Measurement) -> LfbcTerms {
-        let LfbcGains { k1, kd, .. } = self.gains;
         let sh = self.shape(m.theta, design.alpha);
+        let sin_alpha = match self.table_at(design.alpha) {
+            Some(t) => t.sin_alpha,
+            None => design.alpha.sin(),
+        };
+        self.terms_with(design, m.theta.sin(), sin_alpha, &sh, m)
+    }
+
+    /// [`Lfbc::terms`] with sin θ, sin α and the shape at (θ, α) already computed.
+    fn terms_with(
+        &self,
+        design: &LfbcDesign,
+        sin_theta: f64,
+        sin_alpha: f64,
+        sh: &Shape,
+        m: &Measurement,
+    ) -> LfbcTerms {
+        let LfbcGains { k1, kd, .. } = self.gains;
         let w = design.omega;
         let p = m.theta_dot / w;
         let xi_dot = design.sigma * m.x_dot + sh.G1 * m.theta_dot;
         let q = (xi_dot - design.sigma * m.v_ref) / (w * design.h0);
         let b_n = design.h0 / sh.H;
         let db_n = -design.h0 * sh.H1 / (sh.H * sh.H);
-        let a_n = self.accel(m.theta, design.alpha) / (w * w);
+        let a_n = self.accel_with(sin_theta, sin_alpha, sh) / (w * w);
         let margin = k1 * b_n * b_n - 1.0;
         let big_w = k1 * b_n * p + q;
         let v0 = 0.5 * margin * p * p + self.potential(design, m.theta);
@@ -404,14 +456,41 @@ impl Lfbc {
 
     /// The motor torque at `m`, the construction taken at the measured (local) slope.
     pub fn torque(&self, m: &Measurement) -> Result<LfbcOutput, NoEquilibrium> {
+        if let Some(t) = self.table_at(m.alpha) {
+            return Ok(self.torque_on(&t.design, &t.robot, t.sin_alpha, m));
+        }
         let design = self.design(m.alpha)?;
         Ok(self.torque_with(&design, m))
     }
 
     /// The motor torque at `m` for a given construction.
     pub fn torque_with(&self, design: &LfbcDesign, m: &Measurement) -> LfbcOutput {
+        match self.table_at(design.alpha) {
+            Some(t) => self.torque_on(design, &t.robot, t.sin_alpha, m),
+            None => self.torque_on(design, &self.plane(design.alpha), design.alpha.sin(), m),
+        }
+    }
+
+    /// The motor torque at `m` for `design`, its plane model `robot` and sin α.
+    fn torque_on(
+        &self,
+        design: &LfbcDesign,
+        robot: &Robot<Incline>,
+        sin_alpha: f64,
+        m: &Measurement,
+    ) -> LfbcOutput {
         let LfbcGains { k1, kz, .. } = self.gains;
-        let terms = self.terms(design, m);
+        // One sin_cos of θ serves A(θ) and the plane model; on flat ground θ + α = θ
+        // exactly, and it serves the shape too.
+        let (sin_t, cos_t) = m.theta.sin_cos();
+        let sum = m.theta + design.alpha;
+        let sh = if sum.to_bits() == m.theta.to_bits() {
+            self.shape_from(sin_t, cos_t)
+        } else {
+            let (s, c) = sum.sin_cos();
+            self.shape_from(s, c)
+        };
+        let terms = self.terms_with(design, sin_t, sin_alpha, &sh, m);
         let guarded = terms.margin < self.guard;
         let denominator = -terms.margin.max(self.guard);
         let v_n = -(kz * terms.z + k1 * (terms.db_n * terms.p * terms.p + terms.b_n * terms.a_n))
@@ -419,12 +498,6 @@ impl Lfbc {
         let v = v_n * design.omega * design.omega * design.h0;
         // ξ̈ = ẅ + G' θ̈ + G'' θ̇² is affine in the motor torque: invert it exactly with the
         // plane model (which also carries the friction b).
-        let sh = self.shape(m.theta, design.alpha);
-        let robot = Robot::new(
-            self.params,
-            Incline::new(design.alpha).expect("|alpha| < pi/2 has an equilibrium"),
-        )
-        .expect("parameters validated in Lfbc::new; planes have no hollow");
         let state = State {
             x: 0.0,
             x_dot: m.x_dot,
@@ -432,8 +505,15 @@ impl Lfbc {
             theta_dot: m.theta_dot,
             phi: 0.0,
         };
+        let kin = Kinematics {
+            x: state.x,
+            theta: state.theta,
+            geometry: robot.geometry(state.x),
+            sin_theta: sin_t,
+            cos_theta: cos_t,
+        };
         let xi_ddot = |torque: f64| {
-            let a = robot.accelerations(&state, torque);
+            let a = robot.accelerations_with(&kin, &state, torque);
             a.w_ddot + sh.G1 * a.theta_ddot + sh.G2 * m.theta_dot * m.theta_dot
         };
         let at_zero = xi_ddot(0.0);

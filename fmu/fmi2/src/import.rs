@@ -8,6 +8,7 @@
 use std::ffi::{CStr, CString, c_char, c_int, c_void};
 use std::fmt;
 use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::{Arc, Mutex};
 
 use crate::types::{
@@ -544,6 +545,9 @@ struct LoggerEnv {
     sink: LogSinkFn,
     messages: LogBuffer,
     echo: bool,
+    /// Messages received so far (never reset, unlike the buffer, which may be taken):
+    /// every wrapped call reads it before calling the FMU, so it must not need the lock.
+    received: AtomicUsize,
 }
 
 unsafe extern "C" {
@@ -596,6 +600,7 @@ unsafe extern "C" fn log_sink(
             .lock()
             .unwrap_or_else(|poisoned| poisoned.into_inner())
             .push(message);
+        env.received.fetch_add(1, Ordering::Relaxed);
     });
 }
 
@@ -684,6 +689,7 @@ impl Fmi2Instance {
             sink: log_sink,
             messages: LogBuffer::default(),
             echo: options.echo_to_stderr,
+            received: AtomicUsize::new(0),
         });
         let logger: Fmi2CallbackLogger = twr_fmi2_logger;
         let callbacks = Box::new(Fmi2CallbackFunctions {
@@ -707,7 +713,7 @@ impl Fmi2Instance {
             )
         };
         if component.is_null() {
-            let log = join_messages(&logger_env.messages, 0);
+            let log = join_messages(&logger_env.messages, usize::MAX);
             return Err(ImportError::InstantiateFailed {
                 instance_name: instance_name.to_owned(),
                 log,
@@ -759,8 +765,9 @@ impl Fmi2Instance {
             .unwrap_or_else(|poisoned| poisoned.into_inner())
     }
 
+    /// The count of messages received so far (to find those a call adds).
     fn log_len(&self) -> usize {
-        self.lock_log().len()
+        self.logger_env.received.load(Ordering::Relaxed)
     }
 
     /// Converts a raw status: `fmi2OK` is `Ok`, anything else an error naming `function`.
@@ -785,7 +792,7 @@ impl Fmi2Instance {
         ImportError::Status {
             function,
             status,
-            log: join_messages(&self.logger_env.messages, log_start),
+            log: join_messages(&self.logger_env.messages, self.log_len() - log_start),
         }
     }
 
@@ -1298,24 +1305,26 @@ impl Drop for SavedState<'_> {
 }
 
 fn parse_status(function: &'static str, raw: Fmi2StatusRaw) -> Result<Fmi2Status, ImportError> {
-    Fmi2Status::from_raw(raw).ok_or(ImportError::InvalidStatus {
-        function,
-        value: raw,
-    })
+    // A match, not ok_or: an eagerly built error would be dropped on every successful call.
+    match Fmi2Status::from_raw(raw) {
+        Some(status) => Ok(status),
+        None => Err(ImportError::InvalidStatus {
+            function,
+            value: raw,
+        }),
+    }
 }
 
 fn fmi2_bool(b: bool) -> Fmi2Boolean {
     if b { FMI2_TRUE } else { FMI2_FALSE }
 }
 
-/// The messages logged since index `start`, joined by "; ".
-fn join_messages(buffer: &LogBuffer, start: usize) -> String {
+/// The last `count` messages of the buffer (all if fewer), joined by "; ".
+fn join_messages(buffer: &LogBuffer, count: usize) -> String {
     let messages = buffer
         .lock()
         .unwrap_or_else(|poisoned| poisoned.into_inner());
-    messages
-        .get(start..)
-        .unwrap_or_default()
+    messages[messages.len().saturating_sub(count)..]
         .iter()
         .map(|m| m.message.as_str())
         .collect::<Vec<_>>()
@@ -1493,6 +1502,7 @@ mod tests {
             sink: log_sink,
             messages: LogBuffer::default(),
             echo: false,
+            received: AtomicUsize::new(0),
         };
         let env_ptr = &env as *const LoggerEnv as *mut c_void;
         // SAFETY: valid C strings and matching printf arguments.

@@ -48,6 +48,10 @@ pub struct Instance<M: Model> {
     terminated: bool,
     /// Outputs no longer match the inputs (an input changed since they were computed).
     outputs_stale: bool,
+    /// The model built to read outputs during initialization, kept while nothing is set:
+    /// fmi2ExitInitializationMode would build the same one again (for some models, e.g.
+    /// a controller tabulating its design, that is the most expensive call of a run).
+    init_model: Option<M>,
 }
 
 impl<M: Model> Instance<M> {
@@ -63,6 +67,7 @@ impl<M: Model> Instance<M> {
             last_successful_time: 0.0,
             terminated: false,
             outputs_stale: true,
+            init_model: None,
         }
     }
 
@@ -115,19 +120,25 @@ impl<M: Model> Instance<M> {
             stop_time,
             tolerance,
         };
+        self.init_model = None;
         Ok(())
     }
 
     /// fmi2EnterInitializationMode.
     pub fn enter_initialization_mode(&mut self) {
         self.state = MachineState::InitializationMode;
+        self.init_model = None;
         self.time = self.experiment.start_time;
         self.last_successful_time = self.time;
     }
 
     /// fmi2ExitInitializationMode: builds the model from the parameters.
     pub fn exit_initialization_mode(&mut self) -> Result<(), CallError> {
-        let model = M::initialize(&self.values, &self.experiment)?;
+        let model = match self.init_model.take() {
+            // Built from the same parameters and experiment: nothing was set since.
+            Some(model) => model,
+            None => M::initialize(&self.values, &self.experiment)?,
+        };
         model.update_outputs(&mut self.values);
         self.model = Some(model);
         self.outputs_stale = false;
@@ -181,6 +192,7 @@ impl<M: Model> Instance<M> {
             None if self.state == MachineState::InitializationMode => {
                 let model = M::initialize(&self.values, &self.experiment)?;
                 model.update_outputs(&mut self.values);
+                self.init_model = Some(model);
             }
             None => return Ok(()),
         }
@@ -263,91 +275,111 @@ impl<M: Model> Instance<M> {
         }
     }
 
-    /// Validates all (vr, value) pairs first, then writes them all: nothing is written if
-    /// any is rejected.
+    /// Validates all (vr, value) pairs first with `check`, then writes them all with
+    /// `value`: nothing is written if any is rejected. Two passes instead of collecting
+    /// the checked values, so that a set (every communication step) does not allocate.
     fn set_all(
         &mut self,
         vrs: &[u32],
         base: BaseType,
-        mut check: impl FnMut(&Variable, usize) -> Result<Value, CallError>,
+        mut check: impl FnMut(&Variable, usize) -> Result<(), CallError>,
+        mut value: impl FnMut(usize) -> Value,
     ) -> Result<(), CallError> {
-        let mut checked = Vec::with_capacity(vrs.len());
         for (i, &vr) in vrs.iter().enumerate() {
             let v = self.variable(vr, base)?;
             self.settable(v)?;
-            checked.push((vr, check(v, i)?));
+            check(v, i)?;
+        }
+        if vrs.is_empty() {
+            return Ok(());
         }
         // Inputs feed outputs through; parameters change them during initialization.
-        self.outputs_stale |= !checked.is_empty();
-        for (vr, value) in checked {
-            *self.values.slot_mut(vr) = value;
+        self.outputs_stale = true;
+        self.init_model = None;
+        for (i, &vr) in vrs.iter().enumerate() {
+            *self.values.slot_mut(vr) = value(i);
         }
         Ok(())
     }
 
     /// fmi2SetReal: rejects NaN, ±Inf and values outside [min, max].
     pub fn set_real(&mut self, vrs: &[u32], values: &[f64]) -> Result<(), CallError> {
-        self.set_all(vrs, BaseType::Real, |v, i| {
-            let x = values[i];
-            if !x.is_finite() {
-                return Err(format!(
-                    "variable `{}` (vr {}): {x} is not a finite number",
-                    v.name, v.vr
-                ));
-            }
-            if let VarType::Real { min, max, .. } = v.ty {
-                if let Some(lo) = min
-                    && x < lo
-                {
+        self.set_all(
+            vrs,
+            BaseType::Real,
+            |v, i| {
+                let x = values[i];
+                if !x.is_finite() {
                     return Err(format!(
-                        "variable `{}` (vr {}): {x} is below its minimum {lo}",
+                        "variable `{}` (vr {}): {x} is not a finite number",
                         v.name, v.vr
                     ));
                 }
-                if let Some(hi) = max
-                    && x > hi
-                {
-                    return Err(format!(
-                        "variable `{}` (vr {}): {x} is above its maximum {hi}",
-                        v.name, v.vr
-                    ));
+                if let VarType::Real { min, max, .. } = v.ty {
+                    if let Some(lo) = min
+                        && x < lo
+                    {
+                        return Err(format!(
+                            "variable `{}` (vr {}): {x} is below its minimum {lo}",
+                            v.name, v.vr
+                        ));
+                    }
+                    if let Some(hi) = max
+                        && x > hi
+                    {
+                        return Err(format!(
+                            "variable `{}` (vr {}): {x} is above its maximum {hi}",
+                            v.name, v.vr
+                        ));
+                    }
                 }
-            }
-            Ok(Value::Real(x))
-        })
+                Ok(())
+            },
+            |i| Value::Real(values[i]),
+        )
     }
 
     /// fmi2SetInteger: enumerations must name an item; bounds are checked.
     pub fn set_integer(&mut self, vrs: &[u32], values: &[i32]) -> Result<(), CallError> {
-        self.set_all(vrs, BaseType::Integer, |v, i| {
-            let x = values[i];
-            match v.ty {
-                VarType::Enumeration(e) if e.item(x).is_none() => Err(format!(
-                    "variable `{}` (vr {}): {x} is not an item of enumeration {} (1..={})",
-                    v.name,
-                    v.vr,
-                    e.name,
-                    e.items.len()
-                )),
-                VarType::Integer { min, max }
-                    if min.is_some_and(|m| x < m) || max.is_some_and(|m| x > m) =>
-                {
-                    Err(format!(
-                        "variable `{}` (vr {}): {x} is outside [{}, {}]",
+        self.set_all(
+            vrs,
+            BaseType::Integer,
+            |v, i| {
+                let x = values[i];
+                match v.ty {
+                    VarType::Enumeration(e) if e.item(x).is_none() => Err(format!(
+                        "variable `{}` (vr {}): {x} is not an item of enumeration {} (1..={})",
                         v.name,
                         v.vr,
-                        min.map_or("-inf".into(), |m| m.to_string()),
-                        max.map_or("inf".into(), |m| m.to_string())
-                    ))
+                        e.name,
+                        e.items.len()
+                    )),
+                    VarType::Integer { min, max }
+                        if min.is_some_and(|m| x < m) || max.is_some_and(|m| x > m) =>
+                    {
+                        Err(format!(
+                            "variable `{}` (vr {}): {x} is outside [{}, {}]",
+                            v.name,
+                            v.vr,
+                            min.map_or("-inf".into(), |m| m.to_string()),
+                            max.map_or("inf".into(), |m| m.to_string())
+                        ))
+                    }
+                    _ => Ok(()),
                 }
-                _ => Ok(Value::Integer(x)),
-            }
-        })
+            },
+            |i| Value::Integer(values[i]),
+        )
     }
 
     /// fmi2SetBoolean.
     pub fn set_boolean(&mut self, vrs: &[u32], values: &[bool]) -> Result<(), CallError> {
-        self.set_all(vrs, BaseType::Boolean, |_, i| Ok(Value::Boolean(values[i])))
+        self.set_all(
+            vrs,
+            BaseType::Boolean,
+            |_, _| Ok(()),
+            |i| Value::Boolean(values[i]),
+        )
     }
 
     /// fmi2SetString: `values[i]` is `Err` for a NULL or non-UTF-8 string.
@@ -356,10 +388,16 @@ impl<M: Model> Instance<M> {
         vrs: &[u32],
         values: &[Result<&str, CallError>],
     ) -> Result<(), CallError> {
-        self.set_all(vrs, BaseType::String, |v, i| match &values[i] {
-            Ok(s) => Ok(Value::String((*s).to_owned())),
-            Err(e) => Err(format!("variable `{}` (vr {}): {e}", v.name, v.vr)),
-        })
+        self.set_all(
+            vrs,
+            BaseType::String,
+            |v, i| match &values[i] {
+                Ok(_) => Ok(()),
+                Err(e) => Err(format!("variable `{}` (vr {}): {e}", v.name, v.vr)),
+            },
+            // Only reached when every value passed the check.
+            |i| Value::String(values[i].as_deref().unwrap_or_default().to_owned()),
+        )
     }
 
     /// fmi2DoStep from `t` to `t + h`.
@@ -480,6 +518,7 @@ impl<M: Model> Instance<M> {
         self.terminated = snapshot.terminated;
         self.model = model;
         self.outputs_stale = true;
+        self.init_model = None;
         Ok(())
     }
 

@@ -193,49 +193,54 @@ impl std::error::Error for IntegrationError {}
 
 /// Continuous fourth-order approximation of the solution over one accepted step
 /// `[t_prev, t_new]`, passed to the observer of [`Dopri5::integrate_observed`].
+///
+/// It borrows the step's stages and forms the interpolation coefficients only when
+/// evaluated: most observers look at the step's end state and never interpolate, and
+/// building the coefficients for every step cost as much as a right-hand side.
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct DenseOutput<const N: usize> {
+pub struct DenseOutput<'a, const N: usize> {
     t_old: f64,
     h: f64,
-    y_old: [f64; N],
-    y_new: [f64; N],
-    // Coefficients of Hairer's form y_old + s*(dy + (1-s)*(q0 + s*(q1 + (1-s)*q2))).
-    q0: [f64; N],
-    q1: [f64; N],
-    q2: [f64; N],
+    y_old: &'a [f64; N],
+    y_new: &'a [f64; N],
+    /// `[k1, k3, k4, k5, k6, k7]`, the stage derivatives of the step (k2 has zero weight).
+    k: [&'a [f64; N]; 6],
 }
 
-impl<const N: usize> DenseOutput<N> {
+impl<'a, const N: usize> DenseOutput<'a, N> {
     /// `k = [k1, k3, k4, k5, k6, k7]`, the stage derivatives of the step (k2 has zero weight).
-    fn new(t_old: f64, h: f64, y_old: &[f64; N], y_new: &[f64; N], k: [&[f64; N]; 6]) -> Self {
-        let [k1, k3, k4, k5, k6, k7] = k;
-        let mut q0 = [0.0; N];
-        let mut q1 = [0.0; N];
-        let mut q2 = [0.0; N];
-        for i in 0..N {
-            let dy = y_new[i] - y_old[i];
-            q0[i] = h * k1[i] - dy;
-            q1[i] = dy - h * k7[i] - q0[i];
-            q2[i] =
-                h * (D1 * k1[i] + D3 * k3[i] + D4 * k4[i] + D5 * k5[i] + D6 * k6[i] + D7 * k7[i]);
-        }
+    fn new(
+        t_old: f64,
+        h: f64,
+        y_old: &'a [f64; N],
+        y_new: &'a [f64; N],
+        k: [&'a [f64; N]; 6],
+    ) -> Self {
         Self {
             t_old,
             h,
-            y_old: *y_old,
-            y_new: *y_new,
-            q0,
-            q1,
-            q2,
+            y_old,
+            y_new,
+            k,
         }
     }
 
     /// Evaluates the interpolant at `t`; intended for `t` in `[t_prev, t_new]` (outside it
     /// extrapolates). Returns `y_prev` at `t_prev` and `y_new` at `t_new` exactly.
     pub fn eval(&self, t: f64) -> [f64; N] {
-        let s = (t - self.t_old) / self.h;
+        let [k1, k3, k4, k5, k6, k7] = self.k;
+        let h = self.h;
+        let s = (t - self.t_old) / h;
         let s1 = 1.0 - s;
-        let q = |i: usize| self.q0[i] + s * (self.q1[i] + s1 * self.q2[i]);
+        // Hairer's form y_old + s*(dy + (1-s)*(q0 + s*(q1 + (1-s)*q2))).
+        let q = |i: usize| {
+            let dy = self.y_new[i] - self.y_old[i];
+            let q0 = h * k1[i] - dy;
+            let q1 = dy - h * k7[i] - q0;
+            let q2 =
+                h * (D1 * k1[i] + D3 * k3[i] + D4 * k4[i] + D5 * k5[i] + D6 * k6[i] + D7 * k7[i]);
+            q0 + s * (q1 + s1 * q2)
+        };
         // Anchor at the nearer end so both end values are reproduced without rounding.
         if s <= 0.5 {
             core::array::from_fn(|i| {
@@ -310,7 +315,7 @@ fn no_observer<const N: usize>(
     _: &[f64; N],
     _: f64,
     _: &[f64; N],
-    _: &DenseOutput<N>,
+    _: &DenseOutput<'_, N>,
 ) -> Option<f64> {
     None
 }
@@ -466,7 +471,7 @@ impl Dopri5 {
     ) -> Result<(f64, [f64; N]), IntegrationError>
     where
         F: FnMut(f64, &[f64; N]) -> [f64; N],
-        O: FnMut(f64, &[f64; N], f64, &[f64; N], &DenseOutput<N>) -> Option<f64>,
+        O: FnMut(f64, &[f64; N], f64, &[f64; N], &DenseOutput<'_, N>) -> Option<f64>,
     {
         self.drive::<true, N, F, O>(f, t0, y0, t_end, &mut observer)
     }
@@ -481,7 +486,7 @@ impl Dopri5 {
     ) -> Result<(f64, [f64; N]), IntegrationError>
     where
         F: FnMut(f64, &[f64; N]) -> [f64; N],
-        O: FnMut(f64, &[f64; N], f64, &[f64; N], &DenseOutput<N>) -> Option<f64>,
+        O: FnMut(f64, &[f64; N], f64, &[f64; N], &DenseOutput<'_, N>) -> Option<f64>,
     {
         if !(t0.is_finite() && t_end.is_finite() && t_end >= t0) {
             return Err(IntegrationError::InvalidInterval { t0, t_end });
@@ -1033,7 +1038,13 @@ mod tests {
     }
 
     /// Bisection on the dense output for a downward zero crossing of component 0.
-    fn crossing(t0: f64, y0: &[f64; 2], t1: f64, y1: &[f64; 2], d: &DenseOutput<2>) -> Option<f64> {
+    fn crossing(
+        t0: f64,
+        y0: &[f64; 2],
+        t1: f64,
+        y1: &[f64; 2],
+        d: &DenseOutput<'_, 2>,
+    ) -> Option<f64> {
         if !(y0[0] > 0.0 && y1[0] <= 0.0) {
             return None;
         }

@@ -55,6 +55,6 @@ pub use equilibrium::{Equilibrium, NoEquilibrium, equilibrium, slope_limit};
 pub use geometry::ContactGeometry;
 pub use linearize::{Linearization, OperatingPoint, horizontal_closed_form, linearize};
 pub use params::{ParamError, Params, Preset};
-pub use robot::{Accelerations, ContactForces, Energy, ModelError, Robot};
+pub use robot::{Accelerations, ContactForces, Energy, Kinematics, ModelError, Robot};
 pub use state::{STATE_DIM, State};
 pub use terrain::{Terrain, TerrainKind};

@@ -87,6 +87,24 @@ impl ContactForces {
     }
 }
 
+/// The trigonometry and contact geometry at one configuration (x, θ): everything in the
+/// equations of motion that costs a libm call or a terrain evaluation. Computing it once
+/// and sharing it between the derivative, the contact forces and the energy at the same
+/// state gives the same numbers as computing it in each.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Kinematics {
+    /// Contact point x [m] the geometry belongs to.
+    pub x: f64,
+    /// Pitch θ [rad] the trigonometry belongs to.
+    pub theta: f64,
+    /// The contact geometry at x.
+    pub geometry: ContactGeometry,
+    /// sin θ.
+    pub sin_theta: f64,
+    /// cos θ.
+    pub cos_theta: f64,
+}
+
 /// Constants of the equations derived once from the parameters.
 #[allow(non_snake_case)]
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -108,6 +126,8 @@ pub struct Robot<T: Terrain> {
     params: Params,
     terrain: T,
     derived: Derived,
+    /// The contact geometry of a plane terrain (the same at every x but for z).
+    plane: Option<ContactGeometry>,
 }
 
 impl<T: Terrain> Robot<T> {
@@ -115,7 +135,11 @@ impl<T: Terrain> Robot<T> {
     pub fn new(params: Params, terrain: T) -> Result<Self, ModelError> {
         params.validate()?;
         validate_terrain(&terrain, params.r)?;
+        let plane = terrain
+            .is_plane()
+            .then(|| ContactGeometry::new(&terrain.profile(0.0), params.r));
         Ok(Robot {
+            plane,
             derived: Derived {
                 M_t: params.M_t(),
                 m_eff: params.m_eff(),
@@ -140,7 +164,14 @@ impl<T: Terrain> Robot<T> {
     /// The contact geometry at x [m].
     #[inline]
     pub fn geometry(&self, x: f64) -> ContactGeometry {
-        ContactGeometry::new(&self.terrain.profile(x), self.params.r)
+        match &self.plane {
+            // Only the height depends on x: the rest is what `new` gives at any x.
+            Some(plane) => ContactGeometry {
+                z: self.terrain.profile(x).f,
+                ..*plane
+            },
+            None => ContactGeometry::new(&self.terrain.profile(x), self.params.r),
+        }
     }
 
     /// Wheel rate φ̇ = σ ẋ / r = ṡ/r − α̇ [rad/s] (no slip on a curve; the thesis' φ̇ = ẋ/r
@@ -158,6 +189,19 @@ impl<T: Terrain> Robot<T> {
     /// α̇ = α' ẋ [rad/s].
     pub fn alpha_dot(&self, s: &State) -> f64 {
         self.geometry(s.x).dalpha_dx * s.x_dot
+    }
+
+    /// The geometry at `x` [m] and the sine and cosine of `theta` [rad].
+    #[inline]
+    pub fn kinematics(&self, x: f64, theta: f64) -> Kinematics {
+        let (sin_theta, cos_theta) = theta.sin_cos();
+        Kinematics {
+            x,
+            theta,
+            geometry: self.geometry(x),
+            sin_theta,
+            cos_theta,
+        }
     }
 
     /// Torque transmitted to the wheels τ = T − b (φ̇ − θ̇) [N m] for motor torque T [N m].
@@ -178,12 +222,14 @@ impl<T: Terrain> Robot<T> {
         self.params.b * w * w
     }
 
+    /// ẍ, θ̈ (and ẅ) at state `s`, whose x and θ are those of `k` (MODEL.md §4).
     #[inline]
-    fn accelerations_at(&self, g: &ContactGeometry, s: &State, torque: f64) -> Accelerations {
+    pub fn accelerations_with(&self, k: &Kinematics, s: &State, torque: f64) -> Accelerations {
         let p = &self.params;
         let d = &self.derived;
+        let g = &k.geometry;
         let tau = self.transmitted(g, s, torque);
-        let (sin_t, cos_t) = s.theta.sin_cos();
+        let (sin_t, cos_t) = (k.sin_theta, k.cos_theta);
         // cos(θ+α), sin(θ+α) without trigonometric calls on α.
         let c = cos_t * g.cos_alpha - sin_t * g.sin_alpha;
         let sn = sin_t * g.cos_alpha + cos_t * g.sin_alpha;
@@ -203,15 +249,26 @@ impl<T: Terrain> Robot<T> {
     /// ẍ, θ̈ (and ẅ) for motor torque `torque` [N m] (MODEL.md §4).
     #[inline]
     pub fn accelerations(&self, s: &State, torque: f64) -> Accelerations {
-        self.accelerations_at(&self.geometry(s.x), s, torque)
+        self.accelerations_with(&self.kinematics(s.x, s.theta), s, torque)
     }
 
     /// The right-hand side of [x, ẋ, θ, θ̇, φ]' for a torque held constant.
     #[inline]
     pub fn derivative(&self, y: &[f64; STATE_DIM], torque: f64) -> [f64; STATE_DIM] {
+        self.derivative_with(&self.kinematics(y[0], y[2]), y, torque)
+    }
+
+    /// [`Robot::derivative`] with the kinematics of `y` already computed.
+    #[inline]
+    pub fn derivative_with(
+        &self,
+        k: &Kinematics,
+        y: &[f64; STATE_DIM],
+        torque: f64,
+    ) -> [f64; STATE_DIM] {
         let s = State::from_array(y);
-        let g = self.geometry(s.x);
-        let a = self.accelerations_at(&g, &s, torque);
+        let g = &k.geometry;
+        let a = self.accelerations_with(k, &s, torque);
         [
             s.x_dot,
             a.x_ddot,
@@ -223,10 +280,15 @@ impl<T: Terrain> Robot<T> {
 
     /// Kinetic and potential energy (MODEL.md §3).
     pub fn energy(&self, s: &State) -> Energy {
+        self.energy_with(&self.kinematics(s.x, s.theta), s)
+    }
+
+    /// [`Robot::energy`] with the kinematics of `s` already computed.
+    pub fn energy_with(&self, k: &Kinematics, s: &State) -> Energy {
         let p = &self.params;
         let d = &self.derived;
-        let g = self.geometry(s.x);
-        let (sin_t, cos_t) = s.theta.sin_cos();
+        let g = &k.geometry;
+        let (sin_t, cos_t) = (k.sin_theta, k.cos_theta);
         let c = cos_t * g.cos_alpha - sin_t * g.sin_alpha;
         let w_dot = g.sigma * s.x_dot;
         Energy {
@@ -274,11 +336,16 @@ impl<T: Terrain> Robot<T> {
     /// Contact force of the terrain on the robot, from Newton's law for the whole robot:
     /// N n + F_t t = M P̈ + n_w m Ẅ + M_t g ẑ.
     pub fn contact_forces(&self, s: &State, torque: f64) -> ContactForces {
+        self.contact_forces_with(&self.kinematics(s.x, s.theta), s, torque)
+    }
+
+    /// [`Robot::contact_forces`] with the kinematics of `s` already computed.
+    pub fn contact_forces_with(&self, k: &Kinematics, s: &State, torque: f64) -> ContactForces {
         let p = &self.params;
         let d = &self.derived;
-        let g = self.geometry(s.x);
-        let a = self.accelerations_at(&g, s, torque);
-        let (sin_t, cos_t) = s.theta.sin_cos();
+        let g = &k.geometry;
+        let a = self.accelerations_with(k, s, torque);
+        let (sin_t, cos_t) = (k.sin_theta, k.cos_theta);
         let c = cos_t * g.cos_alpha - sin_t * g.sin_alpha;
         let sn = sin_t * g.cos_alpha + cos_t * g.sin_alpha;
         let omega2 = s.theta_dot * s.theta_dot;

@@ -14,4 +14,8 @@ impl Terrain for Flat {
     fn curved_extent(&self) -> Option<Extent> {
         None
     }
+
+    fn is_plane(&self) -> bool {
+        true
+    }
 }

@@ -46,4 +46,8 @@ impl Terrain for Incline {
     fn curved_extent(&self) -> Option<Extent> {
         None
     }
+
+    fn is_plane(&self) -> bool {
+        true
+    }
 }

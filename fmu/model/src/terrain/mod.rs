@@ -62,6 +62,13 @@ pub trait Terrain {
 
     /// Where the terrain is curved; `None` if its curvature is zero everywhere.
     fn curved_extent(&self) -> Option<Extent>;
+
+    /// True if the slope and the higher derivatives are the same at every x (a plane):
+    /// the contact geometry is then computed once instead of at every evaluation of the
+    /// equations of motion.
+    fn is_plane(&self) -> bool {
+        false
+    }
 }
 
 impl<T: Terrain + ?Sized> Terrain for &T {
@@ -70,6 +77,9 @@ impl<T: Terrain + ?Sized> Terrain for &T {
     }
     fn curved_extent(&self) -> Option<Extent> {
         (**self).curved_extent()
+    }
+    fn is_plane(&self) -> bool {
+        (**self).is_plane()
     }
 }
 
@@ -127,6 +137,10 @@ impl Terrain for TerrainKind {
             TerrainKind::Wavy(t) => t.curved_extent(),
             TerrainKind::Table(t) => t.curved_extent(),
         }
+    }
+
+    fn is_plane(&self) -> bool {
+        matches!(self, TerrainKind::Flat(_) | TerrainKind::Incline(_))
     }
 }
 
