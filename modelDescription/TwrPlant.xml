@@ -1,5 +1,5 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="2.0" modelName="TwrPlant" guid="{f64a9ca6-5b82-72be-ffca-a4b17ae50b6c}" description="Two-wheeled robot (pendulum body on wheels, no slip) on flat, inclined or uneven terrain" version="0.1.0" generationTool="twr-fmi2 0.1.0" variableNamingConvention="flat" numberOfEventIndicators="0">
+<fmiModelDescription fmiVersion="2.0" modelName="TwrPlant" guid="{688115e4-2c24-674f-9038-6f95417135b0}" description="Two-wheeled robot (pendulum body on wheels, no slip) on flat, inclined or uneven terrain" version="0.1.0" generationTool="twr-fmi2 0.1.0" variableNamingConvention="flat" numberOfEventIndicators="0">
   <CoSimulation modelIdentifier="TwrPlant" needsExecutionTool="false" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false" maxOutputDerivativeOrder="0" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="false"/>
   <UnitDefinitions>
     <Unit name="1">
@@ -181,7 +181,7 @@
     <ScalarVariable name="x_dot0" valueReference="39" description="Initial x_dot" causality="parameter" variability="fixed" initial="exact">
       <Real unit="m/s" start="0.0"/>
     </ScalarVariable>
-    <ScalarVariable name="theta0" valueReference="40" description="Initial pitch, |theta0| &lt; pi/2" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="theta0" valueReference="40" description="Initial pitch, |theta0 + alpha(x0)| &lt; pi/2 (above the local ground)" causality="parameter" variability="fixed" initial="exact">
       <Real unit="rad" start="0.0"/>
     </ScalarVariable>
     <ScalarVariable name="theta_dot0" valueReference="41" description="Initial pitch rate" causality="parameter" variability="fixed" initial="exact">

@@ -2,6 +2,7 @@
 //! Co-Simulation FMU. The physics is `twr-model`; the FMI glue is `twr-fmi2`; this file only
 //! declares the interface (MODEL.md §12) and maps doStep onto the model.
 
+use std::cell::Cell;
 use std::f64::consts::FRAC_PI_2;
 use twr_fmi2::bytes::{ByteReader, ByteWriter};
 use twr_fmi2::{
@@ -10,7 +11,7 @@ use twr_fmi2::{
 };
 use twr_model::dopri5::{Dopri5, Tolerance};
 use twr_model::terrain::TerrainSpec;
-use twr_model::{Params, Robot, STATE_DIM, State, TerrainKind, slope_limit};
+use twr_model::{Kinematics, Params, Robot, STATE_DIM, State, Terrain, TerrainKind, slope_limit};
 
 /// The `terrain` parameter's enumeration.
 pub static TERRAIN: Enumeration = Enumeration {
@@ -76,7 +77,7 @@ declare_variables! {
     table_smoothing => Variable::real_parameter(0.1, "m", "Gaussian smoothing width of the table terrain"),
     x0 => Variable::real_parameter(0.0, "m", "Initial x"),
     x_dot0 => Variable::real_parameter(0.0, "m/s", "Initial x_dot"),
-    theta0 => Variable::real_parameter(0.0, "rad", "Initial pitch, |theta0| < pi/2"),
+    theta0 => Variable::real_parameter(0.0, "rad", "Initial pitch, |theta0 + alpha(x0)| < pi/2 (above the local ground)"),
     theta_dot0 => Variable::real_parameter(0.0, "rad/s", "Initial pitch rate"),
     stop_on_fall => Variable::boolean_parameter(true, "End the run (fmi2Discard) at the instant the body reaches the ground"),
     rtol => Variable::real_parameter(1e-8, "1", "Relative tolerance of the adaptive integrator (the experiment's tolerance, if tighter, wins)"),
@@ -92,6 +93,25 @@ pub struct Plant {
     mu: f64,
     stop_on_fall: bool,
     fallen: bool,
+    /// The kinematics (trigonometry, contact geometry) at `y`: the outputs and the first
+    /// stage of the next doStep are evaluated at `y`, which the last stage of the previous
+    /// step has already computed them for.
+    kin: Kinematics,
+    /// α on a plane terrain (flat, incline), where it does not depend on x: the fall check
+    /// then needs no terrain evaluation and no atan2.
+    plane_alpha: Option<f64>,
+    /// `alpha_limit`, a function of the parameters only.
+    alpha_limit: f64,
+}
+
+/// `kin` if it was computed at `y`'s x and θ (bitwise), else fresh kinematics of `y`.
+#[inline]
+fn kinematics_at(robot: &Robot<TerrainKind>, kin: Kinematics, y: &[f64; STATE_DIM]) -> Kinematics {
+    if kin.x.to_bits() == y[0].to_bits() && kin.theta.to_bits() == y[2].to_bits() {
+        kin
+    } else {
+        robot.kinematics(y[0], y[2])
+    }
 }
 
 fn finite_positive(values: &Values, vr: u32, name: &str) -> Result<f64, String> {
@@ -129,10 +149,29 @@ impl Plant {
             .clamp(-self.torque_limit, self.torque_limit)
     }
 
-    /// |θ + α| − π/2: the body lies on the local ground at zero.
-    fn fall_margin(&self, y: &[f64; STATE_DIM]) -> f64 {
-        (y[2] + self.robot.geometry(y[0]).alpha()).abs() - FRAC_PI_2
+    /// α of the kinematics `k` (the same value as `robot.geometry(k.x).alpha()`).
+    fn alpha(&self, k: &Kinematics) -> f64 {
+        self.plane_alpha.unwrap_or_else(|| k.geometry.alpha())
     }
+}
+
+/// |θ + α| − π/2 at `y`: the body lies on the local ground at zero. `last` holds the most
+/// recent kinematics, reused when it is at `y`'s x.
+#[inline]
+fn fall_margin(
+    robot: &Robot<TerrainKind>,
+    plane_alpha: Option<f64>,
+    last: &Kinematics,
+    y: &[f64; STATE_DIM],
+) -> f64 {
+    let alpha = plane_alpha.unwrap_or_else(|| {
+        if last.x.to_bits() == y[0].to_bits() {
+            last.geometry.alpha()
+        } else {
+            robot.geometry(y[0]).alpha()
+        }
+    });
+    (y[2] + alpha).abs() - FRAC_PI_2
 }
 
 impl Model for Plant {
@@ -141,7 +180,7 @@ impl Model for Plant {
         description: "Two-wheeled robot (pendulum body on wheels, no slip) on flat, inclined or uneven terrain",
         documentation: "The corrected Lagrangian model of MODEL.md: generalised coordinates x (contact point) and theta (pitch), wheel angle phi from exact no-slip rolling on the curve z = f(x). Input T is the total motor torque on the wheels; m and I are per wheel.\n\n\
             doStep integrates the nonlinear equations with an adaptive Dormand-Prince 5(4) integrator (tolerance rtol) to the next communication point; T is held over the step. With stop_on_fall the step ends at the instant |theta + alpha| reaches pi/2 and returns fmi2Discard, with fmi2Terminated true and fmi2LastSuccessfulTime at that instant.\n\n\
-            Impossible parameters (non-positive masses or lengths, a terrain hollow tighter than the wheel, |theta0| >= pi/2) make fmi2ExitInitializationMode fail with a message naming the parameter and the limit.",
+            Impossible parameters (non-positive masses or lengths, a terrain hollow tighter than the wheel, |theta0 + alpha(x0)| >= pi/2) make fmi2ExitInitializationMode fail with a message naming the parameter and the limit.",
         version: env!("CARGO_PKG_VERSION"),
         default_experiment: DefaultExperiment {
             start_time: 0.0,
@@ -169,10 +208,15 @@ impl Model for Plant {
             b: values.real(vr::b),
         };
         let robot = Robot::new(params, terrain(values)?).map_err(|e| e.to_string())?;
-        let theta0 = values.real(vr::theta0);
-        if theta0.abs() >= FRAC_PI_2 {
+        let (theta0, x0) = (values.real(vr::theta0), values.real(vr::x0));
+        // The body must start above the local ground: the ground at the contact point is
+        // tilted by α(x0), so the bound is on θ0 + α, not on θ0 (on a 10° ramp θ0 = −95° is
+        // a valid state, θ0 = 85° is not).
+        let alpha0 = robot.geometry(x0).alpha();
+        if !theta0.is_finite() || (theta0 + alpha0).abs() >= FRAC_PI_2 {
             return Err(format!(
-                "parameter `theta0` = {theta0} rad: |theta0| must be below pi/2 = 1.5708 rad (90 deg)"
+                "parameter `theta0` = {theta0} rad: |theta0 + alpha(x0)| must be below pi/2 \
+                 (alpha(x0) = {alpha0} rad: the body starts on or below the ground)"
             ));
         }
         let mu = values.real(vr::mu);
@@ -199,26 +243,37 @@ impl Model for Plant {
             phi: 0.0,
         }
         .to_array();
-        let mut plant = Plant {
+        // A terrain without curvature is a plane: its α is that of any point.
+        let plane_alpha = robot
+            .terrain()
+            .curved_extent()
+            .is_none()
+            .then(|| robot.geometry(0.0).alpha());
+        let kin = robot.kinematics(y[0], y[2]);
+        let alpha_limit = slope_limit(robot.params());
+        let fallen = fall_margin(&robot, plane_alpha, &kin, &y) >= 0.0;
+        Ok(Plant {
             robot,
             solver,
             y,
             torque_limit: finite_positive(values, vr::T_max, "T_max")?,
             mu,
             stop_on_fall: values.boolean(vr::stop_on_fall),
-            fallen: false,
-        };
-        plant.fallen = plant.fall_margin(&y) >= 0.0;
-        Ok(plant)
+            fallen,
+            kin,
+            plane_alpha,
+            alpha_limit,
+        })
     }
 
     fn update_outputs(&self, values: &mut Values) {
         let s = self.state();
         let torque = self.torque(values);
         let robot = &self.robot;
-        let geometry = robot.geometry(s.x);
+        let k = &self.kin;
+        let geometry = &k.geometry;
         let phi_dot = geometry.sigma * s.x_dot / robot.params().r;
-        let contact = robot.contact_forces(&s, torque);
+        let contact = robot.contact_forces_with(k, &s, torque);
         let outputs = [
             (vr::x, s.x),
             (vr::x_dot, s.x_dot),
@@ -226,14 +281,14 @@ impl Model for Plant {
             (vr::theta_dot, s.theta_dot),
             (vr::phi, s.phi),
             (vr::phi_dot, phi_dot),
-            (vr::alpha, geometry.alpha()),
+            (vr::alpha, self.alpha(k)),
             (vr::alpha_dot, geometry.dalpha_dx * s.x_dot),
             (vr::z, geometry.z),
-            (vr::E, robot.energy(&s).total()),
+            (vr::E, robot.energy_with(k, &s).total()),
             (vr::P_motor, torque * (phi_dot - s.theta_dot)),
             (vr::N, contact.normal),
             (vr::F_t, contact.tangential),
-            (vr::alpha_limit, slope_limit(robot.params())),
+            (vr::alpha_limit, self.alpha_limit),
         ];
         for (vr, value) in outputs {
             values.set_real(vr, value);
@@ -246,9 +301,17 @@ impl Model for Plant {
     fn do_step(&mut self, values: &Values, t: f64, h: f64) -> Result<StepOutcome, String> {
         let torque = self.torque(values);
         let robot = &self.robot;
-        let mut f = |_t: f64, y: &[f64; STATE_DIM]| robot.derivative(y, torque);
+        let plane_alpha = self.plane_alpha;
+        // The kinematics of the latest evaluation: the first stage is at the previous
+        // step's end state, and every accepted step ends where its last stage was taken.
+        let last = Cell::new(self.kin);
+        let mut f = |_t: f64, y: &[f64; STATE_DIM]| {
+            let k = kinematics_at(robot, last.get(), y);
+            last.set(k);
+            robot.derivative_with(&k, y, torque)
+        };
         let stop_on_fall = self.stop_on_fall && !self.fallen;
-        let margin = |y: &[f64; STATE_DIM]| (y[2] + robot.geometry(y[0]).alpha()).abs() - FRAC_PI_2;
+        let margin = |y: &[f64; STATE_DIM]| fall_margin(robot, plane_alpha, &last.get(), y);
         let (t_end, y) = self
             .solver
             .integrate_observed(&mut f, t, &self.y, t + h, |t0, _, t1, y1, dense| {
@@ -269,7 +332,8 @@ impl Model for Plant {
             })
             .map_err(|e| format!("integration from t = {t} s failed: {e}"))?;
         self.y = y;
-        if self.fall_margin(&y) >= -1e-9 {
+        self.kin = kinematics_at(robot, last.get(), &y);
+        if fall_margin(robot, plane_alpha, &self.kin, &y) >= -1e-9 {
             self.fallen = true;
         }
         if stop_on_fall && t_end < t + h {
@@ -304,6 +368,7 @@ impl Model for Plant {
         let h = input.f64().map_err(bad)?;
         let ln_err = input.f64().map_err(bad)?;
         self.solver.set_warm_start((h, ln_err));
+        self.kin = self.robot.kinematics(self.y[0], self.y[2]);
         Ok(())
     }
 }

@@ -205,11 +205,28 @@ fn a_fall_ends_the_step_at_the_ground_contact() {
     inst.terminate().unwrap();
 }
 
+/// The start bound is on θ0 + α: on a 10° ramp a body leaning back by 91.7° is still
+/// 8.3° above the ground and is simulated.
+#[test]
+fn the_start_pitch_is_bounded_relative_to_the_local_ground() {
+    let lib = library();
+    let inst = instance(&lib, "ramp");
+    inst.set_integer(&[vr::terrain], &[2]).unwrap();
+    inst.set_real(&[vr::slope, vr::theta0], &[10f64.to_radians(), -1.6])
+        .unwrap();
+    inst.enter_initialization_mode().unwrap();
+    inst.exit_initialization_mode().unwrap();
+    let mut theta = [0.0];
+    inst.get_real(&[vr::theta], &mut theta).unwrap();
+    assert_eq!(theta, [-1.6]);
+    inst.terminate().unwrap();
+}
+
 #[test]
 fn impossible_parameters_fail_initialization_with_the_reason() {
     let lib = library();
     type Setter = Box<dyn Fn(&Fmi2Instance)>;
-    let cases: [(&str, Setter, &str); 4] = [
+    let cases: [(&str, Setter, &str); 5] = [
         (
             "mass",
             Box::new(|i| i.set_real(&[vr::M], &[-1.0]).unwrap()),
@@ -219,6 +236,16 @@ fn impossible_parameters_fail_initialization_with_the_reason() {
             "pitch",
             Box::new(|i| i.set_real(&[vr::theta0], &[1.6]).unwrap()),
             "theta0",
+        ),
+        (
+            // 1.5 rad = 85.9° leans 95.9° from the normal of a 10° ramp: below the ground.
+            "pitch on a ramp",
+            Box::new(|i| {
+                i.set_integer(&[vr::terrain], &[2]).unwrap();
+                i.set_real(&[vr::slope, vr::theta0], &[10f64.to_radians(), 1.5])
+                    .unwrap();
+            }),
+            "theta0 + alpha(x0)",
         ),
         (
             "hollow",
