@@ -207,5 +207,8 @@ name = "k1-3"
             converged += usize::from(p.verdict == Verdict::Converged);
         }
     }
-    assert!(converged >= 5, "only {converged} points inside the set converged");
+    assert!(
+        converged >= 5,
+        "only {converged} points inside the set converged"
+    );
 }
