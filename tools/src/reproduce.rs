@@ -925,7 +925,7 @@ fn report_markdown(
             fig.id,
             fig.id,
             m.figure.figure,
-            m.figure.title,
+            m.figure.title.replace('|', "\\|"),
             total - conv - fell,
             m.seconds
         );

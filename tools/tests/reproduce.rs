@@ -42,6 +42,14 @@ fn reproduce_writes_every_figure_and_the_claims_table() {
         .lines()
         .filter(|l| l.starts_with("| ") && (l.contains("**agrees**") || l.contains("**refuted**")))
         .collect();
+    // Every table row has its columns: no unescaped `|` inside a cell.
+    for line in report.lines().filter(|l| l.starts_with("| ")) {
+        let header_cells = if line.starts_with("| [fig") { 8 } else { 7 };
+        let cells = line.replace("\\|", "").matches('|').count();
+        if line.starts_with("| [fig") || rows.contains(&line) {
+            assert_eq!(cells, header_cells, "{line}");
+        }
+    }
     let claims = &result.claims;
     assert_eq!(rows.len(), claims.len());
     assert!(claims.len() >= 12, "{} claims", claims.len());
