@@ -2,13 +2,15 @@
 //! the continuous algebraic Riccati equation about the equilibrium on `design_slope`:
 //! T = T_e − K X, X = [∫(ẋ − v_ref) dt, ẋ − v_ref, θ − θ_e, θ̇].
 
-use twr_control::{Weights, design, state_feedback};
+use twr_control::{DesignError, Weights, design, state_feedback};
 use twr_controller_io::{
-    InputVrs, declare_controller_variables, measurement, positive, robot_params,
+    DESIGN_SLOPE_RULE, InputVrs, ROBOT_RULES, declare_controller_variables, design_slope_error,
+    measurement, positive, robot_params,
 };
 use twr_fmi2::bytes::{ByteReader, ByteWriter};
 use twr_fmi2::{
-    DefaultExperiment, Experiment, Model, ModelInfo, StepOutcome, Values, Variable, export_fmi2,
+    DefaultExperiment, Experiment, Model, ModelInfo, ParameterRule, StepOutcome, Values, Variable,
+    export_fmi2,
 };
 
 const FEED: &[&str] = &["x_dot", "theta", "theta_dot", "v_ref"];
@@ -63,6 +65,18 @@ impl Model for Baseline {
         },
     };
 
+    const PARAMETER_RULES: &'static [ParameterRule] = &[
+        ROBOT_RULES[0],
+        ROBOT_RULES[1],
+        ROBOT_RULES[2],
+        ROBOT_RULES[3],
+        DESIGN_SLOPE_RULE,
+        ParameterRule {
+            parameters: &["Q1", "Q2", "Q3", "Q4", "R"],
+            rule: "Q finite and >= 0, R finite and > 0; the Riccati equation must have a stabilizing solution",
+        },
+    ];
+
     fn variables() -> &'static [Variable] {
         &VARIABLES
     }
@@ -73,8 +87,12 @@ impl Model for Baseline {
             q: [vr::Q1, vr::Q2, vr::Q3, vr::Q4].map(|v| values.real(v)),
             r: values.real(vr::R),
         };
-        let design = design(&params, values.real(vr::design_slope), &weights)
-            .map_err(|e| format!("LQR design failed: {e}"))?;
+        let slope = values.real(vr::design_slope);
+        let design = design(&params, slope, &weights).map_err(|e| match e {
+            DesignError::NoEquilibrium(_) => design_slope_error(slope, e),
+            DesignError::Weight(why) => why,
+            DesignError::Care(_) => format!("parameters `Q1`..`Q4`, `R`: LQR design failed: {e}"),
+        })?;
         Ok(Baseline {
             design,
             t_max: positive(values, vr::T_max, "T_max")?,

@@ -70,14 +70,14 @@ pub fn design(params: &Params, alpha: f64, weights: &Weights) -> Result<LqrDesig
     for (i, q) in weights.q.iter().enumerate() {
         if !(q.is_finite() && *q >= 0.0) {
             return Err(DesignError::Weight(format!(
-                "Q{} = {q} must be >= 0",
+                "parameter `Q{}` = {q}: must be finite and >= 0",
                 i + 1
             )));
         }
     }
     if !(weights.r.is_finite() && weights.r > 0.0) {
         return Err(DesignError::Weight(format!(
-            "R = {} must be > 0",
+            "parameter `R` = {}: must be finite and > 0",
             weights.r
         )));
     }
@@ -131,12 +131,12 @@ impl GainSchedule {
     ) -> Result<Self, DesignError> {
         if !(alpha_min.is_finite() && alpha_max.is_finite() && alpha_min <= alpha_max) {
             return Err(DesignError::Weight(format!(
-                "grid bounds [{alpha_min}, {alpha_max}] must be finite and ordered"
+                "parameters `alpha_min` = {alpha_min}, `alpha_max` = {alpha_max}: must be finite with alpha_min <= alpha_max"
             )));
         }
         if !(step.is_finite() && step > 0.0) || (alpha_max - alpha_min) / step > 10_000.0 {
             return Err(DesignError::Weight(format!(
-                "grid step {step} must be > 0 (at most 10000 points)"
+                "parameter `alpha_step` = {step}: must be > 0 (at most 10000 grid points)"
             )));
         }
         let n = ((alpha_max - alpha_min) / step + 1e-9).floor() as usize;

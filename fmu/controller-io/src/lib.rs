@@ -2,7 +2,7 @@
 //! parameters and the measurement from the FMI value store by value reference.
 
 use twr_control::Measurement;
-use twr_fmi2::{Enumeration, Values};
+use twr_fmi2::{Enumeration, ParameterRule, Values};
 use twr_model::{Params, Preset};
 
 /// The `preset` parameter: `custom` uses the parameters M, I_p, l, m, I, r, n_w, g, b; a
@@ -87,13 +87,44 @@ pub fn measurement(values: &Values, vr: &InputVrs, alpha_default: f64) -> Measur
     }
 }
 
+/// The parameter rules every controller enforces (the robot's only with preset `custom`).
+pub const ROBOT_RULES: [ParameterRule; 4] = [
+    ParameterRule {
+        parameters: &["M", "I_p", "l", "m", "I", "r", "g"],
+        rule: "finite and > 0 (checked with preset custom)",
+    },
+    ParameterRule {
+        parameters: &["b"],
+        rule: "finite and >= 0 (checked with preset custom)",
+    },
+    ParameterRule {
+        parameters: &["n_w"],
+        rule: ">= 1 (checked with preset custom)",
+    },
+    ParameterRule {
+        parameters: &["T_max"],
+        rule: "finite and > 0",
+    },
+];
+
+/// The rule of a design slope: the robot must have an equilibrium there.
+pub const DESIGN_SLOPE_RULE: ParameterRule = ParameterRule {
+    parameters: &["design_slope"],
+    rule: "an equilibrium exists: |sin(design_slope)| < M l/((M + n_w m) r) (6.227 deg for Table 2-1)",
+};
+
+/// An error of the design on `design_slope`, naming the parameter.
+pub fn design_slope_error(slope: f64, why: impl std::fmt::Display) -> String {
+    format!("parameter `design_slope` = {slope} rad: {why}")
+}
+
 /// A positive parameter (e.g. `T_max`), or an error naming it.
 pub fn positive(values: &Values, vr: u32, name: &str) -> Result<f64, String> {
     let v = values.real(vr);
     if v.is_finite() && v > 0.0 {
         Ok(v)
     } else {
-        Err(format!("parameter `{name}` = {v} must be > 0"))
+        Err(format!("parameter `{name}` = {v}: must be finite and > 0"))
     }
 }
 

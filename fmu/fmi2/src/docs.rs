@@ -104,10 +104,42 @@ pub fn documentation_html<M: Model>() -> String {
         ));
     }
     h.push_str(
-        "</ul>\n<h2>Errors</h2>\n<p>Every call that fails returns fmi2Error and logs, in category \
-         <code>logStatusError</code>, <code>&lt;function&gt;: &lt;variable or argument&gt;: &lt;reason&gt;</code>. \
+        "</ul>\n<h2>Error messages</h2>\n<p>Every call that fails returns fmi2Error and logs, in category \
+         <code>logStatusError</code>, one line <code>&lt;function&gt;: &lt;variable or argument&gt;: &lt;reason&gt;</code>. \
          A rejected call changes nothing; only a failure inside fmi2DoStep puts the instance in state Error \
-         (then fmi2Reset, fmi2SetFMUstate or fmi2FreeInstance).</p>\n</body>\n</html>\n",
+         (then fmi2Reset, fmi2SetFMUstate or fmi2FreeInstance). The messages, with this FMU's variables:</p>\n\
+         <table>\n<tr><th>functions</th><th>when</th><th>message (after <code>&lt;function&gt;: </code>)</th></tr>\n",
     );
+    for e in crate::errors::catalog::<M>() {
+        h.push_str(&format!(
+            "<tr><td>{}</td><td>{}</td><td><code>{}</code></td></tr>\n",
+            escape(e.functions),
+            escape(e.when),
+            escape(&e.example)
+        ));
+    }
+    h.push_str("</table>\n");
+    if !M::PARAMETER_RULES.is_empty() {
+        h.push_str(
+            "<h3>Parameter rules</h3>\n<p>Beyond each variable's min/max, fmi2ExitInitializationMode \
+             refuses parameters that break these rules, with <code>parameter `&lt;name&gt;` = &lt;value&gt;: \
+             &lt;reason&gt;</code>, and stays in initialization mode (set a valid value and call it again):</p>\n\
+             <table>\n<tr><th>parameters</th><th>rule</th></tr>\n",
+        );
+        for r in M::PARAMETER_RULES {
+            let names: Vec<String> = r
+                .parameters
+                .iter()
+                .map(|p| format!("<code>{}</code>", escape(p)))
+                .collect();
+            h.push_str(&format!(
+                "<tr><td>{}</td><td>{}</td></tr>\n",
+                names.join(", "),
+                escape(r.rule)
+            ));
+        }
+        h.push_str("</table>\n");
+    }
+    h.push_str("</body>\n</html>\n");
     h
 }

@@ -6,7 +6,8 @@
 //! the calling sequence, and logs the reason of every fmi2Error as
 //! `<function>: <variable or argument>: <reason>`.
 
-use crate::instance::{CallError, Instance, Snapshot};
+use crate::errors::{self, CallError};
+use crate::instance::{Instance, Snapshot};
 use crate::logger::Logger;
 use crate::model::Model;
 use crate::state_machine::Function;
@@ -73,9 +74,9 @@ unsafe fn call<M: Model>(
         Err(payload) => {
             comp.instance.enter_error();
             comp.instance.logger.error(&format!(
-                "{}: internal error (caught panic: {}); the instance is in state Error, reset or free it",
+                "{}: {}",
                 function.name(),
-                panic_message(payload.as_ref())
+                errors::internal(&panic_message(payload.as_ref()))
             ));
             Fmi2Status::Error
         }
@@ -88,7 +89,7 @@ unsafe fn slice<'a, T>(ptr: *const T, n: usize, what: &str) -> Result<&'a [T], C
         return Ok(&[]);
     }
     if ptr.is_null() {
-        return Err(format!("{what} is NULL but {n} values were announced"));
+        return Err(errors::null_array(what, n));
     }
     // SAFETY: the importer promises n readable values at ptr.
     Ok(unsafe { std::slice::from_raw_parts(ptr, n) })
@@ -99,7 +100,7 @@ unsafe fn slice_mut<'a, T>(ptr: *mut T, n: usize, what: &str) -> Result<&'a mut 
         return Ok(&mut []);
     }
     if ptr.is_null() {
-        return Err(format!("{what} is NULL but {n} values were announced"));
+        return Err(errors::null_array(what, n));
     }
     // SAFETY: the importer promises n writable values at ptr.
     Ok(unsafe { std::slice::from_raw_parts_mut(ptr, n) })
@@ -150,30 +151,39 @@ pub unsafe fn instantiate<M: Model>(
             .map(|n| n.to_owned())
             .unwrap_or_else(|| c"?".to_owned());
         let logger = Logger::new(callbacks, display, logging_on != FMI2_FALSE);
-        let fail = |why: String| {
-            logger.error(&format!("fmi2Instantiate: {why}"));
+        let fail = |argument: &str, why: &str| {
+            logger.error(&format!(
+                "fmi2Instantiate: {}",
+                errors::instantiate_refused(argument, why)
+            ));
             std::ptr::null_mut()
         };
         match name {
-            None => return fail("instanceName is NULL".into()),
-            Some(n) if n.is_empty() => return fail("instanceName is empty".into()),
+            None => return fail("instanceName", "is NULL"),
+            Some(n) if n.is_empty() => return fail("instanceName", "is empty"),
             _ => {}
         }
         if fmu_type != Fmi2Type::CoSimulation as Fmi2TypeRaw {
-            return fail(format!(
-                "fmuType = {fmu_type}: {} is a Co-Simulation FMU only (Model Exchange is not provided)",
-                M::INFO.model_identifier
-            ));
+            return fail(
+                "fmuType",
+                &format!(
+                    "{fmu_type}: {} is a Co-Simulation FMU only (Model Exchange is not provided)",
+                    M::INFO.model_identifier
+                ),
+            );
         }
         let expected = crate::guid::<M>();
         // SAFETY: NUL-terminated if non-null.
         match unsafe { c_str(guid) } {
-            None => return fail("fmuGUID is NULL".into()),
+            None => return fail("fmuGUID", "is NULL"),
             Some(g) if g.to_bytes() != expected.as_bytes() => {
-                return fail(format!(
-                    "fmuGUID {} does not match this binary's {expected}: the modelDescription.xml belongs to another build",
-                    g.to_string_lossy()
-                ));
+                return fail(
+                    "fmuGUID",
+                    &format!(
+                        "{} does not match this binary's {expected}: the modelDescription.xml belongs to another build",
+                        g.to_string_lossy()
+                    ),
+                );
             }
             _ => {}
         }
@@ -229,8 +239,11 @@ pub unsafe fn set_debug_logging<M: Model>(
             let raw = slice(categories, n_categories, "categories")?;
             let mut names = Vec::with_capacity(raw.len());
             for &p in raw {
-                let name = c_str(p).ok_or("a category name is NULL")?;
-                names.push(name.to_str().map_err(|_| "a category name is not UTF-8")?);
+                let name = c_str(p).ok_or_else(|| errors::bad_category("a name is NULL"))?;
+                names.push(
+                    name.to_str()
+                        .map_err(|_| errors::bad_category("a name is not UTF-8"))?,
+                );
             }
             comp.instance
                 .logger
@@ -482,13 +495,11 @@ pub unsafe fn set_string<M: Model>(
 ) -> Fmi2Status {
     unsafe {
         call::<M>(c, Function::SetString, |comp| {
-            let strings: Vec<Result<&str, CallError>> = slice(value, nvr, "value")?
+            let strings: Vec<Result<&str, &str>> = slice(value, nvr, "value")?
                 .iter()
                 .map(|&p| match c_str(p) {
-                    None => Err("the string is NULL".to_owned()),
-                    Some(s) => s
-                        .to_str()
-                        .map_err(|_| "the string is not valid UTF-8".to_owned()),
+                    None => Err(errors::STRING_NULL),
+                    Some(s) => s.to_str().map_err(|_| errors::STRING_NOT_UTF8),
                 })
                 .collect();
             comp.instance.set_string(slice(vr, nvr, "vr")?, &strings)?;
@@ -504,7 +515,7 @@ unsafe fn hand_out<M: Model>(
     snapshot: Snapshot,
 ) -> Result<(), CallError> {
     if slot.is_null() {
-        return Err("FMUstate is NULL".into());
+        return Err(errors::null_argument("FMUstate"));
     }
     // SAFETY: slot is a valid pointer to an fmi2FMUstate.
     let existing = unsafe { *slot } as usize;
@@ -525,7 +536,7 @@ fn saved<'a, M: Model>(
     state: Fmi2FmuState,
 ) -> Result<&'a Snapshot, CallError> {
     if !comp.saved.contains(&(state as usize)) {
-        return Err("FMUstate was not created by this instance (or was already freed)".into());
+        return Err(errors::foreign_fmu_state());
     }
     // SAFETY: registered pointers are live Box<Snapshot>s of this instance.
     Ok(unsafe { &*(state as *const Snapshot) })
@@ -610,10 +621,7 @@ pub unsafe fn serialize_fmu_state<M: Model>(
         call::<M>(c, Function::SerializeFmuState, |comp| {
             let bytes = Instance::<M>::serialize(saved(comp, state)?);
             if size < bytes.len() {
-                return Err(format!(
-                    "size = {size} is smaller than the serialized state ({} bytes, see fmi2SerializedFMUstateSize)",
-                    bytes.len()
-                ));
+                return Err(errors::buffer_too_small(size, bytes.len()));
             }
             let out = slice_mut(serialized.cast::<u8>(), bytes.len(), "serializedState")?;
             out.copy_from_slice(&bytes);
@@ -647,7 +655,7 @@ pub unsafe fn deserialize_fmu_state<M: Model>(
 /// # Safety
 /// FMI 2.0 pointer rules.
 pub unsafe fn unsupported<M: Model>(c: Fmi2Component, function: Function, why: &str) -> Fmi2Status {
-    unsafe { call::<M>(c, function, |_| Err(format!("not supported: {why}"))) }
+    unsafe { call::<M>(c, function, |_| Err(errors::unsupported(why))) }
 }
 
 /// fmi2DoStep.
@@ -674,7 +682,7 @@ fn status_kind(raw: Fmi2StatusKindRaw) -> Result<Fmi2StatusKind, CallError> {
         1 => Fmi2StatusKind::PendingStatus,
         2 => Fmi2StatusKind::LastSuccessfulTime,
         3 => Fmi2StatusKind::Terminated,
-        other => return Err(format!("status kind {other} is not an fmi2StatusKind")),
+        other => return Err(errors::bad_argument("s", other, "is not an fmi2StatusKind")),
     })
 }
 
@@ -691,7 +699,7 @@ pub unsafe fn get_status<M: Model>(
         call::<M>(c, Function::GetStatus, |_| {
             status_kind(kind)?;
             let _ = slice_mut(value, 1, "value")?;
-            Err("no asynchronous doStep status: fmi2DoStep is synchronous".into())
+            Err(errors::no_pending_status())
         })
     }
 }

@@ -13,9 +13,10 @@ use crate::types::{Fmi2Status, Fmi2StatusKind};
 use crate::values::{Value, Values};
 use crate::variable::{BaseType, Causality, VarType, Variability, Variable};
 
+use crate::errors;
 /// Why a call was rejected: the message (naming the variable and the reason) goes to the
 /// logger with the function's name in front.
-pub type CallError = String;
+pub use crate::errors::CallError;
 
 /// A saved FMU state: everything needed to continue from it, pointer-free.
 #[derive(Clone, Debug, PartialEq)]
@@ -81,10 +82,7 @@ impl<M: Model> Instance<M> {
         if function.allowed_in(self.state) {
             Ok(())
         } else {
-            Err(format!(
-                "not allowed in state {} (FMI 2.0 calling sequence)",
-                self.state.name()
-            ))
+            Err(errors::not_allowed(self.state))
         }
     }
 
@@ -101,18 +99,28 @@ impl<M: Model> Instance<M> {
         stop_time: Option<f64>,
     ) -> Result<(), CallError> {
         if !start_time.is_finite() {
-            return Err(format!("startTime = {start_time} is not finite"));
+            return Err(errors::bad_argument(
+                "startTime",
+                start_time,
+                "must be finite",
+            ));
         }
         if let Some(tol) = tolerance
             && !(tol.is_finite() && tol > 0.0)
         {
-            return Err(format!("tolerance = {tol} must be finite and > 0"));
+            return Err(errors::bad_argument(
+                "tolerance",
+                tol,
+                "must be finite and > 0",
+            ));
         }
         if let Some(stop) = stop_time
             && !(stop.is_finite() && stop >= start_time)
         {
-            return Err(format!(
-                "stopTime = {stop} must be finite and >= startTime = {start_time}"
+            return Err(errors::bad_argument(
+                "stopTime",
+                stop,
+                &format!("must be finite and >= startTime = {start_time}"),
             ));
         }
         self.experiment = Experiment {
@@ -168,14 +176,9 @@ impl<M: Model> Instance<M> {
         let variables = M::variables();
         let v = variables
             .get(vr as usize)
-            .ok_or_else(|| format!("unknown value reference {vr}"))?;
+            .ok_or_else(|| errors::unknown_value_reference(vr, variables.len()))?;
         if v.ty.base() != base {
-            return Err(format!(
-                "variable `{}` (vr {vr}) is a {}, not a {}",
-                v.name,
-                v.ty.base().name(),
-                base.name()
-            ));
+            return Err(errors::wrong_type(v, base));
         }
         Ok(v)
     }
@@ -264,14 +267,7 @@ impl<M: Model> Instance<M> {
         if ok {
             Ok(())
         } else {
-            Err(format!(
-                "variable `{}` (vr {}, causality {}, variability {}) cannot be set in state {}",
-                v.name,
-                v.vr,
-                v.causality.as_str(),
-                v.variability.as_str(),
-                self.state.name()
-            ))
+            Err(errors::not_settable(v, self.state))
         }
     }
 
@@ -310,27 +306,18 @@ impl<M: Model> Instance<M> {
             |v, i| {
                 let x = values[i];
                 if !x.is_finite() {
-                    return Err(format!(
-                        "variable `{}` (vr {}): {x} is not a finite number",
-                        v.name, v.vr
-                    ));
+                    return Err(errors::not_finite(v, x));
                 }
                 if let VarType::Real { min, max, .. } = v.ty {
                     if let Some(lo) = min
                         && x < lo
                     {
-                        return Err(format!(
-                            "variable `{}` (vr {}): {x} is below its minimum {lo}",
-                            v.name, v.vr
-                        ));
+                        return Err(errors::below_minimum(v, x, lo));
                     }
                     if let Some(hi) = max
                         && x > hi
                     {
-                        return Err(format!(
-                            "variable `{}` (vr {}): {x} is above its maximum {hi}",
-                            v.name, v.vr
-                        ));
+                        return Err(errors::above_maximum(v, x, hi));
                     }
                 }
                 Ok(())
@@ -347,23 +334,13 @@ impl<M: Model> Instance<M> {
             |v, i| {
                 let x = values[i];
                 match v.ty {
-                    VarType::Enumeration(e) if e.item(x).is_none() => Err(format!(
-                        "variable `{}` (vr {}): {x} is not an item of enumeration {} (1..={})",
-                        v.name,
-                        v.vr,
-                        e.name,
-                        e.items.len()
-                    )),
+                    VarType::Enumeration(e) if e.item(x).is_none() => {
+                        Err(errors::not_an_item(v, x, e))
+                    }
                     VarType::Integer { min, max }
                         if min.is_some_and(|m| x < m) || max.is_some_and(|m| x > m) =>
                     {
-                        Err(format!(
-                            "variable `{}` (vr {}): {x} is outside [{}, {}]",
-                            v.name,
-                            v.vr,
-                            min.map_or("-inf".into(), |m| m.to_string()),
-                            max.map_or("inf".into(), |m| m.to_string())
-                        ))
+                        Err(errors::integer_out_of_range(v, x, min, max))
                     }
                     _ => Ok(()),
                 }
@@ -386,14 +363,14 @@ impl<M: Model> Instance<M> {
     pub fn set_string(
         &mut self,
         vrs: &[u32],
-        values: &[Result<&str, CallError>],
+        values: &[Result<&str, &str>],
     ) -> Result<(), CallError> {
         self.set_all(
             vrs,
             BaseType::String,
             |v, i| match &values[i] {
                 Ok(_) => Ok(()),
-                Err(e) => Err(format!("variable `{}` (vr {}): {e}", v.name, v.vr)),
+                Err(why) => Err(errors::bad_string(v, why)),
             },
             // Only reached when every value passed the check.
             |i| Value::String(values[i].as_deref().unwrap_or_default().to_owned()),
@@ -403,34 +380,34 @@ impl<M: Model> Instance<M> {
     /// fmi2DoStep from `t` to `t + h`.
     pub fn do_step(&mut self, t: f64, h: f64) -> Result<Fmi2Status, CallError> {
         if !(h.is_finite() && h > 0.0) {
-            return Err(format!(
-                "communicationStepSize = {h} must be finite and > 0"
+            return Err(errors::bad_argument(
+                "communicationStepSize",
+                h,
+                "must be finite and > 0",
             ));
         }
         if !t.is_finite() {
-            return Err(format!("currentCommunicationPoint = {t} is not finite"));
+            return Err(errors::bad_argument(
+                "currentCommunicationPoint",
+                t,
+                "must be finite",
+            ));
         }
         // The importer's time must continue ours, within rounding of t and a small
         // fraction of the step (not a relative tolerance on t, which grows with time).
         let slack = 1e-6 * h + 16.0 * f64::EPSILON * t.abs().max(self.time.abs());
         if (t - self.time).abs() > slack {
-            return Err(format!(
-                "currentCommunicationPoint = {t} does not continue the last communication point {}",
-                self.time
-            ));
+            return Err(errors::time_mismatch(t, self.time));
         }
         if let Some(stop) = self.experiment.stop_time
             && t + h > stop + slack
         {
-            return Err(format!(
-                "step to {} would pass the stop time {stop} set in fmi2SetupExperiment",
-                t + h
-            ));
+            return Err(errors::past_stop_time(t + h, stop));
         }
         let model = self
             .model
             .as_mut()
-            .ok_or_else(|| "the model is not initialized".to_owned())?;
+            .ok_or_else(|| errors::not_allowed(self.state))?;
         match model.do_step(&self.values, t, h) {
             Ok(StepOutcome::Complete) => {
                 self.time = t + h;
@@ -456,7 +433,7 @@ impl<M: Model> Instance<M> {
             }
             Err(e) => {
                 self.state = MachineState::Error;
-                Err(e)
+                Err(errors::model_failure(&e))
             }
         }
     }
@@ -465,7 +442,7 @@ impl<M: Model> Instance<M> {
     pub fn real_status(&self, kind: Fmi2StatusKind) -> Result<f64, CallError> {
         match kind {
             Fmi2StatusKind::LastSuccessfulTime => Ok(self.last_successful_time),
-            other => Err(format!("status kind {other:?} is not a Real status")),
+            other => Err(errors::wrong_status_kind(other.name(), "Real")),
         }
     }
 
@@ -473,7 +450,7 @@ impl<M: Model> Instance<M> {
     pub fn boolean_status(&self, kind: Fmi2StatusKind) -> Result<bool, CallError> {
         match kind {
             Fmi2StatusKind::Terminated => Ok(self.terminated),
-            other => Err(format!("status kind {other:?} is not a Boolean status")),
+            other => Err(errors::wrong_status_kind(other.name(), "Boolean")),
         }
     }
 
@@ -500,11 +477,13 @@ impl<M: Model> Instance<M> {
         let model = match &snapshot.model {
             Some(bytes) => {
                 let mut model = M::initialize(&snapshot.values, &snapshot.experiment)
-                    .map_err(|e| format!("the saved state's parameters are invalid: {e}"))?;
+                    .map_err(|e| errors::state_parameters(&e))?;
                 let mut reader = ByteReader::new(bytes);
-                model.restore(&mut reader)?;
+                model
+                    .restore(&mut reader)
+                    .map_err(|e| errors::state_model(&e))?;
                 if reader.remaining() != 0 {
-                    return Err("the saved model state has trailing bytes".into());
+                    return Err(errors::state_model("trailing bytes"));
                 }
                 Some(model)
             }
@@ -565,45 +544,43 @@ impl<M: Model> Instance<M> {
     /// Reads bytes written by [`Instance::serialize`] for this model; rejects truncated,
     /// corrupted or foreign bytes with the reason.
     pub fn deserialize(bytes: &[u8]) -> Result<Snapshot, CallError> {
-        let truncated = |_| "the state bytes are truncated".to_owned();
+        let truncated = |_| errors::bad_state_bytes(errors::STATE_TRUNCATED);
         let mut r = ByteReader::new(bytes);
         let mut magic = [0u8; 8];
         for m in &mut magic {
             *m = r
                 .u8()
-                .map_err(|_| "the bytes are not an FMU state of twr-fmi (too short)".to_owned())?;
+                .map_err(|_| errors::bad_state_bytes(errors::STATE_TOO_SHORT))?;
         }
         if &magic != STATE_MAGIC {
-            return Err("the bytes are not an FMU state of twr-fmi (wrong magic)".into());
+            return Err(errors::bad_state_bytes(errors::STATE_WRONG_MAGIC));
         }
         let format = r.u32().map_err(truncated)?;
         if format != STATE_FORMAT {
-            return Err(format!(
-                "state format version {format} is not supported (this FMU reads version {STATE_FORMAT})"
-            ));
+            return Err(errors::state_version(format, STATE_FORMAT));
         }
         let guid = r.str().map_err(truncated)?;
         if guid != crate::guid::<M>() {
-            return Err(format!(
-                "the state belongs to another FMU (guid {guid}, this FMU is {})",
-                crate::guid::<M>()
-            ));
+            return Err(errors::state_guid(guid, &crate::guid::<M>()));
         }
         let payload = r.bytes().map_err(truncated)?;
         let checksum = r.u64().map_err(truncated)?;
         if r.remaining() != 0 {
-            return Err("the state bytes have trailing data".into());
+            return Err(errors::bad_state_bytes(errors::STATE_TRAILING));
         }
         if checksum != fnv1a(FNV_OFFSET, payload) {
-            return Err("the state bytes are corrupted (checksum mismatch)".into());
+            return Err(errors::bad_state_bytes(errors::STATE_CHECKSUM));
         }
-        Self::read_payload(payload).map_err(|_| "the state payload is malformed".to_owned())
+        Self::read_payload(payload).map_err(|_| errors::bad_state_bytes(errors::STATE_MALFORMED))
     }
 
     fn read_payload(payload: &[u8]) -> Result<Snapshot, crate::bytes::Truncated> {
         use crate::bytes::Truncated;
         let mut r = ByteReader::new(payload);
-        let state = MachineState::from_index(r.u8()?).ok_or(Truncated)?;
+        // Only a state fmi2GetFMUstate can be called in can have been saved (not Fatal).
+        let state = MachineState::from_index(r.u8()?)
+            .filter(|s| Function::GetFmuState.allowed_in(*s))
+            .ok_or(Truncated)?;
         let experiment = Experiment {
             start_time: r.f64()?,
             stop_time: read_option(&mut r)?,

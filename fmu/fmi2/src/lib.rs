@@ -5,6 +5,7 @@
 
 pub mod bytes;
 mod docs;
+pub mod errors;
 mod export;
 pub mod ffi;
 #[cfg(feature = "import")]
@@ -20,7 +21,7 @@ pub mod variable;
 mod xml;
 
 pub use docs::documentation_html;
-pub use model::{DefaultExperiment, Experiment, Model, ModelInfo, StepOutcome};
+pub use model::{DefaultExperiment, Experiment, Model, ModelInfo, ParameterRule, StepOutcome};
 pub use values::Values;
 pub use variable::{Enumeration, Variable};
 pub use xml::{CAPABILITIES, model_description};

@@ -53,10 +53,7 @@ impl Logger {
         for name in names {
             let Some(i) = CATEGORIES.iter().position(|(c, _)| c == name) else {
                 let known: Vec<_> = CATEGORIES.iter().map(|(c, _)| *c).collect();
-                return Err(format!(
-                    "unknown log category `{name}` (known: {})",
-                    known.join(", ")
-                ));
+                return Err(crate::errors::unknown_category(name, &known));
             };
             enabled[i] = on;
         }

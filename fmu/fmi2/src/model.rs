@@ -68,6 +68,16 @@ pub enum StepOutcome {
     },
 }
 
+/// A documented reason for fmi2ExitInitializationMode to refuse the parameters: the
+/// message is `parameter `<name>` = <value>: <rule>` (or names the parameters together).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct ParameterRule {
+    /// The parameters the rule is about (variable names).
+    pub parameters: &'static [&'static str],
+    /// The rule they must satisfy.
+    pub rule: &'static str,
+}
+
 /// A Co-Simulation model over the value store: the only code an FMU crate writes besides
 /// its variable table. Errors are messages naming the variable and the limit.
 pub trait Model: Sized + 'static {
@@ -76,6 +86,10 @@ pub trait Model: Sized + 'static {
 
     /// The variable table (from [`crate::declare_variables!`]).
     fn variables() -> &'static [Variable];
+
+    /// The rules `initialize` enforces beyond the variables' min/max, listed in the
+    /// documentation with the message each breach gives.
+    const PARAMETER_RULES: &'static [ParameterRule] = &[];
 
     /// Checks the parameters in `values` and builds the model at the experiment's start
     /// (fmi2ExitInitializationMode, and whenever outputs are read during initialization).

@@ -102,6 +102,18 @@ pub enum Fmi2StatusKind {
     Terminated = 3,
 }
 
+impl Fmi2StatusKind {
+    /// The C enumerator's name.
+    pub fn name(self) -> &'static str {
+        match self {
+            Fmi2StatusKind::DoStepStatus => "fmi2DoStepStatus",
+            Fmi2StatusKind::PendingStatus => "fmi2PendingStatus",
+            Fmi2StatusKind::LastSuccessfulTime => "fmi2LastSuccessfulTime",
+            Fmi2StatusKind::Terminated => "fmi2Terminated",
+        }
+    }
+}
+
 /// The importer's logger: `printf`-like, so messages are always passed as the argument of
 /// a fixed `"%s"` format.
 pub type Fmi2CallbackLogger = unsafe extern "C" fn(

@@ -3,14 +3,14 @@
 //! α comes from the `alpha` input, or from the wheel angle φ and the known terrain
 //! (the thesis' experiments, ch. 7.3 and 7.6).
 
-use twr_control::{GainSchedule, Measurement, Weights, WheelOdometry, state_feedback};
+use twr_control::{DesignError, GainSchedule, Measurement, Weights, WheelOdometry, state_feedback};
 use twr_controller_io::{
-    InputVrs, declare_controller_variables, measurement, positive, robot_params,
+    InputVrs, ROBOT_RULES, declare_controller_variables, measurement, positive, robot_params,
 };
 use twr_fmi2::bytes::{ByteReader, ByteWriter};
 use twr_fmi2::{
-    DefaultExperiment, Enumeration, Experiment, Model, ModelInfo, StepOutcome, Values, Variable,
-    export_fmi2,
+    DefaultExperiment, Enumeration, Experiment, Model, ModelInfo, ParameterRule, StepOutcome,
+    Values, Variable, export_fmi2,
 };
 use twr_model::TerrainKind;
 use twr_model::terrain::TerrainSpec;
@@ -122,6 +122,36 @@ impl Model for Scheduled {
         },
     };
 
+    const PARAMETER_RULES: &'static [ParameterRule] = &[
+        ROBOT_RULES[0],
+        ROBOT_RULES[1],
+        ROBOT_RULES[2],
+        ROBOT_RULES[3],
+        ParameterRule {
+            parameters: &["alpha_min", "alpha_max", "alpha_step"],
+            rule: "finite, alpha_min <= alpha_max, 0 < alpha_step, at most 10000 grid points; at least one grid slope with an equilibrium (the others are excluded and listed in grid_excluded)",
+        },
+        ParameterRule {
+            parameters: &["Q1", "Q2", "Q3", "Q4", "R"],
+            rule: "Q finite and >= 0, R finite and > 0",
+        },
+        ParameterRule {
+            parameters: &[
+                "terrain",
+                "slope",
+                "bump_height",
+                "bump_center",
+                "bump_half_width",
+                "wave_height",
+                "wavelength",
+                "table_points",
+                "table_smoothing",
+                "x0",
+            ],
+            rule: "with alpha_source = wheel_angle: a valid terrain, as for TwrPlant",
+        },
+    ];
+
     fn variables() -> &'static [Variable] {
         &VARIABLES
     }
@@ -139,7 +169,12 @@ impl Model for Scheduled {
             values.real(vr::alpha_step),
             &weights,
         )
-        .map_err(|e| format!("no feasible design on the grid: {e}"))?;
+        .map_err(|e| match e {
+            DesignError::Weight(why) => why,
+            e => format!(
+                "parameters `alpha_min`, `alpha_max`, `alpha_step`: no feasible design on the grid: {e}"
+            ),
+        })?;
         let odometry = match ALPHA_SOURCE.item(values.integer(vr::alpha_source)) {
             Some("wheel_angle") => {
                 let terrain = TerrainSpec {

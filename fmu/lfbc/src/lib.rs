@@ -4,11 +4,13 @@
 
 use twr_control::{Lfbc, LfbcGains};
 use twr_controller_io::{
-    InputVrs, declare_controller_variables, measurement, positive, robot_params,
+    DESIGN_SLOPE_RULE, InputVrs, ROBOT_RULES, declare_controller_variables, design_slope_error,
+    measurement, positive, robot_params,
 };
 use twr_fmi2::bytes::{ByteReader, ByteWriter};
 use twr_fmi2::{
-    DefaultExperiment, Experiment, Model, ModelInfo, StepOutcome, Values, Variable, export_fmi2,
+    DefaultExperiment, Experiment, Model, ModelInfo, ParameterRule, StepOutcome, Values, Variable,
+    export_fmi2,
 };
 
 const FEED: &[&str] = &["x_dot", "theta", "theta_dot", "alpha", "v_ref"];
@@ -66,6 +68,18 @@ impl Model for LfbcFmu {
         },
     };
 
+    const PARAMETER_RULES: &'static [ParameterRule] = &[
+        ROBOT_RULES[0],
+        ROBOT_RULES[1],
+        ROBOT_RULES[2],
+        ROBOT_RULES[3],
+        DESIGN_SLOPE_RULE,
+        ParameterRule {
+            parameters: &["k1", "kd", "kz", "guard"],
+            rule: "k1 > 1, kd > 0, kz > 0, guard in (0, k1 - 1)",
+        },
+    ];
+
     fn variables() -> &'static [Variable] {
         &VARIABLES
     }
@@ -81,9 +95,10 @@ impl Model for LfbcFmu {
         let mut lfbc =
             Lfbc::new(params, gains, t_max, values.real(vr::guard)).map_err(|e| e.to_string())?;
         let slope = values.real(vr::design_slope);
-        lfbc.tabulate(slope).map_err(|e| e.to_string())?;
-        let design = lfbc.design(slope).map_err(|e| e.to_string())?;
-        let region = lfbc.region(slope).map_err(|e| e.to_string())?;
+        let at_slope = |e: twr_model::NoEquilibrium| design_slope_error(slope, e);
+        lfbc.tabulate(slope).map_err(at_slope)?;
+        let design = lfbc.design(slope).map_err(at_slope)?;
+        let region = lfbc.region(slope).map_err(at_slope)?;
         Ok(LfbcFmu {
             lfbc,
             design,

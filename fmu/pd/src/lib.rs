@@ -4,11 +4,13 @@
 
 use twr_control::pd;
 use twr_controller_io::{
-    InputVrs, declare_controller_variables, measurement, positive, robot_params,
+    DESIGN_SLOPE_RULE, InputVrs, ROBOT_RULES, declare_controller_variables, design_slope_error,
+    measurement, positive, robot_params,
 };
 use twr_fmi2::bytes::{ByteReader, ByteWriter};
 use twr_fmi2::{
-    DefaultExperiment, Experiment, Model, ModelInfo, StepOutcome, Values, Variable, export_fmi2,
+    DefaultExperiment, Experiment, Model, ModelInfo, ParameterRule, StepOutcome, Values, Variable,
+    export_fmi2,
 };
 use twr_model::equilibrium;
 
@@ -58,13 +60,22 @@ impl Model for Pd {
         },
     };
 
+    const PARAMETER_RULES: &'static [ParameterRule] = &[
+        ROBOT_RULES[0],
+        ROBOT_RULES[1],
+        ROBOT_RULES[2],
+        ROBOT_RULES[3],
+        DESIGN_SLOPE_RULE,
+    ];
+
     fn variables() -> &'static [Variable] {
         &VARIABLES
     }
 
     fn initialize(values: &Values, _: &Experiment) -> Result<Self, String> {
         let params = robot_params(values, &ROBOT)?;
-        let eq = equilibrium(&params, values.real(vr::design_slope)).map_err(|e| e.to_string())?;
+        let slope = values.real(vr::design_slope);
+        let eq = equilibrium(&params, slope).map_err(|e| design_slope_error(slope, e))?;
         Ok(Pd {
             kp: values.real(vr::kp),
             kd: values.real(vr::kd),

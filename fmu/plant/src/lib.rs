@@ -6,8 +6,8 @@ use std::cell::Cell;
 use std::f64::consts::FRAC_PI_2;
 use twr_fmi2::bytes::{ByteReader, ByteWriter};
 use twr_fmi2::{
-    DefaultExperiment, Enumeration, Experiment, Model, ModelInfo, StepOutcome, Values, Variable,
-    declare_variables, export_fmi2,
+    DefaultExperiment, Enumeration, Experiment, Model, ModelInfo, ParameterRule, StepOutcome,
+    Values, Variable, declare_variables, export_fmi2,
 };
 use twr_model::dopri5::{Dopri5, Tolerance};
 use twr_model::terrain::TerrainSpec;
@@ -189,6 +189,51 @@ impl Model for Plant {
             step_size: 1e-3,
         },
     };
+
+    const PARAMETER_RULES: &'static [ParameterRule] = &[
+        ParameterRule {
+            parameters: &["M", "I_p", "l", "m", "I", "r", "g", "T_max"],
+            rule: "finite and > 0",
+        },
+        ParameterRule {
+            parameters: &["b", "mu"],
+            rule: "finite and >= 0",
+        },
+        ParameterRule {
+            parameters: &["n_w"],
+            rule: ">= 1",
+        },
+        ParameterRule {
+            parameters: &["rtol"],
+            rule: "in [100 eps = 2.2e-14, 1) (the experiment's tolerance, if smaller, is used instead)",
+        },
+        ParameterRule {
+            parameters: &["theta0", "x0", "terrain"],
+            rule: "|theta0 + alpha(x0)| < pi/2: the body starts above the local ground",
+        },
+        ParameterRule {
+            parameters: &["slope"],
+            rule: "finite with |slope| < pi/2 (terrain incline)",
+        },
+        ParameterRule {
+            parameters: &[
+                "bump_height",
+                "bump_center",
+                "bump_half_width",
+                "wave_height",
+                "wavelength",
+            ],
+            rule: "finite; half-width and wavelength > 0",
+        },
+        ParameterRule {
+            parameters: &["table_points", "table_smoothing"],
+            rule: "at least 2 points `x z; x z; ...` with finite coordinates and strictly increasing x; smoothing > 0",
+        },
+        ParameterRule {
+            parameters: &["terrain", "r"],
+            rule: "every hollow of the terrain has a curvature radius > r (one contact point): the message gives the worst x and radius",
+        },
+    ];
 
     fn variables() -> &'static [Variable] {
         &VARIABLES
