@@ -49,6 +49,7 @@ pub mod params;
 pub mod rk4;
 pub mod robot;
 pub mod state;
+pub mod stepper;
 pub mod terrain;
 
 pub use equilibrium::{Equilibrium, NoEquilibrium, equilibrium, slope_limit};

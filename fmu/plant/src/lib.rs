@@ -2,16 +2,16 @@
 //! Co-Simulation FMU. The physics is `twr-model`; the FMI glue is `twr-fmi2`; this file only
 //! declares the interface (MODEL.md §12) and maps doStep onto the model.
 
-use std::cell::Cell;
 use std::f64::consts::FRAC_PI_2;
 use twr_fmi2::bytes::{ByteReader, ByteWriter};
 use twr_fmi2::{
     DefaultExperiment, Enumeration, Experiment, Model, ModelInfo, ParameterRule, StepOutcome,
     Values, Variable, declare_variables, export_fmi2,
 };
-use twr_model::dopri5::{Dopri5, Tolerance};
+use twr_model::dopri5::Tolerance;
+use twr_model::stepper::{StepEnd, Stepper};
 use twr_model::terrain::TerrainSpec;
-use twr_model::{Kinematics, Params, Robot, STATE_DIM, State, Terrain, TerrainKind, slope_limit};
+use twr_model::{Params, Robot, STATE_DIM, State, TerrainKind, slope_limit};
 
 /// The `terrain` parameter's enumeration.
 pub static TERRAIN: Enumeration = Enumeration {
@@ -83,35 +83,16 @@ declare_variables! {
     rtol => Variable::real_parameter(1e-8, "1", "Relative tolerance of the adaptive integrator (the experiment's tolerance, if tighter, wins)"),
 }
 
-/// The plant: the nonlinear model integrated between communication points.
+/// The plant: the nonlinear model integrated between communication points by
+/// [`Stepper`], the same code an in-process run uses.
 #[derive(Clone, Debug)]
 pub struct Plant {
-    robot: Robot<TerrainKind>,
-    solver: Dopri5,
-    y: [f64; STATE_DIM],
+    stepper: Stepper<TerrainKind>,
     torque_limit: f64,
     mu: f64,
     stop_on_fall: bool,
-    fallen: bool,
-    /// The kinematics (trigonometry, contact geometry) at `y`: the outputs and the first
-    /// stage of the next doStep are evaluated at `y`, which the last stage of the previous
-    /// step has already computed them for.
-    kin: Kinematics,
-    /// α on a plane terrain (flat, incline), where it does not depend on x: the fall check
-    /// then needs no terrain evaluation and no atan2.
-    plane_alpha: Option<f64>,
     /// `alpha_limit`, a function of the parameters only.
     alpha_limit: f64,
-}
-
-/// `kin` if it was computed at `y`'s x and θ (bitwise), else fresh kinematics of `y`.
-#[inline]
-fn kinematics_at(robot: &Robot<TerrainKind>, kin: Kinematics, y: &[f64; STATE_DIM]) -> Kinematics {
-    if kin.x.to_bits() == y[0].to_bits() && kin.theta.to_bits() == y[2].to_bits() {
-        kin
-    } else {
-        robot.kinematics(y[0], y[2])
-    }
 }
 
 fn finite_positive(values: &Values, vr: u32, name: &str) -> Result<f64, String> {
@@ -139,39 +120,11 @@ fn terrain(values: &Values) -> Result<TerrainKind, String> {
 }
 
 impl Plant {
-    fn state(&self) -> State {
-        State::from_array(&self.y)
-    }
-
     fn torque(&self, values: &Values) -> f64 {
         values
             .real(vr::T)
             .clamp(-self.torque_limit, self.torque_limit)
     }
-
-    /// α of the kinematics `k` (the same value as `robot.geometry(k.x).alpha()`).
-    fn alpha(&self, k: &Kinematics) -> f64 {
-        self.plane_alpha.unwrap_or_else(|| k.geometry.alpha())
-    }
-}
-
-/// |θ + α| − π/2 at `y`: the body lies on the local ground at zero. `last` holds the most
-/// recent kinematics, reused when it is at `y`'s x.
-#[inline]
-fn fall_margin(
-    robot: &Robot<TerrainKind>,
-    plane_alpha: Option<f64>,
-    last: &Kinematics,
-    y: &[f64; STATE_DIM],
-) -> f64 {
-    let alpha = plane_alpha.unwrap_or_else(|| {
-        if last.x.to_bits() == y[0].to_bits() {
-            last.geometry.alpha()
-        } else {
-            robot.geometry(y[0]).alpha()
-        }
-    });
-    (y[2] + alpha).abs() - FRAC_PI_2
 }
 
 impl Model for Plant {
@@ -274,48 +227,34 @@ impl Model for Plant {
             rtol,
             atol: rtol * 1e-3,
         };
-        let solver = Dopri5::new(tol).map_err(|e| {
+        let start = State {
+            x: x0,
+            x_dot: values.real(vr::x_dot0),
+            theta: theta0,
+            theta_dot: values.real(vr::theta_dot0),
+            phi: 0.0,
+        };
+        let alpha_limit = slope_limit(robot.params());
+        let stepper = Stepper::new(robot, tol, start).map_err(|e| {
             format!(
                 "parameter `rtol` = {rtol}: {e} (must be in [{:e}, 1))",
                 Tolerance::MIN_RTOL
             )
         })?;
-        let y = State {
-            x: values.real(vr::x0),
-            x_dot: values.real(vr::x_dot0),
-            theta: theta0,
-            theta_dot: values.real(vr::theta_dot0),
-            phi: 0.0,
-        }
-        .to_array();
-        // A terrain without curvature is a plane: its α is that of any point.
-        let plane_alpha = robot
-            .terrain()
-            .curved_extent()
-            .is_none()
-            .then(|| robot.geometry(0.0).alpha());
-        let kin = robot.kinematics(y[0], y[2]);
-        let alpha_limit = slope_limit(robot.params());
-        let fallen = fall_margin(&robot, plane_alpha, &kin, &y) >= 0.0;
         Ok(Plant {
-            robot,
-            solver,
-            y,
+            stepper,
             torque_limit: finite_positive(values, vr::T_max, "T_max")?,
             mu,
             stop_on_fall: values.boolean(vr::stop_on_fall),
-            fallen,
-            kin,
-            plane_alpha,
             alpha_limit,
         })
     }
 
     fn update_outputs(&self, values: &mut Values) {
-        let s = self.state();
+        let s = self.stepper.state();
         let torque = self.torque(values);
-        let robot = &self.robot;
-        let k = &self.kin;
+        let robot = self.stepper.robot();
+        let k = self.stepper.kinematics();
         let geometry = &k.geometry;
         let phi_dot = geometry.sigma * s.x_dot / robot.params().r;
         let contact = robot.contact_forces_with(k, &s, torque);
@@ -326,7 +265,7 @@ impl Model for Plant {
             (vr::theta_dot, s.theta_dot),
             (vr::phi, s.phi),
             (vr::phi_dot, phi_dot),
-            (vr::alpha, self.alpha(k)),
+            (vr::alpha, self.stepper.alpha()),
             (vr::alpha_dot, geometry.dalpha_dx * s.x_dot),
             (vr::z, geometry.z),
             (vr::E, robot.energy_with(k, &s).total()),
@@ -338,82 +277,49 @@ impl Model for Plant {
         for (vr, value) in outputs {
             values.set_real(vr, value);
         }
-        values.set_boolean(vr::fallen, self.fallen);
+        values.set_boolean(vr::fallen, self.stepper.fallen());
         values.set_boolean(vr::lifted, contact.lifted());
         values.set_boolean(vr::slipping, contact.slipping(self.mu));
     }
 
     fn do_step(&mut self, values: &Values, t: f64, h: f64) -> Result<StepOutcome, String> {
         let torque = self.torque(values);
-        let robot = &self.robot;
-        let plane_alpha = self.plane_alpha;
-        // The kinematics of the latest evaluation: the first stage is at the previous
-        // step's end state, and every accepted step ends where its last stage was taken.
-        let last = Cell::new(self.kin);
-        let mut f = |_t: f64, y: &[f64; STATE_DIM]| {
-            let k = kinematics_at(robot, last.get(), y);
-            last.set(k);
-            robot.derivative_with(&k, y, torque)
-        };
-        let stop_on_fall = self.stop_on_fall && !self.fallen;
-        let margin = |y: &[f64; STATE_DIM]| fall_margin(robot, plane_alpha, &last.get(), y);
-        let (t_end, y) = self
-            .solver
-            .integrate_observed(&mut f, t, &self.y, t + h, |t0, _, t1, y1, dense| {
-                if !stop_on_fall || margin(y1) < 0.0 {
-                    return None;
-                }
-                // Bisect the dense output for the instant the body touches the ground.
-                let (mut lo, mut hi) = (t0, t1);
-                for _ in 0..60 {
-                    let mid = 0.5 * (lo + hi);
-                    if margin(&dense.eval(mid)) < 0.0 {
-                        lo = mid;
-                    } else {
-                        hi = mid;
-                    }
-                }
-                Some(hi)
-            })
-            .map_err(|e| format!("integration from t = {t} s failed: {e}"))?;
-        self.y = y;
-        self.kin = kinematics_at(robot, last.get(), &y);
-        if fall_margin(robot, plane_alpha, &self.kin, &y) >= -1e-9 {
-            self.fallen = true;
+        match self.stepper.step(torque, t, h, self.stop_on_fall) {
+            Ok(StepEnd::Complete) => Ok(StepOutcome::Complete),
+            Ok(StepEnd::Fell { time }) => {
+                let y = self.stepper.y();
+                Ok(StepOutcome::Ended {
+                    time,
+                    reason: format!(
+                        "the body reached the ground (theta = {:.4} rad, x = {:.4} m)",
+                        y[2], y[0]
+                    ),
+                })
+            }
+            Err(e) => Err(format!("integration from t = {t} s failed: {e}")),
         }
-        if stop_on_fall && t_end < t + h {
-            self.fallen = true;
-            return Ok(StepOutcome::Ended {
-                time: t_end,
-                reason: format!(
-                    "the body reached the ground (theta = {:.4} rad, x = {:.4} m)",
-                    y[2], y[0]
-                ),
-            });
-        }
-        Ok(StepOutcome::Complete)
     }
 
     fn save(&self, out: &mut ByteWriter) {
-        for v in self.y {
+        for &v in self.stepper.y() {
             out.f64(v);
         }
-        out.bool(self.fallen);
-        let (h, ln_err) = self.solver.warm_start();
+        out.bool(self.stepper.fallen());
+        let (h, ln_err) = self.stepper.solver().warm_start();
         out.f64(h);
         out.f64(ln_err);
     }
 
     fn restore(&mut self, input: &mut ByteReader) -> Result<(), String> {
         let bad = |_| "the saved plant state is truncated".to_owned();
-        for v in &mut self.y {
+        let mut y = [0.0; STATE_DIM];
+        for v in &mut y {
             *v = input.f64().map_err(bad)?;
         }
-        self.fallen = input.bool().map_err(bad)?;
+        let fallen = input.bool().map_err(bad)?;
         let h = input.f64().map_err(bad)?;
         let ln_err = input.f64().map_err(bad)?;
-        self.solver.set_warm_start((h, ln_err));
-        self.kin = self.robot.kinematics(self.y[0], self.y[2]);
+        self.stepper.restore(y, fallen, (h, ln_err));
         Ok(())
     }
 }
