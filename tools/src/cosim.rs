@@ -80,6 +80,8 @@ pub struct ComponentSpec<'a> {
     pub fmu: &'a OpenedFmu,
     /// Start values NAME → text (typed by the model description).
     pub start_values: Vec<(String, String)>,
+    /// The outputs to record (None: all).
+    pub record: Option<Vec<String>>,
 }
 
 /// A co-simulation set-up.
@@ -121,6 +123,110 @@ struct Wire {
     vr: u32,
     base: BaseType,
     source: Source,
+}
+
+/// The wires into one component from one source, set with one batched call per step
+/// (one get and one set instead of one pair per variable).
+struct Batch {
+    target: usize,
+    from: BatchSource,
+    /// The target's input value references.
+    vrs: Vec<u32>,
+}
+
+enum BatchSource {
+    /// Real outputs of a component, in the order of `vrs`.
+    Reals {
+        component: usize,
+        vrs: Vec<u32>,
+        buffer: Vec<f64>,
+    },
+    /// One wire of another type.
+    Other {
+        component: usize,
+        vr: u32,
+        base: BaseType,
+    },
+    /// External signals, in the order of `vrs`.
+    Signals {
+        signals: Vec<Signal>,
+        buffer: Vec<f64>,
+    },
+}
+
+/// Groups wires (already in propagation order) into batches, keeping each target's
+/// inputs together and in that order.
+fn batches(wires: Vec<Wire>) -> Result<Vec<Batch>> {
+    let mut out: Vec<Batch> = Vec::new();
+    for w in wires {
+        if let Source::Output { base, .. } = &w.source
+            && *base != w.base
+        {
+            bail!("cannot connect a {base:?} output to a {:?} input", w.base);
+        }
+        let joined = out
+            .last_mut()
+            .filter(|b| b.target == w.component)
+            .and_then(|b| match (&mut b.from, &w.source) {
+                (BatchSource::Signals { signals, buffer }, Source::Signal(s)) => {
+                    signals.push(s.clone());
+                    buffer.push(0.0);
+                    Some(b)
+                }
+                (
+                    BatchSource::Reals {
+                        component,
+                        vrs,
+                        buffer,
+                    },
+                    Source::Output {
+                        component: c,
+                        vr,
+                        base: BaseType::Real,
+                    },
+                ) if component == c && w.base == BaseType::Real => {
+                    vrs.push(*vr);
+                    buffer.push(0.0);
+                    Some(b)
+                }
+                _ => None,
+            });
+        match joined {
+            Some(b) => b.vrs.push(w.vr),
+            None => {
+                let from = match w.source {
+                    Source::Signal(s) => BatchSource::Signals {
+                        signals: vec![s],
+                        buffer: vec![0.0],
+                    },
+                    Source::Output {
+                        component,
+                        vr,
+                        base: BaseType::Real,
+                    } if w.base == BaseType::Real => BatchSource::Reals {
+                        component,
+                        vrs: vec![vr],
+                        buffer: vec![0.0],
+                    },
+                    Source::Output {
+                        component,
+                        vr,
+                        base,
+                    } => BatchSource::Other {
+                        component,
+                        vr,
+                        base,
+                    },
+                };
+                out.push(Batch {
+                    target: w.component,
+                    from,
+                    vrs: vec![w.vr],
+                });
+            }
+        }
+    }
+    Ok(out)
 }
 
 fn split(path: &str) -> Result<(&str, &str)> {
@@ -226,8 +332,16 @@ pub fn cosimulate(spec: &CosimSpec) -> Result<Trajectory> {
             }
         }
     }
-    // Propagation order: the reverse of the component list.
-    wires.sort_by_key(|w| std::cmp::Reverse(w.component));
+    // Propagation order: the reverse of the component list; signals, then outputs by
+    // source, so that each target's inputs form few batches.
+    wires.sort_by_key(|w| {
+        let source = match &w.source {
+            Source::Signal(_) => 0,
+            Source::Output { component, .. } => 1 + component,
+        };
+        (std::cmp::Reverse(w.component), source)
+    });
+    let mut batches = batches(wires)?;
 
     // Instantiate and initialize, as fmpy does for each component.
     let mut live = Vec::new();
@@ -259,44 +373,57 @@ pub fn cosimulate(spec: &CosimSpec) -> Result<Trajectory> {
         live.push(Live {
             name: c.name.clone(),
             instance,
-            recorder: Recorder::new(md),
+            recorder: match &c.record {
+                None => Recorder::new(md),
+                Some(names) => {
+                    Recorder::only(md, names).with_context(|| format!("recording {}", c.name))?
+                }
+            },
         });
     }
-    let propagate = |live: &[Live], t: f64| -> Result<()> {
-        for w in &wires {
-            let target = &live[w.component].instance;
-            match &w.source {
-                Source::Signal(s) => target.set_real(&[w.vr], &[s.at(t)])?,
-                Source::Output {
+    let propagate = |batches: &mut [Batch], live: &[Live], t: f64| -> Result<()> {
+        for batch in batches {
+            let target = &live[batch.target].instance;
+            match &mut batch.from {
+                BatchSource::Signals { signals, buffer } => {
+                    for (v, s) in buffer.iter_mut().zip(signals.iter()) {
+                        *v = s.at(t);
+                    }
+                    target.set_real(&batch.vrs, buffer)?;
+                }
+                BatchSource::Reals {
+                    component,
+                    vrs,
+                    buffer,
+                } => {
+                    live[*component].instance.get_real(vrs, buffer)?;
+                    target.set_real(&batch.vrs, buffer)?;
+                }
+                BatchSource::Other {
                     component,
                     vr,
                     base,
                 } => {
                     let source = &live[*component].instance;
-                    match (base, w.base) {
-                        (BaseType::Real, BaseType::Real) => {
-                            let mut v = [0.0];
-                            source.get_real(&[*vr], &mut v)?;
-                            target.set_real(&[w.vr], &v)?;
-                        }
-                        (BaseType::Boolean, BaseType::Boolean) => {
+                    match base {
+                        BaseType::Boolean => {
                             let mut v = [false];
                             source.get_boolean(&[*vr], &mut v)?;
-                            target.set_boolean(&[w.vr], &v)?;
+                            target.set_boolean(&batch.vrs, &v)?;
                         }
-                        (BaseType::Integer, BaseType::Integer) => {
+                        BaseType::Integer => {
                             let mut v = [0];
                             source.get_integer(&[*vr], &mut v)?;
-                            target.set_integer(&[w.vr], &v)?;
+                            target.set_integer(&batch.vrs, &v)?;
                         }
-                        _ => bail!("cannot connect a {base:?} output to a {:?} input", w.base),
+                        other => bail!("cannot connect a {other:?} output"),
                     }
                 }
             }
         }
         Ok(())
     };
-    propagate(&live, spec.start_time)?;
+    propagate(&mut batches, &live, spec.start_time)?;
     for l in &live {
         l.instance
             .exit_initialization_mode()
@@ -324,7 +451,7 @@ pub fn cosimulate(spec: &CosimSpec) -> Result<Trajectory> {
     let mut ended = EndReason::StopTime;
     'run: for k in 0..=steps {
         let t = spec.start_time + k as f64 * spec.step;
-        propagate(&live, t)?;
+        propagate(&mut batches, &live, t)?;
         rows.push(record(&mut live, t)?);
         if k == steps {
             break;

@@ -1,6 +1,7 @@
 //! The `twr` tools as a library: pack `.fmu` archives, read model descriptions, and run
 //! an FMU with fmpy's fixed-step semantics.
 
+pub mod bench;
 pub mod cosim;
 pub mod crosscheck;
 pub mod demo;

@@ -132,6 +132,34 @@ enum Command {
     /// v_ref, slope; `_deg` for degrees) of one scenario run, map converged / fell / ...
     /// `twr region merge PARTS --out CSV` joins the CSVs of `--shard` runs.
     Region(RegionArgs),
+    /// Speed side by side in one run: the closed loop in process, through the FMUs with
+    /// the twr master, in an fmpy loop; a region sweep; the plant's accuracy.
+    Bench {
+        /// Repetitions of each closed-loop figure (median, min, max).
+        #[arg(long, default_value_t = 5)]
+        repeats: usize,
+        /// Simulated time of each closed-loop run [s].
+        #[arg(long, default_value_t = 10.0)]
+        duration: f64,
+        /// Grid points per axis of the sweep (0: no sweep).
+        #[arg(long, default_value_t = 100)]
+        grid: usize,
+        /// Repetitions of the sweep.
+        #[arg(long, default_value_t = 1)]
+        sweep_repeats: usize,
+        /// Python with fmpy [default: $TWR_PYTHON, <target>/venv/bin/python, python3].
+        #[arg(long)]
+        python: Option<PathBuf>,
+        /// Skip fmpy (c).
+        #[arg(long)]
+        no_fmpy: bool,
+        /// Use the packed FMUs of this directory instead of building and packing them.
+        #[arg(long)]
+        fmu_dir: Option<PathBuf>,
+        /// Also write the tables to this markdown file.
+        #[arg(long)]
+        out: Option<PathBuf>,
+    },
     /// Regenerate the thesis' figure set (region maps of Figs 3-5, 5-4..5-7, 5-10, 5-14 and
     /// the transients of chapters 4-6) and REPORT.md with the claims table.
     Reproduce {
@@ -308,6 +336,46 @@ fn run(cli: Cli) -> Result<()> {
             Ok(())
         }
         Command::Region(args) => region_command(args),
+        Command::Bench {
+            repeats,
+            duration,
+            grid,
+            sweep_repeats,
+            python,
+            no_fmpy,
+            fmu_dir,
+            out,
+        } => {
+            let target = default_target_dir();
+            let fmu_dir = match fmu_dir {
+                Some(dir) => dir,
+                None => twr_tools::demo::build_and_pack(&target)?,
+            };
+            let python = if no_fmpy {
+                None
+            } else {
+                let found = python.or_else(|| twr_tools::bench::find_python(&target));
+                if found.is_none() {
+                    eprintln!(
+                        "note: no Python with fmpy found (tools/test makes target/venv): c is skipped"
+                    );
+                }
+                found
+            };
+            let md = twr_tools::bench::run(&twr_tools::bench::BenchOptions {
+                fmu_dir,
+                repeats,
+                duration,
+                grid,
+                sweep_repeats,
+                python,
+            })?;
+            println!("\n{md}");
+            if let Some(out) = out {
+                std::fs::write(&out, &md).with_context(|| format!("writing {}", out.display()))?;
+            }
+            Ok(())
+        }
         Command::Reproduce {
             out,
             grid,
@@ -432,11 +500,13 @@ fn cosim_command(
                 name: "plant".into(),
                 fmu: &plant_fmu,
                 start_values: plant_start,
+                record: None,
             },
             ComponentSpec {
                 name: "controller".into(),
                 fmu: &controller_fmu,
                 start_values: controller_start,
+                record: None,
             },
         ],
         connections,

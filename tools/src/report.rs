@@ -121,11 +121,13 @@ pub fn run_scenario(
                     name: "plant".into(),
                     fmu: plant,
                     start_values: run.plant.clone(),
+                    record: None,
                 },
                 ComponentSpec {
                     name: "controller".into(),
                     fmu: controller,
                     start_values: run.controller_parameters.clone(),
+                    record: None,
                 },
             ],
             connections: Vec::new(),

@@ -238,6 +238,33 @@ impl Recorder {
         recorder
     }
 
+    /// Only the outputs `names` (in that order); an unknown name or a non-output is an error.
+    pub(crate) fn only(md: &ModelDescription, names: &[String]) -> Result<Self> {
+        let mut recorder = Recorder {
+            names: vec!["time".to_owned()],
+            real: Default::default(),
+            integer: Default::default(),
+            boolean: Default::default(),
+            rows: Vec::new(),
+        };
+        for name in names {
+            let v = md
+                .find(name)
+                .filter(|v| v.causality == Causality::Output)
+                .ok_or_else(|| anyhow!("the model has no output \"{name}\""))?;
+            let column = recorder.names.len();
+            let vr = v.value_reference;
+            match v.kind.base_type() {
+                BaseType::Real => push3(&mut recorder.real, vr, column, 0.0),
+                BaseType::Integer => push3(&mut recorder.integer, vr, column, 0),
+                BaseType::Boolean => push3(&mut recorder.boolean, vr, column, false),
+                BaseType::String => bail!("String output \"{name}\" cannot be recorded"),
+            }
+            recorder.names.push(v.name.clone());
+        }
+        Ok(recorder)
+    }
+
     fn sample(&mut self, instance: &Fmi2Instance, time: f64) -> Result<()> {
         let mut row = self.read(instance)?;
         row[0] = time;
