@@ -155,7 +155,7 @@ pub fn solve_care(
     h.view_mut((n, n), (n, n)).copy_from(&(-a.transpose()));
     let (w, iterations) = matrix_sign(h)?;
 
-    let mut p = stable_subspace_solution(&w, n);
+    let mut p = stable_subspace_solution(&w, n)?;
     let mut at = evaluate(a, b, &q, &r_chol, &p)?;
     let mut polish_iterations = 0;
     for _ in 0..MAX_POLISH_ITERATIONS {
@@ -363,7 +363,7 @@ fn matrix_sign(mut z: DMatrix<f64>) -> Result<(DMatrix<f64>, usize), CareError> 
 
 /// P from W = sign(H): the stable subspace is ker(W + I) = range [I; P], so
 /// [W12; W22 + I] P = −[W11 + I; W21], solved in the least-squares sense.
-fn stable_subspace_solution(w: &DMatrix<f64>, n: usize) -> DMatrix<f64> {
+fn stable_subspace_solution(w: &DMatrix<f64>, n: usize) -> Result<DMatrix<f64>, CareError> {
     let mut lhs = DMatrix::zeros(2 * n, n);
     lhs.view_mut((0, 0), (n, n))
         .copy_from(&w.view((0, n), (n, n)));
@@ -389,16 +389,24 @@ fn stable_subspace_solution(w: &DMatrix<f64>, n: usize) -> DMatrix<f64> {
         let mut qt_rhs = rhs.clone();
         qr.q_tr_mul(&mut qt_rhs);
         if let Some(p) = r.solve_upper_triangular(&qt_rhs.rows(0, n)) {
-            return symmetrized(&p);
+            return Ok(symmetrized(&p));
         }
     }
     // Rank deficient: the stable subspace is no graph over x, i.e. (A, B) is not
     // stabilizable. Any P then fails the Hurwitz test downstream, as it should; the
     // minimum-norm one keeps the reported closed loop meaningful.
-    let svd = SVD::new(lhs, true, true);
+    // Bounded: nalgebra's unbounded SVD loops forever on some inputs (a subnormal weight,
+    // found by the FMU robustness suite).
+    const SVD_ITERATIONS: usize = 10_000;
+    let svd = SVD::try_new(lhs, true, true, f64::EPSILON, SVD_ITERATIONS).ok_or(
+        CareError::NotConverged {
+            iterations: SVD_ITERATIONS,
+            change: f64::NAN,
+        },
+    )?;
     let eps = svd.singular_values.max() * (2 * n) as f64 * f64::EPSILON;
     let p = svd.solve(&rhs, eps).expect("U and V were computed");
-    symmetrized(&p)
+    Ok(symmetrized(&p))
 }
 
 /// What is known about a candidate P.

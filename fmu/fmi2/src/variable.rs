@@ -146,8 +146,10 @@ pub struct Enumeration {
 impl Enumeration {
     /// The item name of value `v`, if any.
     pub fn item(&self, v: i32) -> Option<&'static str> {
-        usize::try_from(v - 1)
+        // checked: `v - 1` overflows for i32::MIN (found by tests/fuzz).
+        usize::try_from(v)
             .ok()
+            .and_then(|v| v.checked_sub(1))
             .and_then(|i| self.items.get(i))
             .map(|(n, _)| *n)
     }
