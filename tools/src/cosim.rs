@@ -438,16 +438,18 @@ pub fn cosimulate(spec: &CosimSpec) -> Result<Trajectory> {
                 .map(|n| format!("{}.{n}", l.name)),
         );
     }
+    let width = names.len();
     let record = |live: &mut [Live], t: f64| -> Result<Vec<f64>> {
-        let mut row = vec![t];
+        let mut row = Vec::with_capacity(width);
+        row.push(t);
         for l in live.iter_mut() {
-            row.extend_from_slice(&l.recorder.read(&l.instance)?[1..]);
+            l.recorder.read_into(&l.instance, &mut row)?;
         }
         Ok(row)
     };
 
-    let mut rows = Vec::new();
     let steps = ((spec.stop_time - spec.start_time) / spec.step - 1e-9).ceil() as u64;
+    let mut rows = Vec::with_capacity(steps as usize + 2);
     let mut ended = EndReason::StopTime;
     'run: for k in 0..=steps {
         let t = spec.start_time + k as f64 * spec.step;

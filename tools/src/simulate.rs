@@ -274,29 +274,39 @@ impl Recorder {
 
     /// The current outputs as a row (column 0, time, left at 0), one batched get per type.
     pub(crate) fn read(&mut self, instance: &Fmi2Instance) -> Result<Vec<f64>> {
-        let mut row = vec![0.0; self.names.len()];
+        let mut row = Vec::with_capacity(self.names.len());
+        row.push(0.0);
+        self.read_into(instance, &mut row)?;
+        Ok(row)
+    }
+
+    /// Appends the current outputs (without time) to `row`, one batched get per type and
+    /// no allocation beyond `row`'s growth.
+    pub(crate) fn read_into(&mut self, instance: &Fmi2Instance, row: &mut Vec<f64>) -> Result<()> {
+        let base = row.len() - 1;
+        row.resize(base + self.names.len(), 0.0);
         let (vrs, columns, values) = &mut self.real;
         if !vrs.is_empty() {
             instance.get_real(vrs, values)?;
             for (&c, &v) in columns.iter().zip(values.iter()) {
-                row[c] = v;
+                row[base + c] = v;
             }
         }
         let (vrs, columns, values) = &mut self.integer;
         if !vrs.is_empty() {
             instance.get_integer(vrs, values)?;
             for (&c, &v) in columns.iter().zip(values.iter()) {
-                row[c] = f64::from(v);
+                row[base + c] = f64::from(v);
             }
         }
         let (vrs, columns, values) = &mut self.boolean;
         if !vrs.is_empty() {
             instance.get_boolean(vrs, values)?;
             for (&c, &v) in columns.iter().zip(values.iter()) {
-                row[c] = if v { 1.0 } else { 0.0 };
+                row[base + c] = if v { 1.0 } else { 0.0 };
             }
         }
-        Ok(row)
+        Ok(())
     }
 }
 

@@ -47,7 +47,10 @@ fn every_fmu_documents_its_error_messages_and_parameter_rules() {
             .filter_map(|e| e.strip_prefix("variable `"))
             .filter_map(|e| e.split('`').next())
             .collect();
-        assert!(!named_variables.is_empty(), "{id}: no example names a variable");
+        assert!(
+            !named_variables.is_empty(),
+            "{id}: no example names a variable"
+        );
         for name in named_variables.iter().chain(&codes_between(
             html,
             "<h3>Parameter rules</h3>",

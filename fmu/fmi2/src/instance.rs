@@ -47,8 +47,12 @@ pub struct Instance<M: Model> {
     time: f64,
     last_successful_time: f64,
     terminated: bool,
-    /// Outputs no longer match the inputs (an input changed since they were computed).
+    /// The outputs no longer match the state (a step, a restore, new parameters).
     outputs_stale: bool,
+    /// Only the outputs with direct feedthrough are out of date: an input changed since
+    /// they were computed. A master sets the inputs every step and reads both kinds; the
+    /// others need no recomputation for that.
+    feedthrough_stale: bool,
     /// The model built to read outputs during initialization, kept while nothing is set:
     /// fmi2ExitInitializationMode would build the same one again (for some models, e.g.
     /// a controller tabulating its design, that is the most expensive call of a run).
@@ -68,6 +72,7 @@ impl<M: Model> Instance<M> {
             last_successful_time: 0.0,
             terminated: false,
             outputs_stale: true,
+            feedthrough_stale: false,
             init_model: None,
         }
     }
@@ -147,9 +152,10 @@ impl<M: Model> Instance<M> {
             Some(model) => model,
             None => M::initialize(&self.values, &self.experiment)?,
         };
-        model.update_outputs(&mut self.values);
+        update_all(&model, &mut self.values);
         self.model = Some(model);
         self.outputs_stale = false;
+        self.feedthrough_stale = false;
         self.state = MachineState::StepComplete;
         self.logger.event(&format!(
             "initialized at t = {} s{}",
@@ -186,36 +192,46 @@ impl<M: Model> Instance<M> {
     /// Brings outputs up to date before they are read. During initialization the model is
     /// built from the current parameters just for this (it may fail: parameters are
     /// still being set).
-    fn refresh_outputs(&mut self) -> Result<(), CallError> {
-        if !self.outputs_stale {
-            return Ok(());
-        }
-        match &self.model {
-            Some(model) => model.update_outputs(&mut self.values),
-            None if self.state == MachineState::InitializationMode => {
-                let model = M::initialize(&self.values, &self.experiment)?;
-                model.update_outputs(&mut self.values);
-                self.init_model = Some(model);
+    fn refresh_outputs(&mut self, feedthrough_read: bool) -> Result<(), CallError> {
+        if self.outputs_stale {
+            match &self.model {
+                Some(model) => model.update_outputs(&mut self.values),
+                None if self.state == MachineState::InitializationMode => {
+                    let model = M::initialize(&self.values, &self.experiment)?;
+                    model.update_outputs(&mut self.values);
+                    self.init_model = Some(model);
+                }
+                None => return Ok(()),
             }
-            None => return Ok(()),
+            self.outputs_stale = false;
+            // A model that splits its outputs has not written the feedthrough ones yet.
+            self.feedthrough_stale = M::SPLIT_FEEDTHROUGH;
         }
-        self.outputs_stale = false;
+        if self.feedthrough_stale && feedthrough_read {
+            let model = self.model.as_ref().or(self.init_model.as_ref());
+            if let Some(model) = model {
+                model.update_feedthrough_outputs(&mut self.values);
+                self.feedthrough_stale = false;
+            }
+        }
         Ok(())
     }
 
     /// Checks that every vr is a variable of `base` and returns them; outputs are
     /// refreshed if any is requested.
     fn readable(&mut self, vrs: &[u32], base: BaseType) -> Result<(), CallError> {
-        let mut needs_outputs = false;
+        let (mut needs_outputs, mut feedthrough_read) = (false, false);
         for &vr in vrs {
             let v = self.variable(vr, base)?;
-            needs_outputs |= matches!(
+            let computed = matches!(
                 v.causality,
                 Causality::Output | Causality::CalculatedParameter
             );
+            needs_outputs |= computed;
+            feedthrough_read |= computed && !v.depends_on.is_empty();
         }
         if needs_outputs {
-            self.refresh_outputs()?;
+            self.refresh_outputs(feedthrough_read)?;
         }
         Ok(())
     }
@@ -290,8 +306,15 @@ impl<M: Model> Instance<M> {
             return Ok(());
         }
         // Inputs feed outputs through; parameters change them during initialization.
-        self.outputs_stale = true;
-        self.init_model = None;
+        let only_inputs = vrs
+            .iter()
+            .all(|&vr| M::variables()[vr as usize].causality == Causality::Input);
+        if only_inputs && self.model.is_some() && M::SPLIT_FEEDTHROUGH {
+            self.feedthrough_stale = true;
+        } else {
+            self.outputs_stale = true;
+            self.init_model = None;
+        }
         for (i, &vr) in vrs.iter().enumerate() {
             *self.values.slot_mut(vr) = value(i);
         }
@@ -421,8 +444,9 @@ impl<M: Model> Instance<M> {
                 self.time = time;
                 self.last_successful_time = time;
                 self.terminated = true;
-                model.update_outputs(&mut self.values);
+                update_all(model, &mut self.values);
                 self.outputs_stale = false;
+                self.feedthrough_stale = false;
                 self.state = MachineState::StepFailed;
                 self.logger.log(
                     Fmi2Status::Discard,
@@ -636,4 +660,12 @@ fn write_option(w: &mut ByteWriter, v: Option<f64>) {
 
 fn read_option(r: &mut ByteReader) -> Result<Option<f64>, crate::bytes::Truncated> {
     Ok(if r.bool()? { Some(r.f64()?) } else { None })
+}
+
+/// Every output of `model` (both parts when it splits them).
+fn update_all<M: Model>(model: &M, values: &mut Values) {
+    model.update_outputs(values);
+    if M::SPLIT_FEEDTHROUGH {
+        model.update_feedthrough_outputs(values);
+    }
 }

@@ -28,8 +28,24 @@ pub use xml::{CAPABILITIES, model_description};
 
 /// The guid of model `M`: a hash of its whole interface (the modelDescription with the
 /// guid left out), formatted as a UUID. Any change of a variable, unit, default or flag
-/// changes it, and fmi2Instantiate rejects a modelDescription of another build.
+/// changes it, and fmi2Instantiate rejects a modelDescription of another build. Computed
+/// once per model (it renders the XML) and then read from a cache: fmi2Instantiate and
+/// every FMU state serialization need it.
 pub fn guid<M: Model>() -> String {
+    use std::any::TypeId;
+    use std::sync::Mutex;
+    static CACHE: Mutex<Vec<(TypeId, &'static str)>> = Mutex::new(Vec::new());
+    let id = TypeId::of::<M>();
+    let mut cache = CACHE.lock().unwrap_or_else(|e| e.into_inner());
+    if let Some((_, g)) = cache.iter().find(|(t, _)| *t == id) {
+        return (*g).to_owned();
+    }
+    let g = compute_guid::<M>();
+    cache.push((id, Box::leak(g.clone().into_boxed_str())));
+    g
+}
+
+fn compute_guid<M: Model>() -> String {
     let text = xml::interface_text::<M>();
     let a = bytes::fnv1a(bytes::FNV_OFFSET, text.as_bytes());
     let b = bytes::fnv1a(a ^ 0x9e37_79b9_7f4a_7c15, text.as_bytes());

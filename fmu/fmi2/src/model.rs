@@ -96,8 +96,18 @@ pub trait Model: Sized + 'static {
     fn initialize(values: &Values, experiment: &Experiment) -> Result<Self, String>;
 
     /// Writes the outputs and calculated parameters from the model's state and the
-    /// current inputs in `values`.
+    /// current inputs in `values` (only those without direct feedthrough with
+    /// [`Model::SPLIT_FEEDTHROUGH`]).
     fn update_outputs(&self, values: &mut Values);
+
+    /// Whether the model writes its outputs in two parts: [`Model::update_outputs`] those
+    /// without direct feedthrough, [`Model::update_feedthrough_outputs`] those declared
+    /// with [`Variable::feedthrough`]. Then an input change recomputes only the latter,
+    /// and reading only the former after a step skips the latter.
+    const SPLIT_FEEDTHROUGH: bool = false;
+
+    /// With [`Model::SPLIT_FEEDTHROUGH`]: writes the outputs with direct feedthrough.
+    fn update_feedthrough_outputs(&self, _values: &mut Values) {}
 
     /// Advances from `t` to `t + h` [s] with the inputs in `values`.
     fn do_step(&mut self, values: &Values, t: f64, h: f64) -> Result<StepOutcome, String>;

@@ -120,6 +120,12 @@ fn terrain(values: &Values) -> Result<TerrainKind, String> {
 }
 
 impl Plant {
+    /// φ̇ = σ ẋ / r (no slip on the curve).
+    fn phi_dot(&self) -> f64 {
+        self.stepper.kinematics().geometry.sigma * self.stepper.y()[1]
+            / self.stepper.robot().params().r
+    }
+
     fn torque(&self, values: &Values) -> f64 {
         values
             .real(vr::T)
@@ -192,6 +198,10 @@ impl Model for Plant {
         &VARIABLES
     }
 
+    // P_motor, N, F_t, lifted and slipping (the contact forces need the accelerations)
+    // are recomputed alone when T changes, and only when read.
+    const SPLIT_FEEDTHROUGH: bool = true;
+
     fn initialize(values: &Values, experiment: &Experiment) -> Result<Self, String> {
         let n_w = values.integer(vr::n_w);
         let params = Params {
@@ -252,32 +262,39 @@ impl Model for Plant {
 
     fn update_outputs(&self, values: &mut Values) {
         let s = self.stepper.state();
-        let torque = self.torque(values);
         let robot = self.stepper.robot();
         let k = self.stepper.kinematics();
         let geometry = &k.geometry;
-        let phi_dot = geometry.sigma * s.x_dot / robot.params().r;
-        let contact = robot.contact_forces_with(k, &s, torque);
         let outputs = [
             (vr::x, s.x),
             (vr::x_dot, s.x_dot),
             (vr::theta, s.theta),
             (vr::theta_dot, s.theta_dot),
             (vr::phi, s.phi),
-            (vr::phi_dot, phi_dot),
+            (vr::phi_dot, self.phi_dot()),
             (vr::alpha, self.stepper.alpha()),
             (vr::alpha_dot, geometry.dalpha_dx * s.x_dot),
             (vr::z, geometry.z),
             (vr::E, robot.energy_with(k, &s).total()),
-            (vr::P_motor, torque * (phi_dot - s.theta_dot)),
-            (vr::N, contact.normal),
-            (vr::F_t, contact.tangential),
             (vr::alpha_limit, self.alpha_limit),
         ];
         for (vr, value) in outputs {
             values.set_real(vr, value);
         }
         values.set_boolean(vr::fallen, self.stepper.fallen());
+    }
+
+    /// The outputs that depend on T (`P_motor`, `N`, `F_t`, `lifted`, `slipping`).
+    fn update_feedthrough_outputs(&self, values: &mut Values) {
+        let s = self.stepper.state();
+        let torque = self.torque(values);
+        let contact =
+            self.stepper
+                .robot()
+                .contact_forces_with(self.stepper.kinematics(), &s, torque);
+        values.set_real(vr::P_motor, torque * (self.phi_dot() - s.theta_dot));
+        values.set_real(vr::N, contact.normal);
+        values.set_real(vr::F_t, contact.tangential);
         values.set_boolean(vr::lifted, contact.lifted());
         values.set_boolean(vr::slipping, contact.slipping(self.mu));
     }

@@ -345,3 +345,37 @@ fn variable_communication_steps_reach_the_same_state() {
         );
     }
 }
+
+/// After an input changes only the outputs with direct feedthrough are recomputed: the
+/// values read are the same, bit for bit, as when everything is computed afresh.
+#[test]
+fn outputs_after_an_input_change_equal_a_full_recomputation() {
+    let lib = library();
+    // Each step: the outputs and the two contact flags after T is set, as bits.
+    let run = |read_before_set: bool| -> Vec<Vec<u64>> {
+        let inst = instance(&lib, "feedthrough");
+        bump_run(&inst, 1.0);
+        (0..50)
+            .map(|k| {
+                let t = k as f64 * H;
+                if read_before_set {
+                    // Brings every output up to date with the previous T.
+                    outputs(&inst);
+                }
+                inst.set_real(&[vr::T], &[torque(t)]).unwrap();
+                let mut flags = [false; 2];
+                inst.get_boolean(&[vr::lifted, vr::slipping], &mut flags)
+                    .unwrap();
+                let out = outputs(&inst);
+                // P_motor = T (φ̇ − θ̇) with the new T (indices as in OUTPUTS).
+                let power = torque(t) * (out[5] - out[3]);
+                assert!((out[10] - power).abs() <= 1e-12 * (1.0 + power.abs()));
+                let mut row: Vec<u64> = out.map(f64::to_bits).to_vec();
+                row.extend(flags.map(u64::from));
+                assert_eq!(inst.do_step(t, H, true).unwrap(), Fmi2Status::Ok);
+                row
+            })
+            .collect()
+    };
+    assert_eq!(run(false), run(true));
+}
