@@ -1,0 +1,1308 @@
+//! The driver shared by the fuzz targets: a fuzz input decodes into a sequence of calls of
+//! any of the 34 common and Co-Simulation fmi2 functions, in any order, on up to
+//! [`SLOTS`] instances at once, with random arguments (unknown value references, NaN, Inf,
+//! huge values, invalid UTF-8, NULL arrays, random FMU-state bytes, ...). Every instance is
+//! freed at the end of the input.
+//!
+//! The functions are declared here and resolved at link time by the one FMU rlib the
+//! target links (all FMUs export the same symbols), so the FMU code is instrumented.
+//!
+//! Invariants checked (a violation panics, which libFuzzer reports as a crash):
+//! - every returned status is one of fmi2OK..fmi2Fatal (never an undeclared value, never
+//!   fmi2Pending: doStep is synchronous);
+//! - every logger call has our environment, a NUL-terminated instance name, a known
+//!   category, a valid status, the fixed format `"%s"` and a valid UTF-8 message; error
+//!   messages name the fmi2 function;
+//! - the platform and version strings; a saved state is non-NULL; a state serialized with
+//!   its announced size deserializes again and serializes to the same bytes.
+//!
+//! The driver itself never passes a length larger than a buffer it owns, nor a freed
+//! component (FMI forbids both and an FMU cannot detect them); stale or foreign FMU-state
+//! pointers are passed, since the FMU only dereferences states it has registered.
+//!
+//! At exit it prints the number of fmi2 calls made (`twr-fuzz: ... fmi2 calls`).
+#![feature(c_variadic)]
+#![allow(clippy::missing_safety_doc)]
+
+use libfuzzer_sys::arbitrary::Unstructured;
+use std::ffi::{CStr, CString, c_char, c_int, c_void};
+use std::sync::OnceLock;
+use std::sync::atomic::{AtomicU64, Ordering};
+use twr_fmi2::bytes::{FNV_OFFSET, fnv1a};
+use twr_fmi2::types::*;
+
+/// The functions of the linked FMU (declared with raw int statuses: an FMU might return
+/// any value, and the driver checks it).
+mod abi {
+    use twr_fmi2::types::*;
+    unsafe extern "C" {
+        pub fn twrModelDescription() -> Fmi2String;
+        pub fn fmi2GetTypesPlatform() -> Fmi2String;
+        pub fn fmi2GetVersion() -> Fmi2String;
+        pub fn fmi2SetDebugLogging(
+            c: Fmi2Component,
+            on: Fmi2Boolean,
+            n: usize,
+            categories: *const Fmi2String,
+        ) -> Fmi2StatusRaw;
+        pub fn fmi2Instantiate(
+            name: Fmi2String,
+            ty: Fmi2TypeRaw,
+            guid: Fmi2String,
+            resources: Fmi2String,
+            functions: *const Fmi2CallbackFunctions,
+            visible: Fmi2Boolean,
+            logging_on: Fmi2Boolean,
+        ) -> Fmi2Component;
+        pub fn fmi2FreeInstance(c: Fmi2Component);
+        pub fn fmi2SetupExperiment(
+            c: Fmi2Component,
+            tol_defined: Fmi2Boolean,
+            tol: Fmi2Real,
+            start: Fmi2Real,
+            stop_defined: Fmi2Boolean,
+            stop: Fmi2Real,
+        ) -> Fmi2StatusRaw;
+        pub fn fmi2EnterInitializationMode(c: Fmi2Component) -> Fmi2StatusRaw;
+        pub fn fmi2ExitInitializationMode(c: Fmi2Component) -> Fmi2StatusRaw;
+        pub fn fmi2Terminate(c: Fmi2Component) -> Fmi2StatusRaw;
+        pub fn fmi2Reset(c: Fmi2Component) -> Fmi2StatusRaw;
+        pub fn fmi2GetReal(
+            c: Fmi2Component,
+            vr: *const Fmi2ValueReference,
+            n: usize,
+            v: *mut Fmi2Real,
+        ) -> Fmi2StatusRaw;
+        pub fn fmi2GetInteger(
+            c: Fmi2Component,
+            vr: *const Fmi2ValueReference,
+            n: usize,
+            v: *mut Fmi2Integer,
+        ) -> Fmi2StatusRaw;
+        pub fn fmi2GetBoolean(
+            c: Fmi2Component,
+            vr: *const Fmi2ValueReference,
+            n: usize,
+            v: *mut Fmi2Boolean,
+        ) -> Fmi2StatusRaw;
+        pub fn fmi2GetString(
+            c: Fmi2Component,
+            vr: *const Fmi2ValueReference,
+            n: usize,
+            v: *mut Fmi2String,
+        ) -> Fmi2StatusRaw;
+        pub fn fmi2SetReal(
+            c: Fmi2Component,
+            vr: *const Fmi2ValueReference,
+            n: usize,
+            v: *const Fmi2Real,
+        ) -> Fmi2StatusRaw;
+        pub fn fmi2SetInteger(
+            c: Fmi2Component,
+            vr: *const Fmi2ValueReference,
+            n: usize,
+            v: *const Fmi2Integer,
+        ) -> Fmi2StatusRaw;
+        pub fn fmi2SetBoolean(
+            c: Fmi2Component,
+            vr: *const Fmi2ValueReference,
+            n: usize,
+            v: *const Fmi2Boolean,
+        ) -> Fmi2StatusRaw;
+        pub fn fmi2SetString(
+            c: Fmi2Component,
+            vr: *const Fmi2ValueReference,
+            n: usize,
+            v: *const Fmi2String,
+        ) -> Fmi2StatusRaw;
+        pub fn fmi2GetFMUstate(c: Fmi2Component, s: *mut Fmi2FmuState) -> Fmi2StatusRaw;
+        pub fn fmi2SetFMUstate(c: Fmi2Component, s: Fmi2FmuState) -> Fmi2StatusRaw;
+        pub fn fmi2FreeFMUstate(c: Fmi2Component, s: *mut Fmi2FmuState) -> Fmi2StatusRaw;
+        pub fn fmi2SerializedFMUstateSize(
+            c: Fmi2Component,
+            s: Fmi2FmuState,
+            size: *mut usize,
+        ) -> Fmi2StatusRaw;
+        pub fn fmi2SerializeFMUstate(
+            c: Fmi2Component,
+            s: Fmi2FmuState,
+            bytes: *mut Fmi2Byte,
+            size: usize,
+        ) -> Fmi2StatusRaw;
+        pub fn fmi2DeSerializeFMUstate(
+            c: Fmi2Component,
+            bytes: *const Fmi2Byte,
+            size: usize,
+            s: *mut Fmi2FmuState,
+        ) -> Fmi2StatusRaw;
+        pub fn fmi2GetDirectionalDerivative(
+            c: Fmi2Component,
+            unknown: *const Fmi2ValueReference,
+            n_unknown: usize,
+            known: *const Fmi2ValueReference,
+            n_known: usize,
+            dv_known: *const Fmi2Real,
+            dv_unknown: *mut Fmi2Real,
+        ) -> Fmi2StatusRaw;
+        pub fn fmi2SetRealInputDerivatives(
+            c: Fmi2Component,
+            vr: *const Fmi2ValueReference,
+            n: usize,
+            order: *const Fmi2Integer,
+            v: *const Fmi2Real,
+        ) -> Fmi2StatusRaw;
+        pub fn fmi2GetRealOutputDerivatives(
+            c: Fmi2Component,
+            vr: *const Fmi2ValueReference,
+            n: usize,
+            order: *const Fmi2Integer,
+            v: *mut Fmi2Real,
+        ) -> Fmi2StatusRaw;
+        pub fn fmi2DoStep(
+            c: Fmi2Component,
+            t: Fmi2Real,
+            h: Fmi2Real,
+            no_prior: Fmi2Boolean,
+        ) -> Fmi2StatusRaw;
+        pub fn fmi2CancelStep(c: Fmi2Component) -> Fmi2StatusRaw;
+        pub fn fmi2GetStatus(
+            c: Fmi2Component,
+            kind: Fmi2StatusKindRaw,
+            v: *mut Fmi2StatusRaw,
+        ) -> Fmi2StatusRaw;
+        pub fn fmi2GetRealStatus(
+            c: Fmi2Component,
+            kind: Fmi2StatusKindRaw,
+            v: *mut Fmi2Real,
+        ) -> Fmi2StatusRaw;
+        pub fn fmi2GetIntegerStatus(
+            c: Fmi2Component,
+            kind: Fmi2StatusKindRaw,
+            v: *mut Fmi2Integer,
+        ) -> Fmi2StatusRaw;
+        pub fn fmi2GetBooleanStatus(
+            c: Fmi2Component,
+            kind: Fmi2StatusKindRaw,
+            v: *mut Fmi2Boolean,
+        ) -> Fmi2StatusRaw;
+        pub fn fmi2GetStringStatus(
+            c: Fmi2Component,
+            kind: Fmi2StatusKindRaw,
+            v: *mut Fmi2String,
+        ) -> Fmi2StatusRaw;
+    }
+}
+
+/// Instances alive at once.
+pub const SLOTS: usize = 3;
+/// Calls decoded from one input at most.
+const MAX_OPS: usize = 400;
+/// FMU states remembered (live, freed or foreign: all may be passed back).
+const MAX_STATES: usize = 16;
+/// Serialized states remembered.
+const MAX_BLOBS: usize = 8;
+
+static CALLS: AtomicU64 = AtomicU64::new(0);
+static INPUTS: AtomicU64 = AtomicU64::new(0);
+static LOG_MESSAGES: AtomicU64 = AtomicU64::new(0);
+static STATUS_COUNTS: [AtomicU64; 5] = [const { AtomicU64::new(0) }; 5];
+
+/// fmi2 calls made so far in this process.
+pub fn calls() -> u64 {
+    CALLS.load(Ordering::Relaxed)
+}
+
+extern "C" fn print_counts() {
+    let s: Vec<u64> = STATUS_COUNTS
+        .iter()
+        .map(|c| c.load(Ordering::Relaxed))
+        .collect();
+    eprintln!(
+        "twr-fuzz: {} fmi2 calls in {} inputs ({} log messages; statuses ok {} warning {} discard {} error {} fatal {})",
+        calls(),
+        INPUTS.load(Ordering::Relaxed),
+        LOG_MESSAGES.load(Ordering::Relaxed),
+        s[0],
+        s[1],
+        s[2],
+        s[3],
+        s[4]
+    );
+}
+
+unsafe extern "C" {
+    fn atexit(f: extern "C" fn()) -> c_int;
+}
+
+/// What the driver knows of the FMU: its guid and its value references by type.
+struct Fmu {
+    guid: CString,
+    real: Vec<u32>,
+    integer: Vec<u32>,
+    boolean: Vec<u32>,
+    string: Vec<u32>,
+    /// The largest value reference, for "just unknown" references.
+    max_vr: u32,
+}
+
+fn attr<'a>(text: &'a str, name: &str) -> Option<&'a str> {
+    let start = text.find(&format!("{name}=\""))? + name.len() + 2;
+    let len = text[start..].find('"')?;
+    Some(&text[start..start + len])
+}
+
+fn fmu() -> &'static Fmu {
+    static FMU: OnceLock<Fmu> = OnceLock::new();
+    FMU.get_or_init(|| {
+        // SAFETY: returns a static NUL-terminated string or NULL.
+        let xml = unsafe { abi::twrModelDescription() };
+        assert!(!xml.is_null(), "twrModelDescription returned NULL");
+        // SAFETY: non-NULL static string.
+        let xml = unsafe { CStr::from_ptr(xml) }.to_str().expect("UTF-8 XML");
+        let guid = attr(xml, "guid").expect("guid in modelDescription");
+        let mut fmu = Fmu {
+            guid: CString::new(guid).unwrap(),
+            real: Vec::new(),
+            integer: Vec::new(),
+            boolean: Vec::new(),
+            string: Vec::new(),
+            max_vr: 0,
+        };
+        for var in xml.split("<ScalarVariable").skip(1) {
+            let vr: u32 = attr(var, "valueReference")
+                .and_then(|v| v.parse().ok())
+                .expect("valueReference");
+            fmu.max_vr = fmu.max_vr.max(vr);
+            let kind = ["<Real", "<Integer", "<Enumeration", "<Boolean", "<String"]
+                .iter()
+                .filter_map(|k| var.find(k).map(|i| (i, *k)))
+                .min()
+                .map(|(_, k)| k);
+            match kind {
+                Some("<Real") => fmu.real.push(vr),
+                Some("<Integer" | "<Enumeration") => fmu.integer.push(vr),
+                Some("<Boolean") => fmu.boolean.push(vr),
+                Some("<String") => fmu.string.push(vr),
+                _ => panic!("variable {vr} without a type"),
+            }
+        }
+        assert!(!fmu.real.is_empty());
+        // SAFETY: registers a plain function.
+        unsafe { atexit(print_counts) };
+        fmu
+    })
+}
+
+/// The component environment of one instance: the logger checks it is ours.
+#[repr(C)]
+struct Env {
+    magic: u64,
+}
+const ENV_MAGIC: u64 = 0x7477_725f_6675_7a7a;
+
+const CATEGORIES: [&str; 4] = [
+    "logEvents",
+    "logStatusWarning",
+    "logStatusDiscard",
+    "logStatusError",
+];
+
+/// The importer's logger: checks every argument of every message.
+unsafe extern "C" fn logger(
+    env: Fmi2ComponentEnvironment,
+    instance_name: Fmi2String,
+    status: c_int,
+    category: Fmi2String,
+    message: Fmi2String,
+    mut args: ...
+) {
+    LOG_MESSAGES.fetch_add(1, Ordering::Relaxed);
+    assert!(!env.is_null(), "logger: NULL component environment");
+    // SAFETY: the FMU must pass back the environment we gave it (checked by the magic).
+    assert_eq!(
+        unsafe { (*(env as *const Env)).magic },
+        ENV_MAGIC,
+        "logger: foreign environment"
+    );
+    assert!(!instance_name.is_null(), "logger: NULL instance name");
+    // SAFETY: non-NULL; must be NUL-terminated (ASan checks the read).
+    let _ = unsafe { CStr::from_ptr(instance_name) };
+    assert!(
+        (0..=4).contains(&status),
+        "logger: status {status} is not a valid fmi2Status"
+    );
+    assert!(!category.is_null(), "logger: NULL category");
+    // SAFETY: non-NULL, NUL-terminated.
+    let category = unsafe { CStr::from_ptr(category) };
+    let category = category.to_str().expect("logger: category is not UTF-8");
+    assert!(
+        CATEGORIES.contains(&category),
+        "logger: unknown category {category}"
+    );
+    assert!(!message.is_null(), "logger: NULL format");
+    // SAFETY: non-NULL, NUL-terminated.
+    let format = unsafe { CStr::from_ptr(message) };
+    assert_eq!(
+        format.to_bytes(),
+        b"%s",
+        "logger: the format must be the fixed \"%s\""
+    );
+    // SAFETY: the format "%s" announces one C string argument.
+    let text = unsafe { args.arg::<*const c_char>() };
+    assert!(!text.is_null(), "logger: NULL message argument");
+    // SAFETY: non-NULL, NUL-terminated.
+    let text = unsafe { CStr::from_ptr(text) };
+    let text = match text.to_str() {
+        Ok(t) => t,
+        Err(e) => panic!("logger: message is not UTF-8 ({e}): {text:?}"),
+    };
+    if std::env::var_os("TWR_FUZZ_ECHO").is_some() {
+        eprintln!("[{status} {category}] {text}");
+    }
+    if status == Fmi2Status::Error as c_int {
+        assert!(
+            text.starts_with("fmi2"),
+            "logger: an error message must name the function: {text}"
+        );
+    }
+}
+
+/// Counts and checks a returned status.
+fn check(function: &str, raw: Fmi2StatusRaw) -> Fmi2StatusRaw {
+    match Fmi2Status::from_raw(raw) {
+        Some(Fmi2Status::Pending) => panic!("{function} returned fmi2Pending"),
+        Some(s) => {
+            STATUS_COUNTS[s as usize].fetch_add(1, Ordering::Relaxed);
+            raw
+        }
+        None => panic!("{function} returned {raw}, not an fmi2Status"),
+    }
+}
+
+/// Calls an fmi2 function: counts it and checks the status it returns.
+macro_rules! fmi {
+    ($f:ident($($arg:expr),* $(,)?)) => {{
+        CALLS.fetch_add(1, Ordering::Relaxed);
+        // SAFETY: every pointer argument is NULL or valid for the length passed with it.
+        let raw = unsafe { abi::$f($($arg),*) };
+        check(stringify!($f), raw)
+    }};
+}
+
+/// One live instance and what the driver keeps for it.
+struct Instance {
+    c: Fmi2Component,
+    /// Read by the logger until the instance is freed.
+    _env: Box<Env>,
+    /// The time the next doStep should start at (best guess).
+    t: f64,
+}
+
+struct Driver<'a> {
+    u: Unstructured<'a>,
+    fmu: &'static Fmu,
+    slots: [Option<Instance>; SLOTS],
+    states: Vec<Fmi2FmuState>,
+    blobs: Vec<Vec<u8>>,
+}
+
+const SPECIAL_REALS: [f64; 22] = [
+    0.0,
+    -0.0,
+    1.0,
+    -1.0,
+    0.5,
+    1e-3,
+    1e-2,
+    0.1,
+    10.0,
+    1e3,
+    1e300,
+    -1e300,
+    f64::MAX,
+    f64::MIN,
+    f64::MIN_POSITIVE,
+    5e-324,
+    f64::EPSILON,
+    f64::NAN,
+    f64::INFINITY,
+    f64::NEG_INFINITY,
+    std::f64::consts::FRAC_PI_2,
+    -std::f64::consts::PI,
+];
+
+const SPECIAL_INTS: [i32; 10] = [0, 1, -1, 2, 3, 4, 5, 6, i32::MAX, i32::MIN];
+
+const SAMPLE_STRINGS: [&[u8]; 12] = [
+    b"",
+    b"0 0; 1 0; 1.5 0.05; 2.5 0.05; 3 0",
+    b"0 0; 1 0.5",
+    b"0 0",
+    b"1 0; 0 0",
+    b"0 0; 1 nan; 2 inf",
+    b"0 0;; ;1",
+    b"%s%n%d%%",
+    b"logEvents",
+    b"logStatusError",
+    b"\xff\xfe\xc3(",
+    b"\xe2\x82",
+];
+
+impl<'a> Driver<'a> {
+    fn byte(&mut self) -> u8 {
+        self.u.arbitrary().unwrap_or(0)
+    }
+
+    fn below(&mut self, n: usize) -> usize {
+        if n <= 1 {
+            return 0;
+        }
+        self.u.int_in_range(0..=n - 1).unwrap_or(0)
+    }
+
+    fn chance(&mut self, percent: u8) -> bool {
+        (self.byte() % 100) < percent
+    }
+
+    fn real(&mut self) -> f64 {
+        match self.byte() % 8 {
+            0..=2 => SPECIAL_REALS[self.below(SPECIAL_REALS.len())],
+            3 => f64::from_bits(self.u.arbitrary().unwrap_or(0)),
+            4 => f64::from(self.u.arbitrary::<i8>().unwrap_or(0)),
+            _ => {
+                let x: i16 = self.u.arbitrary().unwrap_or(0);
+                f64::from(x) / 1000.0
+            }
+        }
+    }
+
+    fn integer(&mut self) -> i32 {
+        if self.chance(70) {
+            SPECIAL_INTS[self.below(SPECIAL_INTS.len())]
+        } else {
+            self.u.arbitrary().unwrap_or(0)
+        }
+    }
+
+    fn boolean(&mut self) -> Fmi2Boolean {
+        match self.byte() % 8 {
+            0..=3 => FMI2_FALSE,
+            4..=6 => FMI2_TRUE,
+            _ => self.u.arbitrary().unwrap_or(2),
+        }
+    }
+
+    /// Bytes of a C string (no NUL): samples, random bytes (often invalid UTF-8).
+    fn string(&mut self) -> CString {
+        let bytes: Vec<u8> = if self.chance(50) {
+            SAMPLE_STRINGS[self.below(SAMPLE_STRINGS.len())].to_vec()
+        } else {
+            let n = self.below(40);
+            (0..n).map(|_| self.byte()).collect()
+        };
+        let bytes: Vec<u8> = bytes.into_iter().filter(|&b| b != 0).collect();
+        CString::new(bytes).unwrap()
+    }
+
+    fn vr_of(&mut self, known: &[u32]) -> u32 {
+        match self.byte() % 16 {
+            0 => self.fmu.max_vr + 1 + self.below(4) as u32,
+            1 => u32::MAX - self.below(2) as u32,
+            2 => self.u.arbitrary().unwrap_or(0),
+            3 => self.below(self.fmu.max_vr as usize + 1) as u32,
+            _ if known.is_empty() => self.below(self.fmu.max_vr as usize + 1) as u32,
+            _ => known[self.below(known.len())],
+        }
+    }
+
+    /// A value-reference array (exactly `n` long) or None for NULL.
+    fn vrs(&mut self, known: &[u32], n: usize) -> Option<Box<[u32]>> {
+        if self.chance(4) {
+            return None;
+        }
+        Some((0..n).map(|_| self.vr_of(known)).collect())
+    }
+
+    /// How many values a get/set call announces.
+    fn count(&mut self) -> usize {
+        match self.byte() % 8 {
+            0 => 0,
+            1..=5 => 1 + self.below(3),
+            _ => self.below(12),
+        }
+    }
+
+    fn slot(&mut self) -> usize {
+        self.below(SLOTS)
+    }
+
+    /// The component of a slot: NULL now and then, or when the slot is empty.
+    fn component(&mut self) -> (usize, Fmi2Component) {
+        let i = self.slot();
+        let null = self.chance(2);
+        let c = match &self.slots[i] {
+            Some(inst) if !null => inst.c,
+            _ => std::ptr::null_mut(),
+        };
+        (i, c)
+    }
+
+    fn remember_state(&mut self, s: Fmi2FmuState) {
+        if s.is_null() || self.states.contains(&s) {
+            return;
+        }
+        if self.states.len() >= MAX_STATES {
+            self.states.remove(0);
+        }
+        self.states.push(s);
+    }
+
+    /// A state pointer to pass: a remembered one (maybe freed or foreign), NULL, or junk.
+    fn state(&mut self) -> Fmi2FmuState {
+        match self.byte() % 16 {
+            0 => std::ptr::null_mut(),
+            1 => 0x10 as Fmi2FmuState,
+            _ if self.states.is_empty() => std::ptr::null_mut(),
+            _ => {
+                let k = self.below(self.states.len());
+                self.states[k]
+            }
+        }
+    }
+
+    fn remember_blob(&mut self, b: Vec<u8>) {
+        if self.blobs.len() >= MAX_BLOBS {
+            self.blobs.remove(0);
+        }
+        self.blobs.push(b);
+    }
+
+    fn instantiate(&mut self) {
+        let Some(i) = (0..SLOTS).find(|&i| self.slots[i].is_none()) else {
+            return;
+        };
+        let name = match self.byte() % 8 {
+            0 => None,
+            1 | 2 => Some(self.string()),
+            _ => Some(CString::new(format!("inst{i}")).unwrap()),
+        };
+        let ty = if self.chance(90) { 1 } else { self.integer() };
+        let guid = match self.byte() % 16 {
+            0 => None,
+            1 => Some(self.string()),
+            2 => {
+                let mut g = self.fmu.guid.as_bytes().to_vec();
+                let k = self.below(g.len());
+                g[k] = g[k].wrapping_add(1).max(1);
+                Some(CString::new(g).unwrap())
+            }
+            _ => Some(self.fmu.guid.clone()),
+        };
+        let resources = match self.byte() % 4 {
+            0 => None,
+            1 => Some(self.string()),
+            _ => Some(c"file:///tmp/resources".to_owned()),
+        };
+        let env = Box::new(Env { magic: ENV_MAGIC });
+        let mut callbacks = Fmi2CallbackFunctions {
+            logger: Some(logger),
+            allocate_memory: None,
+            free_memory: None,
+            step_finished: None,
+            component_environment: &*env as *const Env as *mut c_void,
+        };
+        let which = self.byte() % 32;
+        if which == 0 {
+            callbacks.logger = None;
+        }
+        let ptr = |s: &Option<CString>| s.as_ref().map_or(std::ptr::null(), |s| s.as_ptr());
+        let functions: *const Fmi2CallbackFunctions = if which == 1 {
+            std::ptr::null()
+        } else {
+            &callbacks
+        };
+        let visible = self.boolean();
+        let logging_on = self.boolean();
+        CALLS.fetch_add(1, Ordering::Relaxed);
+        // SAFETY: NULL or valid strings and callbacks; the environment outlives the instance.
+        let c = unsafe {
+            abi::fmi2Instantiate(
+                ptr(&name),
+                ty,
+                ptr(&guid),
+                ptr(&resources),
+                functions,
+                visible,
+                logging_on,
+            )
+        };
+        let valid = name.as_ref().is_some_and(|n| !n.is_empty())
+            && ty == 1
+            && guid.as_ref() == Some(&self.fmu.guid)
+            && which > 1;
+        assert_eq!(
+            !c.is_null(),
+            valid,
+            "fmi2Instantiate: a component iff the arguments are valid"
+        );
+        if !c.is_null() {
+            self.slots[i] = Some(Instance {
+                c,
+                _env: env,
+                t: 0.0,
+            });
+        }
+    }
+
+    fn free(&mut self, i: usize) {
+        if let Some(inst) = self.slots[i].take() {
+            CALLS.fetch_add(1, Ordering::Relaxed);
+            // SAFETY: a live component, freed once.
+            unsafe { abi::fmi2FreeInstance(inst.c) };
+        }
+    }
+
+    fn setup(&mut self, i: usize, c: Fmi2Component, good: bool) {
+        let (tol_defined, tol, start, stop_defined, stop) = if good {
+            let start = if self.chance(80) { 0.0 } else { self.real() };
+            (
+                self.boolean(),
+                1e-6,
+                start,
+                self.boolean(),
+                start + 1.0 + self.below(100) as f64,
+            )
+        } else {
+            (
+                self.boolean(),
+                self.real(),
+                self.real(),
+                self.boolean(),
+                self.real(),
+            )
+        };
+        let s = fmi!(fmi2SetupExperiment(
+            c,
+            tol_defined,
+            tol,
+            start,
+            stop_defined,
+            stop
+        ));
+        if s == 0
+            && let Some(inst) = &mut self.slots[i]
+        {
+            inst.t = start;
+        }
+    }
+
+    fn do_step(&mut self, i: usize, c: Fmi2Component) {
+        let current = self.slots[i].as_ref().map_or(0.0, |s| s.t);
+        // A zero byte (also what an exhausted input gives) picks the common case.
+        let t = match self.byte() % 10 {
+            9 => self.real(),
+            8 => current + 1e-9,
+            _ => current,
+        };
+        let h = match self.byte() % 10 {
+            9 => self.real(),
+            8 => f64::from(self.byte()) * 1e-3 + 1e-4,
+            7 => 0.001,
+            5 | 6 => 0.02,
+            _ => 0.01,
+        };
+        let s = fmi!(fmi2DoStep(c, t, h, self.boolean()));
+        if s == 0
+            && let Some(inst) = &mut self.slots[i]
+        {
+            inst.t = t + h;
+        }
+    }
+
+    fn get_values(&mut self, kind: u8) {
+        let (_, c) = self.component();
+        let n = self.count();
+        let fmu = self.fmu;
+        let known: &[u32] = match kind {
+            0 => &fmu.real,
+            1 => &fmu.integer,
+            2 => &fmu.boolean,
+            _ => &fmu.string,
+        };
+        let vrs = self.vrs(known, n);
+        let vr_ptr = vrs.as_ref().map_or(std::ptr::null(), |v| v.as_ptr());
+        let null_out = self.chance(4);
+        match kind {
+            0 => {
+                let mut out = vec![0.0f64; n].into_boxed_slice();
+                let p = if null_out {
+                    std::ptr::null_mut()
+                } else {
+                    out.as_mut_ptr()
+                };
+                fmi!(fmi2GetReal(c, vr_ptr, n, p));
+            }
+            1 => {
+                let mut out = vec![0i32; n].into_boxed_slice();
+                let p = if null_out {
+                    std::ptr::null_mut()
+                } else {
+                    out.as_mut_ptr()
+                };
+                fmi!(fmi2GetInteger(c, vr_ptr, n, p));
+            }
+            2 => {
+                let mut out = vec![0i32; n].into_boxed_slice();
+                let p = if null_out {
+                    std::ptr::null_mut()
+                } else {
+                    out.as_mut_ptr()
+                };
+                let s = fmi!(fmi2GetBoolean(c, vr_ptr, n, p));
+                if s == 0 && !null_out {
+                    assert!(
+                        out.iter().all(|&b| b == FMI2_FALSE || b == FMI2_TRUE),
+                        "fmi2GetBoolean: a value is neither fmi2False nor fmi2True"
+                    );
+                }
+            }
+            _ => {
+                let mut out = vec![std::ptr::null::<c_char>(); n].into_boxed_slice();
+                let p = if null_out {
+                    std::ptr::null_mut()
+                } else {
+                    out.as_mut_ptr()
+                };
+                let s = fmi!(fmi2GetString(c, vr_ptr, n, p));
+                if s == 0 && !null_out {
+                    for &p in out.iter() {
+                        assert!(!p.is_null(), "fmi2GetString: NULL string");
+                        // SAFETY: the FMU returned it; valid until the next call (ASan checks).
+                        let _ = unsafe { CStr::from_ptr(p) }.to_bytes().len();
+                    }
+                }
+            }
+        }
+    }
+
+    fn set_values(&mut self, kind: u8) {
+        let (_, c) = self.component();
+        let n = self.count();
+        let fmu = self.fmu;
+        let known: &[u32] = match kind {
+            0 => &fmu.real,
+            1 => &fmu.integer,
+            2 => &fmu.boolean,
+            _ => &fmu.string,
+        };
+        let vrs = self.vrs(known, n);
+        let vr_ptr = vrs.as_ref().map_or(std::ptr::null(), |v| v.as_ptr());
+        let null_in = self.chance(4);
+        match kind {
+            0 => {
+                let v: Box<[f64]> = (0..n).map(|_| self.real()).collect();
+                let p = if null_in {
+                    std::ptr::null()
+                } else {
+                    v.as_ptr()
+                };
+                fmi!(fmi2SetReal(c, vr_ptr, n, p));
+            }
+            1 => {
+                let v: Box<[i32]> = (0..n).map(|_| self.integer()).collect();
+                let p = if null_in {
+                    std::ptr::null()
+                } else {
+                    v.as_ptr()
+                };
+                fmi!(fmi2SetInteger(c, vr_ptr, n, p));
+            }
+            2 => {
+                let v: Box<[i32]> = (0..n).map(|_| self.boolean()).collect();
+                let p = if null_in {
+                    std::ptr::null()
+                } else {
+                    v.as_ptr()
+                };
+                fmi!(fmi2SetBoolean(c, vr_ptr, n, p));
+            }
+            _ => {
+                let strings: Vec<Option<CString>> = (0..n)
+                    .map(|_| (!self.chance(5)).then(|| self.string()))
+                    .collect();
+                let v: Box<[Fmi2String]> = strings
+                    .iter()
+                    .map(|s| s.as_ref().map_or(std::ptr::null(), |s| s.as_ptr()))
+                    .collect();
+                let p = if null_in {
+                    std::ptr::null()
+                } else {
+                    v.as_ptr()
+                };
+                fmi!(fmi2SetString(c, vr_ptr, n, p));
+            }
+        }
+    }
+
+    fn set_debug_logging(&mut self) {
+        let (_, c) = self.component();
+        let n = self.below(6);
+        let names: Vec<CString> = (0..n)
+            .map(|_| {
+                if self.chance(70) {
+                    CString::new(CATEGORIES[self.below(4)]).unwrap()
+                } else {
+                    self.string()
+                }
+            })
+            .collect();
+        let mut ptrs: Box<[Fmi2String]> = names.iter().map(|s| s.as_ptr()).collect();
+        if n > 0 && self.chance(5) {
+            ptrs[self.below(n)] = std::ptr::null();
+        }
+        let p = if self.chance(5) {
+            std::ptr::null()
+        } else {
+            ptrs.as_ptr()
+        };
+        fmi!(fmi2SetDebugLogging(c, self.boolean(), n, p));
+    }
+
+    fn get_fmu_state(&mut self) {
+        let (_, c) = self.component();
+        let mut slot: Fmi2FmuState = if self.chance(30) {
+            self.state()
+        } else {
+            std::ptr::null_mut()
+        };
+        let p = if self.chance(3) {
+            std::ptr::null_mut()
+        } else {
+            &mut slot as *mut Fmi2FmuState
+        };
+        let s = fmi!(fmi2GetFMUstate(c, p));
+        if s == 0 {
+            assert!(!slot.is_null(), "fmi2GetFMUstate: OK but no state");
+            self.remember_state(slot);
+        }
+    }
+
+    fn free_fmu_state(&mut self) {
+        let (_, c) = self.component();
+        let mut slot = self.state();
+        let p = if self.chance(5) {
+            std::ptr::null_mut()
+        } else {
+            &mut slot as *mut Fmi2FmuState
+        };
+        let s = fmi!(fmi2FreeFMUstate(c, p));
+        if s == 0 && !p.is_null() {
+            assert!(
+                slot.is_null(),
+                "fmi2FreeFMUstate: OK but the state is not NULL"
+            );
+        }
+    }
+
+    /// Serializes a state into a buffer of the announced, a smaller or a larger size.
+    fn serialize(&mut self) {
+        let (_, c) = self.component();
+        let state = self.state();
+        let mut size = 0usize;
+        let size_ptr = if self.chance(4) {
+            std::ptr::null_mut()
+        } else {
+            &mut size as *mut usize
+        };
+        let s = fmi!(fmi2SerializedFMUstateSize(c, state, size_ptr));
+        if s == 0 {
+            assert!(size > 0, "fmi2SerializedFMUstateSize: OK with size 0");
+        }
+        let announced = if s == 0 { size } else { self.below(300) };
+        let len = match self.byte() % 8 {
+            0 => announced.saturating_sub(1 + self.below(16)),
+            1 => announced + self.below(16),
+            2 => self.below(64),
+            _ => announced,
+        };
+        let mut buf = vec![0u8; len].into_boxed_slice();
+        let pass = if len > 0 { self.below(len + 1) } else { 0 };
+        let pass = if self.chance(70) { len } else { pass };
+        let p = if self.chance(4) {
+            std::ptr::null_mut()
+        } else {
+            buf.as_mut_ptr().cast::<Fmi2Byte>()
+        };
+        let s2 = fmi!(fmi2SerializeFMUstate(c, state, p, pass));
+        if s2 == 0 && !p.is_null() && s == 0 && pass >= size {
+            let bytes = buf[..size].to_vec();
+            self.roundtrip(c, &bytes);
+            self.remember_blob(bytes);
+        }
+    }
+
+    /// Bytes serialized with the announced size deserialize, and serialize the same again.
+    fn roundtrip(&mut self, c: Fmi2Component, bytes: &[u8]) {
+        let mut state: Fmi2FmuState = std::ptr::null_mut();
+        let s = fmi!(fmi2DeSerializeFMUstate(
+            c,
+            bytes.as_ptr().cast(),
+            bytes.len(),
+            &mut state
+        ));
+        assert_eq!(s, 0, "fmi2DeSerializeFMUstate rejects its own bytes");
+        let mut size = 0usize;
+        fmi!(fmi2SerializedFMUstateSize(c, state, &mut size));
+        assert_eq!(size, bytes.len(), "serialized size changed by a roundtrip");
+        let mut again = vec![0u8; size];
+        fmi!(fmi2SerializeFMUstate(
+            c,
+            state,
+            again.as_mut_ptr().cast(),
+            size
+        ));
+        assert_eq!(again, bytes, "serialize . deserialize is not the identity");
+        if self.chance(50) {
+            fmi!(fmi2FreeFMUstate(c, &mut state));
+        } else {
+            self.remember_state(state);
+        }
+    }
+
+    /// Bytes to deserialize: a remembered blob mutated, its payload mutated and sealed
+    /// again with a valid checksum (to get past the envelope), or random bytes.
+    fn blob(&mut self) -> Vec<u8> {
+        let base = if self.blobs.is_empty() || self.chance(10) {
+            let n = self.below(200);
+            (0..n).map(|_| self.byte()).collect()
+        } else {
+            let k = self.below(self.blobs.len());
+            self.blobs[k].clone()
+        };
+        match self.byte() % 6 {
+            0 => base,
+            1 => {
+                let mut b = base;
+                for _ in 0..=self.below(4) {
+                    if !b.is_empty() {
+                        let k = self.below(b.len());
+                        b[k] ^= 1 << (self.byte() % 8);
+                    }
+                }
+                b
+            }
+            2 => {
+                let mut b = base;
+                b.truncate(self.below(b.len() + 1));
+                b
+            }
+            _ => self.reseal(base),
+        }
+    }
+
+    /// Splits a serialized state (magic 8, format u32, guid str, payload bytes, checksum
+    /// u64), mutates the payload and writes a valid envelope around it.
+    fn reseal(&mut self, b: Vec<u8>) -> Vec<u8> {
+        let le = |s: &[u8]| u64::from_le_bytes(s.try_into().unwrap()) as usize;
+        let head = 8 + 4;
+        let (prefix, mut payload) = if b.len() >= head + 8 {
+            let glen = le(&b[head..head + 8]);
+            let pstart = head + 8 + glen.min(b.len());
+            if b.len() >= pstart + 8 {
+                let plen = le(&b[pstart..pstart + 8]).min(b.len() - pstart - 8);
+                (
+                    b[..pstart].to_vec(),
+                    b[pstart + 8..pstart + 8 + plen].to_vec(),
+                )
+            } else {
+                (b.clone(), Vec::new())
+            }
+        } else {
+            (b.clone(), Vec::new())
+        };
+        for _ in 0..=self.below(4) {
+            match self.byte() % 6 {
+                0 if !payload.is_empty() => {
+                    let k = self.below(payload.len());
+                    payload[k] = self.byte();
+                }
+                1 => payload.truncate(self.below(payload.len() + 1)),
+                2 => {
+                    let k = self.below(payload.len() + 1);
+                    payload.insert(k, self.byte());
+                }
+                3 if payload.len() >= 8 => {
+                    // A huge count or length.
+                    let k = self.below(payload.len() - 7);
+                    let v: u64 = if self.chance(50) {
+                        u64::MAX - self.below(4) as u64
+                    } else {
+                        1 << (20 + self.below(40))
+                    };
+                    payload[k..k + 8].copy_from_slice(&v.to_le_bytes());
+                }
+                4 if payload.len() >= 8 => {
+                    let k = self.below(payload.len() - 7);
+                    let x = SPECIAL_REALS[self.below(SPECIAL_REALS.len())];
+                    payload[k..k + 8].copy_from_slice(&x.to_le_bytes());
+                }
+                _ => {}
+            }
+        }
+        let mut out = prefix;
+        out.extend_from_slice(&(payload.len() as u64).to_le_bytes());
+        out.extend_from_slice(&payload);
+        out.extend_from_slice(&fnv1a(FNV_OFFSET, &payload).to_le_bytes());
+        out
+    }
+
+    fn deserialize(&mut self) {
+        let (_, c) = self.component();
+        let bytes = self.blob().into_boxed_slice();
+        let pass = if self.chance(90) {
+            bytes.len()
+        } else {
+            self.below(bytes.len() + 1)
+        };
+        let p = if self.chance(3) {
+            std::ptr::null()
+        } else {
+            bytes.as_ptr().cast::<Fmi2Byte>()
+        };
+        let mut state: Fmi2FmuState = if self.chance(20) {
+            self.state()
+        } else {
+            std::ptr::null_mut()
+        };
+        let sp = if self.chance(3) {
+            std::ptr::null_mut()
+        } else {
+            &mut state as *mut Fmi2FmuState
+        };
+        let s = fmi!(fmi2DeSerializeFMUstate(c, p, pass, sp));
+        if s == 0 && !sp.is_null() {
+            assert!(!state.is_null(), "fmi2DeSerializeFMUstate: OK but no state");
+            self.remember_state(state);
+            if self.chance(50) {
+                fmi!(fmi2SetFMUstate(c, state));
+            }
+        }
+    }
+
+    fn status_kind(&mut self) -> Fmi2StatusKindRaw {
+        if self.chance(90) {
+            self.below(4) as c_int
+        } else {
+            self.integer()
+        }
+    }
+
+    fn get_status(&mut self, which: u8) {
+        let (i, c) = self.component();
+        let kind = self.status_kind();
+        let null = self.chance(5);
+        match which {
+            0 => {
+                let mut v: Fmi2StatusRaw = -1;
+                let p = if null { std::ptr::null_mut() } else { &mut v };
+                let s = fmi!(fmi2GetStatus(c, kind, p));
+                if s == 0 && !null {
+                    check("fmi2GetStatus value", v);
+                }
+            }
+            1 => {
+                let mut v = f64::NAN;
+                let p = if null { std::ptr::null_mut() } else { &mut v };
+                let s = fmi!(fmi2GetRealStatus(c, kind, p));
+                // Continue from the last successful time now and then.
+                if s == 0
+                    && !null
+                    && v.is_finite()
+                    && self.chance(50)
+                    && let Some(inst) = &mut self.slots[i]
+                {
+                    inst.t = v;
+                }
+            }
+            2 => {
+                let mut v = 0;
+                let p = if null { std::ptr::null_mut() } else { &mut v };
+                fmi!(fmi2GetIntegerStatus(c, kind, p));
+            }
+            3 => {
+                let mut v = -1;
+                let p = if null { std::ptr::null_mut() } else { &mut v };
+                let s = fmi!(fmi2GetBooleanStatus(c, kind, p));
+                if s == 0 && !null {
+                    assert!(v == FMI2_FALSE || v == FMI2_TRUE);
+                }
+            }
+            _ => {
+                let mut v: Fmi2String = std::ptr::null();
+                let p = if null { std::ptr::null_mut() } else { &mut v };
+                let s = fmi!(fmi2GetStringStatus(c, kind, p));
+                if s == 0 && !null {
+                    assert!(!v.is_null());
+                    // SAFETY: returned by the FMU.
+                    let _ = unsafe { CStr::from_ptr(v) };
+                }
+            }
+        }
+    }
+
+    fn derivatives(&mut self, which: u8) {
+        let (_, c) = self.component();
+        let n = self.count();
+        let vrs = self.vrs(&self.fmu.real, n);
+        let vr = vrs.as_ref().map_or(std::ptr::null(), |v| v.as_ptr());
+        let mut values = vec![1.0f64; n].into_boxed_slice();
+        let order: Box<[i32]> = (0..n).map(|_| self.integer()).collect();
+        match which {
+            0 => {
+                let m = self.count();
+                let known = self.vrs(&self.fmu.real, m);
+                let known_ptr = known.as_ref().map_or(std::ptr::null(), |v| v.as_ptr());
+                let dv_known = vec![1.0f64; m].into_boxed_slice();
+                fmi!(fmi2GetDirectionalDerivative(
+                    c,
+                    vr,
+                    n,
+                    known_ptr,
+                    m,
+                    dv_known.as_ptr(),
+                    values.as_mut_ptr()
+                ));
+            }
+            1 => {
+                fmi!(fmi2SetRealInputDerivatives(
+                    c,
+                    vr,
+                    n,
+                    order.as_ptr(),
+                    values.as_ptr()
+                ));
+            }
+            _ => {
+                fmi!(fmi2GetRealOutputDerivatives(
+                    c,
+                    vr,
+                    n,
+                    order.as_ptr(),
+                    values.as_mut_ptr()
+                ));
+            }
+        }
+    }
+
+    /// A valid start: setup, initialization with a few start values, and some steps.
+    fn good_run(&mut self) {
+        let (i, c) = self.component();
+        if c.is_null() {
+            return;
+        }
+        self.setup(i, c, true);
+        fmi!(fmi2EnterInitializationMode(c));
+        for _ in 0..self.below(3) {
+            self.set_values(0);
+        }
+        fmi!(fmi2ExitInitializationMode(c));
+        for _ in 0..self.below(20) {
+            self.set_values(0);
+            self.do_step(i, c);
+            self.get_values(0);
+        }
+    }
+
+    fn op(&mut self) {
+        match self.byte() % 40 {
+            0 | 1 => self.instantiate(),
+            2 => {
+                let i = self.slot();
+                self.free(i);
+            }
+            3 => self.set_debug_logging(),
+            4 => {
+                let (i, c) = self.component();
+                let good = self.chance(60);
+                self.setup(i, c, good);
+            }
+            5 => {
+                let (_, c) = self.component();
+                fmi!(fmi2EnterInitializationMode(c));
+            }
+            6 => {
+                let (_, c) = self.component();
+                fmi!(fmi2ExitInitializationMode(c));
+            }
+            7 => {
+                let (_, c) = self.component();
+                fmi!(fmi2Terminate(c));
+            }
+            8 => {
+                let (i, c) = self.component();
+                if fmi!(fmi2Reset(c)) == 0
+                    && let Some(inst) = &mut self.slots[i]
+                {
+                    inst.t = 0.0;
+                }
+            }
+            k @ 9..=12 => self.get_values(k - 9),
+            k @ 13..=16 => self.set_values(k - 13),
+            17 => self.get_fmu_state(),
+            18 => {
+                let (_, c) = self.component();
+                let s = self.state();
+                fmi!(fmi2SetFMUstate(c, s));
+            }
+            19 => self.free_fmu_state(),
+            20 | 21 => self.serialize(),
+            22 | 23 => self.deserialize(),
+            k @ 24..=26 => self.derivatives(k - 24),
+            27..=30 => {
+                let (i, c) = self.component();
+                self.do_step(i, c);
+            }
+            31 => {
+                let (_, c) = self.component();
+                fmi!(fmi2CancelStep(c));
+            }
+            k @ 32..=36 => self.get_status(k - 32),
+            37 => {
+                CALLS.fetch_add(2, Ordering::Relaxed);
+                // SAFETY: no arguments; static strings.
+                let (p, v) = unsafe { (abi::fmi2GetTypesPlatform(), abi::fmi2GetVersion()) };
+                // SAFETY: non-NULL static strings (asserted first).
+                assert!(!p.is_null() && !v.is_null());
+                assert_eq!(unsafe { CStr::from_ptr(p) }, c"default");
+                assert_eq!(unsafe { CStr::from_ptr(v) }, c"2.0");
+            }
+            _ => self.good_run(),
+        }
+    }
+}
+
+/// Runs one fuzz input.
+pub fn run(data: &[u8]) {
+    let fmu = fmu();
+    INPUTS.fetch_add(1, Ordering::Relaxed);
+    let mut d = Driver {
+        u: Unstructured::new(data),
+        fmu,
+        slots: [const { None }; SLOTS],
+        states: Vec::new(),
+        blobs: Vec::new(),
+    };
+    // Most inputs start with a working instance.
+    if d.chance(80) {
+        d.instantiate();
+    }
+    for _ in 0..MAX_OPS {
+        if d.u.is_empty() {
+            break;
+        }
+        d.op();
+    }
+    for i in 0..SLOTS {
+        d.free(i);
+    }
+}

@@ -1,0 +1,138 @@
+//! Leak and memory check driver (issue 7): loads an FMU's shared library through
+//! `twr_fmi2::import` like a real importer and runs N full life cycles on it:
+//! instantiate, set every parameter and input to its start value, setup, enter and exit
+//! initialization, ~20 doSteps with inputs set and outputs read, get the FMU state,
+//! serialize, deserialize, restore and free both states, terminate, free the instance.
+//! Run it under valgrind or LeakSanitizer (`tools/leak-check`).
+//!
+//! `cargo run --release -p twr-tools --example fmu_cycles -- FMU N`, where FMU is a path
+//! to `lib<name>.so` or a modelIdentifier (`TwrPlant`, ...) whose library is built in the
+//! same profile.
+
+use anyhow::{Context, Result, bail};
+use std::path::PathBuf;
+use std::sync::{Arc, OnceLock};
+use twr_fmi2::import::{Fmi2Instance, Fmi2Library, built_library};
+use twr_tools::modeldescription::{Causality, ModelDescription, VariableKind};
+use twr_tools::registry::REGISTRY;
+
+/// Steps per cycle.
+const STEPS: usize = 20;
+/// Communication step (s).
+const H: f64 = 0.01;
+
+fn library_path(arg: &str) -> Result<PathBuf> {
+    if let Some(entry) = REGISTRY.iter().find(|e| e.model_identifier == arg) {
+        return built_library(entry.lib_name).with_context(|| {
+            format!(
+                "lib{}.so is not built next to this example: cargo build --release -p {}",
+                entry.lib_name,
+                entry.package()
+            )
+        });
+    }
+    let path = PathBuf::from(arg);
+    if !path.is_file() {
+        bail!("{arg} is neither a modelIdentifier nor a library file");
+    }
+    Ok(path)
+}
+
+/// Real parameters and inputs with their start values, by value reference.
+struct StartValues {
+    parameters: (Vec<u32>, Vec<f64>),
+    inputs: (Vec<u32>, Vec<f64>),
+    outputs: Vec<u32>,
+}
+
+fn start_values(md: &ModelDescription) -> StartValues {
+    let mut s = StartValues {
+        parameters: (Vec::new(), Vec::new()),
+        inputs: (Vec::new(), Vec::new()),
+        outputs: Vec::new(),
+    };
+    for v in &md.variables {
+        let VariableKind::Real { start, .. } = &v.kind else {
+            continue;
+        };
+        match (v.causality, start) {
+            (Causality::Parameter, Some(x)) => {
+                s.parameters.0.push(v.value_reference);
+                s.parameters.1.push(*x);
+            }
+            (Causality::Input, Some(x)) => {
+                s.inputs.0.push(v.value_reference);
+                s.inputs.1.push(*x);
+            }
+            (Causality::Output, _) => s.outputs.push(v.value_reference),
+            _ => {}
+        }
+    }
+    s
+}
+
+fn cycle(lib: &Arc<Fmi2Library>, md: &ModelDescription, sv: &StartValues, i: usize) -> Result<()> {
+    let inst =
+        Fmi2Instance::instantiate(lib, &format!("cycle{i}"), &md.guid, "", i.is_multiple_of(2))?;
+    inst.set_real(&sv.parameters.0, &sv.parameters.1)?;
+    inst.set_real(&sv.inputs.0, &sv.inputs.1)?;
+    inst.setup_experiment(Some(1e-6), 0.0, Some(10.0))?;
+    inst.enter_initialization_mode()?;
+    inst.set_real(&sv.inputs.0, &sv.inputs.1)?;
+    inst.exit_initialization_mode()?;
+    let mut t = 0.0;
+    let mut saved = None;
+    let mut outputs = vec![0.0; sv.outputs.len()];
+    for k in 0..STEPS {
+        inst.set_real(&sv.inputs.0, &sv.inputs.1)?;
+        inst.do_step(t, H, true)?;
+        t = (k + 1) as f64 * H;
+        inst.get_real(&sv.outputs, &mut outputs)?;
+        if k == STEPS / 2 {
+            saved = Some(inst.get_fmu_state()?);
+        }
+    }
+    let saved = saved.expect("a state was saved");
+    let bytes = inst.serialize_fmu_state(&saved)?;
+    let restored = inst.deserialize_fmu_state(&bytes)?;
+    inst.set_fmu_state(&restored)?;
+    inst.free_fmu_state(restored)?;
+    inst.free_fmu_state(saved)?;
+    // Leave one state to fmi2FreeInstance now and then.
+    if i.is_multiple_of(7) {
+        std::mem::forget(inst.get_fmu_state()?);
+    }
+    inst.terminate()?;
+    // Dropping frees the instance (fmi2FreeInstance).
+    Ok(())
+}
+
+fn main() -> Result<()> {
+    let args: Vec<String> = std::env::args().skip(1).collect();
+    let [fmu, n] = args.as_slice() else {
+        bail!("usage: fmu_cycles FMU_PATH_OR_ID N");
+    };
+    let n: usize = n.parse().context("N")?;
+    let path = library_path(fmu)?;
+    // Loaded once and kept until exit: the library caches the text twrModelDescription
+    // returns in a static, which dlclose would leave unreachable (20 kB per load).
+    static LIB: OnceLock<Arc<Fmi2Library>> = OnceLock::new();
+    let lib = Arc::new(Fmi2Library::load(&path)?);
+    let lib = LIB.get_or_init(|| lib);
+    let artifacts = lib
+        .artifacts(fmu)
+        .context("the library exports no twrModelDescription")?;
+    let md = ModelDescription::parse(&artifacts.model_description)?;
+    let sv = start_values(&md);
+    let start = std::time::Instant::now();
+    for i in 0..n {
+        cycle(lib, &md, &sv, i).with_context(|| format!("cycle {i}"))?;
+    }
+    println!(
+        "{}: {n} cycles ({} steps each) in {:.2} s",
+        md.model_name,
+        STEPS,
+        start.elapsed().as_secs_f64()
+    );
+    Ok(())
+}
