@@ -34,14 +34,22 @@ pub use xml::{CAPABILITIES, model_description};
 pub fn guid<M: Model>() -> String {
     use std::any::TypeId;
     use std::sync::Mutex;
-    static CACHE: Mutex<Vec<(TypeId, &'static str)>> = Mutex::new(Vec::new());
+    // Fixed slots, no heap: an importer that loads and unloads the library again and
+    // again (fmpy does, per simulation) must not leak a cache it cannot free.
+    const LEN: usize = 38;
+    static CACHE: Mutex<[Option<(TypeId, [u8; LEN])>; 4]> = Mutex::new([None; 4]);
     let id = TypeId::of::<M>();
     let mut cache = CACHE.lock().unwrap_or_else(|e| e.into_inner());
-    if let Some((_, g)) = cache.iter().find(|(t, _)| *t == id) {
-        return (*g).to_owned();
+    if let Some((_, g)) = cache.iter().flatten().find(|(t, _)| *t == id) {
+        return String::from_utf8_lossy(g).into_owned();
     }
     let g = compute_guid::<M>();
-    cache.push((id, Box::leak(g.clone().into_boxed_str())));
+    if let (Ok(bytes), Some(slot)) = (
+        <[u8; LEN]>::try_from(g.as_bytes()),
+        cache.iter_mut().find(|s| s.is_none()),
+    ) {
+        *slot = Some((id, bytes));
+    }
     g
 }
 
