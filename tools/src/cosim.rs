@@ -151,6 +151,9 @@ enum BatchSource {
     Signals {
         signals: Vec<Signal>,
         buffer: Vec<f64>,
+        /// The values set last (inputs hold their value: an unchanged signal, such as a
+        /// constant speed reference, is not set again).
+        last: Option<Vec<f64>>,
     },
 }
 
@@ -168,7 +171,12 @@ fn batches(wires: Vec<Wire>) -> Result<Vec<Batch>> {
             .last_mut()
             .filter(|b| b.target == w.component)
             .and_then(|b| match (&mut b.from, &w.source) {
-                (BatchSource::Signals { signals, buffer }, Source::Signal(s)) => {
+                (
+                    BatchSource::Signals {
+                        signals, buffer, ..
+                    },
+                    Source::Signal(s),
+                ) => {
                     signals.push(s.clone());
                     buffer.push(0.0);
                     Some(b)
@@ -198,6 +206,7 @@ fn batches(wires: Vec<Wire>) -> Result<Vec<Batch>> {
                     Source::Signal(s) => BatchSource::Signals {
                         signals: vec![s],
                         buffer: vec![0.0],
+                        last: None,
                     },
                     Source::Output {
                         component,
@@ -385,11 +394,28 @@ pub fn cosimulate(spec: &CosimSpec) -> Result<Trajectory> {
         for batch in batches {
             let target = &live[batch.target].instance;
             match &mut batch.from {
-                BatchSource::Signals { signals, buffer } => {
+                BatchSource::Signals {
+                    signals,
+                    buffer,
+                    last,
+                } => {
                     for (v, s) in buffer.iter_mut().zip(signals.iter()) {
                         *v = s.at(t);
                     }
-                    target.set_real(&batch.vrs, buffer)?;
+                    // Bitwise: a signal that returns to a value is set again only if it
+                    // changed in between.
+                    let same = last.as_ref().is_some_and(|l| {
+                        l.iter()
+                            .zip(buffer.iter())
+                            .all(|(a, b)| a.to_bits() == b.to_bits())
+                    });
+                    if !same {
+                        target.set_real(&batch.vrs, buffer)?;
+                        match last {
+                            Some(l) => l.copy_from_slice(buffer),
+                            None => *last = Some(buffer.clone()),
+                        }
+                    }
                 }
                 BatchSource::Reals {
                     component,
