@@ -37,7 +37,8 @@ pub fn guid<M: Model>() -> String {
     // Fixed slots, no heap: an importer that loads and unloads the library again and
     // again (fmpy does, per simulation) must not leak a cache it cannot free.
     const LEN: usize = 38;
-    static CACHE: Mutex<[Option<(TypeId, [u8; LEN])>; 4]> = Mutex::new([None; 4]);
+    type Slot = Option<(TypeId, [u8; LEN])>;
+    static CACHE: Mutex<[Slot; 4]> = Mutex::new([None; 4]);
     let id = TypeId::of::<M>();
     let mut cache = CACHE.lock().unwrap_or_else(|e| e.into_inner());
     if let Some((_, g)) = cache.iter().flatten().find(|(t, _)| *t == id) {
