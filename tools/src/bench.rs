@@ -4,8 +4,8 @@
 //! For each case (flat ground and the bump, baseline LQR and LFBC):
 //! - a. in process: [`twr_model::stepper::Stepper`] (the plant FMU's own doStep code) and
 //!   the `twr-control` law called directly, no FFI;
-//! - b. the same FMUs through the `twr` co-simulation master ([`crate::cosim`]), which also
-//!   records every output at every step;
+//! - b. the same FMUs through the `twr` co-simulation master ([`crate::cosim`]), recording
+//!   the plant's state and the torque (what a yields);
 //! - c. the same FMUs driven by a Python loop over fmpy's `FMU2Slave`, and fmpy's
 //!   `simulate_fmu` of the plant alone (next to `twr simulate` of the plant alone);
 //! - d. a region sweep (default 100×100, 10 s horizon) on flat ground.
@@ -470,7 +470,7 @@ pub fn run(o: &BenchOptions) -> Result<String> {
     let mut md = format!(
         "# twr bench\n\n{} s closed loops at {} ms steps ({steps} steps), median (min-max) of {} \
          repetitions, in steps per second × 10⁶ (M/s). a: in process (no FFI); b: FMUs through \
-         the twr master (recording every output); c: the FMUs in an fmpy Python loop.\n\n\
+         the twr master (recording the state and T); c: the FMUs in an fmpy Python loop; a/b and b/c are ratios of speeds.\n\n\
          | case | a in process [M/s] | b twr master [M/s] | c fmpy loop [M/s] | a/b | b/c | a, b end states |\n\
          |---|---|---|---|---|---|---|\n",
         o.duration,
