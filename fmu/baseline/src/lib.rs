@@ -4,8 +4,8 @@
 
 use twr_control::{DesignError, Weights, design, state_feedback};
 use twr_controller_io::{
-    DESIGN_SLOPE_RULE, InputVrs, ROBOT_RULES, declare_controller_variables, design_slope_error,
-    measurement, positive, robot_params,
+    DESIGN_SLOPE_RULE, InputVrs, controller_rules, declare_controller_variables,
+    design_slope_error, measurement, positive, robot_params,
 };
 use twr_fmi2::bytes::{ByteReader, ByteWriter};
 use twr_fmi2::{
@@ -65,11 +65,7 @@ impl Model for Baseline {
         },
     };
 
-    const PARAMETER_RULES: &'static [ParameterRule] = &[
-        ROBOT_RULES[0],
-        ROBOT_RULES[1],
-        ROBOT_RULES[2],
-        ROBOT_RULES[3],
+    const PARAMETER_RULES: &'static [ParameterRule] = controller_rules![
         DESIGN_SLOPE_RULE,
         ParameterRule {
             parameters: &["Q1", "Q2", "Q3", "Q4", "R"],

@@ -107,6 +107,20 @@ pub const ROBOT_RULES: [ParameterRule; 4] = [
     },
 ];
 
+/// A controller's parameter rules: [`ROBOT_RULES`] followed by its own.
+#[macro_export]
+macro_rules! controller_rules {
+    ($($rule:expr),* $(,)?) => {
+        &[
+            $crate::ROBOT_RULES[0],
+            $crate::ROBOT_RULES[1],
+            $crate::ROBOT_RULES[2],
+            $crate::ROBOT_RULES[3],
+            $($rule),*
+        ]
+    };
+}
+
 /// The rule of a design slope: the robot must have an equilibrium there.
 pub const DESIGN_SLOPE_RULE: ParameterRule = ParameterRule {
     parameters: &["design_slope"],

@@ -5,7 +5,7 @@
 
 use twr_control::{DesignError, GainSchedule, Measurement, Weights, WheelOdometry, state_feedback};
 use twr_controller_io::{
-    InputVrs, ROBOT_RULES, declare_controller_variables, measurement, positive, robot_params,
+    InputVrs, controller_rules, declare_controller_variables, measurement, positive, robot_params,
 };
 use twr_fmi2::bytes::{ByteReader, ByteWriter};
 use twr_fmi2::{
@@ -122,11 +122,7 @@ impl Model for Scheduled {
         },
     };
 
-    const PARAMETER_RULES: &'static [ParameterRule] = &[
-        ROBOT_RULES[0],
-        ROBOT_RULES[1],
-        ROBOT_RULES[2],
-        ROBOT_RULES[3],
+    const PARAMETER_RULES: &'static [ParameterRule] = controller_rules![
         ParameterRule {
             parameters: &["alpha_min", "alpha_max", "alpha_step"],
             rule: "finite, alpha_min <= alpha_max, 0 < alpha_step, at most 10000 grid points; at least one grid slope with an equilibrium (the others are excluded and listed in grid_excluded)",

@@ -4,8 +4,8 @@
 
 use twr_control::pd;
 use twr_controller_io::{
-    DESIGN_SLOPE_RULE, InputVrs, ROBOT_RULES, declare_controller_variables, design_slope_error,
-    measurement, positive, robot_params,
+    DESIGN_SLOPE_RULE, InputVrs, controller_rules, declare_controller_variables,
+    design_slope_error, measurement, positive, robot_params,
 };
 use twr_fmi2::bytes::{ByteReader, ByteWriter};
 use twr_fmi2::{
@@ -60,13 +60,7 @@ impl Model for Pd {
         },
     };
 
-    const PARAMETER_RULES: &'static [ParameterRule] = &[
-        ROBOT_RULES[0],
-        ROBOT_RULES[1],
-        ROBOT_RULES[2],
-        ROBOT_RULES[3],
-        DESIGN_SLOPE_RULE,
-    ];
+    const PARAMETER_RULES: &'static [ParameterRule] = controller_rules![DESIGN_SLOPE_RULE,];
 
     fn variables() -> &'static [Variable] {
         &VARIABLES
