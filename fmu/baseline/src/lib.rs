@@ -4,13 +4,12 @@
 
 use twr_control::{DesignError, Weights, design, state_feedback};
 use twr_controller_io::{
-    DESIGN_SLOPE_RULE, InputVrs, controller_rules, declare_controller_variables,
-    design_slope_error, measurement, positive, robot_params,
+    CLOSED_LOOP_EXPERIMENT, DESIGN_SLOPE_RULE, InputVrs, controller_rules,
+    declare_controller_variables, design_slope_error, measurement, positive, robot_params,
 };
 use twr_fmi2::bytes::{ByteReader, ByteWriter};
 use twr_fmi2::{
-    DefaultExperiment, Experiment, Model, ModelInfo, ParameterRule, StepOutcome, Values, Variable,
-    export_fmi2,
+    Experiment, Model, ModelInfo, ParameterRule, StepOutcome, Values, Variable, export_fmi2,
 };
 
 const FEED: &[&str] = &["x_dot", "theta", "theta_dot", "v_ref"];
@@ -57,12 +56,7 @@ impl Model for Baseline {
         description: "Baseline LQR with integral of the speed error for the two-wheeled robot",
         documentation: "Full state feedback T = T_e - K X with X = [integral of (x_dot - v_ref), x_dot - v_ref, theta - theta_e, theta_dot], K from the continuous algebraic Riccati equation of the corrected linearization (MODEL.md section 6) about the equilibrium on design_slope, with Q = diag(Q1..Q4) and R. The integral is the controller's state, advanced by doStep with the inputs held.\n\nAn infeasible design (no equilibrium on the design slope, a Riccati failure, invalid weights) fails fmi2ExitInitializationMode with the reason.",
         version: env!("CARGO_PKG_VERSION"),
-        default_experiment: DefaultExperiment {
-            start_time: 0.0,
-            stop_time: 10.0,
-            tolerance: 1e-8,
-            step_size: 1e-3,
-        },
+        default_experiment: CLOSED_LOOP_EXPERIMENT,
     };
 
     const PARAMETER_RULES: &'static [ParameterRule] = controller_rules![

@@ -2,7 +2,7 @@
 //! parameters and the measurement from the FMI value store by value reference.
 
 use twr_control::Measurement;
-use twr_fmi2::{Enumeration, ParameterRule, Values};
+use twr_fmi2::{DefaultExperiment, Enumeration, ParameterRule, Values};
 use twr_model::{Params, Preset};
 
 /// The `preset` parameter: `custom` uses the parameters M, I_p, l, m, I, r, n_w, g, b; a
@@ -106,6 +106,14 @@ pub const ROBOT_RULES: [ParameterRule; 4] = [
         rule: "finite and > 0",
     },
 ];
+
+/// The default experiment of the closed-loop controllers: 10 s at 1 ms steps.
+pub const CLOSED_LOOP_EXPERIMENT: DefaultExperiment = DefaultExperiment {
+    start_time: 0.0,
+    stop_time: 10.0,
+    tolerance: 1e-8,
+    step_size: 1e-3,
+};
 
 /// A controller's parameter rules: [`ROBOT_RULES`] followed by its own.
 #[macro_export]

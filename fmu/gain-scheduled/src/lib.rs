@@ -5,12 +5,13 @@
 
 use twr_control::{DesignError, GainSchedule, Measurement, Weights, WheelOdometry, state_feedback};
 use twr_controller_io::{
-    InputVrs, controller_rules, declare_controller_variables, measurement, positive, robot_params,
+    CLOSED_LOOP_EXPERIMENT, InputVrs, controller_rules, declare_controller_variables, measurement,
+    positive, robot_params,
 };
 use twr_fmi2::bytes::{ByteReader, ByteWriter};
 use twr_fmi2::{
-    DefaultExperiment, Enumeration, Experiment, Model, ModelInfo, ParameterRule, StepOutcome,
-    Values, Variable, export_fmi2,
+    Enumeration, Experiment, Model, ModelInfo, ParameterRule, StepOutcome, Values, Variable,
+    export_fmi2,
 };
 use twr_model::TerrainKind;
 use twr_model::terrain::TerrainSpec;
@@ -114,12 +115,7 @@ impl Model for Scheduled {
         description: "Gain-scheduled LQR over the wheel-terrain contact angle for the two-wheeled robot",
         documentation: "LQR designs (Riccati, Q = diag(Q1..Q4), R) on the grid alpha_min, alpha_min + alpha_step, ... <= alpha_max, each about its own equilibrium (theta_e(alpha), T_e(alpha)); K, theta_e and T_e are interpolated linearly in the scheduling angle and held at the grid ends. Grid slopes without an equilibrium are excluded (their number is the calculated parameter grid_excluded; the limit is asin(M l / ((M + n_w m) r))). The scheduling angle is the alpha input, or, with alpha_source = wheel_angle, the contact angle of the known terrain at the contact point tracked from the wheel angle phi (no-slip rolling: dx/dphi = r/sigma(x)).\n\nA grid without any feasible slope, or a Riccati failure, fails fmi2ExitInitializationMode with the reason.",
         version: env!("CARGO_PKG_VERSION"),
-        default_experiment: DefaultExperiment {
-            start_time: 0.0,
-            stop_time: 10.0,
-            tolerance: 1e-8,
-            step_size: 1e-3,
-        },
+        default_experiment: CLOSED_LOOP_EXPERIMENT,
     };
 
     const PARAMETER_RULES: &'static [ParameterRule] = controller_rules![

@@ -4,13 +4,12 @@
 
 use twr_control::{Lfbc, LfbcGains};
 use twr_controller_io::{
-    DESIGN_SLOPE_RULE, InputVrs, controller_rules, declare_controller_variables,
-    design_slope_error, measurement, positive, robot_params,
+    CLOSED_LOOP_EXPERIMENT, DESIGN_SLOPE_RULE, InputVrs, controller_rules,
+    declare_controller_variables, design_slope_error, measurement, positive, robot_params,
 };
 use twr_fmi2::bytes::{ByteReader, ByteWriter};
 use twr_fmi2::{
-    DefaultExperiment, Experiment, Model, ModelInfo, ParameterRule, StepOutcome, Values, Variable,
-    export_fmi2,
+    Experiment, Model, ModelInfo, ParameterRule, StepOutcome, Values, Variable, export_fmi2,
 };
 
 const FEED: &[&str] = &["x_dot", "theta", "theta_dot", "alpha", "v_ref"];
@@ -60,12 +59,7 @@ impl Model for LfbcFmu {
         description: "Corrected control-Lyapunov-function controller (LFBC) for the two-wheeled robot",
         documentation: "The CLF construction of MODEL.md section 8 for the correct model: torque-free coordinate xi = w + G(theta), normalized pitch dynamics theta'' = a_n - b_n v_n, V1 = kd V0 + W^2/2 with dV1/ds = -kz z^2 while k1 b_n^2 > 1; the torque is obtained by inverting xi'' = v exactly. The law is built at the measured contact angle alpha (the tangent plane; alpha-dot terms left out). Near the singular set k1 b_n^2 = 1 the denominator is held at `guard` and the output `guarded` is true.\n\nThe guaranteed region on design_slope (pitch bounds and V1 level) is reported as calculated parameters. k1 <= 1, non-positive gains or a design slope without equilibrium fail fmi2ExitInitializationMode with the reason.",
         version: env!("CARGO_PKG_VERSION"),
-        default_experiment: DefaultExperiment {
-            start_time: 0.0,
-            stop_time: 10.0,
-            tolerance: 1e-8,
-            step_size: 1e-3,
-        },
+        default_experiment: CLOSED_LOOP_EXPERIMENT,
     };
 
     const PARAMETER_RULES: &'static [ParameterRule] = controller_rules![
