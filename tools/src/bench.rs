@@ -19,14 +19,14 @@ use std::process::Command;
 use std::time::Instant;
 
 use anyhow::{Context, Result, anyhow, bail, ensure};
-use twr_control::{Lfbc, LfbcGains, Measurement, Weights, design, state_feedback};
+use twr_control::{Baseline, BaselineParams, Controller, Lfbc, LfbcParams, Measurement};
 use twr_model::dopri5::Tolerance;
 use twr_model::stepper::{StepEnd, Stepper};
-use twr_model::terrain::TerrainSpec;
-use twr_model::{Params, Preset, Robot, State};
+use twr_model::terrain::{Kind, TerrainSpec};
+use twr_model::{Preset, Robot, State, TerrainKind};
 
 use crate::cosim::{ComponentSpec, CosimSpec, Signal, cosimulate};
-use crate::fmu_archive::{OpenedFmu, open};
+use twr_import::{OpenedFmu, open};
 use crate::region::{Criterion, SweepSpec, select_run, sweep};
 use crate::scenario::ScenarioFile;
 use crate::simulate::{SimulationOptions, simulate};
@@ -37,9 +37,8 @@ const FMPY_SCRIPT: &str = include_str!("../bench/fmpy_loop.py");
 /// Communication step of every case [s].
 pub const STEP: f64 = 1e-3;
 
-/// The plant's torque limit and the controllers' (their FMU start values).
+/// The plant's torque limit (TwrPlant's start value of `T_max`).
 const PLANT_T_MAX: f64 = 1000.0;
-const CONTROLLER_T_MAX: f64 = 10000.0;
 
 /// One closed loop.
 #[derive(Clone, Copy, Debug)]
@@ -48,8 +47,8 @@ pub struct Case {
     pub name: &'static str,
     /// Robot parameters.
     pub preset: Preset,
-    /// `flat` or `bump` (the plant's defaults: 0.184 m at 2 m, half-width 1 m).
-    pub terrain: &'static str,
+    /// Flat or the bump (the terrain defaults: 0.184 m at 2 m, half-width 1 m).
+    pub terrain: Kind,
     /// `TwrBaseline` or `TwrLfbc`.
     pub controller: &'static str,
     /// Initial pitch [rad].
@@ -63,7 +62,7 @@ pub const CASES: [Case; 4] = [
     Case {
         name: "flat, baseline",
         preset: Preset::Table2_1,
-        terrain: "flat",
+        terrain: Kind::Flat,
         controller: "TwrBaseline",
         theta0: 5.0 * std::f64::consts::PI / 180.0,
         v_ref: 0.0,
@@ -71,7 +70,7 @@ pub const CASES: [Case; 4] = [
     Case {
         name: "flat, LFBC",
         preset: Preset::Table2_1,
-        terrain: "flat",
+        terrain: Kind::Flat,
         controller: "TwrLfbc",
         theta0: 5.0 * std::f64::consts::PI / 180.0,
         v_ref: 0.0,
@@ -79,7 +78,7 @@ pub const CASES: [Case; 4] = [
     Case {
         name: "bump, baseline",
         preset: Preset::Chapter4,
-        terrain: "bump",
+        terrain: Kind::Bump,
         controller: "TwrBaseline",
         theta0: 0.0,
         v_ref: 0.5,
@@ -87,7 +86,7 @@ pub const CASES: [Case; 4] = [
     Case {
         name: "bump, LFBC",
         preset: Preset::Chapter4,
-        terrain: "bump",
+        terrain: Kind::Bump,
         controller: "TwrLfbc",
         theta0: 0.0,
         v_ref: 0.5,
@@ -150,83 +149,9 @@ impl Stat {
     }
 }
 
-fn terrain_spec(kind: &str) -> TerrainSpec<'_> {
-    // TwrPlant's start values, so that a and b run on the same ground.
-    TerrainSpec {
-        kind,
-        slope: 0.0,
-        bump_height: 0.184,
-        bump_center: 2.0,
-        bump_half_width: 1.0,
-        wave_height: 0.05,
-        wavelength: 2.0,
-        table_points: "0 0; 1 0; 1.5 0.05; 2.5 0.05; 3 0",
-        table_smoothing: 0.1,
-    }
-}
-
-/// The law of a case's controller, as its FMU evaluates it.
-enum Law {
-    Baseline {
-        k: [f64; 4],
-        theta_e: f64,
-        torque_e: f64,
-        integral: f64,
-    },
-    Lfbc(Box<Lfbc>),
-}
-
-impl Law {
-    fn new(case: &Case, params: &Params) -> Result<Law> {
-        Ok(match case.controller {
-            "TwrBaseline" => {
-                let d = design(params, 0.0, &Weights::default()).map_err(|e| anyhow!("{e}"))?;
-                Law::Baseline {
-                    k: d.k,
-                    theta_e: d.theta_e,
-                    torque_e: d.torque_e,
-                    integral: 0.0,
-                }
-            }
-            "TwrLfbc" => {
-                let mut lfbc = Lfbc::new(*params, LfbcGains::default(), CONTROLLER_T_MAX, 0.05)
-                    .map_err(|e| anyhow!("{e}"))?;
-                lfbc.tabulate(0.0).map_err(|e| anyhow!("{e}"))?;
-                Law::Lfbc(Box::new(lfbc))
-            }
-            other => bail!("no in-process law for {other}"),
-        })
-    }
-
-    fn torque(&self, m: &Measurement) -> f64 {
-        match self {
-            Law::Baseline {
-                k,
-                theta_e,
-                torque_e,
-                integral,
-            } => state_feedback(k, *theta_e, *torque_e, *integral, m, CONTROLLER_T_MAX),
-            Law::Lfbc(lfbc) => match lfbc.torque(m) {
-                Ok(out) => out.torque,
-                Err(_) => f64::NAN,
-            },
-        }
-    }
-
-    fn step(&mut self, m: &Measurement, h: f64) {
-        if let Law::Baseline { integral, .. } = self {
-            *integral += (m.x_dot - m.v_ref) * h;
-        }
-    }
-}
-
 /// a: `steps` communication steps in process; returns the final state.
 pub fn in_process(case: &Case, steps: u64) -> Result<[f64; 5]> {
-    let params = case.preset.params();
-    let terrain = terrain_spec(case.terrain)
-        .build()
-        .map_err(|e| anyhow!("{e}"))?;
-    let robot = Robot::new(params, terrain).map_err(|e| anyhow!("{e}"))?;
+    let robot = robot_of(case)?;
     let tol = Tolerance {
         rtol: 1e-8,
         atol: 1e-11,
@@ -234,15 +159,52 @@ pub fn in_process(case: &Case, steps: u64) -> Result<[f64; 5]> {
     run_in_process(case, robot, tol, steps, |_, _| {})
 }
 
+/// The case's robot on its terrain, as TwrPlant builds it from its start values.
+fn robot_of(case: &Case) -> Result<Robot<TerrainKind>> {
+    let terrain = TerrainSpec::of(case.terrain)
+        .build()
+        .map_err(|e| anyhow!("{e}"))?;
+    Robot::new(case.preset.params(), terrain).map_err(|e| anyhow!("{e}"))
+}
+
+/// The case's controller with its FMU's defaults, in process.
 fn run_in_process(
     case: &Case,
-    robot: Robot<twr_model::TerrainKind>,
+    robot: Robot<TerrainKind>,
+    tol: Tolerance,
+    steps: u64,
+    observe: impl FnMut(u64, &[f64; 5]),
+) -> Result<[f64; 5]> {
+    let params = *robot.params();
+    match case.controller {
+        "TwrBaseline" => {
+            let baseline = Baseline::new(&BaselineParams {
+                robot: params,
+                ..BaselineParams::DEFAULT
+            })?;
+            closed_loop(case, baseline, robot, tol, steps, observe)
+        }
+        "TwrLfbc" => {
+            let lfbc = Lfbc::new(&LfbcParams {
+                robot: params,
+                ..LfbcParams::DEFAULT
+            })?;
+            closed_loop(case, lfbc, robot, tol, steps, observe)
+        }
+        other => bail!("no in-process controller for {other}"),
+    }
+}
+
+/// The master's loop without FMI: the controller reads the plant's state, its torque is
+/// held over the step, then both advance.
+fn closed_loop<C: Controller>(
+    case: &Case,
+    mut controller: C,
+    robot: Robot<TerrainKind>,
     tol: Tolerance,
     steps: u64,
     mut observe: impl FnMut(u64, &[f64; 5]),
 ) -> Result<[f64; 5]> {
-    let params = *robot.params();
-    let mut law = Law::new(case, &params)?;
     let start = State {
         x: 0.0,
         x_dot: 0.0,
@@ -260,13 +222,14 @@ fn run_in_process(
             theta: y[2],
             theta_dot: y[3],
             alpha: plant.alpha(),
+            phi: y[4],
             v_ref: case.v_ref,
         };
-        let torque = law.torque(&m).clamp(-PLANT_T_MAX, PLANT_T_MAX);
+        let torque = controller.torque(&m).clamp(-PLANT_T_MAX, PLANT_T_MAX);
         let end = plant
             .step(torque, t, STEP, true)
             .map_err(|e| anyhow!("{e}"))?;
-        law.step(&m, STEP);
+        controller.advance(&m, STEP);
         if let StepEnd::Fell { .. } = end {
             break;
         }
@@ -276,23 +239,11 @@ fn run_in_process(
 }
 
 fn plant_start_values(case: &Case) -> Vec<(String, String)> {
-    let p = case.preset.params();
-    let mut v: Vec<(String, String)> = [
-        ("M", p.M),
-        ("I_p", p.I_p),
-        ("l", p.l),
-        ("m", p.m),
-        ("I", p.I),
-        ("r", p.r),
-        ("g", p.g),
-        ("b", p.b),
-        ("theta0", case.theta0),
+    vec![
+        ("preset".into(), case.preset.name().into()),
+        ("theta0".into(), format!("{:?}", case.theta0)),
+        ("terrain".into(), case.terrain.name().into()),
     ]
-    .iter()
-    .map(|(n, x)| (n.to_string(), format!("{x:?}")))
-    .collect();
-    v.push(("terrain".into(), case.terrain.into()));
-    v
 }
 
 /// b: the FMUs through the `twr` master; returns the final plant state.
@@ -416,10 +367,7 @@ pub fn tolerance_check(duration: f64) -> Result<(f64, f64)> {
     let case = &CASES[3];
     let steps = (duration / STEP).round() as u64;
     let run = |rtol: f64| -> Result<Vec<[f64; 5]>> {
-        let terrain = terrain_spec(case.terrain)
-            .build()
-            .map_err(|e| anyhow!("{e}"))?;
-        let robot = Robot::new(case.preset.params(), terrain).map_err(|e| anyhow!("{e}"))?;
+        let robot = robot_of(case)?;
         let mut states = Vec::with_capacity(steps as usize + 1);
         run_in_process(
             case,

@@ -22,9 +22,9 @@ use anyhow::{Context, Result, bail, ensure};
 use quick_xml::Reader;
 use quick_xml::events::Event;
 
-use crate::fmu_archive::{self, OpenedFmu};
+use twr_import::OpenedFmu;
 use crate::input::{InputTable, isclose};
-use crate::modeldescription::{BaseType, Causality, ModelDescription};
+use twr_import::model_description::{BaseType, Causality, ModelDescription};
 use crate::simulate::{SimulationOptions, simulate};
 use crate::trajectory::{EndReason, Trajectory, format_number};
 
@@ -267,7 +267,7 @@ pub fn model_dir(out: &Path, version: &str, model: &str) -> PathBuf {
     out.join("fmus")
         .join("2.0")
         .join("cs")
-        .join(fmu_archive::PLATFORM)
+        .join(twr_import::PLATFORM)
         .join(TOOL_NAME)
         .join(version)
         .join(model)
@@ -325,7 +325,7 @@ pub fn export_fmu(fmu_path: &Path, out: &Path) -> Result<Exported> {
         "{} has {fmu_bytes} bytes, more than the {MAX_FMU_BYTES} the rules allow",
         fmu_path.display()
     );
-    let fmu = fmu_archive::open(fmu_path)?;
+    let fmu = twr_import::open(fmu_path)?;
     let md = &fmu.model_description;
     let xml_path = fmu.root.join("modelDescription.xml");
     let xml = fs::read_to_string(&xml_path)

@@ -7,9 +7,9 @@ use std::io::Read;
 use std::path::Path;
 
 use anyhow::{Context, Result, anyhow, bail, ensure};
-use twr_fmi2::import::Fmi2Instance;
+use twr_import::Fmi2Instance;
 
-use crate::modeldescription::{BaseType, Causality, ModelDescription, Variability};
+use twr_import::model_description::{BaseType, Causality, ModelDescription, Variability};
 
 /// A table of input signals: a time column (s) and one column per signal.
 #[derive(Clone, Debug, PartialEq)]

@@ -433,7 +433,7 @@ fn run(cli: Cli) -> Result<()> {
                 logging_on: log,
                 echo_log: log,
             };
-            let opened = twr_tools::open(&fmu)?;
+            let opened = twr_import::open(&fmu)?;
             let trajectory = twr_tools::simulate(&opened, &options)
                 .with_context(|| format!("simulating {}", fmu.display()))?;
             for warning in &trajectory.warnings {
@@ -468,8 +468,8 @@ fn cosim_command(
     out: &Path,
 ) -> Result<()> {
     use twr_tools::cosim::{ComponentSpec, CosimSpec, Signal, cosimulate};
-    let plant_fmu = twr_tools::open(plant)?;
-    let controller_fmu = twr_tools::open(controller)?;
+    let plant_fmu = twr_import::open(plant)?;
+    let controller_fmu = twr_import::open(controller)?;
     let mut start = [Vec::new(), Vec::new()];
     for s in set {
         let (path, value) = s

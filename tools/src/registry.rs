@@ -55,7 +55,7 @@ pub const REGISTRY: &[RegistryEntry] = &[
 /// The modelDescription and documentation the built library carries: packed from the very
 /// binary they describe, so an archive can never pair a stale XML with a new binary.
 pub fn artifacts_of(entry: &RegistryEntry, library: &Path) -> Result<FmuArtifacts> {
-    let lib = twr_fmi2::import::Fmi2Library::load(library)?;
+    let lib = twr_import::Fmi2Library::load(library)?;
     match lib.artifacts(entry.model_identifier) {
         Some(a) => Ok(a),
         None => bail!(

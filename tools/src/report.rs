@@ -8,7 +8,7 @@ use std::path::{Path, PathBuf};
 use anyhow::{Context, Result, anyhow};
 
 use crate::cosim::{ComponentSpec, CosimSpec, cosimulate};
-use crate::fmu_archive::{OpenedFmu, open};
+use twr_import::{OpenedFmu, open};
 use crate::metrics::{Metrics, Verdict, metrics};
 use crate::plot::{Panel, RunSeries, plot_runs};
 use crate::scenario::{Run, ScenarioFile};

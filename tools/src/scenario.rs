@@ -8,7 +8,7 @@ use anyhow::{Context, Result, anyhow, bail};
 use serde::Deserialize;
 use twr_model::{Params, Preset, equilibrium};
 
-use crate::cosim::Signal;
+use crate::signal::Signal;
 
 /// A scenario file: a title and its runs; top-level keys are defaults for every run.
 #[derive(Clone, Debug, Deserialize)]
@@ -119,6 +119,33 @@ pub struct Run {
     pub controller_parameters: Vec<(String, String)>,
     /// `Some(reason)` if the run cannot succeed for this robot (decided before simulating).
     pub infeasible: Option<String>,
+}
+
+impl Run {
+    /// The number a start value text of `values` gives for `name` (the last one set), if
+    /// it is a number.
+    pub fn real(values: &[(String, String)], name: &str) -> Option<f64> {
+        values
+            .iter()
+            .rev()
+            .find(|(n, _)| n == name)
+            .and_then(|(_, v)| v.trim().parse().ok())
+    }
+
+    /// The plant's incline [rad] (0 unless its terrain is an incline).
+    pub fn slope(&self) -> f64 {
+        let incline = self
+            .plant
+            .iter()
+            .rev()
+            .find(|(n, _)| n == "terrain")
+            .is_some_and(|(_, v)| v.trim() == "incline");
+        if incline {
+            Self::real(&self.plant, "slope").unwrap_or(0.0)
+        } else {
+            0.0
+        }
+    }
 }
 
 fn values(map: &BTreeMap<String, toml::Value>) -> Result<Vec<(String, String)>> {

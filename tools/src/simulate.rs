@@ -17,12 +17,12 @@
 use std::sync::Arc;
 
 use anyhow::{Context, Result, anyhow, bail, ensure};
-use twr_fmi2::import::{Fmi2Instance, Fmi2Library, InstantiateOptions};
+use twr_import::{Fmi2Instance, Fmi2Library, InstantiateOptions};
 use twr_fmi2::types::{Fmi2Status, Fmi2StatusKind};
 
-use crate::fmu_archive::OpenedFmu;
+use twr_import::OpenedFmu;
 use crate::input::{BoundInput, InputTable, isclose};
-use crate::modeldescription::{
+use twr_import::model_description::{
     BaseType, Causality, Initial, ModelDescription, ScalarVariable, Variability, VariableKind,
     parse_xml_bool,
 };

@@ -13,7 +13,7 @@ use twr_fmi2::types::{Fmi2FmuState, Fmi2Status};
 fn fingerprint(fmu: &Fmu, raw: &Raw) -> Vec<u64> {
     let mut out = Vec::new();
     for v in fmu.vars() {
-        if v.kind.base_type() == twr_tools::modeldescription::BaseType::Real {
+        if v.kind.base_type() == twr_import::model_description::BaseType::Real {
             let (s, x) = raw.get_real(v.value_reference);
             assert_eq!(s, Fmi2Status::Ok, "{}", v.name);
             out.push(x.to_bits());

@@ -14,7 +14,7 @@ use twr_fmi2::state_machine::{Function, MachineState};
 use twr_fmi2::types::{
     FMI2_FALSE, FMI2_TRUE, Fmi2CallbackFunctions, Fmi2Status, Fmi2Type, Fmi2TypeRaw,
 };
-use twr_tools::modeldescription::{BaseType, Causality, Variability, VariableKind};
+use twr_import::model_description::{BaseType, Causality, Variability, VariableKind};
 
 fn report(test: &str, fmu: &Fmu, calls: usize) {
     eprintln!("{test}: {} made {calls} checked calls", fmu.id());

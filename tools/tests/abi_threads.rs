@@ -22,7 +22,7 @@ fn closed_loop(plant: &Fmu, controller: &Fmu, theta0: f64) -> Vec<u64> {
     let wires: Vec<(u32, u32)> = controller
         .vars()
         .iter()
-        .filter(|v| v.causality == twr_tools::modeldescription::Causality::Input)
+        .filter(|v| v.causality == twr_import::model_description::Causality::Input)
         .filter_map(|v| {
             plant
                 .md
@@ -32,7 +32,7 @@ fn closed_loop(plant: &Fmu, controller: &Fmu, theta0: f64) -> Vec<u64> {
         .collect();
     let outputs = |fmu: &Fmu, raw: &Raw, out: &mut Vec<u64>| {
         for v in fmu.md.output_variables() {
-            if v.kind.base_type() == twr_tools::modeldescription::BaseType::Real {
+            if v.kind.base_type() == twr_import::model_description::BaseType::Real {
                 let (s, x) = raw.get_real(v.value_reference);
                 assert_eq!(s, Fmi2Status::Ok);
                 out.push(x.to_bits());

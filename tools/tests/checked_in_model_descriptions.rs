@@ -3,7 +3,7 @@
 //! `TWR_BLESS=1 cargo test -p twr-tools --test checked_in_model_descriptions`.
 
 use std::path::Path;
-use twr_fmi2::import::{Fmi2Library, built_library};
+use twr_import::{Fmi2Library, built_library};
 use twr_tools::registry::REGISTRY;
 
 #[test]

@@ -4,13 +4,16 @@
 //! same instants): the two must agree, and the controllers must balance the robot.
 
 use std::sync::Arc;
-use twr_control::{Lfbc, LfbcGains, Measurement, Weights, design, pd, state_feedback};
-use twr_fmi2::import::{Fmi2Instance, Fmi2Library, built_library};
+use twr_control::{
+    Baseline, BaselineParams, Controller, GainScheduled, GainScheduledParams, Lfbc, LfbcParams,
+    Measurement, Pd, PdParams,
+};
+use twr_import::{Fmi2Instance, Fmi2Library, built_library};
 use twr_fmi2::types::Fmi2Status;
 use twr_model::dopri5::{Dopri5, Tolerance};
 use twr_model::terrain::Flat;
-use twr_model::{Params, Robot, STATE_DIM, State, equilibrium};
-use twr_tools::ModelDescription;
+use twr_model::{Params, Robot, STATE_DIM, State};
+use twr_import::ModelDescription;
 
 const H: f64 = 1e-3;
 const STEPS: usize = 3000;
@@ -82,8 +85,8 @@ fn cosimulate(controller: &Fmu, theta0: f64) -> Vec<[f64; 3]> {
     rows
 }
 
-/// The same loop in process: `control(measurement, integral)` sampled each step.
-fn in_process(theta0: f64, control: impl Fn(&Measurement, f64) -> f64) -> Vec<[f64; 3]> {
+/// The same loop in process: the library's controller sampled and advanced each step.
+fn in_process(theta0: f64, mut controller: impl Controller) -> Vec<[f64; 3]> {
     let p = Params::table_2_1();
     let robot = Robot::new(p, Flat).unwrap();
     let mut solver = Dopri5::new(Tolerance {
@@ -96,7 +99,6 @@ fn in_process(theta0: f64, control: impl Fn(&Measurement, f64) -> f64) -> Vec<[f
         ..State::default()
     }
     .to_array();
-    let mut integral = 0.0;
     let mut rows = Vec::with_capacity(STEPS);
     for k in 0..STEPS {
         let t = k as f64 * H;
@@ -105,13 +107,14 @@ fn in_process(theta0: f64, control: impl Fn(&Measurement, f64) -> f64) -> Vec<[f
             theta: y[2],
             theta_dot: y[3],
             alpha: 0.0,
+            phi: y[4],
             v_ref: 0.0,
         };
-        let torque = control(&m, integral);
+        let torque = controller.torque(&m);
         rows.push([y[2], y[1], torque]);
         let mut f = |_t: f64, y: &[f64; STATE_DIM]| robot.derivative(y, torque);
         y = solver.integrate(&mut f, t, &y, t + H).unwrap();
-        integral += m.x_dot * H;
+        controller.advance(&m, H);
     }
     rows
 }
@@ -148,10 +151,10 @@ fn baseline_fmu_balances_the_plant_fmu_like_in_process() {
     let controller = Fmu::load("twr_baseline", "TwrBaseline");
     controller.init();
     let fmu = cosimulate(&controller, 5f64.to_radians());
-    let d = design(&Params::table_2_1(), 0.0, &Weights::default()).unwrap();
-    let local = in_process(5f64.to_radians(), |m, i| {
-        state_feedback(&d.k, d.theta_e, d.torque_e, i, m, 1e4)
-    });
+    let local = in_process(
+        5f64.to_radians(),
+        Baseline::new(&BaselineParams::DEFAULT).unwrap(),
+    );
     compare("baseline from 5 deg", &fmu, &local);
 }
 
@@ -160,8 +163,7 @@ fn lfbc_fmu_balances_the_plant_fmu_like_in_process() {
     let controller = Fmu::load("twr_lfbc", "TwrLfbc");
     controller.init();
     let fmu = cosimulate(&controller, 57f64.to_radians());
-    let lfbc = Lfbc::new(Params::table_2_1(), LfbcGains::default(), 1e4, 0.05).unwrap();
-    let local = in_process(57f64.to_radians(), |m, _| lfbc.torque(m).unwrap().torque);
+    let local = in_process(57f64.to_radians(), Lfbc::new(&LfbcParams::DEFAULT).unwrap());
     compare("LFBC from 57 deg", &fmu, &local);
 }
 
@@ -170,19 +172,10 @@ fn gain_scheduled_fmu_balances_the_plant_fmu_like_in_process() {
     let controller = Fmu::load("twr_gain_scheduled", "TwrGainScheduled");
     controller.init();
     let fmu = cosimulate(&controller, 5f64.to_radians());
-    let deg = std::f64::consts::PI / 180.0;
-    let schedule = twr_control::GainSchedule::new(
-        &Params::table_2_1(),
-        -30.0 * deg,
-        30.0 * deg,
-        5.0 * deg,
-        &Weights::default(),
-    )
-    .unwrap();
-    let local = in_process(5f64.to_radians(), |m, i| {
-        let (k, theta_e, torque_e) = schedule.at(m.alpha);
-        state_feedback(&k, theta_e, torque_e, i, m, 1e4)
-    });
+    let local = in_process(
+        5f64.to_radians(),
+        GainScheduled::new(&GainScheduledParams::DEFAULT).unwrap(),
+    );
     compare("gain-scheduled from 5 deg", &fmu, &local);
 }
 
@@ -191,10 +184,7 @@ fn pd_fmu_holds_the_pitch_like_in_process() {
     let controller = Fmu::load("twr_pd", "TwrPd");
     controller.init();
     let fmu = cosimulate(&controller, 5f64.to_radians());
-    let eq = equilibrium(&Params::table_2_1(), 0.0).unwrap();
-    let local = in_process(5f64.to_radians(), |m, _| {
-        pd(30.0, 5.0, eq.theta_e, eq.torque_e, m, 1e4)
-    });
+    let local = in_process(5f64.to_radians(), Pd::new(&PdParams::DEFAULT).unwrap());
     compare("PD from 5 deg", &fmu, &local);
 }
 

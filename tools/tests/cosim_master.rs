@@ -6,8 +6,8 @@ mod common;
 use twr_tools::cosim::{ComponentSpec, CosimSpec, Signal, cosimulate};
 
 fn spec<'a>(
-    plant: &'a twr_tools::OpenedFmu,
-    controller: &'a twr_tools::OpenedFmu,
+    plant: &'a twr_import::OpenedFmu,
+    controller: &'a twr_import::OpenedFmu,
     v_ref: Signal,
 ) -> CosimSpec<'a> {
     CosimSpec {
@@ -36,8 +36,8 @@ fn spec<'a>(
 #[test]
 fn a_signal_step_reaches_the_controller_at_its_time_and_not_before() {
     let dir = common::fmu_dir();
-    let plant = twr_tools::open(&dir.join("TwrPlant.fmu")).unwrap();
-    let controller = twr_tools::open(&dir.join("TwrBaseline.fmu")).unwrap();
+    let plant = twr_import::open(&dir.join("TwrPlant.fmu")).unwrap();
+    let controller = twr_import::open(&dir.join("TwrBaseline.fmu")).unwrap();
     let constant = cosimulate(&spec(&plant, &controller, Signal::Constant(0.0))).unwrap();
     let stepped = cosimulate(&spec(
         &plant,
@@ -79,8 +79,8 @@ fn a_signal_step_reaches_the_controller_at_its_time_and_not_before() {
 #[test]
 fn connections_of_different_types_and_unknown_recorded_outputs_are_refused() {
     let dir = common::fmu_dir();
-    let plant = twr_tools::open(&dir.join("TwrPlant.fmu")).unwrap();
-    let controller = twr_tools::open(&dir.join("TwrBaseline.fmu")).unwrap();
+    let plant = twr_import::open(&dir.join("TwrPlant.fmu")).unwrap();
+    let controller = twr_import::open(&dir.join("TwrBaseline.fmu")).unwrap();
     let mut s = spec(&plant, &controller, Signal::Constant(0.0));
     s.connections = vec![("plant.fallen".into(), "controller.theta".into())];
     let err = cosimulate(&s).unwrap_err().to_string();

@@ -5,25 +5,18 @@
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
-use twr_fmi2::import::library_candidates;
+use twr_import::ModelDescription;
+use twr_import::built::default_library_dirs;
 use twr_tools::crosscheck::{
     Exported, MAX_COLUMNS, MAX_CSV_BYTES, export_dir, input_signal, model_dir, model_version,
 };
 use twr_tools::registry::{REGISTRY, pack_registered};
-use twr_tools::{EndReason, InputTable, ModelDescription, SimulationOptions};
+use twr_tools::{EndReason, InputTable, SimulationOptions};
 
 /// Packs every built FMU into `dir/fmu`; fails naming the build command when none is.
 fn pack_built(dir: &Path) -> PathBuf {
-    let exe = std::env::current_exe().unwrap();
-    let mut profiles: Vec<PathBuf> = Vec::new();
-    for candidate in library_candidates(&exe, "twr_plant") {
-        let parent = candidate.parent().unwrap().to_path_buf();
-        if !profiles.contains(&parent) {
-            profiles.push(parent);
-        }
-    }
     let out = dir.join("fmu");
-    let report = pack_registered(REGISTRY, &profiles, &out).expect(
+    let report = pack_registered(REGISTRY, &default_library_dirs(), &out).expect(
         "build the FMUs first: cargo build -p twr-plant -p twr-baseline -p twr-gain-scheduled \
          -p twr-lfbc -p twr-pd",
     );
@@ -80,7 +73,7 @@ fn read_csv(path: &Path) -> (Vec<String>, Vec<Vec<f64>>) {
 }
 
 fn model_description(fmu: &Path) -> ModelDescription {
-    twr_tools::open(fmu).unwrap().model_description
+    twr_import::open(fmu).unwrap().model_description
 }
 
 #[test]
@@ -90,7 +83,7 @@ fn every_fmu_gets_the_files_the_rules_ask_for() {
     for e in &exported {
         let fmu = file(e, ".fmu");
         let md = model_description(&fmu);
-        let opened = twr_tools::open(&fmu).unwrap();
+        let opened = twr_import::open(&fmu).unwrap();
         let xml = std::fs::read_to_string(opened.root.join("modelDescription.xml")).unwrap();
         let version = model_version(&xml).unwrap().expect("a version attribute");
         assert_eq!(e.version, version);
@@ -153,7 +146,7 @@ fn every_fmu_gets_the_files_the_rules_ask_for() {
         let inputs: Vec<String> = md
             .variables
             .iter()
-            .filter(|v| v.causality == twr_tools::modeldescription::Causality::Input)
+            .filter(|v| v.causality == twr_import::model_description::Causality::Input)
             .map(|v| v.name.clone())
             .collect();
         assert_eq!(e.inputs, inputs);
@@ -184,7 +177,7 @@ fn the_reference_is_reproduced_from_the_written_files() {
     let dir = tempfile::tempdir().unwrap();
     let (_, exported) = exported(dir.path());
     for e in &exported {
-        let opened = twr_tools::open(&file(e, ".fmu")).unwrap();
+        let opened = twr_import::open(&file(e, ".fmu")).unwrap();
         let in_csv = file(e, "_in.csv");
         let options = SimulationOptions {
             start_time: Some(e.options.start_time),

@@ -4,7 +4,7 @@ use std::io::Read;
 use std::os::unix::fs::PermissionsExt;
 
 use twr_fmi2::FmuArtifacts;
-use twr_tools::fmu_archive::file_uri;
+use twr_import::file_uri;
 use zip::{CompressionMethod, ZipArchive};
 
 fn artifacts() -> FmuArtifacts {
@@ -85,7 +85,7 @@ fn open_round_trips_and_cleans_up() {
     let work = tempfile::tempdir().unwrap();
     let library = fake_library(work.path());
     let path = twr_tools::pack(&artifacts(), &library, work.path()).unwrap();
-    let opened = twr_tools::open(&path).unwrap();
+    let opened = twr_import::open(&path).unwrap();
     assert_eq!(opened.model_description.model_name, "Fake");
     assert_eq!(opened.model_description.guid, "{0}");
     assert_eq!(
@@ -123,7 +123,7 @@ fn open_round_trips_and_cleans_up() {
         .unwrap()
         .extract(&dir)
         .unwrap();
-    let opened = twr_tools::open(&dir).unwrap();
+    let opened = twr_import::open(&dir).unwrap();
     assert_eq!(opened.root, dir);
     drop(opened);
     assert!(dir.exists());
@@ -141,7 +141,7 @@ fn errors_name_the_file_and_the_problem() {
 
     let not_zip = work.path().join("bad.fmu");
     std::fs::write(&not_zip, "hello").unwrap();
-    let err = twr_tools::open(&not_zip).unwrap_err();
+    let err = twr_import::open(&not_zip).unwrap_err();
     assert!(
         format!("{err:#}").contains("is not a zip archive"),
         "{err:#}"
@@ -155,7 +155,7 @@ fn errors_name_the_file_and_the_problem() {
     );
     let library = fake_library(work.path());
     let path = twr_tools::pack(&other, &library, work.path()).unwrap();
-    let err = twr_tools::open(&path).unwrap_err();
+    let err = twr_import::open(&path).unwrap_err();
     let text = format!("{err:#}");
     assert!(text.contains("has no binaries/linux64/Other.so"), "{text}");
     assert!(text.contains("found: binaries/linux64/Fake.so"), "{text}");

@@ -2,8 +2,8 @@
 //! function, the variable or argument, and the reason) and its parameter rules, and every
 //! parameter a rule names is a variable of that FMU.
 
-use twr_fmi2::import::built_library;
-use twr_tools::modeldescription::ModelDescription;
+use twr_import::built_library;
+use twr_import::model_description::ModelDescription;
 use twr_tools::registry::{REGISTRY, artifacts_of};
 
 /// The texts of `<code>…</code>` elements between `start` and `end` markers.

@@ -1,7 +1,7 @@
 //! The model-description reader on a hand-written FMI 2.0 file unlike ours: both
 //! interfaces, declared types, display units, annotations, omitted defaults.
 
-use twr_tools::modeldescription::{
+use twr_import::model_description::{
     BaseType, Causality, Initial, ModelDescription, SimpleTypeKind, Variability, VariableKind,
 };
 

@@ -33,8 +33,8 @@ fn run_sweep(
         ScenarioFile::parse(scenario).unwrap()
     };
     let run = twr_tools::region::select_run(&file, run).unwrap();
-    let plant = twr_tools::open(&fmu_dir().join("TwrPlant.fmu")).unwrap();
-    let controller = twr_tools::open(&fmu_dir().join(format!("{}.fmu", run.controller))).unwrap();
+    let plant = twr_import::open(&fmu_dir().join("TwrPlant.fmu")).unwrap();
+    let controller = twr_import::open(&fmu_dir().join(format!("{}.fmu", run.controller))).unwrap();
     sweep(&SweepSpec {
         scenario: "test".into(),
         run,
@@ -94,11 +94,12 @@ fn every_point_of_the_lfbc_guaranteed_set_converges() {
         "theta_dot0:-2:2:5",
         (0, 1),
     );
-    let set = r
+    let (lfbc, setup) = r
         .csv
         .header
-        .guaranteed_set()
+        .guaranteed_set_controller()
         .expect("LFBC on (theta0, theta_dot0) has a guaranteed set");
+    let set = lfbc.guaranteed_set(setup.x_dot, setup.v_ref);
     let mut inside = 0;
     for p in &r.csv.points {
         if set.contains(p.x.to_radians(), p.y) {
@@ -184,16 +185,15 @@ name = "k1-3"
     // Survives the CSV round trip.
     let back: RegionCsv = r.csv.to_csv().parse().unwrap();
     assert_eq!(back.header.lfbc, Some(setup));
-    let set = r.csv.header.guaranteed_set().unwrap();
-    let default_set = twr_tools::region::GuaranteedSet::new(
-        twr_model::Params::chapter_4(),
-        &twr_tools::region::LfbcSetup {
-            gains: twr_control::LfbcGains::default(),
-            ..setup
-        },
-    )
+    let (lfbc, _) = r.csv.header.guaranteed_set_controller().unwrap();
+    let set = lfbc.guaranteed_set(setup.x_dot, setup.v_ref);
+    let default_lfbc = twr_tools::region::LfbcSetup {
+        gains: twr_control::LfbcGains::default(),
+        ..setup
+    }
+    .controller(twr_model::Params::chapter_4())
     .unwrap();
-    assert_ne!(set.region, default_set.region);
+    assert_ne!(set.region(), default_lfbc.region());
     let mut converged = 0;
     for p in &r.csv.points {
         if set.contains(p.x.to_radians(), p.y) {

@@ -1,7 +1,7 @@
 //! `twr pack`'s registry: what is packed, what is skipped, and the message when nothing
 //! is built.
 
-use twr_fmi2::import::built_library;
+use twr_import::built_library;
 use twr_tools::registry::{REGISTRY, RegistryEntry, pack_registered};
 
 const PLANT: RegistryEntry = RegistryEntry {
@@ -46,7 +46,7 @@ fn packs_what_is_built_and_notes_what_is_not() {
         "{:?}",
         report.skipped
     );
-    let opened = twr_tools::open(&out.join("TwrPlant.fmu")).unwrap();
+    let opened = twr_import::open(&out.join("TwrPlant.fmu")).unwrap();
     assert_eq!(
         std::fs::read(&opened.library_path).unwrap(),
         std::fs::read(&built).unwrap()

@@ -3,10 +3,11 @@
 
 use std::sync::Arc;
 
-use twr_fmi2::import::{Fmi2Instance, Fmi2Library, built_library};
+use twr_import::{Fmi2Instance, Fmi2Library, built_library};
 use twr_fmi2::types::Fmi2Status;
 use twr_tools::simulate::simulate_library;
-use twr_tools::{EndReason, InputTable, ModelDescription, SimulationOptions, Trajectory};
+use twr_import::ModelDescription;
+use twr_tools::{EndReason, InputTable, SimulationOptions, Trajectory};
 
 fn plant() -> (Arc<Fmi2Library>, ModelDescription) {
     let path = built_library("twr_plant").expect("libtwr_plant.so is built with the tests");
@@ -243,7 +244,7 @@ fn a_packed_archive_simulates_like_the_library() {
     let (library, md) = plant();
     let dir = tempfile::tempdir().unwrap();
     let fmu = twr_tools::pack(&plant_artifacts(&library), library.path(), dir.path()).unwrap();
-    let opened = twr_tools::open(&fmu).unwrap();
+    let opened = twr_import::open(&fmu).unwrap();
     assert_eq!(opened.model_description, md);
     let options = SimulationOptions {
         stop_time: Some(1.0),

@@ -3,7 +3,7 @@
 //! round-off) while the state is in the law's domain; and the region is invariant.
 
 use proptest::prelude::*;
-use twr_control::{Lfbc, LfbcGains, Measurement};
+use twr_control::{LfbcGains, LfbcLaw, Measurement};
 use twr_model::dopri5::{Dopri5, Tolerance};
 use twr_model::terrain::Incline;
 use twr_model::{Params, Robot, STATE_DIM, State};
@@ -15,6 +15,7 @@ fn measurement(y: &[f64; STATE_DIM], alpha: f64) -> Measurement {
         theta: y[2],
         theta_dot: y[3],
         alpha,
+        phi: y[4],
         v_ref: 0.0,
     }
 }
@@ -28,7 +29,7 @@ fn largest_v1_rise(
     theta_dot: f64,
     x_dot: f64,
 ) -> Result<f64, TestCaseError> {
-    let lfbc = Lfbc::new(params, LfbcGains::default(), 1e9, 1e-3).unwrap();
+    let lfbc = LfbcLaw::new(params, LfbcGains::default(), 1e9, 1e-3).unwrap();
     let region = lfbc.region(alpha).unwrap();
     let design = lfbc.design(alpha).unwrap();
     let robot = Robot::new(params, Incline::new(alpha).unwrap()).unwrap();
@@ -105,7 +106,7 @@ fn guaranteed_regions() {
         ("Table 2-1, flat", Params::table_2_1(), 0.0),
         ("chapter-4, 10 deg", Params::chapter_4(), 10f64.to_radians()),
     ] {
-        let lfbc = Lfbc::new(p, LfbcGains::default(), 1e9, 1e-3).unwrap();
+        let lfbc = LfbcLaw::new(p, LfbcGains::default(), 1e9, 1e-3).unwrap();
         let r = lfbc.region(alpha).unwrap();
         println!(
             "{name}: theta in ({:.4}, {:.4}) rad, V1 < {:.4}",
@@ -122,6 +123,6 @@ fn k1_at_most_one_is_refused() {
         k1: 1.0,
         ..LfbcGains::default()
     };
-    let err = Lfbc::new(Params::table_2_1(), gains, 1e9, 1e-3).unwrap_err();
+    let err = LfbcLaw::new(Params::table_2_1(), gains, 1e9, 1e-3).unwrap_err();
     assert!(err.to_string().contains("k1"), "{err}");
 }

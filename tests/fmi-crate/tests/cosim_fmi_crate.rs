@@ -18,7 +18,7 @@ use fmi::fmi2::import::Fmi2Import;
 use fmi::fmi2::instance::{CoSimulation, Common, InstanceCS};
 use fmi::fmi2::schema::{Causality, ScalarVariableElement};
 use fmi::traits::FmiImport;
-use twr_fmi2::import::{Fmi2Library, built_library};
+use twr_import::{Fmi2Library, built_library};
 
 const H: f64 = 0.001;
 const STOP: f64 = 5.0;

@@ -13,7 +13,7 @@ use fmi::fmi2::Fmi2Error;
 use fmi::fmi2::import::Fmi2Import;
 use fmi::fmi2::instance::{CoSimulation, Common};
 use fmi::traits::FmiImport;
-use twr_fmi2::import::{Fmi2Library, built_library};
+use twr_import::{Fmi2Library, built_library};
 use twr_tools::{EndReason, SimulationOptions};
 
 const H: f64 = 0.01;
@@ -93,7 +93,7 @@ fn the_fmi_crate_and_our_loader_agree_on_the_bump_run() {
     let _ = env_logger::builder().is_test(true).try_init();
     let reference = run_with_the_fmi_crate();
 
-    let opened = twr_tools::open(&fmu_path()).unwrap();
+    let opened = twr_import::open(&fmu_path()).unwrap();
     let terrain = opened.model_description.find("terrain").unwrap();
     let items = opened
         .model_description

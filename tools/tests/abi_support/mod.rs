@@ -8,14 +8,14 @@ use std::cell::Cell;
 use std::ffi::{CStr, CString, c_char, c_int, c_void};
 use std::sync::{Arc, Mutex};
 
-use twr_fmi2::import::{Fmi2Functions, Fmi2Library, built_library};
+use twr_import::{Fmi2Functions, Fmi2Library, built_library};
 use twr_fmi2::state_machine::{Function, MachineState};
 use twr_fmi2::types::{
     FMI2_FALSE, FMI2_TRUE, Fmi2CallbackFunctions, Fmi2CallbackLogger, Fmi2Component, Fmi2FmuState,
     Fmi2Status, Fmi2Type, Fmi2TypeRaw,
 };
-use twr_tools::ModelDescription;
-use twr_tools::modeldescription::{BaseType, Causality, ScalarVariable};
+use twr_import::ModelDescription;
+use twr_import::model_description::{BaseType, Causality, ScalarVariable};
 use twr_tools::registry::{REGISTRY, RegistryEntry};
 
 /// `fmi2StatusKind` values as they cross the ABI.
@@ -26,7 +26,7 @@ pub const KIND_TERMINATED: c_int = 3;
 unsafe extern "C" {
     /// The importer's variadic logger shim (compiled into twr-fmi2 with feature `import`):
     /// formats the message and calls the sink stored first in the environment.
-    fn twr_fmi2_logger(
+    fn twr_import_logger(
         env: *mut c_void,
         instance_name: *const c_char,
         status: c_int,
@@ -104,7 +104,7 @@ unsafe extern "C" fn free_cb(p: *mut c_void) {
 
 /// Callbacks with our logger and the C allocator, environment `env`.
 pub fn callbacks(env: &LogEnv) -> Fmi2CallbackFunctions {
-    let logger: Fmi2CallbackLogger = twr_fmi2_logger;
+    let logger: Fmi2CallbackLogger = twr_import_logger;
     Fmi2CallbackFunctions {
         logger: Some(logger),
         allocate_memory: Some(calloc_cb),

@@ -1,0 +1,104 @@
+//! TwrLfbc: [`twr_control::Lfbc`], the corrected control-Lyapunov-function controller
+//! (MODEL.md §8), as an FMI 2.0 Co-Simulation FMU.
+
+use twr_control::{ControlError, Lfbc, LfbcGains, LfbcOutput, LfbcParams};
+use twr_fmi2::{ModelInfo, ParameterRule, Values, Variable, export_fmi2};
+use twr_interface::controller::{
+    CLOSED_LOOP_EXPERIMENT, ControllerFmu, ControllerModel, DESIGN_SLOPE_RULES, T_MAX,
+    TORQUE_LIMIT_RULES,
+};
+use twr_interface::measured::{ALPHA, THETA, THETA_DOT, V_REF, X_DOT};
+use twr_interface::robot::{self, RobotKeys};
+
+const FEED: &[&str] = &["x_dot", "theta", "theta_dot", "alpha", "v_ref"];
+const D: LfbcParams = LfbcParams::DEFAULT;
+
+twr_interface::variables! {
+    x_dot: f64 => X_DOT,
+    theta: f64 => THETA,
+    theta_dot: f64 => THETA_DOT,
+    alpha: f64 => ALPHA.describe("Measured contact angle (plant output alpha); the law is built on the tangent plane"),
+    v_ref: f64 => V_REF,
+    T: f64 => Variable::real_output("N.m", "Motor torque from the exact inversion of the CLF law, saturated at +-T_max").feedthrough(FEED),
+    V1: f64 => Variable::real_output("1", "Lyapunov function V1 = kd V0 + W^2/2 at the inputs (non-increasing in the domain)").feedthrough(FEED),
+    z: f64 => Variable::real_output("1", "z = (kd + k1) b_n theta' + (xi' - xi'_ref): dV1/ds = -kz z^2").feedthrough(FEED),
+    guarded: bool => Variable::boolean_output("k1 b_n^2 - 1 fell below `guard`: the fallback law is active").feedthrough(FEED),
+    theta_e: f64 => Variable::real_calculated_parameter("rad", "Equilibrium pitch on the design slope"),
+    T_e: f64 => Variable::real_calculated_parameter("N.m", "Holding torque on the design slope"),
+    omega: f64 => Variable::real_calculated_parameter("1/s", "Time scale sqrt(A'(theta_e)) on the design slope"),
+    H0: f64 => Variable::real_calculated_parameter("m", "Length scale H(theta_e) on the design slope"),
+    region_theta_min: f64 => Variable::real_calculated_parameter("rad", "Guaranteed region on the design slope: lower pitch bound"),
+    region_theta_max: f64 => Variable::real_calculated_parameter("rad", "Guaranteed region on the design slope: upper pitch bound"),
+    region_level: f64 => Variable::real_calculated_parameter("1", "Guaranteed region: states with V1 below this level and pitch within the bounds"),
+    k1: f64 => Variable::real_parameter(D.gains.k1, "1", "Gain k1 > 1 (law valid where k1 b_n^2 > 1)"),
+    kd: f64 => Variable::real_parameter(D.gains.kd, "1", "Gain kd > 0 (weight of V0)"),
+    kz: f64 => Variable::real_parameter(D.gains.kz, "1", "Gain kz > 0 (default 1/(3^1.5 sqrt(k1 - 1)) for k1 = 1.5)"),
+    guard: f64 => Variable::real_parameter(D.guard, "1", "Smallest k1 b_n^2 - 1 used in the law (fallback near the singular set)"),
+    design_slope: f64 => Variable::real_parameter(D.design_slope, "rad", "Slope at which the design values and the region are reported"),
+    T_max: f64 => T_MAX,
+    @preset,
+    @robot,
+}
+
+/// The FMU.
+pub struct TwrLfbc;
+
+impl ControllerFmu for TwrLfbc {
+    type Controller = Lfbc;
+    const TABLE: &'static [Variable] = &TABLE;
+
+    const INFO: ModelInfo = ModelInfo {
+        model_identifier: "TwrLfbc",
+        description: "Corrected control-Lyapunov-function controller (LFBC) for the two-wheeled robot",
+        documentation: "The CLF construction of MODEL.md section 8 for the correct model: torque-free coordinate xi = w + G(theta), normalized pitch dynamics theta'' = a_n - b_n v_n, V1 = kd V0 + W^2/2 with dV1/ds = -kz z^2 while k1 b_n^2 > 1; the torque is obtained by inverting xi'' = v exactly. The law is built at the measured contact angle alpha (the tangent plane; alpha-dot terms left out). Near the singular set k1 b_n^2 = 1 the denominator is held at `guard` and the output `guarded` is true.\n\nThe guaranteed region on design_slope (pitch bounds and V1 level) is reported as calculated parameters. k1 <= 1, non-positive gains or a design slope without equilibrium fail fmi2ExitInitializationMode with the reason.",
+        version: env!("CARGO_PKG_VERSION"),
+        default_experiment: CLOSED_LOOP_EXPERIMENT,
+    };
+
+    const PARAMETER_RULES: &'static [&'static [ParameterRule]] = &[
+        robot::RULES,
+        TORQUE_LIMIT_RULES,
+        DESIGN_SLOPE_RULES,
+        &[ParameterRule {
+            parameters: &["k1", "kd", "kz", "guard"],
+            rule: "k1 > 1, kd > 0, kz > 0, guard in (0, k1 - 1)",
+        }],
+    ];
+
+    fn build(v: &Values) -> Result<Lfbc, ControlError> {
+        Lfbc::new(&LfbcParams {
+            robot: ROBOT.read(v)?,
+            gains: LfbcGains {
+                k1: v.k1(),
+                kd: v.kd(),
+                kz: v.kz(),
+            },
+            guard: v.guard(),
+            design_slope: v.design_slope(),
+            t_max: v.T_max(),
+        })
+    }
+
+    fn write_outputs(c: &Lfbc, out: &LfbcOutput, values: &mut Values) {
+        values.set(vr::T, out.torque);
+        values.set(vr::V1, out.terms.v1);
+        values.set(vr::z, out.terms.z);
+        values.set(vr::guarded, out.guarded);
+        let (d, region) = (c.design(), c.region());
+        for (key, x) in [
+            (vr::theta_e, d.theta_e),
+            (vr::T_e, d.torque_e),
+            (vr::omega, d.omega),
+            (vr::H0, d.h0),
+            (vr::region_theta_min, region.theta_min),
+            (vr::region_theta_max, region.theta_max),
+            (vr::region_level, region.level),
+        ] {
+            values.set(key, x);
+        }
+    }
+}
+
+const ROBOT: RobotKeys = RobotKeys::of(&TABLE);
+
+export_fmi2!(ControllerModel<TwrLfbc>);

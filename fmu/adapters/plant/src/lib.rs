@@ -1,0 +1,244 @@
+//! TwrPlant: the two-wheeled robot on flat, inclined or uneven terrain as an FMI 2.0
+//! Co-Simulation FMU. The physics and the step are `twr-model`'s [`Stepper`]; the FMI glue
+//! is `twr-fmi2`; the robot and terrain parameters are `twr-interface`'s groups; this file
+//! declares the interface (MODEL.md §12) and forwards.
+
+use twr_fmi2::bytes::{ByteReader, ByteWriter};
+use twr_fmi2::{
+    DefaultExperiment, Experiment, Model, ModelInfo, ParameterRule, StepOutcome, Values, Variable,
+    export_fmi2,
+};
+use twr_interface::robot::{self, RobotKeys};
+use twr_interface::terrain::{self, TerrainKeys};
+use twr_model::dopri5::Tolerance;
+use twr_model::stepper::{StepEnd, Stepper};
+use twr_model::{Robot, STATE_DIM, State, TerrainKind, fall_margin, slope_limit};
+
+const T_FEED: &[&str] = &["T"];
+
+twr_interface::variables! {
+    T: f64 => Variable::real_input(0.0, "N.m", "Total motor torque on the wheels, > 0 drives forward; the body receives -T; saturated at +-T_max"),
+    x: f64 => Variable::real_output("m", "Horizontal position of the wheel-terrain contact point"),
+    x_dot: f64 => Variable::real_output("m/s", "Horizontal speed of the contact point"),
+    theta: f64 => Variable::real_output("rad", "Body pitch from vertical, > 0 with the centre of mass ahead of the axle"),
+    theta_dot: f64 => Variable::real_output("rad/s", "Pitch rate"),
+    phi: f64 => Variable::real_output("rad", "Wheel angle relative to the world, > 0 rolling forward"),
+    phi_dot: f64 => Variable::real_output("rad/s", "Wheel rate sigma x_dot / r (no slip on a curve)"),
+    alpha: f64 => Variable::real_output("rad", "Contact angle atan f'(x), > 0 uphill toward +x"),
+    alpha_dot: f64 => Variable::real_output("rad/s", "Rate of the contact angle"),
+    z: f64 => Variable::real_output("m", "Terrain height f(x) at the contact point"),
+    E: f64 => Variable::real_output("J", "Mechanical energy K + V, heights from z = 0"),
+    P_motor: f64 => Variable::real_output("W", "Motor power T (phi_dot - theta_dot)").feedthrough(T_FEED),
+    N: f64 => Variable::real_output("N", "Normal contact force (all wheels), <= 0 means lift-off").feedthrough(T_FEED),
+    F_t: f64 => Variable::real_output("N", "Tangential contact force along the ground, > 0 pushing forward").feedthrough(T_FEED),
+    fallen: bool => Variable::boolean_output("The body has reached the ground: |theta + alpha| >= pi/2 (sticky)"),
+    lifted: bool => Variable::boolean_output("The wheels lift off: N <= 0").feedthrough(T_FEED),
+    slipping: bool => Variable::boolean_output("Friction cannot hold: |F_t| > mu N").feedthrough(T_FEED),
+    alpha_limit: f64 => Variable::real_calculated_parameter("rad", "Steepest slope with an equilibrium, asin(M l / ((M + n_w m) r))"),
+    @robot,
+    mu: f64 => Variable::real_parameter(0.8, "1", "Coulomb friction coefficient wheel-ground, for the slipping flag"),
+    T_max: f64 => Variable::real_parameter(1000.0, "N.m", "Motor torque limit: T is saturated at +-T_max"),
+    @terrain,
+    x0: f64 => Variable::real_parameter(0.0, "m", "Initial x"),
+    x_dot0: f64 => Variable::real_parameter(0.0, "m/s", "Initial x_dot"),
+    theta0: f64 => Variable::real_parameter(0.0, "rad", "Initial pitch, |theta0 + alpha(x0)| < pi/2 (above the local ground)"),
+    theta_dot0: f64 => Variable::real_parameter(0.0, "rad/s", "Initial pitch rate"),
+    stop_on_fall: bool => Variable::boolean_parameter(true, "End the run (fmi2Discard) at the instant the body reaches the ground"),
+    rtol: f64 => Variable::real_parameter(1e-8, "1", "Relative tolerance of the adaptive integrator (the experiment's tolerance, if tighter, wins)"),
+    @preset,
+}
+
+const ROBOT: RobotKeys = RobotKeys::of(&TABLE);
+const TERRAIN: TerrainKeys = TerrainKeys::of(&TABLE);
+
+/// The plant: the nonlinear model integrated between communication points by
+/// [`Stepper`], the same code an in-process run uses.
+#[derive(Clone, Debug)]
+pub struct Plant {
+    stepper: Stepper<TerrainKind>,
+    torque_limit: f64,
+    mu: f64,
+    stop_on_fall: bool,
+    /// `alpha_limit`, a function of the parameters only.
+    alpha_limit: f64,
+}
+
+impl Plant {
+    fn torque(&self, values: &Values) -> f64 {
+        values.T().clamp(-self.torque_limit, self.torque_limit)
+    }
+}
+
+impl Model for Plant {
+    const INFO: ModelInfo = ModelInfo {
+        model_identifier: "TwrPlant",
+        description: "Two-wheeled robot (pendulum body on wheels, no slip) on flat, inclined or uneven terrain",
+        documentation: "The corrected Lagrangian model of MODEL.md: generalised coordinates x (contact point) and theta (pitch), wheel angle phi from exact no-slip rolling on the curve z = f(x). Input T is the total motor torque on the wheels; m and I are per wheel.\n\n\
+            doStep integrates the nonlinear equations with an adaptive Dormand-Prince 5(4) integrator (tolerance rtol) to the next communication point; T is held over the step. With stop_on_fall the step ends at the instant |theta + alpha| reaches pi/2 and returns fmi2Discard, with fmi2Terminated true and fmi2LastSuccessfulTime at that instant.\n\n\
+            Impossible parameters (non-positive masses or lengths, a terrain hollow tighter than the wheel, |theta0 + alpha(x0)| >= pi/2) make fmi2ExitInitializationMode fail with a message naming the parameter and the limit.",
+        version: env!("CARGO_PKG_VERSION"),
+        default_experiment: DefaultExperiment {
+            start_time: 0.0,
+            stop_time: 5.0,
+            tolerance: 1e-8,
+            step_size: 1e-3,
+        },
+    };
+
+    const PARAMETER_RULES: &'static [&'static [ParameterRule]] = &[
+        robot::RULES,
+        &[
+            ParameterRule {
+                parameters: &["T_max"],
+                rule: "finite and > 0",
+            },
+            ParameterRule {
+                parameters: &["mu"],
+                rule: "finite and >= 0",
+            },
+            ParameterRule {
+                parameters: &["rtol"],
+                rule: "finite and >= 100 eps = 2.2e-14 (the experiment's tolerance, if smaller, is used instead)",
+            },
+            ParameterRule {
+                parameters: &["theta0", "x0", "terrain"],
+                rule: "|theta0 + alpha(x0)| < pi/2: the body starts above the local ground",
+            },
+        ],
+        terrain::RULES,
+    ];
+
+    fn variables() -> &'static [Variable] {
+        &VARIABLES
+    }
+
+    // P_motor, N, F_t, lifted and slipping (the contact forces need the accelerations)
+    // are recomputed alone when T changes, and only when read.
+    const SPLIT_FEEDTHROUGH: bool = true;
+
+    fn initialize(v: &Values, experiment: &Experiment) -> Result<Self, String> {
+        let params = ROBOT.read(v).map_err(|e| e.to_string())?;
+        let robot = Robot::new(params, TERRAIN.read(v)?).map_err(|e| e.to_string())?;
+        let (theta0, x0) = (v.theta0(), v.x0());
+        // The body must start above the local ground: the ground at the contact point is
+        // tilted by α(x0), so the bound is on θ0 + α, not on θ0 (on a 10° ramp θ0 = −95° is
+        // a valid state, θ0 = 85° is not).
+        let alpha0 = robot.geometry(x0).alpha();
+        if !theta0.is_finite() || fall_margin(theta0, alpha0) >= 0.0 {
+            return Err(format!(
+                "parameter `theta0` = {theta0} rad: |theta0 + alpha(x0)| must be below pi/2 \
+                 (alpha(x0) = {alpha0} rad: the body starts on or below the ground)"
+            ));
+        }
+        let mu = v.mu();
+        if mu.is_nan() || mu < 0.0 {
+            return Err(format!("parameter `mu` = {mu} must be >= 0"));
+        }
+        let rtol = experiment.tolerance.map_or(v.rtol(), |t| t.min(v.rtol()));
+        let tol = Tolerance {
+            rtol,
+            atol: rtol * 1e-3,
+        };
+        let start = State {
+            x: x0,
+            x_dot: v.x_dot0(),
+            theta: theta0,
+            theta_dot: v.theta_dot0(),
+            phi: 0.0,
+        };
+        let alpha_limit = slope_limit(robot.params());
+        let stepper = Stepper::new(robot, tol, start).map_err(|e| {
+            format!(
+                "parameter `rtol` = {rtol}: {e} (must be >= {:e})",
+                Tolerance::MIN_RTOL
+            )
+        })?;
+        let torque_limit = v.T_max();
+        if !(torque_limit.is_finite() && torque_limit > 0.0) {
+            return Err(format!("parameter `T_max` = {torque_limit} must be > 0"));
+        }
+        Ok(Plant {
+            stepper,
+            torque_limit,
+            mu,
+            stop_on_fall: v.stop_on_fall(),
+            alpha_limit,
+        })
+    }
+
+    fn update_outputs(&self, values: &mut Values) {
+        let s = &self.stepper;
+        let y = s.y();
+        let outputs = [
+            (vr::x, y[0]),
+            (vr::x_dot, y[1]),
+            (vr::theta, y[2]),
+            (vr::theta_dot, y[3]),
+            (vr::phi, y[4]),
+            (vr::phi_dot, s.wheel_rate()),
+            (vr::alpha, s.alpha()),
+            (vr::alpha_dot, s.alpha_dot()),
+            (vr::z, s.kinematics().geometry.z),
+            (vr::E, s.energy().total()),
+            (vr::alpha_limit, self.alpha_limit),
+        ];
+        for (key, value) in outputs {
+            values.set(key, value);
+        }
+        values.set(vr::fallen, s.fallen());
+    }
+
+    /// The outputs that depend on T (`P_motor`, `N`, `F_t`, `lifted`, `slipping`).
+    fn update_feedthrough_outputs(&self, values: &mut Values) {
+        let torque = self.torque(values);
+        let contact = self.stepper.contact_forces(torque);
+        values.set(vr::P_motor, self.stepper.motor_power(torque));
+        values.set(vr::N, contact.normal);
+        values.set(vr::F_t, contact.tangential);
+        values.set(vr::lifted, contact.lifted());
+        values.set(vr::slipping, contact.slipping(self.mu));
+    }
+
+    fn do_step(&mut self, values: &Values, t: f64, h: f64) -> Result<StepOutcome, String> {
+        let torque = self.torque(values);
+        match self.stepper.step(torque, t, h, self.stop_on_fall) {
+            Ok(StepEnd::Complete) => Ok(StepOutcome::Complete),
+            Ok(StepEnd::Fell { time }) => {
+                let y = self.stepper.y();
+                Ok(StepOutcome::Ended {
+                    time,
+                    reason: format!(
+                        "the body reached the ground (theta = {:.4} rad, x = {:.4} m)",
+                        y[2], y[0]
+                    ),
+                })
+            }
+            Err(e) => Err(format!("integration from t = {t} s failed: {e}")),
+        }
+    }
+
+    fn save(&self, out: &mut ByteWriter) {
+        for &v in self.stepper.y() {
+            out.f64(v);
+        }
+        out.bool(self.stepper.fallen());
+        let (h, ln_err) = self.stepper.solver().warm_start();
+        out.f64(h);
+        out.f64(ln_err);
+    }
+
+    fn restore(&mut self, input: &mut ByteReader) -> Result<(), String> {
+        let bad = |_| "the saved plant state is truncated".to_owned();
+        let mut y = [0.0; STATE_DIM];
+        for v in &mut y {
+            *v = input.f64().map_err(bad)?;
+        }
+        let fallen = input.bool().map_err(bad)?;
+        let h = input.f64().map_err(bad)?;
+        let ln_err = input.f64().map_err(bad)?;
+        self.stepper.restore(y, fallen, (h, ln_err));
+        Ok(())
+    }
+}
+
+export_fmi2!(Plant);

@@ -1,0 +1,723 @@
+//! The corrected control-Lyapunov-function controller (LFBC), MODEL.md §8.
+//!
+//! The thesis' law ((3.19)-(3.29), (4.8)-(4.22), (5.8)-(5.16)) drops the motor reaction
+//! torque from the pitch equation; this is the construction derived for the correct model
+//! on a plane of slope α:
+//! - the torque-free combination r·(wheel eq.) + (pitch eq.) with D(θ) = r m_eff + M l cos(θ+α);
+//! - ξ = w + G(θ), G'(θ) = r ln(D/D_max), D_max = r m_eff + M l, so that exactly
+//!   θ̈ = A(θ) − v/H(θ) and ξ̈ = v, with H = (J + M l r cos(θ+α))/D − G' > 0 and
+//!   A = (M g l sin θ − M_t g r sin α)/(D H);
+//! - time normalized by ω = √A'(θ_e), lengths by H_0 = H(θ_e): θ'' = a_n − b_n v_n, b_n = H_0/H;
+//! - V0 = ½(k1 b_n² − 1)θ'² + ∫_{θ_e}^θ a_n, W = k1 b_n θ' + (ξ' − ξ'_ref), V1 = k_d V0 + ½W²,
+//!   z = (k_d + k1) b_n θ' + (ξ' − ξ'_ref),
+//!   v_n = −(k_z z + k1 (b_n' θ'² + b_n a_n)) / (1 − k1 b_n²)  ⇒  dV1/ds = −k_z z²,
+//!   valid while k1 b_n² > 1; then ξ̈ = v is inverted for the motor torque exactly.
+//!
+//! On uneven terrain the law is evaluated on the plane tangent at the contact point (the
+//! local α); the α̇ and curvature terms are left out.
+//!
+//! [`LfbcLaw`] is the law at any slope; [`Lfbc`] is the controller the FMU wraps (the law
+//! tabulated on its design slope, with the design values and the guaranteed region
+//! there); [`GuaranteedSet`] is that region in the (θ, θ̇) plane.
+
+use crate::controller::{ControlOutput, Controller, DEFAULT_TORQUE_LIMIT};
+use crate::error::{ControlError, positive};
+use crate::measurement::{Measurement, saturate};
+use twr_model::terrain::Incline;
+use twr_model::{Kinematics, NoEquilibrium, Params, Robot, State, equilibrium};
+
+/// LFBC gains.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct LfbcGains {
+    /// k1 > 1: weight of the pitch rate in W (the law is valid where k1 b_n² > 1).
+    pub k1: f64,
+    /// k_d > 0: weight of V0 in V1.
+    pub kd: f64,
+    /// k_z > 0: rate of decrease of V1, dV1/ds = −k_z z².
+    pub kz: f64,
+}
+
+impl LfbcGains {
+    /// k1 = 1.5, k_d = 4, k_z = 1/(3^1.5 √(k1 − 1)) = √6/9 (MODEL.md §8), k_z correctly
+    /// rounded (`default_kz(1.5)` is one ulp below it).
+    pub const DEFAULT: LfbcGains = LfbcGains {
+        k1: 1.5,
+        kd: 4.0,
+        kz: 0.272_165_526_975_908_7,
+    };
+
+    /// The default k_z for a given k1: 1/(3^1.5 √(k1 − 1)).
+    pub fn default_kz(k1: f64) -> f64 {
+        1.0 / (3f64.powf(1.5) * (k1 - 1.0).sqrt())
+    }
+}
+
+impl Default for LfbcGains {
+    /// [`LfbcGains::DEFAULT`].
+    fn default() -> Self {
+        Self::DEFAULT
+    }
+}
+
+/// The construction at one slope: everything that does not depend on the state.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct LfbcDesign {
+    /// Slope α [rad].
+    pub alpha: f64,
+    /// Equilibrium pitch θ_e [rad].
+    pub theta_e: f64,
+    /// Holding torque T_e [N m].
+    pub torque_e: f64,
+    /// Time scale ω = √A'(θ_e) [1/s].
+    pub omega: f64,
+    /// Length scale H_0 = H(θ_e) [m].
+    pub h0: f64,
+    /// σ = 1/cos α: wheel-centre path speed per unit ẋ [-].
+    pub sigma: f64,
+}
+
+/// The state-dependent terms of the law at one measurement.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct LfbcTerms {
+    /// Normalized pitch rate θ' = θ̇/ω.
+    pub p: f64,
+    /// Normalized path-speed error ξ' − ξ'_ref.
+    pub q: f64,
+    /// b_n(θ) = H_0/H(θ).
+    pub b_n: f64,
+    /// db_n/dθ [1/rad].
+    pub db_n: f64,
+    /// a_n(θ) = A(θ)/ω².
+    pub a_n: f64,
+    /// z = (k_d + k1) b_n θ' + q.
+    pub z: f64,
+    /// V1 = k_d V0 + ½ W² (dimensionless).
+    pub v1: f64,
+    /// k1 b_n² − 1: positive in the law's domain.
+    pub margin: f64,
+}
+
+/// The LFBC's torque and diagnostics.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct LfbcOutput {
+    /// Motor torque T [N m], saturated at ±T_max.
+    pub torque: f64,
+    /// The guard was active: k1 b_n² − 1 was below `guard` and was replaced by it.
+    pub guarded: bool,
+    /// The law's terms (V1, z, ...).
+    pub terms: LfbcTerms,
+}
+
+impl ControlOutput for LfbcOutput {
+    fn torque(&self) -> f64 {
+        self.torque
+    }
+}
+
+/// The guaranteed region at a slope: the sublevel set {V1 < level} of the states with θ in
+/// (theta_min, theta_max); V1 cannot increase, and on the θ bounds V1 ≥ level, so no
+/// trajectory starting inside leaves it.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct LfbcRegion {
+    /// Lower pitch bound [rad]: where k1 b_n² = 1 or the body lies on the ground.
+    pub theta_min: f64,
+    /// Upper pitch bound [rad].
+    pub theta_max: f64,
+    /// The level: k_d · min(Φ(theta_min), Φ(theta_max)), Φ = ∫ a_n.
+    pub level: f64,
+}
+
+/// The corrected LFBC law for one robot, at any slope.
+#[derive(Clone, Debug, PartialEq)]
+pub struct LfbcLaw {
+    params: Params,
+    gains: LfbcGains,
+    t_max: f64,
+    guard: f64,
+    table: Option<PotentialTable>,
+}
+
+/// Φ tabulated on one slope: node values and their exact derivatives a_n, for cubic
+/// Hermite interpolation (error about h⁴/384 · max |d⁴Φ/dθ⁴|, below 1e-12 here).
+/// It also keeps what the law needs on that slope at every evaluation (the design, the
+/// plane model, sin α), so that an evaluation on the tabulated slope — every one on
+/// flat ground — builds none of them again.
+#[derive(Clone, Debug, PartialEq)]
+struct PotentialTable {
+    alpha: f64,
+    design: LfbcDesign,
+    robot: Robot<Incline>,
+    sin_alpha: f64,
+    theta_first: f64,
+    step: f64,
+    phi: Vec<f64>,
+    dphi: Vec<f64>,
+}
+
+/// Intervals of the Φ table over the pitch range with the body off the ground.
+const TABLE_INTERVALS: usize = 2048;
+
+impl PotentialTable {
+    /// Cubic Hermite interpolation; `None` outside the table.
+    fn eval(&self, theta: f64) -> Option<f64> {
+        let u = (theta - self.theta_first) / self.step;
+        if !(0.0..TABLE_INTERVALS as f64).contains(&u) {
+            return None;
+        }
+        let i = u as usize;
+        let s = u - i as f64;
+        let h00 = (1.0 + 2.0 * s) * (1.0 - s) * (1.0 - s);
+        let h10 = s * (1.0 - s) * (1.0 - s);
+        let h01 = s * s * (3.0 - 2.0 * s);
+        let h11 = s * s * (s - 1.0);
+        Some(
+            h00 * self.phi[i]
+                + h10 * self.step * self.dphi[i]
+                + h01 * self.phi[i + 1]
+                + h11 * self.step * self.dphi[i + 1],
+        )
+    }
+}
+
+/// Geometry of the construction at pitch θ on slope α.
+#[allow(non_snake_case)]
+struct Shape {
+    D: f64,
+    G1: f64,
+    G2: f64,
+    H: f64,
+    H1: f64,
+}
+
+impl LfbcLaw {
+    /// Builds the law; `t_max` [N m] saturates the torque, `guard` (e.g. 0.05) is
+    /// the smallest k1 b_n² − 1 used in the law (the fallback near the singular set).
+    pub fn new(
+        params: Params,
+        gains: LfbcGains,
+        t_max: f64,
+        guard: f64,
+    ) -> Result<Self, ControlError> {
+        params.validate()?;
+        let checks = [
+            (
+                "k1",
+                gains.k1,
+                gains.k1 > 1.0,
+                "> 1 (the law needs k1 b_n^2 > 1 at equilibrium)",
+            ),
+            ("kd", gains.kd, gains.kd > 0.0, "> 0"),
+            ("kz", gains.kz, gains.kz > 0.0, "> 0"),
+            ("T_max", t_max, t_max > 0.0, "> 0"),
+            (
+                "guard",
+                guard,
+                guard > 0.0 && guard < gains.k1 - 1.0,
+                "in (0, k1 - 1)",
+            ),
+        ];
+        for (name, value, ok, requirement) in checks {
+            if !(value.is_finite() && ok) {
+                return Err(ControlError::Parameter {
+                    name,
+                    value,
+                    requirement,
+                });
+            }
+        }
+        Ok(LfbcLaw {
+            params,
+            gains,
+            t_max,
+            guard,
+            table: None,
+        })
+    }
+
+    /// Tabulates Φ on slope `alpha` so that V1 costs an interpolation there instead of a
+    /// quadrature (the torque never needs Φ; V1 is a diagnostic). Other slopes keep the
+    /// quadrature. Cumulative 4-point Gauss-Legendre per interval, shifted so that
+    /// Φ(θ_e) = 0: cheap enough for every initialization.
+    pub fn tabulate(&mut self, alpha: f64) -> Result<(), NoEquilibrium> {
+        const X: [f64; 2] = [0.339_981_043_584_856_3, 0.861_136_311_594_052_6];
+        const W: [f64; 2] = [0.652_145_154_862_546_1, 0.347_854_845_137_453_9];
+        let design = self.design(alpha)?;
+        let half = std::f64::consts::FRAC_PI_2;
+        let first = -half - alpha;
+        let step = 2.0 * half / TABLE_INTERVALS as f64;
+        let w2 = design.omega * design.omega;
+        let sin_alpha = alpha.sin();
+        let a_n = |t: f64| self.accel_with(t.sin(), sin_alpha, &self.shape(t, alpha)) / w2;
+        let mut phi = Vec::with_capacity(TABLE_INTERVALS + 1);
+        let mut sum = 0.0;
+        phi.push(sum);
+        for i in 0..TABLE_INTERVALS {
+            let mid = first + step * (i as f64 + 0.5);
+            let part: f64 = X
+                .iter()
+                .zip(W)
+                .map(|(x, w)| w * (a_n(mid - 0.5 * step * x) + a_n(mid + 0.5 * step * x)))
+                .sum();
+            sum += 0.5 * step * part;
+            phi.push(sum);
+        }
+        let dphi = (0..=TABLE_INTERVALS)
+            .map(|i| a_n(first + step * i as f64))
+            .collect();
+        let mut table = PotentialTable {
+            alpha,
+            design,
+            robot: self.plane(alpha),
+            sin_alpha,
+            theta_first: first,
+            step,
+            phi,
+            dphi,
+        };
+        let offset = table
+            .eval(design.theta_e)
+            .expect("theta_e lies inside the table");
+        table.phi.iter_mut().for_each(|p| *p -= offset);
+        self.table = Some(table);
+        Ok(())
+    }
+
+    /// The gains.
+    pub fn gains(&self) -> LfbcGains {
+        self.gains
+    }
+
+    fn shape(&self, theta: f64, alpha: f64) -> Shape {
+        let (s, c) = (theta + alpha).sin_cos();
+        self.shape_from(s, c)
+    }
+
+    /// The shape from s = sin(θ+α), c = cos(θ+α).
+    #[allow(non_snake_case)]
+    fn shape_from(&self, s: f64, c: f64) -> Shape {
+        let p = &self.params;
+        let (r, Ml) = (p.r, p.M * p.l);
+        let D = r * p.m_eff() + Ml * c;
+        let D_max = r * p.m_eff() + Ml;
+        let G1 = r * (D / D_max).ln();
+        let inertia = p.J() + r * Ml * c;
+        Shape {
+            D,
+            G1,
+            G2: -r * Ml * s / D,
+            H: inertia / D - G1,
+            H1: inertia * Ml * s / (D * D),
+        }
+    }
+
+    /// A(θ) = (M g l sin θ − M_t g r sin α)/(D H) [1/s²].
+    fn accel(&self, theta: f64, alpha: f64) -> f64 {
+        self.accel_with(theta.sin(), alpha.sin(), &self.shape(theta, alpha))
+    }
+
+    /// A(θ) from sin θ, sin α and the shape at (θ, α).
+    fn accel_with(&self, sin_theta: f64, sin_alpha: f64, sh: &Shape) -> f64 {
+        let p = &self.params;
+        (p.M * p.g * p.l * sin_theta - p.M_t() * p.g * p.r * sin_alpha) / (sh.D * sh.H)
+    }
+
+    /// The plane model of slope `alpha` used to invert the law for the torque.
+    fn plane(&self, alpha: f64) -> Robot<Incline> {
+        Robot::new(
+            self.params,
+            Incline::new(alpha).expect("|alpha| < pi/2 has an equilibrium"),
+        )
+        .expect("parameters validated in LfbcLaw::new; planes have no hollow")
+    }
+
+    /// The table if it was built for slope `alpha` (bitwise: ±0 differ in sign only, but
+    /// the design must be exactly the one computed for `alpha`).
+    fn table_at(&self, alpha: f64) -> Option<&PotentialTable> {
+        self.table
+            .as_ref()
+            .filter(|t| t.alpha.to_bits() == alpha.to_bits())
+    }
+
+    /// The construction at slope `alpha` [rad].
+    pub fn design(&self, alpha: f64) -> Result<LfbcDesign, NoEquilibrium> {
+        let p = &self.params;
+        let eq = equilibrium(p, alpha)?;
+        let sh = self.shape(eq.theta_e, alpha);
+        // A'(θ_e): the numerator of A vanishes there, so only its derivative counts.
+        let stiffness = p.M * p.g * p.l * eq.theta_e.cos() / (sh.D * sh.H);
+        Ok(LfbcDesign {
+            alpha,
+            theta_e: eq.theta_e,
+            torque_e: eq.torque_e,
+            omega: stiffness.sqrt(),
+            h0: sh.H,
+            sigma: 1.0 / alpha.cos(),
+        })
+    }
+
+    /// Φ(θ) = ∫_{θ_e}^{θ} a_n: from the table on a tabulated slope, else by quadrature.
+    pub fn potential(&self, design: &LfbcDesign, theta: f64) -> f64 {
+        if let Some(t) = &self.table
+            && t.alpha == design.alpha
+            && let Some(phi) = t.eval(theta)
+        {
+            return phi;
+        }
+        self.quadrature(design, theta)
+    }
+
+    /// Φ(θ) by 8 panels of 8-point Gauss-Legendre.
+    fn quadrature(&self, design: &LfbcDesign, theta: f64) -> f64 {
+        const X: [f64; 4] = [
+            0.183_434_642_495_649_8,
+            0.525_532_409_916_329,
+            0.796_666_477_413_626_7,
+            0.960_289_856_497_536_3,
+        ];
+        const W: [f64; 4] = [
+            0.362_683_783_378_362,
+            0.313_706_645_877_887_3,
+            0.222_381_034_453_374_5,
+            0.101_228_536_290_376_3,
+        ];
+        let panels = 8;
+        let width = (theta - design.theta_e) / panels as f64;
+        let mut sum = 0.0;
+        for k in 0..panels {
+            let mid = design.theta_e + (k as f64 + 0.5) * width;
+            for (x, w) in X.iter().zip(W) {
+                let d = 0.5 * width * x;
+                sum += w * (self.accel(mid - d, design.alpha) + self.accel(mid + d, design.alpha));
+            }
+        }
+        0.5 * width * sum / (design.omega * design.omega)
+    }
+
+    /// The law's terms at measurement `m` for the construction `design`.
+    pub fn terms(&self, design: &LfbcDesign, m: &Measurement) -> LfbcTerms {
+        let sh = self.shape(m.theta, design.alpha);
+        let sin_alpha = match self.table_at(design.alpha) {
+            Some(t) => t.sin_alpha,
+            None => design.alpha.sin(),
+        };
+        self.terms_with(design, m.theta.sin(), sin_alpha, &sh, m)
+    }
+
+    /// [`LfbcLaw::terms`] with sin θ, sin α and the shape at (θ, α) already computed.
+    fn terms_with(
+        &self,
+        design: &LfbcDesign,
+        sin_theta: f64,
+        sin_alpha: f64,
+        sh: &Shape,
+        m: &Measurement,
+    ) -> LfbcTerms {
+        let LfbcGains { k1, kd, .. } = self.gains;
+        let w = design.omega;
+        let p = m.theta_dot / w;
+        let xi_dot = design.sigma * m.x_dot + sh.G1 * m.theta_dot;
+        let q = (xi_dot - design.sigma * m.v_ref) / (w * design.h0);
+        let b_n = design.h0 / sh.H;
+        let db_n = -design.h0 * sh.H1 / (sh.H * sh.H);
+        let a_n = self.accel_with(sin_theta, sin_alpha, sh) / (w * w);
+        let margin = k1 * b_n * b_n - 1.0;
+        let big_w = k1 * b_n * p + q;
+        let v0 = 0.5 * margin * p * p + self.potential(design, m.theta);
+        LfbcTerms {
+            p,
+            q,
+            b_n,
+            db_n,
+            a_n,
+            z: (kd + k1) * b_n * p + q,
+            v1: kd * v0 + 0.5 * big_w * big_w,
+            margin,
+        }
+    }
+
+    /// The motor torque at `m`, the construction taken at the measured (local) slope.
+    pub fn torque(&self, m: &Measurement) -> Result<LfbcOutput, NoEquilibrium> {
+        if let Some(t) = self.table_at(m.alpha) {
+            return Ok(self.torque_on(&t.design, &t.robot, t.sin_alpha, m));
+        }
+        let design = self.design(m.alpha)?;
+        Ok(self.torque_with(&design, m))
+    }
+
+    /// The motor torque at `m` for a given construction.
+    pub fn torque_with(&self, design: &LfbcDesign, m: &Measurement) -> LfbcOutput {
+        match self.table_at(design.alpha) {
+            Some(t) => self.torque_on(design, &t.robot, t.sin_alpha, m),
+            None => self.torque_on(design, &self.plane(design.alpha), design.alpha.sin(), m),
+        }
+    }
+
+    /// The motor torque at `m` for `design`, its plane model `robot` and sin α.
+    fn torque_on(
+        &self,
+        design: &LfbcDesign,
+        robot: &Robot<Incline>,
+        sin_alpha: f64,
+        m: &Measurement,
+    ) -> LfbcOutput {
+        let LfbcGains { k1, kz, .. } = self.gains;
+        // One sin_cos of θ serves A(θ) and the plane model; on flat ground θ + α = θ
+        // exactly, and it serves the shape too.
+        let (sin_t, cos_t) = m.theta.sin_cos();
+        let sum = m.theta + design.alpha;
+        let sh = if sum.to_bits() == m.theta.to_bits() {
+            self.shape_from(sin_t, cos_t)
+        } else {
+            let (s, c) = sum.sin_cos();
+            self.shape_from(s, c)
+        };
+        let terms = self.terms_with(design, sin_t, sin_alpha, &sh, m);
+        let guarded = terms.margin < self.guard;
+        let denominator = -terms.margin.max(self.guard);
+        let v_n = -(kz * terms.z + k1 * (terms.db_n * terms.p * terms.p + terms.b_n * terms.a_n))
+            / denominator;
+        let v = v_n * design.omega * design.omega * design.h0;
+        // ξ̈ = ẅ + G' θ̈ + G'' θ̇² is affine in the motor torque: invert it exactly with the
+        // plane model (which also carries the friction b).
+        let state = State {
+            x: 0.0,
+            x_dot: m.x_dot,
+            theta: m.theta,
+            theta_dot: m.theta_dot,
+            phi: 0.0,
+        };
+        let kin = Kinematics {
+            x: state.x,
+            theta: state.theta,
+            geometry: robot.geometry(state.x),
+            sin_theta: sin_t,
+            cos_theta: cos_t,
+        };
+        let xi_ddot = |torque: f64| {
+            let a = robot.accelerations_with(&kin, &state, torque);
+            a.w_ddot + sh.G1 * a.theta_ddot + sh.G2 * m.theta_dot * m.theta_dot
+        };
+        let at_zero = xi_ddot(0.0);
+        let gain = xi_ddot(1.0) - at_zero;
+        LfbcOutput {
+            torque: saturate((v - at_zero) / gain, self.t_max),
+            guarded,
+            terms,
+        }
+    }
+
+    /// The guaranteed region at slope `alpha`: the pitch interval around θ_e where
+    /// k1 b_n² > 1 and the body is off the ground, and the level of V1 below which a
+    /// trajectory stays inside it.
+    pub fn region(&self, alpha: f64) -> Result<LfbcRegion, NoEquilibrium> {
+        let design = self.design(alpha)?;
+        let k1 = self.gains.k1;
+        let ground = std::f64::consts::FRAC_PI_2 - 1e-9;
+        let inside = |theta: f64| {
+            let b_n = design.h0 / self.shape(theta, alpha).H;
+            k1 * b_n * b_n > 1.0 && (theta + alpha).abs() < ground
+        };
+        let edge = |direction: f64| {
+            let (mut good, mut step) = (design.theta_e, 1e-2);
+            while step > 1e-12 {
+                let next = good + direction * step;
+                if inside(next) {
+                    good = next;
+                } else {
+                    step *= 0.5;
+                }
+            }
+            good
+        };
+        let (theta_min, theta_max) = (edge(-1.0), edge(1.0));
+        let level = self.gains.kd
+            * self
+                .potential(&design, theta_min)
+                .min(self.potential(&design, theta_max));
+        Ok(LfbcRegion {
+            theta_min,
+            theta_max,
+            level,
+        })
+    }
+}
+
+/// What an [`Lfbc`] is built from.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct LfbcParams {
+    /// The robot.
+    pub robot: Params,
+    /// The gains (default [`LfbcGains::DEFAULT`]).
+    pub gains: LfbcGains,
+    /// Smallest k1 b_n² − 1 used in the law: the fallback near the singular set (default
+    /// 0.05).
+    pub guard: f64,
+    /// The slope whose design values and guaranteed region are reported [rad]; the law is
+    /// tabulated there (default 0).
+    pub design_slope: f64,
+    /// Torque limit [N m] (default [`DEFAULT_TORQUE_LIMIT`]).
+    pub t_max: f64,
+}
+
+impl LfbcParams {
+    /// Table 2-1 robot, default gains, guard 0.05, flat.
+    pub const DEFAULT: LfbcParams = LfbcParams {
+        robot: Params::TABLE_2_1,
+        gains: LfbcGains::DEFAULT,
+        guard: 0.05,
+        design_slope: 0.0,
+        t_max: DEFAULT_TORQUE_LIMIT,
+    };
+}
+
+impl Default for LfbcParams {
+    fn default() -> Self {
+        Self::DEFAULT
+    }
+}
+
+/// The LFBC controller: the law at the measured (local) slope, and on its design slope
+/// the design values, the guaranteed region and the fallback beyond the slope limit.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Lfbc {
+    law: LfbcLaw,
+    design: LfbcDesign,
+    region: LfbcRegion,
+}
+
+impl Lfbc {
+    /// Builds the law and tabulates it on the design slope; the error names the
+    /// parameter at fault.
+    pub fn new(p: &LfbcParams) -> Result<Self, ControlError> {
+        p.robot.validate()?;
+        let t_max = positive("T_max", p.t_max)?;
+        let mut law = LfbcLaw::new(p.robot, p.gains, t_max, p.guard)?;
+        let at_slope = |error| ControlError::NoEquilibrium {
+            parameter: "design_slope",
+            error,
+        };
+        law.tabulate(p.design_slope).map_err(at_slope)?;
+        let design = law.design(p.design_slope).map_err(at_slope)?;
+        let region = law.region(p.design_slope).map_err(at_slope)?;
+        Ok(Lfbc {
+            law,
+            design,
+            region,
+        })
+    }
+
+    /// The law.
+    pub fn law(&self) -> &LfbcLaw {
+        &self.law
+    }
+
+    /// The construction on the design slope.
+    pub fn design(&self) -> &LfbcDesign {
+        &self.design
+    }
+
+    /// The guaranteed region on the design slope.
+    pub fn region(&self) -> &LfbcRegion {
+        &self.region
+    }
+
+    /// The guaranteed set in the (θ, θ̇) plane on the design slope, at speed `x_dot`
+    /// [m/s] and reference `v_ref` [m/s].
+    pub fn guaranteed_set(&self, x_dot: f64, v_ref: f64) -> GuaranteedSet<'_> {
+        GuaranteedSet {
+            lfbc: self,
+            x_dot,
+            v_ref,
+        }
+    }
+}
+
+impl Controller for Lfbc {
+    type Output = LfbcOutput;
+    const STATE_LEN: usize = 0;
+
+    fn output(&self, m: &Measurement) -> LfbcOutput {
+        // Beyond the slope limit there is no equilibrium to steer to: hold the design's.
+        match self.law.torque(m) {
+            Ok(out) => out,
+            Err(_) => self.law.torque_with(&self.design, m),
+        }
+    }
+
+    fn advance(&mut self, _: &Measurement, _: f64) {}
+
+    fn save(&self, _: &mut [f64]) {}
+
+    fn restore(&mut self, _: &[f64]) {}
+}
+
+/// The LFBC's guaranteed set in the (θ, θ̇) plane at a fixed ẋ, α (the design slope) and
+/// v_ref: {V1 < level} with θ in (theta_min, theta_max). V1 cannot increase there, so a
+/// trajectory that starts inside stays inside.
+#[derive(Clone, Copy, Debug)]
+pub struct GuaranteedSet<'a> {
+    lfbc: &'a Lfbc,
+    x_dot: f64,
+    v_ref: f64,
+}
+
+impl GuaranteedSet<'_> {
+    /// The region bounds and level.
+    pub fn region(&self) -> &LfbcRegion {
+        &self.lfbc.region
+    }
+
+    /// V1 at (θ, θ̇) [rad, rad/s].
+    pub fn v1(&self, theta: f64, theta_dot: f64) -> f64 {
+        let design = &self.lfbc.design;
+        let m = Measurement {
+            x_dot: self.x_dot,
+            theta,
+            theta_dot,
+            alpha: design.alpha,
+            phi: 0.0,
+            v_ref: self.v_ref,
+        };
+        self.lfbc.law.terms(design, &m).v1
+    }
+
+    /// Whether (θ, θ̇) [rad, rad/s] is in the set.
+    pub fn contains(&self, theta: f64, theta_dot: f64) -> bool {
+        let r = self.region();
+        theta > r.theta_min && theta < r.theta_max && self.v1(theta, theta_dot) < r.level
+    }
+
+    /// Negative inside, positive outside (a field whose zero level is the boundary).
+    pub fn field(&self, theta: f64, theta_dot: f64) -> f64 {
+        let r = self.region();
+        if theta > r.theta_min && theta < r.theta_max {
+            self.v1(theta, theta_dot) - r.level
+        } else {
+            r.level.abs().max(1.0)
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn tabulated_potential_equals_the_quadrature() {
+        for (params, alpha) in [(Params::table_2_1(), 0.0), (Params::chapter_4(), 0.17)] {
+            let mut lfbc = LfbcLaw::new(params, LfbcGains::default(), 1e9, 1e-3).unwrap();
+            let design = lfbc.design(alpha).unwrap();
+            let theta = |k: usize| -1.5 - alpha + 0.015 * k as f64;
+            let exact: Vec<f64> = (0..200)
+                .map(|k| lfbc.potential(&design, theta(k)))
+                .collect();
+            lfbc.tabulate(alpha).unwrap();
+            let worst = (0..200)
+                .map(|k| {
+                    (lfbc.potential(&design, theta(k)) - exact[k]).abs() / (1.0 + exact[k].abs())
+                })
+                .fold(0.0, f64::max);
+            assert!(worst < 1e-12, "table vs quadrature {worst:e}");
+        }
+    }
+}

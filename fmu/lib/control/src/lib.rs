@@ -1,0 +1,34 @@
+//! Controllers of the two-wheeled robot, each a type shaped like
+//! `twr_model::stepper::Stepper` ([`Controller`]): built from its parameters (an error
+//! names the parameter at fault), evaluated on a [`Measurement`], advanced over a step,
+//! saved and restored. The baseline LQR with integral of the speed error ([`Baseline`]),
+//! the gain-scheduled LQR over the contact angle ([`GainScheduled`]), the corrected
+//! control-Lyapunov-function controller ([`Lfbc`], MODEL.md §8) and a PD on pitch
+//! ([`Pd`]); below them the CARE/LQR design and the wheel odometry. Torques in N m, SI
+//! units.
+
+#![warn(missing_docs)]
+
+pub mod baseline;
+pub mod care;
+pub mod controller;
+pub mod error;
+pub mod gain_scheduled;
+pub mod lfbc;
+pub mod lqr;
+pub mod measurement;
+pub mod odometry;
+pub mod pd;
+
+pub use baseline::{Baseline, BaselineParams};
+pub use controller::{ControlOutput, Controller, DEFAULT_TORQUE_LIMIT};
+pub use error::ControlError;
+pub use gain_scheduled::{AlphaSource, GainScheduled, GainScheduledParams, ScheduledOutput};
+pub use lfbc::{
+    GuaranteedSet, Lfbc, LfbcDesign, LfbcGains, LfbcLaw, LfbcOutput, LfbcParams, LfbcRegion,
+    LfbcTerms,
+};
+pub use lqr::{DesignError, GainSchedule, LqrDesign, Weights, design, state_feedback};
+pub use measurement::{Measurement, saturate};
+pub use odometry::WheelOdometry;
+pub use pd::{Pd, PdParams};

@@ -1,0 +1,146 @@
+//! `documentation/index.html`, generated from the same table as the XML.
+
+use crate::categories::CATEGORIES;
+use crate::model::Model;
+use crate::variable::{Start, VarType};
+use crate::xml::{CAPABILITIES, enumerations};
+
+fn escape(s: &str) -> String {
+    s.replace('&', "&amp;")
+        .replace('<', "&lt;")
+        .replace('>', "&gt;")
+        .replace('"', "&quot;")
+}
+
+/// The FMU's documentation page: summary, variables, enumerations, default experiment,
+/// capabilities and log categories.
+pub fn documentation_html<M: Model>() -> String {
+    let info = M::INFO;
+    let mut h = String::new();
+    let id = escape(info.model_identifier);
+    h.push_str(&format!(
+        "<!DOCTYPE html>\n<html lang=\"en\">\n<head>\n<meta charset=\"utf-8\">\n<title>{id}</title>\n\
+         <style>body{{font-family:sans-serif;max-width:70em;margin:2em auto}}table{{border-collapse:collapse}}\
+         td,th{{border:1px solid #ccc;padding:2px 6px;text-align:left;vertical-align:top}}</style>\n</head>\n<body>\n\
+         <h1>{id}</h1>\n<p><b>{}</b></p>\n<p>FMI 2.0 Co-Simulation, version {}, guid <code>{}</code>.</p>\n",
+        escape(info.description),
+        escape(info.version),
+        escape(&crate::guid::<M>())
+    ));
+    for paragraph in info.documentation.split("\n\n") {
+        h.push_str(&format!("<p>{}</p>\n", escape(paragraph.trim())));
+    }
+    h.push_str("<h2>Variables</h2>\n<table>\n<tr><th>name</th><th>vr</th><th>type</th><th>causality</th><th>variability</th><th>initial</th><th>start</th><th>unit</th><th>min</th><th>max</th><th>description</th></tr>\n");
+    for v in M::variables() {
+        let (ty, unit, min, max) = match v.ty {
+            VarType::Real { unit, min, max } => (
+                "Real".to_owned(),
+                unit.to_owned(),
+                min.map(|m| m.to_string()),
+                max.map(|m| m.to_string()),
+            ),
+            VarType::Integer { min, max } => (
+                "Integer".to_owned(),
+                String::new(),
+                min.map(|m| m.to_string()),
+                max.map(|m| m.to_string()),
+            ),
+            VarType::Boolean => ("Boolean".to_owned(), String::new(), None, None),
+            VarType::String => ("String".to_owned(), String::new(), None, None),
+            VarType::Enumeration(e) => (e.name.to_owned(), String::new(), None, None),
+        };
+        let start = match (v.start, v.ty) {
+            (Some(Start::Integer(i)), VarType::Enumeration(e)) => {
+                format!("{} ({i})", e.item(i).unwrap_or("?"))
+            }
+            (Some(Start::Real(x)), _) => x.to_string(),
+            (Some(Start::Integer(i)), _) => i.to_string(),
+            (Some(Start::Boolean(b)), _) => b.to_string(),
+            (Some(Start::String(s)), _) => format!("\"{s}\""),
+            (None, _) => String::new(),
+        };
+        h.push_str(&format!(
+            "<tr><td><code>{}</code></td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td></tr>\n",
+            escape(v.name),
+            v.vr,
+            escape(&ty),
+            v.causality.as_str(),
+            v.variability.as_str(),
+            v.initial.as_str(),
+            escape(&start),
+            escape(&unit),
+            min.unwrap_or_default(),
+            max.unwrap_or_default(),
+            escape(v.description)
+        ));
+    }
+    h.push_str("</table>\n");
+    for e in enumerations(M::variables()) {
+        h.push_str(&format!("<h3>Enumeration {}</h3>\n<table>\n<tr><th>value</th><th>item</th><th>description</th></tr>\n", escape(e.name)));
+        for (i, (name, description)) in e.items.iter().enumerate() {
+            h.push_str(&format!(
+                "<tr><td>{}</td><td><code>{}</code></td><td>{}</td></tr>\n",
+                i + 1,
+                escape(name),
+                escape(description)
+            ));
+        }
+        h.push_str("</table>\n");
+    }
+    let de = info.default_experiment;
+    h.push_str(&format!(
+        "<h2>Default experiment</h2>\n<p>start {} s, stop {} s, step {} s, tolerance {}.</p>\n",
+        de.start_time, de.stop_time, de.step_size, de.tolerance
+    ));
+    h.push_str("<h2>Capabilities</h2>\n<ul>\n");
+    for (name, value) in CAPABILITIES {
+        h.push_str(&format!("<li><code>{name}</code> = {value}</li>\n"));
+    }
+    h.push_str("</ul>\n<h2>Log categories</h2>\n<ul>\n");
+    for (name, description) in CATEGORIES {
+        h.push_str(&format!(
+            "<li><code>{name}</code>: {}</li>\n",
+            escape(description)
+        ));
+    }
+    h.push_str(
+        "</ul>\n<h2>Error messages</h2>\n<p>Every call that fails returns fmi2Error and logs, in category \
+         <code>logStatusError</code>, one line <code>&lt;function&gt;: &lt;variable or argument&gt;: &lt;reason&gt;</code>. \
+         A rejected call changes nothing; only a failure inside fmi2DoStep puts the instance in state Error \
+         (then fmi2Reset, fmi2SetFMUstate or fmi2FreeInstance). The messages, with this FMU's variables:</p>\n\
+         <table>\n<tr><th>functions</th><th>when</th><th>message (after <code>&lt;function&gt;: </code>)</th></tr>\n",
+    );
+    for e in crate::errors::catalog::<M>() {
+        h.push_str(&format!(
+            "<tr><td>{}</td><td>{}</td><td><code>{}</code></td></tr>\n",
+            escape(e.functions),
+            escape(e.when),
+            escape(&e.example)
+        ));
+    }
+    h.push_str("</table>\n");
+    let rules: Vec<&crate::ParameterRule> = M::PARAMETER_RULES.iter().copied().flatten().collect();
+    if !rules.is_empty() {
+        h.push_str(
+            "<h3>Parameter rules</h3>\n<p>Beyond each variable's min/max, fmi2ExitInitializationMode \
+             refuses parameters that break these rules, with <code>parameter `&lt;name&gt;` = &lt;value&gt;: \
+             &lt;reason&gt;</code>, and stays in initialization mode (set a valid value and call it again):</p>\n\
+             <table>\n<tr><th>parameters</th><th>rule</th></tr>\n",
+        );
+        for r in rules {
+            let names: Vec<String> = r
+                .parameters
+                .iter()
+                .map(|p| format!("<code>{}</code>", escape(p)))
+                .collect();
+            h.push_str(&format!(
+                "<tr><td>{}</td><td>{}</td></tr>\n",
+                names.join(", "),
+                escape(r.rule)
+            ));
+        }
+        h.push_str("</table>\n");
+    }
+    h.push_str("</body>\n</html>\n");
+    h
+}

@@ -1,0 +1,456 @@
+//! Every error message of the FMI layer is made here and nowhere else, so that each FMU's
+//! documentation lists them all ([`catalog`]) and a test can check that no other file of
+//! the crate formats one. A message names its subject (a variable with its value
+//! reference, or an argument) and the reason; the C entry point puts the function in
+//! front, so a logged line reads `<function>: <subject>: <reason>`.
+//!
+//! The models' own messages (impossible parameters in fmi2ExitInitializationMode) follow
+//! the same shape: `parameter `<name>` = <value>: <reason>`; each FMU lists its rules in
+//! [`crate::Model::PARAMETER_RULES`].
+
+use std::fmt::Display;
+
+use crate::categories;
+use crate::model::Model;
+use crate::state_machine::MachineState;
+use crate::variable::{BaseType, Causality, Enumeration, Variable};
+
+/// The reason of a refused call (the function is added by the entry point).
+pub type CallError = String;
+
+fn var(v: &Variable) -> String {
+    format!("variable `{}` (vr {})", v.name, v.vr)
+}
+
+/// The call is not allowed in the instance's state.
+pub fn not_allowed(state: MachineState) -> CallError {
+    format!(
+        "not allowed in state {} (FMI 2.0 Co-Simulation calling sequence)",
+        state.name()
+    )
+}
+
+/// A NULL array with `n` > 0 values announced.
+pub fn null_array(argument: &str, n: usize) -> CallError {
+    format!("argument `{argument}` is NULL but {n} values were announced")
+}
+
+/// A required pointer argument is NULL.
+pub fn null_argument(argument: &str) -> CallError {
+    format!("argument `{argument}` is NULL")
+}
+
+/// An argument out of its domain.
+pub fn bad_argument(argument: &str, value: impl Display, rule: &str) -> CallError {
+    format!("argument `{argument}` = {value}: {rule}")
+}
+
+/// No variable has this value reference.
+pub fn unknown_value_reference(vr: u32, count: usize) -> CallError {
+    format!(
+        "value reference {vr}: unknown (this FMU's value references are 0..={})",
+        count.saturating_sub(1)
+    )
+}
+
+/// The variable is read or written with the wrong function.
+pub fn wrong_type(v: &Variable, asked: BaseType) -> CallError {
+    format!(
+        "{}: is a {}, not a {}",
+        var(v),
+        v.ty.base().name(),
+        asked.name()
+    )
+}
+
+/// The variable may not be set in this state (causality, variability).
+pub fn not_settable(v: &Variable, state: MachineState) -> CallError {
+    format!(
+        "{}: causality {}, variability {}: cannot be set in state {}",
+        var(v),
+        v.causality.as_str(),
+        v.variability.as_str(),
+        state.name()
+    )
+}
+
+/// NaN or ±Inf given for a Real.
+pub fn not_finite(v: &Variable, x: f64) -> CallError {
+    format!("{}: {x} is not a finite number", var(v))
+}
+
+/// Below the declared minimum.
+pub fn below_minimum(v: &Variable, x: f64, min: f64) -> CallError {
+    format!("{}: {x} is below its minimum {min}", var(v))
+}
+
+/// Above the declared maximum.
+pub fn above_maximum(v: &Variable, x: f64, max: f64) -> CallError {
+    format!("{}: {x} is above its maximum {max}", var(v))
+}
+
+/// An Integer for an enumeration that names no item.
+pub fn not_an_item(v: &Variable, x: i32, e: &Enumeration) -> CallError {
+    format!(
+        "{}: {x} is not an item of enumeration {} (1..={})",
+        var(v),
+        e.name,
+        e.items.len()
+    )
+}
+
+/// An Integer outside its bounds.
+pub fn integer_out_of_range(v: &Variable, x: i32, min: Option<i32>, max: Option<i32>) -> CallError {
+    format!(
+        "{}: {x} is outside [{}, {}]",
+        var(v),
+        min.map_or("-inf".into(), |m| m.to_string()),
+        max.map_or("inf".into(), |m| m.to_string())
+    )
+}
+
+/// A String value that cannot be stored (`why`: NULL or not UTF-8).
+pub fn bad_string(v: &Variable, why: &str) -> CallError {
+    format!("{}: {why}", var(v))
+}
+
+/// The `why` of [`bad_string`] for a NULL string.
+pub const STRING_NULL: &str = "the string is NULL";
+/// The `why` of [`bad_string`] for invalid UTF-8.
+pub const STRING_NOT_UTF8: &str = "the string is not valid UTF-8";
+
+/// fmi2DoStep's time does not continue the instance's.
+pub fn time_mismatch(t: f64, last: f64) -> CallError {
+    bad_argument(
+        "currentCommunicationPoint",
+        t,
+        &format!("does not continue the last communication point {last}"),
+    )
+}
+
+/// fmi2DoStep would pass the stop time.
+pub fn past_stop_time(to: f64, stop: f64) -> CallError {
+    bad_argument(
+        "communicationStepSize",
+        format!("(step to {to})"),
+        &format!("passes the stop time {stop} set in fmi2SetupExperiment"),
+    )
+}
+
+/// A status kind that the function does not answer.
+pub fn wrong_status_kind(kind: impl Display, function_type: &str) -> CallError {
+    bad_argument("s", kind, &format!("is not a {function_type} status kind"))
+}
+
+/// fmi2GetStatus: there is no asynchronous step.
+pub fn no_pending_status() -> CallError {
+    "no asynchronous doStep status: fmi2DoStep is synchronous".to_owned()
+}
+
+/// An FMU state pointer this instance did not hand out.
+pub fn foreign_fmu_state() -> CallError {
+    "argument `FMUstate`: was not created by this instance (or was already freed)".to_owned()
+}
+
+/// fmi2SerializeFMUstate with a too small buffer.
+pub fn buffer_too_small(size: usize, needed: usize) -> CallError {
+    bad_argument(
+        "size",
+        size,
+        &format!(
+            "smaller than the serialized state ({needed} bytes, see fmi2SerializedFMUstateSize)"
+        ),
+    )
+}
+
+/// fmi2DeSerializeFMUstate: the bytes are refused (`why` is one of the `STATE_*` reasons
+/// or names the foreign guid or version).
+pub fn bad_state_bytes(why: impl Display) -> CallError {
+    format!("argument `serializedState`: {why}")
+}
+
+/// Reasons of [`bad_state_bytes`].
+pub const STATE_TOO_SHORT: &str = "not an FMU state of twr-fmi (too short)";
+/// See [`STATE_TOO_SHORT`].
+pub const STATE_WRONG_MAGIC: &str = "not an FMU state of twr-fmi (wrong magic)";
+/// See [`STATE_TOO_SHORT`].
+pub const STATE_TRUNCATED: &str = "truncated";
+/// See [`STATE_TOO_SHORT`].
+pub const STATE_TRAILING: &str = "has trailing data";
+/// See [`STATE_TOO_SHORT`].
+pub const STATE_CHECKSUM: &str = "corrupted (checksum mismatch)";
+/// See [`STATE_TOO_SHORT`].
+pub const STATE_MALFORMED: &str = "the payload is malformed";
+
+/// A state of another format version.
+pub fn state_version(found: u32, supported: u32) -> CallError {
+    bad_state_bytes(format!(
+        "state format version {found} is not supported (this FMU reads version {supported})"
+    ))
+}
+
+/// A state of another FMU.
+pub fn state_guid(found: &str, ours: &str) -> CallError {
+    bad_state_bytes(format!(
+        "the state belongs to another FMU (guid {found}, this FMU is {ours})"
+    ))
+}
+
+/// The saved parameters no longer initialize the model (`why` from the model).
+pub fn state_parameters(why: &str) -> CallError {
+    format!("argument `FMUstate`: the saved parameters are invalid: {why}")
+}
+
+/// The model could not read its saved dynamic state (`why` from the model).
+pub fn state_model(why: &str) -> CallError {
+    format!("argument `FMUstate`: the saved model state is invalid: {why}")
+}
+
+/// A function this FMU does not provide.
+pub fn unsupported(why: &str) -> CallError {
+    format!("not supported: {why}")
+}
+
+/// Why each unsupported function is refused (the `why` of [`unsupported`]).
+pub const NO_DIRECTIONAL_DERIVATIVE: &str = "providesDirectionalDerivative is false";
+/// See [`NO_DIRECTIONAL_DERIVATIVE`].
+pub const NO_INPUT_DERIVATIVES: &str =
+    "canInterpolateInputs is false: inputs are held over each step";
+/// See [`NO_DIRECTIONAL_DERIVATIVE`].
+pub const NO_OUTPUT_DERIVATIVES: &str = "maxOutputDerivativeOrder is 0";
+/// See [`NO_DIRECTIONAL_DERIVATIVE`].
+pub const NO_STEP_TO_CANCEL: &str = "fmi2DoStep is synchronous, there is no step in progress";
+/// See [`NO_DIRECTIONAL_DERIVATIVE`].
+pub const NO_INTEGER_STATUS: &str = "no Integer status is defined for Co-Simulation";
+/// See [`NO_DIRECTIONAL_DERIVATIVE`].
+pub const NO_STRING_STATUS: &str = "fmi2PendingStatus is never pending: fmi2DoStep is synchronous";
+
+/// fmi2SetDebugLogging with a bad category list.
+pub fn bad_category(why: &str) -> CallError {
+    format!("argument `categories`: {why}")
+}
+
+/// A log category this FMU does not have.
+pub fn unknown_category(name: &str, known: &[&str]) -> CallError {
+    bad_category(&format!(
+        "unknown log category `{name}` (known: {})",
+        known.join(", ")
+    ))
+}
+
+/// The model failed inside a call (`why` from the model); the instance is in state Error
+/// if this happened in fmi2DoStep.
+pub fn model_failure(why: &str) -> CallError {
+    format!("model: {why}")
+}
+
+/// A panic caught at the C boundary.
+pub fn internal(panic: &str) -> CallError {
+    format!(
+        "internal error (caught panic: {panic}); the instance is in state Error, reset or free it"
+    )
+}
+
+/// fmi2Instantiate: why no instance was created.
+pub fn instantiate_refused(argument: &str, why: &str) -> CallError {
+    format!("argument `{argument}`: {why}")
+}
+
+/// One documented message.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ErrorDoc {
+    /// The functions that can return it.
+    pub functions: &'static str,
+    /// When.
+    pub when: &'static str,
+    /// The message as it is logged, with this FMU's own variables where one is named.
+    pub example: String,
+}
+
+/// Every message of the FMI layer, with an example made by the same function that makes
+/// the real one (so the list cannot drift from the code), using `M`'s variables.
+pub fn catalog<M: Model>() -> Vec<ErrorDoc> {
+    let vars = M::variables();
+    let pick = |pred: &dyn Fn(&Variable) -> bool| vars.iter().find(|v| pred(v)).or(vars.first());
+    let real = pick(&|v| v.ty.base() == BaseType::Real && v.causality == Causality::Input)
+        .or_else(|| pick(&|v| v.ty.base() == BaseType::Real));
+    let integer = pick(&|v| v.ty.base() == BaseType::Integer);
+    let output = pick(&|v| v.causality == Causality::Output);
+    let string = vars.iter().find(|v| v.ty.base() == BaseType::String);
+    let enumeration = vars.iter().find_map(|v| match v.ty {
+        crate::variable::VarType::Enumeration(e) => Some((v, e)),
+        _ => None,
+    });
+    let id = M::INFO.model_identifier;
+    let mut docs = vec![
+        ErrorDoc {
+            functions: "fmi2Instantiate",
+            when: "NULL or empty instance name, Model Exchange requested, NULL or foreign guid (NULL is returned; logged if a logger was given)",
+            example: instantiate_refused(
+                "fmuType",
+                &format!("0: {id} is a Co-Simulation FMU only (Model Exchange is not provided)"),
+            ),
+        },
+        ErrorDoc {
+            functions: "every function but fmi2FreeInstance",
+            when: "called in a state the FMI 2.0 Co-Simulation state machine does not allow",
+            example: not_allowed(MachineState::Instantiated),
+        },
+        ErrorDoc {
+            functions: "fmi2Get*/fmi2Set*, state and status functions",
+            when: "a NULL array or pointer with values announced",
+            example: null_array("value", 3),
+        },
+        ErrorDoc {
+            functions: "fmi2Get*/fmi2Set*",
+            when: "a value reference no variable has",
+            example: unknown_value_reference(vars.len() as u32 + 7, vars.len()),
+        },
+    ];
+    if let Some(v) = integer.or(real) {
+        docs.push(ErrorDoc {
+            functions: "fmi2Get*/fmi2Set*",
+            when: "the variable's type is not the function's",
+            example: wrong_type(v, BaseType::Boolean),
+        });
+    }
+    if let Some(v) = output {
+        docs.push(ErrorDoc {
+            functions: "fmi2Set*",
+            when: "causality and variability forbid setting the variable now",
+            example: not_settable(v, MachineState::StepComplete),
+        });
+    }
+    if let Some(v) = real {
+        docs.push(ErrorDoc {
+            functions: "fmi2SetReal",
+            when: "NaN or ±Inf",
+            example: not_finite(v, f64::NAN),
+        });
+        docs.push(ErrorDoc {
+            functions: "fmi2SetReal",
+            when: "outside the variable's min/max",
+            example: below_minimum(v, -1.0, 0.0),
+        });
+    }
+    if let Some((v, e)) = enumeration {
+        docs.push(ErrorDoc {
+            functions: "fmi2SetInteger",
+            when: "an integer that is no item of the enumeration",
+            example: not_an_item(v, 0, e),
+        });
+    }
+    if let Some(v) = integer {
+        docs.push(ErrorDoc {
+            functions: "fmi2SetInteger",
+            when: "outside the variable's min/max",
+            example: integer_out_of_range(v, -1, Some(1), Some(4)),
+        });
+    }
+    if let Some(v) = string {
+        docs.push(ErrorDoc {
+            functions: "fmi2SetString",
+            when: "a NULL or non-UTF-8 string",
+            example: bad_string(v, STRING_NOT_UTF8),
+        });
+    }
+    docs.extend([
+        ErrorDoc {
+            functions: "fmi2SetupExperiment",
+            when: "a non-finite start time, a tolerance ≤ 0, a stop time before the start",
+            example: bad_argument("tolerance", -1.0, "must be finite and > 0"),
+        },
+        ErrorDoc {
+            functions: "fmi2DoStep",
+            when: "a step size that is not finite and > 0",
+            example: bad_argument("communicationStepSize", 0.0, "must be finite and > 0"),
+        },
+        ErrorDoc {
+            functions: "fmi2DoStep",
+            when: "a communication point that does not continue the last one",
+            example: time_mismatch(0.5, 0.25),
+        },
+        ErrorDoc {
+            functions: "fmi2DoStep",
+            when: "a step past the stop time of fmi2SetupExperiment",
+            example: past_stop_time(10.5, 10.0),
+        },
+        ErrorDoc {
+            functions: "fmi2DoStep",
+            when: "the model failed inside the step (the instance goes to state Error)",
+            example: model_failure("integration from t = 1 s failed: step size underflow"),
+        },
+        ErrorDoc {
+            functions: "fmi2ExitInitializationMode",
+            when: "impossible parameters (see the parameter rules below)",
+            example: "parameter `<name>` = <value>: <rule>".to_owned(),
+        },
+        ErrorDoc {
+            functions: "fmi2GetStatus, fmi2Get*Status",
+            when: "a status kind the function does not answer; fmi2GetStatus always (synchronous doStep)",
+            example: wrong_status_kind("fmi2Terminated", "Real"),
+        },
+        ErrorDoc {
+            functions: "fmi2SetFMUstate, fmi2FreeFMUstate, fmi2Serialize*",
+            when: "an FMU state this instance did not hand out, or freed",
+            example: foreign_fmu_state(),
+        },
+        ErrorDoc {
+            functions: "fmi2SerializeFMUstate",
+            when: "the buffer is smaller than fmi2SerializedFMUstateSize",
+            example: buffer_too_small(16, 2048),
+        },
+        ErrorDoc {
+            functions: "fmi2DeSerializeFMUstate",
+            when: "bytes that are too short, not ours, of another version or FMU, truncated, corrupted or with trailing data",
+            example: bad_state_bytes(STATE_CHECKSUM),
+        },
+        ErrorDoc {
+            functions: "fmi2SetDebugLogging",
+            when: "an unknown, NULL or non-UTF-8 category name",
+            example: unknown_category("logAll", &categories::names()),
+        },
+        ErrorDoc {
+            functions: "fmi2GetDirectionalDerivative, fmi2SetRealInputDerivatives, fmi2GetRealOutputDerivatives, fmi2CancelStep, fmi2GetIntegerStatus, fmi2GetStringStatus",
+            when: "functions this FMU does not provide (capability flags false)",
+            example: unsupported(NO_DIRECTIONAL_DERIVATIVE),
+        },
+        ErrorDoc {
+            functions: "every function",
+            when: "a bug: a panic is caught at the C boundary (the instance goes to state Error)",
+            example: internal("index out of bounds"),
+        },
+    ]);
+    docs
+}
+
+#[cfg(test)]
+mod tests {
+    /// No other source file of the crate formats an error message: they all come from
+    /// this module, which the documentation lists.
+    #[test]
+    fn every_error_message_is_made_in_this_module() {
+        let sources = [
+            ("ffi.rs", include_str!("ffi.rs")),
+            ("instance.rs", include_str!("instance.rs")),
+            ("logger.rs", include_str!("logger.rs")),
+            ("values.rs", include_str!("values.rs")),
+            ("export.rs", include_str!("export.rs")),
+        ];
+        for (name, text) in sources {
+            let code = text.split("#[cfg(test)]").next().unwrap_or(text);
+            for pattern in [
+                "Err(format!",
+                "Err(\"",
+                ".into())",
+                "map_err(|_| \"",
+                "ok_or(\"",
+            ] {
+                assert!(
+                    !code.contains(pattern),
+                    "{name} makes an error message itself (`{pattern}`): add it to errors.rs"
+                );
+            }
+        }
+    }
+}

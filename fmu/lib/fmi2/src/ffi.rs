@@ -1,0 +1,742 @@
+//! The C ABI: every common and Co-Simulation fmi2 function, generic over the model.
+//! [`crate::export_fmi2!`] instantiates them as `#[no_mangle]` symbols for one model type.
+//!
+//! Every entry checks its pointers before touching them, runs inside `catch_unwind`
+//! (a panic never unwinds into the importer: it is logged and returns fmi2Error), checks
+//! the calling sequence, and logs the reason of every fmi2Error as
+//! `<function>: <variable or argument>: <reason>`.
+
+use crate::errors::{self, CallError};
+use crate::instance::{Instance, Snapshot};
+use crate::logger::Logger;
+use crate::model::Model;
+use crate::state_machine::Function;
+use crate::types::*;
+use std::collections::HashSet;
+use std::ffi::{CStr, CString, c_void};
+use std::panic::{AssertUnwindSafe, catch_unwind};
+
+/// Tag at the start of every live component, cleared when it is freed: catches a freed or
+/// foreign pointer passed back to us in the common cases.
+const LIVE: u64 = 0x5457_5246_4d55_4c56;
+
+/// What an fmi2Component points to.
+#[repr(C)]
+pub struct Component<M: Model> {
+    tag: u64,
+    instance: Instance<M>,
+    /// The FMU states handed out by fmi2GetFMUstate / fmi2DeSerializeFMUstate and not yet
+    /// freed: only these pointers are accepted back.
+    saved: HashSet<usize>,
+    /// Strings returned by the last fmi2GetString, alive until the next call.
+    strings: Vec<CString>,
+}
+
+fn panic_message(payload: &(dyn std::any::Any + Send)) -> String {
+    payload
+        .downcast_ref::<&str>()
+        .map(|s| (*s).to_owned())
+        .or_else(|| payload.downcast_ref::<String>().cloned())
+        .unwrap_or_else(|| "unknown panic".to_owned())
+}
+
+/// Runs `body` on the component behind `c` if the calling sequence allows `function`.
+unsafe fn call<M: Model>(
+    c: Fmi2Component,
+    function: Function,
+    body: impl FnOnce(&mut Component<M>) -> Result<Fmi2Status, CallError>,
+) -> Fmi2Status {
+    if c.is_null() {
+        return Fmi2Status::Error;
+    }
+    let component = c.cast::<Component<M>>();
+    // SAFETY: a non-null fmi2Component must be one we returned; the tag guards against a
+    // freed one.
+    if unsafe { (*component).tag } != LIVE {
+        return Fmi2Status::Error;
+    }
+    let outcome = catch_unwind(AssertUnwindSafe(|| {
+        // SAFETY: checked above; FMI forbids concurrent calls on one instance.
+        let comp = unsafe { &mut *component };
+        comp.instance.check_state(function)?;
+        body(comp)
+    }));
+    // SAFETY: as above; the closure's borrow has ended.
+    let comp = unsafe { &mut *component };
+    match outcome {
+        Ok(Ok(status)) => status,
+        Ok(Err(message)) => {
+            comp.instance
+                .logger
+                .error(&format!("{}: {message}", function.name()));
+            Fmi2Status::Error
+        }
+        Err(payload) => {
+            comp.instance.enter_error();
+            comp.instance.logger.error(&format!(
+                "{}: {}",
+                function.name(),
+                errors::internal(&panic_message(payload.as_ref()))
+            ));
+            Fmi2Status::Error
+        }
+    }
+}
+
+/// A slice from an importer's (pointer, length); NULL is accepted only for length 0.
+unsafe fn slice<'a, T>(ptr: *const T, n: usize, what: &str) -> Result<&'a [T], CallError> {
+    if n == 0 {
+        return Ok(&[]);
+    }
+    if ptr.is_null() {
+        return Err(errors::null_array(what, n));
+    }
+    // SAFETY: the importer promises n readable values at ptr.
+    Ok(unsafe { std::slice::from_raw_parts(ptr, n) })
+}
+
+unsafe fn slice_mut<'a, T>(ptr: *mut T, n: usize, what: &str) -> Result<&'a mut [T], CallError> {
+    if n == 0 {
+        return Ok(&mut []);
+    }
+    if ptr.is_null() {
+        return Err(errors::null_array(what, n));
+    }
+    // SAFETY: the importer promises n writable values at ptr.
+    Ok(unsafe { std::slice::from_raw_parts_mut(ptr, n) })
+}
+
+unsafe fn c_str<'a>(ptr: Fmi2String) -> Option<&'a CStr> {
+    // SAFETY: a non-null fmi2String is NUL-terminated.
+    (!ptr.is_null()).then(|| unsafe { CStr::from_ptr(ptr) })
+}
+
+/// fmi2GetTypesPlatform.
+pub fn get_types_platform() -> Fmi2String {
+    TYPES_PLATFORM.as_ptr()
+}
+
+/// fmi2GetVersion.
+pub fn get_version() -> Fmi2String {
+    VERSION.as_ptr()
+}
+
+/// fmi2Instantiate. Returns NULL (after logging why, when a logger is available) for a
+/// NULL or logger-less callback struct, a NULL or empty instance name, Model Exchange,
+/// or a guid that is not this FMU's.
+///
+/// # Safety
+/// Pointers must be NULL or valid as FMI 2.0 requires.
+pub unsafe fn instantiate<M: Model>(
+    instance_name: Fmi2String,
+    fmu_type: Fmi2TypeRaw,
+    guid: Fmi2String,
+    _resource_location: Fmi2String,
+    functions: *const Fmi2CallbackFunctions,
+    _visible: Fmi2Boolean,
+    logging_on: Fmi2Boolean,
+) -> Fmi2Component {
+    let outcome = catch_unwind(|| {
+        if functions.is_null() {
+            return std::ptr::null_mut();
+        }
+        // SAFETY: non-null, points to the importer's callback struct; copied.
+        let callbacks = unsafe { *functions };
+        if callbacks.logger.is_none() {
+            return std::ptr::null_mut();
+        }
+        // SAFETY: NUL-terminated if non-null.
+        let name = unsafe { c_str(instance_name) };
+        let display = name
+            .map(|n| n.to_owned())
+            .unwrap_or_else(|| c"?".to_owned());
+        let logger = Logger::new(callbacks, display, logging_on != FMI2_FALSE);
+        let fail = |argument: &str, why: &str| {
+            logger.error(&format!(
+                "fmi2Instantiate: {}",
+                errors::instantiate_refused(argument, why)
+            ));
+            std::ptr::null_mut()
+        };
+        match name {
+            None => return fail("instanceName", "is NULL"),
+            Some(n) if n.is_empty() => return fail("instanceName", "is empty"),
+            _ => {}
+        }
+        if fmu_type != Fmi2Type::CoSimulation as Fmi2TypeRaw {
+            return fail(
+                "fmuType",
+                &format!(
+                    "{fmu_type}: {} is a Co-Simulation FMU only (Model Exchange is not provided)",
+                    M::INFO.model_identifier
+                ),
+            );
+        }
+        let expected = crate::guid::<M>();
+        // SAFETY: NUL-terminated if non-null.
+        match unsafe { c_str(guid) } {
+            None => return fail("fmuGUID", "is NULL"),
+            Some(g) if g.to_bytes() != expected.as_bytes() => {
+                return fail(
+                    "fmuGUID",
+                    &format!(
+                        "{} does not match this binary's {expected}: the modelDescription.xml belongs to another build",
+                        g.to_string_lossy()
+                    ),
+                );
+            }
+            _ => {}
+        }
+        let component = Box::new(Component::<M> {
+            tag: LIVE,
+            instance: Instance::new(logger),
+            saved: HashSet::new(),
+            strings: Vec::new(),
+        });
+        Box::into_raw(component).cast::<c_void>()
+    });
+    outcome.unwrap_or(std::ptr::null_mut())
+}
+
+/// fmi2FreeInstance: frees the instance and any FMU states the importer did not free.
+///
+/// # Safety
+/// `c` must be NULL or an instance of this model not yet freed.
+pub unsafe fn free_instance<M: Model>(c: Fmi2Component) {
+    if c.is_null() {
+        return;
+    }
+    let component = c.cast::<Component<M>>();
+    // SAFETY: see `call`.
+    if unsafe { (*component).tag } != LIVE {
+        return;
+    }
+    let _ = catch_unwind(AssertUnwindSafe(|| {
+        // SAFETY: created by Box::into_raw in instantiate; the tag is cleared first so a
+        // second free is refused.
+        unsafe {
+            (*component).tag = 0;
+            let comp = Box::from_raw(component);
+            for &p in &comp.saved {
+                drop(Box::from_raw(p as *mut Snapshot));
+            }
+        }
+    }));
+}
+
+/// fmi2SetDebugLogging.
+///
+/// # Safety
+/// FMI 2.0 pointer rules.
+pub unsafe fn set_debug_logging<M: Model>(
+    c: Fmi2Component,
+    logging_on: Fmi2Boolean,
+    n_categories: usize,
+    categories: *const Fmi2String,
+) -> Fmi2Status {
+    unsafe {
+        call::<M>(c, Function::SetDebugLogging, |comp| {
+            let raw = slice(categories, n_categories, "categories")?;
+            let mut names = Vec::with_capacity(raw.len());
+            for &p in raw {
+                let name = c_str(p).ok_or_else(|| errors::bad_category("a name is NULL"))?;
+                names.push(
+                    name.to_str()
+                        .map_err(|_| errors::bad_category("a name is not UTF-8"))?,
+                );
+            }
+            comp.instance
+                .logger
+                .set_categories(logging_on != FMI2_FALSE, &names)
+                .map_err(|name| errors::unknown_category(name, &crate::categories::names()))?;
+            Ok(Fmi2Status::Ok)
+        })
+    }
+}
+
+/// fmi2SetupExperiment.
+///
+/// # Safety
+/// FMI 2.0 pointer rules.
+pub unsafe fn setup_experiment<M: Model>(
+    c: Fmi2Component,
+    tolerance_defined: Fmi2Boolean,
+    tolerance: Fmi2Real,
+    start_time: Fmi2Real,
+    stop_time_defined: Fmi2Boolean,
+    stop_time: Fmi2Real,
+) -> Fmi2Status {
+    unsafe {
+        call::<M>(c, Function::SetupExperiment, |comp| {
+            comp.instance.setup_experiment(
+                (tolerance_defined != FMI2_FALSE).then_some(tolerance),
+                start_time,
+                (stop_time_defined != FMI2_FALSE).then_some(stop_time),
+            )?;
+            Ok(Fmi2Status::Ok)
+        })
+    }
+}
+
+/// fmi2EnterInitializationMode.
+///
+/// # Safety
+/// FMI 2.0 pointer rules.
+pub unsafe fn enter_initialization_mode<M: Model>(c: Fmi2Component) -> Fmi2Status {
+    unsafe {
+        call::<M>(c, Function::EnterInitializationMode, |comp| {
+            comp.instance.enter_initialization_mode();
+            Ok(Fmi2Status::Ok)
+        })
+    }
+}
+
+/// fmi2ExitInitializationMode: fails with the model's message on impossible parameters,
+/// leaving the instance in initialization mode.
+///
+/// # Safety
+/// FMI 2.0 pointer rules.
+pub unsafe fn exit_initialization_mode<M: Model>(c: Fmi2Component) -> Fmi2Status {
+    unsafe {
+        call::<M>(c, Function::ExitInitializationMode, |comp| {
+            comp.instance.exit_initialization_mode()?;
+            Ok(Fmi2Status::Ok)
+        })
+    }
+}
+
+/// fmi2Terminate.
+///
+/// # Safety
+/// FMI 2.0 pointer rules.
+pub unsafe fn terminate<M: Model>(c: Fmi2Component) -> Fmi2Status {
+    unsafe {
+        call::<M>(c, Function::Terminate, |comp| {
+            comp.instance.terminate();
+            Ok(Fmi2Status::Ok)
+        })
+    }
+}
+
+/// fmi2Reset.
+///
+/// # Safety
+/// FMI 2.0 pointer rules.
+pub unsafe fn reset<M: Model>(c: Fmi2Component) -> Fmi2Status {
+    unsafe {
+        call::<M>(c, Function::Reset, |comp| {
+            comp.instance.reset();
+            Ok(Fmi2Status::Ok)
+        })
+    }
+}
+
+/// fmi2GetReal.
+///
+/// # Safety
+/// FMI 2.0 pointer rules.
+pub unsafe fn get_real<M: Model>(
+    c: Fmi2Component,
+    vr: *const Fmi2ValueReference,
+    nvr: usize,
+    value: *mut Fmi2Real,
+) -> Fmi2Status {
+    unsafe {
+        call::<M>(c, Function::GetReal, |comp| {
+            let vrs = slice(vr, nvr, "vr")?;
+            let out = slice_mut(value, nvr, "value")?;
+            comp.instance.get_real(vrs, out)?;
+            Ok(Fmi2Status::Ok)
+        })
+    }
+}
+
+/// fmi2GetInteger.
+///
+/// # Safety
+/// FMI 2.0 pointer rules.
+pub unsafe fn get_integer<M: Model>(
+    c: Fmi2Component,
+    vr: *const Fmi2ValueReference,
+    nvr: usize,
+    value: *mut Fmi2Integer,
+) -> Fmi2Status {
+    unsafe {
+        call::<M>(c, Function::GetInteger, |comp| {
+            let vrs = slice(vr, nvr, "vr")?;
+            let out = slice_mut(value, nvr, "value")?;
+            comp.instance.get_integer(vrs, out)?;
+            Ok(Fmi2Status::Ok)
+        })
+    }
+}
+
+/// fmi2GetBoolean.
+///
+/// # Safety
+/// FMI 2.0 pointer rules.
+pub unsafe fn get_boolean<M: Model>(
+    c: Fmi2Component,
+    vr: *const Fmi2ValueReference,
+    nvr: usize,
+    value: *mut Fmi2Boolean,
+) -> Fmi2Status {
+    unsafe {
+        call::<M>(c, Function::GetBoolean, |comp| {
+            let vrs = slice(vr, nvr, "vr")?;
+            let out = slice_mut(value, nvr, "value")?;
+            let mut flags = vec![false; nvr];
+            comp.instance.get_boolean(vrs, &mut flags)?;
+            for (o, f) in out.iter_mut().zip(flags) {
+                *o = if f { FMI2_TRUE } else { FMI2_FALSE };
+            }
+            Ok(Fmi2Status::Ok)
+        })
+    }
+}
+
+/// fmi2GetString: the strings stay valid until the next call on this instance.
+///
+/// # Safety
+/// FMI 2.0 pointer rules.
+pub unsafe fn get_string<M: Model>(
+    c: Fmi2Component,
+    vr: *const Fmi2ValueReference,
+    nvr: usize,
+    value: *mut Fmi2String,
+) -> Fmi2Status {
+    unsafe {
+        call::<M>(c, Function::GetString, |comp| {
+            let vrs = slice(vr, nvr, "vr")?;
+            let out = slice_mut(value, nvr, "value")?;
+            let strings: Vec<CString> = comp
+                .instance
+                .get_string(vrs)?
+                .into_iter()
+                .map(|s| CString::new(s.replace('\0', " ")).unwrap_or_default())
+                .collect();
+            comp.strings = strings;
+            for (o, s) in out.iter_mut().zip(&comp.strings) {
+                *o = s.as_ptr();
+            }
+            Ok(Fmi2Status::Ok)
+        })
+    }
+}
+
+/// fmi2SetReal.
+///
+/// # Safety
+/// FMI 2.0 pointer rules.
+pub unsafe fn set_real<M: Model>(
+    c: Fmi2Component,
+    vr: *const Fmi2ValueReference,
+    nvr: usize,
+    value: *const Fmi2Real,
+) -> Fmi2Status {
+    unsafe {
+        call::<M>(c, Function::SetReal, |comp| {
+            comp.instance
+                .set_real(slice(vr, nvr, "vr")?, slice(value, nvr, "value")?)?;
+            Ok(Fmi2Status::Ok)
+        })
+    }
+}
+
+/// fmi2SetInteger.
+///
+/// # Safety
+/// FMI 2.0 pointer rules.
+pub unsafe fn set_integer<M: Model>(
+    c: Fmi2Component,
+    vr: *const Fmi2ValueReference,
+    nvr: usize,
+    value: *const Fmi2Integer,
+) -> Fmi2Status {
+    unsafe {
+        call::<M>(c, Function::SetInteger, |comp| {
+            comp.instance
+                .set_integer(slice(vr, nvr, "vr")?, slice(value, nvr, "value")?)?;
+            Ok(Fmi2Status::Ok)
+        })
+    }
+}
+
+/// fmi2SetBoolean.
+///
+/// # Safety
+/// FMI 2.0 pointer rules.
+pub unsafe fn set_boolean<M: Model>(
+    c: Fmi2Component,
+    vr: *const Fmi2ValueReference,
+    nvr: usize,
+    value: *const Fmi2Boolean,
+) -> Fmi2Status {
+    unsafe {
+        call::<M>(c, Function::SetBoolean, |comp| {
+            let flags: Vec<bool> = slice(value, nvr, "value")?
+                .iter()
+                .map(|&b| b != FMI2_FALSE)
+                .collect();
+            comp.instance.set_boolean(slice(vr, nvr, "vr")?, &flags)?;
+            Ok(Fmi2Status::Ok)
+        })
+    }
+}
+
+/// fmi2SetString: NULL and non-UTF-8 strings are rejected.
+///
+/// # Safety
+/// FMI 2.0 pointer rules.
+pub unsafe fn set_string<M: Model>(
+    c: Fmi2Component,
+    vr: *const Fmi2ValueReference,
+    nvr: usize,
+    value: *const Fmi2String,
+) -> Fmi2Status {
+    unsafe {
+        call::<M>(c, Function::SetString, |comp| {
+            let strings: Vec<Result<&str, &str>> = slice(value, nvr, "value")?
+                .iter()
+                .map(|&p| match c_str(p) {
+                    None => Err(errors::STRING_NULL),
+                    Some(s) => s.to_str().map_err(|_| errors::STRING_NOT_UTF8),
+                })
+                .collect();
+            comp.instance.set_string(slice(vr, nvr, "vr")?, &strings)?;
+            Ok(Fmi2Status::Ok)
+        })
+    }
+}
+
+/// Stores `snapshot` in `*slot`: reuses the state already there if it is one of ours.
+unsafe fn hand_out<M: Model>(
+    comp: &mut Component<M>,
+    slot: *mut Fmi2FmuState,
+    snapshot: Snapshot,
+) -> Result<(), CallError> {
+    if slot.is_null() {
+        return Err(errors::null_argument("FMUstate"));
+    }
+    // SAFETY: slot is a valid pointer to an fmi2FMUstate.
+    let existing = unsafe { *slot } as usize;
+    if comp.saved.contains(&existing) {
+        // SAFETY: registered pointers are live Box<Snapshot>s of this instance.
+        unsafe { *(existing as *mut Snapshot) = snapshot };
+    } else {
+        let p = Box::into_raw(Box::new(snapshot));
+        comp.saved.insert(p as usize);
+        // SAFETY: as above.
+        unsafe { *slot = p.cast() };
+    }
+    Ok(())
+}
+
+fn saved<'a, M: Model>(
+    comp: &Component<M>,
+    state: Fmi2FmuState,
+) -> Result<&'a Snapshot, CallError> {
+    if !comp.saved.contains(&(state as usize)) {
+        return Err(errors::foreign_fmu_state());
+    }
+    // SAFETY: registered pointers are live Box<Snapshot>s of this instance.
+    Ok(unsafe { &*(state as *const Snapshot) })
+}
+
+/// fmi2GetFMUstate.
+///
+/// # Safety
+/// FMI 2.0 pointer rules.
+pub unsafe fn get_fmu_state<M: Model>(c: Fmi2Component, state: *mut Fmi2FmuState) -> Fmi2Status {
+    unsafe {
+        call::<M>(c, Function::GetFmuState, |comp| {
+            let snapshot = comp.instance.snapshot();
+            hand_out(comp, state, snapshot)?;
+            Ok(Fmi2Status::Ok)
+        })
+    }
+}
+
+/// fmi2SetFMUstate.
+///
+/// # Safety
+/// FMI 2.0 pointer rules.
+pub unsafe fn set_fmu_state<M: Model>(c: Fmi2Component, state: Fmi2FmuState) -> Fmi2Status {
+    unsafe {
+        call::<M>(c, Function::SetFmuState, |comp| {
+            let snapshot = saved(comp, state)?;
+            comp.instance.restore(snapshot)?;
+            Ok(Fmi2Status::Ok)
+        })
+    }
+}
+
+/// fmi2FreeFMUstate: frees `*state` and sets it to NULL; NULL is a no-op.
+///
+/// # Safety
+/// FMI 2.0 pointer rules.
+pub unsafe fn free_fmu_state<M: Model>(c: Fmi2Component, state: *mut Fmi2FmuState) -> Fmi2Status {
+    unsafe {
+        call::<M>(c, Function::FreeFmuState, |comp| {
+            if state.is_null() || (*state).is_null() {
+                return Ok(Fmi2Status::Ok);
+            }
+            saved(comp, *state)?;
+            comp.saved.remove(&(*state as usize));
+            drop(Box::from_raw((*state).cast::<Snapshot>()));
+            *state = std::ptr::null_mut();
+            Ok(Fmi2Status::Ok)
+        })
+    }
+}
+
+/// fmi2SerializedFMUstateSize.
+///
+/// # Safety
+/// FMI 2.0 pointer rules.
+pub unsafe fn serialized_fmu_state_size<M: Model>(
+    c: Fmi2Component,
+    state: Fmi2FmuState,
+    size: *mut usize,
+) -> Fmi2Status {
+    unsafe {
+        call::<M>(c, Function::SerializedFmuStateSize, |comp| {
+            let bytes = Instance::<M>::serialize(saved(comp, state)?);
+            *slice_mut(size, 1, "size")?.first_mut().unwrap() = bytes.len();
+            Ok(Fmi2Status::Ok)
+        })
+    }
+}
+
+/// fmi2SerializeFMUstate: `size` must be at least the serialized size.
+///
+/// # Safety
+/// FMI 2.0 pointer rules.
+pub unsafe fn serialize_fmu_state<M: Model>(
+    c: Fmi2Component,
+    state: Fmi2FmuState,
+    serialized: *mut Fmi2Byte,
+    size: usize,
+) -> Fmi2Status {
+    unsafe {
+        call::<M>(c, Function::SerializeFmuState, |comp| {
+            let bytes = Instance::<M>::serialize(saved(comp, state)?);
+            if size < bytes.len() {
+                return Err(errors::buffer_too_small(size, bytes.len()));
+            }
+            let out = slice_mut(serialized.cast::<u8>(), bytes.len(), "serializedState")?;
+            out.copy_from_slice(&bytes);
+            Ok(Fmi2Status::Ok)
+        })
+    }
+}
+
+/// fmi2DeSerializeFMUstate: rejects truncated, corrupted or foreign bytes.
+///
+/// # Safety
+/// FMI 2.0 pointer rules.
+pub unsafe fn deserialize_fmu_state<M: Model>(
+    c: Fmi2Component,
+    serialized: *const Fmi2Byte,
+    size: usize,
+    state: *mut Fmi2FmuState,
+) -> Fmi2Status {
+    unsafe {
+        call::<M>(c, Function::DeSerializeFmuState, |comp| {
+            let bytes = slice(serialized.cast::<u8>(), size, "serializedState")?;
+            let snapshot = Instance::<M>::deserialize(bytes)?;
+            hand_out(comp, state, snapshot)?;
+            Ok(Fmi2Status::Ok)
+        })
+    }
+}
+
+/// An fmi2 function this FMU does not provide: logs and returns fmi2Error.
+///
+/// # Safety
+/// FMI 2.0 pointer rules.
+pub unsafe fn unsupported<M: Model>(c: Fmi2Component, function: Function, why: &str) -> Fmi2Status {
+    unsafe { call::<M>(c, function, |_| Err(errors::unsupported(why))) }
+}
+
+/// fmi2DoStep.
+///
+/// # Safety
+/// FMI 2.0 pointer rules.
+pub unsafe fn do_step<M: Model>(
+    c: Fmi2Component,
+    current_communication_point: Fmi2Real,
+    communication_step_size: Fmi2Real,
+    _no_set_fmu_state_prior: Fmi2Boolean,
+) -> Fmi2Status {
+    unsafe {
+        call::<M>(c, Function::DoStep, |comp| {
+            comp.instance
+                .do_step(current_communication_point, communication_step_size)
+        })
+    }
+}
+
+fn status_kind(raw: Fmi2StatusKindRaw) -> Result<Fmi2StatusKind, CallError> {
+    Ok(match raw {
+        0 => Fmi2StatusKind::DoStepStatus,
+        1 => Fmi2StatusKind::PendingStatus,
+        2 => Fmi2StatusKind::LastSuccessfulTime,
+        3 => Fmi2StatusKind::Terminated,
+        other => return Err(errors::bad_argument("s", other, "is not an fmi2StatusKind")),
+    })
+}
+
+/// fmi2GetStatus (doStep is synchronous: its status is never pending).
+///
+/// # Safety
+/// FMI 2.0 pointer rules.
+pub unsafe fn get_status<M: Model>(
+    c: Fmi2Component,
+    kind: Fmi2StatusKindRaw,
+    value: *mut Fmi2StatusRaw,
+) -> Fmi2Status {
+    unsafe {
+        call::<M>(c, Function::GetStatus, |_| {
+            status_kind(kind)?;
+            let _ = slice_mut(value, 1, "value")?;
+            Err(errors::no_pending_status())
+        })
+    }
+}
+
+/// fmi2GetRealStatus: fmi2LastSuccessfulTime.
+///
+/// # Safety
+/// FMI 2.0 pointer rules.
+pub unsafe fn get_real_status<M: Model>(
+    c: Fmi2Component,
+    kind: Fmi2StatusKindRaw,
+    value: *mut Fmi2Real,
+) -> Fmi2Status {
+    unsafe {
+        call::<M>(c, Function::GetRealStatus, |comp| {
+            let v = comp.instance.real_status(status_kind(kind)?)?;
+            slice_mut(value, 1, "value")?[0] = v;
+            Ok(Fmi2Status::Ok)
+        })
+    }
+}
+
+/// fmi2GetBooleanStatus: fmi2Terminated.
+///
+/// # Safety
+/// FMI 2.0 pointer rules.
+pub unsafe fn get_boolean_status<M: Model>(
+    c: Fmi2Component,
+    kind: Fmi2StatusKindRaw,
+    value: *mut Fmi2Boolean,
+) -> Fmi2Status {
+    unsafe {
+        call::<M>(c, Function::GetBooleanStatus, |comp| {
+            let v = comp.instance.boolean_status(status_kind(kind)?)?;
+            slice_mut(value, 1, "value")?[0] = if v { FMI2_TRUE } else { FMI2_FALSE };
+            Ok(Fmi2Status::Ok)
+        })
+    }
+}

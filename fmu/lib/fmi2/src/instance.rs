@@ -1,0 +1,674 @@
+//! One FMU instance: the calling sequence, value access and FMU states, in safe Rust.
+//! The C layer ([`crate::ffi`]) converts pointers to slices and `Err` to fmi2Error.
+//!
+//! A rejected call changes nothing: arguments are checked before anything is written, and
+//! the instance stays in its state (so a bad value can be corrected and the call retried).
+//! Only a failure inside the model's doStep moves the instance to the Error state.
+
+use crate::bytes::{ByteReader, ByteWriter, FNV_OFFSET, fnv1a};
+use crate::logger::Logger;
+use crate::model::{Experiment, Model, StepOutcome};
+use crate::state_machine::{Function, MachineState};
+use crate::types::{Fmi2Status, Fmi2StatusKind};
+use crate::values::{Value, Values};
+use crate::variable::{BaseType, Causality, VarType, Variability, Variable};
+
+use crate::errors;
+/// Why a call was rejected: the message (naming the variable and the reason) goes to the
+/// logger with the function's name in front.
+pub use crate::errors::CallError;
+
+/// A saved FMU state: everything needed to continue from it, pointer-free.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Snapshot {
+    state: MachineState,
+    values: Values,
+    experiment: Experiment,
+    time: f64,
+    last_successful_time: f64,
+    terminated: bool,
+    /// The model's dynamic state, if it was initialized.
+    model: Option<Vec<u8>>,
+}
+
+/// Magic bytes in front of every serialized FMU state.
+const STATE_MAGIC: &[u8; 8] = b"TWRFMUST";
+/// Version of the serialized layout; bump it when the layout changes.
+const STATE_FORMAT: u32 = 1;
+
+/// A live instance of model `M`.
+pub struct Instance<M: Model> {
+    /// The importer's logger and the categories switched on.
+    pub logger: Logger,
+    state: MachineState,
+    values: Values,
+    experiment: Experiment,
+    model: Option<M>,
+    time: f64,
+    last_successful_time: f64,
+    terminated: bool,
+    /// The outputs no longer match the state (a step, a restore, new parameters).
+    outputs_stale: bool,
+    /// Only the outputs with direct feedthrough are out of date: an input changed since
+    /// they were computed. A master sets the inputs every step and reads both kinds; the
+    /// others need no recomputation for that.
+    feedthrough_stale: bool,
+    /// The model built to read outputs during initialization, kept while nothing is set:
+    /// fmi2ExitInitializationMode would build the same one again (for some models, e.g.
+    /// a controller tabulating its design, that is the most expensive call of a run).
+    init_model: Option<M>,
+}
+
+impl<M: Model> Instance<M> {
+    /// A new instance with start values, in state Instantiated.
+    pub fn new(logger: Logger) -> Self {
+        Instance {
+            logger,
+            state: MachineState::Instantiated,
+            values: Values::start(M::variables()),
+            experiment: Experiment::default(),
+            model: None,
+            time: 0.0,
+            last_successful_time: 0.0,
+            terminated: false,
+            outputs_stale: true,
+            feedthrough_stale: false,
+            init_model: None,
+        }
+    }
+
+    /// The calling-sequence state.
+    pub fn state(&self) -> MachineState {
+        self.state
+    }
+
+    /// Rejects `function` if the current state does not allow it.
+    pub fn check_state(&self, function: Function) -> Result<(), CallError> {
+        if function.allowed_in(self.state) {
+            Ok(())
+        } else {
+            Err(errors::not_allowed(self.state))
+        }
+    }
+
+    /// Marks the instance as failed inside the model.
+    pub fn enter_error(&mut self) {
+        self.state = MachineState::Error;
+    }
+
+    /// fmi2SetupExperiment.
+    pub fn setup_experiment(
+        &mut self,
+        tolerance: Option<f64>,
+        start_time: f64,
+        stop_time: Option<f64>,
+    ) -> Result<(), CallError> {
+        if !start_time.is_finite() {
+            return Err(errors::bad_argument(
+                "startTime",
+                start_time,
+                "must be finite",
+            ));
+        }
+        if let Some(tol) = tolerance
+            && !(tol.is_finite() && tol > 0.0)
+        {
+            return Err(errors::bad_argument(
+                "tolerance",
+                tol,
+                "must be finite and > 0",
+            ));
+        }
+        if let Some(stop) = stop_time
+            && !(stop.is_finite() && stop >= start_time)
+        {
+            return Err(errors::bad_argument(
+                "stopTime",
+                stop,
+                &format!("must be finite and >= startTime = {start_time}"),
+            ));
+        }
+        self.experiment = Experiment {
+            start_time,
+            stop_time,
+            tolerance,
+        };
+        self.init_model = None;
+        Ok(())
+    }
+
+    /// fmi2EnterInitializationMode.
+    pub fn enter_initialization_mode(&mut self) {
+        self.state = MachineState::InitializationMode;
+        self.init_model = None;
+        self.time = self.experiment.start_time;
+        self.last_successful_time = self.time;
+    }
+
+    /// fmi2ExitInitializationMode: builds the model from the parameters.
+    pub fn exit_initialization_mode(&mut self) -> Result<(), CallError> {
+        let model = match self.init_model.take() {
+            // Built from the same parameters and experiment: nothing was set since.
+            Some(model) => model,
+            None => M::initialize(&self.values, &self.experiment)?,
+        };
+        update_all(&model, &mut self.values);
+        self.model = Some(model);
+        self.outputs_stale = false;
+        self.feedthrough_stale = false;
+        self.state = MachineState::StepComplete;
+        self.logger.event(&format!(
+            "initialized at t = {} s{}",
+            self.time,
+            self.experiment
+                .stop_time
+                .map_or(String::new(), |s| format!(", stop time {s} s"))
+        ));
+        Ok(())
+    }
+
+    /// fmi2Terminate.
+    pub fn terminate(&mut self) {
+        self.state = MachineState::Terminated;
+    }
+
+    /// fmi2Reset: start values, state Instantiated; the logging settings are kept.
+    pub fn reset(&mut self) {
+        let logger = self.logger.clone();
+        *self = Instance::new(logger);
+    }
+
+    fn variable(&self, vr: u32, base: BaseType) -> Result<&'static Variable, CallError> {
+        let variables = M::variables();
+        let v = variables
+            .get(vr as usize)
+            .ok_or_else(|| errors::unknown_value_reference(vr, variables.len()))?;
+        if v.ty.base() != base {
+            return Err(errors::wrong_type(v, base));
+        }
+        Ok(v)
+    }
+
+    /// Brings outputs up to date before they are read. During initialization the model is
+    /// built from the current parameters just for this (it may fail: parameters are
+    /// still being set).
+    fn refresh_outputs(&mut self, feedthrough_read: bool) -> Result<(), CallError> {
+        if self.outputs_stale {
+            match &self.model {
+                Some(model) => model.update_outputs(&mut self.values),
+                None if self.state == MachineState::InitializationMode => {
+                    let model = M::initialize(&self.values, &self.experiment)?;
+                    model.update_outputs(&mut self.values);
+                    self.init_model = Some(model);
+                }
+                None => return Ok(()),
+            }
+            self.outputs_stale = false;
+            // A model that splits its outputs has not written the feedthrough ones yet.
+            self.feedthrough_stale = M::SPLIT_FEEDTHROUGH;
+        }
+        if self.feedthrough_stale && feedthrough_read {
+            let model = self.model.as_ref().or(self.init_model.as_ref());
+            if let Some(model) = model {
+                model.update_feedthrough_outputs(&mut self.values);
+                self.feedthrough_stale = false;
+            }
+        }
+        Ok(())
+    }
+
+    /// Checks that every vr is a variable of `base` and returns them; outputs are
+    /// refreshed if any is requested.
+    fn readable(&mut self, vrs: &[u32], base: BaseType) -> Result<(), CallError> {
+        let (mut needs_outputs, mut feedthrough_read) = (false, false);
+        for &vr in vrs {
+            let v = self.variable(vr, base)?;
+            let computed = matches!(
+                v.causality,
+                Causality::Output | Causality::CalculatedParameter
+            );
+            needs_outputs |= computed;
+            feedthrough_read |= computed && !v.depends_on.is_empty();
+        }
+        if needs_outputs {
+            self.refresh_outputs(feedthrough_read)?;
+        }
+        Ok(())
+    }
+
+    /// fmi2GetReal.
+    pub fn get_real(&mut self, vrs: &[u32], out: &mut [f64]) -> Result<(), CallError> {
+        self.readable(vrs, BaseType::Real)?;
+        for (&vr, o) in vrs.iter().zip(out) {
+            *o = self.values.read::<f64>(vr).unwrap_or_default();
+        }
+        Ok(())
+    }
+
+    /// fmi2GetInteger.
+    pub fn get_integer(&mut self, vrs: &[u32], out: &mut [i32]) -> Result<(), CallError> {
+        self.readable(vrs, BaseType::Integer)?;
+        for (&vr, o) in vrs.iter().zip(out) {
+            *o = self.values.read::<i32>(vr).unwrap_or_default();
+        }
+        Ok(())
+    }
+
+    /// fmi2GetBoolean.
+    pub fn get_boolean(&mut self, vrs: &[u32], out: &mut [bool]) -> Result<(), CallError> {
+        self.readable(vrs, BaseType::Boolean)?;
+        for (&vr, o) in vrs.iter().zip(out) {
+            *o = self.values.read::<bool>(vr).unwrap_or_default();
+        }
+        Ok(())
+    }
+
+    /// fmi2GetString: the strings, borrowed until the next call on this instance.
+    pub fn get_string(&mut self, vrs: &[u32]) -> Result<Vec<&str>, CallError> {
+        self.readable(vrs, BaseType::String)?;
+        Ok(vrs
+            .iter()
+            .map(|&vr| self.values.read::<String>(vr).unwrap_or_default())
+            .collect())
+    }
+
+    /// Whether `v` may be set now (FMI 2.0 §2.2.7 and the CS state machine).
+    fn settable(&self, v: &Variable) -> Result<(), CallError> {
+        let ok = match (v.causality, self.state) {
+            (Causality::Input, _) => true,
+            (Causality::Parameter, MachineState::Instantiated)
+            | (Causality::Parameter, MachineState::InitializationMode) => true,
+            (Causality::Parameter, MachineState::StepComplete) => {
+                v.variability == Variability::Tunable
+            }
+            _ => false,
+        };
+        if ok {
+            Ok(())
+        } else {
+            Err(errors::not_settable(v, self.state))
+        }
+    }
+
+    /// Validates all (vr, value) pairs first with `check`, then writes them all with
+    /// `value`: nothing is written if any is rejected. Two passes instead of collecting
+    /// the checked values, so that a set (every communication step) does not allocate.
+    fn set_all(
+        &mut self,
+        vrs: &[u32],
+        base: BaseType,
+        mut check: impl FnMut(&Variable, usize) -> Result<(), CallError>,
+        mut value: impl FnMut(usize) -> Value,
+    ) -> Result<(), CallError> {
+        for (i, &vr) in vrs.iter().enumerate() {
+            let v = self.variable(vr, base)?;
+            self.settable(v)?;
+            check(v, i)?;
+        }
+        if vrs.is_empty() {
+            return Ok(());
+        }
+        // Inputs feed outputs through; parameters change them during initialization.
+        let only_inputs = vrs
+            .iter()
+            .all(|&vr| M::variables()[vr as usize].causality == Causality::Input);
+        if only_inputs && self.model.is_some() && M::SPLIT_FEEDTHROUGH {
+            self.feedthrough_stale = true;
+        } else {
+            self.outputs_stale = true;
+            self.init_model = None;
+        }
+        for (i, &vr) in vrs.iter().enumerate() {
+            *self.values.slot_mut(vr) = value(i);
+        }
+        Ok(())
+    }
+
+    /// fmi2SetReal: rejects NaN, ±Inf and values outside [min, max].
+    pub fn set_real(&mut self, vrs: &[u32], values: &[f64]) -> Result<(), CallError> {
+        self.set_all(
+            vrs,
+            BaseType::Real,
+            |v, i| {
+                let x = values[i];
+                if !x.is_finite() {
+                    return Err(errors::not_finite(v, x));
+                }
+                if let VarType::Real { min, max, .. } = v.ty {
+                    if let Some(lo) = min
+                        && x < lo
+                    {
+                        return Err(errors::below_minimum(v, x, lo));
+                    }
+                    if let Some(hi) = max
+                        && x > hi
+                    {
+                        return Err(errors::above_maximum(v, x, hi));
+                    }
+                }
+                Ok(())
+            },
+            |i| Value::Real(values[i]),
+        )
+    }
+
+    /// fmi2SetInteger: enumerations must name an item; bounds are checked.
+    pub fn set_integer(&mut self, vrs: &[u32], values: &[i32]) -> Result<(), CallError> {
+        self.set_all(
+            vrs,
+            BaseType::Integer,
+            |v, i| {
+                let x = values[i];
+                match v.ty {
+                    VarType::Enumeration(e) if e.item(x).is_none() => {
+                        Err(errors::not_an_item(v, x, e))
+                    }
+                    VarType::Integer { min, max }
+                        if min.is_some_and(|m| x < m) || max.is_some_and(|m| x > m) =>
+                    {
+                        Err(errors::integer_out_of_range(v, x, min, max))
+                    }
+                    _ => Ok(()),
+                }
+            },
+            |i| Value::Integer(values[i]),
+        )
+    }
+
+    /// fmi2SetBoolean.
+    pub fn set_boolean(&mut self, vrs: &[u32], values: &[bool]) -> Result<(), CallError> {
+        self.set_all(
+            vrs,
+            BaseType::Boolean,
+            |_, _| Ok(()),
+            |i| Value::Boolean(values[i]),
+        )
+    }
+
+    /// fmi2SetString: `values[i]` is `Err` for a NULL or non-UTF-8 string.
+    pub fn set_string(
+        &mut self,
+        vrs: &[u32],
+        values: &[Result<&str, &str>],
+    ) -> Result<(), CallError> {
+        self.set_all(
+            vrs,
+            BaseType::String,
+            |v, i| match &values[i] {
+                Ok(_) => Ok(()),
+                Err(why) => Err(errors::bad_string(v, why)),
+            },
+            // Only reached when every value passed the check.
+            |i| Value::String(values[i].as_deref().unwrap_or_default().to_owned()),
+        )
+    }
+
+    /// fmi2DoStep from `t` to `t + h`.
+    pub fn do_step(&mut self, t: f64, h: f64) -> Result<Fmi2Status, CallError> {
+        if !(h.is_finite() && h > 0.0) {
+            return Err(errors::bad_argument(
+                "communicationStepSize",
+                h,
+                "must be finite and > 0",
+            ));
+        }
+        if !t.is_finite() {
+            return Err(errors::bad_argument(
+                "currentCommunicationPoint",
+                t,
+                "must be finite",
+            ));
+        }
+        // The importer's time must continue ours, within rounding of t and a small
+        // fraction of the step (not a relative tolerance on t, which grows with time).
+        let slack = 1e-6 * h + 16.0 * f64::EPSILON * t.abs().max(self.time.abs());
+        if (t - self.time).abs() > slack {
+            return Err(errors::time_mismatch(t, self.time));
+        }
+        if let Some(stop) = self.experiment.stop_time
+            && t + h > stop + slack
+        {
+            return Err(errors::past_stop_time(t + h, stop));
+        }
+        let model = self
+            .model
+            .as_mut()
+            .ok_or_else(|| errors::not_allowed(self.state))?;
+        match model.do_step(&self.values, t, h) {
+            Ok(StepOutcome::Complete) => {
+                self.time = t + h;
+                self.last_successful_time = self.time;
+                // Computed when first read: a master usually sets new inputs first, and
+                // outputs with direct feedthrough would be computed twice.
+                self.outputs_stale = true;
+                Ok(Fmi2Status::Ok)
+            }
+            Ok(StepOutcome::Ended { time, reason }) => {
+                self.time = time;
+                self.last_successful_time = time;
+                self.terminated = true;
+                update_all(model, &mut self.values);
+                self.outputs_stale = false;
+                self.feedthrough_stale = false;
+                self.state = MachineState::StepFailed;
+                self.logger.log(
+                    Fmi2Status::Discard,
+                    "logStatusDiscard",
+                    &format!("fmi2DoStep: run ended at t = {time} s: {reason}"),
+                );
+                Ok(Fmi2Status::Discard)
+            }
+            Err(e) => {
+                self.state = MachineState::Error;
+                Err(errors::model_failure(&e))
+            }
+        }
+    }
+
+    /// fmi2GetRealStatus.
+    pub fn real_status(&self, kind: Fmi2StatusKind) -> Result<f64, CallError> {
+        match kind {
+            Fmi2StatusKind::LastSuccessfulTime => Ok(self.last_successful_time),
+            other => Err(errors::wrong_status_kind(other.name(), "Real")),
+        }
+    }
+
+    /// fmi2GetBooleanStatus.
+    pub fn boolean_status(&self, kind: Fmi2StatusKind) -> Result<bool, CallError> {
+        match kind {
+            Fmi2StatusKind::Terminated => Ok(self.terminated),
+            other => Err(errors::wrong_status_kind(other.name(), "Boolean")),
+        }
+    }
+
+    /// fmi2GetFMUstate.
+    pub fn snapshot(&self) -> Snapshot {
+        let model = self.model.as_ref().map(|m| {
+            let mut w = ByteWriter::new();
+            m.save(&mut w);
+            w.into_bytes()
+        });
+        Snapshot {
+            state: self.state,
+            values: self.values.clone(),
+            experiment: self.experiment,
+            time: self.time,
+            last_successful_time: self.last_successful_time,
+            terminated: self.terminated,
+            model,
+        }
+    }
+
+    /// fmi2SetFMUstate: all or nothing.
+    pub fn restore(&mut self, snapshot: &Snapshot) -> Result<(), CallError> {
+        let model = match &snapshot.model {
+            Some(bytes) => {
+                let mut model = M::initialize(&snapshot.values, &snapshot.experiment)
+                    .map_err(|e| errors::state_parameters(&e))?;
+                let mut reader = ByteReader::new(bytes);
+                model
+                    .restore(&mut reader)
+                    .map_err(|e| errors::state_model(&e))?;
+                if reader.remaining() != 0 {
+                    return Err(errors::state_model("trailing bytes"));
+                }
+                Some(model)
+            }
+            None => None,
+        };
+        self.state = snapshot.state;
+        self.values = snapshot.values.clone();
+        self.experiment = snapshot.experiment;
+        self.time = snapshot.time;
+        self.last_successful_time = snapshot.last_successful_time;
+        self.terminated = snapshot.terminated;
+        self.model = model;
+        self.outputs_stale = true;
+        self.init_model = None;
+        Ok(())
+    }
+
+    /// The bytes of a snapshot: magic, format version, guid, payload length, payload,
+    /// FNV-1a checksum of the payload.
+    pub fn serialize(snapshot: &Snapshot) -> Vec<u8> {
+        let mut p = ByteWriter::new();
+        p.u8(snapshot.state as u8);
+        p.f64(snapshot.experiment.start_time);
+        write_option(&mut p, snapshot.experiment.stop_time);
+        write_option(&mut p, snapshot.experiment.tolerance);
+        p.f64(snapshot.time);
+        p.f64(snapshot.last_successful_time);
+        p.bool(snapshot.terminated);
+        let values = snapshot.values.as_slice();
+        p.u64(values.len() as u64);
+        for v in values {
+            match v {
+                Value::Real(x) => p.f64(*x),
+                Value::Integer(i) => p.i32(*i),
+                Value::Boolean(b) => p.bool(*b),
+                Value::String(s) => p.str(s),
+            }
+        }
+        match &snapshot.model {
+            Some(m) => {
+                p.bool(true);
+                p.bytes(m);
+            }
+            None => p.bool(false),
+        }
+        let payload = p.into_bytes();
+        let mut out = ByteWriter::new();
+        for &b in STATE_MAGIC {
+            out.u8(b);
+        }
+        out.u32(STATE_FORMAT);
+        out.str(&crate::guid::<M>());
+        out.bytes(&payload);
+        out.u64(fnv1a(FNV_OFFSET, &payload));
+        out.into_bytes()
+    }
+
+    /// Reads bytes written by [`Instance::serialize`] for this model; rejects truncated,
+    /// corrupted or foreign bytes with the reason.
+    pub fn deserialize(bytes: &[u8]) -> Result<Snapshot, CallError> {
+        let truncated = |_| errors::bad_state_bytes(errors::STATE_TRUNCATED);
+        let mut r = ByteReader::new(bytes);
+        let mut magic = [0u8; 8];
+        for m in &mut magic {
+            *m = r
+                .u8()
+                .map_err(|_| errors::bad_state_bytes(errors::STATE_TOO_SHORT))?;
+        }
+        if &magic != STATE_MAGIC {
+            return Err(errors::bad_state_bytes(errors::STATE_WRONG_MAGIC));
+        }
+        let format = r.u32().map_err(truncated)?;
+        if format != STATE_FORMAT {
+            return Err(errors::state_version(format, STATE_FORMAT));
+        }
+        let guid = r.str().map_err(truncated)?;
+        if guid != crate::guid::<M>() {
+            return Err(errors::state_guid(guid, &crate::guid::<M>()));
+        }
+        let payload = r.bytes().map_err(truncated)?;
+        let checksum = r.u64().map_err(truncated)?;
+        if r.remaining() != 0 {
+            return Err(errors::bad_state_bytes(errors::STATE_TRAILING));
+        }
+        if checksum != fnv1a(FNV_OFFSET, payload) {
+            return Err(errors::bad_state_bytes(errors::STATE_CHECKSUM));
+        }
+        Self::read_payload(payload).map_err(|_| errors::bad_state_bytes(errors::STATE_MALFORMED))
+    }
+
+    fn read_payload(payload: &[u8]) -> Result<Snapshot, crate::bytes::Truncated> {
+        use crate::bytes::Truncated;
+        let mut r = ByteReader::new(payload);
+        // Only a state fmi2GetFMUstate can be called in can have been saved (not Fatal).
+        let state = MachineState::from_index(r.u8()?)
+            .filter(|s| Function::GetFmuState.allowed_in(*s))
+            .ok_or(Truncated)?;
+        let experiment = Experiment {
+            start_time: r.f64()?,
+            stop_time: read_option(&mut r)?,
+            tolerance: read_option(&mut r)?,
+        };
+        let time = r.f64()?;
+        let last_successful_time = r.f64()?;
+        let terminated = r.bool()?;
+        let n = r.u64()?;
+        let variables = M::variables();
+        if n != variables.len() as u64 {
+            return Err(Truncated);
+        }
+        let mut values = Values::start(variables);
+        for v in variables {
+            let value = match v.ty.base() {
+                BaseType::Real => Value::Real(r.f64()?),
+                BaseType::Integer => Value::Integer(r.i32()?),
+                BaseType::Boolean => Value::Boolean(r.bool()?),
+                BaseType::String => Value::String(r.str()?.to_owned()),
+            };
+            *values.slot_mut(v.vr) = value;
+        }
+        let model = if r.bool()? {
+            Some(r.bytes()?.to_vec())
+        } else {
+            None
+        };
+        if r.remaining() != 0 {
+            return Err(Truncated);
+        }
+        Ok(Snapshot {
+            state,
+            values,
+            experiment,
+            time,
+            last_successful_time,
+            terminated,
+            model,
+        })
+    }
+}
+
+fn write_option(w: &mut ByteWriter, v: Option<f64>) {
+    match v {
+        Some(x) => {
+            w.bool(true);
+            w.f64(x);
+        }
+        None => w.bool(false),
+    }
+}
+
+fn read_option(r: &mut ByteReader) -> Result<Option<f64>, crate::bytes::Truncated> {
+    Ok(if r.bool()? { Some(r.f64()?) } else { None })
+}
+
+/// Every output of `model` (both parts when it splits them).
+fn update_all<M: Model>(model: &M, values: &mut Values) {
+    model.update_outputs(values);
+    if M::SPLIT_FEEDTHROUGH {
+        model.update_feedthrough_outputs(values);
+    }
+}

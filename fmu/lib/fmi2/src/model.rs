@@ -1,0 +1,122 @@
+//! What an FMU crate implements: its description and its behaviour over a [`Values`] store.
+
+use crate::bytes::{ByteReader, ByteWriter};
+use crate::values::Values;
+use crate::variable::Variable;
+
+/// `<DefaultExperiment>`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct DefaultExperiment {
+    /// startTime [s].
+    pub start_time: f64,
+    /// stopTime [s].
+    pub stop_time: f64,
+    /// Relative tolerance.
+    pub tolerance: f64,
+    /// Communication step size [s].
+    pub step_size: f64,
+}
+
+/// The FMU's identity and summary.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ModelInfo {
+    /// modelIdentifier and modelName.
+    pub model_identifier: &'static str,
+    /// One-line description (the `description` attribute).
+    pub description: &'static str,
+    /// Longer summary for `documentation/index.html` (paragraphs separated by blank lines).
+    pub documentation: &'static str,
+    /// The FMU's version.
+    pub version: &'static str,
+    /// The default experiment.
+    pub default_experiment: DefaultExperiment,
+}
+
+/// The experiment set up by the importer (fmi2SetupExperiment).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Experiment {
+    /// Start time [s].
+    pub start_time: f64,
+    /// Stop time [s], if defined.
+    pub stop_time: Option<f64>,
+    /// Relative tolerance, if defined.
+    pub tolerance: Option<f64>,
+}
+
+impl Default for Experiment {
+    fn default() -> Self {
+        Experiment {
+            start_time: 0.0,
+            stop_time: None,
+            tolerance: None,
+        }
+    }
+}
+
+/// How a doStep ended.
+#[derive(Clone, Debug, PartialEq)]
+pub enum StepOutcome {
+    /// The step reached the next communication point.
+    Complete,
+    /// The model ended the run at `time` (inside the step): doStep returns fmi2Discard,
+    /// fmi2Terminated becomes true and fmi2LastSuccessfulTime is `time`.
+    Ended {
+        /// When the run ended [s].
+        time: f64,
+        /// Why, for the log.
+        reason: String,
+    },
+}
+
+/// A documented reason for fmi2ExitInitializationMode to refuse the parameters: the
+/// message is `parameter `<name>` = <value>: <rule>` (or names the parameters together).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct ParameterRule {
+    /// The parameters the rule is about (variable names).
+    pub parameters: &'static [&'static str],
+    /// The rule they must satisfy.
+    pub rule: &'static str,
+}
+
+/// A Co-Simulation model over the value store: the only code an FMU crate writes besides
+/// its variable table. Errors are messages naming the variable and the limit.
+pub trait Model: Sized + 'static {
+    /// Identity and summary.
+    const INFO: ModelInfo;
+
+    /// The variable table (from [`crate::declare_variables!`]).
+    fn variables() -> &'static [Variable];
+
+    /// The rules `initialize` enforces beyond the variables' min/max, in groups (e.g. the
+    /// robot's, shared by every FMU that has the robot parameters, then the FMU's own),
+    /// listed in the documentation with the message each breach gives.
+    const PARAMETER_RULES: &'static [&'static [ParameterRule]] = &[];
+
+    /// Checks the parameters in `values` and builds the model at the experiment's start
+    /// (fmi2ExitInitializationMode, and whenever outputs are read during initialization).
+    fn initialize(values: &Values, experiment: &Experiment) -> Result<Self, String>;
+
+    /// Writes the outputs and calculated parameters from the model's state and the
+    /// current inputs in `values` (only those without direct feedthrough with
+    /// [`Model::SPLIT_FEEDTHROUGH`]).
+    fn update_outputs(&self, values: &mut Values);
+
+    /// Whether the model writes its outputs in two parts: [`Model::update_outputs`] those
+    /// without direct feedthrough, [`Model::update_feedthrough_outputs`] those declared
+    /// with [`Variable::feedthrough`]. Then an input change recomputes only the latter,
+    /// and reading only the former after a step skips the latter.
+    const SPLIT_FEEDTHROUGH: bool = false;
+
+    /// With [`Model::SPLIT_FEEDTHROUGH`]: writes the outputs with direct feedthrough.
+    fn update_feedthrough_outputs(&self, _values: &mut Values) {}
+
+    /// Advances from `t` to `t + h` [s] with the inputs in `values`.
+    fn do_step(&mut self, values: &Values, t: f64, h: f64) -> Result<StepOutcome, String>;
+
+    /// Appends the model's dynamic state (what `initialize` does not rebuild).
+    fn save(&self, out: &mut ByteWriter);
+
+    /// Restores the dynamic state written by [`Model::save`] into a freshly initialized
+    /// model.
+    fn restore(&mut self, input: &mut ByteReader) -> Result<(), String>;
+}

@@ -1,0 +1,441 @@
+//! The variable table: each FMU declares its variables once, with [`declare_variables!`];
+//! the value references, the value store, the XML and the documentation come from it.
+
+/// `causality` of a variable.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Causality {
+    /// Set by the user before initialization.
+    Parameter,
+    /// Computed by the FMU from parameters during initialization.
+    CalculatedParameter,
+    /// Set by the importer at communication points.
+    Input,
+    /// Computed by the FMU at communication points.
+    Output,
+}
+
+impl Causality {
+    /// The XML attribute value.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Causality::Parameter => "parameter",
+            Causality::CalculatedParameter => "calculatedParameter",
+            Causality::Input => "input",
+            Causality::Output => "output",
+        }
+    }
+}
+
+/// `variability` of a variable.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Variability {
+    /// Fixed after initialization.
+    Fixed,
+    /// May change at communication points (inputs, tunable parameters).
+    Tunable,
+    /// Changes only at communication points (Booleans, Integers).
+    Discrete,
+    /// Changes continuously in time.
+    Continuous,
+}
+
+impl Variability {
+    /// The XML attribute value.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Variability::Fixed => "fixed",
+            Variability::Tunable => "tunable",
+            Variability::Discrete => "discrete",
+            Variability::Continuous => "continuous",
+        }
+    }
+}
+
+/// `initial` of a variable.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Initial {
+    /// The start value is used as given.
+    Exact,
+    /// Computed by the FMU; no start value.
+    Calculated,
+}
+
+impl Initial {
+    /// The XML attribute value.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Initial::Exact => "exact",
+            Initial::Calculated => "calculated",
+        }
+    }
+}
+
+/// The type of a variable, with its type-specific attributes.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum VarType {
+    /// `<Real>` with a unit from [`crate::units`] and optional bounds.
+    Real {
+        /// Unit name, e.g. `"m/s"`, or `""` for dimensionless without unit.
+        unit: &'static str,
+        /// Smallest allowed value.
+        min: Option<f64>,
+        /// Largest allowed value.
+        max: Option<f64>,
+    },
+    /// `<Integer>` with optional bounds.
+    Integer {
+        /// Smallest allowed value.
+        min: Option<i32>,
+        /// Largest allowed value.
+        max: Option<i32>,
+    },
+    /// `<Boolean>`.
+    Boolean,
+    /// `<String>`.
+    String,
+    /// `<Enumeration>` of a declared type; values are the items' numbers (1-based).
+    Enumeration(&'static Enumeration),
+}
+
+/// The coarse type used for dispatch (`fmi2GetReal` reads Real variables, ...).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum BaseType {
+    /// Read and written with fmi2Get/SetReal.
+    Real,
+    /// Read and written with fmi2Get/SetInteger (Integers and Enumerations).
+    Integer,
+    /// Read and written with fmi2Get/SetBoolean.
+    Boolean,
+    /// Read and written with fmi2Get/SetString.
+    String,
+}
+
+impl BaseType {
+    /// Name used in messages.
+    pub fn name(self) -> &'static str {
+        match self {
+            BaseType::Real => "Real",
+            BaseType::Integer => "Integer",
+            BaseType::Boolean => "Boolean",
+            BaseType::String => "String",
+        }
+    }
+}
+
+impl VarType {
+    /// The base type for dispatch.
+    pub const fn base(&self) -> BaseType {
+        match self {
+            VarType::Real { .. } => BaseType::Real,
+            VarType::Integer { .. } | VarType::Enumeration(_) => BaseType::Integer,
+            VarType::Boolean => BaseType::Boolean,
+            VarType::String => BaseType::String,
+        }
+    }
+}
+
+/// An enumeration type: its name and items (numbered from 1).
+#[derive(Debug, PartialEq)]
+pub struct Enumeration {
+    /// The declared type name, e.g. `"TerrainKind"`.
+    pub name: &'static str,
+    /// (item name, description), numbered 1, 2, ...
+    pub items: &'static [(&'static str, &'static str)],
+}
+
+impl Enumeration {
+    /// The item name of value `v`, if any.
+    pub fn item(&self, v: i32) -> Option<&'static str> {
+        // checked: `v - 1` overflows for i32::MIN (found by tests/fuzz).
+        usize::try_from(v)
+            .ok()
+            .and_then(|v| v.checked_sub(1))
+            .and_then(|i| self.items.get(i))
+            .map(|(n, _)| *n)
+    }
+}
+
+/// A start value.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Start {
+    /// Real start value.
+    Real(f64),
+    /// Integer or Enumeration start value.
+    Integer(i32),
+    /// Boolean start value.
+    Boolean(bool),
+    /// String start value.
+    String(&'static str),
+}
+
+/// One scalar variable of an FMU.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Variable {
+    /// Name, as importers and scripts see it.
+    pub name: &'static str,
+    /// Value reference; equal to the variable's index in its table.
+    pub vr: u32,
+    /// Type and type attributes.
+    pub ty: VarType,
+    /// Causality.
+    pub causality: Causality,
+    /// Variability.
+    pub variability: Variability,
+    /// Initial; `Calculated` variables have no start value.
+    pub initial: Initial,
+    /// Start value (`None` exactly when `initial` is `Calculated`).
+    pub start: Option<Start>,
+    /// One-line description with sign convention.
+    pub description: &'static str,
+    /// Outputs only: the inputs this output depends on directly (direct feedthrough).
+    pub depends_on: &'static [&'static str],
+}
+
+impl Variable {
+    const fn new(
+        ty: VarType,
+        causality: Causality,
+        variability: Variability,
+        start: Option<Start>,
+        description: &'static str,
+    ) -> Self {
+        let initial = if start.is_some() {
+            Initial::Exact
+        } else {
+            Initial::Calculated
+        };
+        Variable {
+            name: "",
+            vr: 0,
+            ty,
+            causality,
+            variability,
+            initial,
+            start,
+            description,
+            depends_on: &[],
+        }
+    }
+
+    /// A Real input held over each communication step.
+    pub const fn real_input(start: f64, unit: &'static str, description: &'static str) -> Self {
+        Self::new(
+            VarType::Real {
+                unit,
+                min: None,
+                max: None,
+            },
+            Causality::Input,
+            Variability::Continuous,
+            Some(Start::Real(start)),
+            description,
+        )
+    }
+
+    /// A continuous Real output.
+    pub const fn real_output(unit: &'static str, description: &'static str) -> Self {
+        Self::new(
+            VarType::Real {
+                unit,
+                min: None,
+                max: None,
+            },
+            Causality::Output,
+            Variability::Continuous,
+            None,
+            description,
+        )
+    }
+
+    /// A discrete Boolean output (a flag evaluated at communication points).
+    pub const fn boolean_output(description: &'static str) -> Self {
+        Self::new(
+            VarType::Boolean,
+            Causality::Output,
+            Variability::Discrete,
+            None,
+            description,
+        )
+    }
+
+    /// A fixed Real parameter.
+    pub const fn real_parameter(start: f64, unit: &'static str, description: &'static str) -> Self {
+        Self::new(
+            VarType::Real {
+                unit,
+                min: None,
+                max: None,
+            },
+            Causality::Parameter,
+            Variability::Fixed,
+            Some(Start::Real(start)),
+            description,
+        )
+    }
+
+    /// A fixed Integer parameter.
+    pub const fn integer_parameter(start: i32, description: &'static str) -> Self {
+        Self::new(
+            VarType::Integer {
+                min: None,
+                max: None,
+            },
+            Causality::Parameter,
+            Variability::Fixed,
+            Some(Start::Integer(start)),
+            description,
+        )
+    }
+
+    /// A fixed Boolean parameter.
+    pub const fn boolean_parameter(start: bool, description: &'static str) -> Self {
+        Self::new(
+            VarType::Boolean,
+            Causality::Parameter,
+            Variability::Fixed,
+            Some(Start::Boolean(start)),
+            description,
+        )
+    }
+
+    /// A fixed String parameter.
+    pub const fn string_parameter(start: &'static str, description: &'static str) -> Self {
+        Self::new(
+            VarType::String,
+            Causality::Parameter,
+            Variability::Fixed,
+            Some(Start::String(start)),
+            description,
+        )
+    }
+
+    /// A fixed Enumeration parameter with start item number `start` (1-based).
+    pub const fn enumeration_parameter(
+        ty: &'static Enumeration,
+        start: i32,
+        description: &'static str,
+    ) -> Self {
+        Self::new(
+            VarType::Enumeration(ty),
+            Causality::Parameter,
+            Variability::Fixed,
+            Some(Start::Integer(start)),
+            description,
+        )
+    }
+
+    /// A Real computed from the parameters during initialization.
+    pub const fn real_calculated_parameter(unit: &'static str, description: &'static str) -> Self {
+        Self::new(
+            VarType::Real {
+                unit,
+                min: None,
+                max: None,
+            },
+            Causality::CalculatedParameter,
+            Variability::Fixed,
+            None,
+            description,
+        )
+    }
+
+    /// The same output, depending directly on the named inputs.
+    pub const fn feedthrough(mut self, inputs: &'static [&'static str]) -> Self {
+        self.depends_on = inputs;
+        self
+    }
+
+    /// The same variable with another description (a shared declaration reused with
+    /// wording of its own).
+    pub const fn describe(mut self, description: &'static str) -> Self {
+        self.description = description;
+        self
+    }
+
+    /// The variable with its name and value reference (used by [`declare_variables!`]).
+    pub const fn named(mut self, name: &'static str, vr: u32) -> Self {
+        self.name = name;
+        self.vr = vr;
+        self
+    }
+}
+
+/// Declares an FMU's variables once, each with its Rust type (`f64` Real, `i32` Integer
+/// or Enumeration, `bool` Boolean, `String` String). Generates
+/// - `pub mod vr`: one typed [`crate::values::Key`] per variable (value references
+///   numbered in declaration order), checked at compile time against the table's type;
+/// - `pub const TABLE` and `pub static VARIABLES`: the variable table;
+/// - `pub trait Vars`, implemented for [`crate::Values`]: a typed read per variable
+///   (`values.theta0()`).
+///
+/// ```
+/// mod pendulum {
+///     use twr_fmi2::declare_variables;
+///     use twr_fmi2::variable::Variable;
+///     declare_variables! {
+///         u: f64 => Variable::real_input(0.0, "N.m", "Torque"),
+///         y: f64 => Variable::real_output("rad", "Angle"),
+///     }
+/// }
+/// use pendulum::Vars;
+/// assert_eq!(pendulum::vr::y.vr(), 1);
+/// assert_eq!(pendulum::VARIABLES[1].name, "y");
+/// let mut values = twr_fmi2::Values::start(&pendulum::VARIABLES);
+/// values.set(pendulum::vr::y, 0.5);
+/// assert_eq!(values.y(), 0.5);
+/// ```
+///
+/// A variable declared with the wrong Rust type does not compile:
+/// ```compile_fail
+/// mod pendulum {
+///     use twr_fmi2::declare_variables;
+///     use twr_fmi2::variable::Variable;
+///     declare_variables! {
+///         u: bool => Variable::real_input(0.0, "N.m", "Torque"),
+///     }
+/// }
+/// ```
+#[macro_export]
+macro_rules! declare_variables {
+    ($($name:ident : $ty:ty => $spec:expr),+ $(,)?) => {
+        #[allow(non_camel_case_types, dead_code)]
+        #[repr(u32)]
+        enum __VariableIndex { $($name),+ }
+
+        /// Typed value references, one per variable, named as the variables.
+        #[allow(non_upper_case_globals, dead_code)]
+        pub mod vr {
+            $(
+                #[doc = concat!("The value reference of `", stringify!($name), "`.")]
+                pub const $name: $crate::values::Key<$ty> =
+                    $crate::values::Key::at(&super::TABLE, super::__VariableIndex::$name as usize);
+            )+
+        }
+
+        /// The variable table: the one declaration of this FMU's interface.
+        pub const TABLE: [$crate::variable::Variable; [$(stringify!($name)),+].len()] = [
+            $($spec.named(stringify!($name), __VariableIndex::$name as u32)),+
+        ];
+
+        /// [`TABLE`], with a fixed address (what `Model::variables` returns).
+        pub static VARIABLES: [$crate::variable::Variable; TABLE.len()] = TABLE;
+
+        /// Typed reads of this FMU's variables from its value store.
+        #[allow(non_snake_case, dead_code)]
+        pub trait Vars {
+            $(
+                #[doc = concat!("The value of `", stringify!($name), "`.")]
+                fn $name(&self) -> <$ty as $crate::values::ValueType>::Read<'_>;
+            )+
+        }
+
+        impl Vars for $crate::Values {
+            $(
+                #[inline]
+                fn $name(&self) -> <$ty as $crate::values::ValueType>::Read<'_> {
+                    self.get(vr::$name)
+                }
+            )+
+        }
+    };
+}

@@ -1,0 +1,310 @@
+//! `modelDescription.xml`, generated from the variable table with quick-xml.
+
+use crate::categories::CATEGORIES;
+use crate::model::Model;
+use crate::units::base_unit;
+use crate::variable::{Causality, Enumeration, Initial, Start, VarType, Variable};
+use quick_xml::Writer;
+use quick_xml::events::{BytesDecl, BytesEnd, BytesStart, Event};
+
+/// Capability flags, true exactly for what `twr-fmi2` implements and tests.
+pub const CAPABILITIES: [(&str, &str); 10] = [
+    ("needsExecutionTool", "false"),
+    ("canHandleVariableCommunicationStepSize", "true"),
+    ("canInterpolateInputs", "false"),
+    ("maxOutputDerivativeOrder", "0"),
+    ("canRunAsynchronuously", "false"),
+    ("canBeInstantiatedOnlyOncePerProcess", "false"),
+    ("canNotUseMemoryManagementFunctions", "true"),
+    ("canGetAndSetFMUstate", "true"),
+    ("canSerializeFMUstate", "true"),
+    ("providesDirectionalDerivative", "false"),
+];
+
+/// Shortest text that reads back to the same f64.
+fn real(x: f64) -> String {
+    format!("{x:?}")
+}
+
+type Out = Writer<Vec<u8>>;
+
+fn empty(w: &mut Out, name: &str, attrs: &[(&str, &str)]) {
+    let mut e = BytesStart::new(name);
+    e.extend_attributes(attrs.iter().copied());
+    w.write_event(Event::Empty(e))
+        .expect("writing to a Vec cannot fail");
+}
+
+fn open(w: &mut Out, name: &str, attrs: &[(&str, &str)]) {
+    let mut e = BytesStart::new(name);
+    e.extend_attributes(attrs.iter().copied());
+    w.write_event(Event::Start(e))
+        .expect("writing to a Vec cannot fail");
+}
+
+fn close(w: &mut Out, name: &str) {
+    w.write_event(Event::End(BytesEnd::new(name)))
+        .expect("writing to a Vec cannot fail");
+}
+
+/// The distinct enumeration types of a table, in order of first use.
+pub(crate) fn enumerations(variables: &[Variable]) -> Vec<&'static Enumeration> {
+    let mut out: Vec<&'static Enumeration> = Vec::new();
+    for v in variables {
+        if let VarType::Enumeration(e) = v.ty
+            && !out.iter().any(|o| o.name == e.name)
+        {
+            out.push(e);
+        }
+    }
+    out
+}
+
+/// The distinct units of a table, sorted.
+pub(crate) fn units(variables: &[Variable]) -> Vec<&'static str> {
+    let mut out: Vec<&'static str> = variables
+        .iter()
+        .filter_map(|v| match v.ty {
+            VarType::Real { unit, .. } if !unit.is_empty() => Some(unit),
+            _ => None,
+        })
+        .collect();
+    out.sort_unstable();
+    out.dedup();
+    out
+}
+
+/// The complete `modelDescription.xml` of model `M`. Panics on a table that cannot be
+/// described (an unknown unit, a value reference out of order): a bug in the FMU crate,
+/// found by its tests.
+pub fn model_description<M: Model>() -> String {
+    write::<M>(&crate::guid::<M>())
+}
+
+fn write<M: Model>(guid: &str) -> String {
+    let info = M::INFO;
+    let variables = M::variables();
+    for (i, v) in variables.iter().enumerate() {
+        assert_eq!(
+            v.vr as usize, i,
+            "value reference of `{}` out of order",
+            v.name
+        );
+    }
+    let mut w = Writer::new_with_indent(Vec::new(), b' ', 2);
+    w.write_event(Event::Decl(BytesDecl::new("1.0", Some("UTF-8"), None)))
+        .expect("writing to a Vec cannot fail");
+    open(
+        &mut w,
+        "fmiModelDescription",
+        &[
+            ("fmiVersion", "2.0"),
+            ("modelName", info.model_identifier),
+            ("guid", guid),
+            ("description", info.description),
+            ("version", info.version),
+            (
+                "generationTool",
+                concat!("twr-fmi2 ", env!("CARGO_PKG_VERSION")),
+            ),
+            ("variableNamingConvention", "flat"),
+            ("numberOfEventIndicators", "0"),
+        ],
+    );
+
+    let mut cs = vec![("modelIdentifier", info.model_identifier)];
+    cs.extend(CAPABILITIES);
+    empty(&mut w, "CoSimulation", &cs);
+
+    let units = units(variables);
+    if !units.is_empty() {
+        open(&mut w, "UnitDefinitions", &[]);
+        for unit in units {
+            let base = base_unit(unit).unwrap_or_else(|| panic!("unknown unit `{unit}`"));
+            open(&mut w, "Unit", &[("name", unit)]);
+            let exps = [
+                ("kg", base.kg),
+                ("m", base.m),
+                ("s", base.s),
+                ("rad", base.rad),
+            ];
+            let texts: Vec<(&str, String)> = exps
+                .iter()
+                .filter(|(_, e)| *e != 0)
+                .map(|(n, e)| (*n, e.to_string()))
+                .collect();
+            let attrs: Vec<(&str, &str)> = texts.iter().map(|(n, e)| (*n, e.as_str())).collect();
+            empty(&mut w, "BaseUnit", &attrs);
+            close(&mut w, "Unit");
+        }
+        close(&mut w, "UnitDefinitions");
+    }
+
+    let enums = enumerations(variables);
+    if !enums.is_empty() {
+        open(&mut w, "TypeDefinitions", &[]);
+        for e in enums {
+            open(&mut w, "SimpleType", &[("name", e.name)]);
+            open(&mut w, "Enumeration", &[]);
+            for (i, (name, description)) in e.items.iter().enumerate() {
+                let value = (i + 1).to_string();
+                empty(
+                    &mut w,
+                    "Item",
+                    &[
+                        ("name", name),
+                        ("value", &value),
+                        ("description", description),
+                    ],
+                );
+            }
+            close(&mut w, "Enumeration");
+            close(&mut w, "SimpleType");
+        }
+        close(&mut w, "TypeDefinitions");
+    }
+
+    open(&mut w, "LogCategories", &[]);
+    for (name, description) in CATEGORIES {
+        empty(
+            &mut w,
+            "Category",
+            &[("name", name), ("description", description)],
+        );
+    }
+    close(&mut w, "LogCategories");
+
+    let de = info.default_experiment;
+    empty(
+        &mut w,
+        "DefaultExperiment",
+        &[
+            ("startTime", &real(de.start_time)),
+            ("stopTime", &real(de.stop_time)),
+            ("tolerance", &real(de.tolerance)),
+            ("stepSize", &real(de.step_size)),
+        ],
+    );
+
+    open(&mut w, "ModelVariables", &[]);
+    for v in variables {
+        let vr = v.vr.to_string();
+        let mut attrs = vec![
+            ("name", v.name),
+            ("valueReference", vr.as_str()),
+            ("description", v.description),
+            ("causality", v.causality.as_str()),
+            ("variability", v.variability.as_str()),
+        ];
+        // `initial` is given whenever the standard allows it, so readers need no defaults.
+        if !matches!(v.causality, Causality::Input) {
+            attrs.push(("initial", v.initial.as_str()));
+        }
+        open(&mut w, "ScalarVariable", &attrs);
+        let start = v.start.map(|s| match s {
+            Start::Real(x) => real(x),
+            Start::Integer(i) => i.to_string(),
+            Start::Boolean(b) => b.to_string(),
+            Start::String(s) => s.to_owned(),
+        });
+        let mut type_attrs: Vec<(&str, String)> = Vec::new();
+        let element = match v.ty {
+            VarType::Real { unit, min, max } => {
+                if !unit.is_empty() {
+                    type_attrs.push(("unit", unit.to_owned()));
+                }
+                if let Some(m) = min {
+                    type_attrs.push(("min", real(m)));
+                }
+                if let Some(m) = max {
+                    type_attrs.push(("max", real(m)));
+                }
+                "Real"
+            }
+            VarType::Integer { min, max } => {
+                if let Some(m) = min {
+                    type_attrs.push(("min", m.to_string()));
+                }
+                if let Some(m) = max {
+                    type_attrs.push(("max", m.to_string()));
+                }
+                "Integer"
+            }
+            VarType::Boolean => "Boolean",
+            VarType::String => "String",
+            VarType::Enumeration(e) => {
+                type_attrs.push(("declaredType", e.name.to_owned()));
+                "Enumeration"
+            }
+        };
+        if let Some(s) = start {
+            debug_assert_eq!(v.initial, Initial::Exact);
+            type_attrs.push(("start", s));
+        }
+        let attrs: Vec<(&str, &str)> = type_attrs.iter().map(|(k, v)| (*k, v.as_str())).collect();
+        empty(&mut w, element, &attrs);
+        close(&mut w, "ScalarVariable");
+    }
+    close(&mut w, "ModelVariables");
+
+    // Indices in ModelStructure are 1-based positions in ModelVariables.
+    let index_of = |name: &str| {
+        variables
+            .iter()
+            .position(|v| v.name == name)
+            .unwrap_or_else(|| panic!("feedthrough input `{name}` is not a variable"))
+            + 1
+    };
+    open(&mut w, "ModelStructure", &[]);
+    open(&mut w, "Outputs", &[]);
+    for (i, v) in variables.iter().enumerate() {
+        if v.causality == Causality::Output {
+            let index = (i + 1).to_string();
+            let deps: Vec<String> = v
+                .depends_on
+                .iter()
+                .map(|d| index_of(d).to_string())
+                .collect();
+            let kinds = vec!["dependent"; deps.len()].join(" ");
+            let deps = deps.join(" ");
+            let mut attrs = vec![("index", index.as_str()), ("dependencies", deps.as_str())];
+            if !kinds.is_empty() {
+                attrs.push(("dependenciesKind", kinds.as_str()));
+            }
+            empty(&mut w, "Unknown", &attrs);
+        }
+    }
+    close(&mut w, "Outputs");
+    // Calculated outputs and calculated parameters; their dependencies attribute is left
+    // out, which the standard reads as "may depend on every known": exact for outputs
+    // computed from all parameters and start values.
+    let initial: Vec<String> = variables
+        .iter()
+        .enumerate()
+        .filter(|(_, v)| {
+            v.initial == Initial::Calculated
+                && matches!(
+                    v.causality,
+                    Causality::Output | Causality::CalculatedParameter
+                )
+        })
+        .map(|(i, _)| (i + 1).to_string())
+        .collect();
+    if !initial.is_empty() {
+        open(&mut w, "InitialUnknowns", &[]);
+        for index in &initial {
+            empty(&mut w, "Unknown", &[("index", index)]);
+        }
+        close(&mut w, "InitialUnknowns");
+    }
+    close(&mut w, "ModelStructure");
+    close(&mut w, "fmiModelDescription");
+    let mut xml = String::from_utf8(w.into_inner()).expect("quick-xml writes UTF-8");
+    xml.push('\n');
+    xml
+}
+
+/// The text the guid is a hash of: the description with a fixed guid placeholder.
+pub(crate) fn interface_text<M: Model>() -> String {
+    write::<M>("{00000000-0000-0000-0000-000000000000}")
+}

@@ -1,0 +1,18 @@
+//! Importer of FMI 2.0 Co-Simulation FMUs, for masters, tools and tests: opens a `.fmu`
+//! archive ([`open`]), reads any `modelDescription.xml` ([`ModelDescription`]), resolves a
+//! shared library's functions ([`Fmi2Library`]) and wraps an instance in safe Rust
+//! ([`Fmi2Instance`]). It knows nothing about robots; the C types are `twr_fmi2::types`.
+
+#![warn(missing_docs, clippy::undocumented_unsafe_blocks)]
+
+pub mod archive;
+pub mod built;
+pub mod instance;
+pub mod library;
+pub mod model_description;
+
+pub use archive::{OpenedFmu, PLATFORM, file_uri, open};
+pub use built::{built_library, target_dir};
+pub use instance::{Fmi2Instance, InstantiateOptions, LogBuffer, LogMessage, SavedState};
+pub use library::{Fmi2Functions, Fmi2Library, ImportError};
+pub use model_description::ModelDescription;

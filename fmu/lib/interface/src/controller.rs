@@ -1,0 +1,122 @@
+//! The one [`Model`] of every controller FMU: [`ControllerModel`] wraps a
+//! [`twr_control::Controller`] so that a controller crate writes only its variable table,
+//! how to build the controller from the parameters and which outputs to write.
+
+use std::marker::PhantomData;
+
+use twr_control::{ControlError, Controller, DEFAULT_TORQUE_LIMIT};
+use twr_fmi2::bytes::{ByteReader, ByteWriter};
+use twr_fmi2::variable::Variable;
+use twr_fmi2::{DefaultExperiment, Experiment, Model, ModelInfo, ParameterRule, StepOutcome, Values};
+
+use crate::measured::MeasurementKeys;
+
+/// What a controller crate supplies.
+pub trait ControllerFmu: 'static {
+    /// The controller it exports.
+    type Controller: Controller;
+
+    /// Identity and summary.
+    const INFO: ModelInfo;
+
+    /// The variable table (`&TABLE` of [`crate::variables!`]).
+    const TABLE: &'static [Variable];
+
+    /// Its rule groups (e.g. `&[robot::RULES[0], robot::RULES[1], TORQUE_LIMIT_RULES, &[...]]`).
+    const PARAMETER_RULES: &'static [&'static [ParameterRule]];
+
+    /// Builds the controller from the parameters (fmi2ExitInitializationMode).
+    fn build(values: &Values) -> Result<Self::Controller, ControlError>;
+
+    /// Writes the outputs and calculated parameters from an evaluation.
+    fn write_outputs(
+        controller: &Self::Controller,
+        output: &<Self::Controller as Controller>::Output,
+        values: &mut Values,
+    );
+}
+
+/// A controller FMU: the measured inputs read into a [`twr_control::Measurement`], the
+/// controller evaluated and advanced with them, its state saved as numbers.
+pub struct ControllerModel<F: ControllerFmu> {
+    controller: F::Controller,
+    fmu: PhantomData<F>,
+}
+
+impl<F: ControllerFmu> ControllerModel<F> {
+    const MEASURED: MeasurementKeys = MeasurementKeys::of(F::TABLE);
+}
+
+impl<F: ControllerFmu> Model for ControllerModel<F> {
+    const INFO: ModelInfo = F::INFO;
+    const PARAMETER_RULES: &'static [&'static [ParameterRule]] = F::PARAMETER_RULES;
+
+    fn variables() -> &'static [Variable] {
+        F::TABLE
+    }
+
+    fn initialize(values: &Values, _: &Experiment) -> Result<Self, String> {
+        Ok(ControllerModel {
+            controller: F::build(values).map_err(|e| e.to_string())?,
+            fmu: PhantomData,
+        })
+    }
+
+    fn update_outputs(&self, values: &mut Values) {
+        let m = Self::MEASURED.read(values);
+        let output = self.controller.output(&m);
+        F::write_outputs(&self.controller, &output, values);
+    }
+
+    fn do_step(&mut self, values: &Values, _: f64, h: f64) -> Result<StepOutcome, String> {
+        let m = Self::MEASURED.read(values);
+        self.controller.advance(&m, h);
+        Ok(StepOutcome::Complete)
+    }
+
+    fn save(&self, out: &mut ByteWriter) {
+        let mut state = vec![0.0; F::Controller::STATE_LEN];
+        self.controller.save(&mut state);
+        for v in state {
+            out.f64(v);
+        }
+    }
+
+    fn restore(&mut self, input: &mut ByteReader) -> Result<(), String> {
+        let mut state = vec![0.0; F::Controller::STATE_LEN];
+        for v in &mut state {
+            *v = input
+                .f64()
+                .map_err(|_| "truncated controller state".to_owned())?;
+        }
+        self.controller.restore(&state);
+        Ok(())
+    }
+}
+
+/// `T_max` of every controller [N m]: not binding unless set.
+pub const T_MAX: Variable = Variable::real_parameter(
+    DEFAULT_TORQUE_LIMIT,
+    "N.m",
+    "Torque limit (default not binding)",
+);
+
+/// The rule of `T_max`.
+pub const TORQUE_LIMIT_RULES: &[ParameterRule] = &[ParameterRule {
+    parameters: &["T_max"],
+    rule: "finite and > 0",
+}];
+
+/// The rule of a design slope: the robot must have an equilibrium there.
+pub const DESIGN_SLOPE_RULES: &[ParameterRule] = &[ParameterRule {
+    parameters: &["design_slope"],
+    rule: "an equilibrium exists: |sin(design_slope)| < M l/((M + n_w m) r) (6.227 deg for Table 2-1)",
+}];
+
+/// The default experiment of the closed-loop controllers: 10 s at 1 ms steps.
+pub const CLOSED_LOOP_EXPERIMENT: DefaultExperiment = DefaultExperiment {
+    start_time: 0.0,
+    stop_time: 10.0,
+    tolerance: 1e-8,
+    step_size: 1e-3,
+};

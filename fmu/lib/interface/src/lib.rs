@@ -1,0 +1,21 @@
+//! What the twr-fmi FMUs share, declared once:
+//! - variable groups with their rules and their reading into library types: the robot
+//!   ([`robot`]: `preset` and M … b → [`twr_model::Params`]), the terrain ([`terrain`]:
+//!   `terrain` and its parameters → [`twr_model::TerrainKind`]) and the measured inputs
+//!   ([`measured`] → [`twr_control::Measurement`]);
+//! - [`variables!`], which declares an FMU's table with groups spliced in (`@robot`,
+//!   `@preset`, `@terrain`);
+//! - [`controller::ControllerModel`], the one [`twr_fmi2::Model`] of every controller FMU:
+//!   a controller crate supplies its table, how to build its [`twr_control::Controller`]
+//!   and which outputs to write.
+
+#![warn(missing_docs)]
+
+pub mod controller;
+mod macros;
+pub mod measured;
+pub mod robot;
+pub mod terrain;
+
+#[doc(hidden)]
+pub use twr_fmi2 as __fmi2;

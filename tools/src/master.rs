@@ -1,0 +1,533 @@
+//! The co-simulation master: any number of FMI 2.0 Co-Simulation FMUs, inputs wired to
+//! outputs of the same name (explicit connections override), external time signals for
+//! inputs nobody drives, fixed communication steps. [`crate::cosim`] records a run with
+//! it; [`crate::region`] reuses one per worker thread over many runs (fmi2Reset between
+//! them). It knows nothing about robots.
+//!
+//! The order at each communication point t_k = t_0 + k h (computed, not accumulated):
+//! 1. external signals are applied at t_k;
+//! 2. for each component in *propagation order* (the reverse of the list: the controller
+//!    before the plant for `[plant, controller]`), its connected inputs are set from the
+//!    current outputs of their sources, so a controller's direct-feedthrough output is
+//!    fresh when the plant reads it ([`Master::propagate`]);
+//! 3. the caller reads what it needs (records a row, checks a criterion);
+//! 4. every component does fmi2DoStep(t_k, h), in list order ([`Master::step`]).
+
+use std::collections::{HashMap, HashSet};
+use std::sync::Arc;
+
+use anyhow::{Context, Result, anyhow, bail};
+use twr_fmi2::types::{Fmi2Status, Fmi2StatusKind};
+use twr_import::model_description::{BaseType, Causality, ModelDescription};
+use twr_import::{Fmi2Instance, Fmi2Library, InstantiateOptions, OpenedFmu};
+
+use crate::signal::Signal;
+use crate::simulate::{
+    StartValue, apply_start_values, settable_in_initialization_mode, settable_in_instantiated,
+};
+
+/// Where an input's value comes from.
+enum Source {
+    Output {
+        component: usize,
+        vr: u32,
+        base: BaseType,
+    },
+    /// An external signal, for the input named `"component.input"`.
+    Signal(String, Signal),
+}
+
+struct Wire {
+    component: usize,
+    vr: u32,
+    base: BaseType,
+    source: Source,
+}
+
+/// The wires into one component from one source, set with one batched call per step
+/// (one get and one set instead of one pair per variable).
+struct Batch {
+    target: usize,
+    from: BatchSource,
+    /// The target's input value references.
+    vrs: Vec<u32>,
+}
+
+enum BatchSource {
+    /// Real outputs of a component, in the order of `vrs`.
+    Reals {
+        component: usize,
+        vrs: Vec<u32>,
+        buffer: Vec<f64>,
+    },
+    /// One wire of another type.
+    Other {
+        component: usize,
+        vr: u32,
+        base: BaseType,
+    },
+    /// External signals, in the order of `vrs`.
+    Signals {
+        signals: Vec<Signal>,
+        buffer: Vec<f64>,
+        /// The values set last (inputs hold their value: an unchanged signal, such as a
+        /// constant speed reference, is not set again).
+        last: Option<Vec<f64>>,
+    },
+}
+
+/// A signal input's name and its place: (batch, position in the batch).
+type SignalSlot = (String, usize, usize);
+
+/// Groups wires (already in propagation order) into batches, keeping each target's
+/// inputs together and in that order; returns them and where each signal sits.
+fn batches(wires: Vec<Wire>) -> Result<(Vec<Batch>, Vec<SignalSlot>)> {
+    let mut out: Vec<Batch> = Vec::new();
+    let mut slots = Vec::new();
+    for w in wires {
+        if let Source::Signal(name, _) = &w.source {
+            let (b, k) = match out.last() {
+                Some(b)
+                    if b.target == w.component
+                        && matches!(b.from, BatchSource::Signals { .. }) =>
+                {
+                    (out.len() - 1, b.vrs.len())
+                }
+                _ => (out.len(), 0),
+            };
+            slots.push((name.clone(), b, k));
+        }
+        if let Source::Output { base, .. } = &w.source
+            && *base != w.base
+        {
+            bail!("cannot connect a {base:?} output to a {:?} input", w.base);
+        }
+        let joined = out
+            .last_mut()
+            .filter(|b| b.target == w.component)
+            .and_then(|b| match (&mut b.from, &w.source) {
+                (
+                    BatchSource::Signals {
+                        signals, buffer, ..
+                    },
+                    Source::Signal(_, s),
+                ) => {
+                    signals.push(s.clone());
+                    buffer.push(0.0);
+                    Some(b)
+                }
+                (
+                    BatchSource::Reals {
+                        component,
+                        vrs,
+                        buffer,
+                    },
+                    Source::Output {
+                        component: c,
+                        vr,
+                        base: BaseType::Real,
+                    },
+                ) if component == c && w.base == BaseType::Real => {
+                    vrs.push(*vr);
+                    buffer.push(0.0);
+                    Some(b)
+                }
+                _ => None,
+            });
+        match joined {
+            Some(b) => b.vrs.push(w.vr),
+            None => {
+                let from = match w.source {
+                    Source::Signal(_, s) => BatchSource::Signals {
+                        signals: vec![s],
+                        buffer: vec![0.0],
+                        last: None,
+                    },
+                    Source::Output {
+                        component,
+                        vr,
+                        base: BaseType::Real,
+                    } if w.base == BaseType::Real => BatchSource::Reals {
+                        component,
+                        vrs: vec![vr],
+                        buffer: vec![0.0],
+                    },
+                    Source::Output {
+                        component,
+                        vr,
+                        base,
+                    } => BatchSource::Other {
+                        component,
+                        vr,
+                        base,
+                    },
+                };
+                out.push(Batch {
+                    target: w.component,
+                    from,
+                    vrs: vec![w.vr],
+                });
+            }
+        }
+    }
+    Ok((out, slots))
+}
+
+fn split(path: &str) -> Result<(&str, &str)> {
+    path.split_once('.')
+        .ok_or_else(|| anyhow!("\"{path}\" is not COMPONENT.VARIABLE"))
+}
+
+/// One component of a [`Master`].
+pub struct Component<'a> {
+    /// Instance name (`plant`, `controller`).
+    pub name: String,
+    /// The FMU it is an instance of.
+    pub fmu: &'a OpenedFmu,
+    /// The live instance.
+    pub instance: Fmi2Instance,
+}
+
+/// How a step of the master ended early: a component returned fmi2Discard.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Ended {
+    /// Index of the component.
+    pub component: usize,
+    /// Its fmi2LastSuccessfulTime [s].
+    pub time: f64,
+    /// Its fmi2Terminated.
+    pub terminated: bool,
+}
+
+/// Instances of the components, wired.
+pub struct Master<'a> {
+    components: Vec<Component<'a>>,
+    batches: Vec<Batch>,
+    /// Where each signal input's value sits: (batch, position), by "component.input".
+    signal_slots: Vec<(String, usize, usize)>,
+    /// The instances have been initialized since they were created (a new run resets).
+    used: bool,
+}
+
+impl<'a> Master<'a> {
+    /// Instantiates `components` (name, FMU) in list order and wires them: explicit
+    /// `connections` (`from "component.output"`, `to "component.input"`), then `signals`
+    /// for `"component.input"`, then every input fed by an output of the same name and
+    /// type of another component.
+    pub fn new(
+        components: &[(String, &'a OpenedFmu)],
+        connections: &[(String, String)],
+        signals: &[(String, Signal)],
+    ) -> Result<Self> {
+        let index: HashMap<&str, usize> = components
+            .iter()
+            .enumerate()
+            .map(|(i, (name, _))| (name.as_str(), i))
+            .collect();
+        let md_of = |i: usize| &components[i].1.model_description;
+
+        let mut wires: Vec<Wire> = Vec::new();
+        let mut wired: HashSet<(usize, u32)> = HashSet::new();
+        let mut add =
+            |wires: &mut Vec<Wire>, component: usize, input: &str, source: Source| -> Result<()> {
+                let v = md_of(component)
+                    .find(input)
+                    .filter(|v| v.causality == Causality::Input)
+                    .ok_or_else(|| anyhow!("{} has no input \"{input}\"", components[component].0))?;
+                if wired.insert((component, v.value_reference)) {
+                    wires.push(Wire {
+                        component,
+                        vr: v.value_reference,
+                        base: v.kind.base_type(),
+                        source,
+                    });
+                }
+                Ok(())
+            };
+        let component = |name: &str| {
+            index
+                .get(name)
+                .copied()
+                .ok_or_else(|| anyhow!("no component \"{name}\""))
+        };
+        for (from, to) in connections {
+            let (fc, fv) = split(from)?;
+            let (tc, tv) = split(to)?;
+            let (f, t) = (component(fc)?, component(tc)?);
+            let out = md_of(f)
+                .find(fv)
+                .filter(|v| v.causality == Causality::Output)
+                .ok_or_else(|| anyhow!("{fc} has no output \"{fv}\""))?;
+            let source = Source::Output {
+                component: f,
+                vr: out.value_reference,
+                base: out.kind.base_type(),
+            };
+            add(&mut wires, t, tv, source)?;
+        }
+        for (to, signal) in signals {
+            let (tc, tv) = split(to)?;
+            add(&mut wires, component(tc)?, tv, Source::Signal(to.clone(), signal.clone()))?;
+        }
+        for t in 0..components.len() {
+            for input in md_of(t)
+                .variables
+                .iter()
+                .filter(|v| v.causality == Causality::Input)
+            {
+                let source = (0..components.len())
+                    .filter(|&f| f != t)
+                    .find_map(|f| {
+                        md_of(f)
+                            .find(&input.name)
+                            .filter(|v| {
+                                v.causality == Causality::Output
+                                    && v.kind.base_type() == input.kind.base_type()
+                            })
+                            .map(|v| Source::Output {
+                                component: f,
+                                vr: v.value_reference,
+                                base: v.kind.base_type(),
+                            })
+                    });
+                if let Some(source) = source {
+                    add(&mut wires, t, &input.name, source)?;
+                }
+            }
+        }
+        // Propagation order: the reverse of the component list; signals, then outputs by
+        // source, so that each target's inputs form few batches.
+        wires.sort_by_key(|w| {
+            let source = match &w.source {
+                Source::Signal(..) => 0,
+                Source::Output { component, .. } => 1 + component,
+            };
+            (std::cmp::Reverse(w.component), source)
+        });
+        let (batches, signal_slots) = batches(wires)?;
+
+        let mut live = Vec::new();
+        for (name, fmu) in components {
+            let md = &fmu.model_description;
+            let library = Arc::new(Fmi2Library::load(&fmu.library_path)?);
+            let instance = Fmi2Instance::instantiate_with(
+                &library,
+                name,
+                &md.guid,
+                &fmu.resource_uri,
+                InstantiateOptions::default(),
+            )
+            .with_context(|| format!("instantiating {name}"))?;
+            live.push(Component {
+                name: name.clone(),
+                fmu,
+                instance,
+            });
+        }
+        Ok(Master {
+            components: live,
+            batches,
+            signal_slots,
+            used: false,
+        })
+    }
+
+    /// The components, in list order.
+    pub fn components(&self) -> &[Component<'a>] {
+        &self.components
+    }
+
+    /// The instance of component `i`.
+    pub fn instance(&self, i: usize) -> &Fmi2Instance {
+        &self.components[i].instance
+    }
+
+    /// Replaces the signal of input `"component.input"` (e.g. a swept speed reference).
+    pub fn set_signal(&mut self, input: &str, signal: Signal) -> Result<()> {
+        let &(_, b, k) = self
+            .signal_slots
+            .iter()
+            .find(|(name, _, _)| name == input)
+            .ok_or_else(|| anyhow!("no signal drives \"{input}\""))?;
+        if let BatchSource::Signals { signals, last, .. } = &mut self.batches[b].from {
+            signals[k] = signal;
+            *last = None;
+        }
+        Ok(())
+    }
+
+    /// Starts a run as fmpy does for each component: fmi2Reset if the instances ran
+    /// before, setupExperiment(start, stop), `start_values[i]` (names parsed against each
+    /// model description) in Instantiated and in initialization mode, the inputs
+    /// propagated at `start`, fmi2ExitInitializationMode.
+    pub fn initialize(
+        &mut self,
+        start_values: Vec<Vec<(String, StartValue)>>,
+        start: f64,
+        stop: f64,
+    ) -> Result<()> {
+        self.enter_initialization(start_values, start, stop)?;
+        self.propagate(start)?;
+        self.exit_initialization()
+    }
+
+    /// The first part of [`Master::initialize`]: up to initialization mode, with the
+    /// start values set (an error here is the caller's: a value the FMU refuses).
+    pub fn enter_initialization(
+        &mut self,
+        start_values: Vec<Vec<(String, StartValue)>>,
+        start: f64,
+        stop: f64,
+    ) -> Result<()> {
+        let reset = std::mem::replace(&mut self.used, true);
+        for batch in &mut self.batches {
+            if let BatchSource::Signals { last, .. } = &mut batch.from {
+                *last = None;
+            }
+        }
+        for (c, mut pending) in self.components.iter().zip(start_values) {
+            let (inst, md) = (&c.instance, &c.fmu.model_description);
+            if reset {
+                inst.reset()?;
+            }
+            inst.setup_experiment(None, start, Some(stop))?;
+            apply_start_values(inst, md, &mut pending, settable_in_instantiated)?;
+            inst.enter_initialization_mode()?;
+            apply_start_values(inst, md, &mut pending, settable_in_initialization_mode)?;
+            if let Some((name, _)) = pending.first() {
+                bail!("{}: the start value of \"{name}\" could not be set", c.name);
+            }
+        }
+        Ok(())
+    }
+
+    /// The last part of [`Master::initialize`]: fmi2ExitInitializationMode of every
+    /// component (an error here is the model's: it refuses its parameters).
+    pub fn exit_initialization(&self) -> Result<()> {
+        for c in &self.components {
+            c.instance
+                .exit_initialization_mode()
+                .with_context(|| format!("initializing {}", c.name))?;
+        }
+        Ok(())
+    }
+
+    /// Sets every connected input from its source at time `t` (in propagation order).
+    pub fn propagate(&mut self, t: f64) -> Result<()> {
+        let live = &self.components;
+        for batch in &mut self.batches {
+            let target = &live[batch.target].instance;
+            match &mut batch.from {
+                BatchSource::Signals {
+                    signals,
+                    buffer,
+                    last,
+                } => {
+                    for (v, s) in buffer.iter_mut().zip(signals.iter()) {
+                        *v = s.at(t);
+                    }
+                    // Bitwise: a signal that returns to a value is set again only if it
+                    // changed in between.
+                    let same = last.as_ref().is_some_and(|l| {
+                        l.iter()
+                            .zip(buffer.iter())
+                            .all(|(a, b)| a.to_bits() == b.to_bits())
+                    });
+                    if !same {
+                        target.set_real(&batch.vrs, buffer)?;
+                        match last {
+                            Some(l) => l.copy_from_slice(buffer),
+                            None => *last = Some(buffer.clone()),
+                        }
+                    }
+                }
+                BatchSource::Reals {
+                    component,
+                    vrs,
+                    buffer,
+                } => {
+                    live[*component].instance.get_real(vrs, buffer)?;
+                    target.set_real(&batch.vrs, buffer)?;
+                }
+                BatchSource::Other {
+                    component,
+                    vr,
+                    base,
+                } => {
+                    let source = &live[*component].instance;
+                    match base {
+                        BaseType::Boolean => {
+                            let mut v = [false];
+                            source.get_boolean(&[*vr], &mut v)?;
+                            target.set_boolean(&batch.vrs, &v)?;
+                        }
+                        BaseType::Integer => {
+                            let mut v = [0];
+                            source.get_integer(&[*vr], &mut v)?;
+                            target.set_integer(&batch.vrs, &v)?;
+                        }
+                        other => bail!("cannot connect a {other:?} output"),
+                    }
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// fmi2DoStep(t, h) of every component in list order. `Some` if one returned
+    /// fmi2Discard (the others after it are not stepped): the run ends there.
+    pub fn step(&mut self, t: f64, h: f64) -> Result<Option<Ended>> {
+        for (i, c) in self.components.iter().enumerate() {
+            let status = c
+                .instance
+                .do_step(t, h, true)
+                .with_context(|| format!("{} at t = {t} s", c.name))?;
+            match status {
+                Fmi2Status::Ok | Fmi2Status::Warning => {}
+                Fmi2Status::Discard => {
+                    let inst = &c.instance;
+                    return Ok(Some(Ended {
+                        component: i,
+                        time: inst.get_real_status(Fmi2StatusKind::LastSuccessfulTime)?,
+                        terminated: inst.get_boolean_status(Fmi2StatusKind::Terminated)?,
+                    }));
+                }
+                other => bail!(
+                    "{}: fmi2DoStep returned {} at t = {t} s",
+                    c.name,
+                    other.name()
+                ),
+            }
+        }
+        Ok(None)
+    }
+
+    /// fmi2Terminate of every component (a component that ended the run may refuse it in
+    /// its state; that is fine).
+    pub fn terminate(&self) {
+        for c in &self.components {
+            let _ = c.instance.terminate();
+        }
+    }
+
+    /// The model description of component `i`.
+    pub fn model_description(&self, i: usize) -> &ModelDescription {
+        &self.components[i].fmu.model_description
+    }
+}
+
+/// Parses start values `(name, text)` against `md`.
+pub fn parse_start_values(
+    md: &ModelDescription,
+    values: &[(String, String)],
+) -> Result<Vec<(String, StartValue)>> {
+    values
+        .iter()
+        .map(|(name, text)| {
+            let v = md
+                .find(name)
+                .ok_or_else(|| anyhow!("{} has no variable \"{name}\"", md.model_name))?;
+            Ok((name.clone(), StartValue::parse(md, v, text)?))
+        })
+        .collect()
+}

@@ -1,0 +1,348 @@
+//! The region CSV: a header of `# key = value` lines that identifies the map (run,
+//! axes, criterion, shard), then one row per point; written, read back and merged.
+
+use std::path::Path;
+use std::str::FromStr;
+
+use anyhow::{Context, Result, anyhow, ensure};
+use twr_control::{ControlError, Lfbc, LfbcGains, LfbcParams};
+use twr_model::{Params, Preset};
+
+use super::axis::{Axis, Var};
+use super::criterion::{Criterion, Verdict};
+use crate::scenario::Run;
+
+/// One grid point's result.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Point {
+    /// Row-major index over the grid: `iy * nx + ix`.
+    pub index: usize,
+    /// x value (axis units).
+    pub x: f64,
+    /// y value (axis units).
+    pub y: f64,
+    /// The verdict.
+    pub verdict: Verdict,
+    /// Simulated time at which the point ended [s] (0 when infeasible).
+    pub t_end: f64,
+}
+
+/// What identifies a region map: the CSV's header comment.
+#[derive(Clone, Debug, PartialEq)]
+pub struct RegionHeader {
+    /// Scenario file.
+    pub scenario: String,
+    /// Run name.
+    pub run: String,
+    /// Controller model identifier.
+    pub controller: String,
+    /// Preset name.
+    pub preset: String,
+    /// x axis.
+    pub x: Axis,
+    /// y axis.
+    pub y: Axis,
+    /// The success criterion.
+    pub criterion: Criterion,
+    /// Communication step [s].
+    pub step: f64,
+    /// For the LFBC guaranteed set: the run's operating point and gains.
+    pub lfbc: Option<LfbcSetup>,
+    /// This shard `(i, n)`; `(0, 1)` for everything.
+    pub shard: (usize, usize),
+}
+
+/// A region map: header and points sorted by index.
+#[derive(Clone, Debug, PartialEq)]
+pub struct RegionCsv {
+    /// The header.
+    pub header: RegionHeader,
+    /// The points, sorted by index.
+    pub points: Vec<Point>,
+}
+
+/// The operating point and gains of an LFBC run, for its guaranteed set.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct LfbcSetup {
+    /// Initial speed ẋ0 [m/s].
+    pub x_dot: f64,
+    /// Slope α [rad].
+    pub alpha: f64,
+    /// Speed reference [m/s].
+    pub v_ref: f64,
+    /// The controller's gains (its start values or the FMU's defaults).
+    pub gains: LfbcGains,
+    /// The controller's `guard`.
+    pub guard: f64,
+}
+
+impl LfbcSetup {
+    /// The run's values; gains the run does not set take TwrLfbc's start values (the
+    /// library's defaults).
+    pub fn of_run(run: &Run) -> Self {
+        let defaults = LfbcParams::DEFAULT;
+        let c = &run.controller_parameters;
+        let real = |name| Run::real(c, name);
+        LfbcSetup {
+            x_dot: Run::real(&run.plant, "x_dot0").unwrap_or(0.0),
+            alpha: run.slope(),
+            v_ref: run.v_ref.at(0.0),
+            gains: LfbcGains {
+                k1: real("k1").unwrap_or(defaults.gains.k1),
+                kd: real("kd").unwrap_or(defaults.gains.kd),
+                kz: real("kz").unwrap_or(defaults.gains.kz),
+            },
+            guard: real("guard").unwrap_or(defaults.guard),
+        }
+    }
+
+    /// The run's LFBC for robot `params`, designed on the run's slope: its
+    /// [`Lfbc::guaranteed_set`] at the run's speed and reference is the set to outline.
+    pub fn controller(&self, params: Params) -> Result<Lfbc, ControlError> {
+        Lfbc::new(&LfbcParams {
+            robot: params,
+            gains: self.gains,
+            guard: self.guard,
+            design_slope: self.alpha,
+            ..LfbcParams::DEFAULT
+        })
+    }
+}
+
+impl RegionHeader {
+    /// The LFBC whose guaranteed set the map outlines (TwrLfbc with (theta0, theta_dot0)
+    /// axes), with the set's speed and reference.
+    pub fn guaranteed_set_controller(&self) -> Option<(Lfbc, LfbcSetup)> {
+        let setup = self.lfbc?;
+        let preset: Preset = self.preset.parse().ok()?;
+        Some((setup.controller(preset.params()).ok()?, setup))
+    }
+
+    pub(super) fn is_lfbc_plane(controller: &str, x: &Axis, y: &Axis) -> bool {
+        controller == "TwrLfbc"
+            && matches!(
+                (x.var, y.var),
+                (Var::Theta0, Var::ThetaDot0) | (Var::ThetaDot0, Var::Theta0)
+            )
+    }
+
+    /// The lines of the header comment (without `# `), shard last.
+    fn lines(&self) -> Vec<String> {
+        let mut lines = vec![
+            "twr region map".to_owned(),
+            format!("scenario = {}", self.scenario),
+            format!("run = {}", self.run),
+            format!("controller = {}", self.controller),
+            format!("preset = {}", self.preset),
+            format!("x = {}", self.x),
+            format!("y = {}", self.y),
+            format!("horizon = {}", self.criterion.horizon),
+            format!("tol_theta = {}", self.criterion.tol_theta),
+            format!("tol_rate = {}", self.criterion.tol_rate),
+            format!("hold = {}", self.criterion.hold),
+            format!("step = {}", self.step),
+        ];
+        if let Some(s) = self.lfbc {
+            lines.push(format!(
+                "lfbc = {} {} {} {} {} {} {}",
+                s.x_dot, s.alpha, s.v_ref, s.gains.k1, s.gains.kd, s.gains.kz, s.guard
+            ));
+        }
+        lines.push(format!("criterion: {}", self.criterion));
+        lines.push(format!("shard = {}/{}", self.shard.0, self.shard.1));
+        lines
+    }
+}
+
+pub(super) fn parse_shard(s: &str) -> Result<(usize, usize)> {
+    let (i, n) = s
+        .split_once('/')
+        .ok_or_else(|| anyhow!("shard \"{s}\": expected I/N"))?;
+    let (i, n): (usize, usize) = (
+        i.trim()
+            .parse()
+            .map_err(|_| anyhow!("shard \"{s}\": bad I"))?,
+        n.trim()
+            .parse()
+            .map_err(|_| anyhow!("shard \"{s}\": bad N"))?,
+    );
+    ensure!(n >= 1 && i < n, "shard \"{s}\": need 0 ≤ I < N");
+    Ok((i, n))
+}
+
+impl FromStr for RegionCsv {
+    type Err = anyhow::Error;
+
+    fn from_str(text: &str) -> Result<Self> {
+        let mut kv = std::collections::HashMap::new();
+        let mut rows = Vec::new();
+        let mut seen_columns = false;
+        for line in text.lines() {
+            if let Some(c) = line.strip_prefix("# ") {
+                if let Some((k, v)) = c.split_once(" = ") {
+                    kv.insert(k.to_owned(), v.to_owned());
+                }
+            } else if line == "x,y,verdict,t_end" {
+                seen_columns = true;
+            } else if !line.trim().is_empty() {
+                ensure!(seen_columns, "no x,y,verdict,t_end header line");
+                rows.push(line.to_owned());
+            }
+        }
+        let get = |k: &str| {
+            kv.get(k)
+                .cloned()
+                .ok_or_else(|| anyhow!("header has no \"{k}\""))
+        };
+        let num = |k: &str| -> Result<f64> {
+            get(k)?
+                .parse()
+                .map_err(|_| anyhow!("header \"{k}\" is not a number"))
+        };
+        let lfbc = match kv.get("lfbc") {
+            Some(v) => {
+                let n: Vec<f64> = v
+                    .split_whitespace()
+                    .map(|t| t.parse())
+                    .collect::<std::result::Result<_, _>>()?;
+                ensure!(
+                    n.len() == 7,
+                    "bad lfbc line: x_dot alpha v_ref k1 kd kz guard expected"
+                );
+                Some(LfbcSetup {
+                    x_dot: n[0],
+                    alpha: n[1],
+                    v_ref: n[2],
+                    gains: LfbcGains {
+                        k1: n[3],
+                        kd: n[4],
+                        kz: n[5],
+                    },
+                    guard: n[6],
+                })
+            }
+            None => None,
+        };
+        let header = RegionHeader {
+            scenario: get("scenario")?,
+            run: get("run")?,
+            controller: get("controller")?,
+            preset: get("preset")?,
+            x: get("x")?.parse()?,
+            y: get("y")?.parse()?,
+            criterion: Criterion {
+                horizon: num("horizon")?,
+                tol_theta: num("tol_theta")?,
+                tol_rate: num("tol_rate")?,
+                hold: num("hold")?,
+            },
+            step: num("step")?,
+            lfbc,
+            shard: parse_shard(&get("shard")?)?,
+        };
+        let mut points = Vec::with_capacity(rows.len());
+        for row in rows {
+            let f: Vec<&str> = row.split(',').collect();
+            ensure!(f.len() == 4, "bad row \"{row}\"");
+            let (x, y): (f64, f64) = (f[0].parse()?, f[1].parse()?);
+            let (ix, iy) = header
+                .x
+                .index_of(x)
+                .zip(header.y.index_of(y))
+                .ok_or_else(|| anyhow!("row \"{row}\" is not on the grid"))?;
+            points.push(Point {
+                index: iy * header.x.n + ix,
+                x,
+                y,
+                verdict: f[2].parse()?,
+                t_end: f[3].parse()?,
+            });
+        }
+        points.sort_by_key(|p| p.index);
+        Ok(RegionCsv { header, points })
+    }
+}
+
+impl RegionCsv {
+    /// The CSV text: `# ` header comment lines, then `x,y,verdict,t_end`.
+    pub fn to_csv(&self) -> String {
+        let mut s = String::new();
+        for line in self.header.lines() {
+            s.push_str("# ");
+            s.push_str(&line);
+            s.push('\n');
+        }
+        s.push_str("x,y,verdict,t_end\n");
+        for p in &self.points {
+            s.push_str(&format!(
+                "{},{},{},{}\n",
+                p.x,
+                p.y,
+                p.verdict.as_str(),
+                p.t_end
+            ));
+        }
+        s
+    }
+
+    /// Reads a region CSV.
+    pub fn from_file(path: &Path) -> Result<Self> {
+        std::fs::read_to_string(path)
+            .with_context(|| format!("reading {}", path.display()))?
+            .parse()
+            .with_context(|| format!("in {}", path.display()))
+    }
+
+    /// Writes the CSV.
+    pub fn write(&self, path: &Path) -> Result<()> {
+        if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
+            std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
+        }
+        std::fs::write(path, self.to_csv()).with_context(|| format!("writing {}", path.display()))
+    }
+
+    /// Counts per verdict, in [`Verdict::ALL`] order.
+    pub fn counts(&self) -> [(Verdict, usize); 6] {
+        Verdict::ALL.map(|v| (v, self.points.iter().filter(|p| p.verdict == v).count()))
+    }
+}
+
+/// Joins shard maps of one grid: same header but for the shard, no duplicate point, every
+/// grid point present.
+pub fn merge(parts: &[RegionCsv]) -> Result<RegionCsv> {
+    let first = parts.first().ok_or_else(|| anyhow!("nothing to merge"))?;
+    let mut header = first.header.clone();
+    header.shard = (0, 1);
+    let total = header.x.n * header.y.n;
+    let mut slots: Vec<Option<Point>> = vec![None; total];
+    for (k, part) in parts.iter().enumerate() {
+        let mut h = part.header.clone();
+        h.shard = (0, 1);
+        ensure!(
+            h == header,
+            "part {} is from another grid or run than part 1",
+            k + 1
+        );
+        for p in &part.points {
+            let slot = &mut slots[p.index];
+            ensure!(
+                slot.is_none(),
+                "point ({}, {}) appears twice (part {})",
+                p.x,
+                p.y,
+                k + 1
+            );
+            *slot = Some(*p);
+        }
+    }
+    let missing = slots.iter().filter(|s| s.is_none()).count();
+    ensure!(
+        missing == 0,
+        "{missing} of {total} grid points are missing (merge every shard)"
+    );
+    Ok(RegionCsv {
+        header,
+        points: slots.into_iter().flatten().collect(),
+    })
+}
+

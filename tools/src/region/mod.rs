@@ -1,0 +1,172 @@
+//! Regions of attraction: a grid sweep over two initial-condition or scenario variables of
+//! one scenario run, each point co-simulated (plant + controller FMU) until it converges,
+//! falls or reaches the horizon; the verdicts as CSV and as a colored map.
+//!
+//! The parts: [`axis`] (the swept variables), [`criterion`] (when a point converged, its
+//! verdicts), [`sweep`] (the engine, over [`crate::master::Master`]), [`csv`] (the file
+//! format, shards and their merge) and [`map`] (the figure); this module is the command.
+
+pub mod axis;
+pub mod criterion;
+pub mod csv;
+pub mod map;
+pub mod sweep;
+
+pub use axis::{Axis, Var};
+pub use criterion::{Criterion, Verdict};
+pub use csv::{LfbcSetup, Point, RegionCsv, RegionHeader, merge};
+pub use map::plot_map;
+pub use sweep::{SweepResult, SweepSpec, SweepStats, sweep};
+
+use std::path::{Path, PathBuf};
+
+use anyhow::{Context, Result, anyhow, ensure};
+
+use crate::scenario::{Run, ScenarioFile};
+use csv::parse_shard;
+
+/// Picks the run `name` of a scenario file (the first if `None`).
+pub fn select_run(file: &ScenarioFile, name: Option<&str>) -> Result<Run> {
+    let runs = file.runs()?;
+    match name {
+        None => runs
+            .into_iter()
+            .next()
+            .ok_or_else(|| anyhow!("the scenario has no run")),
+        Some(name) => {
+            let names: Vec<String> = runs.iter().map(|r| r.name.clone()).collect();
+            runs.into_iter()
+                .find(|r| r.name == name)
+                .ok_or_else(|| anyhow!("no run \"{name}\" (runs: {})", names.join(", ")))
+        }
+    }
+}
+
+/// Options of `twr region`.
+#[derive(Clone, Debug)]
+pub struct RegionOptions {
+    /// Scenario file.
+    pub scenario: PathBuf,
+    /// Run name (default the first).
+    pub run: Option<String>,
+    /// x axis text `VAR:MIN:MAX:N`.
+    pub x: String,
+    /// y axis text.
+    pub y: String,
+    /// Horizon [s].
+    pub horizon: f64,
+    /// Pitch tolerance [deg].
+    pub tol_theta_deg: f64,
+    /// Pitch-rate tolerance [rad/s].
+    pub tol_rate: f64,
+    /// Shard `I/N`.
+    pub shard: Option<String>,
+    /// Communication step override [s] (default: the run's).
+    pub step: Option<f64>,
+    /// FMU directory.
+    pub fmu_dir: PathBuf,
+    /// Output directory (default `<target>/region/<run>`).
+    pub out: Option<PathBuf>,
+    /// Target directory for the default output.
+    pub target: PathBuf,
+    /// Worker threads (default: the number of cores).
+    pub threads: Option<usize>,
+}
+
+fn print_summary(csv: &RegionCsv) {
+    println!("{}", csv.header.criterion);
+    let counts: Vec<String> = csv
+        .counts()
+        .iter()
+        .filter(|(_, n)| *n > 0)
+        .map(|(v, n)| format!("{} {n}", v.as_str()))
+        .collect();
+    println!("{} points: {}", csv.points.len(), counts.join(", "));
+}
+
+/// `twr region`: sweeps, writes `<out>/region.csv` (or `region-shard-I-of-N.csv`) and,
+/// for a complete grid, the map.
+pub fn command(o: &RegionOptions) -> Result<()> {
+    let file = ScenarioFile::from_file(&o.scenario)?;
+    let mut run = select_run(&file, o.run.as_deref())?;
+    if let Some(step) = o.step {
+        ensure!(step.is_finite() && step > 0.0, "--step {step}: must be > 0");
+        run.step = step;
+    }
+    let open = |id: &str| {
+        let path = o.fmu_dir.join(format!("{id}.fmu"));
+        twr_import::open(&path).with_context(|| {
+            format!(
+                "opening {} (build and pack the FMUs: twr pack)",
+                path.display()
+            )
+        })
+    };
+    let (plant, controller) = (open("TwrPlant")?, open(&run.controller)?);
+    let shard = o.shard.as_deref().map_or(Ok((0, 1)), parse_shard)?;
+    let out = o
+        .out
+        .clone()
+        .unwrap_or_else(|| o.target.join("region").join(&run.name));
+    let spec = SweepSpec {
+        scenario: o.scenario.display().to_string(),
+        run,
+        plant: &plant,
+        controller: &controller,
+        x: o.x.parse()?,
+        y: o.y.parse()?,
+        criterion: Criterion {
+            horizon: o.horizon,
+            tol_theta: o.tol_theta_deg.to_radians(),
+            tol_rate: o.tol_rate,
+            hold: 1.0,
+        },
+        shard,
+        threads: o.threads,
+        progress: true,
+    };
+    let result = sweep(&spec)?;
+    let s = result.stats;
+    print_summary(&result.csv);
+    println!(
+        "{} simulated, {} steps, {:.3} s on {} threads ({} plant + {} controller instances)",
+        s.simulated,
+        s.steps,
+        s.wall.as_secs_f64(),
+        s.threads,
+        s.plant_instances,
+        s.controller_instances
+    );
+    let csv_path = if shard.1 == 1 {
+        out.join("region.csv")
+    } else {
+        out.join(format!("region-shard-{}-of-{}.csv", shard.0, shard.1))
+    };
+    result.csv.write(&csv_path)?;
+    println!("wrote {}", csv_path.display());
+    if shard.1 == 1 {
+        let (png, svg) = plot_map(&out.join("region"), &result.csv)?;
+        println!("wrote {} and {}", png.display(), svg.display());
+    }
+    Ok(())
+}
+
+/// `twr region merge`: joins shard CSVs into `out` and draws the map beside it.
+pub fn merge_command(parts: &[PathBuf], out: &Path) -> Result<()> {
+    let parts = parts
+        .iter()
+        .map(|p| RegionCsv::from_file(p))
+        .collect::<Result<Vec<_>>>()?;
+    let merged = merge(&parts)?;
+    merged.write(out)?;
+    print_summary(&merged);
+    let (png, svg) = plot_map(&out.with_extension(""), &merged)?;
+    println!(
+        "wrote {}, {} and {}",
+        out.display(),
+        png.display(),
+        svg.display()
+    );
+    Ok(())
+}
+
