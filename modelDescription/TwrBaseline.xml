@@ -1,5 +1,5 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="2.0" modelName="TwrBaseline" guid="{e119a191-0dd1-424e-84a6-8887ddf7e850}" description="Baseline LQR with integral of the speed error for the two-wheeled robot" version="0.1.0" generationTool="twr-fmi2 0.1.0" variableNamingConvention="flat" numberOfEventIndicators="0">
+<fmiModelDescription fmiVersion="2.0" modelName="TwrBaseline" guid="{44c544c3-d3c2-3893-d960-410ec46987b0}" description="Baseline LQR with integral of the speed error for the two-wheeled robot" version="0.1.0" generationTool="twr-fmi2 0.1.0" variableNamingConvention="flat" numberOfEventIndicators="0">
   <CoSimulation modelIdentifier="TwrBaseline" needsExecutionTool="false" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false" maxOutputDerivativeOrder="0" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="false"/>
   <UnitDefinitions>
     <Unit name="1">
@@ -143,7 +143,7 @@
     <ScalarVariable name="g" valueReference="27" description="Gravitational acceleration" causality="parameter" variability="fixed" initial="exact">
       <Real unit="m/s2" start="9.81"/>
     </ScalarVariable>
-    <ScalarVariable name="b" valueReference="28" description="Viscous friction body-wheels (total)" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="b" valueReference="28" description="Viscous friction between body and wheels (total); the Table 2-1 motors have 0.0584" causality="parameter" variability="fixed" initial="exact">
       <Real unit="N.m.s/rad" start="0.0"/>
     </ScalarVariable>
   </ModelVariables>

@@ -1,5 +1,5 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="2.0" modelName="TwrGainScheduled" guid="{182a5fbc-0614-a989-de0e-c94d56959a96}" description="Gain-scheduled LQR over the wheel-terrain contact angle for the two-wheeled robot" version="0.1.0" generationTool="twr-fmi2 0.1.0" variableNamingConvention="flat" numberOfEventIndicators="0">
+<fmiModelDescription fmiVersion="2.0" modelName="TwrGainScheduled" guid="{80352682-c694-76c3-86c4-2639443b63c0}" description="Gain-scheduled LQR over the wheel-terrain contact angle for the two-wheeled robot" version="0.1.0" generationTool="twr-fmi2 0.1.0" variableNamingConvention="flat" numberOfEventIndicators="0">
   <CoSimulation modelIdentifier="TwrGainScheduled" needsExecutionTool="false" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false" maxOutputDerivativeOrder="0" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="false"/>
   <UnitDefinitions>
     <Unit name="1">
@@ -51,11 +51,11 @@
     </SimpleType>
     <SimpleType name="TerrainKind">
       <Enumeration>
-        <Item name="flat" value="1" description="Horizontal ground"/>
-        <Item name="incline" value="2" description="Plane of slope `slope`"/>
-        <Item name="bump" value="3" description="Corrected (6.1) bump"/>
-        <Item name="wavy" value="4" description="Periodic footpath"/>
-        <Item name="table" value="5" description="Smoothed table of points"/>
+        <Item name="flat" value="1" description="Horizontal ground z = 0"/>
+        <Item name="incline" value="2" description="Plane of slope `slope` through the origin"/>
+        <Item name="bump" value="3" description="Corrected (6.1) bump: bump_height, bump_center, bump_half_width"/>
+        <Item name="wavy" value="4" description="Footpath z = wave_height/2 (1 - cos(2 pi x / wavelength))"/>
+        <Item name="table" value="5" description="Points `table_points` smoothed by a Gaussian of width table_smoothing"/>
       </Enumeration>
     </SimpleType>
     <SimpleType name="RobotPreset">
@@ -152,31 +152,31 @@
     <ScalarVariable name="alpha_source" valueReference="25" description="Where the scheduling angle comes from" causality="parameter" variability="fixed" initial="exact">
       <Enumeration declaredType="AlphaSource" start="1"/>
     </ScalarVariable>
-    <ScalarVariable name="terrain" valueReference="26" description="Known terrain for alpha_source = wheel_angle" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="terrain" valueReference="26" description="Terrain kind" causality="parameter" variability="fixed" initial="exact">
       <Enumeration declaredType="TerrainKind" start="1"/>
     </ScalarVariable>
-    <ScalarVariable name="slope" valueReference="27" description="Incline slope" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="slope" valueReference="27" description="Slope of the incline, &gt; 0 uphill toward +x" causality="parameter" variability="fixed" initial="exact">
       <Real unit="rad" start="0.0"/>
     </ScalarVariable>
-    <ScalarVariable name="bump_height" valueReference="28" description="Bump crest height" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="bump_height" valueReference="28" description="Crest height of the bump" causality="parameter" variability="fixed" initial="exact">
       <Real unit="m" start="0.184"/>
     </ScalarVariable>
-    <ScalarVariable name="bump_center" valueReference="29" description="Bump centre" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="bump_center" valueReference="29" description="Centre of the bump" causality="parameter" variability="fixed" initial="exact">
       <Real unit="m" start="2.0"/>
     </ScalarVariable>
-    <ScalarVariable name="bump_half_width" valueReference="30" description="Bump half-width" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="bump_half_width" valueReference="30" description="Half-width of the bump" causality="parameter" variability="fixed" initial="exact">
       <Real unit="m" start="1.0"/>
     </ScalarVariable>
-    <ScalarVariable name="wave_height" valueReference="31" description="Wavy crest-to-trough height" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="wave_height" valueReference="31" description="Crest-to-trough height of the wavy footpath" causality="parameter" variability="fixed" initial="exact">
       <Real unit="m" start="0.05"/>
     </ScalarVariable>
-    <ScalarVariable name="wavelength" valueReference="32" description="Wavy wavelength" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="wavelength" valueReference="32" description="Wavelength of the wavy footpath" causality="parameter" variability="fixed" initial="exact">
       <Real unit="m" start="2.0"/>
     </ScalarVariable>
-    <ScalarVariable name="table_points" valueReference="33" description="Table points &apos;x z; ...&apos; [m]" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="table_points" valueReference="33" description="Terrain points &apos;x z; x z; ...&apos; [m], x increasing, flat outside" causality="parameter" variability="fixed" initial="exact">
       <String start="0 0; 1 0; 1.5 0.05; 2.5 0.05; 3 0"/>
     </ScalarVariable>
-    <ScalarVariable name="table_smoothing" valueReference="34" description="Table smoothing width" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="table_smoothing" valueReference="34" description="Gaussian smoothing width of the table terrain" causality="parameter" variability="fixed" initial="exact">
       <Real unit="m" start="0.1"/>
     </ScalarVariable>
     <ScalarVariable name="x0" valueReference="35" description="Contact point at initialization (wheel_angle)" causality="parameter" variability="fixed" initial="exact">
@@ -212,7 +212,7 @@
     <ScalarVariable name="g" valueReference="45" description="Gravitational acceleration" causality="parameter" variability="fixed" initial="exact">
       <Real unit="m/s2" start="9.81"/>
     </ScalarVariable>
-    <ScalarVariable name="b" valueReference="46" description="Viscous friction body-wheels (total)" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="b" valueReference="46" description="Viscous friction between body and wheels (total); the Table 2-1 motors have 0.0584" causality="parameter" variability="fixed" initial="exact">
       <Real unit="N.m.s/rad" start="0.0"/>
     </ScalarVariable>
   </ModelVariables>

@@ -1,9 +1,12 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="2.0" modelName="TwrLfbc" guid="{ee2e734d-a047-c114-8a55-d70923edb1b0}" description="Corrected control-Lyapunov-function controller (LFBC) for the two-wheeled robot" version="0.1.0" generationTool="twr-fmi2 0.1.0" variableNamingConvention="flat" numberOfEventIndicators="0">
+<fmiModelDescription fmiVersion="2.0" modelName="TwrLfbc" guid="{5a933f56-c343-dd28-891b-3142c1670920}" description="Corrected control-Lyapunov-function controller (LFBC) for the two-wheeled robot" version="0.1.0" generationTool="twr-fmi2 0.1.0" variableNamingConvention="flat" numberOfEventIndicators="0">
   <CoSimulation modelIdentifier="TwrLfbc" needsExecutionTool="false" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false" maxOutputDerivativeOrder="0" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="false"/>
   <UnitDefinitions>
     <Unit name="1">
       <BaseUnit/>
+    </Unit>
+    <Unit name="1/s">
+      <BaseUnit s="-1"/>
     </Unit>
     <Unit name="N.m">
       <BaseUnit kg="1" m="2" s="-2"/>
@@ -83,8 +86,8 @@
     <ScalarVariable name="T_e" valueReference="10" description="Holding torque on the design slope" causality="calculatedParameter" variability="fixed" initial="calculated">
       <Real unit="N.m"/>
     </ScalarVariable>
-    <ScalarVariable name="omega" valueReference="11" description="Time scale sqrt(A&apos;(theta_e)) on the design slope [1/s]" causality="calculatedParameter" variability="fixed" initial="calculated">
-      <Real unit="rad/s"/>
+    <ScalarVariable name="omega" valueReference="11" description="Time scale sqrt(A&apos;(theta_e)) on the design slope" causality="calculatedParameter" variability="fixed" initial="calculated">
+      <Real unit="1/s"/>
     </ScalarVariable>
     <ScalarVariable name="H0" valueReference="12" description="Length scale H(theta_e) on the design slope" causality="calculatedParameter" variability="fixed" initial="calculated">
       <Real unit="m"/>
@@ -143,7 +146,7 @@
     <ScalarVariable name="g" valueReference="30" description="Gravitational acceleration" causality="parameter" variability="fixed" initial="exact">
       <Real unit="m/s2" start="9.81"/>
     </ScalarVariable>
-    <ScalarVariable name="b" valueReference="31" description="Viscous friction body-wheels (total)" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="b" valueReference="31" description="Viscous friction between body and wheels (total); the Table 2-1 motors have 0.0584" causality="parameter" variability="fixed" initial="exact">
       <Real unit="N.m.s/rad" start="0.0"/>
     </ScalarVariable>
   </ModelVariables>

@@ -1,5 +1,5 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="2.0" modelName="TwrPd" guid="{d161062b-8b9b-abb0-fdc8-afc36f4fc530}" description="PD control of the pitch of the two-wheeled robot (model validation)" version="0.1.0" generationTool="twr-fmi2 0.1.0" variableNamingConvention="flat" numberOfEventIndicators="0">
+<fmiModelDescription fmiVersion="2.0" modelName="TwrPd" guid="{fbaec0a5-31f0-6c7f-59da-c6048495ceb6}" description="PD control of the pitch of the two-wheeled robot (model validation)" version="0.1.0" generationTool="twr-fmi2 0.1.0" variableNamingConvention="flat" numberOfEventIndicators="0">
   <CoSimulation modelIdentifier="TwrPd" needsExecutionTool="false" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false" maxOutputDerivativeOrder="0" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="false"/>
   <UnitDefinitions>
     <Unit name="N.m">
@@ -110,7 +110,7 @@
     <ScalarVariable name="g" valueReference="19" description="Gravitational acceleration" causality="parameter" variability="fixed" initial="exact">
       <Real unit="m/s2" start="9.81"/>
     </ScalarVariable>
-    <ScalarVariable name="b" valueReference="20" description="Viscous friction body-wheels (total)" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="b" valueReference="20" description="Viscous friction between body and wheels (total); the Table 2-1 motors have 0.0584" causality="parameter" variability="fixed" initial="exact">
       <Real unit="N.m.s/rad" start="0.0"/>
     </ScalarVariable>
   </ModelVariables>

@@ -1,5 +1,5 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="2.0" modelName="TwrPlant" guid="{688115e4-2c24-674f-9038-6f95417135b0}" description="Two-wheeled robot (pendulum body on wheels, no slip) on flat, inclined or uneven terrain" version="0.1.0" generationTool="twr-fmi2 0.1.0" variableNamingConvention="flat" numberOfEventIndicators="0">
+<fmiModelDescription fmiVersion="2.0" modelName="TwrPlant" guid="{eac69842-1a07-78c9-af60-b1646a90d976}" description="Two-wheeled robot (pendulum body on wheels, no slip) on flat, inclined or uneven terrain" version="0.1.0" generationTool="twr-fmi2 0.1.0" variableNamingConvention="flat" numberOfEventIndicators="0">
   <CoSimulation modelIdentifier="TwrPlant" needsExecutionTool="false" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false" maxOutputDerivativeOrder="0" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="false"/>
   <UnitDefinitions>
     <Unit name="1">
@@ -50,6 +50,13 @@
         <Item name="bump" value="3" description="Corrected (6.1) bump: bump_height, bump_center, bump_half_width"/>
         <Item name="wavy" value="4" description="Footpath z = wave_height/2 (1 - cos(2 pi x / wavelength))"/>
         <Item name="table" value="5" description="Points `table_points` smoothed by a Gaussian of width table_smoothing"/>
+      </Enumeration>
+    </SimpleType>
+    <SimpleType name="RobotPreset">
+      <Enumeration>
+        <Item name="custom" value="1" description="The parameters M, I_p, l, m, I, r, n_w, g, b as set"/>
+        <Item name="table-2-1" value="2" description="Table 2-1: M = 43 kg, I_p = 0.56 kg m2, l = 0.024 m (b = 0)"/>
+        <Item name="chapter-4" value="3" description="Chapter 4 body: M = 45 kg, I_p = 1.3 kg m2, l = 0.19 m, Table 2-1 wheels (b = 0)"/>
       </Enumeration>
     </SimpleType>
   </TypeDefinitions>
@@ -115,7 +122,7 @@
     <ScalarVariable name="alpha_limit" valueReference="17" description="Steepest slope with an equilibrium, asin(M l / ((M + n_w m) r))" causality="calculatedParameter" variability="fixed" initial="calculated">
       <Real unit="rad"/>
     </ScalarVariable>
-    <ScalarVariable name="M" valueReference="18" description="Body mass (Table 2-1)" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="M" valueReference="18" description="Body mass" causality="parameter" variability="fixed" initial="exact">
       <Real unit="kg" start="43.0"/>
     </ScalarVariable>
     <ScalarVariable name="I_p" valueReference="19" description="Body pitch inertia about its centre of mass" causality="parameter" variability="fixed" initial="exact">
@@ -192,6 +199,9 @@
     </ScalarVariable>
     <ScalarVariable name="rtol" valueReference="43" description="Relative tolerance of the adaptive integrator (the experiment&apos;s tolerance, if tighter, wins)" causality="parameter" variability="fixed" initial="exact">
       <Real unit="1" start="1e-8"/>
+    </ScalarVariable>
+    <ScalarVariable name="preset" valueReference="44" description="Robot parameters: custom (the values below) or a named preset" causality="parameter" variability="fixed" initial="exact">
+      <Enumeration declaredType="RobotPreset" start="1"/>
     </ScalarVariable>
   </ModelVariables>
   <ModelStructure>

@@ -2,7 +2,7 @@
 `scipy.linalg.solve_continuous_are`: P agrees to 1e-9 relative (Frobenius) on the Table 2-1
 linearization, a double integrator and random well-conditioned problems.
 
-The Rust side is the example `fmu/control/examples/care_json.rs`, built once per session:
+The Rust side is the example `fmu/lib/control/examples/care_json.rs`, built once per session:
     cargo build --release -p twr-control --example care_json
 `TWR_CARE_JSON` points at a prebuilt binary instead. A failed build or run fails the test.
 

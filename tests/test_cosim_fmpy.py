@@ -2,13 +2,10 @@
 (tests/cosim_fmpy.py, same step order): TwrPlant + TwrBaseline, theta0 = 5 deg, 5 s at
 h = 1 ms. Same columns, every value within 1e-9 (scaled).
 
-FMUs: target/fmu, or $TWR_FMU_DIR. The twr binary: $TWR_BIN, else the newer of
-target/release/twr and target/debug/twr. Build and pack first:
-    cargo build --release -p twr-tools -p twr-plant -p twr-baseline && target/release/twr pack
+See twr_support.py for where the FMUs and twr come from.
 """
 
 import math
-import os
 import subprocess
 import sys
 from pathlib import Path
@@ -18,35 +15,15 @@ import pytest
 from fmpy import read_model_description
 from fmpy.util import read_csv
 
-ROOT = Path(__file__).resolve().parent.parent
-FMU_DIR = Path(os.environ.get("TWR_FMU_DIR", ROOT / "target" / "fmu"))
+from twr_support import fmu, twr_binary
+
 SCRIPT = Path(__file__).resolve().parent / "cosim_fmpy.py"
-BUILD_HINT = (
-    "build and pack them: cargo build --release -p twr-tools -p twr-plant -p twr-baseline "
-    "&& target/release/twr pack"
-)
 
 THETA0 = math.radians(5.0)  # 0.08726646259971647
 STOP = 5.0
 STEP = 0.001
 # |a - b| <= RTOL (1 + |b|).
 RTOL = 1e-9
-
-
-def twr_binary() -> Path:
-    if "TWR_BIN" in os.environ:
-        return Path(os.environ["TWR_BIN"])
-    candidates = [p for p in (ROOT / "target" / "release" / "twr", ROOT / "target" / "debug" / "twr") if p.is_file()]
-    if not candidates:
-        pytest.fail("no twr binary in target/release or target/debug (cargo build --release -p twr-tools)")
-    return max(candidates, key=lambda p: p.stat().st_mtime)
-
-
-def fmu(name: str) -> Path:
-    path = FMU_DIR / f"{name}.fmu"
-    if not path.is_file():
-        pytest.fail(f"{path} not found; {BUILD_HINT}")
-    return path
 
 
 def scenario_args(out: Path) -> list:

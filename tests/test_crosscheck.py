@@ -4,13 +4,9 @@ model's `_ref.csv` is reproduced by `fmpy.simulate_fmu` driven by its `_in.csv` 
 and the files respect the rules' limits (<= 1 MB, <= 10 columns, quoted header names of
 the model description, time first).
 
-FMUs: target/fmu/*.fmu, or $TWR_FMU_DIR. The twr binary: $TWR_BIN, else the newer of
-target/release/twr and target/debug/twr. Build and pack first:
-    cargo build --release -p twr-tools -p twr-plant -p twr-baseline -p twr-gain-scheduled \
-        -p twr-lfbc -p twr-pd && target/release/twr pack
+Every FMU of `twr list` (see twr_support.py for where the FMUs and twr come from).
 """
 
-import os
 import subprocess
 from pathlib import Path
 
@@ -19,33 +15,19 @@ import pytest
 from fmpy import read_model_description, simulate_fmu
 from fmpy.util import read_csv, read_ref_opt_file, validate_result
 
-ROOT = Path(__file__).resolve().parent.parent
-FMU_DIR = Path(os.environ.get("TWR_FMU_DIR", ROOT / "target" / "fmu"))
-FMUS = sorted(FMU_DIR.glob("*.fmu"))
-BUILD_HINT = (
-    "build and pack them: cargo build --release -p twr-tools -p twr-plant -p twr-baseline "
-    "-p twr-gain-scheduled -p twr-lfbc -p twr-pd && target/release/twr pack"
-)
+from twr_support import FMU_DIR, FMU_IDS, fmu, twr_binary
+
 MAX_CSV_BYTES = 1_000_000
 MAX_COLUMNS = 10
 # fmpy and twr agree far better than validate_result's band: |a - b| <= RTOL (1 + |b|).
 RTOL = 1e-9
 
 
-def twr_binary() -> Path:
-    if "TWR_BIN" in os.environ:
-        return Path(os.environ["TWR_BIN"])
-    candidates = [p for p in (ROOT / "target" / "release" / "twr", ROOT / "target" / "debug" / "twr") if p.is_file()]
-    if not candidates:
-        pytest.fail("no twr binary in target/release or target/debug (cargo build --release -p twr-tools)")
-    return max(candidates, key=lambda p: p.stat().st_mtime)
-
-
 @pytest.fixture(scope="module")
 def crosscheck(tmp_path_factory) -> dict:
     """Runs `twr crosscheck` once; returns {model name: its directory}."""
-    if not FMUS:
-        pytest.fail(f"no .fmu in {FMU_DIR}; {BUILD_HINT}")
+    for name in FMU_IDS:
+        fmu(name)
     out = tmp_path_factory.mktemp("crosscheck")
     command = [str(twr_binary()), "crosscheck", "--fmu-dir", str(FMU_DIR), "--out", str(out)]
     run = subprocess.run(command, capture_output=True, text=True, timeout=600)
@@ -55,8 +37,8 @@ def crosscheck(tmp_path_factory) -> dict:
     return dirs
 
 
-def model_dir(crosscheck: dict, fmu: Path) -> Path:
-    md = read_model_description(str(fmu))
+def model_dir(crosscheck: dict, path: Path) -> Path:
+    md = read_model_description(str(path))
     assert md.modelName in crosscheck, f"no cross-check directory for {md.modelName}: {sorted(crosscheck)}"
     directory = crosscheck[md.modelName]
     assert directory.parent.name == (md.version or directory.parent.name), "the version directory is the FMU's version"
@@ -72,24 +54,21 @@ def header_names(path: Path) -> list:
     return [field[1:-1] for field in fields]
 
 
-def test_fmus_are_found():
-    assert FMUS, f"no .fmu in {FMU_DIR}; {BUILD_HINT}"
-
-
 def test_every_fmu_is_exported(crosscheck):
-    expected = sorted(read_model_description(str(fmu)).modelName for fmu in FMUS)
+    expected = sorted(read_model_description(str(fmu(name))).modelName for name in FMU_IDS)
     assert sorted(crosscheck) == expected
 
 
-@pytest.mark.parametrize("fmu", FMUS, ids=[p.stem for p in FMUS])
-def test_files_respect_the_rules(crosscheck, fmu):
-    directory = model_dir(crosscheck, fmu)
+@pytest.mark.parametrize("name", FMU_IDS)
+def test_files_respect_the_rules(crosscheck, name):
+    path = fmu(name)
+    directory = model_dir(crosscheck, path)
     model = directory.name
-    md = read_model_description(str(fmu))
+    md = read_model_description(str(path))
     names = {v.name for v in md.modelVariables}
     inputs = [v.name for v in md.modelVariables if v.causality == "input"]
 
-    assert (directory / f"{model}.fmu").read_bytes() == fmu.read_bytes()
+    assert (directory / f"{model}.fmu").read_bytes() == path.read_bytes()
     assert (directory / f"{model}.fmu").stat().st_size <= 10_000_000
     assert (directory / "ReadMe.md").is_file()
 
@@ -120,9 +99,10 @@ def test_files_respect_the_rules(crosscheck, fmu):
             assert set(np.unique(reference[v.name])) <= {0.0, 1.0}
 
 
-@pytest.mark.parametrize("fmu", FMUS, ids=[p.stem for p in FMUS])
-def test_fmpy_reproduces_the_reference(crosscheck, fmu):
-    directory = model_dir(crosscheck, fmu)
+@pytest.mark.parametrize("name", FMU_IDS)
+def test_fmpy_reproduces_the_reference(crosscheck, name):
+    path = fmu(name)
+    directory = model_dir(crosscheck, path)
     model = directory.name
     opts = read_ref_opt_file(str(directory / f"{model}_ref.opt"))
     reference = read_csv(str(directory / f"{model}_ref.csv"))

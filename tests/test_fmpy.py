@@ -1,12 +1,9 @@
 """Cross-checks of the packed FMUs with fmpy: static validation, and `fmpy.simulate_fmu`
 against `twr simulate` on the same experiments (same columns, values within 1e-9 scaled).
 
-FMUs: target/fmu/*.fmu, or $TWR_FMU_DIR. The twr binary: $TWR_BIN, else the newer of
-target/release/twr and target/debug/twr. Build and pack first:
-    cargo build --release -p twr-plant -p twr-tools && target/release/twr pack
+Every FMU of `twr list` (see twr_support.py for where the FMUs and twr come from).
 """
 
-import os
 import subprocess
 from pathlib import Path
 
@@ -16,10 +13,7 @@ from fmpy import read_model_description, simulate_fmu
 from fmpy.util import read_csv
 from fmpy.validation import validate_fmu
 
-ROOT = Path(__file__).resolve().parent.parent
-FMU_DIR = Path(os.environ.get("TWR_FMU_DIR", ROOT / "target" / "fmu"))
-FMUS = sorted(FMU_DIR.glob("*.fmu"))
-BUILD_HINT = "build and pack them: cargo build --release -p twr-plant -p twr-tools && target/release/twr pack"
+from twr_support import FMU_IDS, fmu, twr_binary
 
 # Agreement required between fmpy and twr: |a - b| <= RTOL * (1 + |b|).
 RTOL = 1e-9
@@ -28,20 +22,8 @@ RTOL = 1e-9
 BUMP_START = {"x0": 0.5, "x_dot0": 1.0, "theta0": 0.05, "stop_on_fall": False}
 
 
-def twr_binary() -> Path:
-    if "TWR_BIN" in os.environ:
-        return Path(os.environ["TWR_BIN"])
-    candidates = [p for p in (ROOT / "target" / "release" / "twr", ROOT / "target" / "debug" / "twr") if p.is_file()]
-    if not candidates:
-        pytest.fail("no twr binary in target/release or target/debug (cargo build --release -p twr-tools)")
-    return max(candidates, key=lambda p: p.stat().st_mtime)
-
-
 def plant_fmu() -> Path:
-    path = FMU_DIR / "TwrPlant.fmu"
-    if not path.is_file():
-        pytest.fail(f"{path} not found; {BUILD_HINT}")
-    return path
+    return fmu("TwrPlant")
 
 
 def twr_simulate(fmu: Path, out: Path, *args: str) -> np.ndarray:
@@ -72,33 +54,29 @@ def assert_same_results(fmpy_result: np.ndarray, twr_result: np.ndarray) -> None
     assert not worst, f"fmpy and twr disagree (column: first row, fmpy, twr): {worst}"
 
 
-def test_fmus_are_found():
-    assert FMUS, f"no .fmu in {FMU_DIR}; {BUILD_HINT}"
-
-
-@pytest.mark.parametrize("fmu", FMUS, ids=[p.stem for p in FMUS])
-def test_validate_fmu_finds_no_problem(fmu):
-    assert validate_fmu(str(fmu)) == []
+@pytest.mark.parametrize("name", FMU_IDS)
+def test_validate_fmu_finds_no_problem(name):
+    assert validate_fmu(str(fmu(name))) == []
 
 
 def test_default_experiment_matches_fmpy(tmp_path):
-    fmu = plant_fmu()
-    reference = simulate_fmu(str(fmu))
-    result = twr_simulate(fmu, tmp_path / "twr.csv")
+    plant = plant_fmu()
+    reference = simulate_fmu(str(plant))
+    result = twr_simulate(plant, tmp_path / "twr.csv")
     assert_same_results(reference, result)
 
 
 def test_a_fall_ends_both_runs_at_the_same_time(tmp_path):
-    fmu = plant_fmu()
-    reference = simulate_fmu(str(fmu), start_values={"theta0": 0.05})
-    result = twr_simulate(fmu, tmp_path / "twr.csv", "--set", "theta0=0.05")
+    plant = plant_fmu()
+    reference = simulate_fmu(str(plant), start_values={"theta0": 0.05})
+    result = twr_simulate(plant, tmp_path / "twr.csv", "--set", "theta0=0.05")
     assert_same_results(reference, result)
-    assert reference["time"][-1] < float(read_model_description(str(fmu)).defaultExperiment.stopTime)
+    assert reference["time"][-1] < float(read_model_description(str(plant)).defaultExperiment.stopTime)
     assert reference["fallen"][-1]
 
 
 def test_bump_with_a_torque_input_matches_fmpy(tmp_path):
-    fmu = plant_fmu()
+    plant = plant_fmu()
     # T = 2 sin(3 t) N.m sampled on the communication grid; the CSV holds the exact
     # doubles (repr round-trips) that fmpy gets as a structured array.
     t = np.arange(301) * 0.01
@@ -110,12 +88,12 @@ def test_bump_with_a_torque_input_matches_fmpy(tmp_path):
         for a, b in zip(t, torque):
             f.write(f"{float(a)!r},{float(b)!r}\n")
 
-    start_values = dict(BUMP_START, terrain=enumeration_value(fmu, "terrain", "bump"))
-    reference = simulate_fmu(str(fmu), stop_time=3.0, output_interval=0.01, start_values=start_values, input=signals)
+    start_values = dict(BUMP_START, terrain=enumeration_value(plant, "terrain", "bump"))
+    reference = simulate_fmu(str(plant), stop_time=3.0, output_interval=0.01, start_values=start_values, input=signals)
 
     sets = [f"--set={name}={str(value).lower()}" for name, value in BUMP_START.items()]
     result = twr_simulate(
-        fmu, tmp_path / "twr.csv", "--stop", "3", "--step", "0.01", "--set", "terrain=bump", *sets,
+        plant, tmp_path / "twr.csv", "--stop", "3", "--step", "0.01", "--set", "terrain=bump", *sets,
         "--input", str(input_csv),
     )
     assert_same_results(reference, result)

@@ -12,8 +12,8 @@
 use anyhow::{Context, Result, bail};
 use std::path::PathBuf;
 use std::sync::{Arc, OnceLock};
-use twr_import::{Fmi2Instance, Fmi2Library, built_library};
 use twr_import::model_description::{Causality, ModelDescription, VariableKind};
+use twr_import::{Fmi2Instance, Fmi2Library, built_library};
 use twr_tools::registry::REGISTRY;
 
 /// Steps per cycle.

@@ -26,10 +26,10 @@ use twr_model::terrain::{Kind, TerrainSpec};
 use twr_model::{Preset, Robot, State, TerrainKind};
 
 use crate::cosim::{ComponentSpec, CosimSpec, Signal, cosimulate};
-use twr_import::{OpenedFmu, open};
 use crate::region::{Criterion, SweepSpec, select_run, sweep};
 use crate::scenario::ScenarioFile;
 use crate::simulate::{SimulationOptions, simulate};
+use twr_import::{OpenedFmu, open};
 
 /// The Python side of c (fmpy), run with the venv's interpreter.
 const FMPY_SCRIPT: &str = include_str!("../bench/fmpy_loop.py");

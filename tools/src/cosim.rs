@@ -66,9 +66,7 @@ pub fn cosimulate(spec: &CosimSpec) -> Result<Trajectory> {
     let mut recorders = Vec::new();
     for c in &spec.components {
         let md = &c.fmu.model_description;
-        start_values.push(
-            parse_start_values(md, &c.start_values).with_context(|| c.name.clone())?,
-        );
+        start_values.push(parse_start_values(md, &c.start_values).with_context(|| c.name.clone())?);
         recorders.push(match &c.record {
             None => Recorder::new(md),
             Some(names) => {

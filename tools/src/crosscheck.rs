@@ -22,11 +22,12 @@ use anyhow::{Context, Result, bail, ensure};
 use quick_xml::Reader;
 use quick_xml::events::Event;
 
-use twr_import::OpenedFmu;
 use crate::input::{InputTable, isclose};
-use twr_import::model_description::{BaseType, Causality, ModelDescription};
+use crate::registry::RegistryEntry;
 use crate::simulate::{SimulationOptions, simulate};
 use crate::trajectory::{EndReason, Trajectory, format_number};
+use twr_import::OpenedFmu;
+use twr_import::model_description::{BaseType, Causality, ModelDescription};
 
 /// `{Tool_Name}` of the directory layout.
 pub const TOOL_NAME: &str = "twr-fmi";
@@ -44,22 +45,6 @@ pub const DEFAULT_STOP: f64 = 10.0;
 pub const DEFAULT_STEP: f64 = 0.01;
 /// Relative tolerance when the DefaultExperiment has none (the rules' example).
 pub const DEFAULT_REL_TOL: f64 = 1e-4;
-
-/// Reference outputs chosen by hand; other models record their first outputs.
-const CHOSEN_OUTPUTS: &[(&str, &[&str])] = &[(
-    "TwrPlant",
-    &[
-        "x",
-        "x_dot",
-        "theta",
-        "theta_dot",
-        "phi",
-        "alpha",
-        "E",
-        "P_motor",
-        "N",
-    ],
-)];
 
 /// The `_ref.opt` values.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -114,17 +99,25 @@ pub struct Exported {
     pub shortened: Option<Shortened>,
 }
 
+/// An input signal: name, formula for the ReadMe, value at t [s].
+type Signal = (&'static str, &'static str, fn(f64) -> f64);
+
+/// The deterministic input signals by input name. Any other input (`alpha`, `phi`, `v_ref`, ...) is 0.
+const SIGNALS: [Signal; 4] = [
+    ("T", "2 sin(3 t)", |t| 2.0 * (3.0 * t).sin()),
+    ("theta", "0.1 cos(2 t)", |t| 0.1 * (2.0 * t).cos()),
+    ("theta_dot", "-0.2 sin(2 t)", |t| -0.2 * (2.0 * t).sin()),
+    ("x_dot", "0.2 sin(t)", |t| 0.2 * t.sin()),
+];
+
 /// The deterministic input signal of an input called `name` at `t` (s): `T` = 2 sin 3t
 /// N m (the plant), `theta` = 0.1 cos 2t rad, `theta_dot` its derivative, `x_dot` =
-/// 0.2 sin t m/s (the controllers); any other input (`alpha`, `phi`, `v_ref`, ...) is 0.
+/// 0.2 sin t m/s (the controllers); any other input is 0.
 pub fn input_signal(name: &str, t: f64) -> f64 {
-    match name {
-        "T" => 2.0 * (3.0 * t).sin(),
-        "theta" => 0.1 * (2.0 * t).cos(),
-        "theta_dot" => -0.2 * (2.0 * t).sin(),
-        "x_dot" => 0.2 * t.sin(),
-        _ => 0.0,
-    }
+    SIGNALS
+        .iter()
+        .find(|(n, _, _)| *n == name)
+        .map_or(0.0, |(_, _, f)| f(t))
 }
 
 /// The communication points `start + k·step` (computed, not accumulated) up to `stop`,
@@ -175,14 +168,13 @@ pub fn input_table(md: &ModelDescription, options: &RefOptions) -> Result<Option
     InputTable::new(time, names, columns).map(Some)
 }
 
-/// The outputs recorded in `_ref.csv`, in model-description order: the hand-picked ones
-/// (TwrPlant: x, x_dot, theta, theta_dot, phi, alpha, E, P_motor, N), else the first
-/// numeric outputs, at most [`MAX_COLUMNS`] − 1.
+/// The outputs recorded in `_ref.csv`, in model-description order: the registry's
+/// choice for the model (TwrPlant: x, x_dot, theta, theta_dot, phi, alpha, E, P_motor,
+/// N), else the first numeric outputs, at most [`MAX_COLUMNS`] − 1.
 pub fn reference_outputs(md: &ModelDescription) -> Vec<String> {
-    let chosen = CHOSEN_OUTPUTS
-        .iter()
-        .find(|(model, _)| *model == md.model_name)
-        .map(|(_, names)| *names);
+    let chosen = RegistryEntry::find(&md.model_name)
+        .map(|e| e.crosscheck_outputs)
+        .filter(|names| !names.is_empty());
     md.output_variables()
         .filter(|v| v.name != "time" && v.kind.base_type() != BaseType::String)
         .filter(|v| chosen.is_none_or(|names| names.contains(&v.name.as_str())))
@@ -515,13 +507,10 @@ fn write_file(path: &Path, text: &str) -> Result<()> {
 
 /// How an input signal is defined, for the ReadMe.
 fn signal_formula(name: &str) -> &'static str {
-    match name {
-        "T" => "2 sin(3 t)",
-        "theta" => "0.1 cos(2 t)",
-        "theta_dot" => "-0.2 sin(2 t)",
-        "x_dot" => "0.2 sin(t)",
-        _ => "0",
-    }
+    SIGNALS
+        .iter()
+        .find(|(n, _, _)| *n == name)
+        .map_or("0", |(_, formula, _)| formula)
 }
 
 /// `text` ending with a full stop (empty stays empty).

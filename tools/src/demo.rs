@@ -1,11 +1,10 @@
 //! `twr demo`: the README's main job.
 
-use std::path::{Path, PathBuf};
-use std::process::Command;
+use std::path::Path;
 
 use anyhow::{Context, Result};
 
-use crate::registry::{REGISTRY, pack_registered};
+use crate::registry::build_and_pack;
 use crate::report::{FmuCache, run_scenario, summary_markdown};
 use crate::scenario::ScenarioFile;
 
@@ -16,30 +15,9 @@ pub const SUITE: [(&str, &str); 3] = [
     ("demo-bump", include_str!("../scenarios/demo-bump.toml")),
 ];
 
-/// Builds the FMU crates (release; quick when up to date) when run from a source tree and
-/// packs them into `<target>/fmu`, which it returns.
-pub fn build_and_pack(target: &Path) -> Result<PathBuf> {
-    let workspace = Path::new(env!("CARGO_MANIFEST_DIR")).join("..");
-    if workspace.join("Cargo.toml").is_file() {
-        let mut cargo = Command::new(std::env::var_os("CARGO").unwrap_or_else(|| "cargo".into()));
-        cargo
-            .current_dir(&workspace)
-            .args(["build", "--release", "--quiet"]);
-        for entry in REGISTRY {
-            cargo.args(["-p", &entry.package()]);
-        }
-        let status = cargo.status().context("running cargo to build the FMUs")?;
-        anyhow::ensure!(status.success(), "building the FMUs failed");
-    }
-    let fmu_dir = target.join("fmu");
-    let release = target.join("release");
-    pack_registered(REGISTRY, &[release.clone(), release.join("deps")], &fmu_dir)?;
-    Ok(fmu_dir)
-}
-
-/// [`build_and_pack`], then runs the suite into `out` and returns the summary.
+/// [`build_and_pack`] (release), then runs the suite into `out` and returns the summary.
 pub fn run(target: &Path, out: &Path) -> Result<String> {
-    let fmu_dir = build_and_pack(target)?;
+    let fmu_dir = build_and_pack(target, "release")?;
     let mut fmus = FmuCache::new(&fmu_dir);
     let mut summary = String::from("# twr demo\n\n");
     for (stem, text) in SUITE {

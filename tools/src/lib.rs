@@ -1,6 +1,8 @@
 //! The `twr` tools as a library: pack `.fmu` archives, read model descriptions, and run
 //! an FMU with fmpy's fixed-step semantics.
 
+#![warn(missing_docs)]
+
 pub mod bench;
 pub mod cosim;
 pub mod crosscheck;

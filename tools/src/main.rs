@@ -5,7 +5,8 @@ use std::process::ExitCode;
 
 use anyhow::{Context, Result, anyhow};
 use clap::{Parser, Subcommand, ValueEnum};
-use twr_tools::registry::{REGISTRY, pack_registered};
+use twr_import::built::{library_dirs, target_dir};
+use twr_tools::registry::{REGISTRY, build_and_pack, pack_registered};
 use twr_tools::{InputTable, SimulationOptions};
 
 #[derive(Parser)]
@@ -27,8 +28,18 @@ enum Profile {
 
 #[derive(Subcommand)]
 enum Command {
+    /// The FMUs of this toolkit: id, crate, kind, description (the one list).
+    List {
+        /// Tab-separated `id crate lib kind description`, no header (for scripts).
+        #[arg(long)]
+        tsv: bool,
+    },
     /// Pack every built FMU crate into <out>/<modelIdentifier>.fmu.
     Pack {
+        /// Build them first (cargo build of every registered FMU, in the chosen profile;
+        /// from a source tree).
+        #[arg(long)]
+        build: bool,
         /// Output directory [default: <target>/fmu].
         #[arg(long)]
         out: Option<PathBuf>,
@@ -242,7 +253,7 @@ fn region_command(a: RegionArgs) -> Result<()> {
         return twr_tools::region::merge_command(&parts, &out);
     }
     let missing = |what: &str| anyhow!("twr region: {what} is required");
-    let target = default_target_dir();
+    let target = target_dir();
     twr_tools::region::command(&twr_tools::region::RegionOptions {
         scenario: a.scenario.ok_or_else(|| missing("SCENARIO"))?,
         run: a.run,
@@ -272,24 +283,28 @@ fn main() -> ExitCode {
 
 fn run(cli: Cli) -> Result<()> {
     match cli.command {
+        Command::List { tsv } => {
+            print!("{}", twr_tools::registry::list(tsv));
+            Ok(())
+        }
         Command::Pack {
+            build,
             out,
             profile,
-            target_dir,
+            target_dir: target,
         } => {
-            let target = target_dir.unwrap_or_else(default_target_dir);
+            let target = target.unwrap_or_else(target_dir);
             let names: &[&str] = match profile {
                 Some(Profile::Release) => &["release"],
                 Some(Profile::Debug) => &["debug"],
+                None if build => &["release"],
                 None => &["release", "debug"],
             };
-            // `deps/` holds the cdylib when it was built only as a dependency of twr-tools.
-            let profiles: Vec<PathBuf> = names
-                .iter()
-                .flat_map(|n| [target.join(n), target.join(n).join("deps")])
-                .collect();
+            if build {
+                build_and_pack(&target, names[0])?;
+            }
             let out = out.unwrap_or_else(|| target.join("fmu"));
-            let report = pack_registered(REGISTRY, &profiles, &out)?;
+            let report = pack_registered(REGISTRY, &library_dirs(&target, names), &out)?;
             for note in &report.skipped {
                 println!("note: {note}");
             }
@@ -313,7 +328,7 @@ fn run(cli: Cli) -> Result<()> {
             fmu_dir,
             out,
         } => {
-            let target = default_target_dir();
+            let target = target_dir();
             let out = out.unwrap_or_else(|| target.join("runs"));
             let summary = twr_tools::report::run_files(
                 &scenarios,
@@ -325,7 +340,7 @@ fn run(cli: Cli) -> Result<()> {
             Ok(())
         }
         Command::Demo { out } => {
-            let target = default_target_dir();
+            let target = target_dir();
             let out = out.unwrap_or_else(|| target.join("demo"));
             let summary = twr_tools::demo::run(&target, &out)?;
             println!("{summary}");
@@ -346,10 +361,10 @@ fn run(cli: Cli) -> Result<()> {
             fmu_dir,
             out,
         } => {
-            let target = default_target_dir();
+            let target = target_dir();
             let fmu_dir = match fmu_dir {
                 Some(dir) => dir,
-                None => twr_tools::demo::build_and_pack(&target)?,
+                None => build_and_pack(&target, "release")?,
             };
             let python = if no_fmpy {
                 None
@@ -383,10 +398,10 @@ fn run(cli: Cli) -> Result<()> {
             threads,
             fmu_dir,
         } => {
-            let target = default_target_dir();
+            let target = target_dir();
             let fmu_dir = match fmu_dir {
                 Some(dir) => dir,
-                None => twr_tools::demo::build_and_pack(&target)?,
+                None => build_and_pack(&target, "release")?,
             };
             let out = out.unwrap_or_else(|| target.join("reproduce"));
             anyhow::ensure!(grid >= 2, "--grid {grid}: at least 2 points per axis");
@@ -454,8 +469,7 @@ fn run(cli: Cli) -> Result<()> {
     }
 }
 
-/// `$CARGO_TARGET_DIR`, else the target directory holding this executable
-/// (`<target>/<profile>/twr`), else `./target`.
+/// `twr cosim`: the plant and the controller through the master, every output recorded.
 #[allow(clippy::too_many_arguments)]
 fn cosim_command(
     plant: &Path,
@@ -528,20 +542,6 @@ fn cosim_command(
         out.display()
     );
     Ok(())
-}
-
-fn default_target_dir() -> PathBuf {
-    if let Some(dir) = std::env::var_os("CARGO_TARGET_DIR") {
-        return PathBuf::from(dir);
-    }
-    std::env::current_exe()
-        .ok()
-        .and_then(|exe| {
-            let profile = exe.parent()?;
-            let name = profile.file_name()?.to_str()?;
-            matches!(name, "release" | "debug").then(|| profile.parent().map(Path::to_path_buf))?
-        })
-        .unwrap_or_else(|| PathBuf::from("target"))
 }
 
 /// `<fmu stem>_out.csv` in the current directory.

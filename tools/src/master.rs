@@ -88,8 +88,7 @@ fn batches(wires: Vec<Wire>) -> Result<(Vec<Batch>, Vec<SignalSlot>)> {
         if let Source::Signal(name, _) = &w.source {
             let (b, k) = match out.last() {
                 Some(b)
-                    if b.target == w.component
-                        && matches!(b.from, BatchSource::Signals { .. }) =>
+                    if b.target == w.component && matches!(b.from, BatchSource::Signals { .. }) =>
                 {
                     (out.len() - 1, b.vrs.len())
                 }
@@ -233,7 +232,9 @@ impl<'a> Master<'a> {
                 let v = md_of(component)
                     .find(input)
                     .filter(|v| v.causality == Causality::Input)
-                    .ok_or_else(|| anyhow!("{} has no input \"{input}\"", components[component].0))?;
+                    .ok_or_else(|| {
+                        anyhow!("{} has no input \"{input}\"", components[component].0)
+                    })?;
                 if wired.insert((component, v.value_reference)) {
                     wires.push(Wire {
                         component,
@@ -267,7 +268,12 @@ impl<'a> Master<'a> {
         }
         for (to, signal) in signals {
             let (tc, tv) = split(to)?;
-            add(&mut wires, component(tc)?, tv, Source::Signal(to.clone(), signal.clone()))?;
+            add(
+                &mut wires,
+                component(tc)?,
+                tv,
+                Source::Signal(to.clone(), signal.clone()),
+            )?;
         }
         for t in 0..components.len() {
             for input in md_of(t)
@@ -275,21 +281,19 @@ impl<'a> Master<'a> {
                 .iter()
                 .filter(|v| v.causality == Causality::Input)
             {
-                let source = (0..components.len())
-                    .filter(|&f| f != t)
-                    .find_map(|f| {
-                        md_of(f)
-                            .find(&input.name)
-                            .filter(|v| {
-                                v.causality == Causality::Output
-                                    && v.kind.base_type() == input.kind.base_type()
-                            })
-                            .map(|v| Source::Output {
-                                component: f,
-                                vr: v.value_reference,
-                                base: v.kind.base_type(),
-                            })
-                    });
+                let source = (0..components.len()).filter(|&f| f != t).find_map(|f| {
+                    md_of(f)
+                        .find(&input.name)
+                        .filter(|v| {
+                            v.causality == Causality::Output
+                                && v.kind.base_type() == input.kind.base_type()
+                        })
+                        .map(|v| Source::Output {
+                            component: f,
+                            vr: v.value_reference,
+                            base: v.kind.base_type(),
+                        })
+                });
                 if let Some(source) = source {
                     add(&mut wires, t, &input.name, source)?;
                 }

@@ -1,22 +1,70 @@
 //! The FMUs `twr pack` knows: one entry per FMU crate (a cdylib with an `artifacts()`).
 
 use std::path::{Path, PathBuf};
+use std::process::Command;
 
-use anyhow::{Result, bail};
+use anyhow::{Context, Result, bail, ensure};
 use twr_fmi2::FmuArtifacts;
 
 use crate::fmu_archive;
 
+/// What an FMU is for.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum FmuKind {
+    /// The robot: input `T`, the state as outputs.
+    Plant,
+    /// A controller: the plant's outputs in, `T` out.
+    Controller,
+}
+
+impl FmuKind {
+    /// `plant` or `controller`.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            FmuKind::Plant => "plant",
+            FmuKind::Controller => "controller",
+        }
+    }
+}
+
 /// One FMU crate.
 #[derive(Clone, Copy, Debug)]
 pub struct RegistryEntry {
-    /// The crate's library name: cargo builds `lib<lib_name>.so`.
-    pub lib_name: &'static str,
     /// The FMU's modelIdentifier.
     pub model_identifier: &'static str,
+    /// The crate's library name: cargo builds `lib<lib_name>.so` (the package name with
+    /// `_` for `-`).
+    pub lib_name: &'static str,
+    /// Plant or controller.
+    pub kind: FmuKind,
+    /// One line: the FMU's `description` (a test keeps the two equal).
+    pub description: &'static str,
+    /// The outputs of its FMI cross-check reference (`twr crosscheck`); empty: the first
+    /// numeric outputs.
+    pub crosscheck_outputs: &'static [&'static str],
 }
 
 impl RegistryEntry {
+    const fn new(
+        model_identifier: &'static str,
+        lib_name: &'static str,
+        kind: FmuKind,
+        description: &'static str,
+    ) -> Self {
+        RegistryEntry {
+            model_identifier,
+            lib_name,
+            kind,
+            description,
+            crosscheck_outputs: &[],
+        }
+    }
+
+    const fn crosscheck(mut self, outputs: &'static [&'static str]) -> Self {
+        self.crosscheck_outputs = outputs;
+        self
+    }
+
     /// The cargo package name (`twr_plant` → `twr-plant`).
     pub fn package(&self) -> String {
         self.lib_name.replace('_', "-")
@@ -26,31 +74,76 @@ impl RegistryEntry {
     pub fn library_file(&self) -> String {
         format!("lib{}.so", self.lib_name)
     }
+
+    /// The entry of a modelIdentifier.
+    pub fn find(model_identifier: &str) -> Option<&'static RegistryEntry> {
+        REGISTRY
+            .iter()
+            .find(|e| e.model_identifier == model_identifier)
+    }
 }
 
-/// Every FMU of the workspace.
+use FmuKind::{Controller, Plant};
+
+/// Every FMU of the workspace: the one list (`twr list` prints it; the scripts, the
+/// cross-checks, the fuzz targets and the tests take it from here). Adding an FMU is one
+/// line here; see `fmu/README.md`.
+#[rustfmt::skip]
 pub const REGISTRY: &[RegistryEntry] = &[
-    RegistryEntry {
-        lib_name: "twr_plant",
-        model_identifier: "TwrPlant",
-    },
-    RegistryEntry {
-        lib_name: "twr_baseline",
-        model_identifier: "TwrBaseline",
-    },
-    RegistryEntry {
-        lib_name: "twr_gain_scheduled",
-        model_identifier: "TwrGainScheduled",
-    },
-    RegistryEntry {
-        lib_name: "twr_lfbc",
-        model_identifier: "TwrLfbc",
-    },
-    RegistryEntry {
-        lib_name: "twr_pd",
-        model_identifier: "TwrPd",
-    },
+    RegistryEntry::new("TwrPlant", "twr_plant", Plant, "Two-wheeled robot (pendulum body on wheels, no slip) on flat, inclined or uneven terrain")
+        .crosscheck(&["x", "x_dot", "theta", "theta_dot", "phi", "alpha", "E", "P_motor", "N"]),
+    RegistryEntry::new("TwrBaseline", "twr_baseline", Controller, "Baseline LQR with integral of the speed error for the two-wheeled robot"),
+    RegistryEntry::new("TwrGainScheduled", "twr_gain_scheduled", Controller, "Gain-scheduled LQR over the wheel-terrain contact angle for the two-wheeled robot"),
+    RegistryEntry::new("TwrLfbc", "twr_lfbc", Controller, "Corrected control-Lyapunov-function controller (LFBC) for the two-wheeled robot"),
+    RegistryEntry::new("TwrPd", "twr_pd", Controller, "PD control of the pitch of the two-wheeled robot (model validation)"),
 ];
+
+/// `twr list`: the registry as a table, or as tab-separated `id package lib kind
+/// description` lines for scripts.
+pub fn list(tsv: bool) -> String {
+    let mut out = String::new();
+    if !tsv {
+        out.push_str(&format!(
+            "{:<18} {:<20} {:<11} {}\n",
+            "id", "crate", "kind", "description"
+        ));
+    }
+    for e in REGISTRY {
+        if tsv {
+            out.push_str(&format!(
+                "{}\t{}\t{}\t{}\t{}\n",
+                e.model_identifier,
+                e.package(),
+                e.lib_name,
+                e.kind.as_str(),
+                e.description
+            ));
+        } else {
+            out.push_str(&format!(
+                "{:<18} {:<20} {:<11} {}\n",
+                e.model_identifier,
+                e.package(),
+                e.kind.as_str(),
+                e.description
+            ));
+        }
+    }
+    out
+}
+
+/// The `cargo build` arguments that build every registered FMU: one command for the
+/// demo, the tests and the scripts alike, so that alternating them rebuilds nothing.
+pub fn build_args(release: bool) -> Vec<String> {
+    let mut args = vec!["build".to_owned()];
+    if release {
+        args.push("--release".to_owned());
+    }
+    args.extend(["-p".to_owned(), "twr-tools".to_owned()]);
+    for e in REGISTRY {
+        args.extend(["-p".to_owned(), e.package()]);
+    }
+    args
+}
 
 /// The modelDescription and documentation the built library carries: packed from the very
 /// binary they describe, so an archive can never pair a stale XML with a new binary.
@@ -117,10 +210,124 @@ pub fn pack_registered(
             .map(|e| format!("-p {}", e.package()))
             .collect();
         bail!(
-            "no FMU library is built:\n  {}\nbuild them with: cargo build --release {}",
+            "no FMU library is built:\n  {}\nbuild them with: cargo build --release {} (or twr pack --build)",
             report.skipped.join("\n  "),
             packages.join(" ")
         );
     }
     Ok(report)
 }
+
+/// Builds every registered FMU (and `twr`) with cargo when run from a source tree (one
+/// line on stderr says what it builds; cargo is quick when all is up to date), then packs
+/// the `profile`'s libraries into `<target>/fmu`, which it returns.
+pub fn build_and_pack(target: &Path, profile: &str) -> Result<PathBuf> {
+    let workspace = Path::new(env!("CARGO_MANIFEST_DIR")).join("..");
+    if workspace.join("Cargo.toml").is_file() {
+        let args = build_args(profile == "release");
+        eprintln!("twr: cargo {} (if out of date)", args.join(" "));
+        let status = Command::new(std::env::var_os("CARGO").unwrap_or_else(|| "cargo".into()))
+            .current_dir(&workspace)
+            .args(&args)
+            .arg("--quiet")
+            .status()
+            .context("running cargo to build the FMUs")?;
+        ensure!(status.success(), "building the FMUs failed");
+    }
+    let fmu_dir = target.join("fmu");
+    pack_registered(
+        REGISTRY,
+        &twr_import::built::library_dirs(target, &[profile]),
+        &fmu_dir,
+    )?;
+    Ok(fmu_dir)
+}
+
+impl RegistryEntry {
+    /// The crate's folder in the workspace: `fmu/adapters/<package without twr->`.
+    pub fn dir(&self) -> String {
+        let package = self.package();
+        format!(
+            "fmu/adapters/{}",
+            package.strip_prefix("twr-").unwrap_or(&package)
+        )
+    }
+
+    /// Its cargo-fuzz target: `fmi_<lib name without twr_>`.
+    pub fn fuzz_target(&self) -> String {
+        format!(
+            "fmi_{}",
+            self.lib_name.strip_prefix("twr_").unwrap_or(self.lib_name)
+        )
+    }
+}
+
+/// The fuzz crate's files generated from the registry (`tests/fuzz/Cargo.toml` and one
+/// `fuzz_targets/<target>.rs` per FMU), as (path relative to `tests/fuzz`, text). A test
+/// keeps the checked-in files equal to these; `TWR_BLESS=1` rewrites them.
+pub fn fuzz_crate_files() -> Vec<(String, String)> {
+    let mut manifest = String::from(FUZZ_MANIFEST_HEAD);
+    manifest.push_str(
+        "\n[dependencies]\nlibfuzzer-sys = \"0.4\"\ntwr-fmi2 = { path = \"../../fmu/lib/fmi2\" }\n",
+    );
+    for e in REGISTRY {
+        manifest.push_str(&format!(
+            "{} = {{ path = \"../../{}\" }}\n",
+            e.package(),
+            e.dir()
+        ));
+    }
+    manifest.push_str(FUZZ_MANIFEST_PROFILE);
+    let mut files = Vec::new();
+    for e in REGISTRY {
+        let target = e.fuzz_target();
+        manifest.push_str(&format!(
+            "\n[[bin]]\nname = \"{target}\"\npath = \"fuzz_targets/{target}.rs\"\ntest = false\ndoc = false\nbench = false\n"
+        ));
+        files.push((
+            format!("fuzz_targets/{target}.rs"),
+            format!(
+                "//! Fuzzes the fmi2* functions of {} (generated from the registry: see twr_fuzz).\n#![no_main]\n\ntwr_fuzz::fuzz_fmu!({});\n",
+                e.model_identifier, e.lib_name
+            ),
+        ));
+    }
+    files.insert(0, ("Cargo.toml".to_owned(), manifest));
+    files
+}
+
+const FUZZ_MANIFEST_HEAD: &str = r#"# GENERATED from the FMU registry (tools/src/registry.rs) by
+# `TWR_BLESS=1 cargo test -p twr-tools --test registry`: do not edit by hand.
+#
+# cargo-fuzz targets, one per FMU: each links that FMU's rlib and calls its exported
+# fmi2* functions directly, so the FMU code is instrumented (ASan, coverage). Not a
+# workspace member: it needs the sanitizer flags `cargo fuzz` passes (nightly features:
+# RUSTC_BOOTSTRAP=1 on stable).
+# Run: RUSTC_BOOTSTRAP=1 cargo fuzz run --fuzz-dir tests/fuzz fmi_plant  (from the root)
+[package]
+name = "twr-fuzz"
+version = "0.0.0"
+publish = false
+edition = "2024"
+license = "MIT OR Apache-2.0"
+
+[package.metadata]
+cargo-fuzz = true
+
+[lib]
+# The shared driver: decodes an input into a sequence of fmi2 calls.
+path = "src/lib.rs"
+test = false
+doc = false
+"#;
+
+const FUZZ_MANIFEST_PROFILE: &str = r#"
+# A workspace of its own: the root workspace excludes tests/fuzz.
+[workspace]
+members = ["."]
+
+[profile.release]
+debug = 1
+# The FMUs contain panics with catch_unwind at the C boundary: keep unwinding.
+panic = "unwind"
+"#;

@@ -8,11 +8,11 @@ use std::path::{Path, PathBuf};
 use anyhow::{Context, Result, anyhow};
 
 use crate::cosim::{ComponentSpec, CosimSpec, cosimulate};
-use twr_import::{OpenedFmu, open};
 use crate::metrics::{Metrics, Verdict, metrics};
 use crate::plot::{Panel, RunSeries, plot_runs};
 use crate::scenario::{Run, ScenarioFile};
 use crate::trajectory::Trajectory;
+use twr_import::{OpenedFmu, open};
 
 /// One run's outcome.
 #[derive(Clone, Debug)]

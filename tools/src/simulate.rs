@@ -17,16 +17,16 @@
 use std::sync::Arc;
 
 use anyhow::{Context, Result, anyhow, bail, ensure};
-use twr_import::{Fmi2Instance, Fmi2Library, InstantiateOptions};
 use twr_fmi2::types::{Fmi2Status, Fmi2StatusKind};
+use twr_import::{Fmi2Instance, Fmi2Library, InstantiateOptions};
 
-use twr_import::OpenedFmu;
 use crate::input::{BoundInput, InputTable, isclose};
+use crate::trajectory::{EndReason, Trajectory};
+use twr_import::OpenedFmu;
 use twr_import::model_description::{
     BaseType, Causality, Initial, ModelDescription, ScalarVariable, Variability, VariableKind,
     parse_xml_bool,
 };
-use crate::trajectory::{EndReason, Trajectory};
 
 /// What to simulate; `None` fields take fmpy's defaults (see the module documentation).
 #[derive(Clone, Debug, Default)]

@@ -12,7 +12,13 @@ fn pack_then_simulate() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("fmu");
     let pack = twr()
-        .args(["pack", "--profile", "debug", "--out"])
+        // The libraries of this test's own profile (debug or release).
+        .args([
+            "pack",
+            "--profile",
+            twr_import::built::current_profile(),
+            "--out",
+        ])
         .arg(&out)
         .output()
         .unwrap();

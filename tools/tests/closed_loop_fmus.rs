@@ -8,12 +8,12 @@ use twr_control::{
     Baseline, BaselineParams, Controller, GainScheduled, GainScheduledParams, Lfbc, LfbcParams,
     Measurement, Pd, PdParams,
 };
-use twr_import::{Fmi2Instance, Fmi2Library, built_library};
 use twr_fmi2::types::Fmi2Status;
+use twr_import::ModelDescription;
+use twr_import::{Fmi2Instance, Fmi2Library, built_library};
 use twr_model::dopri5::{Dopri5, Tolerance};
 use twr_model::terrain::Flat;
 use twr_model::{Params, Robot, STATE_DIM, State};
-use twr_import::ModelDescription;
 
 const H: f64 = 1e-3;
 const STEPS: usize = 3000;

@@ -3,10 +3,10 @@
 
 use std::sync::Arc;
 
-use twr_import::{Fmi2Instance, Fmi2Library, built_library};
 use twr_fmi2::types::Fmi2Status;
-use twr_tools::simulate::simulate_library;
 use twr_import::ModelDescription;
+use twr_import::{Fmi2Instance, Fmi2Library, built_library};
+use twr_tools::simulate::simulate_library;
 use twr_tools::{EndReason, InputTable, SimulationOptions, Trajectory};
 
 fn plant() -> (Arc<Fmi2Library>, ModelDescription) {

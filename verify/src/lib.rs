@@ -4,6 +4,8 @@
 //! kind (flat, incline, bump, wavy, table) with sizes that a wheel of radius r can mostly
 //! follow, and those it cannot are filtered out by the model's own validation.
 
+#![warn(missing_docs)]
+
 use proptest::prelude::*;
 use twr_model::terrain::{Bump, Flat, Incline, Table, Wavy};
 use twr_model::{Params, Preset, Robot, State, TerrainKind};

@@ -1,7 +1,4 @@
-//! Fuzzes the fmi2* functions of the twr_lfbc rlib (see twr_fuzz for the call language).
+//! Fuzzes the fmi2* functions of TwrLfbc (generated from the registry: see twr_fuzz).
 #![no_main]
 
-// Links the FMU: its #[no_mangle] fmi2* symbols are the ones the driver declares.
-use twr_lfbc as _;
-
-libfuzzer_sys::fuzz_target!(|data: &[u8]| twr_fuzz::run(data));
+twr_fuzz::fuzz_fmu!(twr_lfbc);

@@ -21,6 +21,9 @@
 //! pointers are passed, since the FMU only dereferences states it has registered.
 //!
 //! At exit it prints the number of fmi2 calls made (`twr-fuzz: ... fmi2 calls`).
+//!
+//! A target is one line, `twr_fuzz::fuzz_fmu!(<lib name>);`, generated with the crate's
+//! manifest from the FMU registry.
 #![feature(c_variadic)]
 #![allow(clippy::missing_safety_doc)]
 
@@ -30,6 +33,17 @@ use std::sync::OnceLock;
 use std::sync::atomic::{AtomicU64, Ordering};
 use twr_fmi2::bytes::{FNV_OFFSET, fnv1a};
 use twr_fmi2::types::*;
+
+/// A fuzz target for the FMU crate `$fmu` (its lib name): links it and runs [`run`].
+#[macro_export]
+macro_rules! fuzz_fmu {
+    ($fmu:ident) => {
+        // Links the FMU: its #[no_mangle] fmi2* symbols are the ones the driver declares.
+        use $fmu as _;
+
+        ::libfuzzer_sys::fuzz_target!(|data: &[u8]| $crate::run(data));
+    };
+}
 
 /// The functions of the linked FMU (declared with raw int statuses: an FMU might return
 /// any value, and the driver checks it).

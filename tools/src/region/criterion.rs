@@ -106,4 +106,3 @@ impl FromStr for Verdict {
             .ok_or_else(|| anyhow!("unknown verdict \"{s}\""))
     }
 }
-

@@ -345,4 +345,3 @@ pub fn merge(parts: &[RegionCsv]) -> Result<RegionCsv> {
         points: slots.into_iter().flatten().collect(),
     })
 }
-

@@ -192,4 +192,3 @@ pub fn plot_map(stem: &Path, csv: &RegionCsv) -> Result<(PathBuf, PathBuf)> {
     drop(root);
     Ok((png, svg))
 }
-

@@ -169,4 +169,3 @@ pub fn merge_command(parts: &[PathBuf], out: &Path) -> Result<()> {
     );
     Ok(())
 }
-

@@ -220,7 +220,10 @@ impl Worker<'_> {
         }
         let m = &mut self.master;
         m.enter_initialization(vec![setup.plant, setup.controller], 0.0, c.horizon)?;
-        if m.propagate(0.0).and_then(|()| m.exit_initialization()).is_err() {
+        if m.propagate(0.0)
+            .and_then(|()| m.exit_initialization())
+            .is_err()
+        {
             // The design was refused (e.g. a Riccati failure).
             return Ok(Outcome::at(Verdict::Infeasible, 0.0, 0));
         }
@@ -417,4 +420,3 @@ pub fn sweep(spec: &SweepSpec) -> Result<SweepResult> {
         },
     })
 }
-

@@ -8,7 +8,6 @@ use std::cell::Cell;
 use std::ffi::{CStr, CString, c_char, c_int, c_void};
 use std::sync::{Arc, Mutex};
 
-use twr_import::{Fmi2Functions, Fmi2Library, built_library};
 use twr_fmi2::state_machine::{Function, MachineState};
 use twr_fmi2::types::{
     FMI2_FALSE, FMI2_TRUE, Fmi2CallbackFunctions, Fmi2CallbackLogger, Fmi2Component, Fmi2FmuState,
@@ -16,6 +15,7 @@ use twr_fmi2::types::{
 };
 use twr_import::ModelDescription;
 use twr_import::model_description::{BaseType, Causality, ScalarVariable};
+use twr_import::{Fmi2Functions, Fmi2Library, built_library};
 use twr_tools::registry::{REGISTRY, RegistryEntry};
 
 /// `fmi2StatusKind` values as they cross the ABI.

@@ -3,8 +3,8 @@
 //! and the errors for impossible parameters.
 
 use std::sync::Arc;
-use twr_import::{Fmi2Instance, Fmi2Library, built_library};
 use twr_fmi2::types::{Fmi2Status, Fmi2StatusKind};
+use twr_import::{Fmi2Instance, Fmi2Library, built_library};
 use twr_plant::{Plant, vr};
 
 const H: f64 = 1e-3;
@@ -31,7 +31,8 @@ fn bump_run(inst: &Fmi2Instance, stop_time: f64) {
         &[0.5, 1.0, 0.05, 0.0],
     )
     .unwrap();
-    inst.set_boolean(&[vr::stop_on_fall.vr()], &[false]).unwrap();
+    inst.set_boolean(&[vr::stop_on_fall.vr()], &[false])
+        .unwrap();
     inst.enter_initialization_mode().unwrap();
     inst.exit_initialization_mode().unwrap();
 }
@@ -139,7 +140,8 @@ fn instances_are_independent() {
     let b = instance(&lib, "b");
     bump_run(&a, 5.0);
     b.setup_experiment(None, 0.0, None).unwrap();
-    b.set_real(&[vr::theta0.vr(), vr::M.vr()], &[-0.3, 60.0]).unwrap();
+    b.set_real(&[vr::theta0.vr(), vr::M.vr()], &[-0.3, 60.0])
+        .unwrap();
     b.enter_initialization_mode().unwrap();
     b.exit_initialization_mode().unwrap();
     let mut got = Vec::new();
@@ -212,8 +214,11 @@ fn the_start_pitch_is_bounded_relative_to_the_local_ground() {
     let lib = library();
     let inst = instance(&lib, "ramp");
     inst.set_integer(&[vr::terrain.vr()], &[2]).unwrap();
-    inst.set_real(&[vr::slope.vr(), vr::theta0.vr()], &[10f64.to_radians(), -1.6])
-        .unwrap();
+    inst.set_real(
+        &[vr::slope.vr(), vr::theta0.vr()],
+        &[10f64.to_radians(), -1.6],
+    )
+    .unwrap();
     inst.enter_initialization_mode().unwrap();
     inst.exit_initialization_mode().unwrap();
     let mut theta = [0.0];
@@ -242,8 +247,11 @@ fn impossible_parameters_fail_initialization_with_the_reason() {
             "pitch on a ramp",
             Box::new(|i| {
                 i.set_integer(&[vr::terrain.vr()], &[2]).unwrap();
-                i.set_real(&[vr::slope.vr(), vr::theta0.vr()], &[10f64.to_radians(), 1.5])
-                    .unwrap();
+                i.set_real(
+                    &[vr::slope.vr(), vr::theta0.vr()],
+                    &[10f64.to_radians(), 1.5],
+                )
+                .unwrap();
             }),
             "theta0 + alpha(x0)",
         ),

@@ -51,8 +51,8 @@ impl Baseline {
     /// weight, `design_slope` without equilibrium, the Riccati equation, `T_max`).
     pub fn new(p: &BaselineParams) -> Result<Self, ControlError> {
         p.robot.validate()?;
-        let design = design(&p.robot, p.design_slope, &p.weights)
-            .map_err(|e| e.naming("design_slope"))?;
+        let design =
+            design(&p.robot, p.design_slope, &p.weights).map_err(|e| e.naming("design_slope"))?;
         Ok(Baseline {
             design,
             t_max: positive("T_max", p.t_max)?,

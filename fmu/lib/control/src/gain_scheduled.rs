@@ -106,13 +106,8 @@ impl GainScheduled {
     /// names the parameter at fault.
     pub fn new(p: &GainScheduledParams) -> Result<Self, ControlError> {
         p.robot.validate()?;
-        let schedule = GainSchedule::new(
-            &p.robot,
-            p.alpha_min,
-            p.alpha_max,
-            p.alpha_step,
-            &p.weights,
-        )?;
+        let schedule =
+            GainSchedule::new(&p.robot, p.alpha_min, p.alpha_max, p.alpha_step, &p.weights)?;
         let odometry = match &p.alpha_source {
             AlphaSource::Input => None,
             AlphaSource::WheelAngle { terrain, x0, phi0 } => {

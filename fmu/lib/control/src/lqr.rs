@@ -200,9 +200,9 @@ impl GainSchedule {
             }
         }
         match last_error {
-            Some(e) if points.is_empty() => Err(ControlError::EmptyGrid(Box::new(
-                e.naming("alpha_min"),
-            ))),
+            Some(e) if points.is_empty() => {
+                Err(ControlError::EmptyGrid(Box::new(e.naming("alpha_min"))))
+            }
             _ => Ok(GainSchedule { points, excluded }),
         }
     }

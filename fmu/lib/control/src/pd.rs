@@ -56,12 +56,11 @@ impl Pd {
     /// parameter at fault.
     pub fn new(p: &PdParams) -> Result<Self, ControlError> {
         p.robot.validate()?;
-        let eq = equilibrium(&p.robot, p.design_slope).map_err(|error| {
-            ControlError::NoEquilibrium {
+        let eq =
+            equilibrium(&p.robot, p.design_slope).map_err(|error| ControlError::NoEquilibrium {
                 parameter: "design_slope",
                 error,
-            }
-        })?;
+            })?;
         Ok(Pd {
             kp: p.kp,
             kd: p.kd,

@@ -56,6 +56,7 @@ macro_rules! export_fmi2 {
                 n: usize,
                 categories: *const Fmi2String,
             ) -> Fmi2Status {
+                // SAFETY: the importer's arguments, forwarded; the ffi function checks them.
                 unsafe { ffi::set_debug_logging::<M>(c, on, n, categories) }
             }
             #[unsafe(no_mangle)]
@@ -68,12 +69,14 @@ macro_rules! export_fmi2 {
                 visible: Fmi2Boolean,
                 logging_on: Fmi2Boolean,
             ) -> Fmi2Component {
+                // SAFETY: the importer's arguments, forwarded; the ffi function checks them.
                 unsafe {
                     ffi::instantiate::<M>(name, ty, guid, resources, functions, visible, logging_on)
                 }
             }
             #[unsafe(no_mangle)]
             pub unsafe extern "C" fn fmi2FreeInstance(c: Fmi2Component) {
+                // SAFETY: the importer's arguments, forwarded; the ffi function checks them.
                 unsafe { ffi::free_instance::<M>(c) }
             }
             #[unsafe(no_mangle)]
@@ -85,24 +88,29 @@ macro_rules! export_fmi2 {
                 stop_defined: Fmi2Boolean,
                 stop: Fmi2Real,
             ) -> Fmi2Status {
+                // SAFETY: the importer's arguments, forwarded; the ffi function checks them.
                 unsafe {
                     ffi::setup_experiment::<M>(c, tol_defined, tol, start, stop_defined, stop)
                 }
             }
             #[unsafe(no_mangle)]
             pub unsafe extern "C" fn fmi2EnterInitializationMode(c: Fmi2Component) -> Fmi2Status {
+                // SAFETY: the importer's arguments, forwarded; the ffi function checks them.
                 unsafe { ffi::enter_initialization_mode::<M>(c) }
             }
             #[unsafe(no_mangle)]
             pub unsafe extern "C" fn fmi2ExitInitializationMode(c: Fmi2Component) -> Fmi2Status {
+                // SAFETY: the importer's arguments, forwarded; the ffi function checks them.
                 unsafe { ffi::exit_initialization_mode::<M>(c) }
             }
             #[unsafe(no_mangle)]
             pub unsafe extern "C" fn fmi2Terminate(c: Fmi2Component) -> Fmi2Status {
+                // SAFETY: the importer's arguments, forwarded; the ffi function checks them.
                 unsafe { ffi::terminate::<M>(c) }
             }
             #[unsafe(no_mangle)]
             pub unsafe extern "C" fn fmi2Reset(c: Fmi2Component) -> Fmi2Status {
+                // SAFETY: the importer's arguments, forwarded; the ffi function checks them.
                 unsafe { ffi::reset::<M>(c) }
             }
             #[unsafe(no_mangle)]
@@ -112,6 +120,7 @@ macro_rules! export_fmi2 {
                 n: usize,
                 v: *mut Fmi2Real,
             ) -> Fmi2Status {
+                // SAFETY: the importer's arguments, forwarded; the ffi function checks them.
                 unsafe { ffi::get_real::<M>(c, vr, n, v) }
             }
             #[unsafe(no_mangle)]
@@ -121,6 +130,7 @@ macro_rules! export_fmi2 {
                 n: usize,
                 v: *mut Fmi2Integer,
             ) -> Fmi2Status {
+                // SAFETY: the importer's arguments, forwarded; the ffi function checks them.
                 unsafe { ffi::get_integer::<M>(c, vr, n, v) }
             }
             #[unsafe(no_mangle)]
@@ -130,6 +140,7 @@ macro_rules! export_fmi2 {
                 n: usize,
                 v: *mut Fmi2Boolean,
             ) -> Fmi2Status {
+                // SAFETY: the importer's arguments, forwarded; the ffi function checks them.
                 unsafe { ffi::get_boolean::<M>(c, vr, n, v) }
             }
             #[unsafe(no_mangle)]
@@ -139,6 +150,7 @@ macro_rules! export_fmi2 {
                 n: usize,
                 v: *mut Fmi2String,
             ) -> Fmi2Status {
+                // SAFETY: the importer's arguments, forwarded; the ffi function checks them.
                 unsafe { ffi::get_string::<M>(c, vr, n, v) }
             }
             #[unsafe(no_mangle)]
@@ -148,6 +160,7 @@ macro_rules! export_fmi2 {
                 n: usize,
                 v: *const Fmi2Real,
             ) -> Fmi2Status {
+                // SAFETY: the importer's arguments, forwarded; the ffi function checks them.
                 unsafe { ffi::set_real::<M>(c, vr, n, v) }
             }
             #[unsafe(no_mangle)]
@@ -157,6 +170,7 @@ macro_rules! export_fmi2 {
                 n: usize,
                 v: *const Fmi2Integer,
             ) -> Fmi2Status {
+                // SAFETY: the importer's arguments, forwarded; the ffi function checks them.
                 unsafe { ffi::set_integer::<M>(c, vr, n, v) }
             }
             #[unsafe(no_mangle)]
@@ -166,6 +180,7 @@ macro_rules! export_fmi2 {
                 n: usize,
                 v: *const Fmi2Boolean,
             ) -> Fmi2Status {
+                // SAFETY: the importer's arguments, forwarded; the ffi function checks them.
                 unsafe { ffi::set_boolean::<M>(c, vr, n, v) }
             }
             #[unsafe(no_mangle)]
@@ -175,6 +190,7 @@ macro_rules! export_fmi2 {
                 n: usize,
                 v: *const Fmi2String,
             ) -> Fmi2Status {
+                // SAFETY: the importer's arguments, forwarded; the ffi function checks them.
                 unsafe { ffi::set_string::<M>(c, vr, n, v) }
             }
             #[unsafe(no_mangle)]
@@ -182,6 +198,7 @@ macro_rules! export_fmi2 {
                 c: Fmi2Component,
                 s: *mut Fmi2FmuState,
             ) -> Fmi2Status {
+                // SAFETY: the importer's arguments, forwarded; the ffi function checks them.
                 unsafe { ffi::get_fmu_state::<M>(c, s) }
             }
             #[unsafe(no_mangle)]
@@ -189,6 +206,7 @@ macro_rules! export_fmi2 {
                 c: Fmi2Component,
                 s: Fmi2FmuState,
             ) -> Fmi2Status {
+                // SAFETY: the importer's arguments, forwarded; the ffi function checks them.
                 unsafe { ffi::set_fmu_state::<M>(c, s) }
             }
             #[unsafe(no_mangle)]
@@ -196,6 +214,7 @@ macro_rules! export_fmi2 {
                 c: Fmi2Component,
                 s: *mut Fmi2FmuState,
             ) -> Fmi2Status {
+                // SAFETY: the importer's arguments, forwarded; the ffi function checks them.
                 unsafe { ffi::free_fmu_state::<M>(c, s) }
             }
             #[unsafe(no_mangle)]
@@ -204,6 +223,7 @@ macro_rules! export_fmi2 {
                 s: Fmi2FmuState,
                 size: *mut usize,
             ) -> Fmi2Status {
+                // SAFETY: the importer's arguments, forwarded; the ffi function checks them.
                 unsafe { ffi::serialized_fmu_state_size::<M>(c, s, size) }
             }
             #[unsafe(no_mangle)]
@@ -213,6 +233,7 @@ macro_rules! export_fmi2 {
                 bytes: *mut Fmi2Byte,
                 size: usize,
             ) -> Fmi2Status {
+                // SAFETY: the importer's arguments, forwarded; the ffi function checks them.
                 unsafe { ffi::serialize_fmu_state::<M>(c, s, bytes, size) }
             }
             #[unsafe(no_mangle)]
@@ -222,6 +243,7 @@ macro_rules! export_fmi2 {
                 size: usize,
                 s: *mut Fmi2FmuState,
             ) -> Fmi2Status {
+                // SAFETY: the importer's arguments, forwarded; the ffi function checks them.
                 unsafe { ffi::deserialize_fmu_state::<M>(c, bytes, size, s) }
             }
             #[unsafe(no_mangle)]
@@ -234,6 +256,7 @@ macro_rules! export_fmi2 {
                 _dv_known: *const Fmi2Real,
                 _dv_unknown: *mut Fmi2Real,
             ) -> Fmi2Status {
+                // SAFETY: the importer's arguments, forwarded; the ffi function checks them.
                 unsafe {
                     ffi::unsupported::<M>(
                         c,
@@ -250,6 +273,7 @@ macro_rules! export_fmi2 {
                 _order: *const Fmi2Integer,
                 _v: *const Fmi2Real,
             ) -> Fmi2Status {
+                // SAFETY: the importer's arguments, forwarded; the ffi function checks them.
                 unsafe {
                     ffi::unsupported::<M>(
                         c,
@@ -266,6 +290,7 @@ macro_rules! export_fmi2 {
                 _order: *const Fmi2Integer,
                 _v: *mut Fmi2Real,
             ) -> Fmi2Status {
+                // SAFETY: the importer's arguments, forwarded; the ffi function checks them.
                 unsafe {
                     ffi::unsupported::<M>(
                         c,
@@ -281,10 +306,12 @@ macro_rules! export_fmi2 {
                 h: Fmi2Real,
                 no_prior: Fmi2Boolean,
             ) -> Fmi2Status {
+                // SAFETY: the importer's arguments, forwarded; the ffi function checks them.
                 unsafe { ffi::do_step::<M>(c, t, h, no_prior) }
             }
             #[unsafe(no_mangle)]
             pub unsafe extern "C" fn fmi2CancelStep(c: Fmi2Component) -> Fmi2Status {
+                // SAFETY: the importer's arguments, forwarded; the ffi function checks them.
                 unsafe {
                     ffi::unsupported::<M>(
                         c,
@@ -299,6 +326,7 @@ macro_rules! export_fmi2 {
                 kind: Fmi2StatusKindRaw,
                 v: *mut Fmi2StatusRaw,
             ) -> Fmi2Status {
+                // SAFETY: the importer's arguments, forwarded; the ffi function checks them.
                 unsafe { ffi::get_status::<M>(c, kind, v) }
             }
             #[unsafe(no_mangle)]
@@ -307,6 +335,7 @@ macro_rules! export_fmi2 {
                 kind: Fmi2StatusKindRaw,
                 v: *mut Fmi2Real,
             ) -> Fmi2Status {
+                // SAFETY: the importer's arguments, forwarded; the ffi function checks them.
                 unsafe { ffi::get_real_status::<M>(c, kind, v) }
             }
             #[unsafe(no_mangle)]
@@ -315,6 +344,7 @@ macro_rules! export_fmi2 {
                 _kind: Fmi2StatusKindRaw,
                 _v: *mut Fmi2Integer,
             ) -> Fmi2Status {
+                // SAFETY: the importer's arguments, forwarded; the ffi function checks them.
                 unsafe {
                     ffi::unsupported::<M>(
                         c,
@@ -329,6 +359,7 @@ macro_rules! export_fmi2 {
                 kind: Fmi2StatusKindRaw,
                 v: *mut Fmi2Boolean,
             ) -> Fmi2Status {
+                // SAFETY: the importer's arguments, forwarded; the ffi function checks them.
                 unsafe { ffi::get_boolean_status::<M>(c, kind, v) }
             }
             #[unsafe(no_mangle)]
@@ -337,6 +368,7 @@ macro_rules! export_fmi2 {
                 _kind: Fmi2StatusKindRaw,
                 _v: *mut Fmi2String,
             ) -> Fmi2Status {
+                // SAFETY: the importer's arguments, forwarded; the ffi function checks them.
                 unsafe {
                     ffi::unsupported::<M>(
                         c,

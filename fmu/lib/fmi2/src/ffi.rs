@@ -234,6 +234,8 @@ pub unsafe fn set_debug_logging<M: Model>(
     n_categories: usize,
     categories: *const Fmi2String,
 ) -> Fmi2Status {
+    // SAFETY: the pointers follow the FMI 2.0 rules (this function's contract); `call`
+    // checks the component, and `slice`/`c_str` check each pointer before reading it.
     unsafe {
         call::<M>(c, Function::SetDebugLogging, |comp| {
             let raw = slice(categories, n_categories, "categories")?;
@@ -266,6 +268,8 @@ pub unsafe fn setup_experiment<M: Model>(
     stop_time_defined: Fmi2Boolean,
     stop_time: Fmi2Real,
 ) -> Fmi2Status {
+    // SAFETY: the pointers follow the FMI 2.0 rules (this function's contract); `call`
+    // checks the component, and `slice`/`c_str` check each pointer before reading it.
     unsafe {
         call::<M>(c, Function::SetupExperiment, |comp| {
             comp.instance.setup_experiment(
@@ -283,6 +287,8 @@ pub unsafe fn setup_experiment<M: Model>(
 /// # Safety
 /// FMI 2.0 pointer rules.
 pub unsafe fn enter_initialization_mode<M: Model>(c: Fmi2Component) -> Fmi2Status {
+    // SAFETY: the pointers follow the FMI 2.0 rules (this function's contract); `call`
+    // checks the component, and `slice`/`c_str` check each pointer before reading it.
     unsafe {
         call::<M>(c, Function::EnterInitializationMode, |comp| {
             comp.instance.enter_initialization_mode();
@@ -297,6 +303,8 @@ pub unsafe fn enter_initialization_mode<M: Model>(c: Fmi2Component) -> Fmi2Statu
 /// # Safety
 /// FMI 2.0 pointer rules.
 pub unsafe fn exit_initialization_mode<M: Model>(c: Fmi2Component) -> Fmi2Status {
+    // SAFETY: the pointers follow the FMI 2.0 rules (this function's contract); `call`
+    // checks the component, and `slice`/`c_str` check each pointer before reading it.
     unsafe {
         call::<M>(c, Function::ExitInitializationMode, |comp| {
             comp.instance.exit_initialization_mode()?;
@@ -310,6 +318,8 @@ pub unsafe fn exit_initialization_mode<M: Model>(c: Fmi2Component) -> Fmi2Status
 /// # Safety
 /// FMI 2.0 pointer rules.
 pub unsafe fn terminate<M: Model>(c: Fmi2Component) -> Fmi2Status {
+    // SAFETY: the pointers follow the FMI 2.0 rules (this function's contract); `call`
+    // checks the component, and `slice`/`c_str` check each pointer before reading it.
     unsafe {
         call::<M>(c, Function::Terminate, |comp| {
             comp.instance.terminate();
@@ -323,6 +333,8 @@ pub unsafe fn terminate<M: Model>(c: Fmi2Component) -> Fmi2Status {
 /// # Safety
 /// FMI 2.0 pointer rules.
 pub unsafe fn reset<M: Model>(c: Fmi2Component) -> Fmi2Status {
+    // SAFETY: the pointers follow the FMI 2.0 rules (this function's contract); `call`
+    // checks the component, and `slice`/`c_str` check each pointer before reading it.
     unsafe {
         call::<M>(c, Function::Reset, |comp| {
             comp.instance.reset();
@@ -341,6 +353,8 @@ pub unsafe fn get_real<M: Model>(
     nvr: usize,
     value: *mut Fmi2Real,
 ) -> Fmi2Status {
+    // SAFETY: the pointers follow the FMI 2.0 rules (this function's contract); `call`
+    // checks the component, and `slice`/`c_str` check each pointer before reading it.
     unsafe {
         call::<M>(c, Function::GetReal, |comp| {
             let vrs = slice(vr, nvr, "vr")?;
@@ -361,6 +375,8 @@ pub unsafe fn get_integer<M: Model>(
     nvr: usize,
     value: *mut Fmi2Integer,
 ) -> Fmi2Status {
+    // SAFETY: the pointers follow the FMI 2.0 rules (this function's contract); `call`
+    // checks the component, and `slice`/`c_str` check each pointer before reading it.
     unsafe {
         call::<M>(c, Function::GetInteger, |comp| {
             let vrs = slice(vr, nvr, "vr")?;
@@ -381,6 +397,8 @@ pub unsafe fn get_boolean<M: Model>(
     nvr: usize,
     value: *mut Fmi2Boolean,
 ) -> Fmi2Status {
+    // SAFETY: the pointers follow the FMI 2.0 rules (this function's contract); `call`
+    // checks the component, and `slice`/`c_str` check each pointer before reading it.
     unsafe {
         call::<M>(c, Function::GetBoolean, |comp| {
             let vrs = slice(vr, nvr, "vr")?;
@@ -405,6 +423,8 @@ pub unsafe fn get_string<M: Model>(
     nvr: usize,
     value: *mut Fmi2String,
 ) -> Fmi2Status {
+    // SAFETY: the pointers follow the FMI 2.0 rules (this function's contract); `call`
+    // checks the component, and `slice`/`c_str` check each pointer before reading it.
     unsafe {
         call::<M>(c, Function::GetString, |comp| {
             let vrs = slice(vr, nvr, "vr")?;
@@ -434,6 +454,8 @@ pub unsafe fn set_real<M: Model>(
     nvr: usize,
     value: *const Fmi2Real,
 ) -> Fmi2Status {
+    // SAFETY: the pointers follow the FMI 2.0 rules (this function's contract); `call`
+    // checks the component, and `slice`/`c_str` check each pointer before reading it.
     unsafe {
         call::<M>(c, Function::SetReal, |comp| {
             comp.instance
@@ -453,6 +475,8 @@ pub unsafe fn set_integer<M: Model>(
     nvr: usize,
     value: *const Fmi2Integer,
 ) -> Fmi2Status {
+    // SAFETY: the pointers follow the FMI 2.0 rules (this function's contract); `call`
+    // checks the component, and `slice`/`c_str` check each pointer before reading it.
     unsafe {
         call::<M>(c, Function::SetInteger, |comp| {
             comp.instance
@@ -472,6 +496,8 @@ pub unsafe fn set_boolean<M: Model>(
     nvr: usize,
     value: *const Fmi2Boolean,
 ) -> Fmi2Status {
+    // SAFETY: the pointers follow the FMI 2.0 rules (this function's contract); `call`
+    // checks the component, and `slice`/`c_str` check each pointer before reading it.
     unsafe {
         call::<M>(c, Function::SetBoolean, |comp| {
             let flags: Vec<bool> = slice(value, nvr, "value")?
@@ -494,6 +520,8 @@ pub unsafe fn set_string<M: Model>(
     nvr: usize,
     value: *const Fmi2String,
 ) -> Fmi2Status {
+    // SAFETY: the pointers follow the FMI 2.0 rules (this function's contract); `call`
+    // checks the component, and `slice`/`c_str` check each pointer before reading it.
     unsafe {
         call::<M>(c, Function::SetString, |comp| {
             let strings: Vec<Result<&str, &str>> = slice(value, nvr, "value")?
@@ -548,6 +576,8 @@ fn saved<'a, M: Model>(
 /// # Safety
 /// FMI 2.0 pointer rules.
 pub unsafe fn get_fmu_state<M: Model>(c: Fmi2Component, state: *mut Fmi2FmuState) -> Fmi2Status {
+    // SAFETY: the pointers follow the FMI 2.0 rules (this function's contract); `call`
+    // checks the component, and `slice`/`c_str` check each pointer before reading it.
     unsafe {
         call::<M>(c, Function::GetFmuState, |comp| {
             let snapshot = comp.instance.snapshot();
@@ -562,6 +592,8 @@ pub unsafe fn get_fmu_state<M: Model>(c: Fmi2Component, state: *mut Fmi2FmuState
 /// # Safety
 /// FMI 2.0 pointer rules.
 pub unsafe fn set_fmu_state<M: Model>(c: Fmi2Component, state: Fmi2FmuState) -> Fmi2Status {
+    // SAFETY: the pointers follow the FMI 2.0 rules (this function's contract); `call`
+    // checks the component, and `slice`/`c_str` check each pointer before reading it.
     unsafe {
         call::<M>(c, Function::SetFmuState, |comp| {
             let snapshot = saved(comp, state)?;
@@ -576,6 +608,8 @@ pub unsafe fn set_fmu_state<M: Model>(c: Fmi2Component, state: Fmi2FmuState) -> 
 /// # Safety
 /// FMI 2.0 pointer rules.
 pub unsafe fn free_fmu_state<M: Model>(c: Fmi2Component, state: *mut Fmi2FmuState) -> Fmi2Status {
+    // SAFETY: the pointers follow the FMI 2.0 rules (this function's contract); `call`
+    // checks the component, and `slice`/`c_str` check each pointer before reading it.
     unsafe {
         call::<M>(c, Function::FreeFmuState, |comp| {
             if state.is_null() || (*state).is_null() {
@@ -599,6 +633,8 @@ pub unsafe fn serialized_fmu_state_size<M: Model>(
     state: Fmi2FmuState,
     size: *mut usize,
 ) -> Fmi2Status {
+    // SAFETY: the pointers follow the FMI 2.0 rules (this function's contract); `call`
+    // checks the component, and `slice`/`c_str` check each pointer before reading it.
     unsafe {
         call::<M>(c, Function::SerializedFmuStateSize, |comp| {
             let bytes = Instance::<M>::serialize(saved(comp, state)?);
@@ -618,6 +654,8 @@ pub unsafe fn serialize_fmu_state<M: Model>(
     serialized: *mut Fmi2Byte,
     size: usize,
 ) -> Fmi2Status {
+    // SAFETY: the pointers follow the FMI 2.0 rules (this function's contract); `call`
+    // checks the component, and `slice`/`c_str` check each pointer before reading it.
     unsafe {
         call::<M>(c, Function::SerializeFmuState, |comp| {
             let bytes = Instance::<M>::serialize(saved(comp, state)?);
@@ -641,6 +679,8 @@ pub unsafe fn deserialize_fmu_state<M: Model>(
     size: usize,
     state: *mut Fmi2FmuState,
 ) -> Fmi2Status {
+    // SAFETY: the pointers follow the FMI 2.0 rules (this function's contract); `call`
+    // checks the component, and `slice`/`c_str` check each pointer before reading it.
     unsafe {
         call::<M>(c, Function::DeSerializeFmuState, |comp| {
             let bytes = slice(serialized.cast::<u8>(), size, "serializedState")?;
@@ -656,6 +696,8 @@ pub unsafe fn deserialize_fmu_state<M: Model>(
 /// # Safety
 /// FMI 2.0 pointer rules.
 pub unsafe fn unsupported<M: Model>(c: Fmi2Component, function: Function, why: &str) -> Fmi2Status {
+    // SAFETY: the pointers follow the FMI 2.0 rules (this function's contract); `call`
+    // checks the component, and `slice`/`c_str` check each pointer before reading it.
     unsafe { call::<M>(c, function, |_| Err(errors::unsupported(why))) }
 }
 
@@ -669,6 +711,8 @@ pub unsafe fn do_step<M: Model>(
     communication_step_size: Fmi2Real,
     _no_set_fmu_state_prior: Fmi2Boolean,
 ) -> Fmi2Status {
+    // SAFETY: the pointers follow the FMI 2.0 rules (this function's contract); `call`
+    // checks the component, and `slice`/`c_str` check each pointer before reading it.
     unsafe {
         call::<M>(c, Function::DoStep, |comp| {
             comp.instance
@@ -696,6 +740,8 @@ pub unsafe fn get_status<M: Model>(
     kind: Fmi2StatusKindRaw,
     value: *mut Fmi2StatusRaw,
 ) -> Fmi2Status {
+    // SAFETY: the pointers follow the FMI 2.0 rules (this function's contract); `call`
+    // checks the component, and `slice`/`c_str` check each pointer before reading it.
     unsafe {
         call::<M>(c, Function::GetStatus, |_| {
             status_kind(kind)?;
@@ -714,6 +760,8 @@ pub unsafe fn get_real_status<M: Model>(
     kind: Fmi2StatusKindRaw,
     value: *mut Fmi2Real,
 ) -> Fmi2Status {
+    // SAFETY: the pointers follow the FMI 2.0 rules (this function's contract); `call`
+    // checks the component, and `slice`/`c_str` check each pointer before reading it.
     unsafe {
         call::<M>(c, Function::GetRealStatus, |comp| {
             let v = comp.instance.real_status(status_kind(kind)?)?;
@@ -732,6 +780,8 @@ pub unsafe fn get_boolean_status<M: Model>(
     kind: Fmi2StatusKindRaw,
     value: *mut Fmi2Boolean,
 ) -> Fmi2Status {
+    // SAFETY: the pointers follow the FMI 2.0 rules (this function's contract); `call`
+    // checks the component, and `slice`/`c_str` check each pointer before reading it.
     unsafe {
         call::<M>(c, Function::GetBooleanStatus, |comp| {
             let v = comp.instance.boolean_status(status_kind(kind)?)?;

@@ -102,11 +102,14 @@ unsafe extern "C" fn log_sink(
         // SAFETY: the shim passes back the environment we gave fmi2Instantiate, a live
         // `LoggerEnv` owned by the instance; the strings are NULL or NUL-terminated.
         let env = unsafe { &*(env as *const LoggerEnv) };
+        // SAFETY: the strings the shim passes are NULL or NUL-terminated.
+        let (instance_name, category, text) =
+            unsafe { (lossy(instance_name), lossy(category), lossy(text)) };
         let message = LogMessage {
-            instance_name: unsafe { lossy(instance_name) },
+            instance_name,
             status_raw: status,
-            category: unsafe { lossy(category) },
-            message: unsafe { lossy(text) },
+            category,
+            message: text,
         };
         if env.echo {
             eprintln!("{message}");

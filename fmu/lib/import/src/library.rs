@@ -8,7 +8,6 @@ use std::path::{Path, PathBuf};
 
 use twr_fmi2::types::*;
 
-
 /// Why loading, instantiating or calling an FMU failed.
 #[derive(Clone, Debug, PartialEq)]
 pub enum ImportError {
@@ -476,7 +475,10 @@ impl Fmi2Library {
 ///
 /// # Safety
 /// `s` is NULL or points to a NUL-terminated string valid for the duration of the call.
-pub(crate) unsafe fn c_string(s: *const c_char, function: &'static str) -> Result<String, ImportError> {
+pub(crate) unsafe fn c_string(
+    s: *const c_char,
+    function: &'static str,
+) -> Result<String, ImportError> {
     if s.is_null() {
         return Err(ImportError::BadString { function });
     }

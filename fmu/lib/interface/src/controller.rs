@@ -7,7 +7,9 @@ use std::marker::PhantomData;
 use twr_control::{ControlError, Controller, DEFAULT_TORQUE_LIMIT};
 use twr_fmi2::bytes::{ByteReader, ByteWriter};
 use twr_fmi2::variable::Variable;
-use twr_fmi2::{DefaultExperiment, Experiment, Model, ModelInfo, ParameterRule, StepOutcome, Values};
+use twr_fmi2::{
+    DefaultExperiment, Experiment, Model, ModelInfo, ParameterRule, StepOutcome, Values,
+};
 
 use crate::measured::MeasurementKeys;
 

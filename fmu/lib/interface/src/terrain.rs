@@ -41,16 +41,14 @@ const D: TerrainSpec<'static> = TerrainSpec::DEFAULT;
 pub const KIND: Variable =
     Variable::enumeration_parameter(&TERRAIN, item_of(D.kind), "Terrain kind");
 /// `slope` [rad].
-pub const SLOPE: Variable = Variable::real_parameter(
-    D.slope,
-    "rad",
-    "Slope of the incline, > 0 uphill toward +x",
-);
+pub const SLOPE: Variable =
+    Variable::real_parameter(D.slope, "rad", "Slope of the incline, > 0 uphill toward +x");
 /// `bump_height` [m].
 pub const BUMP_HEIGHT: Variable =
     Variable::real_parameter(D.bump_height, "m", "Crest height of the bump");
 /// `bump_center` [m].
-pub const BUMP_CENTER: Variable = Variable::real_parameter(D.bump_center, "m", "Centre of the bump");
+pub const BUMP_CENTER: Variable =
+    Variable::real_parameter(D.bump_center, "m", "Centre of the bump");
 /// `bump_half_width` [m].
 pub const BUMP_HALF_WIDTH: Variable =
     Variable::real_parameter(D.bump_half_width, "m", "Half-width of the bump");

@@ -178,8 +178,7 @@ impl<T: Terrain> Stepper<T> {
 
     /// Wheel rate φ̇ = σ ẋ / r at the current state [rad/s].
     pub fn wheel_rate(&self) -> f64 {
-        self.robot
-            .wheel_rate_on(&self.kin.geometry, &self.state())
+        self.robot.wheel_rate_on(&self.kin.geometry, &self.state())
     }
 
     /// α̇ at the current state [rad/s].

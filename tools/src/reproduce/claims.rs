@@ -1,0 +1,491 @@
+//! The thesis' claims, as data: one entry per claim with the thesis sentence it reads,
+//! where it is, the rule that decides "agrees" or "refuted" and the check that computes
+//! our number under the same conditions. The report prints every entry.
+
+use anyhow::{Result, anyhow};
+use nalgebra::{Matrix4, RowVector4};
+use twr_model::terrain::Bump;
+use twr_model::{Params, Terrain, equilibrium, linearize, slope_limit};
+
+use super::evidence::{
+    Evidence, MOTOR_LIMIT, converged_per_column, converged_share, converged_x_range, first_x_where,
+    guaranteed_points_converged, percent, pitch_acceleration_at_rest, settled,
+};
+use super::{ClaimRow, Finding};
+use crate::metrics::Verdict as RunVerdict;
+use crate::report::RunResult;
+
+/// One claim and its check.
+pub struct Claim {
+    /// The thesis' claim, paraphrased.
+    pub claim: &'static str,
+    /// Chapter, equation or figure.
+    pub source: &'static str,
+    /// What decides the finding, in words.
+    pub rule: &'static str,
+    /// Our number under the same conditions, the finding by the rule and why.
+    pub check: fn(&Evidence) -> Result<Found>,
+}
+
+/// What a check found.
+pub struct Found {
+    /// Our number under the same conditions.
+    pub ours: String,
+    /// Agrees or refuted.
+    pub finding: Finding,
+    /// Why (beyond the rule).
+    pub why: String,
+}
+
+fn found(ours: String, agrees: bool, why: impl Into<String>) -> Result<Found> {
+    Ok(Found {
+        ours,
+        finding: if agrees {
+            Finding::Agrees
+        } else {
+            Finding::Refuted
+        },
+        why: why.into(),
+    })
+}
+
+/// Every claim, in the report's order.
+pub const CLAIMS: &[Claim] = &[
+    Claim {
+        claim: "The Table 2-1 robot balances on the 10-30° ramps of the slope experiments",
+        source: "Ch. 5, (2.19), Figs 5-4..5-7",
+        rule: "agrees if the robot has an equilibrium on 10°",
+        check: table_2_1_on_ramps,
+    },
+    Claim {
+        claim: "Equilibrium pitch on a slope: sin θ_e = (M + m) r sin α/(M l)",
+        source: "Ch. 2, (2.19)",
+        rule: "agrees if (2.19) gives the model's fixed point to 1e-6 rad",
+        check: equilibrium_formula,
+    },
+    Claim {
+        claim: "Horizontal linearization: A[3,2] = g(c M0 r + M I)/(ab − c²)",
+        source: "Ch. 2, (2.21)",
+        rule: "agrees if the printed entry equals the model's to 0.1 %",
+        check: printed_a32,
+    },
+    Claim {
+        claim: "The printed gains K = [−316, −374, −1033, −512] stabilize the robot",
+        source: "Ch. 3, (3.3)",
+        rule: "agrees if every eigenvalue of A − BK has a negative real part",
+        check: printed_gains,
+    },
+    Claim {
+        claim: "The LQR baseline's stability region is small, the CLF controller's much larger",
+        source: "Ch. 3, Fig. 3-5",
+        rule: "agrees if the LFBC's converged share is at least 1.5 × the baseline's",
+        check: region_sizes_flat,
+    },
+    Claim {
+        claim: "At rest the baseline recovers only from small initial pitch angles",
+        source: "Ch. 3-4, Fig. 3-5",
+        rule: "refuted if the converged interval at rest reaches ±45°",
+        check: baseline_at_rest,
+    },
+    Claim {
+        claim: "The CLF controller's region is computable: a sublevel set of V1 is guaranteed",
+        source: "Ch. 3, (3.19)-(3.29), Fig. 3-5",
+        rule: "agrees if every grid point inside the guaranteed set converged",
+        check: guaranteed_set_holds,
+    },
+    Claim {
+        claim: "The LFBC (k1 = 1.5, kd = 4) recovers from 57° in about 3 s, peak torque ≈ 23 N m",
+        source: "Ch. 4",
+        rule: "agrees if balanced and settled within 4 s",
+        check: lfbc_from_57,
+    },
+    Claim {
+        claim: "The LFBC recovers from 85° initial pitch",
+        source: "Ch. 4",
+        rule: "agrees if balanced and settled within 4 s",
+        check: lfbc_from_85,
+    },
+    Claim {
+        claim: "The linear baseline does not recover from large angles such as 85°",
+        source: "Ch. 4",
+        rule: "refuted if the unlimited-torque run stays balanced",
+        check: baseline_from_85,
+    },
+    Claim {
+        claim: "The baseline's pitch region shrinks as the slope grows",
+        source: "Ch. 5, Fig. 5-7",
+        rule: "agrees if the extent on the steepest mapped slope is below the flat one",
+        check: baseline_region_with_slope,
+    },
+    Claim {
+        claim: "The gain-scheduled LQR balances on slopes across its design grid (5-25°)",
+        source: "Ch. 5, Fig. 5-10",
+        rule: "agrees if the runs on 5°, 15° and 25° all stay balanced",
+        check: gain_schedule_on_slopes,
+    },
+    Claim {
+        claim: "On a slope the LFBC's region is larger than the baseline's",
+        source: "Ch. 5, Figs 5-4, 5-14",
+        rule: "agrees if the LFBC's converged share is larger, same grid and criterion",
+        check: lfbc_region_on_slope,
+    },
+    Claim {
+        claim: "The baseline LQR fails on the bump near x = 1.05 m",
+        source: "Ch. 6",
+        rule: "agrees if it does not cross and stops within 0.2 m of 1.05 m",
+        check: baseline_over_the_bump,
+    },
+    Claim {
+        claim: "The gain-scheduled LQR crosses the bump at 0.05-0.4 m/s",
+        source: "Ch. 6",
+        rule: "agrees if both chapter-4 runs stay balanced and pass x = 4 m (travel time)",
+        check: gain_schedule_over_the_bump,
+    },
+];
+
+/// Every claim evaluated. A claim whose evidence is missing (a run failed) is an error:
+/// the report must not silently drop a row.
+pub fn evaluate(ev: &Evidence) -> Result<Vec<ClaimRow>> {
+    CLAIMS
+        .iter()
+        .map(|c| {
+            let f = (c.check)(ev)?;
+            Ok(ClaimRow {
+                claim: c.claim,
+                source: c.source,
+                ours: f.ours,
+                finding: f.finding,
+                reason: format!("rule: {}. {}", c.rule, capitalized(&f.why)),
+            })
+        })
+        .collect()
+}
+
+fn capitalized(text: &str) -> String {
+    let mut chars = text.chars();
+    chars.next().map_or_else(String::new, |first| {
+        first.to_uppercase().chain(chars).collect()
+    })
+}
+
+const T21: Params = Params::TABLE_2_1;
+const CH4: Params = Params::CHAPTER_4;
+
+fn table_2_1_on_ramps(ev: &Evidence) -> Result<Found> {
+    let limit = slope_limit(&T21).to_degrees();
+    let runs = [
+        "ch5-baseline-10deg-table-2-1",
+        "ch5-baseline-20deg-table-2-1",
+    ];
+    let infeasible = runs
+        .iter()
+        .map(|n| {
+            ev.run(n)
+                .map(|r| matches!(r.verdict, RunVerdict::Infeasible(_)))
+        })
+        .collect::<Result<Vec<_>>>()?;
+    found(
+        format!(
+            "equilibrium only for |α| < {limit:.3}°; runs on 10° and 20°: {}",
+            if infeasible.iter().all(|&b| b) {
+                "infeasible"
+            } else {
+                "simulated"
+            }
+        ),
+        limit >= 10.0,
+        format!(
+            "sin θ_e = M_t r sin α/(M l) exceeds 1 beyond asin(M l/(M_t r)) = {limit:.3}° \
+             (l = {} m): no pitch holds the robot still there; the slope figures need a taller \
+             body (we use the chapter-4 preset, l = {} m)",
+            T21.l, CH4.l
+        ),
+    )
+}
+
+fn equilibrium_formula(_: &Evidence) -> Result<Found> {
+    let alpha = 10f64.to_radians();
+    let ours = equilibrium(&CH4, alpha).map_err(|e| anyhow!("{e}"))?;
+    let thesis_sin = (CH4.M + CH4.m) * CH4.r * alpha.sin() / (CH4.M * CH4.l);
+    let thesis_theta = thesis_sin.asin();
+    let accel = pitch_acceleration_at_rest(&CH4, alpha, thesis_theta, ours.torque_e)?;
+    found(
+        format!(
+            "chapter-4 body on 10°: (2.19) gives {:.3}°, the model's fixed point is {:.3}°",
+            thesis_theta.to_degrees(),
+            ours.theta_e.to_degrees()
+        ),
+        (thesis_theta - ours.theta_e).abs() <= 1e-6,
+        format!(
+            "the total rolling mass is M + n_w m (n_w = {} wheels): at (2.19)'s angle with the \
+             holding torque the body accelerates at θ̈ = {accel:.3} rad/s²",
+            CH4.n_w
+        ),
+    )
+}
+
+fn printed_a32(_: &Evidence) -> Result<Found> {
+    let lin = linearize(&T21, 0.0, 0.0).map_err(|e| anyhow!("{e}"))?;
+    let n_w = f64::from(T21.n_w);
+    let (a, b, c) = (
+        T21.J(),
+        T21.M_t() * T21.r * T21.r + n_w * T21.I,
+        T21.M * T21.l * T21.r,
+    );
+    let printed = T21.g * (c * T21.M_t() * T21.r + T21.M * n_w * T21.I) / (a * b - c * c);
+    let model = lin.A[(3, 2)];
+    found(
+        format!("printed formula {printed:.2} s⁻², model {model:.6} s⁻² (Table 2-1)"),
+        (printed - model).abs() <= 1e-3 * model.abs(),
+        format!(
+            "a typo: the model's entry is g M l b/(ab − c²) (open-loop poles ±{:.4} s⁻¹); \
+             the linearization is checked against finite differences of the nonlinear model \
+             in verify/",
+            model.sqrt()
+        ),
+    )
+}
+
+fn printed_gains(_: &Evidence) -> Result<Found> {
+    let lin = linearize(&T21, 0.0, 0.0).map_err(|e| anyhow!("{e}"))?;
+    let k_printed = RowVector4::new(-316.0, -374.0, -1033.0, -512.0);
+    let closed: Matrix4<f64> = lin.A - lin.B * k_printed;
+    let eig = closed.complex_eigenvalues();
+    let slowest = eig.iter().map(|e| e.re).fold(f64::NEG_INFINITY, f64::max);
+    let fastest = eig.iter().map(|e| e.re).fold(f64::INFINITY, f64::min);
+    found(
+        format!(
+            "eigenvalues of A − BK on the corrected model: real parts from {fastest:.1} to \
+             {slowest:.3} s⁻¹"
+        ),
+        slowest < 0.0,
+        "stable, though the thesis gives no Q, R for them; our baseline is the LQR with \
+         Q = I, R = 1",
+    )
+}
+
+fn region_sizes_flat(ev: &Evidence) -> Result<Found> {
+    let (base, lfbc) = (ev.map("fig-3-5a")?, ev.map("fig-3-5b")?);
+    let (base_m, lfbc_m) = (ev.map("fig-3-5c")?, ev.map("fig-3-5d")?);
+    let (sb, sl) = (converged_share(base), converged_share(lfbc));
+    let (sbm, slm) = (converged_share(base_m), converged_share(lfbc_m));
+    found(
+        format!(
+            "converged share of the θ0 × θ̇0 map: baseline {}, LFBC {}; with the motors' \
+             {MOTOR_LIMIT:.3} N m: baseline {}, LFBC {}",
+            percent(sb),
+            percent(sl),
+            percent(sbm),
+            percent(slm)
+        ),
+        sl >= 1.5 * sb,
+        format!(
+            "with unlimited torque the baseline is {} (LFBC/baseline = {:.2}); what bounds both \
+             regions is the torque available, not the linear design",
+            if sb > 0.5 { "not small" } else { "small" },
+            sl / sb.max(1e-12)
+        ),
+    )
+}
+
+fn baseline_at_rest(ev: &Evidence) -> Result<Found> {
+    let at_rest = converged_x_range(ev.map("fig-3-5a")?, 0.0);
+    let at_rest_m = converged_x_range(ev.map("fig-3-5c")?, 0.0);
+    let show =
+        |r: Option<(f64, f64)>| r.map_or("none".to_owned(), |(a, b)| format!("[{a:.1}°, {b:.1}°]"));
+    let wide = at_rest.is_some_and(|(a, b)| a <= -45.0 && b >= 45.0);
+    found(
+        format!(
+            "converged θ0 at θ̇0 = 0: {} with unlimited torque, {} with the motors' {MOTOR_LIMIT:.3} N m",
+            show(at_rest),
+            show(at_rest_m)
+        ),
+        !wide,
+        "the LQR is linear in the state, but the corrected plant with unlimited torque is \
+         recovered from nearly any pitch above the ground; the motor limit is what makes the \
+         region small",
+    )
+}
+
+fn guaranteed_set_holds(ev: &Evidence) -> Result<Found> {
+    let guarantee = guaranteed_points_converged(ev.map("fig-3-5b")?);
+    found(
+        match guarantee {
+            Some((inside, ok)) => format!(
+                "{ok} of the {inside} grid points inside the guaranteed set converged in simulation"
+            ),
+            None => "no guaranteed set on this map".to_owned(),
+        },
+        matches!(guarantee, Some((inside, ok)) if inside > 0 && ok == inside),
+        "for the corrected law (MODEL.md §8; the printed law's V̇ is sign-indefinite), with \
+         continuous control; here sampled at the run's step",
+    )
+}
+
+/// The LFBC from `deg` degrees at rest (run `name`), against the motor-limited run.
+fn lfbc_recovery(ev: &Evidence, name: &str, deg: f64) -> Result<Found> {
+    let r = ev.run(name)?;
+    let ok = r.verdict == RunVerdict::Balanced && settled(r).is_some_and(|(t, _)| t < 4.0);
+    let limited = ev.run("ch4-lfbc-57deg-motor-limit")?;
+    found(
+        match settled(r) {
+            Some((t, peak)) => format!(
+                "{deg}°: {}, |θ| < 1° from {t:.3} s, peak |T| = {peak:.2} N m",
+                r.verdict
+            ),
+            None => format!("{deg}°: {}", r.verdict),
+        },
+        ok,
+        format!(
+            "needs {:.0} × the {MOTOR_LIMIT:.3} N m of Table 2-1's motors; limited to them, \
+             from 57°: {}",
+            settled(r).map_or(f64::NAN, |(_, p)| p / MOTOR_LIMIT),
+            limited.verdict
+        ),
+    )
+}
+
+fn lfbc_from_57(ev: &Evidence) -> Result<Found> {
+    lfbc_recovery(ev, "ch4-lfbc-57deg-rest", 57.0)
+}
+
+fn lfbc_from_85(ev: &Evidence) -> Result<Found> {
+    lfbc_recovery(ev, "ch4-lfbc-85deg-rest", 85.0)
+}
+
+fn baseline_from_85(ev: &Evidence) -> Result<Found> {
+    let r85 = ev.run("ch4-baseline-85deg")?;
+    let r85m = ev.run("ch4-baseline-85deg-motor-limit")?;
+    let peak = r85.metrics.as_ref().map_or(f64::NAN, |m| m.peak_torque);
+    found(
+        format!(
+            "85°: {} (peak |T| = {peak:.1} N m); with the motors' {MOTOR_LIMIT:.3} N m: {}",
+            r85.verdict, r85m.verdict
+        ),
+        r85.verdict != RunVerdict::Balanced,
+        "the claim holds only with the motors' torque limit",
+    )
+}
+
+fn baseline_region_with_slope(ev: &Evidence) -> Result<Found> {
+    let m57 = ev.map("fig-5-7")?;
+    let columns = converged_per_column(m57);
+    let cell = (m57.header.y.max - m57.header.y.min) / (m57.header.y.n.max(2) - 1) as f64;
+    let at = |slope: f64| {
+        columns
+            .iter()
+            .min_by(|a, b| (a.0 - slope).abs().total_cmp(&(b.0 - slope).abs()))
+            .map_or(0.0, |c| c.1 as f64 * cell)
+    };
+    let steepest = columns
+        .iter()
+        .filter(|(_, n)| *n > 0)
+        .map(|c| c.0)
+        .fold(0.0f64, |m, s| if s.abs() > m.abs() { s } else { m });
+    let (w0, ws) = (at(0.0), at(steepest));
+    found(
+        format!(
+            "converged θ0 extent: {w0:.0}° on flat ground, {ws:.0}° on {steepest:.1}° (chapter-4 body)"
+        ),
+        ws < w0,
+        "each slope has its own LQR design about its own θ_e",
+    )
+}
+
+fn gain_schedule_on_slopes(ev: &Evidence) -> Result<Found> {
+    let gs = ["ch5-gs-5deg", "ch5-gs-15deg", "ch5-gs-25deg"]
+        .iter()
+        .map(|n| ev.run(n))
+        .collect::<Result<Vec<_>>>()?;
+    let (m510, m57) = (ev.map("fig-5-10")?, ev.map("fig-5-7")?);
+    found(
+        format!(
+            "5°, 15°, 25° with v_ref = 0.5 m/s: {}; converged share of the slope × θ0 map {} \
+             (baseline per-slope designs: {})",
+            gs.iter()
+                .map(|r| r.verdict.to_string())
+                .collect::<Vec<_>>()
+                .join(", "),
+            percent(converged_share(m510)),
+            percent(converged_share(m57))
+        ),
+        gs.iter().all(|r| r.verdict == RunVerdict::Balanced),
+        "chapter-4 body; Table 2-1 keeps only the −5°, 0°, 5° grid points",
+    )
+}
+
+fn lfbc_region_on_slope(ev: &Evidence) -> Result<Found> {
+    let (s54, s514) = (
+        converged_share(ev.map("fig-5-4")?),
+        converged_share(ev.map("fig-5-14")?),
+    );
+    found(
+        format!(
+            "converged share on 10° (chapter-4): LFBC {}, baseline {}",
+            percent(s514),
+            percent(s54)
+        ),
+        s514 > s54,
+        "both designed on 10°",
+    )
+}
+
+/// The farthest contact point of a run [m].
+fn farthest(r: &RunResult) -> f64 {
+    r.trajectory
+        .as_ref()
+        .and_then(|t| t.column("plant.x"))
+        .map_or(f64::NAN, |x| {
+            x.iter().copied().fold(f64::NEG_INFINITY, f64::max)
+        })
+}
+
+fn baseline_over_the_bump(ev: &Evidence) -> Result<Found> {
+    let bump = Bump::thesis();
+    let limit = slope_limit(&T21);
+    let x_limit = first_x_where(0.0, 2.0, |x| bump.profile(x).alpha() >= limit);
+    let r = ev.run("ch6-baseline-table-2-1-0.5mps")?;
+    let crossed = r.metrics.as_ref().and_then(|m| m.travel_time).is_some();
+    let r4 = ev.run("ch6-baseline-chapter-4-0.5mps")?;
+    let far = farthest(r);
+    found(
+        format!(
+            "Table 2-1 at 0.5 m/s: {}, gets no farther than x = {far:.3} m; the slope passes its \
+             {:.2}° limit at x = {x_limit:.3} m. Chapter-4 body: {}, no farther than x = {:.3} m",
+            if crossed { "crosses" } else { "does not cross" },
+            limit.to_degrees(),
+            r4.verdict,
+            farthest(r4)
+        ),
+        !crossed && (far - 1.05).abs() < 0.2,
+        "it cannot hold still where the slope passes the equilibrium limit; momentum carries it \
+         a little higher, then it rolls back",
+    )
+}
+
+fn gain_schedule_over_the_bump(ev: &Evidence) -> Result<Found> {
+    let slow = ["ch6-gs-chapter-4-0.05mps", "ch6-gs-chapter-4-0.4mps"]
+        .iter()
+        .map(|n| ev.run(n))
+        .collect::<Result<Vec<_>>>()?;
+    let t21_gs = ev.run("ch6-gs-table-2-1-0.4mps")?;
+    let travel = |r: &RunResult| r.metrics.as_ref().and_then(|m| m.travel_time);
+    let crossing =
+        |r: &RunResult| travel(r).map_or(r.verdict.to_string(), |t| format!("crosses, {t:.1} s"));
+    found(
+        format!(
+            "chapter-4 body: 0.05 m/s {}, 0.4 m/s {}; Table 2-1 at 0.4 m/s: {}{}",
+            crossing(slow[0]),
+            crossing(slow[1]),
+            t21_gs.verdict,
+            if travel(t21_gs).is_some() {
+                ", crosses"
+            } else {
+                ", does not cross"
+            }
+        ),
+        slow.iter()
+            .all(|r| r.verdict == RunVerdict::Balanced && travel(r).is_some()),
+        "the Table 2-1 robot has no equilibrium on most of the bump (21.8° against 6.23°)",
+    )
+}
