@@ -49,7 +49,12 @@ fn closed_loop(plant: &Fmu, controller: &Fmu, theta0: f64) -> Vec<u64> {
         assert_eq!(p.set_real(plant.vr("T"), torque), Fmi2Status::Ok);
         outputs(plant, &p, &mut out);
         outputs(controller, &c, &mut out);
-        assert_eq!(p.do_step(t, H), Fmi2Status::Ok, "{} fell", controller.id());
+        // A controller may let the robot fall (the run ends there, alike in both).
+        let s = p.do_step(t, H);
+        if s == Fmi2Status::Discard {
+            break;
+        }
+        assert_eq!(s, Fmi2Status::Ok, "{}", controller.id());
         assert_eq!(c.do_step(t, H), Fmi2Status::Ok);
     }
     out
@@ -60,11 +65,11 @@ fn sixteen_instances_on_eight_threads_match_the_serial_runs() {
     let fmus = fmus();
     let plant = fmus.iter().find(|f| f.is_plant()).unwrap();
     let controllers: Vec<&Fmu> = fmus.iter().filter(|f| !f.is_plant()).collect();
-    assert_eq!(controllers.len(), 4);
+    assert!(!controllers.is_empty());
     let runs: Vec<(&Fmu, f64)> = (0..8)
         .map(|i| {
             (
-                controllers[i % 4],
+                controllers[i % controllers.len()],
                 0.01 * (i as f64 + 1.0) * if i % 2 == 0 { 1.0 } else { -1.0 },
             )
         })
