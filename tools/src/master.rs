@@ -198,6 +198,13 @@ pub struct Ended {
     pub terminated: bool,
 }
 
+/// A propagated output's place in the master's buffers (see [`Master::propagated`]).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Propagated {
+    batch: usize,
+    index: usize,
+}
+
 /// Instances of the components, wired.
 pub struct Master<'a> {
     components: Vec<Component<'a>>,
@@ -344,6 +351,31 @@ impl<'a> Master<'a> {
     /// The instance of component `i`.
     pub fn instance(&self, i: usize) -> &Fmi2Instance {
         &self.components[i].instance
+    }
+
+    /// Where the value of the Real output `vr` of component `source` is kept after each
+    /// [`Master::propagate`], if some input is fed by it (so a caller reads it without
+    /// another fmi2GetReal).
+    pub fn propagated(&self, source: usize, vr: u32) -> Option<Propagated> {
+        self.batches
+            .iter()
+            .enumerate()
+            .find_map(|(b, batch)| match &batch.from {
+                BatchSource::Reals { component, vrs, .. } if *component == source => vrs
+                    .iter()
+                    .position(|&v| v == vr)
+                    .map(|index| Propagated { batch: b, index }),
+                _ => None,
+            })
+    }
+
+    /// The value at `p` from the last [`Master::propagate`].
+    #[inline]
+    pub fn propagated_value(&self, p: Propagated) -> f64 {
+        match &self.batches[p.batch].from {
+            BatchSource::Reals { buffer, .. } => buffer[p.index],
+            _ => f64::NAN,
+        }
     }
 
     /// Replaces the signal of input `"component.input"` (e.g. a swept speed reference).

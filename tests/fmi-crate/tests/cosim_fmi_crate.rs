@@ -70,18 +70,11 @@ fn twr_binary() -> PathBuf {
         return path;
     }
     let exe = std::env::current_exe().unwrap();
-    let mut dir = exe.parent().unwrap();
-    if dir.file_name().is_some_and(|n| n == "deps") {
-        dir = dir.parent().unwrap();
-    }
+    let dir = twr_import::built::profile_of(&exe).expect("tests run from a cargo target dir");
     let twr = dir.join("twr");
-    let profile = dir
-        .file_name()
-        .map_or_else(String::new, |n| n.to_string_lossy().into_owned());
-    let flag = match profile.as_str() {
-        "debug" => String::new(),
-        "release" => " --release".to_owned(),
-        other => format!(" --profile {other}"),
+    let flag = match twr_import::built::current_profile() {
+        "release" => " --release",
+        _ => "",
     };
     assert!(
         twr.is_file(),

@@ -18,7 +18,7 @@ use twr_model::{Params, equilibrium, fall_margin};
 use super::axis::{Axis, Var};
 use super::criterion::{Criterion, Verdict};
 use super::csv::{LfbcSetup, Point, RegionCsv, RegionHeader};
-use crate::master::{Master, parse_start_values};
+use crate::master::{Master, Propagated, parse_start_values};
 use crate::metrics::theta_e;
 use crate::scenario::Run;
 use crate::signal::Signal;
@@ -153,6 +153,14 @@ struct Probe {
     flags: [u32; 3],
 }
 
+/// Where one worker finds each of the probe's Reals: in the master's buffers (a
+/// controller input fed by it) or at a position of its own fmi2GetReal.
+#[derive(Clone, Copy)]
+enum RealSource {
+    Propagated(Propagated),
+    Read(usize),
+}
+
 fn output_vr(md: &ModelDescription, name: &str) -> Result<u32> {
     md.find(name)
         .filter(|v| v.causality == Causality::Output)
@@ -194,8 +202,33 @@ const V_REF: &str = "controller.v_ref";
 struct Worker<'w> {
     master: Master<'w>,
     probe: &'w Probe,
+    /// theta, theta_dot, alpha.
+    sources: [RealSource; 3],
+    /// The probe's Reals that no input feeds: read with one fmi2GetReal per step.
+    own_reals: Vec<u32>,
     has_v_ref: bool,
     params: Params,
+}
+
+impl<'w> Worker<'w> {
+    fn new(master: Master<'w>, probe: &'w Probe, has_v_ref: bool, params: Params) -> Self {
+        let mut own_reals = Vec::new();
+        let sources = probe.reals.map(|vr| match master.propagated(0, vr) {
+            Some(p) => RealSource::Propagated(p),
+            None => {
+                own_reals.push(vr);
+                RealSource::Read(own_reals.len() - 1)
+            }
+        });
+        Worker {
+            master,
+            probe,
+            sources,
+            own_reals,
+            has_v_ref,
+            params,
+        }
+    }
 }
 
 impl Worker<'_> {
@@ -231,14 +264,19 @@ impl Worker<'_> {
         let mut held_since: Option<f64> = None;
         // θ_e(α) costs two asin; α is constant on a plane, so keep the last one.
         let mut theta_e_at = (0.0f64, theta_e(&self.params, 0.0));
-        let (mut reals, mut flags) = ([0.0; 3], [false; 3]);
+        let (mut own, mut flags) = (vec![0.0; self.own_reals.len()], [false; 3]);
         for k in 0..=steps {
             let t = k as f64 * h;
             self.master.propagate(t)?;
             let plant = self.master.instance(0);
-            plant.get_real(&self.probe.reals, &mut reals)?;
+            if !own.is_empty() {
+                plant.get_real(&self.own_reals, &mut own)?;
+            }
             plant.get_boolean(&self.probe.flags, &mut flags)?;
-            let [theta, theta_dot, alpha] = reals;
+            let [theta, theta_dot, alpha] = self.sources.map(|s| match s {
+                RealSource::Propagated(p) => self.master.propagated_value(p),
+                RealSource::Read(i) => own[i],
+            });
             let [fallen, lifted, slipping] = flags;
             for (flag, verdict) in [
                 (fallen, Verdict::Fell),
@@ -342,12 +380,7 @@ pub fn sweep(spec: &SweepSpec) -> Result<SweepResult> {
             let master = Master::new(&components, &[], &signals)?;
             plant_count.fetch_add(1, Ordering::Relaxed);
             ctrl_count.fetch_add(1, Ordering::Relaxed);
-            let mut worker = Worker {
-                master,
-                probe: &probe,
-                has_v_ref,
-                params,
-            };
+            let mut worker = Worker::new(master, &probe, has_v_ref, params);
             let (mut points, mut steps, mut simulated) = (Vec::new(), 0, 0);
             while !abort.load(Ordering::Relaxed) {
                 let k = next.fetch_add(1, Ordering::Relaxed);

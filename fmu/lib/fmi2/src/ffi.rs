@@ -403,11 +403,8 @@ pub unsafe fn get_boolean<M: Model>(
         call::<M>(c, Function::GetBoolean, |comp| {
             let vrs = slice(vr, nvr, "vr")?;
             let out = slice_mut(value, nvr, "value")?;
-            let mut flags = vec![false; nvr];
-            comp.instance.get_boolean(vrs, &mut flags)?;
-            for (o, f) in out.iter_mut().zip(flags) {
-                *o = if f { FMI2_TRUE } else { FMI2_FALSE };
-            }
+            comp.instance
+                .get_boolean_as(vrs, out, |b| if b { FMI2_TRUE } else { FMI2_FALSE })?;
             Ok(Fmi2Status::Ok)
         })
     }

@@ -256,9 +256,20 @@ impl<M: Model> Instance<M> {
 
     /// fmi2GetBoolean.
     pub fn get_boolean(&mut self, vrs: &[u32], out: &mut [bool]) -> Result<(), CallError> {
+        self.get_boolean_as(vrs, out, |b| b)
+    }
+
+    /// fmi2GetBoolean into any representation of a Boolean (the C layer's `fmi2Boolean`,
+    /// without a temporary buffer).
+    pub fn get_boolean_as<B>(
+        &mut self,
+        vrs: &[u32],
+        out: &mut [B],
+        convert: impl Fn(bool) -> B,
+    ) -> Result<(), CallError> {
         self.readable(vrs, BaseType::Boolean)?;
         for (&vr, o) in vrs.iter().zip(out) {
-            *o = self.values.read::<bool>(vr).unwrap_or_default();
+            *o = convert(self.values.read::<bool>(vr).unwrap_or_default());
         }
         Ok(())
     }

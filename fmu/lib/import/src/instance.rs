@@ -508,7 +508,8 @@ impl Fmi2Instance {
         values: &mut [bool],
     ) -> Result<(), ImportError> {
         check_lengths("fmi2GetBoolean", vrs.len(), values.len())?;
-        let mut raw_values = vec![FMI2_FALSE; vrs.len()];
+        let mut buffer = BooleanBuffer::new(vrs.len());
+        let raw_values = buffer.as_mut();
         let start = self.log_len();
         // SAFETY: both buffers hold `vrs.len()` elements.
         let raw = unsafe {
@@ -520,8 +521,8 @@ impl Fmi2Instance {
             )
         };
         self.check("fmi2GetBoolean", raw, start)?;
-        for (value, raw_value) in values.iter_mut().zip(raw_values) {
-            *value = raw_value != FMI2_FALSE;
+        for (value, raw_value) in values.iter_mut().zip(raw_values.iter()) {
+            *value = *raw_value != FMI2_FALSE;
         }
         Ok(())
     }
@@ -533,7 +534,11 @@ impl Fmi2Instance {
         values: &[bool],
     ) -> Result<(), ImportError> {
         check_lengths("fmi2SetBoolean", vrs.len(), values.len())?;
-        let raw_values: Vec<Fmi2Boolean> = values.iter().map(|&v| fmi2_bool(v)).collect();
+        let mut buffer = BooleanBuffer::new(vrs.len());
+        let raw_values = buffer.as_mut();
+        for (raw, &v) in raw_values.iter_mut().zip(values) {
+            *raw = fmi2_bool(v);
+        }
         let start = self.log_len();
         // SAFETY: both buffers hold `vrs.len()` elements.
         let raw = unsafe {
@@ -835,6 +840,29 @@ fn parse_status(function: &'static str, raw: Fmi2StatusRaw) -> Result<Fmi2Status
 
 fn fmi2_bool(b: bool) -> Fmi2Boolean {
     if b { FMI2_TRUE } else { FMI2_FALSE }
+}
+
+/// `fmi2Boolean`s for one call: on the stack for the few a master reads each step.
+enum BooleanBuffer {
+    Stack([Fmi2Boolean; 16], usize),
+    Heap(Vec<Fmi2Boolean>),
+}
+
+impl BooleanBuffer {
+    fn new(n: usize) -> Self {
+        if n <= 16 {
+            BooleanBuffer::Stack([FMI2_FALSE; 16], n)
+        } else {
+            BooleanBuffer::Heap(vec![FMI2_FALSE; n])
+        }
+    }
+
+    fn as_mut(&mut self) -> &mut [Fmi2Boolean] {
+        match self {
+            BooleanBuffer::Stack(a, n) => &mut a[..*n],
+            BooleanBuffer::Heap(v) => v,
+        }
+    }
 }
 
 /// The last `count` messages of the buffer (all if fewer), joined by "; ".
