@@ -1,8 +1,10 @@
 //! The step path allocates nothing: a counting global allocator sees zero allocations
 //! while the model is evaluated and integrated (RK4 and Dormand-Prince) on every terrain.
+//! It counts this thread's allocations only: the test harness's other threads may
+//! allocate at any time (seen once in CI: 4 allocations that were not ours).
 
 use std::alloc::{GlobalAlloc, Layout, System};
-use std::sync::atomic::{AtomicUsize, Ordering};
+use std::cell::Cell;
 use twr_model::dopri5::{Dopri5, Tolerance};
 use twr_model::rk4::rk4_step;
 use twr_model::terrain::{Bump, Flat, Incline, Table, Wavy};
@@ -10,11 +12,19 @@ use twr_model::{Params, Robot, STATE_DIM, State, TerrainKind};
 
 struct Counting;
 
-static ALLOCATIONS: AtomicUsize = AtomicUsize::new(0);
+thread_local! {
+    // A const-initialized Cell: reading it allocates nothing.
+    static ALLOCATIONS: Cell<usize> = const { Cell::new(0) };
+}
+
+fn allocations() -> usize {
+    ALLOCATIONS.with(Cell::get)
+}
 
 unsafe impl GlobalAlloc for Counting {
     unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        ALLOCATIONS.fetch_add(1, Ordering::Relaxed);
+        // try_with: during thread teardown the slot may be gone; those are not ours.
+        let _ = ALLOCATIONS.try_with(|n| n.set(n.get() + 1));
         unsafe { System.alloc(layout) }
     }
     unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
@@ -47,7 +57,7 @@ fn stepping_does_not_allocate() {
         ..State::default()
     };
 
-    let before = ALLOCATIONS.load(Ordering::Relaxed);
+    let before = allocations();
     let mut sink = 0.0;
     for robot in &robots {
         let mut f = |_t: f64, y: &[f64; STATE_DIM]| robot.derivative(y, 0.5);
@@ -60,7 +70,7 @@ fn stepping_does_not_allocate() {
         let s = State::from_array(&y);
         sink += robot.energy(&s).total() + robot.contact_forces(&s, 0.5).normal;
     }
-    let after = ALLOCATIONS.load(Ordering::Relaxed);
+    let after = allocations();
     assert!(sink.is_finite());
     assert_eq!(after - before, 0, "the step path allocated");
 }
