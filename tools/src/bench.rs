@@ -278,6 +278,7 @@ pub fn through_fmus(
         start_time: 0.0,
         stop_time: duration,
         step: STEP,
+        yes: false,
     };
     let trajectory = cosimulate(&spec)?;
     let last = |name: &str| -> Result<f64> {

@@ -4,13 +4,14 @@
 //! stop time, or when a component returns fmi2Discard (e.g. the plant's body reached the
 //! ground): the last row is recorded at its last successful time.
 
-use anyhow::{Context, Result, bail};
+use anyhow::{Context, Result};
 use twr_import::OpenedFmu;
 
+use crate::limits;
 use crate::master::{Master, parse_start_values};
 pub use crate::signal::Signal;
 use crate::simulate::Recorder;
-use crate::trajectory::{EndReason, Trajectory};
+use crate::trajectory::{EndReason, RowSink, Trajectory};
 
 /// One FMU of a co-simulation.
 #[derive(Clone, Debug)]
@@ -41,21 +42,21 @@ pub struct CosimSpec<'a> {
     pub stop_time: f64,
     /// Communication step [s] (default 1 ms in the CLI).
     pub step: f64,
+    /// Run even when the run is very long (see [`crate::limits::confirm_run`]).
+    pub yes: bool,
 }
 
 /// Runs the co-simulation; the trajectory's columns are `time`, then each component's
 /// recorded outputs as `component.name`.
 pub fn cosimulate(spec: &CosimSpec) -> Result<Trajectory> {
-    if !(spec.step.is_finite() && spec.step > 0.0) {
-        bail!("the communication step {} s must be > 0", spec.step);
-    }
-    if spec.stop_time.is_nan() || spec.stop_time <= spec.start_time {
-        bail!(
-            "the stop time {} s must be after the start time {} s",
-            spec.stop_time,
-            spec.start_time
-        );
-    }
+    let mut trajectory = Trajectory::empty();
+    trajectory.ended = cosimulate_to(spec, &mut trajectory)?;
+    Ok(trajectory)
+}
+
+/// [`cosimulate`] with each row handed to `sink` as it is recorded; returns why it ended.
+pub fn cosimulate_to(spec: &CosimSpec, sink: &mut dyn RowSink) -> Result<EndReason> {
+    let steps = limits::steps(spec.start_time, spec.stop_time, spec.step, "--stop/--step")?;
     let components: Vec<(String, &OpenedFmu)> = spec
         .components
         .iter()
@@ -74,34 +75,35 @@ pub fn cosimulate(spec: &CosimSpec) -> Result<Trajectory> {
             }
         });
     }
+    let width = 1 + recorders.iter().map(|r| r.names.len() - 1).sum::<usize>();
+    limits::confirm_run(steps, width, spec.yes)?;
     master.initialize(start_values, spec.start_time, spec.stop_time)?;
 
     let mut names = vec!["time".to_owned()];
     for (c, r) in spec.components.iter().zip(&recorders) {
         names.extend(r.names[1..].iter().map(|n| format!("{}.{n}", c.name)));
     }
-    let width = names.len();
-    let record = |master: &Master, recorders: &mut [Recorder], t: f64| -> Result<Vec<f64>> {
-        let mut row = Vec::with_capacity(width);
+    sink.columns(&names)?;
+    let mut row = Vec::with_capacity(width);
+    let mut record = |master: &Master, recorders: &mut [Recorder], t: f64| -> Result<()> {
+        row.clear();
         row.push(t);
         for (i, r) in recorders.iter_mut().enumerate() {
             r.read_into(master.instance(i), &mut row)?;
         }
-        Ok(row)
+        sink.row(&row)
     };
 
-    let steps = ((spec.stop_time - spec.start_time) / spec.step - 1e-9).ceil() as u64;
-    let mut rows = Vec::with_capacity(steps as usize + 2);
     let mut ended = EndReason::StopTime;
     for k in 0..=steps {
         let t = spec.start_time + k as f64 * spec.step;
         master.propagate(t)?;
-        rows.push(record(&master, &mut recorders, t)?);
+        record(&master, &mut recorders, t)?;
         if k == steps {
             break;
         }
         if let Some(end) = master.step(t, spec.step)? {
-            rows.push(record(&master, &mut recorders, end.time)?);
+            record(&master, &mut recorders, end.time)?;
             ended = if end.terminated {
                 EndReason::Terminated { time: end.time }
             } else {
@@ -111,10 +113,5 @@ pub fn cosimulate(spec: &CosimSpec) -> Result<Trajectory> {
         }
     }
     master.terminate();
-    Ok(Trajectory {
-        names,
-        rows,
-        ended,
-        warnings: Vec::new(),
-    })
+    Ok(ended)
 }

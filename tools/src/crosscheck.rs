@@ -502,7 +502,7 @@ fn check_csv_size(path: &Path) -> Result<()> {
 }
 
 fn write_file(path: &Path, text: &str) -> Result<()> {
-    fs::write(path, text).with_context(|| format!("cannot write {}", path.display()))
+    crate::output::write_text(path, text)
 }
 
 /// How an input signal is defined, for the ReadMe.

@@ -22,10 +22,10 @@ pub fn run(target: &Path, out: &Path) -> Result<String> {
     let mut summary = String::from("# twr demo\n\n");
     for (stem, text) in SUITE {
         let file = ScenarioFile::parse(text).with_context(|| format!("scenario {stem}"))?;
-        let results = run_scenario(&file, stem, &mut fmus, out)?;
+        let results = run_scenario(&file, stem, &mut fmus, out, false)?;
         summary.push_str(&summary_markdown(&file.title, &results));
         summary.push('\n');
     }
-    std::fs::write(out.join("summary.md"), &summary)?;
+    crate::output::write_text(&out.join("summary.md"), &summary)?;
     Ok(summary)
 }

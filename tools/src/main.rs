@@ -5,8 +5,10 @@ use std::process::ExitCode;
 
 use anyhow::{Context, Result, anyhow};
 use clap::{Parser, Subcommand, ValueEnum};
+use twr_import::ArchiveLimits;
 use twr_import::built::{library_dirs, target_dir};
 use twr_tools::registry::{REGISTRY, build_and_pack, pack_registered};
+use twr_tools::trajectory::CsvStream;
 use twr_tools::{InputTable, SimulationOptions};
 
 #[derive(Parser)]
@@ -18,6 +20,18 @@ use twr_tools::{InputTable, SimulationOptions};
 struct Cli {
     #[command(subcommand)]
     command: Command,
+    /// Unpacking an FMU: entries in the archive at most.
+    #[arg(long, global = true, default_value_t = ArchiveLimits::DEFAULT.max_entries)]
+    max_entries: usize,
+    /// Unpacking an FMU: uncompressed bytes of one entry at most.
+    #[arg(long, global = true, default_value_t = ArchiveLimits::DEFAULT.max_entry_bytes)]
+    max_entry_bytes: u64,
+    /// Unpacking an FMU: uncompressed bytes in all at most.
+    #[arg(long, global = true, default_value_t = ArchiveLimits::DEFAULT.max_total_bytes)]
+    max_total_bytes: u64,
+    /// Unpacking an FMU: how many times an entry may expand (beyond its first MiB).
+    #[arg(long, global = true, default_value_t = ArchiveLimits::DEFAULT.max_ratio)]
+    max_ratio: f64,
 }
 
 #[derive(Clone, Copy, ValueEnum)]
@@ -88,6 +102,9 @@ enum Command {
         /// Result CSV (time, then plant.* and controller.* outputs).
         #[arg(long, default_value = "cosim.csv")]
         out: PathBuf,
+        /// Run even if it is very long (more than 10^7 steps).
+        #[arg(long)]
+        yes: bool,
     },
     /// Run scenario files (TOML, see tools/scenarios/): co-simulations, metrics, CSV,
     /// figures and a summary table.
@@ -101,6 +118,9 @@ enum Command {
         /// Output directory [default: <target>/runs].
         #[arg(long)]
         out: Option<PathBuf>,
+        /// Run even runs that are very long (more than 10^7 steps).
+        #[arg(long)]
+        yes: bool,
     },
     /// The default demo: builds and packs the FMUs if needed, runs every controller on flat
     /// ground, on a slope and over the bump, prints the summary, writes CSV and figures.
@@ -138,6 +158,9 @@ enum Command {
         /// Turn the FMU's debug logging on and print its messages to stderr.
         #[arg(long)]
         log: bool,
+        /// Run even if it is very long (more than 10^7 steps).
+        #[arg(long)]
+        yes: bool,
     },
     /// Region of attraction: sweep a grid of two variables (theta0, theta_dot0, x_dot0,
     /// v_ref, slope; `_deg` for degrees) of one scenario run, map converged / fell / ...
@@ -272,7 +295,17 @@ fn region_command(a: RegionArgs) -> Result<()> {
 }
 
 fn main() -> ExitCode {
-    match run(Cli::parse()) {
+    let cli = Cli::parse();
+    if let Err(e) = twr_import::cleanup::remove_on_signals() {
+        eprintln!("twr: warning: {e}");
+    }
+    twr_import::set_limits(ArchiveLimits {
+        max_entries: cli.max_entries,
+        max_entry_bytes: cli.max_entry_bytes,
+        max_total_bytes: cli.max_total_bytes,
+        max_ratio: cli.max_ratio,
+    });
+    match run(cli) {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
             eprintln!("twr: error: {e:#}");
@@ -322,11 +355,21 @@ fn run(cli: Cli) -> Result<()> {
             stop,
             step,
             out,
-        } => cosim_command(&plant, &controller, &set, &connect, v_ref, stop, step, &out),
+            yes,
+        } => cosim_command(
+            &plant,
+            &controller,
+            &set,
+            &connect,
+            (v_ref, stop, step),
+            &out,
+            yes,
+        ),
         Command::Run {
             scenarios,
             fmu_dir,
             out,
+            yes,
         } => {
             let target = target_dir();
             let out = out.unwrap_or_else(|| target.join("runs"));
@@ -334,9 +377,15 @@ fn run(cli: Cli) -> Result<()> {
                 &scenarios,
                 &fmu_dir.unwrap_or_else(|| target.join("fmu")),
                 &out,
+                yes,
             )?;
-            println!("{summary}");
+            println!("{}", summary.text);
             println!("wrote CSV, figures and summary.md to {}", out.display());
+            anyhow::ensure!(
+                summary.failures == 0,
+                "{} run(s) or file(s) failed (see the summary)",
+                summary.failures
+            );
             Ok(())
         }
         Command::Demo { out } => {
@@ -387,7 +436,7 @@ fn run(cli: Cli) -> Result<()> {
             })?;
             println!("\n{md}");
             if let Some(out) = out {
-                std::fs::write(&out, &md).with_context(|| format!("writing {}", out.display()))?;
+                twr_tools::output::write_text(&out, &md)?;
             }
             Ok(())
         }
@@ -426,6 +475,7 @@ fn run(cli: Cli) -> Result<()> {
             input,
             out,
             log,
+            yes,
         } => {
             let start_values = set
                 .iter()
@@ -447,21 +497,23 @@ fn run(cli: Cli) -> Result<()> {
                 input,
                 logging_on: log,
                 echo_log: log,
+                yes,
             };
             let opened = twr_import::open(&fmu)?;
-            let trajectory = twr_tools::simulate(&opened, &options)
+            let out = out.unwrap_or_else(|| default_out(&fmu));
+            let mut csv = CsvStream::create(&out)?;
+            let end = twr_tools::simulate::simulate_to(&opened, &options, &mut csv)
                 .with_context(|| format!("simulating {}", fmu.display()))?;
-            for warning in &trajectory.warnings {
+            let last = csv.last_time();
+            let rows = csv.finish()?;
+            for warning in &end.warnings {
                 eprintln!("twr: warning: {warning}");
             }
-            let out = out.unwrap_or_else(|| default_out(&fmu));
-            trajectory.write_csv_file(&out)?;
-            let last = trajectory.rows.last().map_or(f64::NAN, |r| r[0]);
             println!(
                 "{}: {} steps to t = {last} s, {}; wrote {}",
                 opened.model_description.model_name,
-                trajectory.steps(),
-                trajectory.ended,
+                rows.saturating_sub(1),
+                end.ended,
                 out.display()
             );
             Ok(())
@@ -470,18 +522,16 @@ fn run(cli: Cli) -> Result<()> {
 }
 
 /// `twr cosim`: the plant and the controller through the master, every output recorded.
-#[allow(clippy::too_many_arguments)]
 fn cosim_command(
     plant: &Path,
     controller: &Path,
     set: &[String],
     connect: &[String],
-    v_ref: f64,
-    stop: f64,
-    step: f64,
+    (v_ref, stop, step): (f64, f64, f64),
     out: &Path,
+    yes: bool,
 ) -> Result<()> {
-    use twr_tools::cosim::{ComponentSpec, CosimSpec, Signal, cosimulate};
+    use twr_tools::cosim::{ComponentSpec, CosimSpec, Signal, cosimulate_to};
     let plant_fmu = twr_import::open(plant)?;
     let controller_fmu = twr_import::open(controller)?;
     let mut start = [Vec::new(), Vec::new()];
@@ -532,13 +582,14 @@ fn cosim_command(
         start_time: 0.0,
         stop_time: stop,
         step,
+        yes,
     };
-    let trajectory = cosimulate(&spec)?;
-    trajectory.write_csv_file(out)?;
+    let mut csv = CsvStream::create(out)?;
+    let ended = cosimulate_to(&spec, &mut csv)?;
+    let rows = csv.finish()?;
     println!(
-        "{} steps, {}; wrote {}",
-        trajectory.rows.len().saturating_sub(1),
-        trajectory.ended,
+        "{} steps, {ended}; wrote {}",
+        rows.saturating_sub(1),
         out.display()
     );
     Ok(())

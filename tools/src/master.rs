@@ -21,6 +21,7 @@ use twr_fmi2::types::{Fmi2Status, Fmi2StatusKind};
 use twr_import::model_description::{BaseType, Causality, ModelDescription};
 use twr_import::{Fmi2Instance, Fmi2Library, InstantiateOptions, OpenedFmu};
 
+use crate::limits;
 use crate::signal::Signal;
 use crate::simulate::{
     StartValue, apply_start_values, settable_in_initialization_mode, settable_in_instantiated,
@@ -522,9 +523,10 @@ impl<'a> Master<'a> {
                 Fmi2Status::Ok | Fmi2Status::Warning => {}
                 Fmi2Status::Discard => {
                     let inst = &c.instance;
+                    let last = inst.get_real_status(Fmi2StatusKind::LastSuccessfulTime)?;
                     return Ok(Some(Ended {
                         component: i,
-                        time: inst.get_real_status(Fmi2StatusKind::LastSuccessfulTime)?,
+                        time: limits::last_successful_time(&c.name, last, t, h)?,
                         terminated: inst.get_boolean_status(Fmi2StatusKind::Terminated)?,
                     }));
                 }

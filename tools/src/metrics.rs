@@ -30,6 +30,8 @@ pub enum Verdict {
     },
     /// Not simulated: the reason (e.g. a slope without equilibrium, with the limit).
     Infeasible(String),
+    /// The run failed (an FMU refused a value, the master stopped): the error.
+    Failed(String),
 }
 
 impl fmt::Display for Verdict {
@@ -40,6 +42,7 @@ impl fmt::Display for Verdict {
             Verdict::LiftedOff { t } => write!(f, "lifted off at t = {t:.3} s"),
             Verdict::Slipped { t } => write!(f, "slipped at t = {t:.3} s"),
             Verdict::Infeasible(why) => f.write_str(why),
+            Verdict::Failed(why) => write!(f, "failed: {}", why.replace('\n', " ")),
         }
     }
 }

@@ -9,6 +9,7 @@ use std::ops::Range;
 use std::path::{Path, PathBuf};
 use std::sync::OnceLock;
 
+use crate::output::AtomicPath;
 use anyhow::{Context, Result, anyhow, bail};
 use plotters::coord::Shift;
 use plotters::coord::ranged1d::Ranged;
@@ -113,17 +114,21 @@ pub fn plot_runs(
     let svg = with_extension(stem, "svg");
     let size = (WIDTH, layout.height);
 
-    let root = BitMapBackend::new(&png, size).into_drawing_area();
+    // Drawn to temporary files beside the figures, moved into place when complete.
+    let (png_out, svg_out) = (AtomicPath::new(&png), AtomicPath::new(&svg));
+    let root = BitMapBackend::new(png_out.temp(), size).into_drawing_area();
     draw(&root, &figure, &layout, false)
         .and_then(|()| root.present())
         .map_err(|e| anyhow!("drawing {}: {e}", png.display()))?;
     drop(root);
 
-    let root = SVGBackend::new(&svg, size).into_drawing_area();
+    let root = SVGBackend::new(svg_out.temp(), size).into_drawing_area();
     draw(&root, &figure, &layout, true)
         .and_then(|()| root.present())
         .map_err(|e| anyhow!("drawing {}: {e}", svg.display()))?;
     drop(root);
+    png_out.commit()?;
+    svg_out.commit()?;
     Ok((png, svg))
 }
 

@@ -9,6 +9,7 @@ use anyhow::{Context, Result, anyhow};
 
 use crate::cosim::{ComponentSpec, CosimSpec, cosimulate};
 use crate::metrics::{Metrics, Verdict, metrics};
+use crate::output::{OutputDir, unique_names, write_text};
 use crate::plot::{Panel, RunSeries, plot_runs};
 use crate::scenario::{Run, ScenarioFile};
 use crate::trajectory::Trajectory;
@@ -92,16 +93,22 @@ pub const PANELS: [Panel<'static>; 5] = [
 ];
 
 /// Runs every run of `file` with the FMUs of `fmus`, writing `<out>/<run>.csv` and the
-/// figure `<out>/<stem>.png|svg`.
+/// figure `<out>/<stem>.png|svg` (names checked: plain, see [`crate::output::plain_name`]).
+/// A run that fails is reported with its error ([`Verdict::Failed`]) and the others
+/// still run.
 pub fn run_scenario(
     file: &ScenarioFile,
     stem: &str,
     fmus: &mut FmuCache,
     out: &Path,
+    yes: bool,
 ) -> Result<Vec<RunResult>> {
-    std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
+    let out = OutputDir::create(out)?;
+    let figure = out.file(stem, "png")?.with_extension("");
+    let runs = file.runs()?;
+    unique_names(runs.iter().map(|r| r.name.as_str()), "run")?;
     let mut results = Vec::new();
-    for run in file.runs()? {
+    for run in runs {
         if let Some(why) = &run.infeasible {
             results.push(RunResult {
                 verdict: Verdict::Infeasible(why.clone()),
@@ -112,49 +119,23 @@ pub fn run_scenario(
             });
             continue;
         }
-        fmus.load("TwrPlant")?;
-        fmus.load(&run.controller)?;
-        let (plant, controller) = (&fmus.opened["TwrPlant"], &fmus.opened[&run.controller]);
-        let spec = CosimSpec {
-            components: vec![
-                ComponentSpec {
-                    name: "plant".into(),
-                    fmu: plant,
-                    start_values: run.plant.clone(),
-                    record: None,
-                },
-                ComponentSpec {
-                    name: "controller".into(),
-                    fmu: controller,
-                    start_values: run.controller_parameters.clone(),
-                    record: None,
-                },
-            ],
-            connections: Vec::new(),
-            signals: if controller.model_description.find("v_ref").is_some() {
-                vec![("controller.v_ref".into(), run.v_ref.clone())]
-            } else {
-                Vec::new()
+        let csv = out.file(&run.name, "csv")?;
+        let result = simulate_run(&run, fmus, &csv, yes);
+        results.push(match result {
+            Ok((trajectory, m)) => RunResult {
+                verdict: m.verdict.clone(),
+                run,
+                trajectory: Some(trajectory),
+                metrics: Some(m),
+                csv: Some(csv),
             },
-            start_time: 0.0,
-            stop_time: run.stop_time,
-            step: run.step,
-        };
-        let trajectory = cosimulate(&spec).with_context(|| format!("run {}", run.name))?;
-        let m = metrics(
-            &trajectory,
-            &run.preset.params(),
-            run.distance,
-            run.settle_tolerance,
-        );
-        let csv = out.join(format!("{}.csv", run.name));
-        trajectory.write_csv_file(&csv)?;
-        results.push(RunResult {
-            verdict: m.verdict.clone(),
-            run,
-            trajectory: Some(trajectory),
-            metrics: Some(m),
-            csv: Some(csv),
+            Err(e) => RunResult {
+                verdict: Verdict::Failed(format!("{e:#}")),
+                run,
+                trajectory: None,
+                metrics: None,
+                csv: None,
+            },
         });
     }
     let columns: Vec<_> = results
@@ -193,9 +174,56 @@ pub fn run_scenario(
                 }
             })
             .collect();
-        plot_runs(&out.join(stem), &file.title, &PANELS, &series)?;
+        plot_runs(&figure, &file.title, &PANELS, &series)?;
     }
     Ok(results)
+}
+
+/// One run through the FMUs: its trajectory (also written to `csv`) and metrics.
+fn simulate_run(
+    run: &Run,
+    fmus: &mut FmuCache,
+    csv: &Path,
+    yes: bool,
+) -> Result<(Trajectory, Metrics)> {
+    fmus.load("TwrPlant")?;
+    fmus.load(&run.controller)?;
+    let (plant, controller) = (fmus.opened("TwrPlant")?, fmus.opened(&run.controller)?);
+    let spec = CosimSpec {
+        components: vec![
+            ComponentSpec {
+                name: "plant".into(),
+                fmu: plant,
+                start_values: run.plant.clone(),
+                record: None,
+            },
+            ComponentSpec {
+                name: "controller".into(),
+                fmu: controller,
+                start_values: run.controller_parameters.clone(),
+                record: None,
+            },
+        ],
+        connections: Vec::new(),
+        signals: if controller.model_description.find("v_ref").is_some() {
+            vec![("controller.v_ref".into(), run.v_ref.clone())]
+        } else {
+            Vec::new()
+        },
+        start_time: 0.0,
+        stop_time: run.stop_time,
+        step: run.step,
+        yes,
+    };
+    let trajectory = cosimulate(&spec).with_context(|| format!("run {}", run.name))?;
+    let m = metrics(
+        &trajectory,
+        &run.preset.params(),
+        run.distance,
+        run.settle_tolerance,
+    );
+    trajectory.write_csv_file(csv)?;
+    Ok((trajectory, m))
 }
 
 fn opt(v: Option<f64>, digits: usize) -> String {
@@ -227,20 +255,53 @@ pub fn summary_markdown(title: &str, results: &[RunResult]) -> String {
     s
 }
 
-/// Runs scenario files, writes `<out>/summary.md` and returns its text.
-pub fn run_files(files: &[PathBuf], fmu_dir: &Path, out: &Path) -> Result<String> {
+/// What `twr run` did: the summary (also in `<out>/summary.md`) and how many runs or
+/// files failed.
+#[derive(Clone, Debug)]
+pub struct Summary {
+    /// The markdown summary.
+    pub text: String,
+    /// Runs that failed, and scenario files that could not be read.
+    pub failures: usize,
+}
+
+/// Runs scenario files into `out` (checked first), writes `<out>/summary.md` and returns
+/// it. A file that cannot be read, or a run that fails, is reported there and in
+/// [`Summary::failures`]; the others still run.
+pub fn run_files(files: &[PathBuf], fmu_dir: &Path, out: &Path, yes: bool) -> Result<Summary> {
+    let dir = OutputDir::create(out)?;
     let mut fmus = FmuCache::new(fmu_dir);
-    let mut summary = String::from("# twr run summary\n\n");
+    let mut text = String::from("# twr run summary\n\n");
+    let mut failures = 0;
+    let mut names: Vec<String> = Vec::new();
     for path in files {
-        let file = ScenarioFile::from_file(path)?;
-        let stem = path
-            .file_stem()
-            .and_then(|s| s.to_str())
-            .ok_or_else(|| anyhow!("bad file name {}", path.display()))?;
-        let results = run_scenario(&file, stem, &mut fmus, out)?;
-        summary.push_str(&summary_markdown(&file.title, &results));
-        summary.push('\n');
+        let outcome = (|| -> Result<String> {
+            let file = ScenarioFile::from_file(path)?;
+            let stem = path
+                .file_stem()
+                .and_then(|s| s.to_str())
+                .ok_or_else(|| anyhow!("bad file name {}", path.display()))?;
+            // Files of one --out must not overwrite each other's runs or figures.
+            let runs = file.runs()?;
+            names.push(format!("{stem}.png"));
+            names.extend(runs.iter().map(|r| format!("{}.csv", r.name)));
+            unique_names(names.iter().map(String::as_str), "output file")?;
+            let results = run_scenario(&file, stem, &mut fmus, dir.path(), yes)?;
+            failures += results
+                .iter()
+                .filter(|r| matches!(r.verdict, Verdict::Failed(_)))
+                .count();
+            Ok(summary_markdown(&file.title, &results))
+        })();
+        match outcome {
+            Ok(table) => text.push_str(&table),
+            Err(e) => {
+                failures += 1;
+                let _ = writeln!(text, "### {}\n\nfailed: {e:#}", path.display());
+            }
+        }
+        text.push('\n');
     }
-    std::fs::write(out.join("summary.md"), &summary)?;
-    Ok(summary)
+    write_text(&dir.path().join("summary.md"), &text)?;
+    Ok(Summary { text, failures })
 }

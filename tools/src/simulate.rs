@@ -21,7 +21,8 @@ use twr_fmi2::types::{Fmi2Status, Fmi2StatusKind};
 use twr_import::{Fmi2Instance, Fmi2Library, InstantiateOptions};
 
 use crate::input::{BoundInput, InputTable, isclose};
-use crate::trajectory::{EndReason, Trajectory};
+use crate::limits;
+use crate::trajectory::{EndReason, RowSink, Trajectory};
 use twr_import::OpenedFmu;
 use twr_import::model_description::{
     BaseType, Causality, Initial, ModelDescription, ScalarVariable, Variability, VariableKind,
@@ -48,6 +49,8 @@ pub struct SimulationOptions {
     pub logging_on: bool,
     /// Print the FMU's log messages to stderr as they arrive.
     pub echo_log: bool,
+    /// Run even when the run is very long (see [`crate::limits::confirm_run`]).
+    pub yes: bool,
 }
 
 /// Start, stop (s), step (s) and tolerance after applying the defaults.
@@ -64,22 +67,55 @@ pub struct Experiment {
 }
 
 impl Experiment {
-    /// Applies fmpy's defaults to the options.
+    /// Applies fmpy's defaults to the options. The FMU's DefaultExperiment is checked
+    /// like the user's values (finite times, a positive step): a value it cannot use is an
+    /// error naming it, never a loop or a guess.
     pub fn resolve(md: &ModelDescription, options: &SimulationOptions) -> Result<Self> {
         let de = md.default_experiment;
-        let start_time = options.start_time.or(de.start_time).unwrap_or(0.0);
-        let stop_time = options
-            .stop_time
-            .or(de.stop_time)
-            .unwrap_or(start_time + 1.0);
+        let check = |value: Option<f64>, what: &str, positive: bool| -> Result<Option<f64>> {
+            if let Some(v) = value {
+                ensure!(
+                    v.is_finite() && (!positive || v > 0.0),
+                    "the FMU's DefaultExperiment {what} = {} is not {}",
+                    limits::num(v),
+                    if positive {
+                        "a positive number"
+                    } else {
+                        "finite"
+                    }
+                );
+            }
+            Ok(value)
+        };
+        let de_start = check(de.start_time, "startTime", false)?;
+        let de_stop = check(de.stop_time, "stopTime", false)?;
+        let de_step = check(de.step_size, "stepSize", true)?;
+        let de_tolerance = check(de.tolerance, "tolerance", true)?;
+        let start_time = options.start_time.or(de_start).unwrap_or(0.0);
+        let stop_time = options.stop_time.or(de_stop).unwrap_or(start_time + 1.0);
+        ensure!(
+            start_time.is_finite() && stop_time.is_finite(),
+            "--start/--stop: the times {} s and {} s must be finite",
+            limits::num(start_time),
+            limits::num(stop_time)
+        );
         ensure!(
             stop_time > start_time,
-            "the stop time {stop_time} s is not after the start time {start_time} s"
+            "the stop time {} s is not after the start time {} s",
+            limits::num(stop_time),
+            limits::num(start_time)
         );
-        let tolerance = options.tolerance.or(de.tolerance);
+        let tolerance = options.tolerance.or(de_tolerance);
+        if let Some(t) = tolerance {
+            ensure!(
+                t.is_finite() && t > 0.0,
+                "--tolerance {}: must be a positive number",
+                limits::num(t)
+            );
+        }
         let step_size = match options.step_size {
             Some(h) => h,
-            None => match de.step_size {
+            None => match de_step {
                 Some(mut h) => {
                     while (stop_time - start_time) / h > 1000.0 {
                         h *= 2.0;
@@ -89,10 +125,7 @@ impl Experiment {
                 None => auto_interval(stop_time - start_time),
             },
         };
-        ensure!(
-            step_size > 0.0 && step_size.is_finite(),
-            "the step size {step_size} s is not positive"
-        );
+        limits::steps(start_time, stop_time, step_size, "--start/--stop/--step")?;
         Ok(Experiment {
             start_time,
             stop_time,
@@ -211,7 +244,7 @@ pub(crate) struct Recorder {
     real: (Vec<u32>, Vec<usize>, Vec<f64>),
     integer: (Vec<u32>, Vec<usize>, Vec<i32>),
     boolean: (Vec<u32>, Vec<usize>, Vec<bool>),
-    rows: Vec<Vec<f64>>,
+    row: Vec<f64>,
 }
 
 impl Recorder {
@@ -222,7 +255,7 @@ impl Recorder {
             real: Default::default(),
             integer: Default::default(),
             boolean: Default::default(),
-            rows: Vec::new(),
+            row: Vec::new(),
         };
         for v in md.output_variables().filter(|v| v.name != "time") {
             let column = recorder.names.len();
@@ -245,7 +278,7 @@ impl Recorder {
             real: Default::default(),
             integer: Default::default(),
             boolean: Default::default(),
-            rows: Vec::new(),
+            row: Vec::new(),
         };
         for name in names {
             let v = md
@@ -265,19 +298,15 @@ impl Recorder {
         Ok(recorder)
     }
 
-    fn sample(&mut self, instance: &Fmi2Instance, time: f64) -> Result<()> {
-        let mut row = self.read(instance)?;
-        row[0] = time;
-        self.rows.push(row);
-        Ok(())
-    }
-
-    /// The current outputs as a row (column 0, time, left at 0), one batched get per type.
-    pub(crate) fn read(&mut self, instance: &Fmi2Instance) -> Result<Vec<f64>> {
-        let mut row = Vec::with_capacity(self.names.len());
-        row.push(0.0);
+    /// Reads the outputs and hands the row (at `time`) to `sink`.
+    fn sample(&mut self, instance: &Fmi2Instance, time: f64, sink: &mut dyn RowSink) -> Result<()> {
+        let mut row = std::mem::take(&mut self.row);
+        row.clear();
+        row.push(time);
         self.read_into(instance, &mut row)?;
-        Ok(row)
+        sink.row(&row)?;
+        self.row = row;
+        Ok(())
     }
 
     /// Appends the current outputs (without time) to `row`, one batched get per type and
@@ -316,10 +345,37 @@ fn push3<T>(group: &mut (Vec<u32>, Vec<usize>, Vec<T>), vr: u32, column: usize, 
     group.2.push(zero);
 }
 
-/// Runs an opened FMU.
+/// How a run ended, for a caller that streamed its rows.
+#[derive(Clone, Debug, PartialEq)]
+pub struct RunEnd {
+    /// Why it ended.
+    pub ended: EndReason,
+    /// Non-fatal remarks (e.g. an input without a column), as fmpy prints them.
+    pub warnings: Vec<String>,
+    /// Communication steps completed.
+    pub steps: u64,
+}
+
+/// Runs an opened FMU, its rows in memory.
 pub fn simulate(fmu: &OpenedFmu, options: &SimulationOptions) -> Result<Trajectory> {
     let library = Arc::new(Fmi2Library::load(&fmu.library_path)?);
     simulate_library(&library, &fmu.model_description, &fmu.resource_uri, options)
+}
+
+/// Runs an opened FMU, each row handed to `sink` as it is recorded.
+pub fn simulate_to(
+    fmu: &OpenedFmu,
+    options: &SimulationOptions,
+    sink: &mut dyn RowSink,
+) -> Result<RunEnd> {
+    let library = Arc::new(Fmi2Library::load(&fmu.library_path)?);
+    simulate_library_to(
+        &library,
+        &fmu.model_description,
+        &fmu.resource_uri,
+        options,
+        sink,
+    )
 }
 
 /// Runs a loaded library described by `md` (for tests that load a cdylib directly).
@@ -329,6 +385,21 @@ pub fn simulate_library(
     resource_uri: &str,
     options: &SimulationOptions,
 ) -> Result<Trajectory> {
+    let mut trajectory = Trajectory::empty();
+    let end = simulate_library_to(library, md, resource_uri, options, &mut trajectory)?;
+    trajectory.ended = end.ended;
+    trajectory.warnings = end.warnings;
+    Ok(trajectory)
+}
+
+/// [`simulate_library`] with the rows handed to `sink`.
+pub fn simulate_library_to(
+    library: &Arc<Fmi2Library>,
+    md: &ModelDescription,
+    resource_uri: &str,
+    options: &SimulationOptions,
+    sink: &mut dyn RowSink,
+) -> Result<RunEnd> {
     let experiment = Experiment::resolve(md, options)?;
     let id = md.model_identifier()?;
     let cs = md
@@ -385,7 +456,10 @@ pub fn simulate_library(
     instance.exit_initialization_mode()?;
 
     let mut recorder = Recorder::new(md);
-    recorder.sample(&instance, t0)?;
+    let steps = limits::steps(t0, stop, experiment.step_size, "--start/--stop/--step")?;
+    limits::confirm_run(steps, recorder.names.len(), options.yes)?;
+    sink.columns(&recorder.names)?;
+    recorder.sample(&instance, t0, sink)?;
 
     let variable_step = cs.can_handle_variable_communication_step_size;
     let h = experiment.step_size;
@@ -418,12 +492,13 @@ pub fn simulate_library(
         {
             Fmi2Status::Ok | Fmi2Status::Warning => {
                 time = next;
-                recorder.sample(&instance, time)?;
+                recorder.sample(&instance, time, sink)?;
             }
             Fmi2Status::Discard => {
                 let terminated = instance.get_boolean_status(Fmi2StatusKind::Terminated)?;
                 let last = instance.get_real_status(Fmi2StatusKind::LastSuccessfulTime)?;
-                recorder.sample(&instance, last)?;
+                let last = limits::last_successful_time(id, last, time, next - time)?;
+                recorder.sample(&instance, last, sink)?;
                 ended = if terminated {
                     EndReason::Terminated { time: last }
                 } else {
@@ -441,12 +516,10 @@ pub fn simulate_library(
         }
     }
     instance.terminate()?;
-
-    Ok(Trajectory {
-        names: recorder.names,
-        rows: recorder.rows,
+    Ok(RunEnd {
         ended,
         warnings,
+        steps: n_steps,
     })
 }
 

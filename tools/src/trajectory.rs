@@ -7,6 +7,128 @@ use std::path::Path;
 
 use anyhow::{Context, Result};
 
+use crate::output::write_atomic;
+
+/// Where a run's rows go as they are recorded: memory ([`Trajectory`]) or a CSV file
+/// written as it goes ([`CsvStream`]), so a long run needs memory only for one row.
+pub trait RowSink {
+    /// The column names (time first), once, before any row.
+    fn columns(&mut self, names: &[String]) -> Result<()>;
+    /// One row, as long as the names.
+    fn row(&mut self, row: &[f64]) -> Result<()>;
+}
+
+impl RowSink for Trajectory {
+    fn columns(&mut self, names: &[String]) -> Result<()> {
+        self.names = names.to_vec();
+        Ok(())
+    }
+    fn row(&mut self, row: &[f64]) -> Result<()> {
+        self.rows.push(row.to_vec());
+        Ok(())
+    }
+}
+
+impl Trajectory {
+    /// An empty trajectory to record into.
+    pub fn empty() -> Self {
+        Trajectory {
+            names: Vec::new(),
+            rows: Vec::new(),
+            ended: EndReason::StopTime,
+            warnings: Vec::new(),
+        }
+    }
+}
+
+/// A CSV file written while the run records it, in the format of
+/// [`Trajectory::write_csv`]; it appears at its path only when [`CsvStream::finish`] is
+/// called (a failed run leaves no file).
+pub struct CsvStream {
+    temp: tempfile::NamedTempFile,
+    out: std::io::BufWriter<std::fs::File>,
+    path: std::path::PathBuf,
+    rows: u64,
+    last_time: f64,
+    line: String,
+}
+
+impl CsvStream {
+    /// Starts the file (a temporary one beside `path`).
+    pub fn create(path: &Path) -> Result<Self> {
+        let dir = match path.parent() {
+            Some(d) if !d.as_os_str().is_empty() => d,
+            _ => Path::new("."),
+        };
+        let temp = tempfile::Builder::new()
+            .prefix(".twr-partial-")
+            .tempfile_in(dir)
+            .with_context(|| format!("cannot write in {}", dir.display()))?;
+        let file = temp
+            .reopen()
+            .with_context(|| format!("cannot write {}", path.display()))?;
+        Ok(CsvStream {
+            temp,
+            out: std::io::BufWriter::new(file),
+            path: path.to_path_buf(),
+            rows: 0,
+            last_time: f64::NAN,
+            line: String::new(),
+        })
+    }
+
+    /// The time of the last row written (NaN before the first).
+    pub fn last_time(&self) -> f64 {
+        self.last_time
+    }
+
+    /// Flushes and moves the file into place; returns the number of data rows.
+    pub fn finish(mut self) -> Result<u64> {
+        self.out
+            .flush()
+            .with_context(|| format!("writing {}", self.path.display()))?;
+        let path = self.path.clone();
+        self.temp
+            .persist(&path)
+            .map_err(|e| e.error)
+            .with_context(|| format!("cannot move the finished file to {}", path.display()))?;
+        Ok(self.rows)
+    }
+}
+
+impl RowSink for CsvStream {
+    fn columns(&mut self, names: &[String]) -> Result<()> {
+        write_header(&mut self.out, names)
+            .with_context(|| format!("writing {}", self.path.display()))
+    }
+    fn row(&mut self, row: &[f64]) -> Result<()> {
+        write_row(&mut self.out, &mut self.line, row)
+            .with_context(|| format!("writing {}", self.path.display()))?;
+        self.rows += 1;
+        self.last_time = row.first().copied().unwrap_or(f64::NAN);
+        Ok(())
+    }
+}
+
+fn write_header(out: &mut impl Write, names: &[String]) -> std::io::Result<()> {
+    let header: Vec<String> = names
+        .iter()
+        .map(|n| format!("\"{}\"", n.replace('"', "\"\"")))
+        .collect();
+    writeln!(out, "{}", header.join(","))
+}
+
+fn write_row(out: &mut impl Write, line: &mut String, row: &[f64]) -> std::io::Result<()> {
+    line.clear();
+    for (i, &value) in row.iter().enumerate() {
+        if i > 0 {
+            line.push(',');
+        }
+        line.push_str(&format_number(value));
+    }
+    writeln!(out, "{line}")
+}
+
 /// Why a simulation ended.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum EndReason {
@@ -70,34 +192,17 @@ impl Trajectory {
     /// Writes the CSV: a header of quoted names, then one line per row, every number in
     /// its shortest form that reads back to the same `f64`.
     pub fn write_csv(&self, mut out: impl Write) -> std::io::Result<()> {
-        let header: Vec<String> = self
-            .names
-            .iter()
-            .map(|n| format!("\"{}\"", n.replace('"', "\"\"")))
-            .collect();
-        writeln!(out, "{}", header.join(","))?;
+        write_header(&mut out, &self.names)?;
         let mut line = String::new();
         for row in &self.rows {
-            line.clear();
-            for (i, &value) in row.iter().enumerate() {
-                if i > 0 {
-                    line.push(',');
-                }
-                line.push_str(&format_number(value));
-            }
-            writeln!(out, "{line}")?;
+            write_row(&mut out, &mut line, row)?;
         }
         Ok(())
     }
 
-    /// Writes the CSV to a file.
+    /// Writes the CSV to a file, atomically.
     pub fn write_csv_file(&self, path: &Path) -> Result<()> {
-        let file = std::fs::File::create(path)
-            .with_context(|| format!("cannot create {}", path.display()))?;
-        let mut out = std::io::BufWriter::new(file);
-        self.write_csv(&mut out)
-            .and_then(|()| out.flush())
-            .with_context(|| format!("cannot write {}", path.display()))
+        write_atomic(path, |w| Ok(self.write_csv(w)?))
     }
 }
 

@@ -30,6 +30,7 @@ fn spec<'a>(
         start_time: 0.0,
         stop_time: 1.0,
         step: 1e-3,
+        yes: false,
     }
 }
 

@@ -298,7 +298,7 @@ impl RegionCsv {
         if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
             std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
         }
-        std::fs::write(path, self.to_csv()).with_context(|| format!("writing {}", path.display()))
+        crate::output::write_text(path, &self.to_csv())
     }
 
     /// Counts per verdict, in [`Verdict::ALL`] order.

@@ -10,6 +10,7 @@ use twr_control::GuaranteedSet;
 use super::axis::{Axis, Var};
 use super::criterion::Verdict;
 use super::csv::{RegionCsv, RegionHeader};
+use crate::output::AtomicPath;
 
 /// Segments of the zero level of `f` sampled on a grid (`f[j][i]` at `(xs[i], ys[j])`),
 /// by marching squares.
@@ -180,15 +181,19 @@ pub fn plot_map(stem: &Path, csv: &RegionCsv) -> Result<(PathBuf, PathBuf)> {
         std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
     }
     let size = (1160, 860);
-    let root = BitMapBackend::new(&png, size).into_drawing_area();
+    // Drawn to temporary files beside the figures, moved into place when complete.
+    let (png_out, svg_out) = (AtomicPath::new(&png), AtomicPath::new(&svg));
+    let root = BitMapBackend::new(png_out.temp(), size).into_drawing_area();
     draw_map(&root, csv, &outline)
         .and_then(|()| root.present())
         .map_err(|e| anyhow!("drawing {}: {e}", png.display()))?;
     drop(root);
-    let root = SVGBackend::new(&svg, size).into_drawing_area();
+    let root = SVGBackend::new(svg_out.temp(), size).into_drawing_area();
     draw_map(&root, csv, &outline)
         .and_then(|()| root.present())
         .map_err(|e| anyhow!("drawing {}: {e}", svg.display()))?;
     drop(root);
+    png_out.commit()?;
+    svg_out.commit()?;
     Ok((png, svg))
 }

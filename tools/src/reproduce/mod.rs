@@ -245,7 +245,7 @@ pub fn run(o: &ReproduceOptions) -> Result<Reproduction> {
     for (stem, text) in TRANSIENTS {
         let file = ScenarioFile::parse(text).with_context(|| format!("scenario {stem}"))?;
         eprintln!("transients: {stem}");
-        let results = run_scenario(&file, stem, &mut fmus, &transients_dir)?;
+        let results = run_scenario(&file, stem, &mut fmus, &transients_dir, false)?;
         let _ = writeln!(transient_md, "### {stem}.toml\n\n{}\n", file.description);
         if results.iter().any(|r| r.trajectory.is_some()) {
             let _ = writeln!(transient_md, "![{stem}](transients/{stem}.png)\n");
@@ -301,7 +301,7 @@ pub fn run(o: &ReproduceOptions) -> Result<Reproduction> {
         started.elapsed().as_secs_f64(),
     );
     let path = o.out.join("REPORT.md");
-    std::fs::write(&path, &report).with_context(|| format!("writing {}", path.display()))?;
+    crate::output::write_text(&path, &report)?;
     Ok(Reproduction {
         report,
         claims: rows,

@@ -5,13 +5,13 @@
 #![allow(dead_code)]
 
 use std::cell::Cell;
-use std::ffi::{CStr, CString, c_char, c_int, c_void};
-use std::sync::{Arc, Mutex};
+use std::ffi::{CStr, CString, c_char, c_int};
+use std::sync::Arc;
 
 use twr_fmi2::state_machine::{Function, MachineState};
 use twr_fmi2::types::{
-    FMI2_FALSE, FMI2_TRUE, Fmi2CallbackFunctions, Fmi2CallbackLogger, Fmi2Component, Fmi2FmuState,
-    Fmi2Status, Fmi2Type, Fmi2TypeRaw,
+    FMI2_FALSE, FMI2_TRUE, Fmi2CallbackFunctions, Fmi2Component, Fmi2FmuState, Fmi2Status,
+    Fmi2Type, Fmi2TypeRaw,
 };
 use twr_import::ModelDescription;
 use twr_import::model_description::{BaseType, Causality, ScalarVariable};
@@ -23,19 +23,6 @@ pub const KIND_DO_STEP_STATUS: c_int = 0;
 pub const KIND_LAST_SUCCESSFUL_TIME: c_int = 2;
 pub const KIND_TERMINATED: c_int = 3;
 
-unsafe extern "C" {
-    /// The importer's variadic logger shim (compiled into twr-fmi2 with feature `import`):
-    /// formats the message and calls the sink stored first in the environment.
-    fn twr_import_logger(
-        env: *mut c_void,
-        instance_name: *const c_char,
-        status: c_int,
-        category: *const c_char,
-        message: *const c_char,
-        ...
-    );
-}
-
 /// One message the FMU logged.
 #[derive(Clone, Debug)]
 pub struct Msg {
@@ -44,74 +31,39 @@ pub struct Msg {
     pub text: String,
 }
 
-/// The component environment: the shim reads `sink` (first field) and passes `self` back.
-#[repr(C)]
+/// The messages of one raw instance: twr-import's collector (the importer's own logger
+/// shim and sink).
 pub struct LogEnv {
-    sink: unsafe extern "C" fn(*mut c_void, *const c_char, c_int, *const c_char, *const c_char),
-    pub messages: Mutex<Vec<Msg>>,
-}
-
-unsafe extern "C" fn sink(
-    env: *mut c_void,
-    _instance: *const c_char,
-    status: c_int,
-    category: *const c_char,
-    text: *const c_char,
-) {
-    let _ = std::panic::catch_unwind(|| {
-        // SAFETY: `env` is the LogEnv we passed to fmi2Instantiate; strings NUL-terminated.
-        let env = unsafe { &*(env as *const LogEnv) };
-        let s = |p: *const c_char| {
-            if p.is_null() {
-                String::new()
-            } else {
-                unsafe { CStr::from_ptr(p) }.to_string_lossy().into_owned()
-            }
-        };
-        env.messages.lock().unwrap().push(Msg {
-            status,
-            category: s(category),
-            text: s(text),
-        });
-    });
+    collector: twr_import::LogCollector,
 }
 
 impl LogEnv {
     pub fn new() -> Box<LogEnv> {
         Box::new(LogEnv {
-            sink,
-            messages: Mutex::new(Vec::new()),
+            collector: twr_import::LogCollector::new(),
         })
     }
     pub fn take(&self) -> Vec<Msg> {
-        std::mem::take(&mut *self.messages.lock().unwrap())
+        self.collector
+            .take()
+            .into_iter()
+            .map(|m| Msg {
+                status: m.status_raw,
+                category: m.category,
+                text: m.message,
+            })
+            .collect()
+    }
+    pub fn texts(&self) -> Vec<String> {
+        let messages = self.collector.messages();
+        let messages = messages.lock().unwrap();
+        messages.iter().map(|m| m.message.clone()).collect()
     }
 }
 
-unsafe extern "C" fn calloc_cb(n: usize, size: usize) -> *mut c_void {
-    unsafe extern "C" {
-        fn calloc(n: usize, size: usize) -> *mut c_void;
-    }
-    unsafe { calloc(n, size) }
-}
-
-unsafe extern "C" fn free_cb(p: *mut c_void) {
-    unsafe extern "C" {
-        fn free(p: *mut c_void);
-    }
-    unsafe { free(p) }
-}
-
-/// Callbacks with our logger and the C allocator, environment `env`.
+/// Callbacks with the importer's logger and the C allocator, environment `env`.
 pub fn callbacks(env: &LogEnv) -> Fmi2CallbackFunctions {
-    let logger: Fmi2CallbackLogger = twr_import_logger;
-    Fmi2CallbackFunctions {
-        logger: Some(logger),
-        allocate_memory: Some(calloc_cb),
-        free_memory: Some(free_cb),
-        step_finished: None,
-        component_environment: env as *const LogEnv as *mut c_void,
-    }
+    env.collector.callbacks()
 }
 
 /// One registered FMU, loaded.
@@ -298,14 +250,7 @@ impl Raw {
     }
 
     pub fn log_text(&self) -> String {
-        self.env
-            .messages
-            .lock()
-            .unwrap()
-            .iter()
-            .map(|m| m.text.clone())
-            .collect::<Vec<_>>()
-            .join(" | ")
+        self.env.texts().join(" | ")
     }
 
     /// Asserts that `status` is fmi2Error and that exactly the messages logged since the

@@ -45,19 +45,8 @@ impl fmt::Display for LogMessage {
 /// The messages of one instance, shared with its logger callback.
 pub type LogBuffer = Arc<Mutex<Vec<LogMessage>>>;
 
-/// Signature of the Rust sink the C shim forwards formatted messages to.
-type LogSinkFn = unsafe extern "C" fn(
-    env: *mut c_void,
-    instance_name: *const c_char,
-    status: c_int,
-    category: *const c_char,
-    text: *const c_char,
-);
-
-/// The component environment: the C shim reads `sink` (first field) and passes `self` back.
-#[repr(C)]
+/// The component environment of one instance: where its messages go.
 struct LoggerEnv {
-    sink: LogSinkFn,
     messages: LogBuffer,
     echo: bool,
     /// Messages received so far (never reset, unlike the buffer, which may be taken):
@@ -66,7 +55,8 @@ struct LoggerEnv {
 }
 
 unsafe extern "C" {
-    /// The C shim (`csrc/import_logger.c`): formats and forwards to `LoggerEnv::sink`.
+    /// The C shim (`csrc/import_logger.c`): formats safely and forwards to
+    /// [`twr_import_log_sink`].
     fn twr_import_logger(
         env: Fmi2ComponentEnvironment,
         instance_name: Fmi2String,
@@ -90,7 +80,37 @@ unsafe fn lossy(s: *const c_char) -> String {
     }
 }
 
-unsafe extern "C" fn log_sink(
+/// The environments of the live instances: the sink dereferences only these, so an FMU
+/// that passes a forged or stale environment pointer to the logger gets its message
+/// printed to stderr instead of a crash.
+static LIVE_ENVS: Mutex<Vec<usize>> = Mutex::new(Vec::new());
+
+/// Registers an environment while it lives.
+struct LiveEnv(usize);
+
+impl LiveEnv {
+    fn new(env: &LoggerEnv) -> Self {
+        let at = env as *const LoggerEnv as usize;
+        LIVE_ENVS.lock().unwrap_or_else(|e| e.into_inner()).push(at);
+        LiveEnv(at)
+    }
+}
+
+impl Drop for LiveEnv {
+    fn drop(&mut self) {
+        LIVE_ENVS
+            .lock()
+            .unwrap_or_else(|e| e.into_inner())
+            .retain(|&e| e != self.0);
+    }
+}
+
+/// Where the C shim sends each formatted message (strings copied there: NUL-terminated).
+///
+/// # Safety
+/// The strings are NULL or NUL-terminated; `env` may be anything.
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn twr_import_log_sink(
     env: *mut c_void,
     instance_name: *const c_char,
     status: c_int,
@@ -99,10 +119,7 @@ unsafe extern "C" fn log_sink(
 ) {
     // A panic must not unwind into the FMU's C frames.
     let _ = std::panic::catch_unwind(|| {
-        // SAFETY: the shim passes back the environment we gave fmi2Instantiate, a live
-        // `LoggerEnv` owned by the instance; the strings are NULL or NUL-terminated.
-        let env = unsafe { &*(env as *const LoggerEnv) };
-        // SAFETY: the strings the shim passes are NULL or NUL-terminated.
+        // SAFETY: the shim's own NUL-terminated copies.
         let (instance_name, category, text) =
             unsafe { (lossy(instance_name), lossy(category), lossy(text)) };
         let message = LogMessage {
@@ -111,6 +128,14 @@ unsafe extern "C" fn log_sink(
             category,
             message: text,
         };
+        let live = LIVE_ENVS.lock().unwrap_or_else(|e| e.into_inner());
+        if !live.contains(&(env as usize)) {
+            eprintln!("(from an FMU with an unknown logger environment) {message}");
+            return;
+        }
+        // SAFETY: a registered environment: a live `LoggerEnv`, unregistered before it is
+        // freed, and the registry is locked while it is used.
+        let env = unsafe { &*(env as *const LoggerEnv) };
         if env.echo {
             eprintln!("{message}");
         }
@@ -120,6 +145,55 @@ unsafe extern "C" fn log_sink(
             .push(message);
         env.received.fetch_add(1, Ordering::Relaxed);
     });
+}
+
+/// A logger environment of its own, registered as an instance's is: for callers that call
+/// an FMU's raw functions themselves (the robustness tests) and want its messages.
+pub struct LogCollector {
+    env: Box<LoggerEnv>,
+    _live: LiveEnv,
+}
+
+impl Default for LogCollector {
+    fn default() -> Self {
+        Self::new()
+    }
+}
+
+impl LogCollector {
+    /// An empty collector.
+    pub fn new() -> Self {
+        let env = Box::new(LoggerEnv {
+            messages: LogBuffer::default(),
+            echo: false,
+            received: AtomicUsize::new(0),
+        });
+        let live = LiveEnv::new(&env);
+        LogCollector { env, _live: live }
+    }
+
+    /// Callbacks that log into this collector (and allocate with calloc/free); valid
+    /// while it lives.
+    pub fn callbacks(&self) -> Fmi2CallbackFunctions {
+        let logger: Fmi2CallbackLogger = twr_import_logger;
+        Fmi2CallbackFunctions {
+            logger: Some(logger),
+            allocate_memory: Some(calloc_callback),
+            free_memory: Some(free_callback),
+            step_finished: None,
+            component_environment: &*self.env as *const LoggerEnv as *mut c_void,
+        }
+    }
+
+    /// The messages so far, taken out.
+    pub fn take(&self) -> Vec<LogMessage> {
+        std::mem::take(&mut *self.env.messages.lock().unwrap_or_else(|e| e.into_inner()))
+    }
+
+    /// The shared message buffer.
+    pub fn messages(&self) -> LogBuffer {
+        Arc::clone(&self.env.messages)
+    }
 }
 
 /// How [`Fmi2Instance::instantiate_with`] creates an instance.
@@ -144,6 +218,9 @@ pub struct Fmi2Instance {
     // Kept alive (at fixed addresses) for as long as the FMU may call the logger.
     _callbacks: Box<Fmi2CallbackFunctions>,
     logger_env: Box<LoggerEnv>,
+    /// Unregisters the environment when the instance is dropped (after fmi2FreeInstance:
+    /// fields drop after `Drop::drop`).
+    _live_env: LiveEnv,
 }
 
 impl fmt::Debug for Fmi2Instance {
@@ -204,11 +281,11 @@ impl Fmi2Instance {
         let guid = c_str_arg(guid, "guid")?;
         let resources = c_str_arg(resource_location_uri, "resource location")?;
         let logger_env = Box::new(LoggerEnv {
-            sink: log_sink,
             messages: LogBuffer::default(),
             echo: options.echo_to_stderr,
             received: AtomicUsize::new(0),
         });
+        let live_env = LiveEnv::new(&logger_env);
         let logger: Fmi2CallbackLogger = twr_import_logger;
         let callbacks = Box::new(Fmi2CallbackFunctions {
             logger: Some(logger),
@@ -243,6 +320,7 @@ impl Fmi2Instance {
             instance_name: instance_name.to_owned(),
             _callbacks: callbacks,
             logger_env,
+            _live_env: live_env,
         })
     }
 
@@ -900,11 +978,11 @@ mod tests {
     #[test]
     fn the_c_shim_formats_printf_arguments_and_forwards_them() {
         let env = LoggerEnv {
-            sink: log_sink,
             messages: LogBuffer::default(),
             echo: false,
             received: AtomicUsize::new(0),
         };
+        let _live = LiveEnv::new(&env);
         let env_ptr = &env as *const LoggerEnv as *mut c_void;
         // SAFETY: valid C strings and matching printf arguments.
         unsafe {
@@ -939,8 +1017,47 @@ mod tests {
                 long_c.as_ptr(),
             );
         }
+        // Hostile calls: conversions with no arguments, %n, a bad %s pointer, a forged
+        // environment. Nothing crashes; %n stays text.
+        // SAFETY: deliberately wrong arguments; the shim must not trust them.
+        unsafe {
+            twr_import_logger(
+                env_ptr,
+                c"inst".as_ptr(),
+                3,
+                c"logError".as_ptr(),
+                c"%s %n %s%s%s %d %f %p %q %".as_ptr(),
+            );
+            twr_import_logger(
+                env_ptr,
+                c"inst".as_ptr(),
+                3,
+                c"logError".as_ptr(),
+                c"[%s]".as_ptr(),
+                8usize as *const c_char,
+            );
+            twr_import_logger(
+                0x10 as *mut c_void,
+                0x20 as *const c_char,
+                3,
+                0x30 as *const c_char,
+                c"forged %s".as_ptr(),
+                0x40usize as *const c_char,
+            );
+        }
         let messages = env.messages.lock().unwrap();
-        assert_eq!(messages.len(), 3);
+        assert_eq!(messages.len(), 5, "{:?}", *messages);
+        assert!(
+            messages[3].message.contains("%n"),
+            "{}",
+            messages[3].message
+        );
+        assert!(
+            messages[3].message.ends_with("%q %"),
+            "{}",
+            messages[3].message
+        );
+        assert_eq!(messages[4].message, "[(bad pointer)]");
         assert_eq!(messages[0].message, "100% sure");
         assert_eq!(messages[0].status(), Some(Fmi2Status::Error));
         assert_eq!(messages[0].category, "logError");

@@ -7,12 +7,16 @@
 
 pub mod archive;
 pub mod built;
+pub mod cleanup;
+pub mod elf;
 pub mod instance;
 pub mod library;
 pub mod model_description;
 
-pub use archive::{OpenedFmu, PLATFORM, file_uri, open};
+pub use archive::{ArchiveLimits, OpenedFmu, PLATFORM, file_uri, open, open_with, set_limits};
 pub use built::{built_library, target_dir};
-pub use instance::{Fmi2Instance, InstantiateOptions, LogBuffer, LogMessage, SavedState};
+pub use instance::{
+    Fmi2Instance, InstantiateOptions, LogBuffer, LogCollector, LogMessage, SavedState,
+};
 pub use library::{Fmi2Functions, Fmi2Library, ImportError};
 pub use model_description::ModelDescription;

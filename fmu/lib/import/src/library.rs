@@ -415,7 +415,13 @@ impl Fmi2Library {
     /// Opens the library (`RTLD_NOW | RTLD_LOCAL`) and resolves all 34 functions.
     pub fn load(path: &Path) -> Result<Self, ImportError> {
         use libloading::os::unix::{Library, RTLD_LOCAL, RTLD_NOW};
-        // SAFETY: loading runs the library's initialisers; an FMU is trusted code.
+        // A truncated or foreign file would crash the dynamic loader (SIGBUS): look first.
+        crate::elf::check_loadable(path).map_err(|e| ImportError::Load {
+            path: path.to_path_buf(),
+            reason: e.to_string(),
+        })?;
+        // SAFETY: loading runs the library's initialisers; an FMU's code is trusted to
+        // be code, once its file has been checked to be a whole library.
         let library: libloading::Library =
             unsafe { Library::open(Some(path), RTLD_NOW | RTLD_LOCAL) }
                 .map_err(|e| ImportError::Load {
@@ -516,7 +522,15 @@ mod tests {
     #[test]
     fn a_library_without_fmi_functions_names_every_missing_symbol() {
         // libc is loaded in every process and exports no fmi2 function.
-        let err = Fmi2Library::load(Path::new("libc.so.6")).unwrap_err();
+        let libc = [
+            "/lib/x86_64-linux-gnu/libc.so.6",
+            "/usr/lib/x86_64-linux-gnu/libc.so.6",
+        ]
+        .into_iter()
+        .map(Path::new)
+        .find(|p| p.is_file())
+        .expect("libc.so.6");
+        let err = Fmi2Library::load(libc).unwrap_err();
         match &err {
             ImportError::MissingSymbols { symbols, .. } => {
                 assert_eq!(symbols.as_slice(), Fmi2Functions::SYMBOLS)
