@@ -554,6 +554,7 @@ pub fn run(o: &BenchOptions) -> Result<String> {
                     shard: (0, 1),
                     threads: None,
                     progress: false,
+                    yes: false,
                 })?;
                 walls.push(r.stats.wall.as_secs_f64());
                 steps_done = r.stats.steps;

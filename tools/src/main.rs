@@ -256,6 +256,9 @@ struct RegionArgs {
     /// Output directory [default: <target>/region/<run>].
     #[arg(long)]
     out: Option<PathBuf>,
+    /// Sweep even a grid of more than 10^6 points.
+    #[arg(long)]
+    yes: bool,
 }
 
 #[derive(Subcommand)]
@@ -291,6 +294,7 @@ fn region_command(a: RegionArgs) -> Result<()> {
         out: a.out,
         target,
         threads: a.threads,
+        yes: a.yes,
     })
 }
 

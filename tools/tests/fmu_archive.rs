@@ -22,10 +22,13 @@ fn artifacts() -> FmuArtifacts {
     }
 }
 
-/// A stand-in for the shared library: only the archive structure is tested here.
+/// A stand-in for the shared library: a real ELF (the importer checks one before
+/// any dlopen) that is never loaded here; only the archive structure is tested.
 fn fake_library(dir: &std::path::Path) -> std::path::PathBuf {
+    let built =
+        twr_import::built_library("twr_pd").expect("build the FMUs first: cargo build -p twr-pd");
     let path = dir.join("libfake.so");
-    std::fs::write(&path, b"\x7fELF not really a library".repeat(100)).unwrap();
+    std::fs::copy(built, &path).unwrap();
     path
 }
 
@@ -142,10 +145,7 @@ fn errors_name_the_file_and_the_problem() {
     let not_zip = work.path().join("bad.fmu");
     std::fs::write(&not_zip, "hello").unwrap();
     let err = twr_import::open(&not_zip).unwrap_err();
-    assert!(
-        format!("{err:#}").contains("is not a zip archive"),
-        "{err:#}"
-    );
+    assert!(format!("{err:#}").contains("not a zip archive"), "{err:#}");
 
     // An archive whose binary is for another identifier.
     let mut other = artifacts();

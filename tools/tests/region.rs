@@ -46,6 +46,7 @@ fn run_sweep(
         shard,
         threads: Some(2),
         progress: false,
+        yes: false,
     })
     .unwrap()
 }

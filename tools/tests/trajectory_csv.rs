@@ -65,8 +65,12 @@ fn writes_a_file() {
             .unwrap()
             .starts_with("\"time\"")
     );
+    // Missing folders are created; a file where a folder should be is an error.
+    sample()
+        .write_csv_file(&dir.path().join("new/dir.csv"))
+        .unwrap();
     let err = sample()
-        .write_csv_file(&dir.path().join("no/such/dir.csv"))
+        .write_csv_file(&dir.path().join("out.csv/below.csv"))
         .unwrap_err();
     assert!(format!("{err:#}").contains("cannot create"));
 }

@@ -240,22 +240,46 @@ impl FromStr for RegionCsv {
             lfbc,
             shard: parse_shard(&get("shard")?)?,
         };
+        // A header may claim any grid: it must be one a sweep could have made.
+        let total = crate::limits::grid_points(header.x.n, header.y.n, 1, 1, true)?;
+        ensure!(
+            rows.len() as u64 <= total,
+            "{} rows for a grid of {total} points",
+            rows.len()
+        );
+        let h = &header.criterion.horizon;
+        for (k, v) in [
+            ("horizon", *h),
+            ("tol_theta", header.criterion.tol_theta),
+            ("tol_rate", header.criterion.tol_rate),
+            ("step", header.step),
+        ] {
+            ensure!(
+                v.is_finite() && v > 0.0,
+                "header \"{k}\" = {v} is not a positive number"
+            );
+        }
         let mut points = Vec::with_capacity(rows.len());
-        for row in rows {
+        for (line, row) in rows.iter().enumerate() {
+            let bad = || anyhow!("data row {}: \"{row}\"", line + 1);
             let f: Vec<&str> = row.split(',').collect();
-            ensure!(f.len() == 4, "bad row \"{row}\"");
-            let (x, y): (f64, f64) = (f[0].parse()?, f[1].parse()?);
+            ensure!(f.len() == 4, "{}: expected x,y,verdict,t_end", bad());
+            let number = |t: &str| t.trim().parse::<f64>().ok().filter(|v| v.is_finite());
+            let (x, y) = number(f[0]).zip(number(f[1])).ok_or_else(bad)?;
             let (ix, iy) = header
                 .x
                 .index_of(x)
                 .zip(header.y.index_of(y))
-                .ok_or_else(|| anyhow!("row \"{row}\" is not on the grid"))?;
+                .ok_or_else(|| anyhow!("{} is not on the grid", bad()))?;
+            let t_end = number(f[3])
+                .filter(|t| *t >= 0.0)
+                .ok_or_else(|| anyhow!("{}: t_end is not a time >= 0", bad()))?;
             points.push(Point {
                 index: iy * header.x.n + ix,
                 x,
                 y,
-                verdict: f[2].parse()?,
-                t_end: f[3].parse()?,
+                verdict: f[2].parse().with_context(bad)?,
+                t_end,
             });
         }
         points.sort_by_key(|p| p.index);
@@ -313,6 +337,7 @@ pub fn merge(parts: &[RegionCsv]) -> Result<RegionCsv> {
     let first = parts.first().ok_or_else(|| anyhow!("nothing to merge"))?;
     let mut header = first.header.clone();
     header.shard = (0, 1);
+    // Bounded when the header was read.
     let total = header.x.n * header.y.n;
     let mut slots: Vec<Option<Point>> = vec![None; total];
     for (k, part) in parts.iter().enumerate() {

@@ -71,6 +71,8 @@ pub struct RegionOptions {
     pub target: PathBuf,
     /// Worker threads (default: the number of cores).
     pub threads: Option<usize>,
+    /// Sweep even a very large grid.
+    pub yes: bool,
 }
 
 fn print_summary(csv: &RegionCsv) {
@@ -102,12 +104,17 @@ pub fn command(o: &RegionOptions) -> Result<()> {
             )
         })
     };
-    let (plant, controller) = (open("TwrPlant")?, open(&run.controller)?);
     let shard = o.shard.as_deref().map_or(Ok((0, 1)), parse_shard)?;
-    let out = o
-        .out
-        .clone()
-        .unwrap_or_else(|| o.target.join("region").join(&run.name));
+    let out = match &o.out {
+        Some(out) => out.clone(),
+        None => o
+            .target
+            .join("region")
+            .join(crate::output::plain_name(&run.name)?),
+    };
+    // Before hours of work, not after.
+    crate::output::OutputDir::create(&out)?;
+    let (plant, controller) = (open("TwrPlant")?, open(&run.controller)?);
     let spec = SweepSpec {
         scenario: o.scenario.display().to_string(),
         run,
@@ -124,6 +131,7 @@ pub fn command(o: &RegionOptions) -> Result<()> {
         shard,
         threads: o.threads,
         progress: true,
+        yes: o.yes,
     };
     let result = sweep(&spec)?;
     let s = result.stats;

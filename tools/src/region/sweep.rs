@@ -18,6 +18,7 @@ use twr_model::{Params, equilibrium, fall_margin};
 use super::axis::{Axis, Var};
 use super::criterion::{Criterion, Verdict};
 use super::csv::{LfbcSetup, Point, RegionCsv, RegionHeader};
+use crate::limits;
 use crate::master::{Master, Propagated, parse_start_values};
 use crate::metrics::theta_e;
 use crate::scenario::Run;
@@ -64,6 +65,8 @@ pub struct SweepSpec<'a> {
     pub threads: Option<usize>,
     /// Show a progress bar (on a terminal).
     pub progress: bool,
+    /// Sweep even a grid above [`crate::limits::CONFIRM_POINTS`] points.
+    pub yes: bool,
 }
 
 /// The result of a sweep.
@@ -322,14 +325,30 @@ pub fn sweep(spec: &SweepSpec) -> Result<SweepResult> {
         "bad shard {i_shard}/{n_shard}"
     );
     let c = spec.criterion;
+    for (name, value) in [("--tol-theta-deg", c.tol_theta), ("--tol-rate", c.tol_rate)] {
+        ensure!(
+            value.is_finite() && value > 0.0,
+            "{name}: {} is not a positive number",
+            limits::num(value)
+        );
+    }
     ensure!(
-        c.horizon > 0.0 && c.tol_theta > 0.0 && c.tol_rate > 0.0,
-        "the horizon and the tolerances must be > 0"
+        c.hold.is_finite() && c.hold >= 0.0,
+        "the hold {} s is not a number >= 0",
+        limits::num(c.hold)
     );
     let h = spec.run.step;
+    let steps_per_point = limits::steps(0.0, c.horizon, h, "--horizon/--step")?;
     ensure!(
-        h.is_finite() && h > 0.0,
-        "the communication step {h} s must be > 0"
+        c.hold <= c.horizon,
+        "--horizon {} s is shorter than the hold of {} s: no point could converge",
+        limits::num(c.horizon),
+        limits::num(c.hold)
+    );
+    ensure!(
+        spec.x.var != spec.y.var,
+        "--x and --y sweep the same variable {}: choose two different ones",
+        spec.x.var.name()
     );
     let params = spec.run.preset.params();
     let probe = Probe::new(&spec.plant.model_description)?;
@@ -339,15 +358,16 @@ pub fn sweep(spec: &SweepSpec) -> Result<SweepResult> {
         .find("v_ref")
         .is_some_and(|v| v.causality == Causality::Input);
     let nx = spec.x.n;
-    let indices: Vec<usize> = (0..nx * spec.y.n)
-        .filter(|i| i % n_shard == i_shard)
-        .collect();
-    let swept_v_ref = spec.x.var == Var::VRef || spec.y.var == Var::VRef;
-
     let threads = spec
         .threads
         .unwrap_or_else(rayon::current_num_threads)
         .max(1);
+    let points = limits::grid_points(nx, spec.y.n, steps_per_point, threads, spec.yes)?;
+    let indices: Vec<usize> = (0..points as usize)
+        .filter(|i| i % n_shard == i_shard)
+        .collect();
+    let swept_v_ref = spec.x.var == Var::VRef || spec.y.var == Var::VRef;
+
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(threads)
         .build()

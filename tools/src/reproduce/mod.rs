@@ -274,6 +274,7 @@ pub fn run(o: &ReproduceOptions) -> Result<Reproduction> {
             shard: (0, 1),
             threads: o.threads,
             progress: false,
+            yes: false,
         };
         eprintln!("regions: {} ({})", fig.id, fig.title);
         let result = sweep(&spec).with_context(|| format!("region {}", fig.id))?;

@@ -8,6 +8,7 @@
 
 use std::fs::{self, File, OpenOptions};
 use std::io::{self, Read, Write};
+use std::os::unix::fs::OpenOptionsExt;
 use std::path::{Component, Path, PathBuf};
 
 use anyhow::{Context, Result, bail, ensure};
@@ -230,10 +231,14 @@ pub fn unpack<R: Read + io::Seek>(reader: R, root: &Path, limits: &ArchiveLimits
                 .with_context(|| format!("cannot create {}", parent.display()))?;
         }
         // create_new: a second entry of the same name is refused, and no existing file
-        // (or link planted by an earlier entry) is written through.
+        // (or link planted by an earlier entry) is written through. Only the execute
+        // bit is kept from the archive (some hosts mount temp dirs such that dlopen
+        // needs it); never setuid, setgid or world-writable.
+        let executable = entry.unix_mode().is_some_and(|m| m & 0o111 != 0);
         let mut out = OpenOptions::new()
             .write(true)
             .create_new(true)
+            .mode(if executable { 0o755 } else { 0o644 })
             .open(&target)
             .with_context(|| format!("entry {name:?}: cannot create it (a duplicate name?)"))?;
         let compressed = entry.compressed_size().max(1);
