@@ -2,7 +2,7 @@
 
 use std::path::Path;
 
-use anyhow::{Context, Result};
+use anyhow::Result;
 
 use crate::registry::build_and_pack;
 use crate::report::{FmuCache, run_scenario, summary_markdown};
@@ -21,7 +21,7 @@ pub fn run(target: &Path, out: &Path) -> Result<String> {
     let mut fmus = FmuCache::new(&fmu_dir);
     let mut summary = String::from("# twr demo\n\n");
     for (stem, text) in SUITE {
-        let file = ScenarioFile::parse(text).with_context(|| format!("scenario {stem}"))?;
+        let file = ScenarioFile::parse_named(text, &format!("tools/scenarios/{stem}.toml"))?;
         let results = run_scenario(&file, stem, &mut fmus, out, false)?;
         summary.push_str(&summary_markdown(&file.title, &results));
         summary.push('\n');

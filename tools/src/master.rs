@@ -562,9 +562,8 @@ pub fn parse_start_values(
     values
         .iter()
         .map(|(name, text)| {
-            let v = md
-                .find(name)
-                .ok_or_else(|| anyhow!("{} has no variable \"{name}\"", md.model_name))?;
+            let v = crate::simulate::settable_variable(md, name)
+                .with_context(|| md.model_name.clone())?;
             Ok((name.clone(), StartValue::parse(md, v, text)?))
         })
         .collect()

@@ -189,6 +189,7 @@ fn simulate_run(
     fmus.load("TwrPlant")?;
     fmus.load(&run.controller)?;
     let (plant, controller) = (fmus.opened("TwrPlant")?, fmus.opened(&run.controller)?);
+    run.check(&plant.model_description, &controller.model_description)?;
     let spec = CosimSpec {
         components: vec![
             ComponentSpec {
@@ -216,12 +217,7 @@ fn simulate_run(
         yes,
     };
     let trajectory = cosimulate(&spec).with_context(|| format!("run {}", run.name))?;
-    let m = metrics(
-        &trajectory,
-        &run.preset.params(),
-        run.distance,
-        run.settle_tolerance,
-    );
+    let m = metrics(&trajectory, &run.params, run.distance, run.settle_tolerance);
     trajectory.write_csv_file(csv)?;
     Ok((trajectory, m))
 }

@@ -230,6 +230,43 @@ pub(crate) fn settable_in_instantiated(v: &ScalarVariable) -> bool {
             ))
 }
 
+/// The variable `name` of `md` if a start value can be set for it (before or in
+/// Initialization Mode, as fmpy decides); otherwise an error saying why, with the
+/// variables that can be set.
+pub(crate) fn settable_variable<'a>(
+    md: &'a ModelDescription,
+    name: &str,
+) -> Result<&'a ScalarVariable> {
+    let settable =
+        |v: &ScalarVariable| settable_in_instantiated(v) || settable_in_initialization_mode(v);
+    let choices = || {
+        let names: Vec<&str> = md
+            .variables
+            .iter()
+            .filter(|v| settable(v))
+            .map(|v| v.name.as_str())
+            .collect();
+        format!("{} can set: {}", md.model_name, names.join(", "))
+    };
+    let Some(v) = md.find(name) else {
+        bail!("the model has no variable \"{name}\" ({})", choices());
+    };
+    if !settable(v) {
+        let what = match v.causality {
+            Causality::Output => "an output, computed by the FMU",
+            Causality::Local => "a local variable, computed by the FMU",
+            Causality::CalculatedParameter => {
+                "a calculated parameter, computed from the parameters"
+            }
+            Causality::Independent => "the independent variable (time)",
+            _ if v.variability == Variability::Constant => "a constant",
+            _ => "calculated by the FMU (initial = \"calculated\")",
+        };
+        bail!("\"{name}\" cannot be set: it is {what} ({})", choices());
+    }
+    Ok(v)
+}
+
 /// fmpy's `settable_in_initialization_mode`.
 pub(crate) fn settable_in_initialization_mode(v: &ScalarVariable) -> bool {
     v.causality == Causality::Input
@@ -410,9 +447,7 @@ pub fn simulate_library_to(
     // Convert every start value before touching the FMU.
     let mut pending: Vec<(String, StartValue)> = Vec::new();
     for (name, text) in &options.start_values {
-        let variable = md
-            .find(name)
-            .ok_or_else(|| anyhow!("the model has no variable \"{name}\""))?;
+        let variable = settable_variable(md, name)?;
         pending.push((name.clone(), StartValue::parse(md, variable, text)?));
     }
 

@@ -137,7 +137,10 @@ fn bad_start_values_are_refused_with_the_reason() {
         (("terrain", "hilly"), "flat, incline, bump, wavy, table"),
         (("stop_on_fall", "maybe"), "is not a Boolean"),
         (("n_w", "1.5"), "is not an Integer"),
-        (("x", "1.0"), "could not be set: x"),
+        (
+            ("x", "1.0"),
+            "\"x\" cannot be set: it is an output, computed by the FMU (TwrPlant can set: T, M,",
+        ),
     ];
     for ((name, value), expected) in cases {
         let options = SimulationOptions {

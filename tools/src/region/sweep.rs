@@ -324,6 +324,10 @@ pub fn sweep(spec: &SweepSpec) -> Result<SweepResult> {
         n_shard >= 1 && i_shard < n_shard,
         "bad shard {i_shard}/{n_shard}"
     );
+    spec.run.check(
+        &spec.plant.model_description,
+        &spec.controller.model_description,
+    )?;
     let c = spec.criterion;
     for (name, value) in [("--tol-theta-deg", c.tol_theta), ("--tol-rate", c.tol_rate)] {
         ensure!(
@@ -350,7 +354,7 @@ pub fn sweep(spec: &SweepSpec) -> Result<SweepResult> {
         "--x and --y sweep the same variable {}: choose two different ones",
         spec.x.var.name()
     );
-    let params = spec.run.preset.params();
+    let params = spec.run.params;
     let probe = Probe::new(&spec.plant.model_description)?;
     let has_v_ref = spec
         .controller

@@ -243,7 +243,7 @@ pub fn run(o: &ReproduceOptions) -> Result<Reproduction> {
     let mut runs = HashMap::new();
     let mut transient_md = String::new();
     for (stem, text) in TRANSIENTS {
-        let file = ScenarioFile::parse(text).with_context(|| format!("scenario {stem}"))?;
+        let file = ScenarioFile::parse_named(text, &format!("tools/scenarios/{stem}.toml"))?;
         eprintln!("transients: {stem}");
         let results = run_scenario(&file, stem, &mut fmus, &transients_dir, false)?;
         let _ = writeln!(transient_md, "### {stem}.toml\n\n{}\n", file.description);
@@ -257,7 +257,8 @@ pub fn run(o: &ReproduceOptions) -> Result<Reproduction> {
         }
     }
 
-    let region_file = ScenarioFile::parse(REGION_RUNS).context("thesis-regions.toml")?;
+    let region_file =
+        ScenarioFile::parse_named(REGION_RUNS, "tools/scenarios/thesis-regions.toml")?;
     let mut maps = HashMap::new();
     for fig in REGION_FIGURES {
         let run = select_run(&region_file, Some(fig.run))?;
