@@ -548,8 +548,13 @@ fn extreme_parameter_values_fail_cleanly_or_run() {
                     calls += raw.calls.get();
                     continue;
                 }
+                // Never a NaN or an infinity with fmi2OK.
+                read_reals_finite_or_refused(&fmu, &raw);
                 let s = raw.step(1e-2);
                 raw.take_log();
+                if s != Fmi2Status::Error {
+                    read_reals_finite_or_refused(&fmu, &raw);
+                }
                 if s == Fmi2Status::Error {
                     raw.ok(raw.reset(), "reset after a failed step");
                 } else {
@@ -1018,4 +1023,162 @@ fn a_subnormal_lqr_weight_does_not_hang_initialization() {
     });
     let status = rx.recv_timeout(std::time::Duration::from_secs(10));
     assert!(status.is_ok(), "fmi2ExitInitializationMode hangs");
+}
+
+// ---------------------------------------------------------------- numeric edges
+
+/// Every Real output and calculated parameter, read one by one: fmi2OK with a finite
+/// value, or fmi2Error naming the variable. Returns the names refused.
+fn read_reals_finite_or_refused(fmu: &Fmu, raw: &Raw) -> Vec<String> {
+    let mut refused = Vec::new();
+    for v in fmu.vars() {
+        let computed = matches!(
+            v.causality,
+            Causality::Output | Causality::CalculatedParameter
+        );
+        if !computed || v.kind.base_type() != BaseType::Real {
+            continue;
+        }
+        let (s, x) = raw.get_real(v.value_reference);
+        match s {
+            Fmi2Status::Ok => assert!(x.is_finite(), "{}: {} = {x} with fmi2OK", fmu.id(), v.name),
+            _ => {
+                raw.refused(s, "fmi2GetReal", &["the model computed"]);
+                refused.push(v.name.clone());
+            }
+        }
+    }
+    // A Boolean output of the same pass is refused too, never read from a NaN.
+    if !refused.is_empty()
+        && let Some(b) = fmu.first(BaseType::Boolean, Causality::Output)
+    {
+        let s = raw.get_boolean(b.value_reference).0;
+        raw.refused(s, "fmi2GetBoolean", &["the model computed"]);
+    }
+    refused
+}
+
+#[test]
+fn accepted_parameters_never_give_non_finite_outputs_with_fmi2ok() {
+    let fmus = fmus();
+    let plant = fmus.iter().find(|f| f.is_plant()).unwrap();
+    // The cases: x_dot0 = 1e300 made E = inf, M = 1e300 made N = F_t = NaN, both
+    // with fmi2OK. Now fmi2ExitInitializationMode refuses them, naming the output.
+    for (name, x, output) in [("x_dot0", 1e300, "`E`"), ("M", 1e300, "the model computed")] {
+        let raw = plant.instance("huge");
+        raw.ok(raw.set_real(plant.vr(name), x), name);
+        raw.init_mode();
+        let s = raw.exit();
+        raw.refused(s, "fmi2ExitInitializationMode", &[output]);
+        assert_eq!(
+            raw.probe(),
+            "InitializationMode",
+            "{name}: can be corrected"
+        );
+        raw.ok(raw.set_real(plant.vr(name), 1.0), "a sane value");
+        raw.ok(raw.exit(), "then it starts");
+        assert!(read_reals_finite_or_refused(plant, &raw).is_empty());
+    }
+    // Every FMU, every Real input at 1e155 (LFBC's V1 overflowed with fmi2OK): each output
+    // finite or refused by name; sane inputs make every read work again.
+    for fmu in &fmus {
+        let raw = fmu.in_state(MachineState::StepComplete).unwrap();
+        let inputs: Vec<u32> = fmu
+            .vars()
+            .iter()
+            .filter(|v| v.causality == Causality::Input && v.kind.base_type() == BaseType::Real)
+            .map(|v| v.value_reference)
+            .collect();
+        for &vr in &inputs {
+            raw.ok(raw.set_real(vr, 1e155), "a huge input is finite");
+        }
+        let refused = read_reals_finite_or_refused(fmu, &raw);
+        eprintln!("{}: inputs at 1e155, refused {refused:?}", fmu.id());
+        if fmu.id() == "TwrLfbc" {
+            assert!(refused.contains(&"V1".to_owned()), "{refused:?}");
+        }
+        for &vr in &inputs {
+            raw.ok(raw.set_real(vr, 0.0), "sane inputs");
+        }
+        assert!(
+            read_reals_finite_or_refused(fmu, &raw).is_empty(),
+            "{}",
+            fmu.id()
+        );
+        raw.ok(raw.step(1e-3), "and the run goes on");
+    }
+}
+
+#[test]
+fn a_step_too_small_to_advance_the_time_is_refused() {
+    for fmu in fmus() {
+        let raw = fmu.instance("late");
+        // Start at t = 1e17 s, where doubles are 16 s apart.
+        let s = st(raw.call(|f, c| unsafe {
+            (f.setup_experiment)(c, FMI2_FALSE, 0.0, 1e17, FMI2_FALSE, 0.0)
+        }));
+        raw.ok(s, "setup at 1e17");
+        raw.ok(raw.enter(), "enter");
+        raw.ok(raw.exit(), "exit");
+        raw.refused(
+            raw.do_step(1e17, 1.0),
+            "fmi2DoStep",
+            &["too small to advance", "1e17"],
+        );
+        let (s, t) = raw.real_status(KIND_LAST_SUCCESSFUL_TIME);
+        raw.ok(s, "status");
+        assert_eq!(t, 1e17, "{}: the time did not move", fmu.id());
+        // A step the doubles can represent advances (or fails honestly in the model).
+        let s = raw.do_step(1e17, 64.0);
+        raw.take_log();
+        if s == Fmi2Status::Ok {
+            assert_eq!(raw.real_status(KIND_LAST_SUCCESSFUL_TIME).1, 1e17 + 64.0);
+        }
+        report("step too small", &fmu, raw.calls.get());
+    }
+}
+
+/// FMIL and tools built on it (the FMU Compliance Checker) end a run whose
+/// fmi2ExitInitializationMode was refused with fmi2Terminate: accepted there, and only
+/// there (Initialization Mode otherwise refuses it, as FMI 2.0 says).
+#[test]
+fn terminate_is_accepted_after_a_refused_exit_initialization_mode() {
+    for fmu in fmus() {
+        let raw = fmu.in_state(MachineState::InitializationMode).unwrap();
+        raw.refused(
+            raw.terminate(),
+            "fmi2Terminate",
+            &["not allowed", "InitializationMode"],
+        );
+        // The first Real parameter whose extreme value makes the start fail.
+        let mut failed = None;
+        'search: for v in fmu.vars() {
+            if v.causality != Causality::Parameter || v.kind.base_type() != BaseType::Real {
+                continue;
+            }
+            for x in [1e300, -1e300, 0.0] {
+                let raw = fmu.instance("bad-start");
+                if raw.set_real(v.value_reference, x) != Fmi2Status::Ok {
+                    continue;
+                }
+                raw.init_mode();
+                if raw.exit() == Fmi2Status::Error {
+                    failed = Some((raw, v.name.clone()));
+                    break 'search;
+                }
+            }
+        }
+        let (raw, name) =
+            failed.unwrap_or_else(|| panic!("{}: no parameter fails the start", fmu.id()));
+        raw.take_log();
+        raw.ok(
+            raw.terminate(),
+            &format!("terminate after {name} failed the start"),
+        );
+        assert_eq!(raw.probe(), "StepFailed|Terminated");
+        raw.ok(raw.reset(), "reset");
+        raw.start();
+        raw.ok(raw.step(1e-3), "a new run");
+        report("terminate after a failed start", &fmu, raw.calls.get());
+    }
 }

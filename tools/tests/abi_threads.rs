@@ -6,7 +6,8 @@
 mod abi_support;
 
 use abi_support::*;
-use twr_fmi2::types::Fmi2Status;
+use std::sync::atomic::{AtomicBool, Ordering};
+use twr_fmi2::types::{FMI2_TRUE, Fmi2Component, Fmi2Status};
 
 const H: f64 = 1e-3;
 const STEPS: usize = 400;
@@ -136,6 +137,105 @@ fn two_threads_hammering_two_instances_of_one_library_are_independent() {
         );
         if fmu.is_plant() {
             assert_ne!(serial[0], serial[1], "the seeds drive different runs");
+        }
+    }
+}
+
+/// FMI forbids concurrent calls on one instance, but a buggy master makes them: one thread
+/// steps the instance while a second reads it. Every call either succeeds or is refused
+/// with fmi2Error naming the cause (the process survives: before the busy flag the heap
+/// was corrupted), and the instance ends exactly where a serial run with the same number
+/// of successful steps ends (nothing was half-done).
+#[test]
+fn concurrent_calls_on_one_instance_are_refused_not_raced() {
+    const H: f64 = 1e-4;
+    for fmu in fmus() {
+        let shared = fmu.instance("shared");
+        shared.start();
+        let (input, output) = (fmu.real_input(), fmu.real_output());
+        // Set before the race too: a refused set then leaves the same input in place.
+        assert_eq!(shared.set_real(input, 0.01), Fmi2Status::Ok);
+        let (f, c) = (shared.f(), shared.c as usize);
+        let done = AtomicBool::new(false);
+        let (steps, refused_reads) = std::thread::scope(|s| {
+            let stepper = s.spawn(|| {
+                let c = c as Fmi2Component;
+                let (mut steps, mut t) = (0usize, 0.0);
+                let begin = std::time::Instant::now();
+                // Until the reader has met it often enough: 0.2 s of steps (the robot has
+                // not fallen yet), then reads, which hold the instance as well.
+                while !done.load(Ordering::Relaxed) && begin.elapsed().as_secs() < 20 {
+                    let (u, mut y) = (0.01, 0.0);
+                    // SAFETY: a live instance; valid pointers for one value.
+                    let status = if steps < 2000 {
+                        let set = st(unsafe { (f.set_real)(c, &input, 1, &u) });
+                        assert!(matches!(set, Fmi2Status::Ok | Fmi2Status::Error));
+                        st(unsafe { (f.do_step)(c, t, H, FMI2_TRUE) })
+                    } else {
+                        st(unsafe { (f.get_real)(c, &output, 1, &mut y) })
+                    };
+                    assert!(matches!(status, Fmi2Status::Ok | Fmi2Status::Error));
+                    if status == Fmi2Status::Ok && steps < 2000 {
+                        steps += 1;
+                        t = steps as f64 * H;
+                    }
+                }
+                steps
+            });
+            let reader = s.spawn(|| {
+                let c = c as Fmi2Component;
+                let mut refused = 0usize;
+                let begin = std::time::Instant::now();
+                while refused < 100 && begin.elapsed().as_secs() < 20 {
+                    let mut y = 0.0;
+                    // SAFETY: as above.
+                    match st(unsafe { (f.get_real)(c, &output, 1, &mut y) }) {
+                        Fmi2Status::Ok => assert!(y.is_finite()),
+                        Fmi2Status::Error => refused += 1,
+                        other => panic!("{other:?}"),
+                    }
+                }
+                done.store(true, Ordering::Relaxed);
+                refused
+            });
+            (stepper.join().unwrap(), reader.join().unwrap())
+        });
+        assert!(
+            refused_reads >= 100,
+            "{}: the reader never met the stepper",
+            fmu.id()
+        );
+        let log = shared.take_log();
+        assert!(!log.is_empty());
+        for m in &log {
+            assert!(
+                m.text
+                    .contains("another call on this instance is in progress"),
+                "{}: {}",
+                fmu.id(),
+                m.text
+            );
+        }
+        // The same steps, alone.
+        let alone = fmu.instance("alone");
+        alone.start();
+        for k in 0..steps {
+            assert_eq!(alone.set_real(input, 0.01), Fmi2Status::Ok);
+            assert_eq!(alone.do_step(k as f64 * H, H), Fmi2Status::Ok);
+        }
+        for v in fmu.md.output_variables() {
+            if v.kind.base_type() == twr_import::model_description::BaseType::Real {
+                let vr = v.value_reference;
+                let (a, b) = (shared.get_real(vr), alone.get_real(vr));
+                assert_eq!(a.0, Fmi2Status::Ok, "{}", shared.log_text());
+                assert_eq!(
+                    a.1.to_bits(),
+                    b.1.to_bits(),
+                    "{}: {} after {steps} steps",
+                    fmu.id(),
+                    v.name
+                );
+            }
         }
     }
 }

@@ -95,3 +95,47 @@ fn thesis_bump_facts() {
         1.0 / crest_curvature
     );
 }
+
+/// A tight hollow anywhere on a long table is found: every knot's neighbourhood is
+/// sampled at its own resolution (a sampling cap over the whole table used to step over
+/// it, and the run failed later as "step size underflow").
+#[test]
+fn the_hollow_check_sees_one_tight_knot_on_a_long_table() {
+    use twr_model::terrain::Table;
+    let r = Params::table_2_1().r;
+    // 50001 points, 1 m apart, gently rolling, smoothed over 2 mm: a sampling cap of
+    // 4e6 points over the whole table would sample every 12.5 mm, six widths apart.
+    let w = 0.002;
+    let mut points: Vec<(f64, f64)> = (0..=50_000)
+        .map(|i| (i as f64, 0.01 * (i as f64 * 0.3).sin()))
+        .collect();
+    validate_terrain(&Table::new(&points, w).unwrap(), r).unwrap();
+    // One V-shaped dip of 5 cm at x = 13 579 m: slope change 0.1, hollow radius about
+    // w sqrt(2 pi) / 0.1 = 5 cm, tighter than the wheel.
+    let k = 13_579;
+    points[k].1 -= 0.05;
+    let dipped = Table::new(&points, w).unwrap();
+    let err = validate_terrain(&dipped, r).unwrap_err();
+    assert!((err.x - k as f64).abs() < 2.0 * w, "{err}");
+    assert!(err.radius < r);
+    assert!(err.to_string().contains("x = 13579"), "{err}");
+}
+
+/// Features the validation and f''' cannot resolve are refused by name.
+#[test]
+fn degenerate_terrain_shapes_are_refused() {
+    use twr_model::terrain::{MIN_FEATURE, Table, Wavy};
+    for hw in [1e-150, 0.0, MIN_FEATURE / 2.0] {
+        let e = Bump::new(0.1, 2.0, hw).unwrap_err();
+        assert_eq!(e.name, "bump_half_width");
+    }
+    // Far from the origin the feature must also be wider than 1e-9 of its distance.
+    assert!(Bump::new(0.1, 1e9, 0.5).is_err());
+    assert!(Bump::new(1e-6, 2.0, MIN_FEATURE).is_ok());
+    assert_eq!(Wavy::new(0.01, 1e-9).unwrap_err().name, "wavelength");
+    let e = Table::new(&[(0.0, 0.0), (1.0, 0.0)], 1e-12).unwrap_err();
+    assert_eq!(e.name, "table_smoothing");
+    let many: Vec<(f64, f64)> = (0..100_001).map(|i| (i as f64, 0.0)).collect();
+    assert_eq!(Table::new(&many, 0.1).unwrap_err().name, "table_points");
+    assert!(e.to_string().contains("= 1e-12 is invalid"), "{e}");
+}

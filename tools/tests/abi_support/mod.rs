@@ -452,8 +452,10 @@ impl Raw {
             .unwrap();
         let x_dot0 = vr.find("theta_dot0").unwrap().value_reference;
         let stop = vr.find("stop_on_fall").unwrap().value_reference;
+        // Finite outputs at the start (1e300 would make E infinite, refused at exit), then
+        // an integration that cannot keep up (too many steps).
         assert_eq!(
-            self.set_real(x_dot0, 1e300),
+            self.set_real(x_dot0, 1e150),
             Fmi2Status::Ok,
             "{}",
             self.log_text()

@@ -12,7 +12,7 @@ use twr_interface::robot::{self, RobotKeys};
 use twr_interface::terrain::{self, TerrainKeys};
 use twr_model::dopri5::Tolerance;
 use twr_model::stepper::{StepEnd, Stepper};
-use twr_model::{Robot, STATE_DIM, State, TerrainKind, fall_margin, slope_limit};
+use twr_model::{Num, Robot, STATE_DIM, State, TerrainKind, fall_margin, slope_limit};
 
 const T_FEED: &[&str] = &["T"];
 
@@ -69,6 +69,28 @@ impl Plant {
     }
 }
 
+/// The integrator's relative tolerance: the parameter `rtol`, or the experiment's
+/// tolerance where tighter. Each is checked against the range the integrator accepts,
+/// and a message names the one at fault.
+fn tolerance(parameter: f64, experiment: Option<f64>) -> Result<f64, String> {
+    let accepted = |t: f64| (Tolerance::MIN_RTOL..1.0).contains(&t);
+    if !accepted(parameter) {
+        return Err(format!(
+            "parameter `rtol` = {}: must be in [{:e}, 1)",
+            Num(parameter),
+            Tolerance::MIN_RTOL
+        ));
+    }
+    match experiment {
+        Some(t) if t < parameter && !accepted(t) => Err(format!(
+            "the experiment's tolerance {t:e} (fmi2SetupExperiment) is below the smallest the integrator accepts, {:e}: set a larger one or none",
+            Tolerance::MIN_RTOL
+        )),
+        Some(t) if t < parameter => Ok(t),
+        _ => Ok(parameter),
+    }
+}
+
 impl Model for Plant {
     const INFO: ModelInfo = ModelInfo {
         model_identifier: "TwrPlant",
@@ -98,7 +120,7 @@ impl Model for Plant {
             },
             ParameterRule {
                 parameters: &["rtol"],
-                rule: "finite and >= 100 eps = 2.2e-14 (the experiment's tolerance, if smaller, is used instead)",
+                rule: "in [100 eps, 1) = [2.2e-14, 1) (the experiment's tolerance, if smaller, is used instead)",
             },
             ParameterRule {
                 parameters: &["theta0", "x0", "terrain"],
@@ -126,15 +148,17 @@ impl Model for Plant {
         let alpha0 = robot.geometry(x0).alpha();
         if !theta0.is_finite() || fall_margin(theta0, alpha0) >= 0.0 {
             return Err(format!(
-                "parameter `theta0` = {theta0} rad: |theta0 + alpha(x0)| must be below pi/2 \
-                 (alpha(x0) = {alpha0} rad: the body starts on or below the ground)"
+                "parameter `theta0` = {} rad: |theta0 + alpha(x0)| must be below pi/2 \
+                 (alpha(x0) = {} rad: the body starts on or below the ground)",
+                Num(theta0),
+                Num(alpha0)
             ));
         }
         let mu = v.mu();
         if mu.is_nan() || mu < 0.0 {
-            return Err(format!("parameter `mu` = {mu} must be >= 0"));
+            return Err(format!("parameter `mu` = {} must be >= 0", Num(mu)));
         }
-        let rtol = experiment.tolerance.map_or(v.rtol(), |t| t.min(v.rtol()));
+        let rtol = tolerance(v.rtol(), experiment.tolerance)?;
         let tol = Tolerance {
             rtol,
             atol: rtol * 1e-3,
@@ -147,15 +171,13 @@ impl Model for Plant {
             phi: 0.0,
         };
         let alpha_limit = slope_limit(robot.params());
-        let stepper = Stepper::new(robot, tol, start).map_err(|e| {
-            format!(
-                "parameter `rtol` = {rtol}: {e} (must be >= {:e})",
-                Tolerance::MIN_RTOL
-            )
-        })?;
+        let stepper = Stepper::new(robot, tol, start).map_err(|e| e.to_string())?;
         let torque_limit = v.T_max();
         if !(torque_limit.is_finite() && torque_limit > 0.0) {
-            return Err(format!("parameter `T_max` = {torque_limit} must be > 0"));
+            return Err(format!(
+                "parameter `T_max` = {} must be > 0",
+                Num(torque_limit)
+            ));
         }
         Ok(Plant {
             stepper,
@@ -213,7 +235,7 @@ impl Model for Plant {
                     ),
                 })
             }
-            Err(e) => Err(format!("integration from t = {t} s failed: {e}")),
+            Err(e) => Err(format!("integration from t = {} s failed: {e}", Num(t))),
         }
     }
 

@@ -4,7 +4,7 @@
 use std::fmt;
 
 use twr_model::terrain::HollowTooTight;
-use twr_model::{NoEquilibrium, ParamError};
+use twr_model::{NoEquilibrium, Num, ParamError};
 
 use crate::care::CareError;
 
@@ -38,6 +38,9 @@ pub enum ControlError {
     },
     /// The Riccati equation of the LQR weights has no stabilizing solution.
     Riccati(CareError),
+    /// The robot's linearization admits no LQR design (the message names the robot
+    /// parameters and says why).
+    Linearization(String),
     /// No slope of the gain-schedule grid has a design; the last failure.
     EmptyGrid(Box<ControlError>),
     /// The known terrain (of the wheel odometry) has a hollow tighter than the wheel.
@@ -54,23 +57,35 @@ impl fmt::Display for ControlError {
                 name,
                 value,
                 requirement,
-            } => write!(f, "parameter `{name}` = {value}: must be {requirement}"),
+            } => write!(
+                f,
+                "parameter `{name}` = {}: must be {requirement}",
+                Num(*value)
+            ),
             ControlError::GridBounds {
                 alpha_min,
                 alpha_max,
             } => write!(
                 f,
-                "parameters `alpha_min` = {alpha_min}, `alpha_max` = {alpha_max}: must be finite with alpha_min <= alpha_max"
+                "parameters `alpha_min` = {}, `alpha_max` = {}: must be finite with alpha_min <= alpha_max",
+                Num(*alpha_min),
+                Num(*alpha_max)
             ),
             ControlError::NoEquilibrium { parameter, error } => {
-                write!(f, "parameter `{parameter}` = {} rad: {error}", error.alpha)
+                write!(
+                    f,
+                    "parameter `{parameter}` = {} rad: {error}",
+                    Num(error.alpha)
+                )
             }
             ControlError::Riccati(e) => write!(
                 f,
                 "parameters `Q1`..`Q4`, `R`: LQR design failed: Riccati equation: {e}"
             ),
             ControlError::Terrain(e) => e.fmt(f),
-            ControlError::TerrainParameters(why) => f.write_str(why),
+            ControlError::Linearization(why) | ControlError::TerrainParameters(why) => {
+                f.write_str(why)
+            }
             ControlError::EmptyGrid(last) => {
                 let why = match last.as_ref() {
                     ControlError::NoEquilibrium { error, .. } => error.to_string(),

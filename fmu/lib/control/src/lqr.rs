@@ -6,7 +6,7 @@ use crate::error::ControlError;
 use crate::measurement::{Measurement, saturate};
 use nalgebra::{Complex, DMatrix};
 use std::fmt;
-use twr_model::{NoEquilibrium, Params, linearize};
+use twr_model::{NoEquilibrium, Num, Params, linearize};
 
 /// An LQR design about the equilibrium on one slope: u = −K X with
 /// X = [∫(ẋ − v_ref) dt, ẋ − v_ref, θ − θ_e, θ̇] and u = T − T_e.
@@ -31,6 +31,9 @@ pub enum DesignError {
     NoEquilibrium(NoEquilibrium),
     /// The Riccati equation could not be solved.
     Care(CareError),
+    /// The robot's linearization admits no LQR design (not finite, or the torque cannot
+    /// reach every state): the robot parameters are at fault, not the weights.
+    Robot(String),
     /// A weight is not allowed.
     Weight {
         /// `Q1`..`Q4` or `R`.
@@ -47,11 +50,16 @@ impl fmt::Display for DesignError {
         match self {
             DesignError::NoEquilibrium(e) => e.fmt(f),
             DesignError::Care(e) => write!(f, "Riccati equation: {e}"),
+            DesignError::Robot(why) => f.write_str(why),
             DesignError::Weight {
                 name,
                 value,
                 requirement,
-            } => write!(f, "parameter `{name}` = {value}: must be {requirement}"),
+            } => write!(
+                f,
+                "parameter `{name}` = {}: must be {requirement}",
+                Num(*value)
+            ),
         }
     }
 }
@@ -67,6 +75,7 @@ impl DesignError {
                 error,
             },
             DesignError::Care(e) => ControlError::Riccati(e),
+            DesignError::Robot(why) => ControlError::Linearization(why),
             DesignError::Weight {
                 name,
                 value,
@@ -104,6 +113,61 @@ impl Default for Weights {
     }
 }
 
+/// Below this, the smallest singular value of the column-normalised controllability
+/// matrix [B, AB, A²B, A³B] counts as zero: some state is out of the torque's reach.
+const UNCONTROLLABLE: f64 = 1e-10;
+
+/// The linearization must be finite and controllable for any weights to work; otherwise
+/// the robot parameters are at fault (a Riccati failure would blame the weights).
+fn check_linearization(a: &DMatrix<f64>, b: &DMatrix<f64>, alpha: f64) -> Result<(), DesignError> {
+    let at = || format!("the robot's linearization at alpha = {} rad", Num(alpha));
+    if let Some((i, x)) = a
+        .iter()
+        .chain(b.iter())
+        .enumerate()
+        .find(|(_, x)| !x.is_finite())
+    {
+        let entry = if i < 16 {
+            format!("A[{},{}]", i % 4 + 1, i / 4 + 1)
+        } else {
+            format!("B[{}]", i - 16 + 1)
+        };
+        return Err(DesignError::Robot(format!(
+            "parameters `M`, `I_p`, `l`, `m`, `I`, `r`, `n_w`, `g`, `b`: {} has {entry} = {x}: the values are beyond what the model can compute with",
+            at()
+        )));
+    }
+    // The Krylov vectors B, AB, ... each normalised before the next product (the same
+    // span, without overflow for the usual magnitudes).
+    let n = a.nrows();
+    let mut columns = DMatrix::zeros(n, n);
+    let mut column = b.clone();
+    for j in 0..n {
+        let norm = column.norm();
+        if norm > 0.0 {
+            column /= norm;
+        }
+        columns.set_column(j, &column.column(0));
+        column = a * &column;
+    }
+    if columns.iter().any(|x| !x.is_finite()) {
+        return Err(DesignError::Robot(format!(
+            "parameters `M`, `I_p`, `l`, `m`, `I`, `r`, `n_w`, `g`, `b`: {} overflows (entries up to {:e}): the values are beyond what the design can compute with",
+            at(),
+            a.amax()
+        )));
+    }
+    let sv = columns.singular_values();
+    let smallest = sv.iter().copied().fold(f64::INFINITY, f64::min);
+    if smallest.is_nan() || smallest < UNCONTROLLABLE {
+        return Err(DesignError::Robot(format!(
+            "parameters `M`, `I_p`, `l`, `m`, `I`, `r`, `n_w`, `g`, `b`: {} is not controllable (the torque cannot move every state; smallest singular value {smallest:.1e} of the normalised controllability matrix): no LQR weights can stabilize this robot",
+            at()
+        )));
+    }
+    Ok(())
+}
+
 /// The LQR design about the equilibrium on slope `alpha` [rad] (at rest, v_ref = 0).
 pub fn design(params: &Params, alpha: f64, weights: &Weights) -> Result<LqrDesign, DesignError> {
     const Q: [&str; 4] = ["Q1", "Q2", "Q3", "Q4"];
@@ -126,6 +190,7 @@ pub fn design(params: &Params, alpha: f64, weights: &Weights) -> Result<LqrDesig
     let lin = linearize(params, alpha, 0.0).map_err(DesignError::NoEquilibrium)?;
     let a = DMatrix::from_fn(4, 4, |i, j| lin.A[(i, j)]);
     let b = DMatrix::from_fn(4, 1, |i, _| lin.B[i]);
+    check_linearization(&a, &b, alpha)?;
     let q = DMatrix::from_diagonal(&nalgebra::DVector::from_row_slice(&weights.q));
     let r = DMatrix::from_element(1, 1, weights.r);
     let solution = lqr(&a, &b, &q, &r).map_err(DesignError::Care)?;
@@ -238,5 +303,54 @@ impl GainSchedule {
             lerp(a.theta_e, b.theta_e),
             lerp(a.torque_e, b.torque_e),
         )
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Robot parameters that no weights can design for are blamed, not the weights.
+    #[test]
+    fn a_bad_robot_blames_the_robot_not_the_weights() {
+        let w = Weights::IDENTITY;
+        let robot = |f: fn(&mut Params)| {
+            let mut p = Params::table_2_1();
+            f(&mut p);
+            design(&p, 0.0, &w).unwrap_err().to_string()
+        };
+        let tiny_l = robot(|p| p.l = 1e-300);
+        assert!(
+            tiny_l.contains("`l`") && tiny_l.contains("not controllable"),
+            "{tiny_l}"
+        );
+        assert!(!tiny_l.contains("Q1"), "{tiny_l}");
+        let huge_m = robot(|p| p.M = 1e300);
+        assert!(huge_m.contains("`M`") && !huge_m.contains("Q1"), "{huge_m}");
+        let huge_b = robot(|p| p.b = 1e300);
+        assert!(huge_b.contains("`b`") && !huge_b.contains("Q1"), "{huge_b}");
+        // Weights at fault are still named.
+        let bad_q = design(
+            &Params::table_2_1(),
+            0.0,
+            &Weights {
+                q: [1.0, -1.0, 1.0, 1.0],
+                r: 1.0,
+            },
+        )
+        .unwrap_err()
+        .to_string();
+        assert!(bad_q.contains("`Q2` = -1"), "{bad_q}");
+        let short = design(
+            &Params::table_2_1(),
+            0.0,
+            &Weights {
+                q: [1.0; 4],
+                r: -1e300,
+            },
+        )
+        .unwrap_err()
+        .to_string();
+        assert!(short.contains("`R` = -1e300:"), "{short}");
     }
 }

@@ -8,7 +8,7 @@
 //! the same shape: `parameter `<name>` = <value>: <reason>`; each FMU lists its rules in
 //! [`crate::Model::PARAMETER_RULES`].
 
-use std::fmt::Display;
+use std::fmt::{self, Display};
 
 use crate::categories;
 use crate::model::Model;
@@ -17,6 +17,23 @@ use crate::variable::{BaseType, Causality, Enumeration, Variable};
 
 /// The reason of a refused call (the function is added by the entry point).
 pub type CallError = String;
+
+/// A number in a message: the shortest text that reads back to exactly it, in exponent
+/// form outside 1e-4 <= |x| < 1e6 (1e300 reads "1e300", not 301 digits). The same rule as
+/// `twr_model::Num`; this crate does not depend on the model.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Short(pub f64);
+
+impl Display for Short {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        let x = self.0;
+        if x == 0.0 || !x.is_finite() || (1e-4..1e6).contains(&x.abs()) {
+            write!(f, "{x}")
+        } else {
+            write!(f, "{x:e}")
+        }
+    }
+}
 
 fn var(v: &Variable) -> String {
     format!("variable `{}` (vr {})", v.name, v.vr)
@@ -76,17 +93,48 @@ pub fn not_settable(v: &Variable, state: MachineState) -> CallError {
 
 /// NaN or ±Inf given for a Real.
 pub fn not_finite(v: &Variable, x: f64) -> CallError {
-    format!("{}: {x} is not a finite number", var(v))
+    format!("{}: {} is not a finite number", var(v), Short(x))
+}
+
+/// The model computed a non-finite output: never handed out as a number.
+pub fn non_finite_output(v: &Variable, x: f64) -> CallError {
+    format!(
+        "{}: the model computed {}: the parameters or the state are beyond what it can compute with (no output of this computation is handed out)",
+        var(v),
+        Short(x)
+    )
+}
+
+/// fmi2DoStep with a step too small to change the time.
+pub fn step_does_not_advance(t: f64, h: f64) -> CallError {
+    bad_argument(
+        "communicationStepSize",
+        Short(h),
+        &format!(
+            "too small to advance the time {} s (t + h == t in double precision)",
+            Short(t)
+        ),
+    )
 }
 
 /// Below the declared minimum.
 pub fn below_minimum(v: &Variable, x: f64, min: f64) -> CallError {
-    format!("{}: {x} is below its minimum {min}", var(v))
+    format!(
+        "{}: {} is below its minimum {}",
+        var(v),
+        Short(x),
+        Short(min)
+    )
 }
 
 /// Above the declared maximum.
 pub fn above_maximum(v: &Variable, x: f64, max: f64) -> CallError {
-    format!("{}: {x} is above its maximum {max}", var(v))
+    format!(
+        "{}: {} is above its maximum {}",
+        var(v),
+        Short(x),
+        Short(max)
+    )
 }
 
 /// An Integer for an enumeration that names no item.
@@ -123,8 +171,11 @@ pub const STRING_NOT_UTF8: &str = "the string is not valid UTF-8";
 pub fn time_mismatch(t: f64, last: f64) -> CallError {
     bad_argument(
         "currentCommunicationPoint",
-        t,
-        &format!("does not continue the last communication point {last}"),
+        Short(t),
+        &format!(
+            "does not continue the last communication point {}",
+            Short(last)
+        ),
     )
 }
 
@@ -132,8 +183,11 @@ pub fn time_mismatch(t: f64, last: f64) -> CallError {
 pub fn past_stop_time(to: f64, stop: f64) -> CallError {
     bad_argument(
         "communicationStepSize",
-        format!("(step to {to})"),
-        &format!("passes the stop time {stop} set in fmi2SetupExperiment"),
+        format!("(step to {})", Short(to)),
+        &format!(
+            "passes the stop time {} set in fmi2SetupExperiment",
+            Short(stop)
+        ),
     )
 }
 
@@ -242,6 +296,11 @@ pub fn unknown_category(name: &str, known: &[&str]) -> CallError {
 /// if this happened in fmi2DoStep.
 pub fn model_failure(why: &str) -> CallError {
     format!("model: {why}")
+}
+
+/// Another thread is inside a call on the same instance.
+pub fn concurrent_call() -> CallError {
+    "refused: another call on this instance is in progress (FMI forbids concurrent calls on one instance; use one instance per thread)".to_owned()
 }
 
 /// A panic caught at the C boundary.
@@ -367,6 +426,19 @@ pub fn catalog<M: Model>() -> Vec<ErrorDoc> {
         },
         ErrorDoc {
             functions: "fmi2DoStep",
+            when: "a step too small to change the time in double precision",
+            example: step_does_not_advance(1e17, 1.0),
+        },
+        ErrorDoc {
+            functions: "fmi2Get*, fmi2ExitInitializationMode",
+            when: "the model computed a NaN or infinite output: every read is refused until an input, a parameter or the state changes",
+            example: vars
+                .iter()
+                .find(|v| v.ty.base() == BaseType::Real && v.causality == Causality::Output)
+                .map_or_else(String::new, |v| non_finite_output(v, f64::INFINITY)),
+        },
+        ErrorDoc {
+            functions: "fmi2DoStep",
             when: "a communication point that does not continue the last one",
             example: time_mismatch(0.5, 0.25),
         },
@@ -414,6 +486,11 @@ pub fn catalog<M: Model>() -> Vec<ErrorDoc> {
             functions: "fmi2GetDirectionalDerivative, fmi2SetRealInputDerivatives, fmi2GetRealOutputDerivatives, fmi2CancelStep, fmi2GetIntegerStatus, fmi2GetStringStatus",
             when: "functions this FMU does not provide (capability flags false)",
             example: unsupported(NO_DIRECTIONAL_DERIVATIVE),
+        },
+        ErrorDoc {
+            functions: "every function",
+            when: "called while another thread is inside a call on the same instance (nothing is changed)",
+            example: concurrent_call(),
         },
         ErrorDoc {
             functions: "every function",

@@ -12,18 +12,33 @@ use crate::logger::Logger;
 use crate::model::Model;
 use crate::state_machine::Function;
 use crate::types::*;
+use std::cell::UnsafeCell;
 use std::collections::HashSet;
 use std::ffi::{CStr, CString, c_void};
 use std::panic::{AssertUnwindSafe, catch_unwind};
+use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 
 /// Tag at the start of every live component, cleared when it is freed: catches a freed or
 /// foreign pointer passed back to us in the common cases.
 const LIVE: u64 = 0x5457_5246_4d55_4c56;
 
-/// What an fmi2Component points to.
+/// What an fmi2Component points to: the instance behind a busy flag. FMI forbids
+/// concurrent calls on one instance, but importers do make them (a master's worker
+/// threads sharing an instance by mistake); the second call is refused with fmi2Error
+/// instead of racing the first through the instance's memory.
 #[repr(C)]
 pub struct Component<M: Model> {
-    tag: u64,
+    tag: AtomicU64,
+    busy: AtomicBool,
+    /// The logger as instantiated, to report a refused concurrent call without touching
+    /// the instance that another thread is using.
+    reporter: Logger,
+    inner: UnsafeCell<Inner<M>>,
+}
+
+/// The instance and what the C layer keeps for it; reached only by the thread that holds
+/// the busy flag.
+pub struct Inner<M: Model> {
     instance: Instance<M>,
     /// The FMU states handed out by fmi2GetFMUstate / fmi2DeSerializeFMUstate and not yet
     /// freed: only these pointers are accepted back.
@@ -40,29 +55,65 @@ fn panic_message(payload: &(dyn std::any::Any + Send)) -> String {
         .unwrap_or_else(|| "unknown panic".to_owned())
 }
 
+/// The live component behind `c`, or `None` for NULL or a freed one.
+///
+/// # Safety
+/// `c` must be NULL or a pointer [`instantiate`] returned (freed or not: the tag tells).
+unsafe fn live<'a, M: Model>(c: Fmi2Component) -> Option<&'a Component<M>> {
+    if c.is_null() {
+        return None;
+    }
+    // SAFETY: a non-null fmi2Component must be one we returned; only atomics and the
+    // immutable reporter are read through this shared reference.
+    let component = unsafe { &*c.cast::<Component<M>>() };
+    (component.tag.load(Ordering::Acquire) == LIVE).then_some(component)
+}
+
+/// Holds a component's busy flag; released on drop (also when a panic unwinds).
+struct Busy<'a>(&'a AtomicBool);
+
+impl Drop for Busy<'_> {
+    fn drop(&mut self) {
+        self.0.store(false, Ordering::Release);
+    }
+}
+
+impl<M: Model> Component<M> {
+    /// The busy flag, or `None` (after logging why) if another call holds it.
+    fn enter(&self, function: Function) -> Option<Busy<'_>> {
+        if self.busy.swap(true, Ordering::Acquire) {
+            self.reporter.error(&format!(
+                "{}: {}",
+                function.name(),
+                errors::concurrent_call()
+            ));
+            return None;
+        }
+        Some(Busy(&self.busy))
+    }
+}
+
 /// Runs `body` on the component behind `c` if the calling sequence allows `function`.
 unsafe fn call<M: Model>(
     c: Fmi2Component,
     function: Function,
-    body: impl FnOnce(&mut Component<M>) -> Result<Fmi2Status, CallError>,
+    body: impl FnOnce(&mut Inner<M>) -> Result<Fmi2Status, CallError>,
 ) -> Fmi2Status {
-    if c.is_null() {
+    // SAFETY: this function's contract.
+    let Some(component) = (unsafe { live::<M>(c) }) else {
         return Fmi2Status::Error;
-    }
-    let component = c.cast::<Component<M>>();
-    // SAFETY: a non-null fmi2Component must be one we returned; the tag guards against a
-    // freed one.
-    if unsafe { (*component).tag } != LIVE {
+    };
+    let Some(_busy) = component.enter(function) else {
         return Fmi2Status::Error;
-    }
+    };
     let outcome = catch_unwind(AssertUnwindSafe(|| {
-        // SAFETY: checked above; FMI forbids concurrent calls on one instance.
-        let comp = unsafe { &mut *component };
+        // SAFETY: this thread holds the busy flag: no other reference to `inner` exists.
+        let comp = unsafe { &mut *component.inner.get() };
         comp.instance.check_state(function)?;
         body(comp)
     }));
     // SAFETY: as above; the closure's borrow has ended.
-    let comp = unsafe { &mut *component };
+    let comp = unsafe { &mut *component.inner.get() };
     match outcome {
         Ok(Ok(status)) => status,
         Ok(Err(message)) => {
@@ -188,10 +239,14 @@ pub unsafe fn instantiate<M: Model>(
             _ => {}
         }
         let component = Box::new(Component::<M> {
-            tag: LIVE,
-            instance: Instance::new(logger),
-            saved: HashSet::new(),
-            strings: Vec::new(),
+            tag: AtomicU64::new(LIVE),
+            busy: AtomicBool::new(false),
+            reporter: logger.clone(),
+            inner: UnsafeCell::new(Inner {
+                instance: Instance::new(logger),
+                saved: HashSet::new(),
+                strings: Vec::new(),
+            }),
         });
         Box::into_raw(component).cast::<c_void>()
     });
@@ -203,21 +258,27 @@ pub unsafe fn instantiate<M: Model>(
 /// # Safety
 /// `c` must be NULL or an instance of this model not yet freed.
 pub unsafe fn free_instance<M: Model>(c: Fmi2Component) {
-    if c.is_null() {
+    // SAFETY: this function's contract.
+    let Some(component) = (unsafe { live::<M>(c) }) else {
+        return;
+    };
+    // A free while another thread is inside a call would pull the memory from under it:
+    // refused (the instance leaks, nothing is corrupted).
+    let Some(busy) = component.enter(Function::FreeInstance) else {
+        return;
+    };
+    // The tag is cleared first so that a second free, or a call racing this one, is
+    // refused.
+    if component.tag.swap(0, Ordering::AcqRel) != LIVE {
         return;
     }
-    let component = c.cast::<Component<M>>();
-    // SAFETY: see `call`.
-    if unsafe { (*component).tag } != LIVE {
-        return;
-    }
+    std::mem::forget(busy);
     let _ = catch_unwind(AssertUnwindSafe(|| {
-        // SAFETY: created by Box::into_raw in instantiate; the tag is cleared first so a
-        // second free is refused.
+        // SAFETY: created by Box::into_raw in instantiate; this thread holds the busy flag
+        // and cleared the tag, so no other call can reach it.
         unsafe {
-            (*component).tag = 0;
-            let comp = Box::from_raw(component);
-            for &p in &comp.saved {
+            let comp = Box::from_raw(c.cast::<Component<M>>());
+            for &p in &(*comp.inner.get()).saved {
                 drop(Box::from_raw(p as *mut Snapshot));
             }
         }
@@ -536,7 +597,7 @@ pub unsafe fn set_string<M: Model>(
 
 /// Stores `snapshot` in `*slot`: reuses the state already there if it is one of ours.
 unsafe fn hand_out<M: Model>(
-    comp: &mut Component<M>,
+    comp: &mut Inner<M>,
     slot: *mut Fmi2FmuState,
     snapshot: Snapshot,
 ) -> Result<(), CallError> {
@@ -557,10 +618,7 @@ unsafe fn hand_out<M: Model>(
     Ok(())
 }
 
-fn saved<'a, M: Model>(
-    comp: &Component<M>,
-    state: Fmi2FmuState,
-) -> Result<&'a Snapshot, CallError> {
+fn saved<'a, M: Model>(comp: &Inner<M>, state: Fmi2FmuState) -> Result<&'a Snapshot, CallError> {
     if !comp.saved.contains(&(state as usize)) {
         return Err(errors::foreign_fmu_state());
     }

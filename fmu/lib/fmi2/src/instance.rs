@@ -57,6 +57,12 @@ pub struct Instance<M: Model> {
     /// fmi2ExitInitializationMode would build the same one again (for some models, e.g.
     /// a controller tabulating its design, that is the most expensive call of a run).
     init_model: Option<M>,
+    /// The Real outputs and calculated parameters: checked finite whenever computed, so
+    /// that a NaN or an infinity is never handed out with fmi2OK.
+    computed_reals: Vec<u32>,
+    /// The last fmi2ExitInitializationMode was refused: fmi2Terminate is then accepted in
+    /// Initialization Mode (importers such as FMIL call it to end the failed run).
+    exit_refused: bool,
 }
 
 impl<M: Model> Instance<M> {
@@ -74,7 +80,30 @@ impl<M: Model> Instance<M> {
             outputs_stale: true,
             feedthrough_stale: false,
             init_model: None,
+            computed_reals: M::variables()
+                .iter()
+                .filter(|v| {
+                    v.ty.base() == BaseType::Real
+                        && matches!(
+                            v.causality,
+                            Causality::Output | Causality::CalculatedParameter
+                        )
+                })
+                .map(|v| v.vr)
+                .collect(),
+            exit_refused: false,
         }
+    }
+
+    /// The first computed Real that is NaN or infinite, as the error naming it.
+    fn non_finite_output(&self) -> Result<(), CallError> {
+        for &vr in &self.computed_reals {
+            let x = self.values.read::<f64>(vr).unwrap_or_default();
+            if !x.is_finite() {
+                return Err(errors::non_finite_output(&M::variables()[vr as usize], x));
+            }
+        }
+        Ok(())
     }
 
     /// The calling-sequence state.
@@ -84,7 +113,10 @@ impl<M: Model> Instance<M> {
 
     /// Rejects `function` if the current state does not allow it.
     pub fn check_state(&self, function: Function) -> Result<(), CallError> {
-        if function.allowed_in(self.state) {
+        let ending_a_failed_start = function == Function::Terminate
+            && self.state == MachineState::InitializationMode
+            && self.exit_refused;
+        if function.allowed_in(self.state) || ending_a_failed_start {
             Ok(())
         } else {
             Err(errors::not_allowed(self.state))
@@ -106,7 +138,7 @@ impl<M: Model> Instance<M> {
         if !start_time.is_finite() {
             return Err(errors::bad_argument(
                 "startTime",
-                start_time,
+                errors::Short(start_time),
                 "must be finite",
             ));
         }
@@ -115,7 +147,7 @@ impl<M: Model> Instance<M> {
         {
             return Err(errors::bad_argument(
                 "tolerance",
-                tol,
+                errors::Short(tol),
                 "must be finite and > 0",
             ));
         }
@@ -124,8 +156,11 @@ impl<M: Model> Instance<M> {
         {
             return Err(errors::bad_argument(
                 "stopTime",
-                stop,
-                &format!("must be finite and >= startTime = {start_time}"),
+                errors::Short(stop),
+                &format!(
+                    "must be finite and >= startTime = {}",
+                    errors::Short(start_time)
+                ),
             ));
         }
         self.experiment = Experiment {
@@ -141,6 +176,7 @@ impl<M: Model> Instance<M> {
     pub fn enter_initialization_mode(&mut self) {
         self.state = MachineState::InitializationMode;
         self.init_model = None;
+        self.exit_refused = false;
         self.time = self.experiment.start_time;
         self.last_successful_time = self.time;
     }
@@ -150,19 +186,28 @@ impl<M: Model> Instance<M> {
         let model = match self.init_model.take() {
             // Built from the same parameters and experiment: nothing was set since.
             Some(model) => model,
-            None => M::initialize(&self.values, &self.experiment)?,
+            None => M::initialize(&self.values, &self.experiment).inspect_err(|_| {
+                self.exit_refused = true;
+            })?,
         };
         update_all(&model, &mut self.values);
+        if let Err(e) = self.non_finite_output() {
+            // The parameters give no usable start: refused, they can still be corrected.
+            self.exit_refused = true;
+            self.outputs_stale = true;
+            return Err(e);
+        }
         self.model = Some(model);
         self.outputs_stale = false;
         self.feedthrough_stale = false;
         self.state = MachineState::StepComplete;
         self.logger.event(&format!(
             "initialized at t = {} s{}",
-            self.time,
-            self.experiment
-                .stop_time
-                .map_or(String::new(), |s| format!(", stop time {s} s"))
+            errors::Short(self.time),
+            self.experiment.stop_time.map_or(String::new(), |s| format!(
+                ", stop time {} s",
+                errors::Short(s)
+            ))
         ));
         Ok(())
     }
@@ -192,6 +237,11 @@ impl<M: Model> Instance<M> {
     /// Brings outputs up to date before they are read. During initialization the model is
     /// built from the current parameters just for this (it may fail: parameters are
     /// still being set).
+    ///
+    /// Computed values are checked finite: a NaN or an infinity is an error naming the
+    /// variable, and the outputs stay stale, so every read is refused until an input, a
+    /// parameter or the state changes (a master can correct an absurd input; a state
+    /// that is itself non-finite fails the next doStep).
     fn refresh_outputs(&mut self, feedthrough_read: bool) -> Result<(), CallError> {
         if self.outputs_stale {
             match &self.model {
@@ -203,6 +253,7 @@ impl<M: Model> Instance<M> {
                 }
                 None => return Ok(()),
             }
+            self.checked_finite()?;
             self.outputs_stale = false;
             // A model that splits its outputs has not written the feedthrough ones yet.
             self.feedthrough_stale = M::SPLIT_FEEDTHROUGH;
@@ -211,10 +262,19 @@ impl<M: Model> Instance<M> {
             let model = self.model.as_ref().or(self.init_model.as_ref());
             if let Some(model) = model {
                 model.update_feedthrough_outputs(&mut self.values);
+                self.checked_finite()?;
                 self.feedthrough_stale = false;
             }
         }
         Ok(())
+    }
+
+    /// [`Self::non_finite_output`], marking the outputs stale when one is found.
+    fn checked_finite(&mut self) -> Result<(), CallError> {
+        self.non_finite_output().inspect_err(|_| {
+            self.outputs_stale = true;
+            self.init_model = None;
+        })
     }
 
     /// Checks that every vr is a variable of `base` and returns them; outputs are
@@ -419,14 +479,14 @@ impl<M: Model> Instance<M> {
         if !(h.is_finite() && h > 0.0) {
             return Err(errors::bad_argument(
                 "communicationStepSize",
-                h,
+                errors::Short(h),
                 "must be finite and > 0",
             ));
         }
         if !t.is_finite() {
             return Err(errors::bad_argument(
                 "currentCommunicationPoint",
-                t,
+                errors::Short(t),
                 "must be finite",
             ));
         }
@@ -435,6 +495,9 @@ impl<M: Model> Instance<M> {
         let slack = 1e-6 * h + 16.0 * f64::EPSILON * t.abs().max(self.time.abs());
         if (t - self.time).abs() > slack {
             return Err(errors::time_mismatch(t, self.time));
+        }
+        if t + h == t {
+            return Err(errors::step_does_not_advance(t, h));
         }
         if let Some(stop) = self.experiment.stop_time
             && t + h > stop + slack
@@ -461,6 +524,10 @@ impl<M: Model> Instance<M> {
                 update_all(model, &mut self.values);
                 self.outputs_stale = false;
                 self.feedthrough_stale = false;
+                if let Err(e) = self.non_finite_output() {
+                    self.state = MachineState::Error;
+                    return Err(e);
+                }
                 self.state = MachineState::StepFailed;
                 self.logger.log(
                     Fmi2Status::Discard,

@@ -106,15 +106,15 @@ pub const RULES: &[ParameterRule] = &[
             "wave_height",
             "wavelength",
         ],
-        rule: "finite; half-width and wavelength > 0",
+        rule: "finite; half-width and wavelength >= 1e-6 m (features the terrain check can resolve), the half-width also >= 1e-9 |bump_center|",
     },
     ParameterRule {
         parameters: &["table_points", "table_smoothing"],
-        rule: "at least 2 points `x z; x z; ...` with finite coordinates and strictly increasing x; smoothing > 0",
+        rule: "2 to 100000 points `x z; x z; ...` with finite coordinates and strictly increasing x; smoothing >= 1e-6 m and >= 1e-9 max |x|",
     },
     ParameterRule {
         parameters: &["terrain", "r"],
-        rule: "every hollow of the terrain has a curvature radius > r (one contact point): the message gives the worst x and radius",
+        rule: "every hollow of the terrain has a curvature radius > r (one contact point; checked at every feature, every table knot included): the message gives the worst x and radius",
     },
 ];
 

@@ -9,6 +9,7 @@
 //! Units are whatever the right-hand side `f(t, y) = dy/dt` uses. States are fixed-size
 //! arrays and the right-hand side is generic, so nothing in the step path allocates.
 
+use crate::Num;
 use core::fmt;
 
 // Butcher tableau. Row 7 equals the fifth-order weights (FSAL), so `B*` doubles as `A7*`.
@@ -71,7 +72,7 @@ const STRETCH: f64 = 1.01;
 /// `err_i / (atol + rtol * max(|y_i|, |y_new_i|))` is at most 1.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Tolerance {
-    /// Relative tolerance, dimensionless; at least [`Tolerance::MIN_RTOL`].
+    /// Relative tolerance, dimensionless; in [[`Tolerance::MIN_RTOL`], 1).
     pub rtol: f64,
     /// Absolute tolerance, in the units of the state; finite and `>= 0`.
     pub atol: f64,
@@ -82,9 +83,10 @@ impl Tolerance {
     /// errors dominate the error estimate and the step size collapses.
     pub const MIN_RTOL: f64 = 100.0 * f64::EPSILON;
 
-    /// Checks that `rtol` is finite and `>= MIN_RTOL` and that `atol` is finite and `>= 0`.
+    /// Checks that `rtol` is in [MIN_RTOL, 1) (a relative tolerance of 1 or more accepts
+    /// any step: no accuracy at all) and that `atol` is finite and `>= 0`.
     pub fn validate(&self) -> Result<(), IntegrationError> {
-        let rtol_ok = self.rtol.is_finite() && self.rtol >= Self::MIN_RTOL;
+        let rtol_ok = self.rtol >= Self::MIN_RTOL && self.rtol < 1.0;
         let atol_ok = self.atol.is_finite() && self.atol >= 0.0;
         if rtol_ok && atol_ok {
             Ok(())
@@ -165,26 +167,30 @@ impl fmt::Display for IntegrationError {
         match *self {
             Self::InvalidTolerance { rtol, atol } => write!(
                 f,
-                "invalid tolerance: rtol = {rtol:e} (must be finite and >= {:e}), \
+                "invalid tolerance: rtol = {rtol:e} (must be >= {:e} and < 1), \
                  atol = {atol:e} (must be finite and >= 0)",
                 Tolerance::MIN_RTOL
             ),
             Self::InvalidInterval { t0, t_end } => write!(
                 f,
-                "invalid integration interval: t0 = {t0}, t_end = {t_end} \
-                 (both must be finite with t_end >= t0)"
+                "invalid integration interval: t0 = {}, t_end = {} \
+                 (both must be finite with t_end >= t0)",
+                Num(t0),
+                Num(t_end)
             ),
             Self::StepSizeUnderflow { t, h } => write!(
                 f,
-                "step size underflow at t = {t}: step size {h:e} is negligible relative to t"
+                "step size underflow at t = {}: step size {h:e} is negligible relative to t",
+                Num(t)
             ),
             Self::TooManySteps { t, steps } => {
                 write!(
                     f,
-                    "too many steps: stopped at t = {t} after {steps} step attempts"
+                    "too many steps: stopped at t = {} after {steps} step attempts",
+                    Num(t)
                 )
             }
-            Self::NonFinite { t } => write!(f, "non-finite state or derivative at t = {t}"),
+            Self::NonFinite { t } => write!(f, "non-finite state or derivative at t = {}", Num(t)),
         }
     }
 }

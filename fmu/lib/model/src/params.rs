@@ -163,7 +163,9 @@ impl fmt::Display for ParamError {
         write!(
             f,
             "parameter `{}` = {} is invalid: it must be {}",
-            self.name, self.value, self.requirement
+            self.name,
+            crate::Num(self.value),
+            self.requirement
         )
     }
 }

@@ -32,11 +32,11 @@ impl Bump {
                 requirement: "finite",
             });
         }
-        if !(half_width.is_finite() && half_width > 0.0) {
+        if !super::resolvable(half_width, center) {
             return Err(ParamError {
                 name: "bump_half_width",
                 value: half_width,
-                requirement: "finite and > 0",
+                requirement: "finite, >= 1e-6 m and >= 1e-9 |bump_center|",
             });
         }
         Ok(Bump {

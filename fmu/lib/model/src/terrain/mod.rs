@@ -16,6 +16,18 @@ pub use wavy::Wavy;
 
 use std::fmt;
 
+/// The shortest terrain feature [m] (a bump's half-width, a wavelength, a table's
+/// smoothing width). Below it, or below 1e-9 of the feature's distance from x = 0 (where
+/// the spacing of f64 positions would blur it), neither the validation's sampling nor
+/// the third derivative resolves the feature: a bump of half-width 1e-150 would
+/// silently vanish.
+pub const MIN_FEATURE: f64 = 1e-6;
+
+/// `length` [m] of a feature at `at` [m] is resolvable (see [`MIN_FEATURE`]).
+pub(crate) fn resolvable(length: f64, at: f64) -> bool {
+    length.is_finite() && length >= MIN_FEATURE && length >= 1e-9 * at.abs()
+}
+
 /// The terrain height and its first three derivatives at one x.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct Profile {
@@ -63,6 +75,16 @@ pub trait Terrain {
     /// Where the terrain is curved; `None` if its curvature is zero everywhere.
     fn curved_extent(&self) -> Option<Extent>;
 
+    /// Calls `each` with the intervals that hold all the curvature, each with a sampling
+    /// step that resolves it: by default the one [`Terrain::curved_extent`]. A terrain
+    /// made of separate features (a table's knots) lists each cluster, so that the
+    /// validation samples every feature at its own resolution however long the terrain.
+    fn curved_pieces(&self, each: &mut dyn FnMut(Extent)) {
+        if let Some(extent) = self.curved_extent() {
+            each(extent);
+        }
+    }
+
     /// True if the slope and the higher derivatives are the same at every x (a plane):
     /// the contact geometry is then computed once instead of at every evaluation of the
     /// equations of motion.
@@ -77,6 +99,9 @@ impl<T: Terrain + ?Sized> Terrain for &T {
     }
     fn curved_extent(&self) -> Option<Extent> {
         (**self).curved_extent()
+    }
+    fn curved_pieces(&self, each: &mut dyn FnMut(Extent)) {
+        (**self).curved_pieces(each)
     }
     fn is_plane(&self) -> bool {
         (**self).is_plane()
@@ -140,6 +165,12 @@ macro_rules! terrain_kinds {
             fn curved_extent(&self) -> Option<Extent> {
                 match self {
                     $(TerrainKind::$variant(t) => t.curved_extent()),+
+                }
+            }
+
+            fn curved_pieces(&self, each: &mut dyn FnMut(Extent)) {
+                match self {
+                    $(TerrainKind::$variant(t) => t.curved_pieces(each)),+
                 }
             }
 
@@ -223,35 +254,78 @@ impl fmt::Display for HollowTooTight {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         write!(
             f,
-            "terrain hollow at x = {:.6} m has curvature radius {:.6} m, not larger than the wheel radius r = {} m: the wheel would touch the ground at two points",
-            self.x, self.radius, self.wheel_radius
+            "terrain hollow at x = {} m has curvature radius {} m, not larger than the wheel radius r = {} m: the wheel would touch the ground at two points",
+            short(self.x),
+            short(self.radius),
+            crate::Num(self.wheel_radius)
         )
     }
 }
 
 impl std::error::Error for HollowTooTight {}
 
-/// Maximises `g(profile(x))` over the terrain's curved extent: dense sampling at the
-/// extent's resolution, then golden-section refinement around the best sample.
-/// Returns (x, value), or `None` for a terrain without curvature.
+/// A computed position or radius for a message: 6 significant digits.
+fn short(x: f64) -> crate::Num {
+    crate::Num(format!("{x:.5e}").parse().unwrap_or(x))
+}
+
+/// Samples per piece at most: a piece is one feature (a bump, one period, a cluster of
+/// table knots), resolved in a few thousand samples.
+const MAX_PIECE_SAMPLES: usize = 4_000_000;
+
+/// Local maxima refined per piece: the highest few; the others are lower by more than
+/// the sampling can misjudge.
+const REFINED_PER_PIECE: usize = 16;
+
+/// Maximises `g(profile(x))` over the terrain's curved pieces ([`Terrain::curved_pieces`]):
+/// each is sampled at its own resolution, then the highest local maxima of the samples
+/// are refined by golden-section search. Returns (x, value), or `None` for a terrain
+/// without curvature.
 pub fn maximize_over_extent<T: Terrain + ?Sized>(
     terrain: &T,
     g: impl Fn(&Profile) -> f64,
 ) -> Option<(f64, f64)> {
-    let extent = terrain.curved_extent()?;
-    let span = extent.end - extent.start;
-    let samples = ((span / extent.resolution).ceil() as usize).clamp(16, 4_000_000);
-    let step = span / samples as f64;
     let value = |x: f64| g(&terrain.profile(x));
-    let (mut best_i, mut best) = (0, f64::NEG_INFINITY);
-    for i in 0..=samples {
-        let v = value(extent.start + step * i as f64);
-        if v > best {
-            (best_i, best) = (i, v);
+    let mut best: Option<(f64, f64)> = None;
+    let mut candidates: Vec<(f64, usize)> = Vec::new();
+    terrain.curved_pieces(&mut |extent| {
+        let span = extent.end - extent.start;
+        let samples = ((span / extent.resolution).ceil() as usize).clamp(16, MAX_PIECE_SAMPLES);
+        let step = span / samples as f64;
+        let at = |i: usize| (extent.start + step * i as f64).min(extent.end);
+        // Local maxima of the samples (ends included), highest first.
+        candidates.clear();
+        let (mut before, mut here) = (f64::NEG_INFINITY, value(at(0)));
+        for i in 0..=samples {
+            let after = if i < samples {
+                value(at(i + 1))
+            } else {
+                f64::NEG_INFINITY
+            };
+            if here >= before && here >= after && !here.is_nan() {
+                candidates.push((here, i));
+            }
+            (before, here) = (here, after);
         }
-    }
-    let mut a = extent.start + step * best_i.saturating_sub(1) as f64;
-    let mut b = (extent.start + step * (best_i + 1) as f64).min(extent.end);
+        candidates.sort_by(|a, b| b.0.total_cmp(&a.0));
+        for &(sampled, i) in candidates.iter().take(REFINED_PER_PIECE) {
+            let (a, b) = (at(i.saturating_sub(1)), at(i + 1));
+            let refined = golden_maximum(&value, a, b);
+            let found = if refined.1 >= sampled {
+                refined
+            } else {
+                (at(i), sampled)
+            };
+            if best.is_none_or(|(_, v)| found.1 > v) {
+                best = Some(found);
+            }
+        }
+    });
+    best
+}
+
+/// The maximum of `value` on [a, b] by golden-section search (for a unimodal bracket).
+fn golden_maximum(value: &impl Fn(f64) -> f64, mut a: f64, mut b: f64) -> (f64, f64) {
     let ratio = 0.5 * (5f64.sqrt() - 1.0);
     let mut c = b - ratio * (b - a);
     let mut d = a + ratio * (b - a);
@@ -270,12 +344,7 @@ pub fn maximize_over_extent<T: Terrain + ?Sized>(
         }
     }
     let x = 0.5 * (a + b);
-    let v = value(x);
-    Some(if v >= best {
-        (x, v)
-    } else {
-        (extent.start + step * best_i as f64, best)
-    })
+    (x, value(x))
 }
 
 /// The tightest hollow of the terrain: (x, curvature radius), or `None` if it has no

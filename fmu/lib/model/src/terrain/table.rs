@@ -7,6 +7,10 @@ use std::f64::consts::{FRAC_1_SQRT_2, PI};
 /// Beyond this many smoothing widths a knot's Gaussian is below 1e-17 of its peak.
 const CUTOFF: f64 = 9.0;
 
+/// The most points a table may have: enough for any surveyed path, and its validation
+/// (about 150 evaluations per point) stays well under a second.
+const MAX_POINTS: usize = 100_000;
+
 /// A terrain through user points (x_i, z_i), built as the polyline through the points
 /// (held flat before the first and after the last) convolved with a Gaussian of standard
 /// deviation `w` (the smoothing width).
@@ -46,11 +50,11 @@ impl Table {
                 requirement: "at least 2 points",
             });
         }
-        if !(smoothing.is_finite() && smoothing > 0.0) {
+        if points.len() > MAX_POINTS {
             return Err(ParamError {
-                name: "table_smoothing",
-                value: smoothing,
-                requirement: "finite and > 0",
+                name: "table_points",
+                value: points.len() as f64,
+                requirement: "at most 100000 points",
             });
         }
         for (i, &(x, z)) in points.iter().enumerate() {
@@ -68,6 +72,14 @@ impl Table {
                     requirement: "strictly increasing x",
                 });
             }
+        }
+        let farthest = points.iter().fold(0.0f64, |m, p| m.max(p.0.abs()));
+        if !super::resolvable(smoothing, farthest) {
+            return Err(ParamError {
+                name: "table_smoothing",
+                value: smoothing,
+                requirement: "finite, >= 1e-6 m and >= 1e-9 max |x_i|",
+            });
         }
         let slope = |i: usize| {
             let (x0, z0) = points[i];
@@ -149,5 +161,39 @@ impl Terrain for Table {
             end: self.knots[self.knots.len() - 1] + reach,
             resolution: self.width / 8.0,
         })
+    }
+
+    /// The curvature lies within 9 w of the knots that bend (Δ_i ≠ 0): one piece per
+    /// cluster of overlapping neighbourhoods, each sampled at w/8. However long the
+    /// table, the validation then costs about 150 knot evaluations per knot.
+    fn curved_pieces(&self, each: &mut dyn FnMut(Extent)) {
+        let reach = CUTOFF * self.width;
+        let resolution = self.width / 8.0;
+        let mut piece: Option<(f64, f64)> = None;
+        for (&knot, &kink) in self.knots.iter().zip(&self.kinks) {
+            if kink == 0.0 {
+                continue;
+            }
+            let (start, end) = (knot - reach, knot + reach);
+            piece = match piece {
+                Some((s, e)) if start <= e => Some((s, end)),
+                Some((s, e)) => {
+                    each(Extent {
+                        start: s,
+                        end: e,
+                        resolution,
+                    });
+                    Some((start, end))
+                }
+                None => Some((start, end)),
+            };
+        }
+        if let Some((start, end)) = piece {
+            each(Extent {
+                start,
+                end,
+                resolution,
+            });
+        }
     }
 }

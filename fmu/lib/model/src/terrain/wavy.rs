@@ -24,11 +24,11 @@ impl Wavy {
                 requirement: "finite",
             });
         }
-        if !(wavelength.is_finite() && wavelength > 0.0) {
+        if !super::resolvable(wavelength, 0.0) {
             return Err(ParamError {
                 name: "wavelength",
                 value: wavelength,
-                requirement: "finite and > 0",
+                requirement: "finite and >= 1e-6 m",
             });
         }
         Ok(Wavy {

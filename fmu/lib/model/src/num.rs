@@ -1,0 +1,45 @@
+//! Numbers in messages.
+
+use std::fmt;
+
+/// A number for a message: the shortest text that reads back to exactly it, in exponent
+/// form outside 1e-4 ≤ |x| < 1e6 (so a rejected 1e300 reads "1e300", not 301 digits).
+/// (`twr-fmi2`, which does not depend on the model, has the same rule for its messages.)
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Num(pub f64);
+
+impl fmt::Display for Num {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        let x = self.0;
+        if x == 0.0 || !x.is_finite() || (1e-4..1e6).contains(&x.abs()) {
+            write!(f, "{x}")
+        } else {
+            write!(f, "{x:e}")
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::Num;
+
+    #[test]
+    fn short_and_exact() {
+        let cases = [
+            (1e300, "1e300"),
+            (-1.5e-150, "-1.5e-150"),
+            (0.024, "0.024"),
+            (43.0, "43"),
+            (1e6, "1e6"),
+            (f64::NAN, "NaN"),
+            (f64::NEG_INFINITY, "-inf"),
+            (0.1 + 0.2, "0.30000000000000004"),
+        ];
+        for (x, text) in cases {
+            assert_eq!(Num(x).to_string(), text);
+            if x.is_finite() {
+                assert_eq!(text.parse::<f64>().unwrap(), x);
+            }
+        }
+    }
+}
