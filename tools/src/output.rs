@@ -86,6 +86,8 @@ pub fn write_atomic(path: &Path, write: impl FnOnce(&mut dyn Write) -> Result<()
         .prefix(".twr-partial-")
         .tempfile_in(dir)
         .with_context(|| format!("cannot write in {}", dir.display()))?;
+    // Also gone if a signal ends the process mid-write.
+    let _tracked = twr_import::cleanup::track(temp.path());
     {
         let mut out = std::io::BufWriter::new(temp.as_file_mut());
         write(&mut out).with_context(|| format!("writing {}", path.display()))?;
@@ -111,6 +113,7 @@ pub fn write_text(path: &Path, text: &str) -> Result<()> {
 pub struct AtomicPath {
     temp: PathBuf,
     path: PathBuf,
+    _tracked: twr_import::cleanup::Tracked,
 }
 
 impl AtomicPath {
@@ -122,6 +125,7 @@ impl AtomicPath {
             .map_or_else(|| "out".into(), |n| n.to_string_lossy().into_owned());
         let temp = path.with_file_name(format!(".twr-partial-{}-{name}", std::process::id()));
         AtomicPath {
+            _tracked: twr_import::cleanup::track(&temp),
             temp,
             path: path.to_path_buf(),
         }

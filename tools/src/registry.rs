@@ -268,7 +268,11 @@ impl RegistryEntry {
 pub fn fuzz_crate_files() -> Vec<(String, String)> {
     let mut manifest = String::from(FUZZ_MANIFEST_HEAD);
     manifest.push_str(
-        "\n[dependencies]\nlibfuzzer-sys = \"0.4\"\ntwr-fmi2 = { path = \"../../fmu/lib/fmi2\" }\n",
+        "\n[dependencies]\nlibfuzzer-sys = \"0.4\"\ntwr-fmi2 = { path = \"../../fmu/lib/fmi2\" }\n\
+         # The input targets: the importer and the scenario reader.\n\
+         twr-import = { path = \"../../fmu/lib/import\" }\n\
+         twr-tools = { path = \"../../tools\" }\n\
+         tempfile = \"3\"\n",
     );
     for e in REGISTRY {
         manifest.push_str(&format!(
@@ -292,15 +296,30 @@ pub fn fuzz_crate_files() -> Vec<(String, String)> {
             ),
         ));
     }
+    for target in INPUT_FUZZ_TARGETS {
+        manifest.push_str(&format!(
+            "\n[[bin]]\nname = \"{target}\"\npath = \"input_targets/{target}.rs\"\ntest = false\ndoc = false\nbench = false\n"
+        ));
+    }
     files.insert(0, ("Cargo.toml".to_owned(), manifest));
     files
 }
+
+/// The fuzz targets for untrusted input other than the FMUs' C ABI, written by hand in
+/// `tests/fuzz/input_targets/`: the modelDescription.xml parser, the archive reader and
+/// the scenario-file reader.
+pub const INPUT_FUZZ_TARGETS: [&str; 3] = [
+    "import_model_description",
+    "import_archive",
+    "scenario_file",
+];
 
 const FUZZ_MANIFEST_HEAD: &str = r#"# GENERATED from the FMU registry (tools/src/registry.rs) by
 # `TWR_BLESS=1 cargo test -p twr-tools --test registry`: do not edit by hand.
 #
 # cargo-fuzz targets, one per FMU: each links that FMU's rlib and calls its exported
-# fmi2* functions directly, so the FMU code is instrumented (ASan, coverage). Not a
+# fmi2* functions directly, so the FMU code is instrumented (ASan, coverage). Then the
+# input targets of input_targets/ (the importer and the scenario reader). Not a
 # workspace member: it needs the sanitizer flags `cargo fuzz` passes (nightly features:
 # RUSTC_BOOTSTRAP=1 on stable).
 # Run: RUSTC_BOOTSTRAP=1 cargo fuzz run --fuzz-dir tests/fuzz fmi_plant  (from the root)

@@ -51,6 +51,8 @@ pub struct CsvStream {
     rows: u64,
     last_time: f64,
     line: String,
+    /// Removed by the signal handler if the run is interrupted.
+    _tracked: twr_import::cleanup::Tracked,
 }
 
 impl CsvStream {
@@ -60,6 +62,7 @@ impl CsvStream {
             Some(d) if !d.as_os_str().is_empty() => d,
             _ => Path::new("."),
         };
+        std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
         let temp = tempfile::Builder::new()
             .prefix(".twr-partial-")
             .tempfile_in(dir)
@@ -68,6 +71,7 @@ impl CsvStream {
             .reopen()
             .with_context(|| format!("cannot write {}", path.display()))?;
         Ok(CsvStream {
+            _tracked: twr_import::cleanup::track(temp.path()),
             temp,
             out: std::io::BufWriter::new(file),
             path: path.to_path_buf(),

@@ -192,9 +192,54 @@ const S_IFMT: u32 = 0o170_000;
 const S_IFREG: u32 = 0o100_000;
 const S_IFDIR: u32 = 0o040_000;
 
+/// The number of entries the archive's end-of-central-directory record announces (zip64
+/// included), or `None` if it cannot be read. The zip crate keeps one entry per name (a
+/// repeated name silently replaces the earlier one), so comparing with its count is how
+/// a repeated name is caught.
+fn announced_entries<R: Read + io::Seek>(reader: &mut R) -> Option<u64> {
+    const EOCD: &[u8] = b"PK\x05\x06";
+    let len = reader.seek(io::SeekFrom::End(0)).ok()?;
+    let tail_len = len.min(22 + 65_535);
+    reader.seek(io::SeekFrom::Start(len - tail_len)).ok()?;
+    let mut tail = vec![0; tail_len as usize];
+    reader.read_exact(&mut tail).ok()?;
+    let at = tail.windows(4).rposition(|w| w == EOCD)?;
+    let eocd = tail.get(at..at + 22)?;
+    let count = u16::from_le_bytes([eocd[10], eocd[11]]);
+    if count != u16::MAX {
+        return Some(u64::from(count));
+    }
+    // zip64: the locator just before the record points to the zip64 record.
+    let locator = tail.get(at.checked_sub(20)?..at)?;
+    if &locator[..4] != b"PK\x06\x07" {
+        return None;
+    }
+    let offset = u64::from_le_bytes(locator[8..16].try_into().ok()?);
+    reader.seek(io::SeekFrom::Start(offset)).ok()?;
+    let mut record = [0u8; 40];
+    reader.read_exact(&mut record).ok()?;
+    (&record[..4] == b"PK\x06\x06")
+        .then(|| u64::from_le_bytes(record[32..40].try_into().unwrap_or([0; 8])))
+}
+
 /// Unpacks `archive` into `root` (an empty directory), checking every entry first.
-pub fn unpack<R: Read + io::Seek>(reader: R, root: &Path, limits: &ArchiveLimits) -> Result<()> {
+pub fn unpack<R: Read + io::Seek>(
+    mut reader: R,
+    root: &Path,
+    limits: &ArchiveLimits,
+) -> Result<()> {
+    let announced = announced_entries(&mut reader);
+    reader.seek(io::SeekFrom::Start(0))?;
     let mut archive = ZipArchive::new(reader).context("not a zip archive")?;
+    if let Some(n) = announced
+        && n != archive.len() as u64
+    {
+        bail!(
+            "the archive announces {n} entries but has {} distinct names: a name is repeated \
+             (a duplicate entry can hide a file from whoever checks the first): refused",
+            archive.len()
+        );
+    }
     ensure!(
         archive.len() <= limits.max_entries,
         "{} entries, more than the {} allowed (raise --max-entries)",

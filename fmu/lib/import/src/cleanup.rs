@@ -1,7 +1,8 @@
-//! Temporary directories that do not outlive the process: removed when dropped, when the
-//! process gets SIGINT, SIGTERM or SIGHUP (after [`remove_on_signals`]), and, for a
-//! process that was killed outright, by the next process that creates one (a directory is
-//! named after its process: `twr-fmu-<pid>-<random>`).
+//! Temporary directories and files that do not outlive the process: removed when dropped,
+//! when the process gets SIGINT, SIGTERM or SIGHUP (after [`remove_on_signals`]), and, for
+//! a directory of a process that was killed outright, by the next process that creates
+//! one (a directory is named after its process: `twr-fmu-<pid>-<random>`). Other code
+//! registers its own temporary files (an output file being written) with [`track`].
 
 use std::io;
 use std::path::{Path, PathBuf};
@@ -10,8 +11,29 @@ use std::sync::Mutex;
 /// The prefix of every directory made here.
 pub const PREFIX: &str = "twr-fmu-";
 
-/// The directories alive now, for the signal handler.
+/// The directories and files alive now, for the signal handler.
 static LIVE: Mutex<Vec<PathBuf>> = Mutex::new(Vec::new());
+
+fn live() -> std::sync::MutexGuard<'static, Vec<PathBuf>> {
+    LIVE.lock().unwrap_or_else(|e| e.into_inner())
+}
+
+/// A temporary path the signal handler removes; it forgets the path on drop (whoever
+/// made the file removes or keeps it).
+#[derive(Debug)]
+pub struct Tracked(PathBuf);
+
+/// Registers `path` (a file or directory) to be removed if a signal ends the process.
+pub fn track(path: &Path) -> Tracked {
+    live().push(path.to_path_buf());
+    Tracked(path.to_path_buf())
+}
+
+impl Drop for Tracked {
+    fn drop(&mut self) {
+        live().retain(|p| *p != self.0);
+    }
+}
 
 /// A temporary directory under the system's temporary directory, removed on drop.
 #[derive(Debug)]
@@ -28,9 +50,7 @@ impl TempDir {
             .prefix(&format!("{PREFIX}{}-", std::process::id()))
             .tempdir()?;
         let path = dir.path().to_path_buf();
-        LIVE.lock()
-            .unwrap_or_else(|e| e.into_inner())
-            .push(path.clone());
+        live().push(path.clone());
         Ok(TempDir {
             dir: Some(dir),
             path,
@@ -45,25 +65,29 @@ impl TempDir {
 
 impl Drop for TempDir {
     fn drop(&mut self) {
-        LIVE.lock()
-            .unwrap_or_else(|e| e.into_inner())
-            .retain(|p| *p != self.path);
+        live().retain(|p| *p != self.path);
         if let Some(dir) = self.dir.take() {
             let _ = dir.close();
         }
     }
 }
 
-/// Removes every live temporary directory (what the signal handler does before exiting).
+/// Removes every live temporary directory and file (what the signal handler does before
+/// exiting).
 pub fn remove_live() {
-    let dirs = std::mem::take(&mut *LIVE.lock().unwrap_or_else(|e| e.into_inner()));
-    for dir in dirs {
-        let _ = std::fs::remove_dir_all(dir);
+    let paths = std::mem::take(&mut *live());
+    for path in paths {
+        if path.is_dir() {
+            let _ = std::fs::remove_dir_all(path);
+        } else {
+            let _ = std::fs::remove_file(path);
+        }
     }
 }
 
-/// On SIGINT, SIGTERM and SIGHUP: remove the live temporary directories and exit with
-/// 128 + signal (130 for Ctrl-C). Call once, early in `main`.
+/// On SIGINT, SIGTERM and SIGHUP: remove the live temporary directories and files and exit
+/// with status 130 (as after Ctrl-C; the handler cannot tell the signals apart). Call
+/// once, early in `main`.
 pub fn remove_on_signals() -> Result<(), String> {
     ctrlc::set_handler(|| {
         remove_live();
