@@ -76,9 +76,8 @@ fn tolerance(parameter: f64, experiment: Option<f64>) -> Result<f64, String> {
     let accepted = |t: f64| (Tolerance::MIN_RTOL..1.0).contains(&t);
     if !accepted(parameter) {
         return Err(format!(
-            "parameter `rtol` = {}: must be in [{:e}, 1)",
-            Num(parameter),
-            Tolerance::MIN_RTOL
+            "parameter `rtol` = {}: must be in [100 eps, 1) = [2.2e-14, 1)",
+            Num(parameter)
         ));
     }
     match experiment {
