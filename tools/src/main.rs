@@ -241,6 +241,22 @@ struct RegionArgs {
     /// Pitch-rate tolerance [rad/s].
     #[arg(long, default_value_t = 0.05)]
     tol_rate: f64,
+    /// What counts as success: pitch (|theta - theta_e| and |theta_dot| inside their
+    /// tolerances), full (the speed too: |x_dot - v_ref| < --tol-speed), certified (only
+    /// entering the certified set, a proof; otherwise "undecided").
+    #[arg(long, default_value = "pitch", value_parser = ["pitch", "full", "certified"])]
+    criterion: String,
+    /// Speed tolerance |x_dot - v_ref| [m/s] of --criterion full.
+    #[arg(long, default_value_t = 0.05)]
+    tol_speed: f64,
+    /// How long the tolerances must hold without a break [s]; 0: checked once, at the end
+    /// of the horizon (the thesis' "stabilized within 5 s").
+    #[arg(long, default_value_t = 1.0)]
+    hold: f64,
+    /// Do not stop a point when it enters the certified set (verdict "certified"): run
+    /// every point to its tolerance box or the horizon.
+    #[arg(long)]
+    no_certified_stop: bool,
     /// Only the points with index % N == I.
     #[arg(long, value_name = "I/N")]
     shard: Option<String>,
@@ -288,6 +304,10 @@ fn region_command(a: RegionArgs) -> Result<()> {
         horizon: a.horizon,
         tol_theta_deg: a.tol_theta_deg,
         tol_rate: a.tol_rate,
+        criterion: a.criterion.parse()?,
+        tol_speed: a.tol_speed,
+        hold: a.hold,
+        certified_stop: !a.no_certified_stop,
         shard: a.shard,
         step: a.step,
         fmu_dir: a.fmu_dir.unwrap_or_else(|| target.join("fmu")),

@@ -693,7 +693,7 @@ fn setting(reader: &Reader, key: &str, value: &toml::Value, path: &[Seg]) -> Res
 
 /// The robot parameters start values give an FMU, as its `preset` rule does: a named
 /// preset replaces them; `custom` (or none) takes Table 2-1 with the values set.
-fn robot_params(values: &[(String, String)]) -> Params {
+pub(crate) fn robot_params(values: &[(String, String)]) -> Params {
     let preset = values
         .iter()
         .rev()

@@ -7,7 +7,9 @@ use std::path::Path;
 
 use common::fmu_dir;
 
-use twr_tools::region::{Criterion, RegionCsv, SweepResult, SweepSpec, Verdict, merge, sweep};
+use twr_tools::region::{
+    Criterion, Kind, RegionCsv, SweepResult, SweepSpec, Verdict, merge, sweep,
+};
 use twr_tools::scenario::ScenarioFile;
 
 /// The baseline on flat ground with a 3 N m torque limit (so that it can fall).
@@ -60,8 +62,8 @@ fn baseline_converges_upright_and_falls_at_80_deg() {
     assert_eq!(r.csv.points.len(), 30);
     for p in &r.csv.points {
         if p.x == 0.0 {
-            assert_eq!(p.verdict, Verdict::Converged, "{p:?}");
-            assert!(p.t_end >= 1.0 && p.t_end < 10.0, "{p:?}");
+            assert!(p.verdict.is_converged(), "{p:?}");
+            assert!(p.t_end < 10.0, "{p:?}");
         }
         if p.x.abs() == 80.0 {
             assert_eq!(p.verdict, Verdict::Fell, "{p:?}");
@@ -105,7 +107,7 @@ fn every_point_of_the_lfbc_guaranteed_set_converges() {
     for p in &r.csv.points {
         if set.contains(p.x.to_radians(), p.y) {
             inside += 1;
-            assert_eq!(p.verdict, Verdict::Converged, "{p:?}");
+            assert!(p.verdict.is_converged(), "{p:?}");
         }
     }
     assert!(inside >= 10, "only {inside} points inside the set");
@@ -199,17 +201,160 @@ name = "k1-3"
     for p in &r.csv.points {
         if set.contains(p.x.to_radians(), p.y) {
             assert!(
-                matches!(
-                    p.verdict,
-                    Verdict::Converged | Verdict::Slipped | Verdict::Lifted
-                ),
+                p.verdict.is_converged() || matches!(p.verdict, Verdict::Slipped | Verdict::Lifted),
                 "{p:?}"
             );
-            converged += usize::from(p.verdict == Verdict::Converged);
+            converged += usize::from(p.verdict.is_converged());
         }
     }
     assert!(
         converged >= 5,
         "only {converged} points inside the set converged"
     );
+}
+
+fn sweep_with(
+    scenario: &str,
+    x: &str,
+    y: &str,
+    criterion: Criterion,
+) -> anyhow::Result<SweepResult> {
+    let file = ScenarioFile::parse(scenario).unwrap();
+    let run = twr_tools::region::select_run(&file, None).unwrap();
+    let plant = twr_import::open(&fmu_dir().join("TwrPlant.fmu")).unwrap();
+    let controller = twr_import::open(&fmu_dir().join(format!("{}.fmu", run.controller))).unwrap();
+    sweep(&SweepSpec {
+        scenario: "test".into(),
+        run,
+        plant: &plant,
+        controller: &controller,
+        x: x.parse().unwrap(),
+        y: y.parse().unwrap(),
+        criterion,
+        shard: (0, 1),
+        threads: Some(2),
+        progress: false,
+        yes: false,
+    })
+}
+
+const FLAT: &str = r#"
+title = "flat, Table 2-1"
+preset = "table-2-1"
+controller = "TwrBaseline"
+[[run]]
+name = "flat"
+"#;
+
+/// The certified stop is sound and changes nothing else: every point it certifies also
+/// converges when run to its tolerance box, and every other point keeps its verdict.
+#[test]
+fn the_certified_stop_agrees_with_the_full_horizon_run() {
+    for controller in ["TwrBaseline", "TwrLfbc"] {
+        let scenario = FLAT.replace("TwrBaseline", controller);
+        let (x, y) = ("theta0_deg:-85:85:7", "theta_dot0:-4:4:3");
+        let full = Criterion {
+            certified_stop: false,
+            ..Criterion::default()
+        };
+        let plain = sweep_with(&scenario, x, y, full).unwrap().csv;
+        let fast = sweep_with(&scenario, x, y, Criterion::default()).unwrap();
+        assert!(fast.csv.header.certificate.is_some());
+        let mut certified = 0;
+        for (a, b) in plain.points.iter().zip(&fast.csv.points) {
+            if b.verdict == Verdict::Certified {
+                certified += 1;
+                assert!(a.verdict.is_converged(), "{controller}: {a:?} vs {b:?}");
+                assert!(b.t_end <= a.t_end, "{controller}: {a:?} vs {b:?}");
+            } else {
+                assert_eq!(a.verdict, b.verdict, "{controller}: {a:?} vs {b:?}");
+            }
+        }
+        assert!(certified >= 10, "{controller}: only {certified} certified");
+        // The certificate survives the CSV round trip (the map draws it from there).
+        let back: RegionCsv = fast.csv.to_csv().parse().unwrap();
+        assert_eq!(back.header, fast.csv.header);
+    }
+}
+
+/// The speed criterion is stricter: the baseline's slow speed mode (−0.22 ± 0.21j 1/s)
+/// leaves points whose pitch has settled still drifting after a big start.
+#[test]
+fn the_full_criterion_also_asks_for_the_speed() {
+    let (x, y) = ("theta0_deg:-60:60:5", "theta_dot0:0:0:1");
+    let base = Criterion {
+        certified_stop: false,
+        ..Criterion::default()
+    };
+    let pitch = sweep_with(FLAT, x, y, base).unwrap().csv;
+    let full = sweep_with(
+        FLAT,
+        x,
+        y,
+        Criterion {
+            kind: Kind::Full,
+            ..base
+        },
+    )
+    .unwrap()
+    .csv;
+    let count = |c: &RegionCsv| {
+        c.points
+            .iter()
+            .filter(|p| p.verdict == Verdict::Converged)
+            .count()
+    };
+    assert_eq!(count(&pitch), 5);
+    assert_eq!(count(&full), 3, "{:?}", full.points);
+    assert!(
+        full.header
+            .criterion
+            .to_string()
+            .contains("|x_dot - v_ref| < 0.05 m/s")
+    );
+    // The start (0°, 0) converges under both; --hold 0 judges the last sample only.
+    let once = sweep_with(
+        FLAT,
+        x,
+        y,
+        Criterion {
+            kind: Kind::Full,
+            hold: 0.0,
+            ..base
+        },
+    )
+    .unwrap()
+    .csv;
+    let middle = &once.points[2];
+    assert_eq!(middle.verdict, Verdict::Converged);
+    assert_eq!(middle.t_end, 10.0);
+    assert!(
+        once.header
+            .criterion
+            .to_string()
+            .contains("at the end of the 10 s horizon")
+    );
+}
+
+/// Criterion `certified`: only entering the set counts, the rest is undecided; it is
+/// refused where no certified set exists.
+#[test]
+fn the_certified_criterion_decides_by_proof_only() {
+    let c = Criterion {
+        kind: Kind::Certified,
+        horizon: 0.05,
+        hold: 0.0,
+        ..Criterion::default()
+    };
+    let r = sweep_with(FLAT, "theta0_deg:0:80:2", "theta_dot0:0:0:1", c)
+        .unwrap()
+        .csv;
+    let verdicts: Vec<Verdict> = r.points.iter().map(|p| p.verdict).collect();
+    assert_eq!(verdicts, [Verdict::Certified, Verdict::Undecided]);
+    assert_eq!(r.points[0].t_end, 0.0);
+    let pd = FLAT.replace("TwrBaseline", "TwrPd");
+    let e = sweep_with(&pd, "theta0_deg:0:60:3", "theta_dot0:0:0:1", c).unwrap_err();
+    assert!(e.to_string().contains("no certified set"), "{e}");
+    let e = sweep_with(FLAT, "slope_deg:0:3:2", "theta0:0:0:1", c).unwrap_err();
+    assert!(e.to_string().contains("changes the loop"), "{e}");
 }

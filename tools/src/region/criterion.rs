@@ -6,42 +6,132 @@ use std::str::FromStr;
 use anyhow::{Result, anyhow};
 use plotters::style::{RGBColor, WHITE};
 
+/// What counts as success.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Kind {
+    /// The pitch settles: |θ − θ_e(α)| and |θ̇| inside their tolerances.
+    Pitch,
+    /// The pitch settles and the speed too: also |ẋ − v_ref| < tol_speed.
+    Full,
+    /// Only a proof counts: the trajectory enters the certified set.
+    Certified,
+}
+
+impl Kind {
+    /// The option words, in order.
+    pub const NAMES: [&'static str; 3] = ["pitch", "full", "certified"];
+
+    /// The option word.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Kind::Pitch => "pitch",
+            Kind::Full => "full",
+            Kind::Certified => "certified",
+        }
+    }
+}
+
+impl FromStr for Kind {
+    type Err = anyhow::Error;
+
+    fn from_str(s: &str) -> Result<Self> {
+        match s {
+            "pitch" => Ok(Kind::Pitch),
+            "full" => Ok(Kind::Full),
+            "certified" => Ok(Kind::Certified),
+            _ => Err(anyhow!(
+                "unknown criterion \"{s}\": choose one of {}",
+                Kind::NAMES.join(", ")
+            )),
+        }
+    }
+}
+
 /// The success criterion of a point.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Criterion {
+    /// What counts as success.
+    pub kind: Kind,
     /// Simulated time at most [s].
     pub horizon: f64,
     /// Pitch-error tolerance |θ − θ_e(α)| [rad].
     pub tol_theta: f64,
     /// Pitch-rate tolerance |θ̇| [rad/s].
     pub tol_rate: f64,
-    /// How long both must hold without a break [s].
+    /// Speed tolerance |ẋ − v_ref| [m/s] (criterion `full`).
+    pub tol_speed: f64,
+    /// How long the tolerances must hold without a break [s]; 0: checked once, at the end
+    /// of the horizon.
     pub hold: f64,
+    /// A point whose trajectory enters the certified set stops there as "certified".
+    pub certified_stop: bool,
 }
 
 impl Default for Criterion {
-    /// 10 s horizon, 1°, 0.05 rad/s, held 1 s.
+    /// Pitch, 10 s horizon, 1°, 0.05 rad/s, (0.05 m/s), held 1 s, certified stop on.
     fn default() -> Self {
         Criterion {
+            kind: Kind::Pitch,
             horizon: 10.0,
             tol_theta: 1f64.to_radians(),
             tol_rate: 0.05,
+            tol_speed: 0.05,
             hold: 1.0,
+            certified_stop: true,
         }
+    }
+}
+
+impl Criterion {
+    /// Whether the tolerance box holds at a sample.
+    pub fn in_box(&self, theta_error: f64, theta_dot: f64, speed_error: f64) -> bool {
+        theta_error.abs() < self.tol_theta
+            && theta_dot.abs() < self.tol_rate
+            && (self.kind != Kind::Full || speed_error.abs() < self.tol_speed)
+    }
+
+    /// The certified set decides (criterion `certified`, or the early stop).
+    pub fn uses_certificate(&self) -> bool {
+        self.kind == Kind::Certified || self.certified_stop
     }
 }
 
 impl fmt::Display for Criterion {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        write!(
-            f,
-            "converged: within {} s, |theta - theta_e(alpha)| < {} deg and |theta_dot| < {} rad/s \
-             held continuously for {} s, never fallen, lifted or slipping",
-            self.horizon,
-            self.tol_theta.to_degrees(),
-            self.tol_rate,
-            self.hold
-        )
+        let when = if self.hold > 0.0 {
+            format!(
+                "held continuously for {} s within {} s",
+                self.hold, self.horizon
+            )
+        } else {
+            format!("at the end of the {} s horizon", self.horizon)
+        };
+        let certified =
+            "certified: the trajectory entered the certified set (a proof of convergence)";
+        match self.kind {
+            Kind::Certified => write!(
+                f,
+                "criterion certified: {certified} within {} s; undecided: neither that nor a fall, lift-off or slip within the horizon",
+                self.horizon
+            ),
+            kind => {
+                write!(
+                    f,
+                    "criterion {}: converged: |theta - theta_e(alpha)| < {} deg and |theta_dot| < {} rad/s",
+                    kind.as_str(),
+                    self.tol_theta.to_degrees(),
+                    self.tol_rate
+                )?;
+                if kind == Kind::Full {
+                    write!(f, " and |x_dot - v_ref| < {} m/s", self.tol_speed)?;
+                }
+                write!(f, " {when}, never fallen, lifted or slipping")?;
+                if self.certified_stop {
+                    write!(f, "; {certified} (early stop)")?;
+                }
+                Ok(())
+            }
+        }
     }
 }
 
@@ -50,6 +140,8 @@ impl fmt::Display for Criterion {
 pub enum Verdict {
     /// The criterion held for `hold` seconds.
     Converged,
+    /// The trajectory entered the certified set: convergence proven.
+    Certified,
     /// The body reached the ground.
     Fell,
     /// The wheels lifted off (N ≤ 0).
@@ -58,29 +150,40 @@ pub enum Verdict {
     Slipped,
     /// None of the above within the horizon.
     NotConverged,
+    /// Criterion `certified`: neither entered the set nor fell within the horizon.
+    Undecided,
     /// No equilibrium (slope), or the controller refused the design; not simulated.
     Infeasible,
 }
 
 impl Verdict {
     /// All verdicts, in legend order.
-    pub const ALL: [Verdict; 6] = [
+    pub const ALL: [Verdict; 8] = [
+        Verdict::Certified,
         Verdict::Converged,
         Verdict::Fell,
         Verdict::Lifted,
         Verdict::Slipped,
         Verdict::NotConverged,
+        Verdict::Undecided,
         Verdict::Infeasible,
     ];
+
+    /// Converged by the tolerance box or by the certificate.
+    pub fn is_converged(self) -> bool {
+        matches!(self, Verdict::Converged | Verdict::Certified)
+    }
 
     /// The CSV word.
     pub fn as_str(self) -> &'static str {
         match self {
             Verdict::Converged => "converged",
+            Verdict::Certified => "certified",
             Verdict::Fell => "fell",
             Verdict::Lifted => "lifted",
             Verdict::Slipped => "slipped",
             Verdict::NotConverged => "not-converged",
+            Verdict::Undecided => "undecided",
             Verdict::Infeasible => "infeasible",
         }
     }
@@ -88,9 +191,11 @@ impl Verdict {
     pub(super) fn color(self) -> RGBColor {
         match self {
             Verdict::Converged => RGBColor(46, 160, 67),
+            Verdict::Certified => RGBColor(0, 90, 40),
             Verdict::Fell => RGBColor(214, 39, 40),
             Verdict::Lifted | Verdict::Slipped => RGBColor(255, 140, 0),
             Verdict::NotConverged => RGBColor(150, 150, 150),
+            Verdict::Undecided => RGBColor(205, 205, 205),
             Verdict::Infeasible => WHITE,
         }
     }

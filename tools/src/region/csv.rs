@@ -5,11 +5,12 @@ use std::path::Path;
 use std::str::FromStr;
 
 use anyhow::{Context, Result, anyhow, ensure};
-use twr_control::{ControlError, Lfbc, LfbcGains, LfbcParams};
+use nalgebra::DMatrix;
+use twr_control::{CONDITIONS, Certificate, ControlError, Lfbc, LfbcGains, LfbcParams};
 use twr_model::{Params, Preset};
 
 use super::axis::{Axis, Var};
-use super::criterion::{Criterion, Verdict};
+use super::criterion::{Criterion, Kind, Verdict};
 use crate::scenario::Run;
 
 /// One grid point's result.
@@ -48,8 +49,22 @@ pub struct RegionHeader {
     pub step: f64,
     /// For the LFBC guaranteed set: the run's operating point and gains.
     pub lfbc: Option<LfbcSetup>,
+    /// The certified set used (criterion `certified` or the early stop).
+    pub certificate: Option<CertifiedSlice>,
+    /// Why the early stop was off though asked for (no certified set for this run).
+    pub certificate_note: Option<String>,
     /// This shard `(i, n)`; `(0, 1)` for everything.
     pub shard: (usize, usize),
+}
+
+/// A certified set and the run's start state (ẋ0, θ0, θ̇0) that the axes override: the
+/// map draws the set's slice through it.
+#[derive(Clone, Debug, PartialEq)]
+pub struct CertifiedSlice {
+    /// The certificate.
+    pub certificate: Certificate,
+    /// ẋ0 [m/s], θ0 [rad], θ̇0 [rad/s] of the run.
+    pub start: [f64; 3],
 }
 
 /// A region map: header and points sorted by index.
@@ -140,8 +155,46 @@ impl RegionHeader {
             format!("tol_theta = {}", self.criterion.tol_theta),
             format!("tol_rate = {}", self.criterion.tol_rate),
             format!("hold = {}", self.criterion.hold),
+            format!("criterion_kind = {}", self.criterion.kind.as_str()),
+            format!("tol_speed = {}", self.criterion.tol_speed),
+            format!("certified_stop = {}", self.criterion.certified_stop),
             format!("step = {}", self.step),
         ];
+        if let Some(CertifiedSlice {
+            certificate: c,
+            start,
+        }) = &self.certificate
+        {
+            lines.push(format!(
+                "certificate_start = {} {} {}",
+                start[0], start[1], start[2]
+            ));
+            let mut numbers = vec![
+                c.dim as f64,
+                c.level,
+                c.h,
+                c.spectral_radius,
+                c.evaluations as f64,
+            ];
+            numbers.extend(c.lipschitz.iter().flat_map(|(u, r)| [*u, *r]));
+            numbers.extend(&c.equilibrium);
+            numbers.extend(c.p.transpose().iter());
+            let text: Vec<String> = numbers.iter().map(|v| v.to_string()).collect();
+            lines.push(format!("certificate = {}", text.join(" ")));
+            lines.push(format!("certificate_binding = {}", c.binding));
+            lines.push(format!(
+                "certified set: V = (X - X_e)' P (X - X_e) <= {} with X = [{}], proven by sampling (twr_control::certificate)",
+                c.level,
+                if c.dim == 4 {
+                    "integral of (x_dot - v_ref), x_dot, theta, theta_dot"
+                } else {
+                    "x_dot, theta, theta_dot"
+                }
+            ));
+        }
+        if let Some(note) = &self.certificate_note {
+            lines.push(format!("certified_stop_off = {note}"));
+        }
         if let Some(s) = self.lfbc {
             lines.push(format!(
                 "lfbc = {} {} {} {} {} {} {}",
@@ -152,6 +205,44 @@ impl RegionHeader {
         lines.push(format!("shard = {}/{}", self.shard.0, self.shard.1));
         lines
     }
+}
+
+/// The `certificate` header line: dim, level, h, spectral radius, evaluations, 4 × (L_u,
+/// L_r), X_e, P row by row.
+fn parse_certificate(text: &str, binding: Option<&str>) -> Result<Certificate> {
+    let v: Vec<f64> = text
+        .split_whitespace()
+        .map(|t| t.parse::<f64>())
+        .collect::<std::result::Result<_, _>>()
+        .map_err(|_| anyhow!("header \"certificate\" is not a list of numbers"))?;
+    let dim = v.first().copied().unwrap_or(0.0);
+    ensure!(
+        dim == 3.0 || dim == 4.0,
+        "header \"certificate\": the dimension must be 3 or 4"
+    );
+    let n = dim as usize;
+    ensure!(
+        v.len() == 13 + n + n * n && v.iter().all(|x| x.is_finite()),
+        "header \"certificate\": expected {} finite numbers",
+        13 + n + n * n
+    );
+    let binding = CONDITIONS
+        .into_iter()
+        .chain(["ground"])
+        .find(|c| Some(*c) == binding)
+        .unwrap_or("ground");
+    let lip = |k: usize| (v[5 + 2 * k], v[6 + 2 * k]);
+    Ok(Certificate {
+        dim: n,
+        level: v[1],
+        h: v[2],
+        spectral_radius: v[3],
+        evaluations: v[4] as usize,
+        lipschitz: [lip(0), lip(1), lip(2), lip(3)],
+        equilibrium: v[13..13 + n].to_vec(),
+        p: DMatrix::from_row_slice(n, n, &v[13 + n..]),
+        binding,
+    })
 }
 
 pub(super) fn parse_shard(s: &str) -> Result<(usize, usize)> {
@@ -223,6 +314,29 @@ impl FromStr for RegionCsv {
             }
             None => None,
         };
+        // Maps written before the criterion kinds were options: pitch, no certificate.
+        let kind: Kind = kv
+            .get("criterion_kind")
+            .map_or(Ok(Kind::Pitch), |k| k.parse())?;
+        let tol_speed = kv.get("tol_speed").map_or(Ok(0.05), |_| num("tol_speed"))?;
+        let certified_stop = kv.get("certified_stop").is_some_and(|v| v == "true");
+        let certificate = match kv.get("certificate") {
+            None => None,
+            Some(v) => {
+                let certificate =
+                    parse_certificate(v, kv.get("certificate_binding").map(String::as_str))?;
+                let start: Vec<f64> = get("certificate_start")?
+                    .split_whitespace()
+                    .map(|t| t.parse::<f64>().ok().filter(|x| x.is_finite()))
+                    .collect::<Option<_>>()
+                    .filter(|v: &Vec<f64>| v.len() == 3)
+                    .ok_or_else(|| anyhow!("header \"certificate_start\": expected 3 numbers"))?;
+                Some(CertifiedSlice {
+                    certificate,
+                    start: [start[0], start[1], start[2]],
+                })
+            }
+        };
         let header = RegionHeader {
             scenario: get("scenario")?,
             run: get("run")?,
@@ -231,13 +345,18 @@ impl FromStr for RegionCsv {
             x: get("x")?.parse()?,
             y: get("y")?.parse()?,
             criterion: Criterion {
+                kind,
                 horizon: num("horizon")?,
                 tol_theta: num("tol_theta")?,
                 tol_rate: num("tol_rate")?,
+                tol_speed,
                 hold: num("hold")?,
+                certified_stop,
             },
             step: num("step")?,
             lfbc,
+            certificate,
+            certificate_note: kv.get("certified_stop_off").cloned(),
             shard: parse_shard(&get("shard")?)?,
         };
         // A header may claim any grid: it must be one a sweep could have made.
@@ -326,7 +445,7 @@ impl RegionCsv {
     }
 
     /// Counts per verdict, in [`Verdict::ALL`] order.
-    pub fn counts(&self) -> [(Verdict, usize); 6] {
+    pub fn counts(&self) -> [(Verdict, usize); 8] {
         Verdict::ALL.map(|v| (v, self.points.iter().filter(|p| p.verdict == v).count()))
     }
 }

@@ -8,7 +8,7 @@ use plotters::prelude::*;
 use twr_control::GuaranteedSet;
 
 use super::axis::{Axis, Var};
-use super::criterion::Verdict;
+use super::criterion::{Kind, Verdict};
 use super::csv::{RegionCsv, RegionHeader};
 use crate::output::AtomicPath;
 
@@ -46,8 +46,8 @@ fn contour(xs: &[f64], ys: &[f64], f: &[Vec<f64>]) -> Vec<[(f64, f64); 2]> {
     segments
 }
 
-/// The LFBC guaranteed set's outline in axis units.
-fn guaranteed_outline(header: &RegionHeader, set: &GuaranteedSet) -> Vec<[(f64, f64); 2]> {
+/// The zero level of `field(x_si, y_si)` over the map, in axis units.
+fn outline(header: &RegionHeader, field: impl Fn(f64, f64) -> f64) -> Vec<[(f64, f64); 2]> {
     const N: usize = 300;
     let (x, y) = (&header.x, &header.y);
     let span = |a: &Axis| {
@@ -62,22 +62,58 @@ fn guaranteed_outline(header: &RegionHeader, set: &GuaranteedSet) -> Vec<[(f64, 
         .iter()
         .map(|&yv| {
             xs.iter()
-                .map(|&xv| {
-                    let (a, b) = (x.si_of(xv), y.si_of(yv));
-                    let (theta, rate) = if x.var == Var::Theta0 { (a, b) } else { (b, a) };
-                    set.field(theta, rate)
-                })
+                .map(|&xv| field(x.si_of(xv), y.si_of(yv)))
                 .collect()
         })
         .collect();
     contour(&xs, &ys, &f)
 }
 
-/// Draws the map: one cell per point, the legend, and the LFBC guaranteed set if any.
+/// The LFBC guaranteed set's outline in axis units.
+fn guaranteed_outline(header: &RegionHeader, set: &GuaranteedSet) -> Vec<[(f64, f64); 2]> {
+    let theta_first = header.x.var == Var::Theta0;
+    outline(header, |a, b| {
+        let (theta, rate) = if theta_first { (a, b) } else { (b, a) };
+        set.field(theta, rate)
+    })
+}
+
+/// The certified set's slice through the run's start state (integral 0), when both axes
+/// are initial states.
+fn certified_outline(header: &RegionHeader) -> Vec<[(f64, f64); 2]> {
+    let Some(slice) = &header.certificate else {
+        return Vec::new();
+    };
+    let slot = |v: Var| match v {
+        Var::XDot0 => Some(0),
+        Var::Theta0 => Some(1),
+        Var::ThetaDot0 => Some(2),
+        _ => None,
+    };
+    let (Some(i), Some(j)) = (slot(header.x.var), slot(header.y.var)) else {
+        return Vec::new();
+    };
+    let c = &slice.certificate;
+    outline(header, |a, b| {
+        let mut s = slice.start;
+        s[i] = a;
+        s[j] = b;
+        let x = if c.dim == 4 {
+            vec![0.0, s[0], s[1], s[2]]
+        } else {
+            s.to_vec()
+        };
+        c.value(&x) - c.level
+    })
+}
+
+/// Draws the map: one cell per point, the legend, the LFBC guaranteed set and the
+/// certified set if any.
 fn draw_map<DB: DrawingBackend>(
     root: &DrawingArea<DB, Shift>,
     csv: &RegionCsv,
     outline: &[[(f64, f64); 2]],
+    certified: &[[(f64, f64); 2]],
 ) -> Result<(), DrawingAreaErrorKind<DB::ErrorType>> {
     let h = &csv.header;
     root.fill(&WHITE)?;
@@ -119,6 +155,10 @@ fn draw_map<DB: DrawingBackend>(
     for s in outline {
         chart.draw_series(std::iter::once(PathElement::new(s.to_vec(), lfbc)))?;
     }
+    let proven = RGBColor(255, 215, 0).stroke_width(3);
+    for s in certified {
+        chart.draw_series(std::iter::once(PathElement::new(s.to_vec(), proven)))?;
+    }
 
     // Legend panel.
     let font = ("sans-serif", 17).into_font();
@@ -146,19 +186,36 @@ fn draw_map<DB: DrawingBackend>(
         ))?;
         row += 30;
     }
+    if !certified.is_empty() {
+        legend.draw(&PathElement::new(vec![(10, row), (34, row)], proven))?;
+        legend.draw(&Text::new("certified set", (44, row - 9), font.clone()))?;
+        row += 30;
+    }
     let small = ("sans-serif", 13).into_font();
-    for line in [
-        format!(
-            "converged: |θ−θe| < {:.3}°,",
-            h.criterion.tol_theta.to_degrees()
-        ),
-        format!(
-            "|θ̇| < {} rad/s for {} s",
-            h.criterion.tol_rate, h.criterion.hold
-        ),
-        format!("within {} s; never fell,", h.criterion.horizon),
-        "lifted or slipped".to_owned(),
-    ] {
+    let c = &h.criterion;
+    let mut lines = vec![format!("criterion {}:", c.kind.as_str())];
+    if c.kind == Kind::Certified {
+        lines.push(format!("entered the certified set within {} s", c.horizon));
+    } else {
+        lines.push(format!(
+            "|θ−θe| < {:.3}°, |θ̇| < {} rad/s",
+            c.tol_theta.to_degrees(),
+            c.tol_rate
+        ));
+        if c.kind == Kind::Full {
+            lines.push(format!("|ẋ − v_ref| < {} m/s", c.tol_speed));
+        }
+        lines.push(if c.hold > 0.0 {
+            format!("held {} s within {} s", c.hold, c.horizon)
+        } else {
+            format!("at the end of {} s", c.horizon)
+        });
+        if c.certified_stop {
+            lines.push("or entered the certified set".to_owned());
+        }
+    }
+    lines.push("never fell, lifted or slipped".to_owned());
+    for line in lines {
         legend.draw(&Text::new(line, (10, row), small.clone()))?;
         row += 18;
     }
@@ -175,6 +232,7 @@ pub fn plot_map(stem: &Path, csv: &RegionCsv) -> Result<(PathBuf, PathBuf)> {
             guaranteed_outline(&csv.header, &lfbc.guaranteed_set(setup.x_dot, setup.v_ref))
         })
         .unwrap_or_default();
+    let certified = certified_outline(&csv.header);
     let png = stem.with_extension("png");
     let svg = stem.with_extension("svg");
     if let Some(dir) = stem.parent().filter(|d| !d.as_os_str().is_empty()) {
@@ -184,12 +242,12 @@ pub fn plot_map(stem: &Path, csv: &RegionCsv) -> Result<(PathBuf, PathBuf)> {
     // Drawn to temporary files beside the figures, moved into place when complete.
     let (png_out, svg_out) = (AtomicPath::new(&png), AtomicPath::new(&svg));
     let root = BitMapBackend::new(png_out.temp(), size).into_drawing_area();
-    draw_map(&root, csv, &outline)
+    draw_map(&root, csv, &outline, &certified)
         .and_then(|()| root.present())
         .map_err(|e| anyhow!("drawing {}: {e}", png.display()))?;
     drop(root);
     let root = SVGBackend::new(svg_out.temp(), size).into_drawing_area();
-    draw_map(&root, csv, &outline)
+    draw_map(&root, csv, &outline, &certified)
         .and_then(|()| root.present())
         .map_err(|e| anyhow!("drawing {}: {e}", svg.display()))?;
     drop(root);

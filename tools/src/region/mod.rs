@@ -7,14 +7,16 @@
 //! format, shards and their merge) and [`map`] (the figure); this module is the command.
 
 pub mod axis;
+pub mod certified;
 pub mod criterion;
 pub mod csv;
 pub mod map;
 pub mod sweep;
 
 pub use axis::{Axis, Var};
-pub use criterion::{Criterion, Verdict};
-pub use csv::{LfbcSetup, Point, RegionCsv, RegionHeader, merge};
+pub use certified::CertifiedSet;
+pub use criterion::{Criterion, Kind, Verdict};
+pub use csv::{CertifiedSlice, LfbcSetup, Point, RegionCsv, RegionHeader, merge};
 pub use map::plot_map;
 pub use sweep::{SweepResult, SweepSpec, SweepStats, sweep};
 
@@ -59,6 +61,14 @@ pub struct RegionOptions {
     pub tol_theta_deg: f64,
     /// Pitch-rate tolerance [rad/s].
     pub tol_rate: f64,
+    /// What counts as success.
+    pub criterion: Kind,
+    /// Speed tolerance [m/s] (criterion full).
+    pub tol_speed: f64,
+    /// Hold time [s]; 0 = checked at the end of the horizon.
+    pub hold: f64,
+    /// The certified early stop.
+    pub certified_stop: bool,
     /// Shard `I/N`.
     pub shard: Option<String>,
     /// Communication step override [s] (default: the run's).
@@ -77,6 +87,15 @@ pub struct RegionOptions {
 
 fn print_summary(csv: &RegionCsv) {
     println!("{}", csv.header.criterion);
+    if let Some(CertifiedSlice { certificate: c, .. }) = &csv.header.certificate {
+        println!(
+            "certified set: V <= {:.4} ({}-D, limited by {}, {} map evaluations)",
+            c.level, c.dim, c.binding, c.evaluations
+        );
+    }
+    if let Some(note) = &csv.header.certificate_note {
+        println!("certified stop off: {note}");
+    }
     let counts: Vec<String> = csv
         .counts()
         .iter()
@@ -123,10 +142,13 @@ pub fn command(o: &RegionOptions) -> Result<()> {
         x: o.x.parse()?,
         y: o.y.parse()?,
         criterion: Criterion {
+            kind: o.criterion,
             horizon: o.horizon,
             tol_theta: o.tol_theta_deg.to_radians(),
             tol_rate: o.tol_rate,
-            hold: 1.0,
+            tol_speed: o.tol_speed,
+            hold: o.hold,
+            certified_stop: o.certified_stop,
         },
         shard,
         threads: o.threads,

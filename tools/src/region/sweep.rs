@@ -11,13 +11,15 @@ use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 use std::time::{Duration, Instant};
 
 use anyhow::{Context, Result, anyhow, bail, ensure};
+use twr_control::Measurement;
 use twr_import::OpenedFmu;
 use twr_import::model_description::{Causality, ModelDescription};
 use twr_model::{Params, equilibrium, fall_margin};
 
 use super::axis::{Axis, Var};
-use super::criterion::{Criterion, Verdict};
-use super::csv::{LfbcSetup, Point, RegionCsv, RegionHeader};
+use super::certified::CertifiedSet;
+use super::criterion::{Criterion, Kind, Verdict};
+use super::csv::{CertifiedSlice, LfbcSetup, Point, RegionCsv, RegionHeader};
 use crate::limits;
 use crate::master::{Master, Propagated, parse_start_values};
 use crate::metrics::theta_e;
@@ -150,10 +152,12 @@ fn point_setup(spec: &SweepSpec, params: &Params, vx: f64, vy: f64) -> Result<Op
 
 /// The plant outputs the verdict reads, resolved once.
 struct Probe {
-    /// theta, theta_dot, alpha.
-    reals: [u32; 3],
+    /// theta, theta_dot, alpha, x_dot.
+    reals: [u32; 4],
     /// fallen, lifted, slipping: the plant's own flags.
     flags: [u32; 3],
+    /// The controller's torque output (the certified set's first-step check).
+    torque: Option<u32>,
 }
 
 /// Where one worker finds each of the probe's Reals: in the master's buffers (a
@@ -172,11 +176,12 @@ fn output_vr(md: &ModelDescription, name: &str) -> Result<u32> {
 }
 
 impl Probe {
-    fn new(plant: &ModelDescription) -> Result<Self> {
+    fn new(plant: &ModelDescription, controller: &ModelDescription) -> Result<Self> {
         let vr = |name| output_vr(plant, name);
         Ok(Probe {
-            reals: [vr("theta")?, vr("theta_dot")?, vr("alpha")?],
+            reals: [vr("theta")?, vr("theta_dot")?, vr("alpha")?, vr("x_dot")?],
             flags: [vr("fallen")?, vr("lifted")?, vr("slipping")?],
+            torque: output_vr(controller, "T").ok(),
         })
     }
 }
@@ -205,8 +210,8 @@ const V_REF: &str = "controller.v_ref";
 struct Worker<'w> {
     master: Master<'w>,
     probe: &'w Probe,
-    /// theta, theta_dot, alpha.
-    sources: [RealSource; 3],
+    /// theta, theta_dot, alpha, x_dot.
+    sources: [RealSource; 4],
     /// The probe's Reals that no input feeds: read with one fmi2GetReal per step.
     own_reals: Vec<u32>,
     has_v_ref: bool,
@@ -242,17 +247,18 @@ impl Worker<'_> {
         h: f64,
         signal: &Signal,
         swept_v_ref: bool,
+        certified: Option<&CertifiedSet>,
     ) -> Result<Outcome> {
         if setup.on_ground {
             return Ok(Outcome::at(Verdict::Fell, 0.0, 0));
         }
+        let v_ref = if swept_v_ref {
+            Signal::Constant(setup.v_ref)
+        } else {
+            signal.clone()
+        };
         if self.has_v_ref {
-            let v_ref = if swept_v_ref {
-                Signal::Constant(setup.v_ref)
-            } else {
-                signal.clone()
-            };
-            self.master.set_signal(V_REF, v_ref)?;
+            self.master.set_signal(V_REF, v_ref.clone())?;
         }
         let m = &mut self.master;
         m.enter_initialization(vec![setup.plant, setup.controller], 0.0, c.horizon)?;
@@ -265,6 +271,8 @@ impl Worker<'_> {
         }
         let steps = (c.horizon / h - 1e-9).ceil() as u64;
         let mut held_since: Option<f64> = None;
+        // The controller's speed-error integral, advanced with its own arithmetic.
+        let mut integral = 0.0;
         // θ_e(α) costs two asin; α is constant on a plane, so keep the last one.
         let mut theta_e_at = (0.0f64, theta_e(&self.params, 0.0));
         let (mut own, mut flags) = (vec![0.0; self.own_reals.len()], [false; 3]);
@@ -276,7 +284,7 @@ impl Worker<'_> {
                 plant.get_real(&self.own_reals, &mut own)?;
             }
             plant.get_boolean(&self.probe.flags, &mut flags)?;
-            let [theta, theta_dot, alpha] = self.sources.map(|s| match s {
+            let [theta, theta_dot, alpha, x_dot] = self.sources.map(|s| match s {
                 RealSource::Propagated(p) => self.master.propagated_value(p),
                 RealSource::Read(i) => own[i],
             });
@@ -290,16 +298,32 @@ impl Worker<'_> {
                     return Ok(Outcome::at(verdict, t, k));
                 }
             }
-            if alpha.to_bits() != theta_e_at.0.to_bits() {
-                theta_e_at = (alpha, theta_e(&self.params, alpha));
+            let v_now = v_ref.at(t);
+            if let Some(set) = certified {
+                if k == 0 {
+                    self.check_torque(set, x_dot, theta, theta_dot, alpha, v_now)?;
+                }
+                if set.contains(&set.state(integral, x_dot, theta, theta_dot)) {
+                    return Ok(Outcome::at(Verdict::Certified, t, k));
+                }
             }
-            if (theta - theta_e_at.1).abs() < c.tol_theta && theta_dot.abs() < c.tol_rate {
-                let since = *held_since.get_or_insert(t);
-                if t - since >= c.hold - 1e-9 {
+            if c.kind != Kind::Certified {
+                if alpha.to_bits() != theta_e_at.0.to_bits() {
+                    theta_e_at = (alpha, theta_e(&self.params, alpha));
+                }
+                let inside = c.in_box(theta - theta_e_at.1, theta_dot, x_dot - v_now);
+                if c.hold > 0.0 {
+                    if inside {
+                        let since = *held_since.get_or_insert(t);
+                        if t - since >= c.hold - 1e-9 {
+                            return Ok(Outcome::at(Verdict::Converged, t, k));
+                        }
+                    } else {
+                        held_since = None;
+                    }
+                } else if k == steps && inside {
                     return Ok(Outcome::at(Verdict::Converged, t, k));
                 }
-            } else {
-                held_since = None;
             }
             if k == steps {
                 break;
@@ -310,8 +334,46 @@ impl Worker<'_> {
                 }
                 return Ok(Outcome::at(Verdict::Fell, end.time, k + 1));
             }
+            integral += (x_dot - v_now) * h;
         }
-        Ok(Outcome::at(Verdict::NotConverged, steps as f64 * h, steps))
+        let undecided = if c.kind == Kind::Certified {
+            Verdict::Undecided
+        } else {
+            Verdict::NotConverged
+        };
+        Ok(Outcome::at(undecided, steps as f64 * h, steps))
+    }
+
+    /// The certificate is about the library law: the controller FMU must compute the same
+    /// torque at the first step (it would not if a parameter were read differently).
+    fn check_torque(
+        &self,
+        set: &CertifiedSet,
+        x_dot: f64,
+        theta: f64,
+        theta_dot: f64,
+        alpha: f64,
+        v_ref: f64,
+    ) -> Result<()> {
+        let Some(vr) = self.probe.torque else {
+            bail!("the controller has no output T for the certified set's check");
+        };
+        let mut fmu = [0.0];
+        self.master.instance(1).get_real(&[vr], &mut fmu)?;
+        let library = set.torque(&Measurement {
+            x_dot,
+            theta,
+            theta_dot,
+            alpha,
+            phi: 0.0,
+            v_ref,
+        });
+        ensure!(
+            (fmu[0] - library).abs() <= 1e-9 * (1.0 + library.abs()),
+            "the certified set's controller gives T = {library} N m where the FMU gives {} N m at the first step: the certificate would not describe this loop (run with --no-certified-stop)",
+            fmu[0]
+        );
+        Ok(())
     }
 }
 
@@ -329,7 +391,11 @@ pub fn sweep(spec: &SweepSpec) -> Result<SweepResult> {
         &spec.controller.model_description,
     )?;
     let c = spec.criterion;
-    for (name, value) in [("--tol-theta-deg", c.tol_theta), ("--tol-rate", c.tol_rate)] {
+    for (name, value) in [
+        ("--tol-theta-deg", c.tol_theta),
+        ("--tol-rate", c.tol_rate),
+        ("--tol-speed", c.tol_speed),
+    ] {
         ensure!(
             value.is_finite() && value > 0.0,
             "{name}: {} is not a positive number",
@@ -355,7 +421,26 @@ pub fn sweep(spec: &SweepSpec) -> Result<SweepResult> {
         spec.x.var.name()
     );
     let params = spec.run.params;
-    let probe = Probe::new(&spec.plant.model_description)?;
+    let probe = Probe::new(
+        &spec.plant.model_description,
+        &spec.controller.model_description,
+    )?;
+    let mut c = c;
+    let (certified, certificate_note) = if c.uses_certificate() {
+        match CertifiedSet::of_run(&spec.run, &spec.x, &spec.y) {
+            Ok(set) => (Some(set), None),
+            Err(why) if c.kind == Kind::Certified => {
+                bail!("--criterion certified: this run has no certified set: {why}")
+            }
+            Err(why) => {
+                c.certified_stop = false;
+                (None, Some(why))
+            }
+        }
+    } else {
+        (None, None)
+    };
+
     let has_v_ref = spec
         .controller
         .model_description
@@ -420,7 +505,14 @@ pub fn sweep(spec: &SweepSpec) -> Result<SweepResult> {
                     Some(setup) => {
                         simulated += usize::from(!setup.on_ground);
                         worker
-                            .simulate(setup, &c, h, &spec.run.v_ref, swept_v_ref)
+                            .simulate(
+                                setup,
+                                &c,
+                                h,
+                                &spec.run.v_ref,
+                                swept_v_ref,
+                                certified.as_ref(),
+                            )
                             .with_context(|| format!("at x = {x}, y = {y}"))?
                     }
                 };
@@ -463,6 +555,12 @@ pub fn sweep(spec: &SweepSpec) -> Result<SweepResult> {
         criterion: c,
         step: h,
         lfbc,
+        certificate: certified.map(|s| CertifiedSlice {
+            certificate: s.certificate,
+            start: ["x_dot0", "theta0", "theta_dot0"]
+                .map(|name| Run::real(&spec.run.plant, name).unwrap_or(0.0)),
+        }),
+        certificate_note,
         shard: spec.shard,
     };
     Ok(SweepResult {

@@ -585,10 +585,64 @@ pub struct Lfbc {
     region: LfbcRegion,
 }
 
+/// The bits of every number of an [`LfbcParams`]: two parameter sets build the same
+/// controller exactly when these are equal (`==` on f64 would equate −0 and +0).
+fn params_bits(p: &LfbcParams) -> [u64; 15] {
+    let r = &p.robot;
+    [
+        r.M,
+        r.I_p,
+        r.l,
+        r.m,
+        r.I,
+        r.r,
+        r.g,
+        r.b,
+        p.gains.k1,
+        p.gains.kd,
+        p.gains.kz,
+        p.guard,
+        p.design_slope,
+        p.t_max,
+    ]
+    .map(f64::to_bits)
+    .into_iter()
+    .chain([u64::from(r.n_w)])
+    .collect::<Vec<u64>>()
+    .try_into()
+    .expect("15 numbers")
+}
+
+thread_local! {
+    /// The last LFBC built on this thread and the bits of its parameters. A sweep or an
+    /// fmi2Reset loop re-initializes with the same parameters thousands of times, and the
+    /// Φ table costs about 20 000 libm calls; a copy costs 33 KB of memcpy.
+    static LAST_BUILT: std::cell::RefCell<Option<([u64; 15], Lfbc)>> =
+        const { std::cell::RefCell::new(None) };
+}
+
 impl Lfbc {
     /// Builds the law and tabulates it on the design slope; the error names the
-    /// parameter at fault.
+    /// parameter at fault. Building with the parameters of the previous call on the same
+    /// thread returns a copy of that controller (the same numbers: construction is
+    /// deterministic).
     pub fn new(p: &LfbcParams) -> Result<Self, ControlError> {
+        let key = params_bits(p);
+        let cached = LAST_BUILT.with(|last| {
+            last.borrow()
+                .as_ref()
+                .filter(|(k, _)| *k == key)
+                .map(|(_, lfbc)| lfbc.clone())
+        });
+        if let Some(lfbc) = cached {
+            return Ok(lfbc);
+        }
+        let built = Self::build(p)?;
+        LAST_BUILT.with(|last| *last.borrow_mut() = Some((key, built.clone())));
+        Ok(built)
+    }
+
+    fn build(p: &LfbcParams) -> Result<Self, ControlError> {
         p.robot.validate()?;
         let t_max = positive("T_max", p.t_max)?;
         let mut law = LfbcLaw::new(p.robot, p.gains, t_max, p.guard)?;
@@ -701,6 +755,22 @@ impl GuaranteedSet<'_> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_rebuilt_controller_equals_a_fresh_one() {
+        let mut p = LfbcParams::DEFAULT;
+        let first = Lfbc::new(&p).unwrap();
+        assert_eq!(Lfbc::new(&p).unwrap(), first);
+        assert_eq!(Lfbc::build(&p).unwrap(), first);
+        // −0 and +0 are different parameters here.
+        p.design_slope = -0.0;
+        let negative = Lfbc::new(&p).unwrap();
+        assert_eq!(negative.design().alpha.to_bits(), (-0.0f64).to_bits());
+        p.gains.k1 = 2.0;
+        assert_eq!(Lfbc::new(&p).unwrap(), Lfbc::build(&p).unwrap());
+        p.guard = -1.0;
+        assert!(Lfbc::new(&p).is_err());
+    }
 
     #[test]
     fn tabulated_potential_equals_the_quadrature() {

@@ -11,6 +11,7 @@
 
 pub mod baseline;
 pub mod care;
+pub mod certificate;
 pub mod controller;
 pub mod error;
 pub mod gain_scheduled;
@@ -21,6 +22,9 @@ pub mod odometry;
 pub mod pd;
 
 pub use baseline::{Baseline, BaselineParams};
+pub use certificate::{
+    CONDITIONS, Certificate, CertificateError, LoopController, SampledLoop, Sampling,
+};
 pub use controller::{ControlOutput, Controller, DEFAULT_TORQUE_LIMIT};
 pub use error::ControlError;
 pub use gain_scheduled::{AlphaSource, GainScheduled, GainScheduledParams, ScheduledOutput};
