@@ -26,7 +26,7 @@ use twr_model::terrain::{Kind, TerrainSpec};
 use twr_model::{Preset, Robot, State, TerrainKind};
 
 use crate::cosim::{ComponentSpec, CosimSpec, Signal, cosimulate};
-use crate::region::{Criterion, SweepSpec, select_run, sweep};
+use crate::region::{Criterion, SweepSpec, Verdict, select_run, sweep};
 use crate::scenario::ScenarioFile;
 use crate::simulate::{SimulationOptions, simulate};
 use twr_import::{OpenedFmu, open};
@@ -533,43 +533,93 @@ pub fn run(o: &BenchOptions) -> Result<String> {
         let file = ScenarioFile::parse(SWEEP_RUNS)?;
         let _ = writeln!(
             md,
-            "\n| sweep {g}×{g}, 10 s horizon, flat, Table 2-1, θ0 ∈ ±90°, θ̇0 ∈ ±5 rad/s | wall [s] | steps | µs per step per core |\n|---|---|---|---|",
+            "\n| sweep {g}×{g}, 10 s horizon, flat, Table 2-1, θ0 ∈ ±90°, θ̇0 ∈ ±5 rad/s | stop | wall [s] | steps | µs per step per core |\n|---|---|---|---|---|",
             g = o.grid
         );
+        let mut differences = Vec::new();
         for name in ["baseline", "lfbc"] {
             let run = select_run(&file, Some(name))?;
             let controller = fmu(&run.controller)?;
-            let mut walls = Vec::new();
-            let mut steps_done = 0;
-            let mut threads = 1;
-            for _ in 0..o.sweep_repeats.max(1) {
-                let r = sweep(&SweepSpec {
-                    scenario: "bench".into(),
-                    run: run.clone(),
-                    plant: &plant,
-                    controller: &controller,
-                    x: format!("theta0_deg:-90:90:{}", o.grid).parse()?,
-                    y: format!("theta_dot0:-5:5:{}", o.grid).parse()?,
-                    criterion: Criterion::default(),
-                    shard: (0, 1),
-                    threads: None,
-                    progress: false,
-                    yes: false,
-                })?;
-                walls.push(r.stats.wall.as_secs_f64());
-                steps_done = r.stats.steps;
-                threads = r.stats.threads;
+            let mut maps = Vec::new();
+            for certified_stop in [false, true] {
+                let mut walls = Vec::new();
+                let (mut steps_done, mut threads, mut map) = (0, 1, None);
+                for _ in 0..o.sweep_repeats.max(1) {
+                    let r = sweep(&SweepSpec {
+                        scenario: "bench".into(),
+                        run: run.clone(),
+                        plant: &plant,
+                        controller: &controller,
+                        x: format!("theta0_deg:-90:90:{}", o.grid).parse()?,
+                        y: format!("theta_dot0:-5:5:{}", o.grid).parse()?,
+                        criterion: Criterion {
+                            certified_stop,
+                            ..Criterion::default()
+                        },
+                        shard: (0, 1),
+                        threads: None,
+                        progress: false,
+                        yes: false,
+                    })?;
+                    walls.push(r.stats.wall.as_secs_f64());
+                    steps_done = r.stats.steps;
+                    threads = r.stats.threads;
+                    map = Some(r.csv);
+                }
+                let w = Stat::of(&walls);
+                let row = format!(
+                    "| {} | {} | {} | {steps_done} | {:.3} |",
+                    run.controller,
+                    if certified_stop {
+                        "certified set"
+                    } else {
+                        "full horizon"
+                    },
+                    w.show(1.0),
+                    w.median * threads as f64 / steps_done.max(1) as f64 * 1e6
+                );
+                println!("{row}");
+                md.push_str(&row);
+                md.push('\n');
+                maps.extend(map);
             }
-            let w = Stat::of(&walls);
-            let row = format!(
-                "| {} | {} | {steps_done} | {:.3} |",
-                run.controller,
-                w.show(1.0),
-                w.median * threads as f64 / steps_done.max(1) as f64 * 1e6
-            );
-            println!("{row}");
-            md.push_str(&row);
-            md.push('\n');
+            if let [plain, fast] = &maps[..] {
+                let (mut certified, mut changed) = (0, Vec::new());
+                for (a, b) in plain.points.iter().zip(&fast.points) {
+                    if b.verdict == Verdict::Certified {
+                        certified += 1;
+                        if !a.verdict.is_converged() {
+                            changed.push(format!(
+                                "({:.1}°, {:.2} rad/s) {} → certified",
+                                a.x,
+                                a.y,
+                                a.verdict.as_str()
+                            ));
+                        }
+                    } else if a.verdict != b.verdict {
+                        changed.push(format!(
+                            "({:.1}°, {:.2} rad/s) {} → {}",
+                            a.x,
+                            a.y,
+                            a.verdict.as_str(),
+                            b.verdict.as_str()
+                        ));
+                    }
+                }
+                differences.push(format!(
+                    "{}: {certified} points certified; verdicts that differ from the full-horizon run: {}",
+                    run.controller,
+                    if changed.is_empty() {
+                        "none".to_owned()
+                    } else {
+                        changed.join(", ")
+                    }
+                ));
+            }
+        }
+        for d in differences {
+            println!("{d}");
+            let _ = writeln!(md, "\n{d}.");
         }
     }
 
