@@ -203,9 +203,20 @@ enum Command {
         /// Grid points per axis of each region map.
         #[arg(long, default_value_t = 60)]
         grid: usize,
-        /// Simulated time per region point at most [s].
+        /// Simulated time per region point at most [s] of the headline maps (every region
+        /// claim is also read at the thesis' 5 s, judged at its end).
         #[arg(long, default_value_t = 10.0)]
         horizon: f64,
+        /// Hold time of the headline maps [s]; 0: judged at the end of the horizon.
+        #[arg(long, default_value_t = 1.0)]
+        hold: f64,
+        /// The criterion of every headline verdict: pitch, full or certified [default: the
+        /// one each claim's sentence implies]. Every region claim is read with pitch and full.
+        #[arg(long, value_parser = ["pitch", "full", "certified"])]
+        criterion: Option<String>,
+        /// Speed tolerance |x_dot - v_ref| [m/s] of the full criterion.
+        #[arg(long, default_value_t = 0.05)]
+        tol_speed: f64,
         /// Worker threads [default: the number of cores].
         #[arg(long)]
         threads: Option<usize>,
@@ -468,6 +479,9 @@ fn run(cli: Cli) -> Result<()> {
             out,
             grid,
             horizon,
+            hold,
+            criterion,
+            tol_speed,
             threads,
             fmu_dir,
         } => {
@@ -482,7 +496,13 @@ fn run(cli: Cli) -> Result<()> {
                 out: out.clone(),
                 fmu_dir,
                 grid,
-                criterion: twr_tools::reproduce::criterion_with_horizon(horizon),
+                criterion: twr_tools::region::Criterion {
+                    horizon,
+                    hold,
+                    tol_speed,
+                    ..twr_tools::region::Criterion::default()
+                },
+                headline: criterion.map(|c| c.parse()).transpose()?,
                 threads,
             })?;
             println!("wrote {}", out.join("REPORT.md").display());

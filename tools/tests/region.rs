@@ -250,7 +250,7 @@ name = "flat"
 /// converges when run to its tolerance box, and every other point keeps its verdict.
 #[test]
 fn the_certified_stop_agrees_with_the_full_horizon_run() {
-    for controller in ["TwrBaseline", "TwrLfbc"] {
+    for controller in ["TwrBaseline", "TwrGainScheduled", "TwrLfbc"] {
         let scenario = FLAT.replace("TwrBaseline", controller);
         let (x, y) = ("theta0_deg:-85:85:7", "theta_dot0:-4:4:3");
         let full = Criterion {

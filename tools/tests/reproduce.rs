@@ -4,7 +4,7 @@
 mod common;
 
 use twr_tools::reproduce::{
-    Finding, REGION_FIGURES, ReproduceOptions, criterion_with_horizon, run,
+    Finding, REGION_FIGURES, ReproduceOptions, criterion_with_horizon, run, variants,
 };
 
 #[test]
@@ -15,9 +15,26 @@ fn reproduce_writes_every_figure_and_the_claims_table() {
         fmu_dir: common::fmu_dir().to_path_buf(),
         grid: 4,
         criterion: criterion_with_horizon(6.0),
+        headline: None,
         threads: Some(2),
     })
     .unwrap();
+    // Two odd resolutions (0 on the grid), two horizons, two criteria.
+    let o = ReproduceOptions {
+        out: out.path().to_path_buf(),
+        fmu_dir: common::fmu_dir().to_path_buf(),
+        grid: 4,
+        criterion: criterion_with_horizon(6.0),
+        headline: None,
+        threads: None,
+    };
+    let v = variants(&o);
+    assert_eq!(v.len(), 8);
+    assert!(v.iter().all(|v| v.grid % 2 == 1));
+    for variant in &v[1..] {
+        let dir = out.path().join("regions/variants").join(variant.slug());
+        assert!(dir.join("fig-3-5a.csv").is_file(), "{}", dir.display());
+    }
     let report = &result.report;
     assert_eq!(
         *report,
@@ -44,7 +61,7 @@ fn reproduce_writes_every_figure_and_the_claims_table() {
         .collect();
     // Every table row has its columns: no unescaped `|` inside a cell.
     for line in report.lines().filter(|l| l.starts_with("| ")) {
-        let header_cells = if line.starts_with("| [fig") { 8 } else { 7 };
+        let header_cells = if line.starts_with("| [fig") { 10 } else { 9 };
         let cells = line.replace("\\|", "").matches('|').count();
         if line.starts_with("| [fig") || rows.contains(&line) {
             assert_eq!(cells, header_cells, "{line}");
@@ -66,4 +83,20 @@ fn reproduce_writes_every_figure_and_the_claims_table() {
     assert_eq!(finding("A[3,2]"), Finding::Refuted);
     assert_eq!(finding("printed gains"), Finding::Agrees);
     assert_eq!(finding("recovers from 57°"), Finding::Agrees);
+    // Region claims state their criterion and whether every variant agrees.
+    let row = claims
+        .iter()
+        .find(|c| c.claim.contains("stability region is small"))
+        .unwrap();
+    assert!(
+        row.criterion.starts_with("full: Definition 2"),
+        "{}",
+        row.criterion
+    );
+    assert!(
+        row.robust.starts_with("**robust**") || row.robust.starts_with("no: depends on"),
+        "{}",
+        row.robust
+    );
+    assert!(report.contains("verdicts are robust"));
 }

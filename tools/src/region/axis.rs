@@ -21,7 +21,8 @@ pub enum Var {
 }
 
 impl Var {
-    pub(super) fn name(self) -> &'static str {
+    /// The name as written in an axis and in start values.
+    pub fn name(self) -> &'static str {
         match self {
             Var::Theta0 => "theta0",
             Var::ThetaDot0 => "theta_dot0",

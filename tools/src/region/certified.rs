@@ -47,7 +47,8 @@ pub struct CertifiedSet {
 const ROBOT: [&str; 10] = ["preset", "M", "I_p", "l", "m", "I", "r", "n_w", "g", "b"];
 
 /// Plant start values a plane loop may set; `terrain` must be flat or incline.
-const PLANT: [&str; 10] = [
+const PLANT: [&str; 11] = [
+    "T_max",
     "terrain",
     "slope",
     "theta0",
@@ -125,7 +126,9 @@ impl CertifiedSet {
             ],
             r: real("R", d.r),
         };
-        let t_max = real("T_max", DEFAULT_TORQUE_LIMIT);
+        // The plant saturates the torque too: the smaller limit is the one to stay under.
+        let t_max = real("T_max", DEFAULT_TORQUE_LIMIT)
+            .min(Run::real(plant, "T_max").unwrap_or(f64::INFINITY));
         let fail = |e: twr_control::ControlError| e.to_string();
         let h = run.step;
         let certify = |law: Law| -> Result<Self, String> {

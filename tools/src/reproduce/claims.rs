@@ -11,8 +11,9 @@ use super::evidence::{
     Evidence, MOTOR_LIMIT, converged_per_column, converged_share, converged_x_range, first_x_where,
     guaranteed_points_converged, percent, pitch_acceleration_at_rest, settled,
 };
-use super::{ClaimRow, Finding};
+use super::{ClaimRow, Finding, Variant};
 use crate::metrics::Verdict as RunVerdict;
+use crate::region::Kind;
 use crate::report::RunResult;
 
 /// One claim and its check.
@@ -23,6 +24,9 @@ pub struct Claim {
     pub source: &'static str,
     /// What decides the finding, in words.
     pub rule: &'static str,
+    /// For a claim read off region maps: the success criterion its sentence implies, and
+    /// why (the headline verdict uses it; the other criteria are checked for robustness).
+    pub criterion: Option<(Kind, &'static str)>,
     /// Our number under the same conditions, the finding by the rule and why.
     pub check: fn(&Evidence) -> Result<Found>,
 }
@@ -55,107 +59,228 @@ pub const CLAIMS: &[Claim] = &[
         claim: "The Table 2-1 robot balances on the 10-30° ramps of the slope experiments",
         source: "Ch. 5, (2.19), Figs 5-4..5-7",
         rule: "agrees if the robot has an equilibrium on 10°",
+        criterion: None,
         check: table_2_1_on_ramps,
     },
     Claim {
         claim: "Equilibrium pitch on a slope: sin θ_e = (M + m) r sin α/(M l)",
         source: "Ch. 2, (2.19)",
         rule: "agrees if (2.19) gives the model's fixed point to 1e-6 rad",
+        criterion: None,
         check: equilibrium_formula,
     },
     Claim {
         claim: "Horizontal linearization: A[3,2] = g(c M0 r + M I)/(ab − c²)",
         source: "Ch. 2, (2.21)",
         rule: "agrees if the printed entry equals the model's to 0.1 %",
+        criterion: None,
         check: printed_a32,
     },
     Claim {
         claim: "The printed gains K = [−316, −374, −1033, −512] stabilize the robot",
         source: "Ch. 3, (3.3)",
         rule: "agrees if every eigenvalue of A − BK has a negative real part",
+        criterion: None,
         check: printed_gains,
     },
     Claim {
         claim: "The LQR baseline's stability region is small, the CLF controller's much larger",
         source: "Ch. 3, Fig. 3-5",
         rule: "agrees if the LFBC's converged share is at least 1.5 × the baseline's",
+        criterion: Some((
+            Kind::Full,
+            "Definition 2: a stability region is the set of initial states whose trajectories converge to the equilibrium, and the controllers track the speed: the speed is part of it",
+        )),
         check: region_sizes_flat,
     },
     Claim {
         claim: "At rest the baseline recovers only from small initial pitch angles",
         source: "Ch. 3-4, Fig. 3-5",
         rule: "refuted if the converged interval at rest reaches ±45°",
+        criterion: Some((
+            Kind::Full,
+            "\"recovers\": returns to the equilibrium at rest, so the speed settles too",
+        )),
         check: baseline_at_rest,
     },
     Claim {
         claim: "The CLF controller's region is computable: a sublevel set of V1 is guaranteed",
         source: "Ch. 3, (3.19)-(3.29), Fig. 3-5",
         rule: "agrees if every grid point inside the guaranteed set converged",
+        criterion: Some((
+            Kind::Full,
+            "V1 includes the speed error: a guaranteed point converges in pitch and speed",
+        )),
         check: guaranteed_set_holds,
     },
     Claim {
         claim: "The LFBC (k1 = 1.5, kd = 4) recovers from 57° in about 3 s, peak torque ≈ 23 N m",
         source: "Ch. 4",
         rule: "agrees if balanced and settled within 4 s",
+        criterion: None,
         check: lfbc_from_57,
     },
     Claim {
         claim: "The LFBC recovers from 85° initial pitch",
         source: "Ch. 4",
         rule: "agrees if balanced and settled within 4 s",
+        criterion: None,
         check: lfbc_from_85,
     },
     Claim {
         claim: "The linear baseline does not recover from large angles such as 85°",
         source: "Ch. 4",
         rule: "refuted if the unlimited-torque run stays balanced",
+        criterion: None,
         check: baseline_from_85,
     },
     Claim {
         claim: "The baseline's pitch region shrinks as the slope grows",
         source: "Ch. 5, Fig. 5-7",
         rule: "agrees if the extent on the steepest mapped slope is below the flat one",
+        criterion: Some((
+            Kind::Full,
+            "Definition 2: a stability region is the set of initial states whose trajectories converge to the equilibrium, and the controllers track the speed: the speed is part of it",
+        )),
         check: baseline_region_with_slope,
     },
     Claim {
         claim: "The gain-scheduled LQR balances on slopes across its design grid (5-25°)",
         source: "Ch. 5, Fig. 5-10",
         rule: "agrees if the runs on 5°, 15° and 25° all stay balanced",
+        criterion: None,
         check: gain_schedule_on_slopes,
     },
     Claim {
         claim: "On a slope the LFBC's region is larger than the baseline's",
         source: "Ch. 5, Figs 5-4, 5-14",
         rule: "agrees if the LFBC's converged share is larger, same grid and criterion",
+        criterion: Some((
+            Kind::Full,
+            "Definition 2: a stability region is the set of initial states whose trajectories converge to the equilibrium, and the controllers track the speed: the speed is part of it",
+        )),
         check: lfbc_region_on_slope,
     },
     Claim {
         claim: "The baseline LQR fails on the bump near x = 1.05 m",
         source: "Ch. 6",
         rule: "agrees if it does not cross and stops within 0.2 m of 1.05 m",
+        criterion: None,
         check: baseline_over_the_bump,
     },
     Claim {
         claim: "The gain-scheduled LQR crosses the bump at 0.05-0.4 m/s",
         source: "Ch. 6",
         rule: "agrees if both chapter-4 runs stay balanced and pass x = 4 m (travel time)",
+        criterion: None,
         check: gain_schedule_over_the_bump,
     },
 ];
 
-/// Every claim evaluated. A claim whose evidence is missing (a run failed) is an error:
-/// the report must not silently drop a row.
-pub fn evaluate(ev: &Evidence) -> Result<Vec<ClaimRow>> {
+/// One variant's evidence: the grid, horizon and criterion its maps were swept with.
+pub struct VariantEvidence<'a> {
+    /// How the maps were swept.
+    pub variant: Variant,
+    /// The runs and the maps.
+    pub evidence: Evidence<'a>,
+}
+
+/// Every claim evaluated. A claim read off region maps is evaluated on every variant: its
+/// headline is the variant `headline(claim)` picks, and it is robust only if all variants
+/// agree. A claim whose evidence is missing (a run failed) is an error: the report must not
+/// silently drop a row.
+pub fn evaluate(
+    variants: &[VariantEvidence],
+    headline: impl Fn(&Claim) -> Variant,
+) -> Result<Vec<ClaimRow>> {
+    let first = variants.first().ok_or_else(|| anyhow!("no evidence"))?;
     CLAIMS
         .iter()
         .map(|c| {
-            let f = (c.check)(ev)?;
+            let Some((kind, why_kind)) = c.criterion else {
+                let f = (c.check)(&first.evidence)?;
+                return Ok(ClaimRow {
+                    claim: c.claim,
+                    source: c.source,
+                    criterion: "— (no region map)".to_owned(),
+                    ours: f.ours,
+                    finding: f.finding,
+                    robust: "yes (reads no region map)".to_owned(),
+                    reason: format!("rule: {}. {}", c.rule, capitalized(&f.why)),
+                });
+            };
+            let wanted = headline(c);
+            let mut results = Vec::new();
+            for v in variants {
+                results.push((v.variant, (c.check)(&v.evidence)?));
+            }
+            let (_, head) = results
+                .iter()
+                .find(|(v, _)| *v == wanted)
+                .ok_or_else(|| anyhow!("no maps for the variant {}", wanted.label()))?;
+            let differing: Vec<String> = results
+                .iter()
+                .filter(|(_, f)| f.finding != head.finding)
+                .map(|(v, f)| format!("{}: {}", v.label(), f.finding))
+                .collect();
+            let robust = if differing.is_empty() {
+                format!("**robust** (all {} variants agree)", results.len())
+            } else {
+                // A dimension matters if two variants that differ in it alone disagree.
+                let dims_of = |v: &Variant| {
+                    [
+                        v.kind.as_str().to_owned(),
+                        v.grid.to_string(),
+                        format!("{} {} {}", v.horizon, v.hold, v.certified_stop),
+                    ]
+                };
+                let names = [
+                    "the criterion",
+                    "the resolution",
+                    "the horizon (converges eventually, or settled at the thesis' 5 s)",
+                ];
+                let mut dims = Vec::new();
+                for (d, name) in names.iter().enumerate() {
+                    let matters = results.iter().any(|(a, fa)| {
+                        results.iter().any(|(b, fb)| {
+                            let (da, db) = (dims_of(a), dims_of(b));
+                            fa.finding != fb.finding
+                                && da[d] != db[d]
+                                && (0..3).all(|e| e == d || da[e] == db[e])
+                        })
+                    });
+                    if matters {
+                        dims.push(*name);
+                    }
+                }
+                if dims.is_empty() {
+                    dims.push("a combination of them");
+                }
+                format!(
+                    "no: depends on {} ({} of {} variants differ: {})",
+                    dims.join(" and "),
+                    differing.len(),
+                    results.len(),
+                    differing.join("; ")
+                )
+            };
+            let criterion = if kind == wanted.kind {
+                format!("{}: {why_kind}", kind.as_str())
+            } else {
+                format!(
+                    "{} (asked for; the sentence implies {}: {why_kind})",
+                    wanted.kind.as_str(),
+                    kind.as_str()
+                )
+            };
             Ok(ClaimRow {
                 claim: c.claim,
                 source: c.source,
-                ours: f.ours,
-                finding: f.finding,
-                reason: format!("rule: {}. {}", c.rule, capitalized(&f.why)),
+                criterion,
+                ours: format!("{} [{}]", head.ours, wanted.label()),
+                finding: head.finding,
+                robust,
+                reason: format!("rule: {}. {}", c.rule, capitalized(&head.why)),
             })
         })
         .collect()
@@ -289,11 +414,14 @@ fn region_sizes_flat(ev: &Evidence) -> Result<Found> {
 }
 
 fn baseline_at_rest(ev: &Evidence) -> Result<Found> {
-    let at_rest = converged_x_range(ev.map("fig-3-5a")?, 0.0);
-    let at_rest_m = converged_x_range(ev.map("fig-3-5c")?, 0.0);
-    let show =
-        |r: Option<(f64, f64)>| r.map_or("none".to_owned(), |(a, b)| format!("[{a:.1}°, {b:.1}°]"));
-    let wide = at_rest.is_some_and(|(a, b)| a <= -45.0 && b >= 45.0);
+    let at_rest = converged_x_range(ev.map("fig-3-5a")?, 0.0)?;
+    let at_rest_m = converged_x_range(ev.map("fig-3-5c")?, 0.0)?;
+    let show = |r: Option<(f64, f64, usize)>| match r {
+        None => "none".to_owned(),
+        Some((a, _, 1)) => format!("only θ0 = {a:.1}°"),
+        Some((a, b, n)) => format!("{n} grid points in [{a:.1}°, {b:.1}°]"),
+    };
+    let wide = at_rest.is_some_and(|(a, b, _)| a <= -45.0 && b >= 45.0);
     found(
         format!(
             "converged θ0 at θ̇0 = 0: {} with unlimited torque, {} with the motors' {MOTOR_LIMIT:.3} N m",
@@ -322,11 +450,12 @@ fn guaranteed_set_holds(ev: &Evidence) -> Result<Found> {
     )
 }
 
-/// The LFBC from `deg` degrees at rest (run `name`), against the motor-limited run.
-fn lfbc_recovery(ev: &Evidence, name: &str, deg: f64) -> Result<Found> {
+/// The LFBC from `deg` degrees at rest (run `name`), against the motor-limited run from
+/// the same angle (`limited`).
+fn lfbc_recovery(ev: &Evidence, name: &str, limited: &str, deg: f64) -> Result<Found> {
     let r = ev.run(name)?;
     let ok = r.verdict == RunVerdict::Balanced && settled(r).is_some_and(|(t, _)| t < 4.0);
-    let limited = ev.run("ch4-lfbc-57deg-motor-limit")?;
+    let limited = ev.run(limited)?;
     found(
         match settled(r) {
             Some((t, peak)) => format!(
@@ -338,7 +467,7 @@ fn lfbc_recovery(ev: &Evidence, name: &str, deg: f64) -> Result<Found> {
         ok,
         format!(
             "needs {:.0} × the {MOTOR_LIMIT:.3} N m of Table 2-1's motors; limited to them, \
-             from 57°: {}",
+             from {deg}°: {}",
             settled(r).map_or(f64::NAN, |(_, p)| p / MOTOR_LIMIT),
             limited.verdict
         ),
@@ -346,11 +475,21 @@ fn lfbc_recovery(ev: &Evidence, name: &str, deg: f64) -> Result<Found> {
 }
 
 fn lfbc_from_57(ev: &Evidence) -> Result<Found> {
-    lfbc_recovery(ev, "ch4-lfbc-57deg-rest", 57.0)
+    lfbc_recovery(
+        ev,
+        "ch4-lfbc-57deg-rest",
+        "ch4-lfbc-57deg-motor-limit",
+        57.0,
+    )
 }
 
 fn lfbc_from_85(ev: &Evidence) -> Result<Found> {
-    lfbc_recovery(ev, "ch4-lfbc-85deg-rest", 85.0)
+    lfbc_recovery(
+        ev,
+        "ch4-lfbc-85deg-rest",
+        "ch4-lfbc-85deg-motor-limit",
+        85.0,
+    )
 }
 
 fn baseline_from_85(ev: &Evidence) -> Result<Found> {

@@ -17,13 +17,13 @@ pub struct Map {
     pub seconds: f64,
 }
 
-/// What the claims are checked against.
-pub struct Evidence {
-    pub runs: HashMap<String, RunResult>,
-    pub maps: HashMap<&'static str, Map>,
+/// What the claims are checked against: the runs and one variant's maps.
+pub struct Evidence<'a> {
+    pub runs: &'a HashMap<String, RunResult>,
+    pub maps: &'a HashMap<&'static str, Map>,
 }
 
-impl Evidence {
+impl Evidence<'_> {
     pub fn run(&self, name: &str) -> Result<&RunResult> {
         self.runs
             .get(name)
@@ -48,7 +48,7 @@ pub fn converged_share(map: &RegionCsv) -> f64 {
     let converged = map
         .points
         .iter()
-        .filter(|p| p.verdict == PointVerdict::Converged)
+        .filter(|p| p.verdict.is_converged())
         .count();
     if simulated == 0 {
         0.0
@@ -57,22 +57,27 @@ pub fn converged_share(map: &RegionCsv) -> f64 {
     }
 }
 
-/// The converged x range (axis units) on the grid row whose y is nearest `y`.
-pub fn converged_x_range(map: &RegionCsv, y: f64) -> Option<(f64, f64)> {
-    let row_y = map
-        .points
+/// The converged points of the grid row at exactly `y` (axis units): their x range and
+/// how many there are, or `Err` if the grid has no such row (maps of `twr reproduce` have
+/// odd sizes, so 0 is a grid value).
+pub fn converged_x_range(map: &RegionCsv, y: f64) -> Result<Option<(f64, f64, usize)>> {
+    let row: Vec<&crate::region::Point> = map.points.iter().filter(|p| p.y == y).collect();
+    if row.is_empty() {
+        return Err(anyhow!(
+            "the map {} × {} has no row at {} = {y}",
+            map.header.x,
+            map.header.y,
+            map.header.y.var.name()
+        ));
+    }
+    let xs: Vec<f64> = row
         .iter()
-        .map(|p| p.y)
-        .min_by(|a, b| (a - y).abs().total_cmp(&(b - y).abs()))?;
-    let xs: Vec<f64> = map
-        .points
-        .iter()
-        .filter(|p| p.y == row_y && p.verdict == PointVerdict::Converged)
+        .filter(|p| p.verdict.is_converged())
         .map(|p| p.x)
         .collect();
     let lo = xs.iter().copied().fold(f64::INFINITY, f64::min);
     let hi = xs.iter().copied().fold(f64::NEG_INFINITY, f64::max);
-    (lo <= hi).then_some((lo, hi))
+    Ok((lo <= hi).then_some((lo, hi, xs.len())))
 }
 
 /// Per grid column (x value, axis units): the number of converged points.
@@ -80,7 +85,7 @@ pub fn converged_per_column(map: &RegionCsv) -> Vec<(f64, usize)> {
     let n = map.header.x.n;
     let mut columns: Vec<(f64, usize)> = (0..n).map(|i| (map.header.x.value(i), 0)).collect();
     for p in &map.points {
-        if p.verdict == PointVerdict::Converged {
+        if p.verdict.is_converged() {
             columns[p.index % n].1 += 1;
         }
     }
@@ -147,7 +152,7 @@ pub fn guaranteed_points_converged(map: &RegionCsv) -> Option<(usize, usize)> {
         };
         if set.contains(theta, theta_dot) {
             inside += 1;
-            ok += usize::from(p.verdict == PointVerdict::Converged);
+            ok += usize::from(p.verdict.is_converged());
         }
     }
     Some((inside, ok))

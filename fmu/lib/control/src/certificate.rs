@@ -206,6 +206,11 @@ impl<C: LoopController> SampledLoop<C> {
         })
     }
 
+    /// The torque the loop must stay under [N m].
+    pub fn torque_limit(&self) -> f64 {
+        self.t_max
+    }
+
     /// n = controller loop state + 3.
     pub fn dim(&self) -> usize {
         C::LOOP_STATE + 3
@@ -366,103 +371,123 @@ impl<C: LoopController> SampledLoop<C> {
         // The largest radius that keeps |θ + α| < π/2: θ moves at most r ‖row_θ(L⁻¹)‖.
         let theta_row = l_inv.row(n - 2).norm();
         let ground = std::f64::consts::FRAC_PI_2 - (xe[n - 2] + self.alpha).abs();
-        let r_max = ground / theta_row;
-        let dr = r_max / sampling.radii as f64;
+        // Sampled up to the ground first; when even the first radius fails (a torque limit
+        // that binds close to the equilibrium), again on a ball 8 times smaller.
+        let mut r_max = ground / theta_row;
+        let mut evaluations = 0;
+        let mut failed_before = "ground";
+        let mut attempt = 0;
         let grid = CubeGrid::new(n, sampling.per_edge);
         let directions = grid.directions();
-        let linear = |u: &DVector<f64>| {
-            let d = &l_inv * u;
-            let d2 = (0..n).map(|i| w[i] * d[i] * d[i]).sum::<f64>();
-            ((&l * (&ad * &d)).norm_squared() - 1.0) / (self.h * d2)
-        };
-        // samples[d][j] = conditions at r = (j + 1) Δr, until the first failure.
-        let mut evaluations = 0;
-        let mut samples: Vec<Vec<[f64; 4]>> = Vec::with_capacity(directions.len());
-        for u in &directions {
-            let mut row = Vec::new();
-            for j in 1..=sampling.radii {
-                let y = u * (j as f64 * dr);
-                let dx = &l_inv * y;
-                let x: Vec<f64> = (0..n).map(|i| xe[i] + dx[i]).collect();
-                let s = self.step_with(&mut stepper, &x);
-                evaluations += 1;
-                let (v_now, v_next) = (v_of(&x), v_of(&s.next[..n]));
-                let d2 = (0..n).map(|i| w[i] * dx[i] * dx[i]).sum::<f64>();
-                let g = self.conditions(&s, d2, v_now, v_next);
-                let failed = s.fell || g.iter().any(|v| v.is_nan() || *v >= 0.0);
-                if s.fell || g.iter().any(|v| !v.is_finite()) {
-                    break;
+        let (radius, binding, lip) = loop {
+            let dr = r_max / sampling.radii as f64;
+            let linear = |u: &DVector<f64>| {
+                let d = &l_inv * u;
+                let d2 = (0..n).map(|i| w[i] * d[i] * d[i]).sum::<f64>();
+                ((&l * (&ad * &d)).norm_squared() - 1.0) / (self.h * d2)
+            };
+            // samples[d][j] = conditions at r = (j + 1) Δr, until the first failure.
+            let mut samples: Vec<Vec<[f64; 4]>> = Vec::with_capacity(directions.len());
+            for u in &directions {
+                let mut row = Vec::new();
+                for j in 1..=sampling.radii {
+                    let y = u * (j as f64 * dr);
+                    let dx = &l_inv * y;
+                    let x: Vec<f64> = (0..n).map(|i| xe[i] + dx[i]).collect();
+                    let s = self.step_with(&mut stepper, &x);
+                    evaluations += 1;
+                    let (v_now, v_next) = (v_of(&x), v_of(&s.next[..n]));
+                    let d2 = (0..n).map(|i| w[i] * dx[i] * dx[i]).sum::<f64>();
+                    let g = self.conditions(&s, d2, v_now, v_next);
+                    let failed = s.fell || g.iter().any(|v| v.is_nan() || *v >= 0.0);
+                    if s.fell || g.iter().any(|v| !v.is_finite()) {
+                        break;
+                    }
+                    row.push(g);
+                    if failed {
+                        break;
+                    }
                 }
-                row.push(g);
-                if failed {
-                    break;
-                }
+                samples.push(row);
             }
-            samples.push(row);
-        }
-        // Lipschitz estimates over neighbour pairs, per radius: lip[j][c] = (L_u, L_r) of
-        // condition c from the pairs at radii up to r_(j+2) (the shell a sample at r_(j+1)
-        // stands for, and everything inside), doubled.
-        let radii = sampling.radii;
-        let mut shell = vec![[(0.0f64, 0.0f64); 4]; radii + 1];
-        for (d, row) in samples.iter().enumerate() {
-            for j in 1..row.len() {
-                for (c, l) in shell[j].iter_mut().enumerate() {
-                    l.1 = l.1.max((row[j][c] - row[j - 1][c]).abs() / dr);
-                }
-            }
-            for e in grid.neighbours(d) {
-                let du = (&directions[d] - &directions[e]).norm();
-                for (j, (a, b)) in row.iter().zip(&samples[e]).enumerate() {
+            // Lipschitz estimates over neighbour pairs, per radius: lip[j][c] = (L_u, L_r) of
+            // condition c from the pairs at radii up to r_(j+2) (the shell a sample at r_(j+1)
+            // stands for, and everything inside), doubled.
+            let radii = sampling.radii;
+            let mut shell = vec![[(0.0f64, 0.0f64); 4]; radii + 1];
+            for (d, row) in samples.iter().enumerate() {
+                for j in 1..row.len() {
                     for (c, l) in shell[j].iter_mut().enumerate() {
-                        l.0 = l.0.max((a[c] - b[c]).abs() / du);
+                        l.1 = l.1.max((row[j][c] - row[j - 1][c]).abs() / dr);
+                    }
+                }
+                for e in grid.neighbours(d) {
+                    let du = (&directions[d] - &directions[e]).norm();
+                    for (j, (a, b)) in row.iter().zip(&samples[e]).enumerate() {
+                        for (c, l) in shell[j].iter_mut().enumerate() {
+                            l.0 = l.0.max((a[c] - b[c]).abs() / du);
+                        }
                     }
                 }
             }
-        }
-        let mut lip = vec![[(0.0f64, 0.0f64); 4]; radii];
-        let mut envelope = [(0.0f64, 0.0f64); 4];
-        for (j, doubled) in lip.iter_mut().enumerate() {
-            for near in &shell[j..=(j + 1).min(radii)] {
-                for (e, l) in envelope.iter_mut().zip(near) {
-                    *e = (e.0.max(l.0), e.1.max(l.1));
+            let mut lip = vec![[(0.0f64, 0.0f64); 4]; radii];
+            let mut envelope = [(0.0f64, 0.0f64); 4];
+            for (j, doubled) in lip.iter_mut().enumerate() {
+                for near in &shell[j..=(j + 1).min(radii)] {
+                    for (e, l) in envelope.iter_mut().zip(near) {
+                        *e = (e.0.max(l.0), e.1.max(l.1));
+                    }
+                }
+                *doubled = envelope.map(|(u, r)| (2.0 * u, 2.0 * r));
+            }
+            let delta = grid.covering();
+            let margin = |j: usize, c: usize| lip[j][c].0 * delta + lip[j][c].1 * dr;
+            // r*(d): the largest sampled radius up to which every sample passes with margin;
+            // the linear value (−1 for the decrease, the equilibrium's values for the rest)
+            // stands for r = 0.
+            let mut radius = r_max;
+            let mut binding = "ground";
+            for (u, row) in directions.iter().zip(&samples) {
+                if linear(u) + margin(0, 0) >= 0.0 {
+                    return Err(CertificateError::Empty(CONDITIONS[0]));
+                }
+                let mut reach = row.len();
+                let mut why = if row.len() < radii { "ground" } else { "" };
+                for (j, g) in row.iter().enumerate() {
+                    if let Some(c) = (0..4)
+                        .find(|&c| (g[c] + margin(j, c)).is_nan() || g[c] + margin(j, c) >= 0.0)
+                    {
+                        reach = j;
+                        why = CONDITIONS[c];
+                        break;
+                    }
+                }
+                let r = reach as f64 * dr;
+                if r < radius {
+                    radius = r;
+                    binding = if why.is_empty() { "ground" } else { why };
                 }
             }
-            *doubled = envelope.map(|(u, r)| (2.0 * u, 2.0 * r));
-        }
-        let delta = grid.covering();
-        let margin = |j: usize, c: usize| lip[j][c].0 * delta + lip[j][c].1 * dr;
-        // r*(d): the largest sampled radius up to which every sample passes with margin;
-        // the linear value (−1 for the decrease, the equilibrium's values for the rest)
-        // stands for r = 0.
-        let mut radius = r_max;
-        let mut binding = "ground";
-        for (u, row) in directions.iter().zip(&samples) {
-            if linear(u) + margin(0, 0) >= 0.0 {
-                return Err(CertificateError::Empty(CONDITIONS[0]));
+            if radius > 0.0 {
+                let reached = (radius / dr).round() as usize;
+                let binding = if radius == r_max && attempt > 0 {
+                    failed_before
+                } else {
+                    binding
+                };
+                break (
+                    radius,
+                    binding,
+                    lip[reached.saturating_sub(1).min(radii - 1)],
+                );
             }
-            let mut reach = row.len();
-            let mut why = if row.len() < radii { "ground" } else { "" };
-            for (j, g) in row.iter().enumerate() {
-                if let Some(c) =
-                    (0..4).find(|&c| (g[c] + margin(j, c)).is_nan() || g[c] + margin(j, c) >= 0.0)
-                {
-                    reach = j;
-                    why = CONDITIONS[c];
-                    break;
-                }
+            if attempt == 7 {
+                return Err(CertificateError::Empty(binding));
             }
-            let r = reach as f64 * dr;
-            if r < radius {
-                radius = r;
-                binding = if why.is_empty() { "ground" } else { why };
-            }
-        }
-        let reached = (radius / dr).round() as usize;
-        let lip = lip[reached.saturating_sub(1).min(radii - 1)];
-        if radius <= 0.0 {
-            return Err(CertificateError::Empty(binding));
-        }
+            failed_before = binding;
+            r_max /= 8.0;
+            attempt += 1;
+        };
         Ok(Certificate {
             dim: n,
             equilibrium: xe,

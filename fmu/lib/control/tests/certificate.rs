@@ -35,6 +35,23 @@ fn baseline() -> &'static (SampledLoop<Baseline>, Certificate) {
     })
 }
 
+/// Table 2-1's motors: |T| ≤ 1.911 N m binds close to the equilibrium.
+const MOTORS: f64 = 1.911;
+
+fn baseline_with_motors() -> &'static (SampledLoop<Baseline>, Certificate) {
+    static CELL: OnceLock<(SampledLoop<Baseline>, Certificate)> = OnceLock::new();
+    CELL.get_or_init(|| {
+        let b = Baseline::new(&BaselineParams {
+            t_max: MOTORS,
+            ..BaselineParams::DEFAULT
+        })
+        .unwrap();
+        let l = SampledLoop::new(Params::TABLE_2_1, 0.0, b, MU, MOTORS, 0.0, H, TOL).unwrap();
+        let c = l.certify(Sampling::for_dim(4)).unwrap();
+        (l, c)
+    })
+}
+
 fn lfbc() -> &'static (SampledLoop<Lfbc>, Certificate) {
     static CELL: OnceLock<(SampledLoop<Lfbc>, Certificate)> = OnceLock::new();
     CELL.get_or_init(|| {
@@ -109,6 +126,11 @@ fn run<C: LoopController>(c: &Certificate, controller: &C, x: &[f64], steps: usi
 
 fn boundary_decrease<C: LoopController>(l: &SampledLoop<C>, c: &Certificate, x: &[f64]) {
     let s = l.step(x);
+    assert!(
+        s.torque.abs() < l.torque_limit(),
+        "saturated on the boundary: {}",
+        s.torque
+    );
     assert!(!s.fell);
     let (v, v_next) = (c.value(x), c.value(&s.next[..c.dim]));
     assert!((v / c.level - 1.0).abs() < 1e-9);
@@ -150,6 +172,13 @@ proptest! {
     fn baseline_boundary_decreases(g in prop::array::uniform4(-1.0f64..1.0)) {
         prop_assume!(g.iter().map(|v| v * v).sum::<f64>() > 1e-3);
         let (l, c) = baseline();
+        boundary_decrease(l, c, &point(c, &g, 1.0));
+    }
+
+    #[test]
+    fn motor_limited_boundary_decreases(g in prop::array::uniform4(-1.0f64..1.0)) {
+        prop_assume!(g.iter().map(|v| v * v).sum::<f64>() > 1e-3);
+        let (l, c) = baseline_with_motors();
         boundary_decrease(l, c, &point(c, &g, 1.0));
     }
 
@@ -196,6 +225,6 @@ impl<C: LoopController> Probe for SampledLoop<C> {
             && c.value(&s.next[..c.dim]) < c.value(x)
             && s.contact.normal > 0.0
             && !s.contact.slipping(MU)
-            && s.torque.abs() < 1e4
+            && s.torque.abs() < self.torque_limit()
     }
 }
