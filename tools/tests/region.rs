@@ -156,6 +156,9 @@ fn axes_parse_with_units() {
             .is_err()
     );
     assert!("speed:0:1:2".parse::<twr_tools::region::Axis>().is_err());
+    let x0: twr_tools::region::Axis = "x0:0:4:5".parse().unwrap();
+    assert_eq!((x0.unit(), x0.si(4)), ("m", 4.0));
+    assert!("x0_deg:0:4:5".parse::<twr_tools::region::Axis>().is_err());
     assert!("theta0:1:0:2".parse::<twr_tools::region::Axis>().is_err());
 }
 

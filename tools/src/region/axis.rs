@@ -14,6 +14,9 @@ pub enum Var {
     ThetaDot0,
     /// Plant start value `x_dot0` [m/s].
     XDot0,
+    /// Plant start value `x0`: the initial contact point [m] (and the controller's `x0`,
+    /// its odometry's start, if it has one).
+    X0,
     /// Constant speed reference `v_ref` [m/s].
     VRef,
     /// The plant's incline `slope` and the controller's `design_slope` (if it has one) [rad].
@@ -27,6 +30,7 @@ impl Var {
             Var::Theta0 => "theta0",
             Var::ThetaDot0 => "theta_dot0",
             Var::XDot0 => "x_dot0",
+            Var::X0 => "x0",
             Var::VRef => "v_ref",
             Var::Slope => "slope",
         }
@@ -37,6 +41,7 @@ impl Var {
             Var::Theta0 => "initial pitch θ0",
             Var::ThetaDot0 => "initial pitch rate θ̇0",
             Var::XDot0 => "initial speed ẋ0",
+            Var::X0 => "initial position x0",
             Var::VRef => "speed reference v_ref",
             Var::Slope => "slope α (plant and design)",
         }
@@ -47,6 +52,7 @@ impl Var {
             Var::Theta0 | Var::Slope => "rad",
             Var::ThetaDot0 => "rad/s",
             Var::XDot0 | Var::VRef => "m/s",
+            Var::X0 => "m",
         }
     }
 }
@@ -82,11 +88,12 @@ impl FromStr for Axis {
             "theta0" => Var::Theta0,
             "theta_dot0" => Var::ThetaDot0,
             "x_dot0" => Var::XDot0,
+            "x0" => Var::X0,
             "v_ref" => Var::VRef,
             "slope" => Var::Slope,
             other => bail!(
-                "axis \"{s}\": unknown variable {other} (theta0, theta_dot0, x_dot0, v_ref, slope, \
-                 optionally with _deg)"
+                "axis \"{s}\": unknown variable {other} (theta0, theta_dot0, x_dot0, x0, v_ref, \
+                 slope, optionally with _deg)"
             ),
         };
         ensure!(

@@ -106,6 +106,12 @@ fn point_setup(spec: &SweepSpec, params: &Params, vx: f64, vy: f64) -> Result<Op
             Var::Theta0 | Var::ThetaDot0 | Var::XDot0 => {
                 plant.push((axis.var.name().to_owned(), text))
             }
+            Var::X0 => {
+                if cmd.find("x0").is_some() {
+                    controller.push(("x0".to_owned(), text.clone()));
+                }
+                plant.push(("x0".to_owned(), text));
+            }
             Var::VRef => v_ref = v,
             Var::Slope => {
                 slope_swept = true;

@@ -175,6 +175,16 @@ pub const CLAIMS: &[Claim] = &[
         criterion: None,
         check: gain_schedule_over_the_bump,
     },
+    Claim {
+        claim: "The LFBC augments stability on uneven terrain, irrespective of the terrain-induced effects",
+        source: "Ch. 6",
+        rule: "agrees if the LFBC's converged share on the bump map is at least the gain-scheduled LQR's (the bump run's ISE, torque, energy and travel time are reported beside it)",
+        criterion: Some((
+            Kind::Full,
+            "\"stability\" on the bump: returning to rest (pitch and speed) from the initial states of the map",
+        )),
+        check: lfbc_on_uneven_terrain,
+    },
 ];
 
 /// One variant's evidence: the grid, horizon and criterion its maps were swept with.
@@ -626,5 +636,60 @@ fn gain_schedule_over_the_bump(ev: &Evidence) -> Result<Found> {
         slow.iter()
             .all(|r| r.verdict == RunVerdict::Balanced && travel(r).is_some()),
         "the Table 2-1 robot has no equilibrium on most of the bump (21.8° against 6.23°)",
+    )
+}
+
+fn lfbc_on_uneven_terrain(ev: &Evidence) -> Result<Found> {
+    let (gs, lfbc) = (
+        converged_share(ev.map("fig-6-bump-gs")?),
+        converged_share(ev.map("fig-6-bump-lfbc")?),
+    );
+    let metrics = |name: &str| -> Result<crate::metrics::Metrics> {
+        ev.run(name)?
+            .metrics
+            .clone()
+            .ok_or_else(|| anyhow!("run {name} has no metrics"))
+    };
+    let (l, g) = (
+        metrics("ch6-lfbc-chapter-4-0.5mps")?,
+        metrics("ch6-gs-chapter-4-0.5mps")?,
+    );
+    let travel = |m: &crate::metrics::Metrics| {
+        m.travel_time
+            .map_or("does not arrive".to_owned(), |t| format!("{t:.2} s"))
+    };
+    found(
+        format!(
+            "converged share of the bump map (x0 × θ0, at rest): LFBC {}, gain-scheduled {}; \
+             over the bump at 0.5 m/s, LFBC against gain-scheduled: ISE {:.3} vs {:.3} rad² s, \
+             peak |T| {:.1} vs {:.1} N m, energy {:.1} vs {:.1} J, travel time to 4 m {} vs {}",
+            percent(lfbc),
+            percent(gs),
+            l.ise,
+            g.ise,
+            l.peak_torque,
+            g.peak_torque,
+            l.energy,
+            g.energy,
+            travel(&l),
+            travel(&g)
+        ),
+        lfbc >= gs,
+        format!(
+            "our LFBC builds its law on the tangent plane at the measured α and leaves the α̇, α̈ \
+             and curvature terms out (no law of this CLF family can make V̇1 ≤ 0 there: see \
+             twr_control::lfbc); the gain schedule is designed about each slope's equilibrium. \
+             Over the bump the LFBC tracks {} (ISE {})",
+            if l.ise <= g.ise {
+                "at least as well"
+            } else {
+                "worse"
+            },
+            if l.ise <= g.ise {
+                "not larger"
+            } else {
+                "larger"
+            }
+        ),
     )
 }

@@ -75,7 +75,7 @@ pub struct RegionFigure {
 
 /// The region maps. Axis pairs are our reading of the thesis' state-pair maps: the
 /// remaining states start at zero (the pitch rate, the speed) or at the run's value.
-pub const REGION_FIGURES: [RegionFigure; 10] = [
+pub const REGION_FIGURES: [RegionFigure; 12] = [
     RegionFigure {
         id: "fig-3-5a",
         figure: "Fig. 3-5",
@@ -155,6 +155,22 @@ pub const REGION_FIGURES: [RegionFigure; 10] = [
         run: "incline-lfbc-chapter-4-10deg",
         x: "theta0_deg:-100:80",
         y: "theta_dot0:-5:5",
+    },
+    RegionFigure {
+        id: "fig-6-bump-gs",
+        figure: "Ch. 6",
+        title: "gain-scheduled LQR, chapter-4 body, at rest anywhere on the bump: initial position × pitch",
+        run: "bump-gs-chapter-4",
+        x: "x0:0:4",
+        y: "theta0_deg:-60:60",
+    },
+    RegionFigure {
+        id: "fig-6-bump-lfbc",
+        figure: "Ch. 6",
+        title: "LFBC, chapter-4 body, at rest anywhere on the bump: initial position × pitch",
+        run: "bump-lfbc-chapter-4",
+        x: "x0:0:4",
+        y: "theta0_deg:-60:60",
     },
 ];
 
