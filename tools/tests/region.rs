@@ -102,7 +102,9 @@ fn every_point_of_the_lfbc_guaranteed_set_converges() {
         .header
         .guaranteed_set_controller()
         .expect("LFBC on (theta0, theta_dot0) has a guaranteed set");
-    let set = lfbc.guaranteed_set(setup.x_dot, setup.v_ref);
+    let set = lfbc
+        .guaranteed_set_with_limits(setup.x_dot, setup.v_ref, setup.mu)
+        .0;
     let mut inside = 0;
     for p in &r.csv.points {
         if set.contains(p.x.to_radians(), p.y) {
@@ -163,10 +165,9 @@ fn axes_parse_with_units() {
 }
 
 /// The outline follows the run's LFBC gains, not the defaults: with k1 = 3 the law is
-/// valid on a wider pitch band (k1 b_n² > 1 holds farther out), and points inside that
-/// set converge in simulation with those gains, unless the torque they need breaks the
-/// guarantee's assumptions of the model (wheels on the ground without slip): with k1 = 3
-/// the far corners ask for more traction than μ N gives.
+/// valid on a wider pitch band (k1 b_n² > 1 holds farther out). With the slip limit made
+/// explicit (the far corners ask for more traction than μ N gives, so the level is lowered
+/// below them), every point inside converges in simulation with those gains.
 #[test]
 fn the_guaranteed_set_uses_the_runs_gains() {
     const LFBC_K1_3: &str = r#"
@@ -192,7 +193,9 @@ name = "k1-3"
     let back: RegionCsv = r.csv.to_csv().parse().unwrap();
     assert_eq!(back.header.lfbc, Some(setup));
     let (lfbc, _) = r.csv.header.guaranteed_set_controller().unwrap();
-    let set = lfbc.guaranteed_set(setup.x_dot, setup.v_ref);
+    let set = lfbc
+        .guaranteed_set_with_limits(setup.x_dot, setup.v_ref, setup.mu)
+        .0;
     let default_lfbc = twr_tools::region::LfbcSetup {
         gains: twr_control::LfbcGains::default(),
         ..setup
@@ -214,6 +217,9 @@ name = "k1-3"
         converged >= 5,
         "only {converged} points inside the set converged"
     );
+    let (_, limited) = lfbc.guaranteed_set_with_limits(setup.x_dot, setup.v_ref, setup.mu);
+    assert_eq!(limited.binding, "|F_t| < mu N");
+    assert!(limited.level < lfbc.region().level);
 }
 
 fn sweep_with(

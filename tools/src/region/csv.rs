@@ -89,6 +89,10 @@ pub struct LfbcSetup {
     pub gains: LfbcGains,
     /// The controller's `guard`.
     pub guard: f64,
+    /// The plant's friction coefficient μ.
+    pub mu: f64,
+    /// The torque limit: the smaller of the controller's and the plant's `T_max` [N m].
+    pub t_max: f64,
 }
 
 impl LfbcSetup {
@@ -108,18 +112,23 @@ impl LfbcSetup {
                 kz: real("kz").unwrap_or(defaults.gains.kz),
             },
             guard: real("guard").unwrap_or(defaults.guard),
+            mu: Run::real(&run.plant, "mu").unwrap_or(0.8),
+            t_max: real("T_max")
+                .unwrap_or(defaults.t_max)
+                .min(Run::real(&run.plant, "T_max").unwrap_or(f64::INFINITY)),
         }
     }
 
     /// The run's LFBC for robot `params`, designed on the run's slope: its
-    /// [`Lfbc::guaranteed_set`] at the run's speed and reference is the set to outline.
+    /// [`Lfbc::guaranteed_set_with_limits`] at the run's speed, reference and friction is
+    /// the set to outline.
     pub fn controller(&self, params: Params) -> Result<Lfbc, ControlError> {
         Lfbc::new(&LfbcParams {
             robot: params,
             gains: self.gains,
             guard: self.guard,
             design_slope: self.alpha,
-            ..LfbcParams::DEFAULT
+            t_max: self.t_max,
         })
     }
 }
@@ -197,8 +206,16 @@ impl RegionHeader {
         }
         if let Some(s) = self.lfbc {
             lines.push(format!(
-                "lfbc = {} {} {} {} {} {} {}",
-                s.x_dot, s.alpha, s.v_ref, s.gains.k1, s.gains.kd, s.gains.kz, s.guard
+                "lfbc = {} {} {} {} {} {} {} {} {}",
+                s.x_dot,
+                s.alpha,
+                s.v_ref,
+                s.gains.k1,
+                s.gains.kd,
+                s.gains.kz,
+                s.guard,
+                s.mu,
+                s.t_max
             ));
         }
         lines.push(format!("criterion: {}", self.criterion));
@@ -296,9 +313,10 @@ impl FromStr for RegionCsv {
                     .split_whitespace()
                     .map(|t| t.parse())
                     .collect::<std::result::Result<_, _>>()?;
+                // Maps written before the limits were explicit have 7 numbers.
                 ensure!(
-                    n.len() == 7,
-                    "bad lfbc line: x_dot alpha v_ref k1 kd kz guard expected"
+                    n.len() == 7 || n.len() == 9,
+                    "bad lfbc line: x_dot alpha v_ref k1 kd kz guard [mu T_max] expected"
                 );
                 Some(LfbcSetup {
                     x_dot: n[0],
@@ -310,6 +328,8 @@ impl FromStr for RegionCsv {
                         kz: n[5],
                     },
                     guard: n[6],
+                    mu: n.get(7).copied().unwrap_or(0.8),
+                    t_max: n.get(8).copied().unwrap_or(LfbcParams::DEFAULT.t_max),
                 })
             }
             None => None,

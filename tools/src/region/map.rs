@@ -180,7 +180,7 @@ fn draw_map<DB: DrawingBackend>(
     if !outline.is_empty() {
         legend.draw(&PathElement::new(vec![(10, row), (34, row)], lfbc))?;
         legend.draw(&Text::new(
-            "LFBC guaranteed set",
+            "LFBC V1 set (limits)",
             (44, row - 9),
             font.clone(),
         ))?;
@@ -229,7 +229,12 @@ pub fn plot_map(stem: &Path, csv: &RegionCsv) -> Result<(PathBuf, PathBuf)> {
         .header
         .guaranteed_set_controller()
         .map(|(lfbc, setup)| {
-            guaranteed_outline(&csv.header, &lfbc.guaranteed_set(setup.x_dot, setup.v_ref))
+            guaranteed_outline(
+                &csv.header,
+                &lfbc
+                    .guaranteed_set_with_limits(setup.x_dot, setup.v_ref, setup.mu)
+                    .0,
+            )
         })
         .unwrap_or_default();
     let certified = certified_outline(&csv.header);

@@ -140,7 +140,9 @@ pub fn first_x_where(a: f64, b: f64, pred: impl Fn(f64) -> bool) -> f64 {
 /// (points inside the LFBC guaranteed set, how many of them converged), if the map has one.
 pub fn guaranteed_points_converged(map: &RegionCsv) -> Option<(usize, usize)> {
     let (lfbc, setup) = map.header.guaranteed_set_controller()?;
-    let set = lfbc.guaranteed_set(setup.x_dot, setup.v_ref);
+    let set = lfbc
+        .guaranteed_set_with_limits(setup.x_dot, setup.v_ref, setup.mu)
+        .0;
     let (x, y) = (map.header.x, map.header.y);
     let (mut inside, mut ok) = (0, 0);
     for p in &map.points {

@@ -684,13 +684,134 @@ impl Lfbc {
     }
 
     /// The guaranteed set in the (θ, θ̇) plane on the design slope, at speed `x_dot`
-    /// [m/s] and reference `v_ref` [m/s].
+    /// [m/s] and reference `v_ref` [m/s]: the region's level, for continuous control with
+    /// unlimited torque and traction.
     pub fn guaranteed_set(&self, x_dot: f64, v_ref: f64) -> GuaranteedSet<'_> {
         GuaranteedSet {
             lfbc: self,
             x_dot,
             v_ref,
+            level: self.region.level,
         }
+    }
+
+    /// [`Lfbc::guaranteed_set`] with the level of [`Lfbc::limited_level`]: the torque limit
+    /// never acts and the wheels neither lift nor slip (friction `mu`) anywhere in it.
+    pub fn guaranteed_set_with_limits(
+        &self,
+        x_dot: f64,
+        v_ref: f64,
+        mu: f64,
+    ) -> (GuaranteedSet<'_>, LimitedLevel) {
+        let limited = self.limited_level(v_ref, mu);
+        let mut set = self.guaranteed_set(x_dot, v_ref);
+        set.level = limited.level;
+        (set, limited)
+    }
+
+    /// The largest V1 level, at most the region's, below which no sampled state of the set
+    /// {V1 < level, θ in the band} (all speeds, reference `v_ref`) saturates the torque,
+    /// lifts or slips (friction `mu`): V1 cannot increase there and the law's assumptions
+    /// hold, so the set stays invariant. Sampled (64 pitches × 48 rates × 32 speeds over
+    /// the set, its boundary included, refined until no violation is left below the level,
+    /// then 2 % below the lowest one), with no Lipschitz margin: the proven set is the
+    /// certificate of `crate::certificate`.
+    pub fn limited_level(&self, v_ref: f64, mu: f64) -> LimitedLevel {
+        const NAMES: [&str; 3] = ["|T| < T_max", "N > 0", "|F_t| < mu N"];
+        let d = &self.design;
+        let r = &self.region;
+        let law = &self.law;
+        let robot = law.plane(d.alpha);
+        let kd = law.gains.kd;
+        let k1 = law.gains.k1;
+        let mut out = LimitedLevel {
+            level: r.level,
+            binding: "k1 b_n^2 > 1",
+        };
+        for _ in 0..4 {
+            let mut lowest: Option<(f64, usize)> = None;
+            let (nt, np, nw) = (64, 48, 32);
+            // The pitches of the set: kd Φ(θ) < level (V0 ≥ Φ), found from θ_e outward.
+            let edge = |bound: f64| {
+                let (mut inside, mut outside) = (d.theta_e, bound);
+                if kd * law.potential(d, outside) < out.level {
+                    return outside;
+                }
+                for _ in 0..60 {
+                    let mid = 0.5 * (inside + outside);
+                    if kd * law.potential(d, mid) < out.level {
+                        inside = mid;
+                    } else {
+                        outside = mid;
+                    }
+                }
+                outside
+            };
+            let (lo, hi) = (edge(r.theta_min), edge(r.theta_max));
+            for i in 0..nt {
+                let theta = lo + (hi - lo) * i as f64 / (nt - 1) as f64;
+                // V0 = ½ m p² + Φ ≤ level/kd bounds p; ½ W² ≤ level − kd V0 bounds W.
+                let shape = law.shape(theta, d.alpha);
+                let b_n = d.h0 / shape.H;
+                let margin = k1 * b_n * b_n - 1.0;
+                let room = out.level / kd - law.potential(d, theta);
+                if !(room > 0.0 && margin > 0.0) {
+                    continue;
+                }
+                let p_max = (2.0 * room / margin).sqrt();
+                for j in 0..np {
+                    // Both ends included: the limits act first on the boundary.
+                    let p = p_max * (2.0 * j as f64 / (np - 1) as f64 - 1.0);
+                    let v0 = 0.5 * margin * p * p + law.potential(d, theta);
+                    let w_max = (2.0 * (out.level - kd * v0)).max(0.0).sqrt();
+                    for k in 0..nw {
+                        let big_w = w_max * (2.0 * k as f64 / (nw - 1) as f64 - 1.0);
+                        let q = big_w - k1 * b_n * p;
+                        let theta_dot = p * d.omega;
+                        // q = (σ ẋ + G' θ̇ − σ v_ref)/(ω H0).
+                        let x_dot =
+                            (q * d.omega * d.h0 + d.sigma * v_ref - shape.G1 * theta_dot) / d.sigma;
+                        let m = Measurement {
+                            x_dot,
+                            theta,
+                            theta_dot,
+                            alpha: d.alpha,
+                            phi: 0.0,
+                            v_ref,
+                        };
+                        let o = law.torque_with(d, &m);
+                        if o.terms.v1 > out.level {
+                            continue;
+                        }
+                        let state = State {
+                            x: 0.0,
+                            x_dot,
+                            theta,
+                            theta_dot,
+                            phi: 0.0,
+                        };
+                        let c = robot.contact_forces(&state, o.torque);
+                        let violated = [o.torque.abs() >= law.t_max, c.lifted(), c.slipping(mu)];
+                        if let Some(which) = violated.iter().position(|v| *v)
+                            && lowest.is_none_or(|(l, _)| o.terms.v1 < l)
+                        {
+                            lowest = Some((o.terms.v1, which));
+                        }
+                    }
+                }
+            }
+            match lowest {
+                // Below the lowest violation by the sampling's resolution: 2 % of the level.
+                Some((v1, which)) => {
+                    out = LimitedLevel {
+                        level: 0.98 * v1,
+                        binding: NAMES[which],
+                    }
+                }
+                None => break,
+            }
+        }
+        out
     }
 }
 
@@ -721,12 +842,38 @@ pub struct GuaranteedSet<'a> {
     lfbc: &'a Lfbc,
     x_dot: f64,
     v_ref: f64,
+    level: f64,
+}
+
+/// Why the level of a [`GuaranteedSet`] with limits is what it is.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct LimitedLevel {
+    /// The level: at most the region's, lowered below every sampled state of the set where
+    /// a limit acts.
+    pub level: f64,
+    /// What lowered it: "k1 b_n^2 > 1" (nothing: the region's own level), "|T| < T_max",
+    /// "N > 0" or "|F_t| < mu N".
+    pub binding: &'static str,
 }
 
 impl GuaranteedSet<'_> {
     /// The region bounds and level.
     pub fn region(&self) -> &LfbcRegion {
         &self.lfbc.region
+    }
+
+    /// V1 at (θ, θ̇, ẋ) [rad, rad/s, m/s] (the set's reference; any speed).
+    pub fn v1_at(&self, theta: f64, theta_dot: f64, x_dot: f64) -> f64 {
+        let design = &self.lfbc.design;
+        let m = Measurement {
+            x_dot,
+            theta,
+            theta_dot,
+            alpha: design.alpha,
+            phi: 0.0,
+            v_ref: self.v_ref,
+        };
+        self.lfbc.law.terms(design, &m).v1
     }
 
     /// V1 at (θ, θ̇) [rad, rad/s].
@@ -743,19 +890,24 @@ impl GuaranteedSet<'_> {
         self.lfbc.law.terms(design, &m).v1
     }
 
+    /// The V1 level of the set.
+    pub fn level(&self) -> f64 {
+        self.level
+    }
+
     /// Whether (θ, θ̇) [rad, rad/s] is in the set.
     pub fn contains(&self, theta: f64, theta_dot: f64) -> bool {
         let r = self.region();
-        theta > r.theta_min && theta < r.theta_max && self.v1(theta, theta_dot) < r.level
+        theta > r.theta_min && theta < r.theta_max && self.v1(theta, theta_dot) < self.level
     }
 
     /// Negative inside, positive outside (a field whose zero level is the boundary).
     pub fn field(&self, theta: f64, theta_dot: f64) -> f64 {
         let r = self.region();
         if theta > r.theta_min && theta < r.theta_max {
-            self.v1(theta, theta_dot) - r.level
+            self.v1(theta, theta_dot) - self.level
         } else {
-            r.level.abs().max(1.0)
+            self.level.abs().max(1.0)
         }
     }
 }

@@ -30,7 +30,7 @@ pub use error::ControlError;
 pub use gain_scheduled::{AlphaSource, GainScheduled, GainScheduledParams, ScheduledOutput};
 pub use lfbc::{
     GuaranteedSet, Lfbc, LfbcDesign, LfbcGains, LfbcLaw, LfbcOutput, LfbcParams, LfbcRegion,
-    LfbcTerms,
+    LfbcTerms, LimitedLevel,
 };
 pub use lqr::{DesignError, GainSchedule, LqrDesign, Weights, design, state_feedback};
 pub use measurement::{Measurement, saturate};

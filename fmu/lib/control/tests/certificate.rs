@@ -7,8 +7,8 @@ use std::sync::OnceLock;
 use nalgebra::DVector;
 use proptest::prelude::*;
 use twr_control::{
-    Baseline, BaselineParams, Certificate, Lfbc, LfbcParams, LoopController, Measurement,
-    SampledLoop, Sampling,
+    Baseline, BaselineParams, Certificate, Controller, Lfbc, LfbcParams, LoopController,
+    Measurement, SampledLoop, Sampling,
 };
 use twr_model::dopri5::Tolerance;
 use twr_model::stepper::{StepEnd, Stepper};
@@ -227,4 +227,61 @@ impl<C: LoopController> Probe for SampledLoop<C> {
             && !s.contact.slipping(MU)
             && s.torque.abs() < self.torque_limit()
     }
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 3000, ..ProptestConfig::default() })]
+
+    /// The LFBC's V1 set with its limits (Table 2-1's motors, μ = 0.8): at random states
+    /// of the 3-D set {V1 < level, θ in the band} (any speed) the torque stays under T_max
+    /// and the wheels neither lift nor slip.
+    #[test]
+    fn the_lfbc_v1_set_with_limits_keeps_them(
+        u in 0.0f64..1.0, a in -1.0f64..1.0, b in -1.0f64..1.0,
+    ) {
+        let (lfbc, level, (lo, hi)) = limited_lfbc();
+        let set = lfbc.guaranteed_set(0.0, 0.0);
+        let theta = lo + (hi - lo) * u;
+        // θ̇ and ẋ on the boundary along the direction (a, b) from (θ, 0, 0), by bisection.
+        let v1 = |s: f64| set.v1_at(theta, s * a * 8.0, s * b * 4.0);
+        prop_assume!(v1(0.0) < *level);
+        let (mut inside, mut outside) = (0.0, 1.0);
+        if v1(outside) < *level {
+            inside = outside;
+        } else {
+            for _ in 0..50 {
+                let mid = 0.5 * (inside + outside);
+                if v1(mid) < *level { inside = mid } else { outside = mid }
+            }
+        }
+        let (theta_dot, x_dot) = (inside * a * 8.0, inside * b * 4.0);
+        let m = Measurement { x_dot, theta, theta_dot, alpha: 0.0, phi: 0.0, v_ref: 0.0 };
+        let torque = lfbc.torque(&m);
+        prop_assert!(torque.abs() < MOTORS, "T = {torque} at {m:?}");
+        let robot = Robot::new(Params::TABLE_2_1, Incline::new(0.0).unwrap()).unwrap();
+        let c = robot.contact_forces(&State { x: 0.0, x_dot, theta, theta_dot, phi: 0.0 }, torque);
+        prop_assert!(!c.lifted() && !c.slipping(MU), "{c:?} at {m:?}");
+    }
+}
+
+/// The motor-limited LFBC, its limited level and the pitch range of that set.
+fn limited_lfbc() -> &'static (Lfbc, f64, (f64, f64)) {
+    static CELL: OnceLock<(Lfbc, f64, (f64, f64))> = OnceLock::new();
+    CELL.get_or_init(|| {
+        let lfbc = Lfbc::new(&LfbcParams {
+            t_max: MOTORS,
+            ..LfbcParams::DEFAULT
+        })
+        .unwrap();
+        let limited = lfbc.limited_level(0.0, MU);
+        assert_eq!(limited.binding, "|T| < T_max");
+        let set = lfbc.guaranteed_set(0.0, 0.0);
+        let r = *lfbc.region();
+        let inside: Vec<f64> = (0..=20_000)
+            .map(|k| r.theta_min + (r.theta_max - r.theta_min) * k as f64 / 20_000.0)
+            .filter(|&t| set.v1_at(t, 0.0, 0.0) < limited.level)
+            .collect();
+        let range = (inside[0], inside[inside.len() - 1]);
+        (lfbc, limited.level, range)
+    })
 }
