@@ -364,6 +364,18 @@ fn the_certified_criterion_decides_by_proof_only() {
     let pd = FLAT.replace("TwrBaseline", "TwrPd");
     let e = sweep_with(&pd, "theta0_deg:0:60:3", "theta_dot0:0:0:1", c).unwrap_err();
     assert!(e.to_string().contains("no certified set"), "{e}");
-    let e = sweep_with(FLAT, "slope_deg:0:3:2", "theta0:0:0:1", c).unwrap_err();
+    let e = sweep_with(FLAT, "v_ref:0:1:2", "theta0:0:0:1", c).unwrap_err();
     assert!(e.to_string().contains("changes the loop"), "{e}");
+    // A slope sweep has one set per slope (each slope's own design).
+    let slopes = Criterion { horizon: 3.0, ..c };
+    let r = sweep_with(FLAT, "slope_deg:-3:3:3", "theta0:0:0:1", slopes)
+        .unwrap()
+        .csv;
+    let verdicts: Vec<Verdict> = r.points.iter().map(|p| p.verdict).collect();
+    assert_eq!(verdicts, [Verdict::Certified; 3], "{verdicts:?}");
+    assert!(
+        r.points[1].t_end == 0.0 && r.points[0].t_end > 0.0,
+        "{:?}",
+        r.points
+    );
 }

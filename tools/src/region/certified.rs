@@ -61,17 +61,55 @@ const PLANT: [&str; 11] = [
     "preset",
 ];
 
+/// Whether a sweep has one certified set for all points, or one per swept slope.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Scope {
+    /// The axes are initial states: one loop for every point.
+    One,
+    /// A slope axis: each slope (and its design, for a controller with `design_slope`) is
+    /// its own loop.
+    PerSlope,
+}
+
+/// Which certified sets the axes allow, or why none.
+pub fn scope(x: &Axis, y: &Axis) -> Result<Scope, String> {
+    if let Some(axis) = [x, y].into_iter().find(|a| a.var == Var::VRef) {
+        return Err(format!(
+            "the swept {} changes the loop at every point",
+            axis.var.name()
+        ));
+    }
+    Ok(if x.var == Var::Slope || y.var == Var::Slope {
+        Scope::PerSlope
+    } else {
+        Scope::One
+    })
+}
+
 impl CertifiedSet {
-    /// The certified set of `run` swept over `x` × `y`, or why there is none.
+    /// The certified set of `run` swept over `x` × `y` (initial states only), or why there
+    /// is none.
     pub fn of_run(run: &Run, x: &Axis, y: &Axis) -> Result<Self, String> {
-        for axis in [x, y] {
-            if matches!(axis.var, Var::VRef | Var::Slope) {
-                return Err(format!(
-                    "the swept {} changes the loop at every point (certified sets are computed for sweeps of initial states)",
-                    axis.var.name()
-                ));
-            }
+        if scope(x, y)? == Scope::PerSlope {
+            return Err("the slope is swept: each slope has its own set".to_owned());
         }
+        Self::of_plane_run(run)
+    }
+
+    /// The certified set of `run` moved onto the incline `slope` [rad] (and designed there,
+    /// for a controller with `design_slope`), as a slope sweep's point is.
+    pub fn of_run_on_slope(run: &Run, slope: f64) -> Result<Self, String> {
+        let mut run = run.clone();
+        run.plant.push(("terrain".to_owned(), "incline".to_owned()));
+        run.plant.push(("slope".to_owned(), format!("{slope:?}")));
+        if matches!(run.controller.as_str(), "TwrBaseline" | "TwrLfbc") {
+            run.controller_parameters
+                .push(("design_slope".to_owned(), format!("{slope:?}")));
+        }
+        Self::of_plane_run(&run)
+    }
+
+    fn of_plane_run(run: &Run) -> Result<Self, String> {
         let v_ref = match &run.v_ref {
             Signal::Constant(v) => *v,
             _ => return Err("the speed reference changes in time".to_owned()),

@@ -7,7 +7,9 @@
 //! own `fallen`, `lifted` and `slipping` flags) with one batched get of each type; it
 //! records no trajectory.
 
+use std::collections::HashMap;
 use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
+use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
 
 use anyhow::{Context, Result, anyhow, bail, ensure};
@@ -17,7 +19,7 @@ use twr_import::model_description::{Causality, ModelDescription};
 use twr_model::{Params, equilibrium, fall_margin};
 
 use super::axis::{Axis, Var};
-use super::certified::CertifiedSet;
+use super::certified::{CertifiedSet, Scope, scope};
 use super::criterion::{Criterion, Kind, Verdict};
 use super::csv::{CertifiedSlice, LfbcSetup, Point, RegionCsv, RegionHeader};
 use crate::limits;
@@ -432,19 +434,57 @@ pub fn sweep(spec: &SweepSpec) -> Result<SweepResult> {
         &spec.controller.model_description,
     )?;
     let mut c = c;
-    let (certified, certificate_note) = if c.uses_certificate() {
-        match CertifiedSet::of_run(&spec.run, &spec.x, &spec.y) {
-            Ok(set) => (Some(set), None),
-            Err(why) if c.kind == Kind::Certified => {
-                bail!("--criterion certified: this run has no certified set: {why}")
-            }
-            Err(why) => {
-                c.certified_stop = false;
-                (None, Some(why))
-            }
+    // One certified set for the sweep, or one per swept slope (computed when a worker
+    // first needs it, shared by all).
+    let per_slope: Mutex<HashMap<u64, Option<Arc<CertifiedSet>>>> = Mutex::new(HashMap::new());
+    let refuse = |why: String| -> Result<(Option<CertifiedSet>, Option<String>, bool)> {
+        if c.kind == Kind::Certified {
+            bail!("--criterion certified: this run has no certified set: {why}")
+        }
+        Ok((None, Some(why), false))
+    };
+    let (certified, certificate_note, slope_sets) = if c.uses_certificate() {
+        match scope(&spec.x, &spec.y) {
+            Ok(Scope::One) => match CertifiedSet::of_run(&spec.run, &spec.x, &spec.y) {
+                Ok(set) => (Some(set), None, false),
+                Err(why) => refuse(why)?,
+            },
+            Ok(Scope::PerSlope) => (
+                None,
+                Some("one certified set per slope (not drawn)".to_owned()),
+                true,
+            ),
+            Err(why) => refuse(why)?,
         }
     } else {
-        (None, None)
+        (None, None, false)
+    };
+    if certified.is_none() && !slope_sets {
+        c.certified_stop = false;
+    }
+    let slope_axis = if spec.x.var == Var::Slope {
+        Some(&spec.x)
+    } else if spec.y.var == Var::Slope {
+        Some(&spec.y)
+    } else {
+        None
+    };
+    // The set of a point: the sweep's, or its slope's (None: no set for that slope).
+    let set_of = |ix: usize, iy: usize| -> Option<Arc<CertifiedSet>> {
+        if !slope_sets {
+            return None;
+        }
+        let axis = slope_axis?;
+        let slope = axis.si(if axis.var == spec.x.var { ix } else { iy });
+        let key = slope.to_bits();
+        if let Some(found) = per_slope.lock().ok()?.get(&key) {
+            return found.clone();
+        }
+        let set = CertifiedSet::of_run_on_slope(&spec.run, slope)
+            .ok()
+            .map(Arc::new);
+        per_slope.lock().ok()?.insert(key, set.clone());
+        set
     };
 
     let has_v_ref = spec
@@ -502,6 +542,7 @@ pub fn sweep(spec: &SweepSpec) -> Result<SweepResult> {
                 let Some(&index) = indices.get(k) else { break };
                 let (ix, iy) = (index % nx, index / nx);
                 let (x, y) = (spec.x.value(ix), spec.y.value(iy));
+                let slope_set = set_of(ix, iy);
                 let outcome = match point_setup(spec, &params, spec.x.si(ix), spec.y.si(iy))? {
                     None => Outcome {
                         verdict: Verdict::Infeasible,
@@ -517,7 +558,7 @@ pub fn sweep(spec: &SweepSpec) -> Result<SweepResult> {
                                 h,
                                 &spec.run.v_ref,
                                 swept_v_ref,
-                                certified.as_ref(),
+                                certified.as_ref().or(slope_set.as_deref()),
                             )
                             .with_context(|| format!("at x = {x}, y = {y}"))?
                     }

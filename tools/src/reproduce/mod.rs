@@ -546,6 +546,7 @@ fn report_markdown(
                     c.binding.replace('|', "\\|")
                 )
             }
+            (None, Some(note)) if cert > 0 => note.replace('|', "\\|"),
             (None, Some(note)) => format!("none: {}", note.replace('|', "\\|")),
             (None, None) => "none".to_owned(),
         };
