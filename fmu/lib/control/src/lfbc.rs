@@ -16,13 +16,14 @@
 //! On uneven terrain the law is evaluated on the plane tangent at the contact point (the
 //! local α); the α̇ and curvature terms are left out. They cannot simply be added: on a
 //! curve the torque-free combination keeps velocity terms (M l S α' σ ẋ², the α̇ parts of
-//! G's second derivative, G'·α̈) that no G(θ, x) cancels (three coefficient conditions on
-//! one function), so the pitch reads θ'' = a_n + Δ_n − b_n v_n with a terrain term Δ_n.
-//! Then, with Γ = k1 b_n' θ'² + k1 b_n a_n − (k1 b_n² − 1) v_n the law's free quantity,
-//! dV1/ds = z (Γ + k1 b_n Δ_n) − k_d θ' Δ_n: the best law, Γ = −k_z z − k1 b_n Δ_n, leaves
-//! dV1/ds = −k_z z² − k_d θ' Δ_n, not signed where z = 0 and θ' Δ_n < 0 (and V1's own
-//! dependence on α adds ∂V1/∂α α̇). V̇1 ≤ 0 on curved ground needs another CLF, not more
-//! terms in this one.
+//! G's second derivative, G'·α̈ with α̈ = α'' ẋ² + α' ẍ) that no G(θ, x) cancels (three
+//! coefficient conditions on one function), so the pitch reads θ'' = a_n + Δ_n − b_n v_n.
+//! With Γ = k1 b_n' θ'² + k1 b_n a_n − (k1 b_n² − 1) v_n,
+//! dV1/ds = z (Γ + k1 b_n Δ_n) − k_d θ' Δ_n (+ ∂V1/∂α α̇). Where α' = 0 and α'' ≠ 0 (the
+//! bump's steepest points) α̇ = 0 and Δ_n = G' α'' ẋ² /(H ω²) does not depend on the
+//! torque, so at z = 0 V̇1 = −k_d θ' Δ_n whatever the torque: positive when θ' Δ_n < 0.
+//! V1 is not a control-Lyapunov function on such terrain; V̇1 ≤ 0 there needs another
+//! Lyapunov function, not more terms in this law.
 //!
 //! [`LfbcLaw`] is the law at any slope; [`Lfbc`] is the controller the FMU wraps (the law
 //! tabulated on its design slope, with the design values and the guaranteed region

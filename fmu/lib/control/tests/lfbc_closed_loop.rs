@@ -65,3 +65,77 @@ fn recovers_from_large_pitch() {
         assert!(v1_rise <= 0.0, "V1 rose by {v1_rise}");
     }
 }
+
+/// Why the tangent-plane V1 cannot be kept non-increasing on curved ground by any law
+/// (lfbc.rs): at the bump's steepest point (α' = 0, α'' ≠ 0) with z = 0, dV1/dt along the
+/// true bump dynamics does not depend on the torque, and it is positive on one side.
+#[test]
+fn on_the_bump_v1_is_not_a_control_lyapunov_function() {
+    use twr_model::Terrain;
+    use twr_model::terrain::Bump;
+    let params = Params::chapter_4();
+    let bump = Bump::thesis();
+    let law = LfbcLaw::new(params, LfbcGains::default(), 1e9, 0.05).unwrap();
+    // The steepest point on the way up: f'' = 0 between 1.0 and 1.5 m.
+    let (mut lo, mut hi) = (1.0, 1.5);
+    for _ in 0..60 {
+        let mid = 0.5 * (lo + hi);
+        if bump.profile(mid).d2f > 0.0 {
+            lo = mid
+        } else {
+            hi = mid
+        }
+    }
+    let x = 0.5 * (lo + hi);
+    let alpha = bump.profile(x).alpha();
+    let design = law.design(alpha).unwrap();
+    let robot = Robot::new(params, bump).unwrap();
+    let v_ref = 0.5;
+    let measure = |y: &[f64; STATE_DIM]| Measurement {
+        x_dot: y[1],
+        theta: y[2],
+        theta_dot: y[3],
+        alpha: bump.profile(y[0]).alpha(),
+        phi: y[4],
+        v_ref,
+    };
+    // V1 with the construction at the local slope, as the tangent-plane law uses it.
+    let v1 = |y: &[f64; STATE_DIM]| {
+        let m = measure(y);
+        law.terms(&law.design(m.alpha).unwrap(), &m).v1
+    };
+    let mut positive = 0;
+    // Speeds below and above the reference: z = 0 then asks for pitch rates of both signs.
+    for x_dot in [0.2, 0.8] {
+        let theta = design.theta_e + 0.05;
+        // z is affine in θ̇: put it at 0.
+        let z_at = |theta_dot: f64| {
+            let y = [x, x_dot, theta, theta_dot, 0.0];
+            law.terms(&design, &measure(&y)).z
+        };
+        let theta_dot = -z_at(0.0) / (z_at(1.0) - z_at(0.0));
+        let y = [x, x_dot, theta, theta_dot, 0.0];
+        assert!(law.terms(&design, &measure(&y)).z.abs() < 1e-12);
+        let rates: Vec<f64> = [-50.0, 0.0, 50.0]
+            .iter()
+            .map(|&torque| {
+                let dy = robot.derivative(&y, torque);
+                let e = 1e-6;
+                let shift = |s: f64| std::array::from_fn(|i| y[i] + s * e * dy[i]);
+                (v1(&shift(1.0)) - v1(&shift(-1.0))) / (2.0 * e)
+            })
+            .collect();
+        let scale = rates[1].abs().max(1e-9);
+        for r in &rates {
+            assert!(
+                (r - rates[1]).abs() < 1e-5 * scale + 1e-9,
+                "torque moves dV1/dt at z = 0: {rates:?}"
+            );
+        }
+        positive += usize::from(rates[1] > 1e-6);
+    }
+    assert_eq!(
+        positive, 1,
+        "dV1/dt at z = 0 should be positive on exactly one side"
+    );
+}
