@@ -190,6 +190,15 @@ impl<C: LoopController> SampledLoop<C> {
         h: f64,
         tol: Tolerance,
     ) -> Result<Self, CertificateError> {
+        let refuse = |why: String| Err(CertificateError::NoFixedPoint(why));
+        if let Err(e) = tol.validate() {
+            return refuse(e.to_string());
+        }
+        if !(h.is_finite() && h > 0.0 && t_max > 0.0 && mu >= 0.0 && v_ref.is_finite()) {
+            return refuse(format!(
+                "step {h} s, T_max {t_max} N m, mu {mu}, v_ref {v_ref} m/s: not a loop to certify"
+            ));
+        }
         let plane =
             Incline::new(alpha).map_err(|e| CertificateError::NoFixedPoint(e.to_string()))?;
         let robot =
@@ -225,8 +234,9 @@ impl<C: LoopController> SampledLoop<C> {
     }
 
     fn stepper(&self) -> Stepper<Incline> {
+        // The tolerance was checked in `new`.
         Stepper::new(self.robot.clone(), self.tol, State::default())
-            .expect("the tolerance was accepted by the plant")
+            .unwrap_or_else(|_| unreachable!("tolerance checked in SampledLoop::new"))
     }
 
     /// One communication step from `x` (length [`SampledLoop::dim`]), with a fresh
@@ -350,6 +360,12 @@ impl<C: LoopController> SampledLoop<C> {
         let mut stepper = self.stepper();
         let xe = self.fixed_point(&mut stepper)?;
         let ad = self.jacobian(&mut stepper, &xe);
+        // Eigenvalues of a matrix with NaN do not converge (nalgebra loops): refuse first.
+        if ad.iter().any(|v| !v.is_finite()) {
+            return Err(CertificateError::NoFixedPoint(
+                "the loop's linearization is not finite".to_owned(),
+            ));
+        }
         let spectral_radius = ad
             .complex_eigenvalues()
             .iter()

@@ -285,3 +285,40 @@ fn limited_lfbc() -> &'static (Lfbc, f64, (f64, f64)) {
         (lfbc, limited.level, range)
     })
 }
+
+/// Loops that cannot be certified are errors, never a panic or a hang.
+#[test]
+fn impossible_loops_are_refused() {
+    let b = || Baseline::new(&BaselineParams::DEFAULT).unwrap();
+    let bad_tol = Tolerance {
+        rtol: 5.0,
+        atol: 1e-3,
+    };
+    assert!(SampledLoop::new(Params::TABLE_2_1, 0.0, b(), MU, 1e4, 0.0, H, bad_tol).is_err());
+    for (mu, t_max, v_ref, h) in [
+        (f64::NAN, 1e4, 0.0, H),
+        (MU, -1.0, 0.0, H),
+        (MU, 1e4, f64::INFINITY, H),
+        (MU, 1e4, 0.0, 0.0),
+    ] {
+        assert!(SampledLoop::new(Params::TABLE_2_1, 0.0, b(), mu, t_max, v_ref, h, TOL).is_err());
+    }
+    // No equilibrium on 10° for Table 2-1; a huge body overflows the fixed point.
+    let steep = SampledLoop::new(Params::TABLE_2_1, 0.17, b(), MU, 1e4, 0.0, H, TOL).unwrap();
+    assert!(steep.certify(Sampling::for_dim(4)).is_err());
+    let huge = Params {
+        M: 1e300,
+        ..Params::TABLE_2_1
+    };
+    if let Ok(l) = SampledLoop::new(huge, 0.0, b(), MU, 1e4, 0.0, H, TOL) {
+        assert!(l.certify(Sampling::for_dim(4)).is_err());
+    }
+    // A torque limit too small for any ball.
+    let weak = Baseline::new(&BaselineParams {
+        t_max: 1e-12,
+        ..BaselineParams::DEFAULT
+    })
+    .unwrap();
+    let l = SampledLoop::new(Params::TABLE_2_1, 0.0, weak, MU, 1e-12, 0.0, H, TOL).unwrap();
+    assert!(l.certify(Sampling::for_dim(4)).is_err());
+}
