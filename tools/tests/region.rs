@@ -29,6 +29,18 @@ fn run_sweep(
     y: &str,
     shard: (usize, usize),
 ) -> SweepResult {
+    try_sweep(scenario, run, x, y, shard, Criterion::default()).unwrap()
+}
+
+/// A sweep of `scenario` (TOML text, or a file under tools/ if it ends in `.toml`).
+fn try_sweep(
+    scenario: &str,
+    run: Option<&str>,
+    x: &str,
+    y: &str,
+    shard: (usize, usize),
+    criterion: Criterion,
+) -> anyhow::Result<SweepResult> {
     let file = if scenario.ends_with(".toml") {
         ScenarioFile::from_file(&Path::new(env!("CARGO_MANIFEST_DIR")).join(scenario)).unwrap()
     } else {
@@ -44,13 +56,12 @@ fn run_sweep(
         controller: &controller,
         x: x.parse().unwrap(),
         y: y.parse().unwrap(),
-        criterion: Criterion::default(),
+        criterion,
         shard,
         threads: Some(2),
         progress: false,
         yes: false,
     })
-    .unwrap()
 }
 
 const X: &str = "theta0_deg:-80:80:5";
@@ -228,23 +239,7 @@ fn sweep_with(
     y: &str,
     criterion: Criterion,
 ) -> anyhow::Result<SweepResult> {
-    let file = ScenarioFile::parse(scenario).unwrap();
-    let run = twr_tools::region::select_run(&file, None).unwrap();
-    let plant = twr_import::open(&fmu_dir().join("TwrPlant.fmu")).unwrap();
-    let controller = twr_import::open(&fmu_dir().join(format!("{}.fmu", run.controller))).unwrap();
-    sweep(&SweepSpec {
-        scenario: "test".into(),
-        run,
-        plant: &plant,
-        controller: &controller,
-        x: x.parse().unwrap(),
-        y: y.parse().unwrap(),
-        criterion,
-        shard: (0, 1),
-        threads: Some(2),
-        progress: false,
-        yes: false,
-    })
+    try_sweep(scenario, None, x, y, (0, 1), criterion)
 }
 
 const FLAT: &str = r#"

@@ -248,13 +248,6 @@ impl<C: LoopController> SampledLoop<C> {
 
     fn step_with(&self, stepper: &mut Stepper<Incline>, x: &[f64]) -> LoopStep {
         let k = C::LOOP_STATE;
-        let mut controller = self.controller.clone();
-        if k > 0 {
-            let mut saved = vec![0.0; C::STATE_LEN];
-            controller.save(&mut saved);
-            saved[..k].copy_from_slice(&x[..k]);
-            controller.restore(&saved);
-        }
         let m = Measurement {
             x_dot: x[k],
             theta: x[k + 1],
@@ -263,7 +256,17 @@ impl<C: LoopController> SampledLoop<C> {
             phi: 0.0,
             v_ref: self.v_ref,
         };
-        let torque = controller.torque(&m);
+        // A law with loop state runs on a copy holding X's part; a static law (the LFBC,
+        // whose copy would be its 33 KB table) is evaluated as it is.
+        let mut copy = (k > 0).then(|| {
+            let mut c = self.controller.clone();
+            let mut saved = vec![0.0; C::STATE_LEN];
+            c.save(&mut saved);
+            saved[..k].copy_from_slice(&x[..k]);
+            c.restore(&saved);
+            c
+        });
+        let torque = copy.as_ref().unwrap_or(&self.controller).torque(&m);
         let start = State {
             x: 0.0,
             x_dot: m.x_dot,
@@ -277,9 +280,13 @@ impl<C: LoopController> SampledLoop<C> {
             stepper.step(torque, 0.0, self.h, true),
             Ok(StepEnd::Complete)
         );
-        controller.advance(&m, self.h);
-        let mut saved = vec![0.0; C::STATE_LEN];
-        controller.save(&mut saved);
+        let mut saved = [0.0; 4];
+        if let Some(c) = copy.as_mut() {
+            c.advance(&m, self.h);
+            let mut all = vec![0.0; C::STATE_LEN];
+            c.save(&mut all);
+            saved[..k].copy_from_slice(&all[..k]);
+        }
         let s = stepper.state();
         LoopStep {
             next: Self::state(&saved, s.x_dot, s.theta, s.theta_dot),
@@ -599,10 +606,16 @@ impl CubeGrid {
 
 impl Certificate {
     /// V(X) = (X − X_e)ᵀ P (X − X_e).
+    /// No allocation: the sweeps evaluate it at every communication step.
     pub fn value(&self, x: &[f64]) -> f64 {
         let n = self.dim;
-        let d = DVector::from_fn(n, |i, _| x[i] - self.equilibrium[i]);
-        (d.transpose() * &self.p * &d)[(0, 0)]
+        let mut d = [0.0; 4];
+        for (di, (xi, ei)) in d.iter_mut().zip(x.iter().zip(&self.equilibrium)).take(n) {
+            *di = xi - ei;
+        }
+        (0..n)
+            .map(|i| d[i] * (0..n).map(|j| self.p[(i, j)] * d[j]).sum::<f64>())
+            .sum()
     }
 
     /// X is in the certified set.

@@ -877,18 +877,9 @@ impl GuaranteedSet<'_> {
         self.lfbc.law.terms(design, &m).v1
     }
 
-    /// V1 at (θ, θ̇) [rad, rad/s].
+    /// V1 at (θ, θ̇) [rad, rad/s], at the set's speed.
     pub fn v1(&self, theta: f64, theta_dot: f64) -> f64 {
-        let design = &self.lfbc.design;
-        let m = Measurement {
-            x_dot: self.x_dot,
-            theta,
-            theta_dot,
-            alpha: design.alpha,
-            phi: 0.0,
-            v_ref: self.v_ref,
-        };
-        self.lfbc.law.terms(design, &m).v1
+        self.v1_at(theta, theta_dot, self.x_dot)
     }
 
     /// The V1 level of the set.
