@@ -13,11 +13,11 @@ fn step_for(t: &TerrainKind) -> f64 {
 
 /// The largest |d^k f| of the terrain over its curved extent (1 for planes).
 fn peak(t: &TerrainKind, k: usize) -> f64 {
-    let get = move |p: &Profile| [p.f, p.df, p.d2f, p.d3f][k].abs();
+    let get = move |p: &Profile| [p.f, p.df, p.d2f, p.d3f, p.d4f][k].abs();
     maximize_over_extent(t, get).map_or(1.0, |(_, v)| v.max(1e-12))
 }
 
-/// f', f'', f''' are the derivatives of f, f', f'' (to 1e-6 of each one's peak).
+/// f', f'', f''', f'''' are the derivatives of f, f', f'', f''' (to 1e-6 of each one's peak).
 #[test]
 fn derivatives_match_finite_differences() {
     check_property(
@@ -35,6 +35,7 @@ fn derivatives_match_finite_differences() {
                 (p.df, central_difference(|x| t.profile(x).f, x, h), 1),
                 (p.d2f, central_difference(|x| t.profile(x).df, x, h), 2),
                 (p.d3f, central_difference(|x| t.profile(x).d2f, x, h), 3),
+                (p.d4f, central_difference(|x| t.profile(x).d3f, x, h), 4),
             ];
             Ok(checks
                 .iter()

@@ -44,6 +44,7 @@
 #![warn(missing_docs)]
 
 pub mod dopri5;
+pub mod dual;
 pub mod equilibrium;
 pub mod geometry;
 pub mod linearize;
@@ -60,7 +61,7 @@ pub use geometry::ContactGeometry;
 pub use linearize::{Linearization, OperatingPoint, horizontal_closed_form, linearize};
 pub use num::Num;
 pub use params::{ParamError, Params, Preset};
-pub use robot::{Accelerations, ContactForces, Energy, Kinematics, ModelError, Robot};
+pub use robot::{Accelerations, ContactForces, Energy, Kinematics, ModelError, Observables, Robot};
 pub use state::{STATE_DIM, State};
 pub use stepper::fall_margin;
 pub use terrain::{Terrain, TerrainKind};

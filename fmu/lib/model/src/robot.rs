@@ -1,6 +1,7 @@
 //! Equations of motion, energy, kinematics and contact forces of the robot on a terrain
 //! (MODEL.md §2-§4).
 
+use crate::dual::Scalar;
 use crate::geometry::ContactGeometry;
 use crate::params::{ParamError, Params};
 use crate::state::{STATE_DIM, State};
@@ -41,38 +42,38 @@ impl From<HollowTooTight> for ModelError {
 
 /// Second derivatives of the generalised coordinates.
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Accelerations {
+pub struct Accelerations<S = f64> {
     /// ẍ [m/s²].
-    pub x_ddot: f64,
+    pub x_ddot: S,
     /// θ̈ [rad/s²].
-    pub theta_ddot: f64,
+    pub theta_ddot: S,
     /// ẅ: acceleration of the wheel centre along its path, d(σẋ)/dt [m/s²].
-    pub w_ddot: f64,
+    pub w_ddot: S,
 }
 
 /// Mechanical energy (MODEL.md §3); potential energy counts heights from z = 0.
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Energy {
+pub struct Energy<S = f64> {
     /// Kinetic energy K [J].
-    pub kinetic: f64,
+    pub kinetic: S,
     /// Potential energy V [J].
-    pub potential: f64,
+    pub potential: S,
 }
 
-impl Energy {
+impl<S: Scalar> Energy<S> {
     /// E = K + V [J].
-    pub fn total(&self) -> f64 {
+    pub fn total(&self) -> S {
         self.kinetic + self.potential
     }
 }
 
 /// The force the terrain exerts on the robot at the contact point, summed over wheels.
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct ContactForces {
+pub struct ContactForces<S = f64> {
     /// Normal force N [N] along n = (−sin α, cos α); ≤ 0 means the wheels lift off.
-    pub normal: f64,
+    pub normal: S,
     /// Tangential (friction) force F_t [N] along t = (cos α, sin α), > 0 pushing forward.
-    pub tangential: f64,
+    pub tangential: S,
 }
 
 impl ContactForces {
@@ -216,13 +217,6 @@ impl<T: Terrain> Robot<T> {
         }
     }
 
-    /// Torque transmitted to the wheels τ = T − b (φ̇ − θ̇) [N m] for motor torque T [N m].
-    #[inline]
-    fn transmitted(&self, g: &ContactGeometry, s: &State, torque: f64) -> f64 {
-        let relative_rate = g.sigma * s.x_dot / self.params.r - s.theta_dot;
-        torque - self.params.b * relative_rate
-    }
-
     /// Motor power P = T (φ̇ − θ̇) [W]: the motor turns the wheels relative to the body.
     pub fn motor_power(&self, s: &State, torque: f64) -> f64 {
         self.motor_power_on(&self.geometry(s.x), s, torque)
@@ -243,22 +237,45 @@ impl<T: Terrain> Robot<T> {
     /// ẍ, θ̈ (and ẅ) at state `s`, whose x and θ are those of `k` (MODEL.md §4).
     #[inline]
     pub fn accelerations_with(&self, k: &Kinematics, s: &State, torque: f64) -> Accelerations {
+        self.accelerations_of(
+            &k.geometry,
+            k.sin_theta,
+            k.cos_theta,
+            s.x_dot,
+            s.theta_dot,
+            torque,
+        )
+    }
+
+    /// The equations of motion over any [`Scalar`] (MODEL.md §4): with `f64` the model,
+    /// with dual numbers also its exact directional derivative. `sin_t`, `cos_t` are
+    /// those of θ; the geometry is that at x.
+    #[inline]
+    pub fn accelerations_of<S: Scalar>(
+        &self,
+        g: &ContactGeometry<S>,
+        sin_t: S,
+        cos_t: S,
+        x_dot: S,
+        theta_dot: S,
+        torque: S,
+    ) -> Accelerations<S> {
         let p = &self.params;
         let d = &self.derived;
-        let g = &k.geometry;
-        let tau = self.transmitted(g, s, torque);
-        let (sin_t, cos_t) = (k.sin_theta, k.cos_theta);
+        // Torque transmitted to the wheels τ = T − b (φ̇ − θ̇).
+        let relative_rate = g.sigma * x_dot / p.r - theta_dot;
+        let tau = torque - relative_rate * p.b;
         // cos(θ+α), sin(θ+α) without trigonometric calls on α.
         let c = cos_t * g.cos_alpha - sin_t * g.sin_alpha;
         let sn = sin_t * g.cos_alpha + cos_t * g.sin_alpha;
-        let mlc = d.Ml * c;
-        let r1 = tau / p.r + d.Ml * sn * s.theta_dot * s.theta_dot - d.M_t * p.g * g.sin_alpha;
-        let r2 = -tau + d.Ml * p.g * sin_t + d.Ml * sn * g.dalpha_dx * g.sigma * s.x_dot * s.x_dot;
-        let inv_det = 1.0 / (d.m_eff * d.J - mlc * mlc);
-        let w_ddot = (d.J * r1 - mlc * r2) * inv_det;
-        let theta_ddot = (d.m_eff * r2 - mlc * r1) * inv_det;
+        let mlc = c * d.Ml;
+        let r1 = tau / p.r + sn * d.Ml * theta_dot * theta_dot - g.sin_alpha * (d.M_t * p.g);
+        let r2 = -tau + sin_t * (d.Ml * p.g) + sn * d.Ml * g.dalpha_dx * g.sigma * x_dot * x_dot;
+        let inv_det = S::constant(1.0) / (S::constant(d.m_eff * d.J) - mlc * mlc);
+        let w_ddot = (r1 * d.J - mlc * r2) * inv_det;
+        let theta_ddot = (r2 * d.m_eff - mlc * r1) * inv_det;
         Accelerations {
-            x_ddot: (w_ddot - g.dsigma_dx * s.x_dot * s.x_dot) / g.sigma,
+            x_ddot: (w_ddot - g.dsigma_dx * x_dot * x_dot) / g.sigma,
             theta_ddot,
             w_ddot,
         }
@@ -303,17 +320,28 @@ impl<T: Terrain> Robot<T> {
 
     /// [`Robot::energy`] with the kinematics of `s` already computed.
     pub fn energy_with(&self, k: &Kinematics, s: &State) -> Energy {
+        self.energy_of(&k.geometry, k.sin_theta, k.cos_theta, s.x_dot, s.theta_dot)
+    }
+
+    /// [`Robot::energy`] over any [`Scalar`].
+    #[inline]
+    pub fn energy_of<S: Scalar>(
+        &self,
+        g: &ContactGeometry<S>,
+        sin_t: S,
+        cos_t: S,
+        x_dot: S,
+        theta_dot: S,
+    ) -> Energy<S> {
         let p = &self.params;
         let d = &self.derived;
-        let g = &k.geometry;
-        let (sin_t, cos_t) = (k.sin_theta, k.cos_theta);
         let c = cos_t * g.cos_alpha - sin_t * g.sin_alpha;
-        let w_dot = g.sigma * s.x_dot;
+        let w_dot = g.sigma * x_dot;
         Energy {
-            kinetic: 0.5 * d.m_eff * w_dot * w_dot
-                + d.Ml * c * w_dot * s.theta_dot
-                + 0.5 * d.J * s.theta_dot * s.theta_dot,
-            potential: d.M_t * p.g * (g.z + p.r * g.cos_alpha) + d.Ml * p.g * cos_t,
+            kinetic: w_dot * (0.5 * d.m_eff) * w_dot
+                + c * d.Ml * w_dot * theta_dot
+                + theta_dot * (0.5 * d.J) * theta_dot,
+            potential: (g.z + g.cos_alpha * p.r) * (d.M_t * p.g) + cos_t * (d.Ml * p.g),
         }
     }
 
@@ -359,22 +387,88 @@ impl<T: Terrain> Robot<T> {
 
     /// [`Robot::contact_forces`] with the kinematics of `s` already computed.
     pub fn contact_forces_with(&self, k: &Kinematics, s: &State, torque: f64) -> ContactForces {
+        self.contact_forces_of(
+            &k.geometry,
+            k.sin_theta,
+            k.cos_theta,
+            s.x_dot,
+            s.theta_dot,
+            torque,
+        )
+    }
+
+    /// [`Robot::contact_forces`] over any [`Scalar`].
+    #[inline]
+    pub fn contact_forces_of<S: Scalar>(
+        &self,
+        g: &ContactGeometry<S>,
+        sin_t: S,
+        cos_t: S,
+        x_dot: S,
+        theta_dot: S,
+        torque: S,
+    ) -> ContactForces<S> {
         let p = &self.params;
         let d = &self.derived;
-        let g = &k.geometry;
-        let a = self.accelerations_with(k, s, torque);
-        let (sin_t, cos_t) = (k.sin_theta, k.cos_theta);
+        let a = self.accelerations_of(g, sin_t, cos_t, x_dot, theta_dot, torque);
         let c = cos_t * g.cos_alpha - sin_t * g.sin_alpha;
         let sn = sin_t * g.cos_alpha + cos_t * g.sin_alpha;
-        let omega2 = s.theta_dot * s.theta_dot;
+        let omega2 = theta_dot * theta_dot;
         // Ẅ = ẅ t + σ ẋ α̇ n; the body adds l θ̈ (cos θ, −sin θ) − l θ̇² (sin θ, cos θ).
-        let centripetal = g.sigma * g.dalpha_dx * s.x_dot * s.x_dot;
+        let centripetal = g.sigma * g.dalpha_dx * x_dot * x_dot;
         ContactForces {
-            tangential: d.M_t * a.w_ddot
-                + d.Ml * (a.theta_ddot * c - omega2 * sn)
-                + d.M_t * p.g * g.sin_alpha,
-            normal: d.M_t * centripetal - d.Ml * (a.theta_ddot * sn + omega2 * c)
-                + d.M_t * p.g * g.cos_alpha,
+            tangential: a.w_ddot * d.M_t
+                + (a.theta_ddot * c - omega2 * sn) * d.Ml
+                + g.sin_alpha * (d.M_t * p.g),
+            normal: centripetal * d.M_t - (a.theta_ddot * sn + omega2 * c) * d.Ml
+                + g.cos_alpha * (d.M_t * p.g),
         }
     }
+
+    /// Everything the FMUs report about state `y` under motor torque `torque`, over any
+    /// [`Scalar`]: with dual numbers seeded by (dy, dT), the exact directional derivative
+    /// of the right-hand side and of every continuous output.
+    pub fn observables<S: Scalar>(&self, y: &[S; STATE_DIM], torque: S) -> Observables<S> {
+        let [x, x_dot, theta, theta_dot, _] = *y;
+        let g = ContactGeometry::at(x, &self.terrain.profile(x.value()), self.params.r);
+        let (sin_t, cos_t) = theta.sin_cos();
+        let a = self.accelerations_of(&g, sin_t, cos_t, x_dot, theta_dot, torque);
+        let wheel_rate = g.sigma * x_dot / self.params.r;
+        let contact = self.contact_forces_of(&g, sin_t, cos_t, x_dot, theta_dot, torque);
+        Observables {
+            derivative: [x_dot, a.x_ddot, theta_dot, a.theta_ddot, wheel_rate],
+            wheel_rate,
+            alpha: g.alpha_of(),
+            alpha_dot: g.dalpha_dx * x_dot,
+            z: g.z,
+            energy: self.energy_of(&g, sin_t, cos_t, x_dot, theta_dot).total(),
+            motor_power: torque * (wheel_rate - theta_dot),
+            normal: contact.normal,
+            tangential: contact.tangential,
+        }
+    }
+}
+
+/// The right-hand side and the continuous outputs at one state and torque (see
+/// [`Robot::observables`]).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Observables<S = f64> {
+    /// [ẋ, ẍ, θ̇, θ̈, φ̇].
+    pub derivative: [S; STATE_DIM],
+    /// φ̇ = σ ẋ / r [rad/s].
+    pub wheel_rate: S,
+    /// α [rad].
+    pub alpha: S,
+    /// α̇ [rad/s].
+    pub alpha_dot: S,
+    /// f(x) [m].
+    pub z: S,
+    /// E = K + V [J].
+    pub energy: S,
+    /// T (φ̇ − θ̇) [W].
+    pub motor_power: S,
+    /// N [N].
+    pub normal: S,
+    /// F_t [N].
+    pub tangential: S,
 }

@@ -95,11 +95,16 @@ impl Terrain for Bump {
         let g1 = -2.0 * u * q2;
         let g2 = -2.0 * q2 - 8.0 * u * u * q3;
         let g3 = -24.0 * u * q3 - 48.0 * u * u * u * q3 * q;
+        let u2 = u * u;
+        let g4 = -24.0 * q3 - 288.0 * u2 * q3 * q - 384.0 * u2 * u2 * q3 * q2;
         Profile {
             f,
             df: f * g1 / h,
             d2f: f * (g2 + g1 * g1) / (h * h),
             d3f: f * (g3 + 3.0 * g1 * g2 + g1 * g1 * g1) / (h * h * h),
+            // Faà di Bruno for exp(g): g⁗ + 4 g' g‴ + 3 g''² + 6 g'² g'' + g'⁴.
+            d4f: f * (g4 + 4.0 * g1 * g3 + 3.0 * g2 * g2 + 6.0 * g1 * g1 * g2 + g1 * g1 * g1 * g1)
+                / (h * h * h * h),
         }
     }
 

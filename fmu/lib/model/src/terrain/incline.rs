@@ -40,6 +40,7 @@ impl Terrain for Incline {
             df: self.tan_slope,
             d2f: 0.0,
             d3f: 0.0,
+            d4f: 0.0,
         }
     }
 

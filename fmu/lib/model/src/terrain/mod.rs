@@ -28,7 +28,8 @@ pub(crate) fn resolvable(length: f64, at: f64) -> bool {
     length.is_finite() && length >= MIN_FEATURE && length >= 1e-9 * at.abs()
 }
 
-/// The terrain height and its first three derivatives at one x.
+/// The terrain height and its first four derivatives at one x (the fourth is what the
+/// exact Jacobian of the equations of motion needs: they contain f''').
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct Profile {
     /// Height f(x) [m].
@@ -39,6 +40,8 @@ pub struct Profile {
     pub d2f: f64,
     /// f'''(x) [1/m²].
     pub d3f: f64,
+    /// f''''(x) [1/m³].
+    pub d4f: f64,
 }
 
 impl Profile {
@@ -66,10 +69,10 @@ pub struct Extent {
     pub resolution: f64,
 }
 
-/// A terrain z = f(x), at least C³. Implementations must be cheap and allocation-free:
+/// A terrain z = f(x), at least C⁴. Implementations must be cheap and allocation-free:
 /// the equations of motion evaluate `profile` several times per integrator step.
 pub trait Terrain {
-    /// f, f', f'', f''' at `x` [m].
+    /// f, f', f'', f''', f'''' at `x` [m].
     fn profile(&self, x: f64) -> Profile;
 
     /// Where the terrain is curved; `None` if its curvature is zero everywhere.

@@ -139,6 +139,7 @@ impl Terrain for Table {
             df: self.prefix_kink[lo],
             d2f: 0.0,
             d3f: 0.0,
+            d4f: 0.0,
         };
         let norm = 1.0 / (2.0 * PI).sqrt();
         for (&knot, &kink) in self.knots[lo..hi].iter().zip(&self.kinks[lo..hi]) {
@@ -150,6 +151,7 @@ impl Terrain for Table {
             out.df += kink * cumulative;
             out.d2f += kink * density / w;
             out.d3f -= kink * v * density / (w * w);
+            out.d4f += kink * (v * v - 1.0) * density / (w * w * w);
         }
         out
     }

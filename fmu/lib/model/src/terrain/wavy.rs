@@ -59,6 +59,7 @@ impl Terrain for Wavy {
             df: a * k * s,
             d2f: a * k * k * c,
             d3f: -a * k * k * k * s,
+            d4f: -a * k * k * k * k * c,
         }
     }
 
