@@ -1,6 +1,7 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="2.0" modelName="TwrPlant" guid="{eac69842-1a07-78c9-af60-b1646a90d976}" description="Two-wheeled robot (pendulum body on wheels, no slip) on flat, inclined or uneven terrain" version="0.1.0" generationTool="twr-fmi2 0.1.0" variableNamingConvention="flat" numberOfEventIndicators="0">
-  <CoSimulation modelIdentifier="TwrPlant" needsExecutionTool="false" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false" maxOutputDerivativeOrder="0" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="false"/>
+<fmiModelDescription fmiVersion="2.0" modelName="TwrPlant" guid="{d588f36d-65fd-d49a-e67b-c32365e8cf48}" description="Two-wheeled robot (pendulum body on wheels, no slip) on flat, inclined or uneven terrain" version="0.1.0" generationTool="twr-fmi2 0.1.0" variableNamingConvention="flat" numberOfEventIndicators="3">
+  <ModelExchange modelIdentifier="TwrPlant" needsExecutionTool="false" completedIntegratorStepNotNeeded="true" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="true"/>
+  <CoSimulation modelIdentifier="TwrPlant" needsExecutionTool="false" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false" maxOutputDerivativeOrder="0" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="true"/>
   <UnitDefinitions>
     <Unit name="1">
       <BaseUnit/>
@@ -41,6 +42,9 @@
     <Unit name="rad/s">
       <BaseUnit s="-1" rad="1"/>
     </Unit>
+    <Unit name="rad/s2">
+      <BaseUnit s="-2" rad="1"/>
+    </Unit>
   </UnitDefinitions>
   <TypeDefinitions>
     <SimpleType name="TerrainKind">
@@ -71,19 +75,19 @@
     <ScalarVariable name="T" valueReference="0" description="Total motor torque on the wheels, &gt; 0 drives forward; the body receives -T; saturated at +-T_max" causality="input" variability="continuous">
       <Real unit="N.m" start="0.0"/>
     </ScalarVariable>
-    <ScalarVariable name="x" valueReference="1" description="Horizontal position of the wheel-terrain contact point" causality="output" variability="continuous" initial="calculated">
+    <ScalarVariable name="x" valueReference="1" description="Horizontal position of the wheel-terrain contact point (continuous state)" causality="output" variability="continuous" initial="calculated">
       <Real unit="m"/>
     </ScalarVariable>
-    <ScalarVariable name="x_dot" valueReference="2" description="Horizontal speed of the contact point" causality="output" variability="continuous" initial="calculated">
+    <ScalarVariable name="x_dot" valueReference="2" description="Horizontal speed of the contact point (continuous state)" causality="output" variability="continuous" initial="calculated">
       <Real unit="m/s"/>
     </ScalarVariable>
-    <ScalarVariable name="theta" valueReference="3" description="Body pitch from vertical, &gt; 0 with the centre of mass ahead of the axle" causality="output" variability="continuous" initial="calculated">
+    <ScalarVariable name="theta" valueReference="3" description="Body pitch from vertical, &gt; 0 with the centre of mass ahead of the axle (continuous state)" causality="output" variability="continuous" initial="calculated">
       <Real unit="rad"/>
     </ScalarVariable>
-    <ScalarVariable name="theta_dot" valueReference="4" description="Pitch rate" causality="output" variability="continuous" initial="calculated">
+    <ScalarVariable name="theta_dot" valueReference="4" description="Pitch rate (continuous state)" causality="output" variability="continuous" initial="calculated">
       <Real unit="rad/s"/>
     </ScalarVariable>
-    <ScalarVariable name="phi" valueReference="5" description="Wheel angle relative to the world, &gt; 0 rolling forward" causality="output" variability="continuous" initial="calculated">
+    <ScalarVariable name="phi" valueReference="5" description="Wheel angle relative to the world, &gt; 0 rolling forward (continuous state)" causality="output" variability="continuous" initial="calculated">
       <Real unit="rad"/>
     </ScalarVariable>
     <ScalarVariable name="phi_dot" valueReference="6" description="Wheel rate sigma x_dot / r (no slip on a curve)" causality="output" variability="continuous" initial="calculated">
@@ -110,13 +114,13 @@
     <ScalarVariable name="F_t" valueReference="13" description="Tangential contact force along the ground, &gt; 0 pushing forward" causality="output" variability="continuous" initial="calculated">
       <Real unit="N"/>
     </ScalarVariable>
-    <ScalarVariable name="fallen" valueReference="14" description="The body has reached the ground: |theta + alpha| &gt;= pi/2 (sticky)" causality="output" variability="discrete" initial="calculated">
+    <ScalarVariable name="fallen" valueReference="14" description="The body has reached the ground: |theta + alpha| &gt;= pi/2 (sticky; under Model Exchange updated at events)" causality="output" variability="discrete" initial="calculated">
       <Boolean/>
     </ScalarVariable>
-    <ScalarVariable name="lifted" valueReference="15" description="The wheels lift off: N &lt;= 0" causality="output" variability="discrete" initial="calculated">
+    <ScalarVariable name="lifted" valueReference="15" description="The wheels lift off: N &lt;= 0 (under Model Exchange updated at events)" causality="output" variability="discrete" initial="calculated">
       <Boolean/>
     </ScalarVariable>
-    <ScalarVariable name="slipping" valueReference="16" description="Friction cannot hold: |F_t| &gt; mu N" causality="output" variability="discrete" initial="calculated">
+    <ScalarVariable name="slipping" valueReference="16" description="Friction cannot hold: |F_t| &gt; mu N (under Model Exchange updated at events)" causality="output" variability="discrete" initial="calculated">
       <Boolean/>
     </ScalarVariable>
     <ScalarVariable name="alpha_limit" valueReference="17" description="Steepest slope with an equilibrium, asin(M l / ((M + n_w m) r))" causality="calculatedParameter" variability="fixed" initial="calculated">
@@ -194,35 +198,57 @@
     <ScalarVariable name="theta_dot0" valueReference="41" description="Initial pitch rate" causality="parameter" variability="fixed" initial="exact">
       <Real unit="rad/s" start="0.0"/>
     </ScalarVariable>
-    <ScalarVariable name="stop_on_fall" valueReference="42" description="End the run (fmi2Discard) at the instant the body reaches the ground" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="stop_on_fall" valueReference="42" description="End the run at the instant the body reaches the ground (Co-Simulation: fmi2Discard; Model Exchange: terminateSimulation at the event)" causality="parameter" variability="fixed" initial="exact">
       <Boolean start="true"/>
     </ScalarVariable>
-    <ScalarVariable name="rtol" valueReference="43" description="Relative tolerance of the adaptive integrator (the experiment&apos;s tolerance, if tighter, wins)" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="rtol" valueReference="43" description="Relative tolerance of the adaptive integrator of doStep (the experiment&apos;s tolerance, if tighter, wins); unused under Model Exchange" causality="parameter" variability="fixed" initial="exact">
       <Real unit="1" start="1e-8"/>
     </ScalarVariable>
     <ScalarVariable name="preset" valueReference="44" description="Robot parameters: custom (the values below) or a named preset" causality="parameter" variability="fixed" initial="exact">
       <Enumeration declaredType="RobotPreset" start="1"/>
     </ScalarVariable>
+    <ScalarVariable name="der_x" valueReference="45" description="Time derivative of x: x_dot" causality="local" variability="continuous" initial="calculated">
+      <Real unit="m/s" derivative="2"/>
+    </ScalarVariable>
+    <ScalarVariable name="der_x_dot" valueReference="46" description="Time derivative of x_dot: the contact point&apos;s horizontal acceleration" causality="local" variability="continuous" initial="calculated">
+      <Real unit="m/s2" derivative="3"/>
+    </ScalarVariable>
+    <ScalarVariable name="der_theta" valueReference="47" description="Time derivative of theta: theta_dot" causality="local" variability="continuous" initial="calculated">
+      <Real unit="rad/s" derivative="4"/>
+    </ScalarVariable>
+    <ScalarVariable name="der_theta_dot" valueReference="48" description="Time derivative of theta_dot: the pitch acceleration" causality="local" variability="continuous" initial="calculated">
+      <Real unit="rad/s2" derivative="5"/>
+    </ScalarVariable>
+    <ScalarVariable name="der_phi" valueReference="49" description="Time derivative of phi: sigma x_dot / r" causality="local" variability="continuous" initial="calculated">
+      <Real unit="rad/s" derivative="6"/>
+    </ScalarVariable>
   </ModelVariables>
   <ModelStructure>
     <Outputs>
-      <Unknown index="2" dependencies=""/>
-      <Unknown index="3" dependencies=""/>
-      <Unknown index="4" dependencies=""/>
-      <Unknown index="5" dependencies=""/>
-      <Unknown index="6" dependencies=""/>
-      <Unknown index="7" dependencies=""/>
-      <Unknown index="8" dependencies=""/>
-      <Unknown index="9" dependencies=""/>
-      <Unknown index="10" dependencies=""/>
-      <Unknown index="11" dependencies=""/>
-      <Unknown index="12" dependencies="1" dependenciesKind="dependent"/>
-      <Unknown index="13" dependencies="1" dependenciesKind="dependent"/>
-      <Unknown index="14" dependencies="1" dependenciesKind="dependent"/>
-      <Unknown index="15" dependencies=""/>
-      <Unknown index="16" dependencies="1" dependenciesKind="dependent"/>
-      <Unknown index="17" dependencies="1" dependenciesKind="dependent"/>
+      <Unknown index="2" dependencies="2" dependenciesKind="dependent"/>
+      <Unknown index="3" dependencies="3" dependenciesKind="dependent"/>
+      <Unknown index="4" dependencies="4" dependenciesKind="dependent"/>
+      <Unknown index="5" dependencies="5" dependenciesKind="dependent"/>
+      <Unknown index="6" dependencies="6" dependenciesKind="dependent"/>
+      <Unknown index="7" dependencies="2 3" dependenciesKind="dependent dependent"/>
+      <Unknown index="8" dependencies="2" dependenciesKind="dependent"/>
+      <Unknown index="9" dependencies="2 3" dependenciesKind="dependent dependent"/>
+      <Unknown index="10" dependencies="2" dependenciesKind="dependent"/>
+      <Unknown index="11" dependencies="2 3 4 5" dependenciesKind="dependent dependent dependent dependent"/>
+      <Unknown index="12" dependencies="1 2 3 5" dependenciesKind="dependent dependent dependent dependent"/>
+      <Unknown index="13" dependencies="1 2 3 4 5" dependenciesKind="dependent dependent dependent dependent dependent"/>
+      <Unknown index="14" dependencies="1 2 3 4 5" dependenciesKind="dependent dependent dependent dependent dependent"/>
+      <Unknown index="15" dependencies="2 4" dependenciesKind="dependent dependent"/>
+      <Unknown index="16" dependencies="1 2 3 4 5" dependenciesKind="dependent dependent dependent dependent dependent"/>
+      <Unknown index="17" dependencies="1 2 3 4 5" dependenciesKind="dependent dependent dependent dependent dependent"/>
     </Outputs>
+    <Derivatives>
+      <Unknown index="46" dependencies="3" dependenciesKind="dependent"/>
+      <Unknown index="47" dependencies="1 2 3 4 5" dependenciesKind="dependent dependent dependent dependent dependent"/>
+      <Unknown index="48" dependencies="5" dependenciesKind="dependent"/>
+      <Unknown index="49" dependencies="1 2 3 4 5" dependenciesKind="dependent dependent dependent dependent dependent"/>
+      <Unknown index="50" dependencies="2 3" dependenciesKind="dependent dependent"/>
+    </Derivatives>
     <InitialUnknowns>
       <Unknown index="2"/>
       <Unknown index="3"/>
@@ -241,6 +267,11 @@
       <Unknown index="16"/>
       <Unknown index="17"/>
       <Unknown index="18"/>
+      <Unknown index="46"/>
+      <Unknown index="47"/>
+      <Unknown index="48"/>
+      <Unknown index="49"/>
+      <Unknown index="50"/>
     </InitialUnknowns>
   </ModelStructure>
 </fmiModelDescription>

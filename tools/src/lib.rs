@@ -10,6 +10,7 @@ pub mod demo;
 pub mod fmu_archive;
 pub mod input;
 pub mod limits;
+pub mod linearize;
 pub mod master;
 pub mod metrics;
 pub mod output;

@@ -162,6 +162,31 @@ enum Command {
         #[arg(long)]
         yes: bool,
     },
+    /// The linear model x' = A x + B u, y = C x + D u of any FMI 2.0 FMU at an operating
+    /// point: Model Exchange states, Real inputs, continuous Real outputs; from
+    /// fmi2GetDirectionalDerivative where provided, else central differences. A
+    /// Co-Simulation-only FMU gives D only.
+    Linearize {
+        /// The .fmu archive (or an unpacked FMU directory).
+        fmu: PathBuf,
+        /// A start value, NAME=VALUE: parameters, start values, inputs (repeatable).
+        #[arg(long = "set", value_name = "NAME=VALUE")]
+        set: Vec<String>,
+        /// The operating point: `start` (after initialization), `equilibrium` (Newton
+        /// from the start: derivatives zero, least change of states and inputs), or
+        /// states `NAME=VALUE[,NAME=VALUE…]` replacing the start's.
+        #[arg(long, default_value = "start")]
+        at: String,
+        /// Central differences even where directional derivatives are provided.
+        #[arg(long)]
+        finite_differences: bool,
+        /// Write the linearization as JSON here.
+        #[arg(long)]
+        json: Option<PathBuf>,
+        /// Write A.csv, B.csv, C.csv, D.csv into this directory.
+        #[arg(long)]
+        csv: Option<PathBuf>,
+    },
     /// Region of attraction: sweep a grid of two variables (theta0, theta_dot0, x_dot0,
     /// v_ref, slope; `_deg` for degrees) of one scenario run, map converged / fell / ...
     /// `twr region merge PARTS --out CSV` joins the CSVs of `--shard` runs.
@@ -509,6 +534,43 @@ fn run(cli: Cli) -> Result<()> {
             Ok(())
         }
         Command::Crosscheck { fmu_dir, out } => twr_tools::crosscheck::command(&fmu_dir, &out),
+        Command::Linearize {
+            fmu,
+            set,
+            at,
+            finite_differences,
+            json,
+            csv,
+        } => {
+            let start_values = set
+                .iter()
+                .map(|s| {
+                    s.split_once('=')
+                        .map(|(n, v)| (n.trim().to_owned(), v.to_owned()))
+                        .ok_or_else(|| anyhow!("--set {s}: expected NAME=VALUE"))
+                })
+                .collect::<Result<Vec<_>>>()?;
+            let options = twr_tools::linearize::LinearizeOptions {
+                start_values,
+                at: at.parse()?,
+                finite_differences,
+            };
+            let opened = twr_import::open(&fmu)?;
+            let lin = twr_tools::linearize::linearize(&opened, &options)
+                .with_context(|| format!("linearizing {}", fmu.display()))?;
+            print!("{}", lin.to_text());
+            if let Some(path) = json {
+                std::fs::write(&path, lin.to_json())
+                    .with_context(|| format!("writing {}", path.display()))?;
+                println!("wrote {}", path.display());
+            }
+            if let Some(dir) = csv {
+                for path in lin.write_csv(&dir)? {
+                    println!("wrote {}", path.display());
+                }
+            }
+            Ok(())
+        }
         Command::Simulate {
             fmu,
             start,

@@ -470,6 +470,7 @@ pub fn simulate_library_to(
             logging_on: options.logging_on,
             visible: false,
             echo_to_stderr: options.echo_log,
+            model_exchange: false,
         },
     )?;
     let t0 = experiment.start_time;

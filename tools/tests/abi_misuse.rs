@@ -10,7 +10,7 @@ mod abi_support;
 use std::ffi::{CString, c_char, c_int};
 
 use abi_support::*;
-use twr_fmi2::state_machine::{Function, MachineState};
+use twr_fmi2::state_machine::{Function, Interface, MachineState};
 use twr_fmi2::types::{
     FMI2_FALSE, FMI2_TRUE, Fmi2CallbackFunctions, Fmi2Status, Fmi2Type, Fmi2TypeRaw,
 };
@@ -26,12 +26,12 @@ fn report(test: &str, fmu: &Fmu, calls: usize) {
 fn the_state_table_is_the_fmi2_cosimulation_table() {
     assert_eq!(SPEC.len(), 31, "every function taking an instance");
     for &(function, row) in SPEC {
-        for (state, &allowed) in MachineState::ALL.iter().zip(&row) {
+        for (state, &allowed) in Interface::CoSimulation.states().iter().zip(&row) {
             let deviation = DEVIATIONS
                 .iter()
                 .any(|&(f, s, _)| f == function && s == *state);
             assert_eq!(
-                function.allowed_in(*state),
+                function.allowed_in(Interface::CoSimulation, *state),
                 (allowed == 1) != deviation,
                 "{} in {}: twr_fmi2::state_machine disagrees with FMI 2.0 §4.2.4",
                 function.name(),
@@ -46,7 +46,7 @@ fn the_state_table_is_the_fmi2_cosimulation_table() {
 fn every_function_is_refused_in_every_state_the_standard_forbids() {
     for fmu in fmus() {
         let mut calls = 0;
-        for (k, &state) in MachineState::ALL.iter().enumerate() {
+        for (k, &state) in Interface::CoSimulation.states().iter().enumerate() {
             let Some(raw) = fmu.in_state(state) else {
                 assert_eq!(
                     state,
@@ -126,6 +126,12 @@ fn check_still_usable(fmu: &Fmu, raw: &Raw, state: MachineState) {
             raw.ok(raw.terminate(), "terminate");
         }
         MachineState::Fatal => {}
+        MachineState::EventMode | MachineState::ContinuousTimeMode => {
+            unreachable!(
+                "{id}: a Co-Simulation instance is never in {}",
+                state.name()
+            )
+        }
     }
 }
 
@@ -863,12 +869,15 @@ fn instantiate_refuses_bad_identity_and_callbacks_with_a_reason() {
             );
         };
         let name = c"x".as_ptr();
-        expect_null(
-            name,
-            Fmi2Type::ModelExchange as Fmi2TypeRaw,
-            guid.as_ptr(),
-            &["fmuType", "Co-Simulation"],
-        );
+        // The plant provides Model Exchange (tested in abi_model_exchange.rs).
+        if fmu.md.model_exchange_identifier.is_none() {
+            expect_null(
+                name,
+                Fmi2Type::ModelExchange as Fmi2TypeRaw,
+                guid.as_ptr(),
+                &["fmuType", "Co-Simulation"],
+            );
+        }
         expect_null(name, 7, guid.as_ptr(), &["fmuType"]);
         expect_null(name, -1, guid.as_ptr(), &["fmuType"]);
         expect_null(name, cs, other_guid.as_ptr(), &["guid", "does not match"]);
@@ -974,21 +983,28 @@ fn any_resource_location_instantiates_and_runs() {
     }
 }
 
-/// Unsupported functions (no directional derivatives, no input interpolation, no
-/// asynchronous steps) refuse with the reason in every state that allows them.
+/// Unsupported functions (directional derivatives where not provided, no input
+/// interpolation, no asynchronous steps) refuse with the reason in every state that
+/// allows them.
 #[test]
 fn unsupported_functions_say_so() {
     for fmu in fmus() {
         let raw = fmu.in_state(MachineState::StepComplete).unwrap();
-        for function in [
-            Function::GetDirectionalDerivative,
+        let provides = fmu
+            .md
+            .co_simulation
+            .as_ref()
+            .unwrap()
+            .provides_directional_derivative;
+        let directional = (!provides).then_some(Function::GetDirectionalDerivative);
+        for function in directional.into_iter().chain([
             Function::SetRealInputDerivatives,
             Function::GetRealOutputDerivatives,
             Function::CancelStep,
             Function::GetStatus,
             Function::GetIntegerStatus,
             Function::GetStringStatus,
-        ] {
+        ]) {
             let s = call_valid(&fmu, &raw, function);
             let log = raw.take_log();
             assert_eq!(s, Fmi2Status::Error, "{}", function.name());

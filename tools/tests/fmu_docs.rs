@@ -37,9 +37,21 @@ fn every_fmu_documents_its_error_messages_and_parameter_rules() {
             "is not a finite number",
             "argument `communicationStepSize`",
             "argument `serializedState`",
-            "Model Exchange is not provided",
         ] {
             assert!(html.contains(needle), "{id}: no message with {needle:?}");
+        }
+        // Model Exchange: its own messages where provided, the refusal elsewhere.
+        let me_needles: &[&str] = if md.model_exchange_identifier.is_some() {
+            &[
+                "this FMU has 5 continuous states",
+                "event indicator 0",
+                "Model Exchange (5 continuous states, 3 event indicators)",
+            ]
+        } else {
+            &["Model Exchange is not provided"]
+        };
+        for needle in me_needles {
+            assert!(html.contains(needle), "{id}: no {needle:?}");
         }
         let examples = codes_between(html, "<h2>Error messages</h2>", "<h3>Parameter rules</h3>");
         let named_variables: Vec<&str> = examples

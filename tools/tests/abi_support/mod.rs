@@ -10,12 +10,12 @@ use std::sync::Arc;
 
 use twr_fmi2::state_machine::{Function, MachineState};
 use twr_fmi2::types::{
-    FMI2_FALSE, FMI2_TRUE, Fmi2CallbackFunctions, Fmi2Component, Fmi2FmuState, Fmi2Status,
-    Fmi2Type, Fmi2TypeRaw,
+    FMI2_FALSE, FMI2_TRUE, Fmi2CallbackFunctions, Fmi2Component, Fmi2EventInfo, Fmi2FmuState,
+    Fmi2Status, Fmi2Type, Fmi2TypeRaw,
 };
 use twr_import::ModelDescription;
 use twr_import::model_description::{BaseType, Causality, ScalarVariable};
-use twr_import::{Fmi2Functions, Fmi2Library, built_library};
+use twr_import::{Fmi2Functions, Fmi2Library, Fmi2MeFunctions, built_library};
 use twr_tools::registry::{REGISTRY, RegistryEntry};
 
 /// `fmi2StatusKind` values as they cross the ABI.
@@ -80,6 +80,7 @@ impl Fmu {
     pub fn f(&self) -> &Fmi2Functions {
         &self.lib.functions
     }
+
     pub fn is_plant(&self) -> bool {
         self.id() == "TwrPlant"
     }
@@ -120,6 +121,36 @@ impl Fmu {
     /// A new Co-Simulation instance with our logger.
     pub fn instance(&self, name: &str) -> Raw {
         Raw::new(self, name, &self.md.guid).expect("fmi2Instantiate failed")
+    }
+
+    /// A new Model Exchange instance (of the plant) brought into `state`; Error only by
+    /// restoring a serialized state whose state byte was edited; Fatal never (`None`: no
+    /// call leads there and no saved state can hold it).
+    pub fn in_model_exchange_state(&self, state: MachineState) -> Option<Raw> {
+        let i = Raw::new_model_exchange(self, &format!("{}-me-{}", self.id(), state.name()))
+            .expect("fmi2Instantiate (Model Exchange)");
+        match state {
+            MachineState::Instantiated => {}
+            MachineState::InitializationMode => i.init_mode(),
+            MachineState::EventMode => i.start(),
+            MachineState::ContinuousTimeMode => i.start_continuous(),
+            MachineState::Terminated => {
+                i.start_continuous();
+                assert_eq!(i.terminate(), Fmi2Status::Ok, "{}", i.log_text());
+            }
+            MachineState::Fatal => {
+                i.start_continuous();
+                if i.forge_state(MachineState::Fatal) != Fmi2Status::Ok {
+                    return None;
+                }
+            }
+            forged => {
+                i.start_continuous();
+                assert_eq!(i.forge_state(forged), Fmi2Status::Ok, "{}", i.log_text());
+            }
+        }
+        i.take_log();
+        Some(i)
     }
 
     /// A new instance brought into `state`, or `None` if this FMU cannot reach it.
@@ -205,6 +236,26 @@ pub struct Raw {
 impl Raw {
     /// fmi2Instantiate (Co-Simulation, resource location `file:///tmp`).
     pub fn new(fmu: &Fmu, name: &str, guid: &str) -> Result<Raw, Vec<Msg>> {
+        Self::new_as(fmu, name, guid, Fmi2Type::CoSimulation as Fmi2TypeRaw)
+    }
+
+    /// fmi2Instantiate for Model Exchange.
+    pub fn new_model_exchange(fmu: &Fmu, name: &str) -> Result<Raw, Vec<Msg>> {
+        Self::new_as(
+            fmu,
+            name,
+            &fmu.md.guid,
+            Fmi2Type::ModelExchange as Fmi2TypeRaw,
+        )
+    }
+
+    /// fmi2Instantiate with any fmuType.
+    pub fn new_as(
+        fmu: &Fmu,
+        name: &str,
+        guid: &str,
+        fmu_type: Fmi2TypeRaw,
+    ) -> Result<Raw, Vec<Msg>> {
         let env = LogEnv::new();
         let callbacks = Box::new(callbacks(&env));
         let name = CString::new(name).unwrap();
@@ -213,7 +264,7 @@ impl Raw {
         let c = unsafe {
             (fmu.f().instantiate)(
                 name.as_ptr(),
-                Fmi2Type::CoSimulation as Fmi2TypeRaw,
+                fmu_type,
                 guid.as_ptr(),
                 c"file:///tmp".as_ptr(),
                 &*callbacks,
@@ -237,6 +288,117 @@ impl Raw {
 
     pub fn f(&self) -> &Fmi2Functions {
         &self.lib.functions
+    }
+
+    /// The Model Exchange functions (the plant's library has them).
+    pub fn me(&self) -> &Fmi2MeFunctions {
+        self.lib
+            .model_exchange
+            .as_ref()
+            .expect("a Model Exchange library")
+    }
+
+    /// Runs one raw Model Exchange call and counts it.
+    pub fn call_me<R>(&self, body: impl FnOnce(&Fmi2MeFunctions, Fmi2Component) -> R) -> R {
+        self.calls.set(self.calls.get() + 1);
+        body(self.me(), self.c)
+    }
+
+    pub fn enter_event_mode(&self) -> Fmi2Status {
+        st(self.call_me(|f, c| unsafe { (f.enter_event_mode)(c) }))
+    }
+    pub fn enter_continuous_time_mode(&self) -> Fmi2Status {
+        st(self.call_me(|f, c| unsafe { (f.enter_continuous_time_mode)(c) }))
+    }
+    pub fn new_discrete_states(&self) -> (Fmi2Status, Fmi2EventInfo) {
+        let mut info = Fmi2EventInfo::default();
+        let s = st(self.call_me(|f, c| unsafe { (f.new_discrete_states)(c, &mut info) }));
+        (s, info)
+    }
+    pub fn completed_integrator_step(&self) -> Fmi2Status {
+        let (mut e, mut t) = (0, 0);
+        st(self
+            .call_me(|f, c| unsafe { (f.completed_integrator_step)(c, FMI2_TRUE, &mut e, &mut t) }))
+    }
+    pub fn set_time(&self, t: f64) -> Fmi2Status {
+        st(self.call_me(|f, c| unsafe { (f.set_time)(c, t) }))
+    }
+    pub fn set_states(&self, x: &[f64]) -> Fmi2Status {
+        st(self.call_me(|f, c| unsafe { (f.set_continuous_states)(c, x.as_ptr(), x.len()) }))
+    }
+    pub fn states(&self, n: usize) -> (Fmi2Status, Vec<f64>) {
+        let mut x = vec![f64::NAN; n];
+        let s = st(self.call_me(|f, c| unsafe { (f.get_continuous_states)(c, x.as_mut_ptr(), n) }));
+        (s, x)
+    }
+    pub fn derivatives(&self, n: usize) -> (Fmi2Status, Vec<f64>) {
+        let mut x = vec![f64::NAN; n];
+        let s = st(self.call_me(|f, c| unsafe { (f.get_derivatives)(c, x.as_mut_ptr(), n) }));
+        (s, x)
+    }
+    pub fn event_indicators(&self, n: usize) -> (Fmi2Status, Vec<f64>) {
+        let mut x = vec![f64::NAN; n];
+        let s = st(self.call_me(|f, c| unsafe { (f.get_event_indicators)(c, x.as_mut_ptr(), n) }));
+        (s, x)
+    }
+    pub fn nominals(&self, n: usize) -> (Fmi2Status, Vec<f64>) {
+        let mut x = vec![f64::NAN; n];
+        let s = st(self.call_me(|f, c| unsafe {
+            (f.get_nominals_of_continuous_states)(c, x.as_mut_ptr(), n)
+        }));
+        (s, x)
+    }
+    /// fmi2GetDirectionalDerivative of `unknown` along `seed` over `known`.
+    pub fn directional(
+        &self,
+        unknown: &[u32],
+        known: &[u32],
+        seed: &[f64],
+    ) -> (Fmi2Status, Vec<f64>) {
+        let mut out = vec![f64::NAN; unknown.len()];
+        let s = st(self.call(|f, c| unsafe {
+            (f.get_directional_derivative)(
+                c,
+                unknown.as_ptr(),
+                unknown.len(),
+                known.as_ptr(),
+                known.len(),
+                seed.as_ptr(),
+                out.as_mut_ptr(),
+            )
+        }));
+        (s, out)
+    }
+    /// Model Exchange: initialized, the first event handled, in Continuous-Time Mode.
+    pub fn start_continuous(&self) {
+        self.start();
+        let (s, info) = self.new_discrete_states();
+        assert_eq!(s, Fmi2Status::Ok, "{}", self.log_text());
+        assert_eq!(info.terminate_simulation, FMI2_FALSE);
+        assert_eq!(self.enter_continuous_time_mode(), Fmi2Status::Ok);
+    }
+
+    /// The Model Exchange state this instance is in, found by probing with calls that
+    /// have no effect, each allowed in a known set of states.
+    pub fn probe_model_exchange(&self) -> &'static str {
+        let mut vr = 0u32;
+        let mut x = 0.0;
+        let readable = st(self.call(|f, c| unsafe { (f.get_real)(c, &mut vr, 0, &mut x) }));
+        let nominals = self.nominals(5).0;
+        let settable =
+            st(self.call(|f, c| unsafe { (f.set_real)(c, std::ptr::null(), 0, std::ptr::null()) }));
+        let continuous = self.completed_integrator_step();
+        self.take_log();
+        use Fmi2Status::{Error as E, Ok as K};
+        match (readable, nominals, settable, continuous) {
+            (E, K, K, E) => "Instantiated",
+            (K, E, K, E) => "InitializationMode",
+            (K, K, K, E) => "EventMode",
+            (K, K, K, K) => "ContinuousTimeMode",
+            (K, K, E, E) => "Terminated|Error",
+            (E, E, E, E) => "Fatal",
+            other => panic!("no Model Exchange state answers {other:?}"),
+        }
     }
 
     /// Runs one raw call and counts it.
@@ -436,7 +598,8 @@ impl Raw {
     /// `state` (the payload checksum is recomputed).
     pub fn forge_state(&self, state: MachineState) -> Fmi2Status {
         let mut bytes = self.state_bytes();
-        let at = payload_start(&bytes);
+        // The payload starts with the interface byte, then the state byte.
+        let at = payload_start(&bytes) + 1;
         bytes[at] = state as u8;
         reseal(&mut bytes);
         self.restore_bytes(&bytes)
@@ -692,5 +855,88 @@ pub fn call_valid(fmu: &Fmu, raw: &Raw, function: Function) -> Fmi2Status {
             let mut v: *const c_char = std::ptr::null();
             st(raw.call(|f, c| unsafe { (f.get_string_status)(c, KIND_TERMINATED, &mut v) }))
         }
+        F::EnterEventMode => raw.enter_event_mode(),
+        F::NewDiscreteStates => raw.new_discrete_states().0,
+        F::EnterContinuousTimeMode => raw.enter_continuous_time_mode(),
+        F::CompletedIntegratorStep => raw.completed_integrator_step(),
+        F::SetTime => raw.set_time(0.0),
+        F::SetContinuousStates => {
+            let (_, x) = raw.states(fmu.md.derivatives.len());
+            // Valid values even where the getter was refused (Instantiated).
+            let x: Vec<f64> = x
+                .iter()
+                .map(|v| if v.is_finite() { *v } else { 0.0 })
+                .collect();
+            raw.take_log();
+            raw.set_states(&x)
+        }
+        F::GetEventIndicators => raw.event_indicators(fmu.md.number_of_event_indicators).0,
+        F::GetContinuousStates => raw.states(fmu.md.derivatives.len()).0,
+        F::GetDerivatives => raw.derivatives(fmu.md.derivatives.len()).0,
+        F::GetNominalsOfContinuousStates => raw.nominals(fmu.md.derivatives.len()).0,
     }
 }
+
+/// Every function that takes an instance, with the Model Exchange states FMI 2.0 §3.2.3
+/// (table of the Model Exchange calling sequence) allows it in, written independently of
+/// `twr_fmi2::state_machine`. Columns: Instantiated, InitializationMode, EventMode,
+/// ContinuousTimeMode, Terminated, Error, Fatal. The Co-Simulation-only functions are
+/// allowed nowhere.
+pub const MODEL_EXCHANGE_SPEC: &[(Function, [u8; 7])] = {
+    use Function as F;
+    //           Inst Init Evnt Cont Term Err  Fatal
+    &[
+        (F::SetDebugLogging, [1, 1, 1, 1, 1, 1, 0]),
+        (F::FreeInstance, [1, 1, 1, 1, 1, 1, 0]),
+        (F::SetupExperiment, [1, 0, 0, 0, 0, 0, 0]),
+        (F::EnterInitializationMode, [1, 0, 0, 0, 0, 0, 0]),
+        (F::ExitInitializationMode, [0, 1, 0, 0, 0, 0, 0]),
+        (F::Terminate, [0, 0, 1, 1, 0, 0, 0]),
+        (F::Reset, [1, 1, 1, 1, 1, 1, 0]),
+        (F::GetReal, [0, 1, 1, 1, 1, 1, 0]),
+        (F::GetInteger, [0, 1, 1, 1, 1, 1, 0]),
+        (F::GetBoolean, [0, 1, 1, 1, 1, 1, 0]),
+        (F::GetString, [0, 1, 1, 1, 1, 1, 0]),
+        (F::SetReal, [1, 1, 1, 1, 0, 0, 0]),
+        (F::SetInteger, [1, 1, 1, 0, 0, 0, 0]),
+        (F::SetBoolean, [1, 1, 1, 0, 0, 0, 0]),
+        (F::SetString, [1, 1, 1, 0, 0, 0, 0]),
+        (F::GetFmuState, [1, 1, 1, 1, 1, 1, 0]),
+        (F::SetFmuState, [1, 1, 1, 1, 1, 1, 0]),
+        (F::FreeFmuState, [1, 1, 1, 1, 1, 1, 0]),
+        (F::SerializedFmuStateSize, [1, 1, 1, 1, 1, 1, 0]),
+        (F::SerializeFmuState, [1, 1, 1, 1, 1, 1, 0]),
+        (F::DeSerializeFmuState, [1, 1, 1, 1, 1, 1, 0]),
+        (F::GetDirectionalDerivative, [0, 1, 1, 1, 1, 1, 0]),
+        (F::SetRealInputDerivatives, [0, 0, 0, 0, 0, 0, 0]),
+        (F::GetRealOutputDerivatives, [0, 0, 0, 0, 0, 0, 0]),
+        (F::DoStep, [0, 0, 0, 0, 0, 0, 0]),
+        (F::CancelStep, [0, 0, 0, 0, 0, 0, 0]),
+        (F::GetStatus, [0, 0, 0, 0, 0, 0, 0]),
+        (F::GetRealStatus, [0, 0, 0, 0, 0, 0, 0]),
+        (F::GetIntegerStatus, [0, 0, 0, 0, 0, 0, 0]),
+        (F::GetBooleanStatus, [0, 0, 0, 0, 0, 0, 0]),
+        (F::GetStringStatus, [0, 0, 0, 0, 0, 0, 0]),
+        (F::EnterEventMode, [0, 0, 1, 1, 0, 0, 0]),
+        (F::NewDiscreteStates, [0, 0, 1, 0, 0, 0, 0]),
+        (F::EnterContinuousTimeMode, [0, 0, 1, 0, 0, 0, 0]),
+        (F::CompletedIntegratorStep, [0, 0, 0, 1, 0, 0, 0]),
+        (F::SetTime, [0, 0, 1, 1, 0, 0, 0]),
+        (F::SetContinuousStates, [0, 0, 0, 1, 0, 0, 0]),
+        (F::GetEventIndicators, [0, 1, 1, 1, 1, 1, 0]),
+        (F::GetContinuousStates, [0, 1, 1, 1, 1, 1, 0]),
+        (F::GetDerivatives, [0, 0, 1, 1, 1, 1, 0]),
+        (F::GetNominalsOfContinuousStates, [1, 0, 1, 1, 1, 1, 0]),
+    ]
+};
+
+/// The Model Exchange states, in the columns of [`MODEL_EXCHANGE_SPEC`].
+pub const MODEL_EXCHANGE_STATES: [MachineState; 7] = [
+    MachineState::Instantiated,
+    MachineState::InitializationMode,
+    MachineState::EventMode,
+    MachineState::ContinuousTimeMode,
+    MachineState::Terminated,
+    MachineState::Error,
+    MachineState::Fatal,
+];

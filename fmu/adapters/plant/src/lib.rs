@@ -5,35 +5,46 @@
 
 use twr_fmi2::bytes::{ByteReader, ByteWriter};
 use twr_fmi2::{
-    DefaultExperiment, Experiment, Model, ModelInfo, ParameterRule, StepOutcome, Values, Variable,
-    export_fmi2,
+    DefaultExperiment, EventUpdate, Experiment, Interface, Model, ModelInfo, ParameterRule,
+    StepOutcome, Values, Variable, export_fmi2,
 };
 use twr_interface::robot::{self, RobotKeys};
 use twr_interface::terrain::{self, TerrainKeys};
 use twr_model::dopri5::Tolerance;
+use twr_model::dual::Dual;
 use twr_model::stepper::{StepEnd, Stepper};
 use twr_model::{Num, Robot, STATE_DIM, State, TerrainKind, fall_margin, slope_limit};
 
-const T_FEED: &[&str] = &["T"];
+// What each unknown depends on (ModelStructure): the input T and the continuous states.
+const STATE_X: &[&str] = &["x"];
+const STATE_X_DOT: &[&str] = &["x_dot"];
+const STATE_THETA: &[&str] = &["theta"];
+const STATE_THETA_DOT: &[&str] = &["theta_dot"];
+const STATE_PHI: &[&str] = &["phi"];
+const ON_PATH: &[&str] = &["x", "x_dot"];
+const ON_POSE: &[&str] = &["x", "theta"];
+const ON_MOTION: &[&str] = &["x", "x_dot", "theta", "theta_dot"];
+const ON_POWER: &[&str] = &["T", "x", "x_dot", "theta_dot"];
+const ON_DYNAMICS: &[&str] = &["T", "x", "x_dot", "theta", "theta_dot"];
 
 twr_interface::variables! {
     T: f64 => Variable::real_input(0.0, "N.m", "Total motor torque on the wheels, > 0 drives forward; the body receives -T; saturated at +-T_max"),
-    x: f64 => Variable::real_output("m", "Horizontal position of the wheel-terrain contact point"),
-    x_dot: f64 => Variable::real_output("m/s", "Horizontal speed of the contact point"),
-    theta: f64 => Variable::real_output("rad", "Body pitch from vertical, > 0 with the centre of mass ahead of the axle"),
-    theta_dot: f64 => Variable::real_output("rad/s", "Pitch rate"),
-    phi: f64 => Variable::real_output("rad", "Wheel angle relative to the world, > 0 rolling forward"),
-    phi_dot: f64 => Variable::real_output("rad/s", "Wheel rate sigma x_dot / r (no slip on a curve)"),
-    alpha: f64 => Variable::real_output("rad", "Contact angle atan f'(x), > 0 uphill toward +x"),
-    alpha_dot: f64 => Variable::real_output("rad/s", "Rate of the contact angle"),
-    z: f64 => Variable::real_output("m", "Terrain height f(x) at the contact point"),
-    E: f64 => Variable::real_output("J", "Mechanical energy K + V, heights from z = 0"),
-    P_motor: f64 => Variable::real_output("W", "Motor power T (phi_dot - theta_dot)").feedthrough(T_FEED),
-    N: f64 => Variable::real_output("N", "Normal contact force (all wheels), <= 0 means lift-off").feedthrough(T_FEED),
-    F_t: f64 => Variable::real_output("N", "Tangential contact force along the ground, > 0 pushing forward").feedthrough(T_FEED),
-    fallen: bool => Variable::boolean_output("The body has reached the ground: |theta + alpha| >= pi/2 (sticky)"),
-    lifted: bool => Variable::boolean_output("The wheels lift off: N <= 0").feedthrough(T_FEED),
-    slipping: bool => Variable::boolean_output("Friction cannot hold: |F_t| > mu N").feedthrough(T_FEED),
+    x: f64 => Variable::real_output("m", "Horizontal position of the wheel-terrain contact point (continuous state)").dependencies(STATE_X),
+    x_dot: f64 => Variable::real_output("m/s", "Horizontal speed of the contact point (continuous state)").dependencies(STATE_X_DOT),
+    theta: f64 => Variable::real_output("rad", "Body pitch from vertical, > 0 with the centre of mass ahead of the axle (continuous state)").dependencies(STATE_THETA),
+    theta_dot: f64 => Variable::real_output("rad/s", "Pitch rate (continuous state)").dependencies(STATE_THETA_DOT),
+    phi: f64 => Variable::real_output("rad", "Wheel angle relative to the world, > 0 rolling forward (continuous state)").dependencies(STATE_PHI),
+    phi_dot: f64 => Variable::real_output("rad/s", "Wheel rate sigma x_dot / r (no slip on a curve)").dependencies(ON_PATH),
+    alpha: f64 => Variable::real_output("rad", "Contact angle atan f'(x), > 0 uphill toward +x").dependencies(STATE_X),
+    alpha_dot: f64 => Variable::real_output("rad/s", "Rate of the contact angle").dependencies(ON_PATH),
+    z: f64 => Variable::real_output("m", "Terrain height f(x) at the contact point").dependencies(STATE_X),
+    E: f64 => Variable::real_output("J", "Mechanical energy K + V, heights from z = 0").dependencies(ON_MOTION),
+    P_motor: f64 => Variable::real_output("W", "Motor power T (phi_dot - theta_dot)").dependencies(ON_POWER),
+    N: f64 => Variable::real_output("N", "Normal contact force (all wheels), <= 0 means lift-off").dependencies(ON_DYNAMICS),
+    F_t: f64 => Variable::real_output("N", "Tangential contact force along the ground, > 0 pushing forward").dependencies(ON_DYNAMICS),
+    fallen: bool => Variable::boolean_output("The body has reached the ground: |theta + alpha| >= pi/2 (sticky; under Model Exchange updated at events)").dependencies(ON_POSE),
+    lifted: bool => Variable::boolean_output("The wheels lift off: N <= 0 (under Model Exchange updated at events)").dependencies(ON_DYNAMICS),
+    slipping: bool => Variable::boolean_output("Friction cannot hold: |F_t| > mu N (under Model Exchange updated at events)").dependencies(ON_DYNAMICS),
     alpha_limit: f64 => Variable::real_calculated_parameter("rad", "Steepest slope with an equilibrium, asin(M l / ((M + n_w m) r))"),
     @robot,
     mu: f64 => Variable::real_parameter(0.8, "1", "Coulomb friction coefficient wheel-ground, for the slipping flag"),
@@ -43,10 +54,18 @@ twr_interface::variables! {
     x_dot0: f64 => Variable::real_parameter(0.0, "m/s", "Initial x_dot"),
     theta0: f64 => Variable::real_parameter(0.0, "rad", "Initial pitch, |theta0 + alpha(x0)| < pi/2 (above the local ground)"),
     theta_dot0: f64 => Variable::real_parameter(0.0, "rad/s", "Initial pitch rate"),
-    stop_on_fall: bool => Variable::boolean_parameter(true, "End the run (fmi2Discard) at the instant the body reaches the ground"),
-    rtol: f64 => Variable::real_parameter(1e-8, "1", "Relative tolerance of the adaptive integrator (the experiment's tolerance, if tighter, wins)"),
+    stop_on_fall: bool => Variable::boolean_parameter(true, "End the run at the instant the body reaches the ground (Co-Simulation: fmi2Discard; Model Exchange: terminateSimulation at the event)"),
+    rtol: f64 => Variable::real_parameter(1e-8, "1", "Relative tolerance of the adaptive integrator of doStep (the experiment's tolerance, if tighter, wins); unused under Model Exchange"),
     @preset,
+    der_x: f64 => Variable::real_derivative("x", "m/s", "Time derivative of x: x_dot").dependencies(STATE_X_DOT),
+    der_x_dot: f64 => Variable::real_derivative("x_dot", "m/s2", "Time derivative of x_dot: the contact point's horizontal acceleration").dependencies(ON_DYNAMICS),
+    der_theta: f64 => Variable::real_derivative("theta", "rad/s", "Time derivative of theta: theta_dot").dependencies(STATE_THETA_DOT),
+    der_theta_dot: f64 => Variable::real_derivative("theta_dot", "rad/s2", "Time derivative of theta_dot: the pitch acceleration").dependencies(ON_DYNAMICS),
+    der_phi: f64 => Variable::real_derivative("phi", "rad/s", "Time derivative of phi: sigma x_dot / r").dependencies(ON_PATH),
 }
+
+/// The event indicators: the body above the ground, the wheels on it, friction holding.
+const EVENT_INDICATORS: usize = 3;
 
 const ROBOT: RobotKeys = RobotKeys::of(&TABLE);
 const TERRAIN: TerrainKeys = TerrainKeys::of(&TABLE);
@@ -61,11 +80,41 @@ pub struct Plant {
     stop_on_fall: bool,
     /// `alpha_limit`, a function of the parameters only.
     alpha_limit: f64,
+    /// Under Model Exchange: the Boolean outputs, which change only at events.
+    at_events: Option<Flags>,
+}
+
+/// The plant's Boolean outputs.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+struct Flags {
+    fallen: bool,
+    lifted: bool,
+    slipping: bool,
 }
 
 impl Plant {
     fn torque(&self, values: &Values) -> f64 {
         values.T().clamp(-self.torque_limit, self.torque_limit)
+    }
+
+    /// d(saturated T)/dT: 1 inside the limits, 0 where the torque saturates.
+    fn torque_slope(&self, values: &Values) -> f64 {
+        if values.T().abs() <= self.torque_limit {
+            1.0
+        } else {
+            0.0
+        }
+    }
+
+    /// The flags at the current state: `fallen` from the stepper (sticky), the contact
+    /// conditions under `torque`.
+    fn flags_now(&self, torque: f64) -> Flags {
+        let contact = self.stepper.contact_forces(torque);
+        Flags {
+            fallen: self.stepper.fallen(),
+            lifted: contact.lifted(),
+            slipping: contact.slipping(self.mu),
+        }
     }
 }
 
@@ -178,13 +227,18 @@ impl Model for Plant {
                 Num(torque_limit)
             ));
         }
-        Ok(Plant {
+        let mut plant = Plant {
             stepper,
             torque_limit,
             mu,
             stop_on_fall: v.stop_on_fall(),
             alpha_limit,
-        })
+            at_events: None,
+        };
+        if experiment.interface == Interface::ModelExchange {
+            plant.at_events = Some(plant.flags_now(plant.torque(v)));
+        }
+        Ok(plant)
     }
 
     fn update_outputs(&self, values: &mut Values) {
@@ -206,18 +260,32 @@ impl Model for Plant {
         for (key, value) in outputs {
             values.set(key, value);
         }
-        values.set(vr::fallen, s.fallen());
+        values.set(
+            vr::fallen,
+            self.at_events.map_or(s.fallen(), |flags| flags.fallen),
+        );
     }
 
-    /// The outputs that depend on T (`P_motor`, `N`, `F_t`, `lifted`, `slipping`).
+    /// The outputs that depend on T (`P_motor`, `N`, `F_t`, `lifted`, `slipping`, the
+    /// state derivatives).
     fn update_feedthrough_outputs(&self, values: &mut Values) {
         let torque = self.torque(values);
         let contact = self.stepper.contact_forces(torque);
         values.set(vr::P_motor, self.stepper.motor_power(torque));
         values.set(vr::N, contact.normal);
         values.set(vr::F_t, contact.tangential);
-        values.set(vr::lifted, contact.lifted());
-        values.set(vr::slipping, contact.slipping(self.mu));
+        let flags = self.at_events.unwrap_or(Flags {
+            fallen: false,
+            lifted: contact.lifted(),
+            slipping: contact.slipping(self.mu),
+        });
+        values.set(vr::lifted, flags.lifted);
+        values.set(vr::slipping, flags.slipping);
+        let mut d = [0.0; STATE_DIM];
+        self.derivatives(values, &mut d);
+        for (key, value) in DERIVATIVES.iter().zip(d) {
+            values.set(*key, value);
+        }
     }
 
     fn do_step(&mut self, values: &Values, t: f64, h: f64) -> Result<StepOutcome, String> {
@@ -246,6 +314,10 @@ impl Model for Plant {
         let (h, ln_err) = self.stepper.solver().warm_start();
         out.f64(h);
         out.f64(ln_err);
+        let flags = self.at_events.unwrap_or_default();
+        out.bool(flags.fallen);
+        out.bool(flags.lifted);
+        out.bool(flags.slipping);
     }
 
     fn restore(&mut self, input: &mut ByteReader) -> Result<(), String> {
@@ -258,8 +330,126 @@ impl Model for Plant {
         let h = input.f64().map_err(bad)?;
         let ln_err = input.f64().map_err(bad)?;
         self.stepper.restore(y, fallen, (h, ln_err));
+        let flags = Flags {
+            fallen: input.bool().map_err(bad)?,
+            lifted: input.bool().map_err(bad)?,
+            slipping: input.bool().map_err(bad)?,
+        };
+        if let Some(held) = &mut self.at_events {
+            *held = flags;
+        }
         Ok(())
+    }
+
+    const MODEL_EXCHANGE: bool = true;
+    const EVENT_INDICATORS: usize = EVENT_INDICATORS;
+    const PROVIDES_DIRECTIONAL_DERIVATIVE: bool = true;
+
+    fn continuous_states(&self, out: &mut [f64]) {
+        out.copy_from_slice(self.stepper.y());
+    }
+
+    fn set_continuous_states(&mut self, states: &[f64]) {
+        let mut y = [0.0; STATE_DIM];
+        y.copy_from_slice(states);
+        self.stepper.set_state(y);
+    }
+
+    fn derivatives(&self, values: &Values, out: &mut [f64]) {
+        let s = &self.stepper;
+        let d = s
+            .robot()
+            .derivative_with(s.kinematics(), s.y(), self.torque(values));
+        out.copy_from_slice(&d);
+    }
+
+    /// [π/2 − |θ + α|, N, μN − |F_t|]: each positive while the body is up, the wheels
+    /// touch and friction holds.
+    fn event_indicators(&self, values: &Values, out: &mut [f64]) {
+        let s = &self.stepper;
+        let contact = s.contact_forces(self.torque(values));
+        out[0] = -fall_margin(s.y()[2], s.alpha());
+        out[1] = contact.normal;
+        out[2] = self.mu * contact.normal - contact.tangential.abs();
+    }
+
+    fn event_update(&mut self, values: &Values, time: f64) -> EventUpdate {
+        let contact = self.stepper.contact_forces(self.torque(values));
+        let y = *self.stepper.y();
+        // The fall is the same test as in doStep (within 1e-9 rad of the ground), sticky.
+        let fallen = fall_margin(y[2], self.stepper.alpha()) >= -1e-9;
+        let held = self.at_events.get_or_insert_with(Flags::default);
+        held.fallen |= fallen;
+        held.lifted = contact.lifted();
+        held.slipping = contact.slipping(self.mu);
+        EventUpdate {
+            terminate: (held.fallen && self.stop_on_fall).then(|| {
+                format!(
+                    "the body reached the ground at t = {} s (theta = {:.4} rad, x = {:.4} m)",
+                    Num(time),
+                    y[2],
+                    y[0]
+                )
+            }),
+            states_changed: false,
+        }
+    }
+
+    /// Exact, by dual numbers through the equations of motion (`Robot::observables`),
+    /// at the current state and saturated torque.
+    fn directional_derivative(
+        &self,
+        values: &Values,
+        known: &[u32],
+        seed: &[f64],
+        unknown: &[u32],
+        out: &mut [f64],
+    ) {
+        let mut dy = [0.0; STATE_DIM];
+        let mut d_torque = 0.0;
+        for (&k, &s) in known.iter().zip(seed) {
+            match STATES.iter().position(|key| key.vr() == k) {
+                Some(i) => dy[i] += s,
+                None if k == vr::T.vr() => d_torque += s,
+                None => {}
+            }
+        }
+        let y = self.stepper.y();
+        let seeded: [Dual; STATE_DIM] = std::array::from_fn(|i| Dual::new(y[i], dy[i]));
+        let torque = Dual::new(self.torque(values), d_torque * self.torque_slope(values));
+        let o = self.stepper.robot().observables(&seeded, torque);
+        for (&u, d) in unknown.iter().zip(out.iter_mut()) {
+            *d = if let Some(i) = STATES.iter().position(|key| key.vr() == u) {
+                dy[i]
+            } else if let Some(i) = DERIVATIVES.iter().position(|key| key.vr() == u) {
+                o.derivative[i].d
+            } else {
+                match u {
+                    u if u == vr::phi_dot.vr() => o.wheel_rate.d,
+                    u if u == vr::alpha.vr() => o.alpha.d,
+                    u if u == vr::alpha_dot.vr() => o.alpha_dot.d,
+                    u if u == vr::z.vr() => o.z.d,
+                    u if u == vr::E.vr() => o.energy.d,
+                    u if u == vr::P_motor.vr() => o.motor_power.d,
+                    u if u == vr::N.vr() => o.normal.d,
+                    u if u == vr::F_t.vr() => o.tangential.d,
+                    _ => 0.0,
+                }
+            };
+        }
     }
 }
 
-export_fmi2!(Plant);
+/// The continuous states, in the order of the state derivatives.
+const STATES: [twr_fmi2::Key<f64>; STATE_DIM] =
+    [vr::x, vr::x_dot, vr::theta, vr::theta_dot, vr::phi];
+/// The state derivatives.
+const DERIVATIVES: [twr_fmi2::Key<f64>; STATE_DIM] = [
+    vr::der_x,
+    vr::der_x_dot,
+    vr::der_theta,
+    vr::der_theta_dot,
+    vr::der_phi,
+];
+
+export_fmi2!(Plant, model_exchange);

@@ -3,7 +3,7 @@
 use crate::categories::CATEGORIES;
 use crate::model::Model;
 use crate::variable::{Start, VarType};
-use crate::xml::{CAPABILITIES, enumerations};
+use crate::xml::{co_simulation_capabilities, enumerations, model_exchange_capabilities};
 
 fn escape(s: &str) -> String {
     s.replace('&', "&amp;")
@@ -92,11 +92,23 @@ pub fn documentation_html<M: Model>() -> String {
         "<h2>Default experiment</h2>\n<p>start {} s, stop {} s, step {} s, tolerance {}.</p>\n",
         de.start_time, de.stop_time, de.step_size, de.tolerance
     ));
-    h.push_str("<h2>Capabilities</h2>\n<ul>\n");
-    for (name, value) in CAPABILITIES {
+    h.push_str("<h2>Capabilities</h2>\n<p>Co-Simulation:</p>\n<ul>\n");
+    for (name, value) in co_simulation_capabilities::<M>() {
         h.push_str(&format!("<li><code>{name}</code> = {value}</li>\n"));
     }
-    h.push_str("</ul>\n<h2>Log categories</h2>\n<ul>\n");
+    h.push_str("</ul>\n");
+    if M::MODEL_EXCHANGE {
+        h.push_str(&format!(
+            "<p>Model Exchange ({} continuous states, {} event indicators):</p>\n<ul>\n",
+            crate::instance::continuous_states::<M>().len(),
+            M::EVENT_INDICATORS
+        ));
+        for (name, value) in model_exchange_capabilities::<M>() {
+            h.push_str(&format!("<li><code>{name}</code> = {value}</li>\n"));
+        }
+        h.push_str("</ul>\n");
+    }
+    h.push_str("<h2>Log categories</h2>\n<ul>\n");
     for (name, description) in CATEGORIES {
         h.push_str(&format!(
             "<li><code>{name}</code>: {}</li>\n",

@@ -12,7 +12,7 @@ use std::fmt::{self, Display};
 
 use crate::categories;
 use crate::model::Model;
-use crate::state_machine::MachineState;
+use crate::state_machine::{Interface, MachineState};
 use crate::variable::{BaseType, Causality, Enumeration, Variable};
 
 /// The reason of a refused call (the function is added by the entry point).
@@ -40,11 +40,48 @@ fn var(v: &Variable) -> String {
 }
 
 /// The call is not allowed in the instance's state.
-pub fn not_allowed(state: MachineState) -> CallError {
+pub fn not_allowed(state: MachineState, interface: Interface) -> CallError {
     format!(
-        "not allowed in state {} (FMI 2.0 Co-Simulation calling sequence)",
-        state.name()
+        "not allowed in state {} (FMI 2.0 {} calling sequence)",
+        state.name(),
+        interface.name()
     )
+}
+
+/// A state or indicator vector of the wrong length.
+pub fn wrong_length(argument: &str, n: usize, expected: usize, what: &str) -> CallError {
+    format!("argument `{argument}` = {n}: this FMU has {expected} {what}")
+}
+
+/// The model computed a non-finite event indicator.
+pub fn non_finite_indicator(index: usize, z: f64) -> CallError {
+    format!(
+        "event indicator {index}: the model computed {}: the state is beyond what it can compute with",
+        Short(z)
+    )
+}
+
+/// fmi2GetDirectionalDerivative: the unknown is neither an output nor a state derivative.
+pub fn not_an_unknown(v: &Variable) -> CallError {
+    format!(
+        "{}: causality {}: only Real outputs and state derivatives have directional derivatives",
+        var(v),
+        v.causality.as_str()
+    )
+}
+
+/// fmi2GetDirectionalDerivative: the known is neither an input nor a continuous state.
+pub fn not_a_known(v: &Variable) -> CallError {
+    format!(
+        "{}: causality {}: directional derivatives are taken along Real inputs and continuous states only",
+        var(v),
+        v.causality.as_str()
+    )
+}
+
+/// fmi2SetFMUstate with a state saved under the other interface.
+pub fn state_interface(saved: &str, instance: &str) -> CallError {
+    format!("argument `FMUstate`: saved by a {saved} instance, this one is {instance}")
 }
 
 /// A NULL array with `n` > 0 values announced.
@@ -310,6 +347,19 @@ pub fn internal(panic: &str) -> CallError {
     )
 }
 
+/// fmi2Instantiate of a CS-only FMU asked for Model Exchange.
+pub fn co_simulation_only<M: Model>(fmu_type: i32) -> String {
+    format!(
+        "{fmu_type}: {} is a Co-Simulation FMU only (Model Exchange is not provided)",
+        M::INFO.model_identifier
+    )
+}
+
+/// fmi2Instantiate with an fmuType outside the enum.
+pub fn unknown_fmu_type(fmu_type: i32) -> String {
+    format!("{fmu_type}: is neither fmi2ModelExchange (0) nor fmi2CoSimulation (1)")
+}
+
 /// fmi2Instantiate: why no instance was created.
 pub fn instantiate_refused(argument: &str, why: &str) -> CallError {
     format!("argument `{argument}`: {why}")
@@ -340,20 +390,24 @@ pub fn catalog<M: Model>() -> Vec<ErrorDoc> {
         crate::variable::VarType::Enumeration(e) => Some((v, e)),
         _ => None,
     });
-    let id = M::INFO.model_identifier;
     let mut docs = vec![
-        ErrorDoc {
-            functions: "fmi2Instantiate",
-            when: "NULL or empty instance name, Model Exchange requested, NULL or foreign guid (NULL is returned; logged if a logger was given)",
-            example: instantiate_refused(
-                "fmuType",
-                &format!("0: {id} is a Co-Simulation FMU only (Model Exchange is not provided)"),
-            ),
+        if M::MODEL_EXCHANGE {
+            ErrorDoc {
+                functions: "fmi2Instantiate",
+                when: "NULL or empty instance name, an fmuType that is neither fmi2ModelExchange nor fmi2CoSimulation, NULL or foreign guid (NULL is returned; logged if a logger was given)",
+                example: instantiate_refused("fmuType", &unknown_fmu_type(7)),
+            }
+        } else {
+            ErrorDoc {
+                functions: "fmi2Instantiate",
+                when: "NULL or empty instance name, Model Exchange requested, NULL or foreign guid (NULL is returned; logged if a logger was given)",
+                example: instantiate_refused("fmuType", &co_simulation_only::<M>(0)),
+            }
         },
         ErrorDoc {
             functions: "every function but fmi2FreeInstance",
-            when: "called in a state the FMI 2.0 Co-Simulation state machine does not allow",
-            example: not_allowed(MachineState::Instantiated),
+            when: "called in a state the FMI 2.0 calling sequence of the instance's interface does not allow",
+            example: not_allowed(MachineState::Instantiated, Interface::CoSimulation),
         },
         ErrorDoc {
             functions: "fmi2Get*/fmi2Set*, state and status functions",
@@ -478,15 +532,54 @@ pub fn catalog<M: Model>() -> Vec<ErrorDoc> {
             example: bad_state_bytes(STATE_CHECKSUM),
         },
         ErrorDoc {
+            functions: "fmi2SetFMUstate",
+            when: "a state saved by an instance of the other interface (Co-Simulation or Model Exchange)",
+            example: state_interface("Model Exchange", "Co-Simulation"),
+        },
+        ErrorDoc {
             functions: "fmi2SetDebugLogging",
             when: "an unknown, NULL or non-UTF-8 category name",
             example: unknown_category("logAll", &categories::names()),
         },
         ErrorDoc {
-            functions: "fmi2GetDirectionalDerivative, fmi2SetRealInputDerivatives, fmi2GetRealOutputDerivatives, fmi2CancelStep, fmi2GetIntegerStatus, fmi2GetStringStatus",
+            functions: if M::PROVIDES_DIRECTIONAL_DERIVATIVE {
+                "fmi2SetRealInputDerivatives, fmi2GetRealOutputDerivatives, fmi2CancelStep, fmi2GetIntegerStatus, fmi2GetStringStatus"
+            } else {
+                "fmi2GetDirectionalDerivative, fmi2SetRealInputDerivatives, fmi2GetRealOutputDerivatives, fmi2CancelStep, fmi2GetIntegerStatus, fmi2GetStringStatus"
+            },
             when: "functions this FMU does not provide (capability flags false)",
-            example: unsupported(NO_DIRECTIONAL_DERIVATIVE),
+            example: unsupported(NO_OUTPUT_DERIVATIVES),
         },
+    ]);
+    if M::PROVIDES_DIRECTIONAL_DERIVATIVE
+        && let Some(v) = output
+    {
+        docs.push(ErrorDoc {
+            functions: "fmi2GetDirectionalDerivative",
+            when: "an unknown that is not a Real output or state derivative, a known that is not a Real input or continuous state, a non-finite seed",
+            example: not_a_known(v),
+        });
+    }
+    if M::MODEL_EXCHANGE {
+        docs.extend([
+            ErrorDoc {
+                functions: "fmi2SetContinuousStates, fmi2GetContinuousStates, fmi2GetDerivatives, fmi2GetNominalsOfContinuousStates, fmi2GetEventIndicators",
+                when: "a vector length that is not the FMU's number of states or event indicators",
+                example: wrong_length("nx", 4, 5, "continuous states"),
+            },
+            ErrorDoc {
+                functions: "fmi2SetTime, fmi2SetContinuousStates",
+                when: "a non-finite time or state",
+                example: bad_argument("time", Short(f64::NAN), "must be finite"),
+            },
+            ErrorDoc {
+                functions: "fmi2GetDerivatives, fmi2GetEventIndicators",
+                when: "the model computed a NaN or infinite value at the given state",
+                example: non_finite_indicator(0, f64::NAN),
+            },
+        ]);
+    }
+    docs.extend([
         ErrorDoc {
             functions: "every function",
             when: "called while another thread is inside a call on the same instance (nothing is changed)",

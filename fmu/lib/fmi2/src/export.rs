@@ -3,9 +3,111 @@
 /// Exports every common and Co-Simulation fmi2 function for the model type `$model`, plus
 /// `twrModelDescription` and `twrDocumentation` (the FMU's own `modelDescription.xml` and
 /// `documentation/index.html`, so that `twr pack` takes them from the very binary it packs).
+/// `export_fmi2!(Model, model_exchange)` also exports the ten Model Exchange functions
+/// (the model must set [`Model::MODEL_EXCHANGE`](crate::Model::MODEL_EXCHANGE)).
 /// Use it once per cdylib.
 #[macro_export]
 macro_rules! export_fmi2 {
+    ($model:ty, model_exchange) => {
+        $crate::export_fmi2!($model);
+        const _: () = assert!(
+            <$model as $crate::Model>::MODEL_EXCHANGE,
+            "export_fmi2!(.., model_exchange) for a model without MODEL_EXCHANGE"
+        );
+        mod __fmi2_model_exchange_exports {
+            #![allow(non_snake_case, clippy::missing_safety_doc)]
+            use super::*;
+            use $crate::ffi;
+            use $crate::types::*;
+            type M = $model;
+
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi2EnterEventMode(c: Fmi2Component) -> Fmi2Status {
+                // SAFETY: the importer's arguments, forwarded; the ffi function checks them.
+                unsafe { ffi::enter_event_mode::<M>(c) }
+            }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi2NewDiscreteStates(
+                c: Fmi2Component,
+                info: *mut Fmi2EventInfo,
+            ) -> Fmi2Status {
+                // SAFETY: the importer's arguments, forwarded; the ffi function checks them.
+                unsafe { ffi::new_discrete_states::<M>(c, info) }
+            }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi2EnterContinuousTimeMode(c: Fmi2Component) -> Fmi2Status {
+                // SAFETY: the importer's arguments, forwarded; the ffi function checks them.
+                unsafe { ffi::enter_continuous_time_mode::<M>(c) }
+            }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi2CompletedIntegratorStep(
+                c: Fmi2Component,
+                no_prior: Fmi2Boolean,
+                enter_event_mode: *mut Fmi2Boolean,
+                terminate_simulation: *mut Fmi2Boolean,
+            ) -> Fmi2Status {
+                // SAFETY: the importer's arguments, forwarded; the ffi function checks them.
+                unsafe {
+                    ffi::completed_integrator_step::<M>(
+                        c,
+                        no_prior,
+                        enter_event_mode,
+                        terminate_simulation,
+                    )
+                }
+            }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi2SetTime(c: Fmi2Component, time: Fmi2Real) -> Fmi2Status {
+                // SAFETY: the importer's arguments, forwarded; the ffi function checks them.
+                unsafe { ffi::set_time::<M>(c, time) }
+            }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi2SetContinuousStates(
+                c: Fmi2Component,
+                x: *const Fmi2Real,
+                nx: usize,
+            ) -> Fmi2Status {
+                // SAFETY: the importer's arguments, forwarded; the ffi function checks them.
+                unsafe { ffi::set_continuous_states::<M>(c, x, nx) }
+            }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi2GetDerivatives(
+                c: Fmi2Component,
+                derivatives: *mut Fmi2Real,
+                nx: usize,
+            ) -> Fmi2Status {
+                // SAFETY: the importer's arguments, forwarded; the ffi function checks them.
+                unsafe { ffi::get_derivatives::<M>(c, derivatives, nx) }
+            }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi2GetEventIndicators(
+                c: Fmi2Component,
+                indicators: *mut Fmi2Real,
+                ni: usize,
+            ) -> Fmi2Status {
+                // SAFETY: the importer's arguments, forwarded; the ffi function checks them.
+                unsafe { ffi::get_event_indicators::<M>(c, indicators, ni) }
+            }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi2GetContinuousStates(
+                c: Fmi2Component,
+                x: *mut Fmi2Real,
+                nx: usize,
+            ) -> Fmi2Status {
+                // SAFETY: the importer's arguments, forwarded; the ffi function checks them.
+                unsafe { ffi::get_continuous_states::<M>(c, x, nx) }
+            }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi2GetNominalsOfContinuousStates(
+                c: Fmi2Component,
+                x_nominal: *mut Fmi2Real,
+                nx: usize,
+            ) -> Fmi2Status {
+                // SAFETY: the importer's arguments, forwarded; the ffi function checks them.
+                unsafe { ffi::get_nominals_of_continuous_states::<M>(c, x_nominal, nx) }
+            }
+        }
+    };
     ($model:ty) => {
         mod __fmi2_exports {
             #![allow(non_snake_case, clippy::missing_safety_doc)]
@@ -249,19 +351,17 @@ macro_rules! export_fmi2 {
             #[unsafe(no_mangle)]
             pub unsafe extern "C" fn fmi2GetDirectionalDerivative(
                 c: Fmi2Component,
-                _unknown: *const Fmi2ValueReference,
-                _n_unknown: usize,
-                _known: *const Fmi2ValueReference,
-                _n_known: usize,
-                _dv_known: *const Fmi2Real,
-                _dv_unknown: *mut Fmi2Real,
+                unknown: *const Fmi2ValueReference,
+                n_unknown: usize,
+                known: *const Fmi2ValueReference,
+                n_known: usize,
+                dv_known: *const Fmi2Real,
+                dv_unknown: *mut Fmi2Real,
             ) -> Fmi2Status {
                 // SAFETY: the importer's arguments, forwarded; the ffi function checks them.
                 unsafe {
-                    ffi::unsupported::<M>(
-                        c,
-                        Function::GetDirectionalDerivative,
-                        $crate::errors::NO_DIRECTIONAL_DERIVATIVE,
+                    ffi::get_directional_derivative::<M>(
+                        c, unknown, n_unknown, known, n_known, dv_known, dv_unknown,
                     )
                 }
             }

@@ -10,7 +10,7 @@ use crate::errors::{self, CallError};
 use crate::instance::{Instance, Snapshot};
 use crate::logger::Logger;
 use crate::model::Model;
-use crate::state_machine::Function;
+use crate::state_machine::{Function, Interface};
 use crate::types::*;
 use std::cell::UnsafeCell;
 use std::collections::HashSet;
@@ -173,8 +173,8 @@ pub fn get_version() -> Fmi2String {
 }
 
 /// fmi2Instantiate. Returns NULL (after logging why, when a logger is available) for a
-/// NULL or logger-less callback struct, a NULL or empty instance name, Model Exchange,
-/// or a guid that is not this FMU's.
+/// NULL or logger-less callback struct, a NULL or empty instance name, Model Exchange
+/// from a model that does not provide it, or a guid that is not this FMU's.
 ///
 /// # Safety
 /// Pointers must be NULL or valid as FMI 2.0 requires.
@@ -214,15 +214,16 @@ pub unsafe fn instantiate<M: Model>(
             Some(n) if n.is_empty() => return fail("instanceName", "is empty"),
             _ => {}
         }
-        if fmu_type != Fmi2Type::CoSimulation as Fmi2TypeRaw {
-            return fail(
-                "fmuType",
-                &format!(
-                    "{fmu_type}: {} is a Co-Simulation FMU only (Model Exchange is not provided)",
-                    M::INFO.model_identifier
-                ),
-            );
-        }
+        let interface = match fmu_type {
+            t if t == Fmi2Type::CoSimulation as Fmi2TypeRaw => Interface::CoSimulation,
+            t if t == Fmi2Type::ModelExchange as Fmi2TypeRaw && M::MODEL_EXCHANGE => {
+                Interface::ModelExchange
+            }
+            t if t == Fmi2Type::ModelExchange as Fmi2TypeRaw => {
+                return fail("fmuType", &errors::co_simulation_only::<M>(t));
+            }
+            t => return fail("fmuType", &errors::unknown_fmu_type(t)),
+        };
         let expected = crate::guid::<M>();
         // SAFETY: NUL-terminated if non-null.
         match unsafe { c_str(guid) } {
@@ -243,7 +244,7 @@ pub unsafe fn instantiate<M: Model>(
             busy: AtomicBool::new(false),
             reporter: logger.clone(),
             inner: UnsafeCell::new(Inner {
-                instance: Instance::new(logger),
+                instance: Instance::new(logger, interface),
                 saved: HashSet::new(),
                 strings: Vec::new(),
             }),
@@ -841,6 +842,249 @@ pub unsafe fn get_boolean_status<M: Model>(
         call::<M>(c, Function::GetBooleanStatus, |comp| {
             let v = comp.instance.boolean_status(status_kind(kind)?)?;
             slice_mut(value, 1, "value")?[0] = if v { FMI2_TRUE } else { FMI2_FALSE };
+            Ok(Fmi2Status::Ok)
+        })
+    }
+}
+
+// ------------------------------------------------------------------ Model Exchange
+
+/// Runs `body` with the importer's (pointer, n) as a mutable slice.
+unsafe fn with_out<M: Model>(
+    c: Fmi2Component,
+    function: Function,
+    out: *mut Fmi2Real,
+    n: usize,
+    argument: &'static str,
+    body: impl FnOnce(&mut Instance<M>, &mut [f64]) -> Result<(), CallError>,
+) -> Fmi2Status {
+    // SAFETY: this function's contract; `slice_mut` checks the pointer.
+    unsafe {
+        call::<M>(c, function, |comp| {
+            let out = slice_mut(out, n, argument)?;
+            body(&mut comp.instance, out)?;
+            Ok(Fmi2Status::Ok)
+        })
+    }
+}
+
+/// fmi2EnterEventMode.
+///
+/// # Safety
+/// FMI 2.0 pointer rules.
+pub unsafe fn enter_event_mode<M: Model>(c: Fmi2Component) -> Fmi2Status {
+    // SAFETY: `call` checks the component.
+    unsafe {
+        call::<M>(c, Function::EnterEventMode, |comp| {
+            comp.instance.enter_event_mode();
+            Ok(Fmi2Status::Ok)
+        })
+    }
+}
+
+/// fmi2NewDiscreteStates.
+///
+/// # Safety
+/// FMI 2.0 pointer rules.
+pub unsafe fn new_discrete_states<M: Model>(
+    c: Fmi2Component,
+    info: *mut Fmi2EventInfo,
+) -> Fmi2Status {
+    // SAFETY: `call` checks the component, `slice_mut` the pointer.
+    unsafe {
+        call::<M>(c, Function::NewDiscreteStates, |comp| {
+            let out = slice_mut(info, 1, "fmi2eventInfo")?;
+            let event = comp.instance.new_discrete_states()?;
+            let flag = |b: bool| if b { FMI2_TRUE } else { FMI2_FALSE };
+            out[0] = Fmi2EventInfo {
+                new_discrete_states_needed: FMI2_FALSE,
+                terminate_simulation: flag(event.terminate),
+                nominals_of_continuous_states_changed: FMI2_FALSE,
+                values_of_continuous_states_changed: flag(event.states_changed),
+                next_event_time_defined: FMI2_FALSE,
+                next_event_time: 0.0,
+            };
+            Ok(Fmi2Status::Ok)
+        })
+    }
+}
+
+/// fmi2EnterContinuousTimeMode.
+///
+/// # Safety
+/// FMI 2.0 pointer rules.
+pub unsafe fn enter_continuous_time_mode<M: Model>(c: Fmi2Component) -> Fmi2Status {
+    // SAFETY: `call` checks the component.
+    unsafe {
+        call::<M>(c, Function::EnterContinuousTimeMode, |comp| {
+            comp.instance.enter_continuous_time_mode();
+            Ok(Fmi2Status::Ok)
+        })
+    }
+}
+
+/// fmi2CompletedIntegratorStep.
+///
+/// # Safety
+/// FMI 2.0 pointer rules.
+pub unsafe fn completed_integrator_step<M: Model>(
+    c: Fmi2Component,
+    _no_set_fmu_state_prior: Fmi2Boolean,
+    enter_event_mode: *mut Fmi2Boolean,
+    terminate_simulation: *mut Fmi2Boolean,
+) -> Fmi2Status {
+    // SAFETY: `call` checks the component, `slice_mut` the pointers.
+    unsafe {
+        call::<M>(c, Function::CompletedIntegratorStep, |comp| {
+            let enter = slice_mut(enter_event_mode, 1, "enterEventMode")?;
+            let terminate = slice_mut(terminate_simulation, 1, "terminateSimulation")?;
+            let (e, t) = comp.instance.completed_integrator_step();
+            enter[0] = if e { FMI2_TRUE } else { FMI2_FALSE };
+            terminate[0] = if t { FMI2_TRUE } else { FMI2_FALSE };
+            Ok(Fmi2Status::Ok)
+        })
+    }
+}
+
+/// fmi2SetTime.
+///
+/// # Safety
+/// FMI 2.0 pointer rules.
+pub unsafe fn set_time<M: Model>(c: Fmi2Component, time: Fmi2Real) -> Fmi2Status {
+    // SAFETY: `call` checks the component.
+    unsafe {
+        call::<M>(c, Function::SetTime, |comp| {
+            comp.instance.set_time(time)?;
+            Ok(Fmi2Status::Ok)
+        })
+    }
+}
+
+/// fmi2SetContinuousStates.
+///
+/// # Safety
+/// FMI 2.0 pointer rules.
+pub unsafe fn set_continuous_states<M: Model>(
+    c: Fmi2Component,
+    x: *const Fmi2Real,
+    nx: usize,
+) -> Fmi2Status {
+    // SAFETY: `call` checks the component, `slice` the pointer.
+    unsafe {
+        call::<M>(c, Function::SetContinuousStates, |comp| {
+            let x = slice(x, nx, "x")?;
+            comp.instance.set_continuous_states(x)?;
+            Ok(Fmi2Status::Ok)
+        })
+    }
+}
+
+/// fmi2GetContinuousStates.
+///
+/// # Safety
+/// FMI 2.0 pointer rules.
+pub unsafe fn get_continuous_states<M: Model>(
+    c: Fmi2Component,
+    x: *mut Fmi2Real,
+    nx: usize,
+) -> Fmi2Status {
+    // SAFETY: forwarded; checked by `with_out`.
+    unsafe {
+        with_out::<M>(c, Function::GetContinuousStates, x, nx, "x", |i, out| {
+            i.get_continuous_states(out)
+        })
+    }
+}
+
+/// fmi2GetNominalsOfContinuousStates.
+///
+/// # Safety
+/// FMI 2.0 pointer rules.
+pub unsafe fn get_nominals_of_continuous_states<M: Model>(
+    c: Fmi2Component,
+    x_nominal: *mut Fmi2Real,
+    nx: usize,
+) -> Fmi2Status {
+    // SAFETY: forwarded; checked by `with_out`.
+    unsafe {
+        with_out::<M>(
+            c,
+            Function::GetNominalsOfContinuousStates,
+            x_nominal,
+            nx,
+            "x_nominal",
+            |i, out| i.get_nominals(out),
+        )
+    }
+}
+
+/// fmi2GetDerivatives.
+///
+/// # Safety
+/// FMI 2.0 pointer rules.
+pub unsafe fn get_derivatives<M: Model>(
+    c: Fmi2Component,
+    derivatives: *mut Fmi2Real,
+    nx: usize,
+) -> Fmi2Status {
+    // SAFETY: forwarded; checked by `with_out`.
+    unsafe {
+        with_out::<M>(
+            c,
+            Function::GetDerivatives,
+            derivatives,
+            nx,
+            "derivatives",
+            |i, out| i.get_derivatives(out),
+        )
+    }
+}
+
+/// fmi2GetEventIndicators.
+///
+/// # Safety
+/// FMI 2.0 pointer rules.
+pub unsafe fn get_event_indicators<M: Model>(
+    c: Fmi2Component,
+    indicators: *mut Fmi2Real,
+    ni: usize,
+) -> Fmi2Status {
+    // SAFETY: forwarded; checked by `with_out`.
+    unsafe {
+        with_out::<M>(
+            c,
+            Function::GetEventIndicators,
+            indicators,
+            ni,
+            "eventIndicators",
+            |i, out| i.get_event_indicators(out),
+        )
+    }
+}
+
+/// fmi2GetDirectionalDerivative (fmi2Error with a message where the model does not
+/// provide it).
+///
+/// # Safety
+/// FMI 2.0 pointer rules.
+pub unsafe fn get_directional_derivative<M: Model>(
+    c: Fmi2Component,
+    unknown: *const Fmi2ValueReference,
+    n_unknown: usize,
+    known: *const Fmi2ValueReference,
+    n_known: usize,
+    dv_known: *const Fmi2Real,
+    dv_unknown: *mut Fmi2Real,
+) -> Fmi2Status {
+    // SAFETY: `call` checks the component, `slice`/`slice_mut` each pointer.
+    unsafe {
+        call::<M>(c, Function::GetDirectionalDerivative, |comp| {
+            let unknown = slice(unknown, n_unknown, "vUnknown_ref")?;
+            let known = slice(known, n_known, "vKnown_ref")?;
+            let seed = slice(dv_known, n_known, "dvKnown")?;
+            let out = slice_mut(dv_unknown, n_unknown, "dvUnknown")?;
+            comp.instance
+                .directional_derivative(unknown, known, seed, out)?;
             Ok(Fmi2Status::Ok)
         })
     }

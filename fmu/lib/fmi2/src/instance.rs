@@ -8,7 +8,7 @@
 use crate::bytes::{ByteReader, ByteWriter, FNV_OFFSET, fnv1a};
 use crate::logger::Logger;
 use crate::model::{Experiment, Model, StepOutcome};
-use crate::state_machine::{Function, MachineState};
+use crate::state_machine::{Function, Interface, MachineState};
 use crate::types::{Fmi2Status, Fmi2StatusKind};
 use crate::values::{Value, Values};
 use crate::variable::{BaseType, Causality, VarType, Variability, Variable};
@@ -21,6 +21,7 @@ pub use crate::errors::CallError;
 /// A saved FMU state: everything needed to continue from it, pointer-free.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Snapshot {
+    interface: Interface,
     state: MachineState,
     values: Values,
     experiment: Experiment,
@@ -33,8 +34,8 @@ pub struct Snapshot {
 
 /// Magic bytes in front of every serialized FMU state.
 const STATE_MAGIC: &[u8; 8] = b"TWRFMUST";
-/// Version of the serialized layout; bump it when the layout changes.
-const STATE_FORMAT: u32 = 1;
+/// Version of the serialized layout; bump it when the layout changes (2: the interface).
+const STATE_FORMAT: u32 = 2;
 
 /// A live instance of model `M`.
 pub struct Instance<M: Model> {
@@ -63,16 +64,50 @@ pub struct Instance<M: Model> {
     /// The last fmi2ExitInitializationMode was refused: fmi2Terminate is then accepted in
     /// Initialization Mode (importers such as FMIL call it to end the failed run).
     exit_refused: bool,
+    /// The continuous states' value references, in the order of the state derivatives.
+    states: Vec<u32>,
+    /// Per variable: computed and depending directly on an input.
+    feedthrough: Vec<bool>,
+}
+
+/// fmi2NewDiscreteStates' answer (`fmi2EventInfo` without the C types).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct EventInfo {
+    /// terminateSimulation.
+    pub terminate: bool,
+    /// valuesOfContinuousStatesChanged.
+    pub states_changed: bool,
+}
+
+/// The value references of `M`'s continuous states, in the order of its state
+/// derivatives. Panics on a derivative of an unknown variable: a bug in the table, found
+/// by the FMU crate's tests.
+pub fn continuous_states<M: Model>() -> Vec<u32> {
+    let variables = M::variables();
+    variables
+        .iter()
+        .filter_map(|v| v.derivative_of)
+        .map(|state| {
+            variables
+                .iter()
+                .find(|v| v.name == state)
+                .unwrap_or_else(|| panic!("`der({state})`: no variable `{state}`"))
+                .vr
+        })
+        .collect()
 }
 
 impl<M: Model> Instance<M> {
-    /// A new instance with start values, in state Instantiated.
-    pub fn new(logger: Logger) -> Self {
+    /// A new instance of `interface` with start values, in state Instantiated.
+    pub fn new(logger: Logger, interface: Interface) -> Self {
         Instance {
             logger,
             state: MachineState::Instantiated,
             values: Values::start(M::variables()),
-            experiment: Experiment::default(),
+            experiment: Experiment {
+                interface,
+                ..Experiment::default()
+            },
             model: None,
             time: 0.0,
             last_successful_time: 0.0,
@@ -82,17 +117,18 @@ impl<M: Model> Instance<M> {
             init_model: None,
             computed_reals: M::variables()
                 .iter()
-                .filter(|v| {
-                    v.ty.base() == BaseType::Real
-                        && matches!(
-                            v.causality,
-                            Causality::Output | Causality::CalculatedParameter
-                        )
-                })
+                .filter(|v| v.ty.base() == BaseType::Real && v.is_computed())
                 .map(|v| v.vr)
                 .collect(),
             exit_refused: false,
+            states: continuous_states::<M>(),
+            feedthrough: feedthrough_flags(M::variables()),
         }
+    }
+
+    /// The interface this instance was created for.
+    pub fn interface(&self) -> Interface {
+        self.experiment.interface
     }
 
     /// The first computed Real that is NaN or infinite, as the error naming it.
@@ -116,10 +152,10 @@ impl<M: Model> Instance<M> {
         let ending_a_failed_start = function == Function::Terminate
             && self.state == MachineState::InitializationMode
             && self.exit_refused;
-        if function.allowed_in(self.state) || ending_a_failed_start {
+        if function.allowed_in(self.interface(), self.state) || ending_a_failed_start {
             Ok(())
         } else {
-            Err(errors::not_allowed(self.state))
+            Err(errors::not_allowed(self.state, self.interface()))
         }
     }
 
@@ -167,6 +203,7 @@ impl<M: Model> Instance<M> {
             start_time,
             stop_time,
             tolerance,
+            interface: self.interface(),
         };
         self.init_model = None;
         Ok(())
@@ -200,7 +237,10 @@ impl<M: Model> Instance<M> {
         self.model = Some(model);
         self.outputs_stale = false;
         self.feedthrough_stale = false;
-        self.state = MachineState::StepComplete;
+        self.state = match self.interface() {
+            Interface::CoSimulation => MachineState::StepComplete,
+            Interface::ModelExchange => MachineState::EventMode,
+        };
         self.logger.event(&format!(
             "initialized at t = {} s{}",
             errors::Short(self.time),
@@ -217,10 +257,11 @@ impl<M: Model> Instance<M> {
         self.state = MachineState::Terminated;
     }
 
-    /// fmi2Reset: start values, state Instantiated; the logging settings are kept.
+    /// fmi2Reset: start values, state Instantiated; the logging settings and the
+    /// interface are kept.
     pub fn reset(&mut self) {
         let logger = self.logger.clone();
-        *self = Instance::new(logger);
+        *self = Instance::new(logger, self.interface());
     }
 
     fn variable(&self, vr: u32, base: BaseType) -> Result<&'static Variable, CallError> {
@@ -283,12 +324,8 @@ impl<M: Model> Instance<M> {
         let (mut needs_outputs, mut feedthrough_read) = (false, false);
         for &vr in vrs {
             let v = self.variable(vr, base)?;
-            let computed = matches!(
-                v.causality,
-                Causality::Output | Causality::CalculatedParameter
-            );
-            needs_outputs |= computed;
-            feedthrough_read |= computed && !v.depends_on.is_empty();
+            needs_outputs |= v.is_computed();
+            feedthrough_read |= self.feedthrough[vr as usize];
         }
         if needs_outputs {
             self.refresh_outputs(feedthrough_read)?;
@@ -343,13 +380,19 @@ impl<M: Model> Instance<M> {
             .collect())
     }
 
-    /// Whether `v` may be set now (FMI 2.0 §2.2.7 and the CS state machine).
+    /// Whether `v` may be set now (FMI 2.0 §2.2.7 and the interface's state machine,
+    /// which has already admitted the function).
     fn settable(&self, v: &Variable) -> Result<(), CallError> {
         let ok = match (v.causality, self.state) {
+            // Between events only continuous inputs may change.
+            (Causality::Input, MachineState::ContinuousTimeMode) => {
+                v.variability == Variability::Continuous
+            }
             (Causality::Input, _) => true,
             (Causality::Parameter, MachineState::Instantiated)
             | (Causality::Parameter, MachineState::InitializationMode) => true,
-            (Causality::Parameter, MachineState::StepComplete) => {
+            (Causality::Parameter, MachineState::StepComplete)
+            | (Causality::Parameter, MachineState::EventMode) => {
                 v.variability == Variability::Tunable
             }
             _ => false,
@@ -507,7 +550,7 @@ impl<M: Model> Instance<M> {
         let model = self
             .model
             .as_mut()
-            .ok_or_else(|| errors::not_allowed(self.state))?;
+            .ok_or_else(|| errors::not_allowed(self.state, self.experiment.interface))?;
         match model.do_step(&self.values, t, h) {
             Ok(StepOutcome::Complete) => {
                 self.time = t + h;
@@ -543,6 +586,215 @@ impl<M: Model> Instance<M> {
         }
     }
 
+    // ------------------------------------------------------------ Model Exchange
+
+    /// The model to evaluate now: the running one, or during initialization one built
+    /// from the current parameters (kept until something is set).
+    fn model_now(&mut self) -> Result<&mut M, CallError> {
+        if self.model.is_none() && self.init_model.is_none() {
+            if self.state != MachineState::InitializationMode {
+                return Err(errors::not_allowed(self.state, self.interface()));
+            }
+            self.init_model = Some(M::initialize(&self.values, &self.experiment)?);
+        }
+        Ok(self
+            .model
+            .as_mut()
+            .or(self.init_model.as_mut())
+            .expect("built above"))
+    }
+
+    /// Checks a state-vector argument's length against the model's.
+    fn state_vector_length(&self, argument: &str, n: usize) -> Result<(), CallError> {
+        if n == self.states.len() {
+            Ok(())
+        } else {
+            Err(errors::wrong_length(
+                argument,
+                n,
+                self.states.len(),
+                "continuous states",
+            ))
+        }
+    }
+
+    /// fmi2SetTime.
+    pub fn set_time(&mut self, time: f64) -> Result<(), CallError> {
+        if !time.is_finite() {
+            return Err(errors::bad_argument(
+                "time",
+                errors::Short(time),
+                "must be finite",
+            ));
+        }
+        self.time = time;
+        self.outputs_stale = true;
+        Ok(())
+    }
+
+    /// fmi2SetContinuousStates: all finite, as many as the model has.
+    pub fn set_continuous_states(&mut self, states: &[f64]) -> Result<(), CallError> {
+        self.state_vector_length("nx", states.len())?;
+        for (&x, &vr) in states.iter().zip(&self.states) {
+            if !x.is_finite() {
+                return Err(errors::not_finite(&M::variables()[vr as usize], x));
+            }
+        }
+        self.model_now()?.set_continuous_states(states);
+        self.outputs_stale = true;
+        Ok(())
+    }
+
+    /// fmi2GetContinuousStates.
+    pub fn get_continuous_states(&mut self, out: &mut [f64]) -> Result<(), CallError> {
+        self.state_vector_length("nx", out.len())?;
+        self.model_now()?.continuous_states(out);
+        Ok(())
+    }
+
+    /// fmi2GetNominalsOfContinuousStates: 1 for every state (the states are O(1) in SI).
+    pub fn get_nominals(&mut self, out: &mut [f64]) -> Result<(), CallError> {
+        self.state_vector_length("nx", out.len())?;
+        out.fill(1.0);
+        Ok(())
+    }
+
+    /// fmi2GetDerivatives: checked finite (a NaN is an error naming the derivative).
+    pub fn get_derivatives(&mut self, out: &mut [f64]) -> Result<(), CallError> {
+        self.state_vector_length("nx", out.len())?;
+        let model = self
+            .model
+            .as_ref()
+            .ok_or_else(|| errors::not_allowed(self.state, self.interface()))?;
+        model.derivatives(&self.values, out);
+        let derivatives = M::variables().iter().filter(|v| v.derivative_of.is_some());
+        for (&d, v) in out.iter().zip(derivatives) {
+            if !d.is_finite() {
+                return Err(errors::non_finite_output(v, d));
+            }
+        }
+        Ok(())
+    }
+
+    /// fmi2GetEventIndicators.
+    pub fn get_event_indicators(&mut self, out: &mut [f64]) -> Result<(), CallError> {
+        if out.len() != M::EVENT_INDICATORS {
+            return Err(errors::wrong_length(
+                "ni",
+                out.len(),
+                M::EVENT_INDICATORS,
+                "event indicators",
+            ));
+        }
+        let values = &self.values;
+        let model = match (&self.model, &mut self.init_model) {
+            (Some(m), _) => m,
+            (None, slot) => {
+                if self.state != MachineState::InitializationMode {
+                    return Err(errors::not_allowed(self.state, self.experiment.interface));
+                }
+                if slot.is_none() {
+                    *slot = Some(M::initialize(values, &self.experiment)?);
+                }
+                slot.as_ref().expect("built above")
+            }
+        };
+        model.event_indicators(values, out);
+        if let Some(i) = out.iter().position(|z| !z.is_finite()) {
+            return Err(errors::non_finite_indicator(i, out[i]));
+        }
+        Ok(())
+    }
+
+    /// fmi2EnterEventMode.
+    pub fn enter_event_mode(&mut self) {
+        self.state = MachineState::EventMode;
+    }
+
+    /// fmi2EnterContinuousTimeMode.
+    pub fn enter_continuous_time_mode(&mut self) {
+        self.state = MachineState::ContinuousTimeMode;
+    }
+
+    /// fmi2CompletedIntegratorStep: (enterEventMode, terminateSimulation). The models have
+    /// no step events: both false.
+    pub fn completed_integrator_step(&mut self) -> (bool, bool) {
+        (false, false)
+    }
+
+    /// fmi2NewDiscreteStates: the model's event update at the current time.
+    pub fn new_discrete_states(&mut self) -> Result<EventInfo, CallError> {
+        let time = self.time;
+        let model = self
+            .model
+            .as_mut()
+            .ok_or_else(|| errors::not_allowed(self.state, self.experiment.interface))?;
+        let update = model.event_update(&self.values, time);
+        self.outputs_stale = true;
+        if let Some(reason) = &update.terminate {
+            self.terminated = true;
+            self.last_successful_time = time;
+            self.logger.event(&format!(
+                "fmi2NewDiscreteStates: the run ends at t = {} s: {reason}",
+                errors::Short(time)
+            ));
+        }
+        Ok(EventInfo {
+            terminate: update.terminate.is_some(),
+            states_changed: update.states_changed,
+        })
+    }
+
+    // ------------------------------------------------------ directional derivatives
+
+    /// fmi2GetDirectionalDerivative: `out[i]` = Σ_j ∂unknown_i/∂known_j · seed_j. Knowns are
+    /// Real inputs and continuous states, unknowns Real outputs and state derivatives.
+    pub fn directional_derivative(
+        &mut self,
+        unknown: &[u32],
+        known: &[u32],
+        seed: &[f64],
+        out: &mut [f64],
+    ) -> Result<(), CallError> {
+        if !M::PROVIDES_DIRECTIONAL_DERIVATIVE {
+            return Err(errors::unsupported(errors::NO_DIRECTIONAL_DERIVATIVE));
+        }
+        let variables = M::variables();
+        for &vr in unknown {
+            let v = self.variable(vr, BaseType::Real)?;
+            if !(v.causality == Causality::Output || v.derivative_of.is_some()) {
+                return Err(errors::not_an_unknown(v));
+            }
+        }
+        for (&vr, &s) in known.iter().zip(seed) {
+            let v = self.variable(vr, BaseType::Real)?;
+            if !(v.causality == Causality::Input || self.states.contains(&vr)) {
+                return Err(errors::not_a_known(v));
+            }
+            if !s.is_finite() {
+                return Err(errors::not_finite(v, s));
+            }
+        }
+        let values = &self.values;
+        let model = match (&self.model, &mut self.init_model) {
+            (Some(m), _) => m,
+            (None, slot) => {
+                if slot.is_none() {
+                    *slot = Some(M::initialize(values, &self.experiment)?);
+                }
+                slot.as_ref().expect("built above")
+            }
+        };
+        model.directional_derivative(values, known, seed, unknown, out);
+        if let Some(i) = out.iter().position(|d| !d.is_finite()) {
+            return Err(errors::non_finite_output(
+                &variables[unknown[i] as usize],
+                out[i],
+            ));
+        }
+        Ok(())
+    }
+
     /// fmi2GetRealStatus.
     pub fn real_status(&self, kind: Fmi2StatusKind) -> Result<f64, CallError> {
         match kind {
@@ -567,6 +819,7 @@ impl<M: Model> Instance<M> {
             w.into_bytes()
         });
         Snapshot {
+            interface: self.interface(),
             state: self.state,
             values: self.values.clone(),
             experiment: self.experiment,
@@ -577,8 +830,14 @@ impl<M: Model> Instance<M> {
         }
     }
 
-    /// fmi2SetFMUstate: all or nothing.
+    /// fmi2SetFMUstate: all or nothing; only a state of this instance's interface.
     pub fn restore(&mut self, snapshot: &Snapshot) -> Result<(), CallError> {
+        if snapshot.interface != self.interface() {
+            return Err(errors::state_interface(
+                snapshot.interface.name(),
+                self.interface().name(),
+            ));
+        }
         let model = match &snapshot.model {
             Some(bytes) => {
                 let mut model = M::initialize(&snapshot.values, &snapshot.experiment)
@@ -610,6 +869,10 @@ impl<M: Model> Instance<M> {
     /// FNV-1a checksum of the payload.
     pub fn serialize(snapshot: &Snapshot) -> Vec<u8> {
         let mut p = ByteWriter::new();
+        p.u8(match snapshot.interface {
+            Interface::CoSimulation => 0,
+            Interface::ModelExchange => 1,
+        });
         p.u8(snapshot.state as u8);
         p.f64(snapshot.experiment.start_time);
         write_option(&mut p, snapshot.experiment.stop_time);
@@ -682,14 +945,20 @@ impl<M: Model> Instance<M> {
     fn read_payload(payload: &[u8]) -> Result<Snapshot, crate::bytes::Truncated> {
         use crate::bytes::Truncated;
         let mut r = ByteReader::new(payload);
+        let interface = match r.u8()? {
+            0 => Interface::CoSimulation,
+            1 if M::MODEL_EXCHANGE => Interface::ModelExchange,
+            _ => return Err(Truncated),
+        };
         // Only a state fmi2GetFMUstate can be called in can have been saved (not Fatal).
         let state = MachineState::from_index(r.u8()?)
-            .filter(|s| Function::GetFmuState.allowed_in(*s))
+            .filter(|s| Function::GetFmuState.allowed_in(interface, *s))
             .ok_or(Truncated)?;
         let experiment = Experiment {
             start_time: r.f64()?,
             stop_time: read_option(&mut r)?,
             tolerance: read_option(&mut r)?,
+            interface,
         };
         let time = r.f64()?;
         let last_successful_time = r.f64()?;
@@ -718,6 +987,7 @@ impl<M: Model> Instance<M> {
             return Err(Truncated);
         }
         Ok(Snapshot {
+            interface,
             state,
             values,
             experiment,
@@ -741,6 +1011,19 @@ fn write_option(w: &mut ByteWriter, v: Option<f64>) {
 
 fn read_option(r: &mut ByteReader) -> Result<Option<f64>, crate::bytes::Truncated> {
     Ok(if r.bool()? { Some(r.f64()?) } else { None })
+}
+
+/// Per variable: computed, with an input among its dependencies.
+fn feedthrough_flags(variables: &[Variable]) -> Vec<bool> {
+    let is_input = |name: &str| {
+        variables
+            .iter()
+            .any(|v| v.name == name && v.causality == Causality::Input)
+    };
+    variables
+        .iter()
+        .map(|v| v.is_computed() && v.depends_on.iter().any(|d| is_input(d)))
+        .collect()
 }
 
 /// Every output of `model` (both parts when it splits them).

@@ -1,4 +1,5 @@
-//! FMI 2.0 Co-Simulation export glue shared by every twr-fmi FMU. It knows nothing about
+//! FMI 2.0 export glue (Co-Simulation, and Model Exchange where a model provides it)
+//! shared by every twr-fmi FMU. It knows nothing about
 //! robots: an FMU crate declares its variables once and implements [`model::Model`]; this
 //! crate derives the C ABI, the value-reference dispatch, `modelDescription.xml` and the
 //! documentation from that one table. (Loading FMUs is the job of `twr-import`.)
@@ -22,10 +23,13 @@ pub mod variable;
 mod xml;
 
 pub use docs::documentation_html;
-pub use model::{DefaultExperiment, Experiment, Model, ModelInfo, ParameterRule, StepOutcome};
+pub use model::{
+    DefaultExperiment, EventUpdate, Experiment, Model, ModelInfo, ParameterRule, StepOutcome,
+};
+pub use state_machine::Interface;
 pub use values::{Key, ValueType, Values};
 pub use variable::{Enumeration, Variable};
-pub use xml::{CAPABILITIES, model_description};
+pub use xml::{co_simulation_capabilities, model_description, model_exchange_capabilities};
 
 /// The guid of model `M`: a hash of its whole interface (the modelDescription with the
 /// guid left out), formatted as a UUID. Any change of a variable, unit, default or flag

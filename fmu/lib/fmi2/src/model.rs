@@ -1,6 +1,7 @@
 //! What an FMU crate implements: its description and its behaviour over a [`Values`] store.
 
 use crate::bytes::{ByteReader, ByteWriter};
+use crate::state_machine::Interface;
 use crate::values::Values;
 use crate::variable::Variable;
 
@@ -41,6 +42,9 @@ pub struct Experiment {
     pub stop_time: Option<f64>,
     /// Relative tolerance, if defined.
     pub tolerance: Option<f64>,
+    /// The interface the instance was created for: under Model Exchange the importer
+    /// integrates, and discrete variables change only at events.
+    pub interface: Interface,
 }
 
 impl Default for Experiment {
@@ -49,8 +53,18 @@ impl Default for Experiment {
             start_time: 0.0,
             stop_time: None,
             tolerance: None,
+            interface: Interface::CoSimulation,
         }
     }
+}
+
+/// What an event (fmi2NewDiscreteStates) did.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct EventUpdate {
+    /// The model ends the run here, for this reason (terminateSimulation).
+    pub terminate: Option<String>,
+    /// The event changed the continuous states (valuesOfContinuousStatesChanged).
+    pub states_changed: bool,
 }
 
 /// How a doStep ended.
@@ -119,4 +133,50 @@ pub trait Model: Sized + 'static {
     /// Restores the dynamic state written by [`Model::save`] into a freshly initialized
     /// model.
     fn restore(&mut self, input: &mut ByteReader) -> Result<(), String>;
+
+    /// Model Exchange is provided: the table declares the state derivatives
+    /// ([`Variable::real_derivative`]), in the order of [`Model::continuous_states`], and
+    /// the model implements the functions below. The CS path (`do_step`) and the ME path
+    /// share the model's state and equations.
+    const MODEL_EXCHANGE: bool = false;
+
+    /// Model Exchange: the number of event indicators.
+    const EVENT_INDICATORS: usize = 0;
+
+    /// [`Model::directional_derivative`] is implemented and exact
+    /// (providesDirectionalDerivative).
+    const PROVIDES_DIRECTIONAL_DERIVATIVE: bool = false;
+
+    /// Model Exchange: the continuous states (as many as the table's state derivatives).
+    fn continuous_states(&self, _out: &mut [f64]) {}
+
+    /// Model Exchange: sets the continuous states (finite: checked by the glue).
+    fn set_continuous_states(&mut self, _states: &[f64]) {}
+
+    /// Model Exchange: the state derivatives at the current states with the inputs in
+    /// `values`.
+    fn derivatives(&self, _values: &Values, _out: &mut [f64]) {}
+
+    /// Model Exchange: the event indicators (an event where one changes sign).
+    fn event_indicators(&self, _values: &Values, _out: &mut [f64]) {}
+
+    /// Model Exchange: an event at `time` (fmi2NewDiscreteStates, also right after
+    /// initialization): the discrete variables take their new values.
+    fn event_update(&mut self, _values: &Values, _time: f64) -> EventUpdate {
+        EventUpdate::default()
+    }
+
+    /// With [`Model::PROVIDES_DIRECTIONAL_DERIVATIVE`]: for each value reference in
+    /// `unknown` (Real outputs and state derivatives), the derivative along `seed` over
+    /// the `known` ones (Real inputs and continuous states), at the current state and
+    /// inputs: Σ_j ∂unknown/∂known_j · seed_j. The references are checked by the glue.
+    fn directional_derivative(
+        &self,
+        _values: &Values,
+        _known: &[u32],
+        _seed: &[f64],
+        _unknown: &[u32],
+        _out: &mut [f64],
+    ) {
+    }
 }

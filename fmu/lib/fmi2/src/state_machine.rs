@@ -1,7 +1,54 @@
-//! The FMI 2.0 Co-Simulation calling sequence: the states of an instance and, for every
-//! function, the states it may be called in (FMI 2.0 §4.2.4). One table, tested whole.
+//! The FMI 2.0 calling sequences: the states of an instance and, for every function, the
+//! states it may be called in, for Co-Simulation (FMI 2.0 §4.2.4) and Model Exchange
+//! (§3.2.3). One table per interface, tested whole.
 
-/// The state of a Co-Simulation instance.
+/// The interface an instance was created for (fmi2Instantiate's fmuType).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum Interface {
+    /// The importer integrates the model (fmi2ModelExchange).
+    ModelExchange,
+    /// The FMU advances itself between communication points (fmi2CoSimulation).
+    CoSimulation,
+}
+
+impl Interface {
+    /// The name in messages.
+    pub fn name(self) -> &'static str {
+        match self {
+            Interface::ModelExchange => "Model Exchange",
+            Interface::CoSimulation => "Co-Simulation",
+        }
+    }
+
+    /// The states an instance of this interface can be in.
+    pub fn states(self) -> &'static [MachineState] {
+        use MachineState as S;
+        match self {
+            Interface::CoSimulation => &[
+                S::Instantiated,
+                S::InitializationMode,
+                S::StepComplete,
+                S::StepFailed,
+                S::StepCanceled,
+                S::Terminated,
+                S::Error,
+                S::Fatal,
+            ],
+            Interface::ModelExchange => &[
+                S::Instantiated,
+                S::InitializationMode,
+                S::EventMode,
+                S::ContinuousTimeMode,
+                S::Terminated,
+                S::Error,
+                S::Fatal,
+            ],
+        }
+    }
+}
+
+/// The state of an instance (the Co-Simulation and the Model Exchange states; the first
+/// eight are numbered as in FMU states serialized before Model Exchange existed).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub enum MachineState {
     /// After fmi2Instantiate or fmi2Reset: parameters and start values may be set.
@@ -20,11 +67,15 @@ pub enum MachineState {
     Error,
     /// The instance is corrupt: only free remains.
     Fatal,
+    /// Model Exchange: at an event (after initialization or fmi2EnterEventMode).
+    EventMode,
+    /// Model Exchange: the importer integrates the continuous states.
+    ContinuousTimeMode,
 }
 
 impl MachineState {
     /// Every state, for exhaustive tests.
-    pub const ALL: [MachineState; 8] = [
+    pub const ALL: [MachineState; 10] = [
         MachineState::Instantiated,
         MachineState::InitializationMode,
         MachineState::StepComplete,
@@ -33,6 +84,8 @@ impl MachineState {
         MachineState::Terminated,
         MachineState::Error,
         MachineState::Fatal,
+        MachineState::EventMode,
+        MachineState::ContinuousTimeMode,
     ];
 
     const fn bit(self) -> u16 {
@@ -50,6 +103,8 @@ impl MachineState {
             MachineState::Terminated => "Terminated",
             MachineState::Error => "Error",
             MachineState::Fatal => "Fatal",
+            MachineState::EventMode => "EventMode",
+            MachineState::ContinuousTimeMode => "ContinuousTimeMode",
         }
     }
 
@@ -79,6 +134,8 @@ const ANY_LIVE: u16 = mask(&[
     S::StepCanceled,
     S::Terminated,
     S::Error,
+    S::EventMode,
+    S::ContinuousTimeMode,
 ]);
 const READABLE: u16 = mask(&[
     S::InitializationMode,
@@ -87,8 +144,18 @@ const READABLE: u16 = mask(&[
     S::StepCanceled,
     S::Terminated,
     S::Error,
+    S::EventMode,
+    S::ContinuousTimeMode,
 ]);
 const STATUS: u16 = mask(&[S::StepComplete, S::StepFailed, S::Terminated]);
+/// Where the Model Exchange state-vector getters answer.
+const ME_STATE_READABLE: u16 = mask(&[
+    S::InitializationMode,
+    S::EventMode,
+    S::ContinuousTimeMode,
+    S::Terminated,
+    S::Error,
+]);
 
 /// The fmi2 functions that take an instance.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
@@ -125,6 +192,16 @@ pub enum Function {
     GetIntegerStatus,
     GetBooleanStatus,
     GetStringStatus,
+    EnterEventMode,
+    NewDiscreteStates,
+    EnterContinuousTimeMode,
+    CompletedIntegratorStep,
+    SetTime,
+    SetContinuousStates,
+    GetEventIndicators,
+    GetContinuousStates,
+    GetDerivatives,
+    GetNominalsOfContinuousStates,
 }
 
 impl Function {
@@ -162,12 +239,32 @@ impl Function {
             Function::GetIntegerStatus => "fmi2GetIntegerStatus",
             Function::GetBooleanStatus => "fmi2GetBooleanStatus",
             Function::GetStringStatus => "fmi2GetStringStatus",
+            Function::EnterEventMode => "fmi2EnterEventMode",
+            Function::NewDiscreteStates => "fmi2NewDiscreteStates",
+            Function::EnterContinuousTimeMode => "fmi2EnterContinuousTimeMode",
+            Function::CompletedIntegratorStep => "fmi2CompletedIntegratorStep",
+            Function::SetTime => "fmi2SetTime",
+            Function::SetContinuousStates => "fmi2SetContinuousStates",
+            Function::GetEventIndicators => "fmi2GetEventIndicators",
+            Function::GetContinuousStates => "fmi2GetContinuousStates",
+            Function::GetDerivatives => "fmi2GetDerivatives",
+            Function::GetNominalsOfContinuousStates => "fmi2GetNominalsOfContinuousStates",
         }
     }
 
-    /// The states this function may be called in (FMI 2.0 Co-Simulation state machine).
-    /// fmi2FreeInstance is accepted in every state so that no instance can leak.
-    pub fn allowed_mask(self) -> u16 {
+    /// The states this function may be called in, by `interface` (FMI 2.0 §4.2.4 for
+    /// Co-Simulation, §3.2.3 for Model Exchange). fmi2FreeInstance is accepted in every
+    /// state so that no instance can leak.
+    pub fn allowed_mask(self, interface: Interface) -> u16 {
+        // The shared masks (ANY_LIVE, READABLE) name both interfaces' states.
+        let own = |states: &[MachineState]| states.iter().fold(0, |m, s| m | s.bit());
+        match interface {
+            Interface::CoSimulation => self.co_simulation_mask() & own(interface.states()),
+            Interface::ModelExchange => self.model_exchange_mask() & own(interface.states()),
+        }
+    }
+
+    fn co_simulation_mask(self) -> u16 {
         match self {
             Function::SetDebugLogging => ANY_LIVE,
             Function::FreeInstance => ANY_LIVE | S::Fatal.bit(),
@@ -208,12 +305,83 @@ impl Function {
             | Function::GetIntegerStatus
             | Function::GetBooleanStatus
             | Function::GetStringStatus => STATUS,
+            // Model Exchange only.
+            Function::EnterEventMode
+            | Function::NewDiscreteStates
+            | Function::EnterContinuousTimeMode
+            | Function::CompletedIntegratorStep
+            | Function::SetTime
+            | Function::SetContinuousStates
+            | Function::GetEventIndicators
+            | Function::GetContinuousStates
+            | Function::GetDerivatives
+            | Function::GetNominalsOfContinuousStates => 0,
         }
     }
 
-    /// Whether the function may be called in `state`.
-    pub fn allowed_in(self, state: MachineState) -> bool {
-        self.allowed_mask() & state.bit() != 0
+    fn model_exchange_mask(self) -> u16 {
+        let event_or_continuous = mask(&[S::EventMode, S::ContinuousTimeMode]);
+        match self {
+            Function::SetDebugLogging
+            | Function::Reset
+            | Function::GetFmuState
+            | Function::SetFmuState
+            | Function::FreeFmuState
+            | Function::SerializedFmuStateSize
+            | Function::SerializeFmuState
+            | Function::DeSerializeFmuState => ANY_LIVE,
+            Function::FreeInstance => ANY_LIVE | S::Fatal.bit(),
+            Function::SetupExperiment | Function::EnterInitializationMode => S::Instantiated.bit(),
+            Function::ExitInitializationMode => S::InitializationMode.bit(),
+            Function::Terminate => event_or_continuous,
+            Function::GetReal
+            | Function::GetInteger
+            | Function::GetBoolean
+            | Function::GetString
+            | Function::GetDirectionalDerivative
+            | Function::GetEventIndicators
+            | Function::GetContinuousStates => ME_STATE_READABLE,
+            // Continuous inputs also between events; discrete ones only at events.
+            Function::SetReal => mask(&[
+                S::Instantiated,
+                S::InitializationMode,
+                S::EventMode,
+                S::ContinuousTimeMode,
+            ]),
+            Function::SetInteger | Function::SetBoolean | Function::SetString => {
+                mask(&[S::Instantiated, S::InitializationMode, S::EventMode])
+            }
+            Function::EnterEventMode | Function::SetTime => event_or_continuous,
+            Function::NewDiscreteStates | Function::EnterContinuousTimeMode => S::EventMode.bit(),
+            Function::CompletedIntegratorStep | Function::SetContinuousStates => {
+                S::ContinuousTimeMode.bit()
+            }
+            Function::GetDerivatives => {
+                mask(&[S::EventMode, S::ContinuousTimeMode, S::Terminated, S::Error])
+            }
+            Function::GetNominalsOfContinuousStates => mask(&[
+                S::Instantiated,
+                S::EventMode,
+                S::ContinuousTimeMode,
+                S::Terminated,
+                S::Error,
+            ]),
+            // Co-Simulation only.
+            Function::SetRealInputDerivatives
+            | Function::GetRealOutputDerivatives
+            | Function::DoStep
+            | Function::CancelStep
+            | Function::GetStatus
+            | Function::GetRealStatus
+            | Function::GetIntegerStatus
+            | Function::GetBooleanStatus
+            | Function::GetStringStatus => 0,
+        }
+    }
+
+    /// Whether the function may be called in `state` by an instance of `interface`.
+    pub fn allowed_in(self, interface: Interface, state: MachineState) -> bool {
+        self.allowed_mask(interface) & state.bit() != 0
     }
 }
 
@@ -221,36 +389,82 @@ impl Function {
 mod tests {
     use super::*;
 
+    const CS: Interface = Interface::CoSimulation;
+    const ME: Interface = Interface::ModelExchange;
+
     #[test]
-    fn the_happy_path_is_allowed_and_fatal_only_frees() {
-        assert!(Function::SetupExperiment.allowed_in(S::Instantiated));
-        assert!(Function::EnterInitializationMode.allowed_in(S::Instantiated));
-        assert!(Function::ExitInitializationMode.allowed_in(S::InitializationMode));
-        assert!(Function::DoStep.allowed_in(S::StepComplete));
-        assert!(Function::Terminate.allowed_in(S::StepFailed));
-        for state in MachineState::ALL {
-            assert!(Function::FreeInstance.allowed_in(state));
-            assert!(!Function::CancelStep.allowed_in(state));
+    fn the_happy_paths_are_allowed_and_fatal_only_frees() {
+        assert!(Function::SetupExperiment.allowed_in(CS, S::Instantiated));
+        assert!(Function::EnterInitializationMode.allowed_in(CS, S::Instantiated));
+        assert!(Function::ExitInitializationMode.allowed_in(CS, S::InitializationMode));
+        assert!(Function::DoStep.allowed_in(CS, S::StepComplete));
+        assert!(Function::Terminate.allowed_in(CS, S::StepFailed));
+        for f in [
+            Function::NewDiscreteStates,
+            Function::EnterContinuousTimeMode,
+            Function::SetTime,
+        ] {
+            assert!(f.allowed_in(ME, S::EventMode));
         }
-        let in_fatal: Vec<_> = ALL_FUNCTIONS
-            .iter()
-            .filter(|f| f.allowed_in(S::Fatal))
-            .collect();
-        assert_eq!(in_fatal, [&Function::FreeInstance]);
+        for f in [
+            Function::SetContinuousStates,
+            Function::GetDerivatives,
+            Function::CompletedIntegratorStep,
+            Function::EnterEventMode,
+        ] {
+            assert!(f.allowed_in(ME, S::ContinuousTimeMode));
+        }
+        for interface in [CS, ME] {
+            for &state in interface.states() {
+                assert!(Function::FreeInstance.allowed_in(interface, state));
+                assert!(!Function::CancelStep.allowed_in(interface, state));
+            }
+            let in_fatal: Vec<_> = ALL_FUNCTIONS
+                .iter()
+                .filter(|f| f.allowed_in(interface, S::Fatal))
+                .collect();
+            assert_eq!(in_fatal, [&Function::FreeInstance]);
+        }
+    }
+
+    #[test]
+    fn each_interface_uses_only_its_own_states_and_functions() {
+        for interface in [CS, ME] {
+            for f in ALL_FUNCTIONS {
+                for state in MachineState::ALL {
+                    if f.allowed_in(interface, state) {
+                        assert!(
+                            interface.states().contains(&state),
+                            "{} allowed in {} for {}",
+                            f.name(),
+                            state.name(),
+                            interface.name()
+                        );
+                    }
+                }
+            }
+        }
+        for state in MachineState::ALL {
+            assert!(!Function::DoStep.allowed_in(ME, state));
+            assert!(!Function::GetDerivatives.allowed_in(CS, state));
+        }
     }
 
     #[test]
     fn do_step_only_after_initialization() {
-        for state in MachineState::ALL {
-            assert_eq!(Function::DoStep.allowed_in(state), state == S::StepComplete);
+        for &state in CS.states() {
             assert_eq!(
-                Function::GetReal.allowed_in(state),
+                Function::DoStep.allowed_in(CS, state),
+                state == S::StepComplete
+            );
+            assert_eq!(
+                Function::GetReal.allowed_in(CS, state),
                 !matches!(state, S::Instantiated | S::Fatal)
             );
         }
     }
 
-    const ALL_FUNCTIONS: [Function; 31] = [
+    const ALL_FUNCTIONS: [Function; 41] = [
         Function::SetDebugLogging,
         Function::FreeInstance,
         Function::SetupExperiment,
@@ -282,5 +496,15 @@ mod tests {
         Function::GetIntegerStatus,
         Function::GetBooleanStatus,
         Function::GetStringStatus,
+        Function::EnterEventMode,
+        Function::NewDiscreteStates,
+        Function::EnterContinuousTimeMode,
+        Function::CompletedIntegratorStep,
+        Function::SetTime,
+        Function::SetContinuousStates,
+        Function::GetEventIndicators,
+        Function::GetContinuousStates,
+        Function::GetDerivatives,
+        Function::GetNominalsOfContinuousStates,
     ];
 }

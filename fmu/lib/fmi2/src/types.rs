@@ -156,3 +156,21 @@ pub type Fmi2TypeRaw = c_int;
 pub type Fmi2StatusKindRaw = c_int;
 /// `fmi2Status` as it crosses the ABI.
 pub type Fmi2StatusRaw = c_int;
+
+/// `fmi2EventInfo`: what fmi2NewDiscreteStates reports (Model Exchange).
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Fmi2EventInfo {
+    /// Another event iteration is needed.
+    pub new_discrete_states_needed: Fmi2Boolean,
+    /// The model asks to end the simulation.
+    pub terminate_simulation: Fmi2Boolean,
+    /// The nominal values of the states changed.
+    pub nominals_of_continuous_states_changed: Fmi2Boolean,
+    /// The continuous states were changed by the event.
+    pub values_of_continuous_states_changed: Fmi2Boolean,
+    /// A time event is scheduled at `next_event_time`.
+    pub next_event_time_defined: Fmi2Boolean,
+    /// The next time event [s], if defined.
+    pub next_event_time: Fmi2Real,
+}

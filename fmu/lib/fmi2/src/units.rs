@@ -26,6 +26,7 @@ pub const UNITS: &[(&str, BaseUnit)] = &[
     ("1/s", unit(0, 0, -1, 0)),
     ("rad", unit(0, 0, 0, 1)),
     ("rad/s", unit(0, 0, -1, 1)),
+    ("rad/s2", unit(0, 0, -2, 1)),
     ("kg", unit(1, 0, 0, 0)),
     ("kg.m2", unit(1, 2, 0, 0)),
     ("N", unit(1, 1, -2, 0)),

@@ -12,6 +12,8 @@ pub enum Causality {
     Input,
     /// Computed by the FMU at communication points.
     Output,
+    /// Computed by the FMU, not meant for connections (the state derivatives).
+    Local,
 }
 
 impl Causality {
@@ -22,6 +24,7 @@ impl Causality {
             Causality::CalculatedParameter => "calculatedParameter",
             Causality::Input => "input",
             Causality::Output => "output",
+            Causality::Local => "local",
         }
     }
 }
@@ -187,8 +190,13 @@ pub struct Variable {
     pub start: Option<Start>,
     /// One-line description with sign convention.
     pub description: &'static str,
-    /// Outputs only: the inputs this output depends on directly (direct feedthrough).
+    /// Outputs and state derivatives: the knowns this unknown depends on directly, by
+    /// name: inputs (direct feedthrough) and, for a Model Exchange model, continuous
+    /// states (ModelStructure `dependencies`).
     pub depends_on: &'static [&'static str],
+    /// State derivatives only: the name of the continuous state this is the derivative of
+    /// (Model Exchange; the `derivative` attribute).
+    pub derivative_of: Option<&'static str>,
 }
 
 impl Variable {
@@ -214,6 +222,7 @@ impl Variable {
             start,
             description,
             depends_on: &[],
+            derivative_of: None,
         }
     }
 
@@ -244,6 +253,37 @@ impl Variable {
             Variability::Continuous,
             None,
             description,
+        )
+    }
+
+    /// The time derivative of the continuous state `state` (a Real output or local of
+    /// the same table), computed by the model: a local variable with the `derivative`
+    /// attribute, listed in ModelStructure/Derivatives.
+    pub const fn real_derivative(
+        state: &'static str,
+        unit: &'static str,
+        description: &'static str,
+    ) -> Self {
+        let mut v = Self::new(
+            VarType::Real {
+                unit,
+                min: None,
+                max: None,
+            },
+            Causality::Local,
+            Variability::Continuous,
+            None,
+            description,
+        );
+        v.derivative_of = Some(state);
+        v
+    }
+
+    /// Whether the model computes this variable (outputs, locals, calculated parameters).
+    pub const fn is_computed(&self) -> bool {
+        matches!(
+            self.causality,
+            Causality::Output | Causality::Local | Causality::CalculatedParameter
         )
     }
 
@@ -340,8 +380,14 @@ impl Variable {
     }
 
     /// The same output, depending directly on the named inputs.
-    pub const fn feedthrough(mut self, inputs: &'static [&'static str]) -> Self {
-        self.depends_on = inputs;
+    pub const fn feedthrough(self, inputs: &'static [&'static str]) -> Self {
+        self.dependencies(inputs)
+    }
+
+    /// The same unknown, depending directly on the named knowns (inputs and continuous
+    /// states) and on nothing else.
+    pub const fn dependencies(mut self, knowns: &'static [&'static str]) -> Self {
+        self.depends_on = knowns;
         self
     }
 

@@ -7,19 +7,46 @@ use crate::variable::{Causality, Enumeration, Initial, Start, VarType, Variable}
 use quick_xml::Writer;
 use quick_xml::events::{BytesDecl, BytesEnd, BytesStart, Event};
 
-/// Capability flags, true exactly for what `twr-fmi2` implements and tests.
-pub const CAPABILITIES: [(&str, &str); 10] = [
-    ("needsExecutionTool", "false"),
-    ("canHandleVariableCommunicationStepSize", "true"),
-    ("canInterpolateInputs", "false"),
-    ("maxOutputDerivativeOrder", "0"),
-    ("canRunAsynchronuously", "false"),
-    ("canBeInstantiatedOnlyOncePerProcess", "false"),
-    ("canNotUseMemoryManagementFunctions", "true"),
-    ("canGetAndSetFMUstate", "true"),
-    ("canSerializeFMUstate", "true"),
-    ("providesDirectionalDerivative", "false"),
-];
+/// The Co-Simulation capability flags of `M`, true exactly for what `twr-fmi2` and the
+/// model implement and test.
+pub fn co_simulation_capabilities<M: Model>() -> [(&'static str, &'static str); 10] {
+    [
+        ("needsExecutionTool", "false"),
+        ("canHandleVariableCommunicationStepSize", "true"),
+        ("canInterpolateInputs", "false"),
+        ("maxOutputDerivativeOrder", "0"),
+        ("canRunAsynchronuously", "false"),
+        ("canBeInstantiatedOnlyOncePerProcess", "false"),
+        ("canNotUseMemoryManagementFunctions", "true"),
+        ("canGetAndSetFMUstate", "true"),
+        ("canSerializeFMUstate", "true"),
+        (
+            "providesDirectionalDerivative",
+            flag(M::PROVIDES_DIRECTIONAL_DERIVATIVE),
+        ),
+    ]
+}
+
+/// The Model Exchange capability flags of `M` (when it provides Model Exchange).
+pub fn model_exchange_capabilities<M: Model>() -> [(&'static str, &'static str); 7] {
+    [
+        ("needsExecutionTool", "false"),
+        // fmi2CompletedIntegratorStep never asks for an event: it may be skipped.
+        ("completedIntegratorStepNotNeeded", "true"),
+        ("canBeInstantiatedOnlyOncePerProcess", "false"),
+        ("canNotUseMemoryManagementFunctions", "true"),
+        ("canGetAndSetFMUstate", "true"),
+        ("canSerializeFMUstate", "true"),
+        (
+            "providesDirectionalDerivative",
+            flag(M::PROVIDES_DIRECTIONAL_DERIVATIVE),
+        ),
+    ]
+}
+
+const fn flag(b: bool) -> &'static str {
+    if b { "true" } else { "false" }
+}
 
 /// Shortest text that reads back to the same f64.
 fn real(x: f64) -> String {
@@ -108,12 +135,17 @@ fn write<M: Model>(guid: &str) -> String {
                 concat!("twr-fmi2 ", env!("CARGO_PKG_VERSION")),
             ),
             ("variableNamingConvention", "flat"),
-            ("numberOfEventIndicators", "0"),
+            ("numberOfEventIndicators", &M::EVENT_INDICATORS.to_string()),
         ],
     );
 
+    if M::MODEL_EXCHANGE {
+        let mut me = vec![("modelIdentifier", info.model_identifier)];
+        me.extend(model_exchange_capabilities::<M>());
+        empty(&mut w, "ModelExchange", &me);
+    }
     let mut cs = vec![("modelIdentifier", info.model_identifier)];
-    cs.extend(CAPABILITIES);
+    cs.extend(co_simulation_capabilities::<M>());
     empty(&mut w, "CoSimulation", &cs);
 
     let units = units(variables);
@@ -186,6 +218,14 @@ fn write<M: Model>(guid: &str) -> String {
         ],
     );
 
+    // Indices in ModelVariables and ModelStructure are 1-based positions in the table.
+    let index_of = |name: &str| {
+        variables
+            .iter()
+            .position(|v| v.name == name)
+            .unwrap_or_else(|| panic!("dependency `{name}` is not a variable"))
+            + 1
+    };
     open(&mut w, "ModelVariables", &[]);
     for v in variables {
         let vr = v.vr.to_string();
@@ -219,6 +259,9 @@ fn write<M: Model>(guid: &str) -> String {
                 if let Some(m) = max {
                     type_attrs.push(("max", real(m)));
                 }
+                if let Some(state) = v.derivative_of {
+                    type_attrs.push(("derivative", index_of(state).to_string()));
+                }
                 "Real"
             }
             VarType::Integer { min, max } => {
@@ -247,26 +290,23 @@ fn write<M: Model>(guid: &str) -> String {
     }
     close(&mut w, "ModelVariables");
 
-    // Indices in ModelStructure are 1-based positions in ModelVariables.
-    let index_of = |name: &str| {
-        variables
+    // An unknown's dependencies are the knowns it depends on: inputs, and under Model
+    // Exchange the continuous states (each output declares both; an output without
+    // declared dependencies depends on none).
+    let dependencies = |v: &Variable| {
+        let deps: Vec<String> = v
+            .depends_on
             .iter()
-            .position(|v| v.name == name)
-            .unwrap_or_else(|| panic!("feedthrough input `{name}` is not a variable"))
-            + 1
+            .map(|d| index_of(d).to_string())
+            .collect();
+        (deps.join(" "), vec!["dependent"; deps.len()].join(" "))
     };
     open(&mut w, "ModelStructure", &[]);
     open(&mut w, "Outputs", &[]);
     for (i, v) in variables.iter().enumerate() {
         if v.causality == Causality::Output {
             let index = (i + 1).to_string();
-            let deps: Vec<String> = v
-                .depends_on
-                .iter()
-                .map(|d| index_of(d).to_string())
-                .collect();
-            let kinds = vec!["dependent"; deps.len()].join(" ");
-            let deps = deps.join(" ");
+            let (deps, kinds) = dependencies(v);
             let mut attrs = vec![("index", index.as_str()), ("dependencies", deps.as_str())];
             if !kinds.is_empty() {
                 attrs.push(("dependenciesKind", kinds.as_str()));
@@ -275,18 +315,33 @@ fn write<M: Model>(guid: &str) -> String {
         }
     }
     close(&mut w, "Outputs");
-    // Calculated outputs and calculated parameters; their dependencies attribute is left
-    // out, which the standard reads as "may depend on every known": exact for outputs
-    // computed from all parameters and start values.
+    if variables.iter().any(|v| v.derivative_of.is_some()) {
+        open(&mut w, "Derivatives", &[]);
+        for (i, v) in variables.iter().enumerate() {
+            if v.derivative_of.is_some() {
+                let index = (i + 1).to_string();
+                let (deps, kinds) = dependencies(v);
+                let mut attrs = vec![("index", index.as_str()), ("dependencies", deps.as_str())];
+                if !kinds.is_empty() {
+                    attrs.push(("dependenciesKind", kinds.as_str()));
+                }
+                empty(&mut w, "Unknown", &attrs);
+            }
+        }
+        close(&mut w, "Derivatives");
+    }
+    // Calculated outputs, state derivatives and calculated parameters; their
+    // dependencies attribute is left out, which the standard reads as "may depend on
+    // every known": exact for values computed from all parameters and start values.
     let initial: Vec<String> = variables
         .iter()
         .enumerate()
         .filter(|(_, v)| {
             v.initial == Initial::Calculated
-                && matches!(
+                && (matches!(
                     v.causality,
                     Causality::Output | Causality::CalculatedParameter
-                )
+                ) || v.derivative_of.is_some())
         })
         .map(|(i, _)| (i + 1).to_string())
         .collect();

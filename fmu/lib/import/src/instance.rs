@@ -205,9 +205,28 @@ pub struct InstantiateOptions {
     pub visible: bool,
     /// Also print every message to stderr as it arrives.
     pub echo_to_stderr: bool,
+    /// Instantiate for Model Exchange (fmi2ModelExchange) instead of Co-Simulation.
+    pub model_exchange: bool,
 }
 
-/// A Co-Simulation instance of an FMU, freed (`fmi2FreeInstance`, not terminate) on drop.
+/// What `fmi2NewDiscreteStates` reported.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct EventInfo {
+    /// newDiscreteStatesNeeded.
+    pub new_discrete_states_needed: bool,
+    /// terminateSimulation.
+    pub terminate_simulation: bool,
+    /// nominalsOfContinuousStatesChanged.
+    pub nominals_changed: bool,
+    /// valuesOfContinuousStatesChanged.
+    pub states_changed: bool,
+    /// nextEventTime, if defined [s].
+    pub next_event_time: Option<f64>,
+}
+
+/// An instance of an FMU (Co-Simulation, or Model Exchange with
+/// [`InstantiateOptions::model_exchange`]), freed (`fmi2FreeInstance`, not terminate) on
+/// drop.
 ///
 /// Every call goes through `&self`: the FMU owns its state, and the raw component
 /// pointer makes the type neither `Send` nor `Sync`, so calls never overlap.
@@ -269,7 +288,8 @@ impl Fmi2Instance {
         )
     }
 
-    /// `fmi2Instantiate` as Co-Simulation with explicit options.
+    /// `fmi2Instantiate` with explicit options (Co-Simulation unless
+    /// `options.model_exchange`).
     pub fn instantiate_with(
         library: &Arc<Fmi2Library>,
         instance_name: &str,
@@ -277,6 +297,9 @@ impl Fmi2Instance {
         resource_location_uri: &str,
         options: InstantiateOptions,
     ) -> Result<Self, ImportError> {
+        if options.model_exchange {
+            library.model_exchange_functions()?;
+        }
         let name = c_str_arg(instance_name, "instance name")?;
         let guid = c_str_arg(guid, "guid")?;
         let resources = c_str_arg(resource_location_uri, "resource location")?;
@@ -299,7 +322,11 @@ impl Fmi2Instance {
         let component = unsafe {
             (library.functions.instantiate)(
                 name.as_ptr(),
-                Fmi2Type::CoSimulation as Fmi2TypeRaw,
+                if options.model_exchange {
+                    Fmi2Type::ModelExchange as Fmi2TypeRaw
+                } else {
+                    Fmi2Type::CoSimulation as Fmi2TypeRaw
+                },
                 guid.as_ptr(),
                 resources.as_ptr(),
                 &*callbacks,
@@ -501,6 +528,151 @@ impl Fmi2Instance {
             }
             status => Ok(status),
         }
+    }
+
+    /// `fmi2GetDirectionalDerivative`: the derivatives of the `unknown` variables along
+    /// `seed` over the `known` ones (same length as `known`), into `out` (same length as
+    /// `unknown`).
+    pub fn get_directional_derivative(
+        &self,
+        unknown: &[Fmi2ValueReference],
+        known: &[Fmi2ValueReference],
+        seed: &[f64],
+        out: &mut [f64],
+    ) -> Result<(), ImportError> {
+        check_lengths("fmi2GetDirectionalDerivative", known.len(), seed.len())?;
+        check_lengths("fmi2GetDirectionalDerivative", unknown.len(), out.len())?;
+        let start = self.log_len();
+        // SAFETY: every slice holds the length passed with it.
+        let raw = unsafe {
+            (self.library.functions.get_directional_derivative)(
+                self.component,
+                unknown.as_ptr(),
+                unknown.len(),
+                known.as_ptr(),
+                known.len(),
+                seed.as_ptr(),
+                out.as_mut_ptr(),
+            )
+        };
+        self.check("fmi2GetDirectionalDerivative", raw, start)
+    }
+
+    fn me(&self) -> Result<&crate::library::Fmi2MeFunctions, ImportError> {
+        self.library.model_exchange_functions()
+    }
+
+    /// `fmi2EnterEventMode`.
+    pub fn enter_event_mode(&self) -> Result<(), ImportError> {
+        self.call0("fmi2EnterEventMode", self.me()?.enter_event_mode)
+    }
+
+    /// `fmi2EnterContinuousTimeMode`.
+    pub fn enter_continuous_time_mode(&self) -> Result<(), ImportError> {
+        self.call0(
+            "fmi2EnterContinuousTimeMode",
+            self.me()?.enter_continuous_time_mode,
+        )
+    }
+
+    /// `fmi2NewDiscreteStates`.
+    pub fn new_discrete_states(&self) -> Result<EventInfo, ImportError> {
+        let f = self.me()?.new_discrete_states;
+        let mut info = Fmi2EventInfo::default();
+        let start = self.log_len();
+        // SAFETY: `info` is a valid fmi2EventInfo.
+        let raw = unsafe { f(self.component, &mut info) };
+        self.check("fmi2NewDiscreteStates", raw, start)?;
+        Ok(EventInfo {
+            new_discrete_states_needed: info.new_discrete_states_needed != 0,
+            terminate_simulation: info.terminate_simulation != 0,
+            nominals_changed: info.nominals_of_continuous_states_changed != 0,
+            states_changed: info.values_of_continuous_states_changed != 0,
+            next_event_time: (info.next_event_time_defined != 0).then_some(info.next_event_time),
+        })
+    }
+
+    /// `fmi2CompletedIntegratorStep`: (enterEventMode, terminateSimulation).
+    pub fn completed_integrator_step(
+        &self,
+        no_set_fmu_state_prior: bool,
+    ) -> Result<(bool, bool), ImportError> {
+        let f = self.me()?.completed_integrator_step;
+        let (mut enter, mut terminate) = (0, 0);
+        let start = self.log_len();
+        // SAFETY: both pointers are valid fmi2Booleans.
+        let raw = unsafe {
+            f(
+                self.component,
+                fmi2_bool(no_set_fmu_state_prior),
+                &mut enter,
+                &mut terminate,
+            )
+        };
+        self.check("fmi2CompletedIntegratorStep", raw, start)?;
+        Ok((enter != 0, terminate != 0))
+    }
+
+    /// `fmi2SetTime` [s].
+    pub fn set_time(&self, time: f64) -> Result<(), ImportError> {
+        let f = self.me()?.set_time;
+        let start = self.log_len();
+        // SAFETY: a plain value.
+        let raw = unsafe { f(self.component, time) };
+        self.check("fmi2SetTime", raw, start)
+    }
+
+    /// `fmi2SetContinuousStates`.
+    pub fn set_continuous_states(&self, x: &[f64]) -> Result<(), ImportError> {
+        let f = self.me()?.set_continuous_states;
+        let start = self.log_len();
+        // SAFETY: `x` holds `x.len()` values.
+        let raw = unsafe { f(self.component, x.as_ptr(), x.len()) };
+        self.check("fmi2SetContinuousStates", raw, start)
+    }
+
+    fn get_vector(
+        &self,
+        function: &'static str,
+        f: crate::library::Fmi2GetVectorFn,
+        out: &mut [f64],
+    ) -> Result<(), ImportError> {
+        let start = self.log_len();
+        // SAFETY: `out` holds `out.len()` values.
+        let raw = unsafe { f(self.component, out.as_mut_ptr(), out.len()) };
+        self.check(function, raw, start)
+    }
+
+    /// `fmi2GetContinuousStates` into `out` (the FMU's number of states).
+    pub fn get_continuous_states(&self, out: &mut [f64]) -> Result<(), ImportError> {
+        self.get_vector(
+            "fmi2GetContinuousStates",
+            self.me()?.get_continuous_states,
+            out,
+        )
+    }
+
+    /// `fmi2GetDerivatives` into `out`.
+    pub fn get_derivatives(&self, out: &mut [f64]) -> Result<(), ImportError> {
+        self.get_vector("fmi2GetDerivatives", self.me()?.get_derivatives, out)
+    }
+
+    /// `fmi2GetEventIndicators` into `out` (numberOfEventIndicators).
+    pub fn get_event_indicators(&self, out: &mut [f64]) -> Result<(), ImportError> {
+        self.get_vector(
+            "fmi2GetEventIndicators",
+            self.me()?.get_event_indicators,
+            out,
+        )
+    }
+
+    /// `fmi2GetNominalsOfContinuousStates` into `out`.
+    pub fn get_nominals_of_continuous_states(&self, out: &mut [f64]) -> Result<(), ImportError> {
+        self.get_vector(
+            "fmi2GetNominalsOfContinuousStates",
+            self.me()?.get_nominals_of_continuous_states,
+            out,
+        )
     }
 
     /// `fmi2GetReal` into `values` (same length as `vrs`).

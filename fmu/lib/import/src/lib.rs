@@ -16,7 +16,7 @@ pub mod model_description;
 pub use archive::{ArchiveLimits, OpenedFmu, PLATFORM, file_uri, open, open_with, set_limits};
 pub use built::{built_library, target_dir};
 pub use instance::{
-    Fmi2Instance, InstantiateOptions, LogBuffer, LogCollector, LogMessage, SavedState,
+    EventInfo, Fmi2Instance, InstantiateOptions, LogBuffer, LogCollector, LogMessage, SavedState,
 };
-pub use library::{Fmi2Functions, Fmi2Library, ImportError};
+pub use library::{Fmi2Functions, Fmi2Library, Fmi2MeFunctions, ImportError};
 pub use model_description::ModelDescription;

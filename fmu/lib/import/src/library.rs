@@ -1,5 +1,5 @@
-//! An FMI 2.0 Co-Simulation shared library with all 34 common and Co-Simulation functions
-//! resolved into raw function pointers (public, so that robustness tests can call any of
+//! An FMI 2.0 shared library with all 34 common and Co-Simulation functions (and the ten
+//! Model Exchange ones where present) resolved into raw function pointers (public, so that robustness tests can call any of
 //! them with bad arguments), and the errors of loading and calling it.
 
 use std::ffi::{CStr, c_char, c_int};
@@ -313,20 +313,40 @@ pub type Fmi2GetStringStatusFn = unsafe extern "C" fn(
     value: *mut Fmi2String,
 ) -> Fmi2StatusRaw;
 
-/// Declares [`Fmi2Functions`] and its loader from one list of (field, symbol, type).
+/// `fmi2NewDiscreteStates`.
+pub type Fmi2NewDiscreteStatesFn =
+    unsafe extern "C" fn(c: Fmi2Component, info: *mut Fmi2EventInfo) -> Fmi2StatusRaw;
+/// `fmi2CompletedIntegratorStep`.
+pub type Fmi2CompletedIntegratorStepFn = unsafe extern "C" fn(
+    c: Fmi2Component,
+    no_set_fmu_state_prior_to_current_point: Fmi2Boolean,
+    enter_event_mode: *mut Fmi2Boolean,
+    terminate_simulation: *mut Fmi2Boolean,
+) -> Fmi2StatusRaw;
+/// `fmi2SetTime`.
+pub type Fmi2SetTimeFn = unsafe extern "C" fn(c: Fmi2Component, time: Fmi2Real) -> Fmi2StatusRaw;
+/// `fmi2SetContinuousStates`.
+pub type Fmi2SetContinuousStatesFn =
+    unsafe extern "C" fn(c: Fmi2Component, x: *const Fmi2Real, nx: usize) -> Fmi2StatusRaw;
+/// `fmi2GetDerivatives`, `fmi2GetEventIndicators`, `fmi2GetContinuousStates`,
+/// `fmi2GetNominalsOfContinuousStates`.
+pub type Fmi2GetVectorFn =
+    unsafe extern "C" fn(c: Fmi2Component, out: *mut Fmi2Real, n: usize) -> Fmi2StatusRaw;
+
+/// Declares a struct of function pointers and its loader from one list of (field,
+/// symbol, type).
 macro_rules! fmi2_functions {
-    ($($field:ident: $symbol:literal => $ty:ty,)*) => {
-        /// Raw pointers to every common and Co-Simulation FMI 2.0 function of a library.
-        /// Calling them is `unsafe`: the arguments are passed to the FMU unchecked.
+    ($(#[$doc:meta])* $name:ident { $($field:ident: $symbol:literal => $ty:ty,)* }) => {
+        $(#[$doc])*
         #[derive(Clone, Copy, Debug)]
-        pub struct Fmi2Functions {
+        pub struct $name {
             $(
                 #[doc = concat!("`", $symbol, "`")]
                 pub $field: $ty,
             )*
         }
 
-        impl Fmi2Functions {
+        impl $name {
             /// The names of the functions, in the order of the standard's header.
             pub const SYMBOLS: &'static [&'static str] = &[$($symbol),*];
 
@@ -346,7 +366,7 @@ macro_rules! fmi2_functions {
                     };
                 )*
                 match ($($field,)*) {
-                    ($(Some($field),)*) => Ok(Fmi2Functions { $($field,)* }),
+                    ($(Some($field),)*) => Ok($name { $($field,)* }),
                     _ => Err(ImportError::MissingSymbols {
                         path: path.to_path_buf(),
                         symbols: missing,
@@ -358,6 +378,9 @@ macro_rules! fmi2_functions {
 }
 
 fmi2_functions! {
+    /// Raw pointers to every common and Co-Simulation FMI 2.0 function of a library.
+    /// Calling them is `unsafe`: the arguments are passed to the FMU unchecked.
+    Fmi2Functions {
     get_types_platform: "fmi2GetTypesPlatform" => Fmi2GetStringFn,
     get_version: "fmi2GetVersion" => Fmi2GetStringFn,
     set_debug_logging: "fmi2SetDebugLogging" => Fmi2SetDebugLoggingFn,
@@ -392,12 +415,31 @@ fmi2_functions! {
     get_integer_status: "fmi2GetIntegerStatus" => Fmi2GetIntegerStatusFn,
     get_boolean_status: "fmi2GetBooleanStatus" => Fmi2GetBooleanStatusFn,
     get_string_status: "fmi2GetStringStatus" => Fmi2GetStringStatusFn,
+    }
+}
+
+fmi2_functions! {
+    /// Raw pointers to the ten Model Exchange functions, for a library that has them.
+    Fmi2MeFunctions {
+    enter_event_mode: "fmi2EnterEventMode" => Fmi2ComponentFn,
+    new_discrete_states: "fmi2NewDiscreteStates" => Fmi2NewDiscreteStatesFn,
+    enter_continuous_time_mode: "fmi2EnterContinuousTimeMode" => Fmi2ComponentFn,
+    completed_integrator_step: "fmi2CompletedIntegratorStep" => Fmi2CompletedIntegratorStepFn,
+    set_time: "fmi2SetTime" => Fmi2SetTimeFn,
+    set_continuous_states: "fmi2SetContinuousStates" => Fmi2SetContinuousStatesFn,
+    get_derivatives: "fmi2GetDerivatives" => Fmi2GetVectorFn,
+    get_event_indicators: "fmi2GetEventIndicators" => Fmi2GetVectorFn,
+    get_continuous_states: "fmi2GetContinuousStates" => Fmi2GetVectorFn,
+    get_nominals_of_continuous_states: "fmi2GetNominalsOfContinuousStates" => Fmi2GetVectorFn,
+    }
 }
 
 /// An opened FMU shared library with all of its functions resolved.
 pub struct Fmi2Library {
     /// The raw function pointers; valid while `self` lives.
     pub functions: Fmi2Functions,
+    /// The Model Exchange functions, if the library has all ten.
+    pub model_exchange: Option<Fmi2MeFunctions>,
     path: PathBuf,
     // Dropped last: the function pointers above point into it.
     _library: libloading::Library,
@@ -430,8 +472,10 @@ impl Fmi2Library {
                 })?
                 .into();
         let functions = Fmi2Functions::resolve(&library, path)?;
+        let model_exchange = Fmi2MeFunctions::resolve(&library, path).ok();
         Ok(Fmi2Library {
             functions,
+            model_exchange,
             path: path.to_path_buf(),
             _library: library,
         })
@@ -458,6 +502,19 @@ impl Fmi2Library {
     /// The path the library was loaded from.
     pub fn path(&self) -> &Path {
         &self.path
+    }
+
+    /// The Model Exchange functions, or the error naming the missing ones.
+    pub fn model_exchange_functions(&self) -> Result<&Fmi2MeFunctions, ImportError> {
+        match &self.model_exchange {
+            Some(f) => Ok(f),
+            None => Err(Fmi2MeFunctions::resolve(&self._library, &self.path)
+                .err()
+                .unwrap_or(ImportError::MissingSymbols {
+                    path: self.path.clone(),
+                    symbols: Vec::new(),
+                })),
+        }
     }
 
     /// `fmi2GetTypesPlatform` (`"default"` for standard FMUs).

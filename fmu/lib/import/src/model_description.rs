@@ -187,6 +187,14 @@ impl VariableKind {
         }
     }
 
+    /// `derivative` of a Real: the 1-based index of the state this is the derivative of.
+    pub fn derivative_of(&self) -> Option<usize> {
+        match self {
+            VariableKind::Real { derivative, .. } => *derivative,
+            _ => None,
+        }
+    }
+
     /// `declaredType`, if any.
     pub fn declared_type(&self) -> Option<&str> {
         match self {
@@ -405,6 +413,10 @@ pub struct ModelDescription {
     pub co_simulation: Option<CoSimulation>,
     /// `modelIdentifier` of `<ModelExchange>`, if the FMU supports it.
     pub model_exchange_identifier: Option<String>,
+    /// `providesDirectionalDerivative` of `<ModelExchange>`.
+    pub model_exchange_provides_directional_derivative: bool,
+    /// `numberOfEventIndicators`.
+    pub number_of_event_indicators: usize,
     /// `<UnitDefinitions>`.
     pub units: Vec<Unit>,
     /// `<TypeDefinitions>`.
@@ -422,6 +434,19 @@ pub struct ModelDescription {
 }
 
 impl ModelDescription {
+    /// The continuous states (ModelStructure/Derivatives order): for each, the index in
+    /// [`ModelDescription::variables`] of the state and of its derivative.
+    pub fn continuous_states(&self) -> Vec<(usize, usize)> {
+        self.derivatives
+            .iter()
+            .filter_map(|d| {
+                let derivative = d.index - 1;
+                let state = self.variables.get(derivative)?.kind.derivative_of()? - 1;
+                Some((state, derivative))
+            })
+            .collect()
+    }
+
     /// Reads and parses a `modelDescription.xml` file.
     pub fn from_file(path: &Path) -> Result<Self> {
         let xml = std::fs::read_to_string(path)
@@ -656,6 +681,8 @@ impl Parser {
                 self.md.guid = a.required("guid")?;
                 self.md.description = a.string("description");
                 self.md.generation_tool = a.string("generationTool");
+                self.md.number_of_event_indicators =
+                    a.parsed("numberOfEventIndicators")?.unwrap_or(0);
             }
             "CoSimulation" if self.parent() == Some("fmiModelDescription") => {
                 self.md.co_simulation = Some(CoSimulation {
@@ -677,6 +704,8 @@ impl Parser {
             }
             "ModelExchange" if self.parent() == Some("fmiModelDescription") => {
                 self.md.model_exchange_identifier = Some(a.required("modelIdentifier")?);
+                self.md.model_exchange_provides_directional_derivative =
+                    a.flag("providesDirectionalDerivative")?;
             }
             "Unit" if self.parent() == Some("UnitDefinitions") => {
                 self.md.units.push(Unit {
@@ -831,6 +860,28 @@ impl Parser {
     /// Cross-references that a later lookup relies on.
     fn check(&self) -> Result<()> {
         let n = self.md.variables.len();
+        // An importer allocates this many values per evaluation: bound it by the model's
+        // size, not by what a hostile file claims.
+        let indicators = self.md.number_of_event_indicators;
+        if indicators > n.max(1) * 16 {
+            bail!(
+                "numberOfEventIndicators=\"{indicators}\" is implausible for {n} variables (at most {})",
+                n.max(1) * 16
+            );
+        }
+        for unknown in &self.md.derivatives {
+            let index = unknown.index;
+            let state = self
+                .md
+                .variables
+                .get(index.wrapping_sub(1))
+                .and_then(|v| v.kind.derivative_of());
+            if index >= 1 && index <= n && state.is_none_or(|s| s == 0 || s > n) {
+                bail!(
+                    "ModelStructure/Derivatives: variable {index} has no valid `derivative` attribute"
+                );
+            }
+        }
         for (list, what) in [
             (&self.md.outputs, "Outputs"),
             (&self.md.derivatives, "Derivatives"),

@@ -214,6 +214,13 @@ impl<T: Terrain> Stepper<T> {
         &self.solver
     }
 
+    /// Moves to state `y` (an importer integrating the model itself: Model Exchange); the
+    /// fallen flag and the integrator's warm start are left as they are.
+    pub fn set_state(&mut self, y: [f64; STATE_DIM]) {
+        self.y = y;
+        self.kin = kinematics_at(&self.robot, self.kin, &y);
+    }
+
     /// Restores a state saved from [`Stepper::y`], [`Stepper::fallen`] and the solver's
     /// warm start.
     pub fn restore(&mut self, y: [f64; STATE_DIM], fallen: bool, warm_start: (f64, f64)) {
