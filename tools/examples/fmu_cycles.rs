@@ -2,7 +2,9 @@
 //! `twr_fmi2::import` like a real importer and runs N full life cycles on it:
 //! instantiate, set every parameter and input to its start value, setup, enter and exit
 //! initialization, ~20 doSteps with inputs set and outputs read, get the FMU state,
-//! serialize, deserialize, restore and free both states, terminate, free the instance.
+//! serialize, deserialize, restore and free both states, terminate, free the instance;
+//! directional derivatives where provided; and for a Model Exchange FMU the same life
+//! cycle through the ME functions (events, 20 explicit Euler steps, indicators).
 //! Run it under valgrind or LeakSanitizer (`tools/leak-check`).
 //!
 //! `cargo run --release -p twr-tools --example fmu_cycles -- FMU N`, where FMU is a path
@@ -13,7 +15,7 @@ use anyhow::{Context, Result, bail};
 use std::path::PathBuf;
 use std::sync::{Arc, OnceLock};
 use twr_import::model_description::{Causality, ModelDescription, VariableKind};
-use twr_import::{Fmi2Instance, Fmi2Library, built_library};
+use twr_import::{Fmi2Instance, Fmi2Library, InstantiateOptions, built_library};
 use twr_tools::registry::REGISTRY;
 
 /// Steps per cycle.
@@ -102,8 +104,94 @@ fn cycle(lib: &Arc<Fmi2Library>, md: &ModelDescription, sv: &StartValues, i: usi
     if i.is_multiple_of(7) {
         std::mem::forget(inst.get_fmu_state()?);
     }
+    if provides_directional_derivative(md) {
+        let mut d = vec![0.0; sv.outputs.len()];
+        inst.get_directional_derivative(
+            &sv.outputs,
+            &sv.inputs.0,
+            &vec![1.0; sv.inputs.0.len()],
+            &mut d,
+        )?;
+    }
     inst.terminate()?;
     // Dropping frees the instance (fmi2FreeInstance).
+    drop(inst);
+    if md.model_exchange_identifier.is_some() {
+        model_exchange_cycle(lib, md, sv, i)?;
+    }
+    Ok(())
+}
+
+fn provides_directional_derivative(md: &ModelDescription) -> bool {
+    md.co_simulation
+        .as_ref()
+        .is_some_and(|cs| cs.provides_directional_derivative)
+}
+
+/// One Model Exchange life cycle: initialization, the first event, 20 explicit Euler
+/// steps through fmi2SetTime/SetContinuousStates/GetDerivatives/GetEventIndicators/
+/// CompletedIntegratorStep, an event, directional derivatives, an FMU state round trip.
+fn model_exchange_cycle(
+    lib: &Arc<Fmi2Library>,
+    md: &ModelDescription,
+    sv: &StartValues,
+    i: usize,
+) -> Result<()> {
+    let inst = Fmi2Instance::instantiate_with(
+        lib,
+        &format!("me{i}"),
+        &md.guid,
+        "",
+        InstantiateOptions {
+            model_exchange: true,
+            logging_on: i.is_multiple_of(2),
+            ..InstantiateOptions::default()
+        },
+    )?;
+    inst.set_real(&sv.parameters.0, &sv.parameters.1)?;
+    inst.setup_experiment(None, 0.0, None)?;
+    inst.enter_initialization_mode()?;
+    inst.set_real(&sv.inputs.0, &sv.inputs.1)?;
+    inst.exit_initialization_mode()?;
+    inst.new_discrete_states()?;
+    inst.enter_continuous_time_mode()?;
+    let n = md.derivatives.len();
+    let (mut x, mut dx) = (vec![0.0; n], vec![0.0; n]);
+    let mut z = vec![0.0; md.number_of_event_indicators];
+    inst.get_continuous_states(&mut x)?;
+    let states: Vec<u32> = md
+        .continuous_states()
+        .iter()
+        .map(|&(s, _)| md.variables[s].value_reference)
+        .collect();
+    for k in 0..STEPS {
+        inst.get_derivatives(&mut dx)?;
+        for (xi, di) in x.iter_mut().zip(&dx) {
+            *xi += 1e-3 * di;
+        }
+        inst.set_time((k + 1) as f64 * 1e-3)?;
+        inst.set_continuous_states(&x)?;
+        inst.get_event_indicators(&mut z)?;
+        inst.completed_integrator_step(true)?;
+        if k == STEPS / 2 {
+            let saved = inst.get_fmu_state()?;
+            let bytes = inst.serialize_fmu_state(&saved)?;
+            let restored = inst.deserialize_fmu_state(&bytes)?;
+            inst.set_fmu_state(&restored)?;
+            inst.free_fmu_state(restored)?;
+            inst.free_fmu_state(saved)?;
+            let mut d = vec![0.0; n];
+            let derivatives: Vec<u32> = md
+                .derivatives
+                .iter()
+                .map(|u| md.variables[u.index - 1].value_reference)
+                .collect();
+            inst.get_directional_derivative(&derivatives, &states, &vec![1.0; n], &mut d)?;
+        }
+    }
+    inst.enter_event_mode()?;
+    inst.new_discrete_states()?;
+    inst.terminate()?;
     Ok(())
 }
 

@@ -291,8 +291,12 @@ pub fn fuzz_crate_files() -> Vec<(String, String)> {
         files.push((
             format!("fuzz_targets/{target}.rs"),
             format!(
-                "//! Fuzzes the fmi2* functions of {} (generated from the registry: see twr_fuzz).\n#![no_main]\n\ntwr_fuzz::fuzz_fmu!({});\n",
-                e.model_identifier, e.lib_name
+                "//! Fuzzes the fmi2* functions of {} (generated from the registry: see twr_fuzz).\n#![no_main]\n\ntwr_fuzz::fuzz_fmu!({}{});\n",
+                e.model_identifier,
+                e.lib_name,
+                // The plants provide Model Exchange (a test checks the registry against
+                // the modelDescriptions).
+                if e.kind == FmuKind::Plant { ", model_exchange" } else { "" }
             ),
         ));
     }

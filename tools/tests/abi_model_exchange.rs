@@ -353,7 +353,8 @@ fn directional_derivative_arguments_are_checked() {
             "a valid call after refusals",
         );
     }
-    for fmu in fmus().into_iter().filter(|f| !f.is_plant()) {
+    // The LFBC does not provide them (its design's derivative in alpha is not written).
+    for fmu in fmus().into_iter().filter(|f| f.id() == "TwrLfbc") {
         let raw = fmu.instance("c");
         raw.start();
         let (s, _) = raw.directional(&[fmu.real_output()], &[fmu.real_input()], &[1.0]);
@@ -362,14 +363,104 @@ fn directional_derivative_arguments_are_checked() {
             "fmi2GetDirectionalDerivative",
             &["not supported", "providesDirectionalDerivative"],
         );
-        assert!(
-            !fmu.md
-                .co_simulation
-                .as_ref()
-                .unwrap()
-                .provides_directional_derivative
-        );
+        let cs = fmu.md.co_simulation.as_ref().unwrap();
+        assert!(!cs.provides_directional_derivative);
     }
+}
+
+/// The controllers that provide directional derivatives: every Real output along every
+/// input equals the Richardson-extrapolated central difference of fmi2GetReal after
+/// fmi2SetReal, at random inputs (torque limit not binding, and binding), for the gain
+/// schedule with the measured alpha and with the wheel odometry on the bump.
+#[test]
+fn controller_directional_derivatives_match_differences_of_the_outputs() {
+    use twr_import::model_description::{BaseType, Causality};
+    let mut rng = Lcg(11);
+    let (mut worst, mut checked) = (0f64, 0);
+    for fmu in fmus() {
+        let cs = fmu.md.co_simulation.as_ref().unwrap();
+        if fmu.is_plant() || !cs.provides_directional_derivative {
+            continue;
+        }
+        let pick =
+            |pred: &dyn Fn(&twr_import::model_description::ScalarVariable) -> bool| -> Vec<u32> {
+                fmu.vars()
+                    .iter()
+                    .filter(|v| pred(v))
+                    .map(|v| v.value_reference)
+                    .collect()
+            };
+        let inputs = pick(&|v| v.causality == Causality::Input);
+        let outputs =
+            pick(&|v| v.causality == Causality::Output && v.kind.base_type() == BaseType::Real);
+        // The odometry starts on the bump's flank; phi stays within one RK4 substep of
+        // the start (0.02 rad): beyond, the substep count changes with phi and the map
+        // jumps by the RK4 error, which a difference quotient across it would measure.
+        let setups: Vec<Vec<(&str, i32)>> = if fmu.id() == "TwrGainScheduled" {
+            vec![
+                vec![],
+                vec![("alpha_source", 2), ("terrain", 3), ("preset", 3)],
+            ]
+        } else {
+            vec![vec![]]
+        };
+        for setup in &setups {
+            for t_max in [1e4, 2.0] {
+                let raw = fmu.instance("dd");
+                for (name, value) in setup {
+                    raw.ok(raw.set_integer(fmu.vr(name), *value), name);
+                }
+                raw.ok(raw.set_real(fmu.vr("T_max"), t_max), "T_max");
+                if !setup.is_empty() {
+                    raw.ok(raw.set_real(fmu.vr("x0"), 1.5), "x0");
+                }
+                raw.start();
+                for _ in 0..25 {
+                    let u: Vec<f64> = inputs
+                        .iter()
+                        .map(|&vr| match fmu.vars()[vr as usize].name.as_str() {
+                            "theta" => rng.range(-0.3, 0.3),
+                            "alpha" => rng.range(-0.6, 0.6),
+                            "phi" => rng.range(-0.018, 0.018),
+                            _ => rng.range(-1.0, 1.0),
+                        })
+                        .collect();
+                    let read = |u: &[f64]| -> Vec<f64> {
+                        for (&vr, &v) in inputs.iter().zip(u) {
+                            raw.ok(raw.set_real(vr, v), "input");
+                        }
+                        outputs.iter().map(|&o| raw.get_real(o).1).collect()
+                    };
+                    for (j, &k) in inputs.iter().enumerate() {
+                        let at = read(&u);
+                        let (s, exact) = raw.directional(&outputs, &[k], &[1.0]);
+                        raw.ok(s, "directional derivative");
+                        let cd = |h: f64| -> Vec<f64> {
+                            let (mut p, mut m) = (u.clone(), u.clone());
+                            p[j] += h;
+                            m[j] -= h;
+                            let (a, b) = (read(&p), read(&m));
+                            a.iter().zip(&b).map(|(x, y)| (x - y) / (2.0 * h)).collect()
+                        };
+                        let (c1, c2) = (cd(1e-3), cd(5e-4));
+                        for (i, e) in exact.iter().enumerate() {
+                            let numeric = (4.0 * c2[i] - c1[i]) / 3.0;
+                            // Below 1e-5 of the value, the quotient's rounding (about
+                            // 1e-12 of the value at these steps) is what one would measure.
+                            let scale = e.abs().max(1e-5 * at[i].abs().max(1.0));
+                            worst = worst.max((e - numeric).abs() / scale);
+                            checked += 1;
+                        }
+                    }
+                }
+            }
+        }
+    }
+    assert!(checked > 0);
+    assert!(worst < 1e-7, "worst relative difference {worst:e}");
+    eprintln!(
+        "controller directional derivatives vs differences: worst {worst:.2e} over {checked} entries"
+    );
 }
 
 /// A small deterministic generator (no dependency for a test helper).

@@ -161,12 +161,12 @@ fn a_state_away_from_equilibrium_and_the_outputs() {
 }
 
 #[test]
-fn a_controller_gives_d_by_differences_and_errors_are_clear() {
+fn a_controller_gives_d_and_errors_are_clear() {
     let baseline = twr_import::open(&common::fmu_dir().join("TwrBaseline.fmu")).unwrap();
     let lin = linearize(&baseline, &options(&[], OperatingPoint::Start, false)).unwrap();
     assert_eq!(
         (lin.interface, lin.method),
-        ("CoSimulation", Method::FiniteDifferences)
+        ("CoSimulation", Method::DirectionalDerivatives)
     );
     assert!(lin.states.is_empty() && lin.A.is_empty());
     let t = lin.outputs.iter().position(|o| o == "T").unwrap();
@@ -175,6 +175,15 @@ fn a_controller_gives_d_by_differences_and_errors_are_clear() {
         lin.D[t][theta] > 0.0,
         "leaning forward, the LQR drives forward"
     );
+    // D = -K (with +K2 on v_ref) by differences too.
+    let numeric = linearize(&baseline, &options(&[], OperatingPoint::Start, true)).unwrap();
+    for (a, b) in lin.D[t].iter().zip(&numeric.D[t]) {
+        assert!((a - b).abs() < 1e-6 * a.abs().max(1.0), "{a} vs {b}");
+    }
+    // The LFBC provides no directional derivatives: differences.
+    let lfbc = twr_import::open(&common::fmu_dir().join("TwrLfbc.fmu")).unwrap();
+    let lin = linearize(&lfbc, &options(&[], OperatingPoint::Start, false)).unwrap();
+    assert_eq!(lin.method, Method::FiniteDifferences);
     let err = linearize(&baseline, &options(&[], OperatingPoint::Equilibrium, false)).unwrap_err();
     assert!(
         format!("{err:#}").contains("no continuous states")

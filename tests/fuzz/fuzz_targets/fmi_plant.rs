@@ -1,4 +1,4 @@
 //! Fuzzes the fmi2* functions of TwrPlant (generated from the registry: see twr_fuzz).
 #![no_main]
 
-twr_fuzz::fuzz_fmu!(twr_plant);
+twr_fuzz::fuzz_fmu!(twr_plant, model_exchange);

@@ -1,5 +1,6 @@
 //! The driver shared by the fuzz targets: a fuzz input decodes into a sequence of calls of
-//! any of the 34 common and Co-Simulation fmi2 functions, in any order, on up to
+//! any of the 34 common and Co-Simulation fmi2 functions (and the ten Model Exchange ones
+//! of an FMU that has them, with ME instances), in any order, on up to
 //! [`SLOTS`] instances at once, with random arguments (unknown value references, NaN, Inf,
 //! huge values, invalid UTF-8, NULL arrays, random FMU-state bytes, ...). Every instance is
 //! freed at the end of the input.
@@ -35,6 +36,8 @@ use twr_fmi2::bytes::{FNV_OFFSET, fnv1a};
 use twr_fmi2::types::*;
 
 /// A fuzz target for the FMU crate `$fmu` (its lib name): links it and runs [`run`].
+/// `fuzz_fmu!(crate, model_exchange)` also declares the ten Model Exchange functions
+/// (only a Model Exchange FMU exports them) and hands them to the driver.
 #[macro_export]
 macro_rules! fuzz_fmu {
     ($fmu:ident) => {
@@ -43,6 +46,79 @@ macro_rules! fuzz_fmu {
 
         ::libfuzzer_sys::fuzz_target!(|data: &[u8]| $crate::run(data));
     };
+    ($fmu:ident, model_exchange) => {
+        use $fmu as _;
+
+        mod model_exchange {
+            use ::twr_fmi2::types::*;
+            unsafe extern "C" {
+                pub fn fmi2EnterEventMode(c: Fmi2Component) -> Fmi2StatusRaw;
+                pub fn fmi2NewDiscreteStates(c: Fmi2Component, i: *mut Fmi2EventInfo) -> Fmi2StatusRaw;
+                pub fn fmi2EnterContinuousTimeMode(c: Fmi2Component) -> Fmi2StatusRaw;
+                pub fn fmi2CompletedIntegratorStep(
+                    c: Fmi2Component,
+                    no_prior: Fmi2Boolean,
+                    enter: *mut Fmi2Boolean,
+                    terminate: *mut Fmi2Boolean,
+                ) -> Fmi2StatusRaw;
+                pub fn fmi2SetTime(c: Fmi2Component, t: Fmi2Real) -> Fmi2StatusRaw;
+                pub fn fmi2SetContinuousStates(c: Fmi2Component, x: *const Fmi2Real, n: usize) -> Fmi2StatusRaw;
+                pub fn fmi2GetDerivatives(c: Fmi2Component, x: *mut Fmi2Real, n: usize) -> Fmi2StatusRaw;
+                pub fn fmi2GetEventIndicators(c: Fmi2Component, x: *mut Fmi2Real, n: usize) -> Fmi2StatusRaw;
+                pub fn fmi2GetContinuousStates(c: Fmi2Component, x: *mut Fmi2Real, n: usize) -> Fmi2StatusRaw;
+                pub fn fmi2GetNominalsOfContinuousStates(
+                    c: Fmi2Component,
+                    x: *mut Fmi2Real,
+                    n: usize,
+                ) -> Fmi2StatusRaw;
+            }
+            pub static FUNCTIONS: $crate::MeFunctions = $crate::MeFunctions {
+                enter_event_mode: fmi2EnterEventMode,
+                new_discrete_states: fmi2NewDiscreteStates,
+                enter_continuous_time_mode: fmi2EnterContinuousTimeMode,
+                completed_integrator_step: fmi2CompletedIntegratorStep,
+                set_time: fmi2SetTime,
+                set_continuous_states: fmi2SetContinuousStates,
+                get_derivatives: fmi2GetDerivatives,
+                get_event_indicators: fmi2GetEventIndicators,
+                get_continuous_states: fmi2GetContinuousStates,
+                get_nominals: fmi2GetNominalsOfContinuousStates,
+            };
+        }
+
+        ::libfuzzer_sys::fuzz_target!(|data: &[u8]| $crate::run_with(data, Some(&model_exchange::FUNCTIONS)));
+    };
+}
+
+type Vector = unsafe extern "C" fn(Fmi2Component, *mut Fmi2Real, usize) -> Fmi2StatusRaw;
+
+/// The Model Exchange functions of the linked FMU, for a target that has them.
+pub struct MeFunctions {
+    /// fmi2EnterEventMode.
+    pub enter_event_mode: unsafe extern "C" fn(Fmi2Component) -> Fmi2StatusRaw,
+    /// fmi2NewDiscreteStates.
+    pub new_discrete_states: unsafe extern "C" fn(Fmi2Component, *mut Fmi2EventInfo) -> Fmi2StatusRaw,
+    /// fmi2EnterContinuousTimeMode.
+    pub enter_continuous_time_mode: unsafe extern "C" fn(Fmi2Component) -> Fmi2StatusRaw,
+    /// fmi2CompletedIntegratorStep.
+    pub completed_integrator_step: unsafe extern "C" fn(
+        Fmi2Component,
+        Fmi2Boolean,
+        *mut Fmi2Boolean,
+        *mut Fmi2Boolean,
+    ) -> Fmi2StatusRaw,
+    /// fmi2SetTime.
+    pub set_time: unsafe extern "C" fn(Fmi2Component, Fmi2Real) -> Fmi2StatusRaw,
+    /// fmi2SetContinuousStates.
+    pub set_continuous_states: unsafe extern "C" fn(Fmi2Component, *const Fmi2Real, usize) -> Fmi2StatusRaw,
+    /// fmi2GetDerivatives.
+    pub get_derivatives: Vector,
+    /// fmi2GetEventIndicators.
+    pub get_event_indicators: Vector,
+    /// fmi2GetContinuousStates.
+    pub get_continuous_states: Vector,
+    /// fmi2GetNominalsOfContinuousStates.
+    pub get_nominals: Vector,
 }
 
 /// The functions of the linked FMU (declared with raw int statuses: an FMU might return
@@ -251,6 +327,9 @@ unsafe extern "C" {
 /// What the driver knows of the FMU: its guid and its value references by type.
 struct Fmu {
     guid: CString,
+    /// numberOfEventIndicators, and the number of state derivatives.
+    indicators: usize,
+    states: usize,
     real: Vec<u32>,
     integer: Vec<u32>,
     boolean: Vec<u32>,
@@ -276,6 +355,10 @@ fn fmu() -> &'static Fmu {
         let guid = attr(xml, "guid").expect("guid in modelDescription");
         let mut fmu = Fmu {
             guid: CString::new(guid).unwrap(),
+            indicators: attr(xml, "numberOfEventIndicators")
+                .and_then(|n| n.parse().ok())
+                .unwrap_or(0),
+            states: xml.matches(" derivative=\"").count(),
             real: Vec::new(),
             integer: Vec::new(),
             boolean: Vec::new(),
@@ -415,6 +498,7 @@ struct Instance {
 struct Driver<'a> {
     u: Unstructured<'a>,
     fmu: &'static Fmu,
+    me: Option<&'static MeFunctions>,
     slots: [Option<Instance>; SLOTS],
     states: Vec<Fmi2FmuState>,
     blobs: Vec<Vec<u8>>,
@@ -600,7 +684,11 @@ impl<'a> Driver<'a> {
             1 | 2 => Some(self.string()),
             _ => Some(CString::new(format!("inst{i}")).unwrap()),
         };
-        let ty = if self.chance(90) { 1 } else { self.integer() };
+        let ty = match self.byte() % 10 {
+            0 => self.integer(),
+            1..=4 if self.me.is_some() => 0,
+            _ => 1,
+        };
         let guid = match self.byte() % 16 {
             0 => None,
             1 => Some(self.string()),
@@ -651,7 +739,7 @@ impl<'a> Driver<'a> {
             )
         };
         let valid = name.as_ref().is_some_and(|n| !n.is_empty())
-            && ty == 1
+            && (ty == 1 || (ty == 0 && self.me.is_some()))
             && guid.as_ref() == Some(&self.fmu.guid)
             && which > 1;
         assert_eq!(
@@ -1227,8 +1315,125 @@ impl<'a> Driver<'a> {
         }
     }
 
+    /// A Model Exchange call with random arguments (lengths: the right one, off by a
+    /// little, or 0; NULL arrays now and then; states from the FMU, perturbed or junk).
+    fn model_exchange(&mut self, which: u8) {
+        let Some(me) = self.me else {
+            return self.good_run();
+        };
+        let (_, c) = self.component();
+        let right = if which == 4 { self.fmu.indicators } else { self.fmu.states };
+        let n = match self.byte() % 8 {
+            0 => 0,
+            1 => right + 1 + self.below(3),
+            2 => right.saturating_sub(1),
+            _ => right,
+        };
+        let null = self.chance(3);
+        let mut buffer = vec![0.0f64; n.max(1)];
+        let out = if null { std::ptr::null_mut() } else { buffer.as_mut_ptr() };
+        CALLS.fetch_add(1, Ordering::Relaxed);
+        // SAFETY: NULL or a buffer of at least n values; the component is NULL or live.
+        let raw = unsafe {
+            match which {
+                0 => (me.enter_event_mode)(c),
+                1 => {
+                    let mut info = Fmi2EventInfo::default();
+                    let p = if null { std::ptr::null_mut() } else { &mut info as *mut _ };
+                    (me.new_discrete_states)(c, p)
+                }
+                2 => (me.enter_continuous_time_mode)(c),
+                3 => {
+                    let (mut e, mut t) = (0, 0);
+                    let pe = if null { std::ptr::null_mut() } else { &mut e as *mut _ };
+                    (me.completed_integrator_step)(c, self.boolean(), pe, &mut t)
+                }
+                4 => (me.get_event_indicators)(c, out, n),
+                5 => (me.get_derivatives)(c, out, n),
+                6 => {
+                    let s = (me.get_continuous_states)(c, out, n);
+                    let _ = (me.get_nominals)(c, out, n);
+                    CALLS.fetch_add(1, Ordering::Relaxed);
+                    s
+                }
+                _ => {
+                    if self.chance(50) {
+                        (me.set_time)(c, self.real())
+                    } else {
+                        let _ = (me.get_continuous_states)(c, buffer.as_mut_ptr(), n);
+                        for x in buffer.iter_mut() {
+                            if self.chance(30) {
+                                *x = self.real();
+                            }
+                        }
+                        let p = if null { std::ptr::null() } else { buffer.as_ptr() };
+                        CALLS.fetch_add(1, Ordering::Relaxed);
+                        (me.set_continuous_states)(c, p, n)
+                    }
+                }
+            }
+        };
+        check("Model Exchange function", raw);
+    }
+
+    /// A valid Model Exchange run: initialization, the first event, then explicit Euler
+    /// steps through the ME functions and directional derivatives along the way.
+    fn good_model_exchange_run(&mut self) {
+        let Some(me) = self.me else {
+            return self.good_run();
+        };
+        let (i, c) = self.component();
+        if c.is_null() {
+            return;
+        }
+        self.setup(i, c, true);
+        fmi!(fmi2EnterInitializationMode(c));
+        self.set_values(0);
+        fmi!(fmi2ExitInitializationMode(c));
+        let n = self.fmu.states;
+        let mut x = vec![0.0; n];
+        let mut dx = vec![0.0; n];
+        let mut z = vec![0.0; self.fmu.indicators.max(1)];
+        let mut t = self.slots[i].as_ref().map_or(0.0, |s| s.t);
+        let mut info = Fmi2EventInfo::default();
+        let h = 1e-3 * (1 + self.below(20)) as f64;
+        // SAFETY: buffers of the announced lengths; a live component.
+        unsafe {
+            check("fmi2NewDiscreteStates", (me.new_discrete_states)(c, &mut info));
+            check("fmi2EnterContinuousTimeMode", (me.enter_continuous_time_mode)(c));
+            for _ in 0..self.below(30) {
+                check("fmi2GetContinuousStates", (me.get_continuous_states)(c, x.as_mut_ptr(), n));
+                check("fmi2GetDerivatives", (me.get_derivatives)(c, dx.as_mut_ptr(), n));
+                for (xi, di) in x.iter_mut().zip(&dx) {
+                    *xi += h * di;
+                }
+                t += h;
+                check("fmi2SetTime", (me.set_time)(c, t));
+                check("fmi2SetContinuousStates", (me.set_continuous_states)(c, x.as_ptr(), n));
+                check("fmi2GetEventIndicators", (me.get_event_indicators)(c, z.as_mut_ptr(), self.fmu.indicators));
+                let (mut e, mut term) = (0, 0);
+                check("fmi2CompletedIntegratorStep", (me.completed_integrator_step)(c, 1, &mut e, &mut term));
+                CALLS.fetch_add(6, Ordering::Relaxed);
+                if self.chance(20) {
+                    self.derivatives(0);
+                }
+                if self.chance(10) {
+                    check("fmi2EnterEventMode", (me.enter_event_mode)(c));
+                    check("fmi2NewDiscreteStates", (me.new_discrete_states)(c, &mut info));
+                    if info.terminate_simulation != 0 {
+                        break;
+                    }
+                    check("fmi2EnterContinuousTimeMode", (me.enter_continuous_time_mode)(c));
+                    CALLS.fetch_add(3, Ordering::Relaxed);
+                }
+            }
+        }
+    }
+
     fn op(&mut self) {
-        match self.byte() % 40 {
+        match self.byte() % 50 {
+            k @ 40..=47 => self.model_exchange(k - 40),
+            48 => self.good_model_exchange_run(),
             0 | 1 => self.instantiate(),
             2 => {
                 let i = self.slot();
@@ -1295,13 +1500,19 @@ impl<'a> Driver<'a> {
     }
 }
 
-/// Runs one fuzz input.
+/// Runs one fuzz input (a Co-Simulation-only FMU).
 pub fn run(data: &[u8]) {
+    run_with(data, None)
+}
+
+/// Runs one fuzz input, with the FMU's Model Exchange functions if it has them.
+pub fn run_with(data: &[u8], me: Option<&'static MeFunctions>) {
     let fmu = fmu();
     INPUTS.fetch_add(1, Ordering::Relaxed);
     let mut d = Driver {
         u: Unstructured::new(data),
         fmu,
+        me,
         slots: [const { None }; SLOTS],
         states: Vec::new(),
         blobs: Vec::new(),

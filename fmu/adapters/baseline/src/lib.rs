@@ -1,14 +1,15 @@
 //! TwrBaseline: [`twr_control::Baseline`], the baseline LQR (3.1)-(3.3) with integral of
 //! the speed error, as an FMI 2.0 Co-Simulation FMU.
 
-use twr_control::{Baseline, BaselineParams, ControlError, Weights};
-use twr_fmi2::{ModelInfo, ParameterRule, Values, Variable, export_fmi2};
+use twr_control::{Baseline, BaselineParams, ControlError, Measurement, Weights};
+use twr_fmi2::{Key, ModelInfo, ParameterRule, Values, Variable, export_fmi2};
 use twr_interface::controller::{
     CLOSED_LOOP_EXPERIMENT, ControllerFmu, ControllerModel, DESIGN_SLOPE_RULES, T_MAX,
     TORQUE_LIMIT_RULES,
 };
 use twr_interface::measured::{THETA, THETA_DOT, V_REF, X_DOT};
 use twr_interface::robot::{self, RobotKeys};
+use twr_model::dual::Dual;
 
 const FEED: &[&str] = &["x_dot", "theta", "theta_dot", "v_ref"];
 const D: BaselineParams = BaselineParams::DEFAULT;
@@ -83,6 +84,13 @@ impl ControllerFmu for TwrBaseline {
         }
         values.set(vr::theta_e, d.theta_e);
         values.set(vr::T_e, d.torque_e);
+    }
+
+    const PROVIDES_DIRECTIONAL_DERIVATIVE: bool = true;
+
+    /// T only: the gains, θ_e, T_e and the integral do not depend on the inputs.
+    fn output_derivatives(c: &Baseline, m: &Measurement<Dual>, out: &mut dyn FnMut(Key<f64>, f64)) {
+        out(vr::T, c.torque_of(m).d);
     }
 }
 

@@ -4,16 +4,18 @@
 //! thesis' experiments, ch. 7.3 and 7.6).
 
 use twr_control::{
-    AlphaSource, ControlError, GainScheduled, GainScheduledParams, ScheduledOutput, Weights,
+    AlphaSource, ControlError, GainScheduled, GainScheduledParams, Measurement, ScheduledOutput,
+    Weights,
 };
 use twr_fmi2::variable::Enumeration;
-use twr_fmi2::{ModelInfo, ParameterRule, Values, Variable, export_fmi2};
+use twr_fmi2::{Key, ModelInfo, ParameterRule, Values, Variable, export_fmi2};
 use twr_interface::controller::{
     CLOSED_LOOP_EXPERIMENT, ControllerFmu, ControllerModel, T_MAX, TORQUE_LIMIT_RULES,
 };
 use twr_interface::measured::{ALPHA, PHI, THETA, THETA_DOT, V_REF, X_DOT};
 use twr_interface::robot::{self, RobotKeys};
 use twr_interface::terrain::{self, TerrainKeys};
+use twr_model::dual::Dual;
 
 /// Where the scheduling angle comes from (items in the order of [`AlphaSource`]).
 pub static ALPHA_SOURCE: Enumeration = Enumeration {
@@ -137,6 +139,25 @@ impl ControllerFmu for TwrGainScheduled {
         let schedule = c.schedule();
         values.set(vr::grid_points, schedule.points().len() as f64);
         values.set(vr::grid_excluded, schedule.excluded().len() as f64);
+    }
+
+    const PROVIDES_DIRECTIONAL_DERIVATIVE: bool = true;
+
+    /// Every scheduled output, from the law over dual numbers (odometry, interpolation,
+    /// saturation included).
+    fn output_derivatives(
+        c: &GainScheduled,
+        m: &Measurement<Dual>,
+        out: &mut dyn FnMut(Key<f64>, f64),
+    ) {
+        let o = c.output_of(m);
+        out(vr::T, o.torque.d);
+        out(vr::alpha_used, o.alpha.d);
+        for (key, k) in [vr::K1, vr::K2, vr::K3, vr::K4].into_iter().zip(o.k) {
+            out(key, k.d);
+        }
+        out(vr::theta_e, o.theta_e.d);
+        out(vr::T_e, o.torque_e.d);
     }
 }
 

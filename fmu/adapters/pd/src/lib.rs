@@ -2,13 +2,14 @@
 //! `design_slope` (the thesis' model validation, Fig. 2-10), as an FMI 2.0 Co-Simulation
 //! FMU.
 
-use twr_control::{ControlError, Pd, PdParams};
-use twr_fmi2::{DefaultExperiment, ModelInfo, ParameterRule, Values, Variable, export_fmi2};
+use twr_control::{ControlError, Measurement, Pd, PdParams};
+use twr_fmi2::{DefaultExperiment, Key, ModelInfo, ParameterRule, Values, Variable, export_fmi2};
 use twr_interface::controller::{
     ControllerFmu, ControllerModel, DESIGN_SLOPE_RULES, T_MAX, TORQUE_LIMIT_RULES,
 };
 use twr_interface::measured::{THETA, THETA_DOT, V_REF, X_DOT};
 use twr_interface::robot::{self, RobotKeys};
+use twr_model::dual::Dual;
 
 const FEED: &[&str] = &["theta", "theta_dot"];
 const D: PdParams = PdParams::DEFAULT;
@@ -66,6 +67,13 @@ impl ControllerFmu for TwrPd {
         values.set(vr::T, *torque);
         values.set(vr::theta_e, c.theta_e());
         values.set(vr::T_e, c.torque_e());
+    }
+
+    const PROVIDES_DIRECTIONAL_DERIVATIVE: bool = true;
+
+    /// T only: θ_e and T_e are fixed by the design.
+    fn output_derivatives(c: &Pd, m: &Measurement<Dual>, out: &mut dyn FnMut(Key<f64>, f64)) {
+        out(vr::T, c.torque_of(m).d);
     }
 }
 

@@ -6,8 +6,9 @@ use twr_model::Params;
 
 use crate::controller::{Controller, DEFAULT_TORQUE_LIMIT};
 use crate::error::{ControlError, positive};
-use crate::lqr::{LqrDesign, Weights, design, state_feedback};
+use crate::lqr::{LqrDesign, Weights, design, state_feedback, state_feedback_of};
 use crate::measurement::Measurement;
+use twr_model::dual::Scalar;
 
 /// What a [`Baseline`] is built from.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -68,6 +69,20 @@ impl Baseline {
     /// The integral of ẋ − v_ref since construction [m] (the controller's state).
     pub fn integral(&self) -> f64 {
         self.integral
+    }
+
+    /// The torque over any [`Scalar`]: with a dual measurement, its exact directional
+    /// derivative (−K X is linear; 0 where the torque saturates).
+    pub fn torque_of<S: Scalar>(&self, m: &Measurement<S>) -> S {
+        let d = &self.design;
+        state_feedback_of(
+            &d.k.map(S::constant),
+            S::constant(d.theta_e),
+            S::constant(d.torque_e),
+            self.integral,
+            m,
+            self.t_max,
+        )
     }
 }
 

@@ -8,9 +8,10 @@ use twr_model::{Params, TerrainKind};
 
 use crate::controller::{ControlOutput, Controller, DEFAULT_TORQUE_LIMIT};
 use crate::error::{ControlError, positive};
-use crate::lqr::{GainSchedule, Weights, state_feedback};
+use crate::lqr::{GainSchedule, Weights, state_feedback_of};
 use crate::measurement::Measurement;
 use crate::odometry::WheelOdometry;
+use twr_model::dual::Scalar;
 
 /// Where the scheduling angle comes from.
 #[derive(Clone, Debug, PartialEq)]
@@ -70,19 +71,19 @@ impl Default for GainScheduledParams {
     }
 }
 
-/// One evaluation of the gain schedule.
+/// One evaluation of the gain schedule (over dual numbers: with its derivatives).
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct ScheduledOutput {
+pub struct ScheduledOutput<S = f64> {
     /// Motor torque T = T_e(α) − K(α) X [N m], saturated.
-    pub torque: f64,
+    pub torque: S,
     /// The scheduling angle used [rad].
-    pub alpha: f64,
+    pub alpha: S,
     /// The interpolated gains K1..K4.
-    pub k: [f64; 4],
+    pub k: [S; 4],
     /// The interpolated equilibrium pitch [rad].
-    pub theta_e: f64,
+    pub theta_e: S,
     /// The interpolated holding torque [N m].
-    pub torque_e: f64,
+    pub torque_e: S,
 }
 
 impl ControlOutput for ScheduledOutput {
@@ -132,6 +133,24 @@ impl GainScheduled {
     pub fn integral(&self) -> f64 {
         self.integral
     }
+
+    /// [`Controller::output`] over any [`Scalar`]: with a dual measurement, the exact
+    /// directional derivative of every output (through the odometry's RK4 map, the
+    /// interpolation and the saturation).
+    pub fn output_of<S: Scalar>(&self, m: &Measurement<S>) -> ScheduledOutput<S> {
+        let alpha = match &self.odometry {
+            Some(odometry) => odometry.alpha_at_of(m.phi),
+            None => m.alpha,
+        };
+        let (k, theta_e, torque_e) = self.schedule.at_of(alpha);
+        ScheduledOutput {
+            torque: state_feedback_of(&k, theta_e, torque_e, self.integral, m, self.t_max),
+            alpha,
+            k,
+            theta_e,
+            torque_e,
+        }
+    }
 }
 
 impl Controller for GainScheduled {
@@ -140,18 +159,7 @@ impl Controller for GainScheduled {
     const STATE_LEN: usize = 3;
 
     fn output(&self, m: &Measurement) -> ScheduledOutput {
-        let alpha = match &self.odometry {
-            Some(odometry) => odometry.alpha_at(m.phi),
-            None => m.alpha,
-        };
-        let (k, theta_e, torque_e) = self.schedule.at(alpha);
-        ScheduledOutput {
-            torque: state_feedback(&k, theta_e, torque_e, self.integral, m, self.t_max),
-            alpha,
-            k,
-            theta_e,
-            torque_e,
-        }
+        self.output_of(m)
     }
 
     fn advance(&mut self, m: &Measurement, h: f64) {

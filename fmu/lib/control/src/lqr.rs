@@ -3,9 +3,10 @@
 
 use crate::care::{CareError, lqr};
 use crate::error::ControlError;
-use crate::measurement::{Measurement, saturate};
+use crate::measurement::{Measurement, saturate_of};
 use nalgebra::{Complex, DMatrix};
 use std::fmt;
+use twr_model::dual::Scalar;
 use twr_model::{NoEquilibrium, Num, Params, linearize};
 
 /// An LQR design about the equilibrium on one slope: u = −K X with
@@ -213,9 +214,32 @@ pub fn state_feedback(
     m: &Measurement,
     t_max: f64,
 ) -> f64 {
-    let x = [integral, m.x_dot - m.v_ref, m.theta - theta_e, m.theta_dot];
-    let u: f64 = k.iter().zip(x).map(|(k, x)| k * x).sum();
-    saturate(torque_e - u, t_max)
+    state_feedback_of(k, theta_e, torque_e, integral, m, t_max)
+}
+
+/// [`state_feedback`] over any [`Scalar`] (gains, equilibrium and measurement alike):
+/// with dual numbers its exact directional derivative.
+#[inline]
+pub fn state_feedback_of<S: Scalar>(
+    k: &[S; 4],
+    theta_e: S,
+    torque_e: S,
+    integral: f64,
+    m: &Measurement<S>,
+    t_max: f64,
+) -> S {
+    let x = [
+        S::constant(integral),
+        m.x_dot - m.v_ref,
+        m.theta - theta_e,
+        m.theta_dot,
+    ];
+    // The order of f64's `Sum` (from −0.0), so that f64 results are bit-identical.
+    let u = k
+        .iter()
+        .zip(x)
+        .fold(S::constant(-0.0), |acc, (k, x)| acc + *k * x);
+    saturate_of(torque_e - u, t_max)
 }
 
 /// LQR designs on a grid of slopes, interpolated linearly in α at run time.
@@ -285,19 +309,30 @@ impl GainSchedule {
     /// K, θ_e and T_e at slope `alpha`, interpolated linearly between the two neighbouring
     /// designs; held at the nearest end outside the grid (never extrapolated).
     pub fn at(&self, alpha: f64) -> ([f64; 4], f64, f64) {
+        self.at_of(alpha)
+    }
+
+    /// [`GainSchedule::at`] over any [`Scalar`]: the derivative in α is the cell's slope
+    /// (0 where the schedule is held, the right cell's at a grid point).
+    pub fn at_of<S: Scalar>(&self, alpha: S) -> ([S; 4], S, S) {
         let pts = &self.points;
-        let i = pts.partition_point(|d| d.alpha <= alpha);
+        let held = |d: &LqrDesign| {
+            (
+                d.k.map(S::constant),
+                S::constant(d.theta_e),
+                S::constant(d.torque_e),
+            )
+        };
+        let i = pts.partition_point(|d| d.alpha <= alpha.value());
         if i == 0 || pts.len() == 1 {
-            let d = &pts[0];
-            return (d.k, d.theta_e, d.torque_e);
+            return held(&pts[0]);
         }
         if i == pts.len() {
-            let d = &pts[pts.len() - 1];
-            return (d.k, d.theta_e, d.torque_e);
+            return held(&pts[pts.len() - 1]);
         }
         let (a, b) = (&pts[i - 1], &pts[i]);
         let w = (alpha - a.alpha) / (b.alpha - a.alpha);
-        let lerp = |x: f64, y: f64| x + w * (y - x);
+        let lerp = |x: f64, y: f64| w * (y - x) + x;
         (
             [0, 1, 2, 3].map(|j| lerp(a.k[j], b.k[j])),
             lerp(a.theta_e, b.theta_e),

@@ -6,7 +6,8 @@ use twr_model::{Params, equilibrium};
 
 use crate::controller::{Controller, DEFAULT_TORQUE_LIMIT};
 use crate::error::{ControlError, positive};
-use crate::measurement::{Measurement, saturate};
+use crate::measurement::{Measurement, saturate_of};
+use twr_model::dual::Scalar;
 
 /// What a [`Pd`] is built from.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -79,6 +80,15 @@ impl Pd {
     pub fn torque_e(&self) -> f64 {
         self.torque_e
     }
+
+    /// The torque over any [`Scalar`] (bit-identical to [`Controller::output`] in f64).
+    pub fn torque_of<S: Scalar>(&self, m: &Measurement<S>) -> S {
+        saturate_of(
+            // T_e + kp (θ − θ_e) + kd θ̇, in that order of additions.
+            ((m.theta - self.theta_e) * self.kp + self.torque_e) + m.theta_dot * self.kd,
+            self.t_max,
+        )
+    }
 }
 
 impl Controller for Pd {
@@ -86,10 +96,7 @@ impl Controller for Pd {
     const STATE_LEN: usize = 0;
 
     fn output(&self, m: &Measurement) -> f64 {
-        saturate(
-            self.torque_e + self.kp * (m.theta - self.theta_e) + self.kd * m.theta_dot,
-            self.t_max,
-        )
+        self.torque_of(m)
     }
 
     fn advance(&mut self, _: &Measurement, _: f64) {}

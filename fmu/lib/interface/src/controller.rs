@@ -4,12 +4,13 @@
 
 use std::marker::PhantomData;
 
-use twr_control::{ControlError, Controller, DEFAULT_TORQUE_LIMIT};
+use twr_control::{ControlError, Controller, DEFAULT_TORQUE_LIMIT, Measurement};
 use twr_fmi2::bytes::{ByteReader, ByteWriter};
 use twr_fmi2::variable::Variable;
 use twr_fmi2::{
-    DefaultExperiment, Experiment, Model, ModelInfo, ParameterRule, StepOutcome, Values,
+    DefaultExperiment, Experiment, Key, Model, ModelInfo, ParameterRule, StepOutcome, Values,
 };
+use twr_model::dual::Dual;
 
 use crate::measured::MeasurementKeys;
 
@@ -36,6 +37,20 @@ pub trait ControllerFmu: 'static {
         output: &<Self::Controller as Controller>::Output,
         values: &mut Values,
     );
+
+    /// [`ControllerFmu::output_derivatives`] is implemented, exactly
+    /// (providesDirectionalDerivative).
+    const PROVIDES_DIRECTIONAL_DERIVATIVE: bool = false;
+
+    /// The derivatives of the Real outputs along the seeded measurement `m` (the law over
+    /// dual numbers), as (output, derivative) for each output that depends on the inputs;
+    /// the others' are 0.
+    fn output_derivatives(
+        _controller: &Self::Controller,
+        _m: &Measurement<Dual>,
+        _out: &mut dyn FnMut(Key<f64>, f64),
+    ) {
+    }
 }
 
 /// A controller FMU: the measured inputs read into a [`twr_control::Measurement`], the
@@ -82,6 +97,27 @@ impl<F: ControllerFmu> Model for ControllerModel<F> {
         for v in state {
             out.f64(v);
         }
+    }
+
+    const PROVIDES_DIRECTIONAL_DERIVATIVE: bool = F::PROVIDES_DIRECTIONAL_DERIVATIVE;
+
+    fn directional_derivative(
+        &self,
+        values: &Values,
+        known: &[u32],
+        seed: &[f64],
+        unknown: &[u32],
+        out: &mut [f64],
+    ) {
+        let m = Self::MEASURED.read_seeded(values, known, seed);
+        out.fill(0.0);
+        F::output_derivatives(&self.controller, &m, &mut |key, d| {
+            for (u, o) in unknown.iter().zip(out.iter_mut()) {
+                if *u == key.vr() {
+                    *o = d;
+                }
+            }
+        });
     }
 
     fn restore(&mut self, input: &mut ByteReader) -> Result<(), String> {

@@ -4,6 +4,7 @@
 use twr_control::Measurement;
 use twr_fmi2::variable::Variable;
 use twr_fmi2::{Key, Values};
+use twr_model::dual::Dual;
 
 /// `x_dot` [m/s].
 pub const X_DOT: Variable =
@@ -42,6 +43,31 @@ impl MeasurementKeys {
             alpha: Key::find(table, "alpha"),
             phi: Key::find(table, "phi"),
             v_ref: Key::find(table, "v_ref"),
+        }
+    }
+
+    /// The measurement from the current inputs, moving along `seed` over the inputs
+    /// `known` (value references; those that are not measured inputs move nothing).
+    pub fn read_seeded(&self, values: &Values, known: &[u32], seed: &[f64]) -> Measurement<Dual> {
+        let along = |k: Option<Key<f64>>| {
+            let Some(k) = k else {
+                return Dual::default();
+            };
+            let d = known
+                .iter()
+                .zip(seed)
+                .filter(|(vr, _)| **vr == k.vr())
+                .map(|(_, s)| s)
+                .sum();
+            Dual::new(values.get(k), d)
+        };
+        Measurement {
+            x_dot: along(self.x_dot),
+            theta: along(self.theta),
+            theta_dot: along(self.theta_dot),
+            alpha: along(self.alpha),
+            phi: along(self.phi),
+            v_ref: along(self.v_ref),
         }
     }
 
