@@ -180,10 +180,17 @@ fn a_controller_gives_d_and_errors_are_clear() {
     for (a, b) in lin.D[t].iter().zip(&numeric.D[t]) {
         assert!((a - b).abs() < 1e-6 * a.abs().max(1.0), "{a} vs {b}");
     }
-    // The LFBC provides no directional derivatives: differences.
+    // The LFBC on a slope (its construction moves with alpha): exact = differences.
     let lfbc = twr_import::open(&common::fmu_dir().join("TwrLfbc.fmu")).unwrap();
-    let lin = linearize(&lfbc, &options(&[], OperatingPoint::Start, false)).unwrap();
-    assert_eq!(lin.method, Method::FiniteDifferences);
+    let sets = [("alpha", "0.05".to_owned()), ("theta", "0.1".to_owned())];
+    let exact = linearize(&lfbc, &options(&sets, OperatingPoint::Start, false)).unwrap();
+    let numeric = linearize(&lfbc, &options(&sets, OperatingPoint::Start, true)).unwrap();
+    assert_eq!(exact.method, Method::DirectionalDerivatives);
+    for (re, rn) in exact.D.iter().zip(&numeric.D) {
+        for (a, b) in re.iter().zip(rn) {
+            assert!((a - b).abs() < 1e-6 * a.abs().max(1.0), "{a} vs {b}");
+        }
+    }
     let err = linearize(&baseline, &options(&[], OperatingPoint::Equilibrium, false)).unwrap_err();
     assert!(
         format!("{err:#}").contains("no continuous states")

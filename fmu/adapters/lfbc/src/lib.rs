@@ -1,14 +1,15 @@
 //! TwrLfbc: [`twr_control::Lfbc`], the corrected control-Lyapunov-function controller
 //! (MODEL.md §8), as an FMI 2.0 Co-Simulation FMU.
 
-use twr_control::{ControlError, Lfbc, LfbcGains, LfbcOutput, LfbcParams};
-use twr_fmi2::{ModelInfo, ParameterRule, Values, Variable, export_fmi2};
+use twr_control::{ControlError, Lfbc, LfbcGains, LfbcOutput, LfbcParams, Measurement};
+use twr_fmi2::{Key, ModelInfo, ParameterRule, Values, Variable, export_fmi2};
 use twr_interface::controller::{
     CLOSED_LOOP_EXPERIMENT, ControllerFmu, ControllerModel, DESIGN_SLOPE_RULES, T_MAX,
     TORQUE_LIMIT_RULES,
 };
 use twr_interface::measured::{ALPHA, THETA, THETA_DOT, V_REF, X_DOT};
 use twr_interface::robot::{self, RobotKeys};
+use twr_model::dual::Dual;
 
 const FEED: &[&str] = &["x_dot", "theta", "theta_dot", "alpha", "v_ref"];
 const D: LfbcParams = LfbcParams::DEFAULT;
@@ -96,6 +97,16 @@ impl ControllerFmu for TwrLfbc {
         ] {
             values.set(key, x);
         }
+    }
+
+    const PROVIDES_DIRECTIONAL_DERIVATIVE: bool = true;
+
+    /// T, V1 and z from the law over dual numbers (the construction moves with alpha).
+    fn output_derivatives(c: &Lfbc, m: &Measurement<Dual>, out: &mut dyn FnMut(Key<f64>, f64)) {
+        let o = c.output_of(m);
+        out(vr::T, o.torque.d);
+        out(vr::V1, o.terms.v1.d);
+        out(vr::z, o.terms.z.d);
     }
 }
 

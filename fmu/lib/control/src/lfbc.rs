@@ -31,9 +31,10 @@
 
 use crate::controller::{ControlOutput, Controller, DEFAULT_TORQUE_LIMIT};
 use crate::error::{ControlError, positive};
-use crate::measurement::{Measurement, saturate};
+use crate::measurement::{Measurement, saturate_of};
+use twr_model::dual::{Dual, Scalar};
 use twr_model::terrain::Incline;
-use twr_model::{Kinematics, NoEquilibrium, Params, Robot, State, equilibrium};
+use twr_model::{ContactGeometry, NoEquilibrium, Params, Robot, State, equilibrium};
 
 /// LFBC gains.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -68,53 +69,68 @@ impl Default for LfbcGains {
     }
 }
 
-/// The construction at one slope: everything that does not depend on the state.
+/// The construction at one slope: everything that does not depend on the state (over
+/// dual numbers: with its derivative along the slope).
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct LfbcDesign {
+pub struct LfbcDesign<S = f64> {
     /// Slope α [rad].
-    pub alpha: f64,
+    pub alpha: S,
     /// Equilibrium pitch θ_e [rad].
-    pub theta_e: f64,
+    pub theta_e: S,
     /// Holding torque T_e [N m].
-    pub torque_e: f64,
+    pub torque_e: S,
     /// Time scale ω = √A'(θ_e) [1/s].
-    pub omega: f64,
+    pub omega: S,
     /// Length scale H_0 = H(θ_e) [m].
-    pub h0: f64,
+    pub h0: S,
     /// σ = 1/cos α: wheel-centre path speed per unit ẋ [-].
-    pub sigma: f64,
+    pub sigma: S,
+}
+
+impl LfbcDesign {
+    /// The same design as constants of any [`Scalar`].
+    pub fn lifted<S: Scalar>(&self) -> LfbcDesign<S> {
+        LfbcDesign {
+            alpha: S::constant(self.alpha),
+            theta_e: S::constant(self.theta_e),
+            torque_e: S::constant(self.torque_e),
+            omega: S::constant(self.omega),
+            h0: S::constant(self.h0),
+            sigma: S::constant(self.sigma),
+        }
+    }
 }
 
 /// The state-dependent terms of the law at one measurement.
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct LfbcTerms {
+pub struct LfbcTerms<S = f64> {
     /// Normalized pitch rate θ' = θ̇/ω.
-    pub p: f64,
+    pub p: S,
     /// Normalized path-speed error ξ' − ξ'_ref.
-    pub q: f64,
+    pub q: S,
     /// b_n(θ) = H_0/H(θ).
-    pub b_n: f64,
+    pub b_n: S,
     /// db_n/dθ [1/rad].
-    pub db_n: f64,
+    pub db_n: S,
     /// a_n(θ) = A(θ)/ω².
-    pub a_n: f64,
+    pub a_n: S,
     /// z = (k_d + k1) b_n θ' + q.
-    pub z: f64,
+    pub z: S,
     /// V1 = k_d V0 + ½ W² (dimensionless).
-    pub v1: f64,
+    pub v1: S,
     /// k1 b_n² − 1: positive in the law's domain.
-    pub margin: f64,
+    pub margin: S,
 }
 
 /// The LFBC's torque and diagnostics.
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct LfbcOutput {
+pub struct LfbcOutput<S = f64> {
     /// Motor torque T [N m], saturated at ±T_max.
-    pub torque: f64,
+    pub torque: S,
     /// The guard was active: k1 b_n² − 1 was below `guard` and was replaced by it.
     pub guarded: bool,
     /// The law's terms (V1, z, ...).
-    pub terms: LfbcTerms,
+    pub terms: LfbcTerms<S>,
 }
 
 impl ControlOutput for LfbcOutput {
@@ -168,16 +184,18 @@ const TABLE_INTERVALS: usize = 2048;
 
 impl PotentialTable {
     /// Cubic Hermite interpolation; `None` outside the table.
-    fn eval(&self, theta: f64) -> Option<f64> {
+    fn eval<S: Scalar>(&self, theta: S) -> Option<S> {
         let u = (theta - self.theta_first) / self.step;
-        if !(0.0..TABLE_INTERVALS as f64).contains(&u) {
+        if !(0.0..TABLE_INTERVALS as f64).contains(&u.value()) {
             return None;
         }
-        let i = u as usize;
+        let i = u.value() as usize;
         let s = u - i as f64;
-        let h00 = (1.0 + 2.0 * s) * (1.0 - s) * (1.0 - s);
-        let h10 = s * (1.0 - s) * (1.0 - s);
-        let h01 = s * s * (3.0 - 2.0 * s);
+        // 1 − s, 1 + 2 s, 3 − 2 s as in f64 (a − b = −(b − a) exactly).
+        let one_minus = -(s - 1.0);
+        let h00 = (s * 2.0 + 1.0) * one_minus * one_minus;
+        let h10 = s * one_minus * one_minus;
+        let h01 = s * s * -(s * 2.0 - 3.0);
         let h11 = s * s * (s - 1.0);
         Some(
             h00 * self.phi[i]
@@ -190,12 +208,12 @@ impl PotentialTable {
 
 /// Geometry of the construction at pitch θ on slope α.
 #[allow(non_snake_case)]
-struct Shape {
-    D: f64,
-    G1: f64,
-    G2: f64,
-    H: f64,
-    H1: f64,
+struct Shape<S = f64> {
+    D: S,
+    G1: S,
+    G2: S,
+    H: S,
+    H1: S,
 }
 
 impl LfbcLaw {
@@ -296,38 +314,42 @@ impl LfbcLaw {
         self.gains
     }
 
-    fn shape(&self, theta: f64, alpha: f64) -> Shape {
+    fn shape<S: Scalar>(&self, theta: S, alpha: S) -> Shape<S> {
         let (s, c) = (theta + alpha).sin_cos();
         self.shape_from(s, c)
     }
 
     /// The shape from s = sin(θ+α), c = cos(θ+α).
     #[allow(non_snake_case)]
-    fn shape_from(&self, s: f64, c: f64) -> Shape {
+    fn shape_from<S: Scalar>(&self, s: S, c: S) -> Shape<S> {
         let p = &self.params;
         let (r, Ml) = (p.r, p.M * p.l);
-        let D = r * p.m_eff() + Ml * c;
+        let D = c * Ml + r * p.m_eff();
         let D_max = r * p.m_eff() + Ml;
-        let G1 = r * (D / D_max).ln();
-        let inertia = p.J() + r * Ml * c;
+        let G1 = (D / D_max).ln() * r;
+        let inertia = c * (r * Ml) + p.J();
         Shape {
             D,
             G1,
-            G2: -r * Ml * s / D,
+            G2: -(s * (r * Ml)) / D,
             H: inertia / D - G1,
             H1: inertia * Ml * s / (D * D),
         }
     }
 
     /// A(θ) = (M g l sin θ − M_t g r sin α)/(D H) [1/s²].
-    fn accel(&self, theta: f64, alpha: f64) -> f64 {
-        self.accel_with(theta.sin(), alpha.sin(), &self.shape(theta, alpha))
+    fn accel<S: Scalar>(&self, theta: S, alpha: S) -> S {
+        self.accel_with(
+            theta.sin_cos().0,
+            alpha.sin_cos().0,
+            &self.shape(theta, alpha),
+        )
     }
 
     /// A(θ) from sin θ, sin α and the shape at (θ, α).
-    fn accel_with(&self, sin_theta: f64, sin_alpha: f64, sh: &Shape) -> f64 {
+    fn accel_with<S: Scalar>(&self, sin_theta: S, sin_alpha: S, sh: &Shape<S>) -> S {
         let p = &self.params;
-        (p.M * p.g * p.l * sin_theta - p.M_t() * p.g * p.r * sin_alpha) / (sh.D * sh.H)
+        (sin_theta * (p.M * p.g * p.l) - sin_alpha * (p.M_t() * p.g * p.r)) / (sh.D * sh.H)
     }
 
     /// The plane model of slope `alpha` used to invert the law for the torque.
@@ -349,25 +371,42 @@ impl LfbcLaw {
 
     /// The construction at slope `alpha` [rad].
     pub fn design(&self, alpha: f64) -> Result<LfbcDesign, NoEquilibrium> {
+        self.design_of(alpha)
+    }
+
+    /// [`LfbcLaw::design`] over any [`Scalar`]: with a dual slope, the design's
+    /// derivative along it (θ_e from sin θ_e = M_t r sin α/(M l), T_e = M_t g r sin α).
+    pub fn design_of<S: Scalar>(&self, alpha: S) -> Result<LfbcDesign<S>, NoEquilibrium> {
         let p = &self.params;
-        let eq = equilibrium(p, alpha)?;
-        let sh = self.shape(eq.theta_e, alpha);
+        let a = alpha.value();
+        let eq = equilibrium(p, a)?;
+        let dtheta_e = p.M_t() * p.r * a.cos() / (p.M * p.l * eq.theta_e.cos());
+        let theta_e = alpha.lift(eq.theta_e, dtheta_e);
+        let torque_e = alpha.lift(eq.torque_e, p.M_t() * p.g * p.r * a.cos());
+        let sh = self.shape(theta_e, alpha);
         // A'(θ_e): the numerator of A vanishes there, so only its derivative counts.
-        let stiffness = p.M * p.g * p.l * eq.theta_e.cos() / (sh.D * sh.H);
+        let stiffness = theta_e.sin_cos().1 * (p.M * p.g * p.l) / (sh.D * sh.H);
         Ok(LfbcDesign {
             alpha,
-            theta_e: eq.theta_e,
-            torque_e: eq.torque_e,
+            theta_e,
+            torque_e,
             omega: stiffness.sqrt(),
             h0: sh.H,
-            sigma: 1.0 / alpha.cos(),
+            sigma: S::constant(1.0) / alpha.sin_cos().1,
         })
     }
 
     /// Φ(θ) = ∫_{θ_e}^{θ} a_n: from the table on a tabulated slope, else by quadrature.
     pub fn potential(&self, design: &LfbcDesign, theta: f64) -> f64 {
+        self.potential_of(design, theta)
+    }
+
+    /// [`LfbcLaw::potential`] over any [`Scalar`]; a moving slope takes the quadrature
+    /// (the table is for one slope).
+    fn potential_of<S: Scalar>(&self, design: &LfbcDesign<S>, theta: S) -> S {
         if let Some(t) = &self.table
-            && t.alpha == design.alpha
+            && design.alpha.is_constant()
+            && t.alpha == design.alpha.value()
             && let Some(phi) = t.eval(theta)
         {
             return phi;
@@ -376,7 +415,7 @@ impl LfbcLaw {
     }
 
     /// Φ(θ) by 8 panels of 8-point Gauss-Legendre.
-    fn quadrature(&self, design: &LfbcDesign, theta: f64) -> f64 {
+    fn quadrature<S: Scalar>(&self, design: &LfbcDesign<S>, theta: S) -> S {
         const X: [f64; 4] = [
             0.183_434_642_495_649_8,
             0.525_532_409_916_329,
@@ -391,15 +430,16 @@ impl LfbcLaw {
         ];
         let panels = 8;
         let width = (theta - design.theta_e) / panels as f64;
-        let mut sum = 0.0;
+        let mut sum = S::constant(0.0);
         for k in 0..panels {
-            let mid = design.theta_e + (k as f64 + 0.5) * width;
+            let mid = design.theta_e + width * (k as f64 + 0.5);
             for (x, w) in X.iter().zip(W) {
-                let d = 0.5 * width * x;
-                sum += w * (self.accel(mid - d, design.alpha) + self.accel(mid + d, design.alpha));
+                let d = width * 0.5 * *x;
+                sum = sum
+                    + (self.accel(mid - d, design.alpha) + self.accel(mid + d, design.alpha)) * w;
             }
         }
-        0.5 * width * sum / (design.omega * design.omega)
+        width * 0.5 * sum / (design.omega * design.omega)
     }
 
     /// The law's terms at measurement `m` for the construction `design`.
@@ -413,33 +453,33 @@ impl LfbcLaw {
     }
 
     /// [`LfbcLaw::terms`] with sin θ, sin α and the shape at (θ, α) already computed.
-    fn terms_with(
+    fn terms_with<S: Scalar>(
         &self,
-        design: &LfbcDesign,
-        sin_theta: f64,
-        sin_alpha: f64,
-        sh: &Shape,
-        m: &Measurement,
-    ) -> LfbcTerms {
+        design: &LfbcDesign<S>,
+        sin_theta: S,
+        sin_alpha: S,
+        sh: &Shape<S>,
+        m: &Measurement<S>,
+    ) -> LfbcTerms<S> {
         let LfbcGains { k1, kd, .. } = self.gains;
         let w = design.omega;
         let p = m.theta_dot / w;
         let xi_dot = design.sigma * m.x_dot + sh.G1 * m.theta_dot;
         let q = (xi_dot - design.sigma * m.v_ref) / (w * design.h0);
         let b_n = design.h0 / sh.H;
-        let db_n = -design.h0 * sh.H1 / (sh.H * sh.H);
+        let db_n = -(design.h0 * sh.H1) / (sh.H * sh.H);
         let a_n = self.accel_with(sin_theta, sin_alpha, sh) / (w * w);
-        let margin = k1 * b_n * b_n - 1.0;
-        let big_w = k1 * b_n * p + q;
-        let v0 = 0.5 * margin * p * p + self.potential(design, m.theta);
+        let margin = b_n * k1 * b_n - 1.0;
+        let big_w = b_n * k1 * p + q;
+        let v0 = margin * 0.5 * p * p + self.potential_of(design, m.theta);
         LfbcTerms {
             p,
             q,
             b_n,
             db_n,
             a_n,
-            z: (kd + k1) * b_n * p + q,
-            v1: kd * v0 + 0.5 * big_w * big_w,
+            z: b_n * (kd + k1) * p + q,
+            v1: v0 * kd + big_w * 0.5 * big_w,
             margin,
         }
     }
@@ -453,6 +493,19 @@ impl LfbcLaw {
         Ok(self.torque_with(&design, m))
     }
 
+    /// [`LfbcLaw::torque`] over dual numbers: its exact directional derivative, the
+    /// construction moving with the measured slope where the seed moves it.
+    pub fn torque_of(&self, m: &Measurement<Dual>) -> Result<LfbcOutput<Dual>, NoEquilibrium> {
+        if m.alpha.is_constant()
+            && let Some(t) = self.table_at(m.alpha.value())
+        {
+            let design = t.design.lifted();
+            return Ok(self.torque_on(&design, &t.robot, Dual::constant(t.sin_alpha), m));
+        }
+        let design = self.design_of(m.alpha)?;
+        Ok(self.torque_with_of(&design, m))
+    }
+
     /// The motor torque at `m` for a given construction.
     pub fn torque_with(&self, design: &LfbcDesign, m: &Measurement) -> LfbcOutput {
         match self.table_at(design.alpha) {
@@ -461,55 +514,87 @@ impl LfbcLaw {
         }
     }
 
-    /// The motor torque at `m` for `design`, its plane model `robot` and sin α.
-    fn torque_on(
+    /// [`LfbcLaw::torque_with`] over any [`Scalar`].
+    pub fn torque_with_of<S: Scalar>(
         &self,
-        design: &LfbcDesign,
+        design: &LfbcDesign<S>,
+        m: &Measurement<S>,
+    ) -> LfbcOutput<S> {
+        let a = design.alpha.value();
+        match self.table_at(a) {
+            Some(t) if design.alpha.is_constant() => {
+                self.torque_on(design, &t.robot, S::constant(t.sin_alpha), m)
+            }
+            _ => self.torque_on(design, &self.plane(a), design.alpha.sin_cos().0, m),
+        }
+    }
+
+    /// The motor torque at `m` for `design`, its plane model `robot` and sin α. The
+    /// plane's contact geometry moves with the design's slope (over dual numbers).
+    fn torque_on<S: Scalar>(
+        &self,
+        design: &LfbcDesign<S>,
         robot: &Robot<Incline>,
-        sin_alpha: f64,
-        m: &Measurement,
-    ) -> LfbcOutput {
+        sin_alpha: S,
+        m: &Measurement<S>,
+    ) -> LfbcOutput<S> {
         let LfbcGains { k1, kz, .. } = self.gains;
         // One sin_cos of θ serves A(θ) and the plane model; on flat ground θ + α = θ
         // exactly, and it serves the shape too.
         let (sin_t, cos_t) = m.theta.sin_cos();
         let sum = m.theta + design.alpha;
-        let sh = if sum.to_bits() == m.theta.to_bits() {
+        let sh = if sum.value().to_bits() == m.theta.value().to_bits() && design.alpha.is_constant()
+        {
             self.shape_from(sin_t, cos_t)
         } else {
             let (s, c) = sum.sin_cos();
             self.shape_from(s, c)
         };
         let terms = self.terms_with(design, sin_t, sin_alpha, &sh, m);
-        let guarded = terms.margin < self.guard;
-        let denominator = -terms.margin.max(self.guard);
-        let v_n = -(kz * terms.z + k1 * (terms.db_n * terms.p * terms.p + terms.b_n * terms.a_n))
+        let guarded = terms.margin.value() < self.guard;
+        // −max(margin, guard), as f64::max picks.
+        let denominator = if terms.margin.value() > self.guard {
+            -terms.margin
+        } else {
+            S::constant(-self.guard)
+        };
+        let v_n = -(terms.z * kz + (terms.db_n * terms.p * terms.p + terms.b_n * terms.a_n) * k1)
             / denominator;
         let v = v_n * design.omega * design.omega * design.h0;
         // ξ̈ = ẅ + G' θ̈ + G'' θ̇² is affine in the motor torque: invert it exactly with the
-        // plane model (which also carries the friction b).
-        let state = State {
-            x: 0.0,
-            x_dot: m.x_dot,
-            theta: m.theta,
-            theta_dot: m.theta_dot,
-            phi: 0.0,
+        // plane model (which also carries the friction b). The plane's geometry is that of
+        // the design's slope (tan α as Incline computes it).
+        let a = design.alpha.value();
+        let g = if design.alpha.is_constant() {
+            let fixed = robot.geometry(0.0);
+            ContactGeometry {
+                z: S::constant(fixed.z),
+                cos_alpha: S::constant(fixed.cos_alpha),
+                sin_alpha: S::constant(fixed.sin_alpha),
+                dalpha_dx: S::constant(fixed.dalpha_dx),
+                arc_rate: S::constant(fixed.arc_rate),
+                sigma: S::constant(fixed.sigma),
+                dsigma_dx: S::constant(fixed.dsigma_dx),
+            }
+        } else {
+            let tan = a.tan();
+            let zero = S::constant(0.0);
+            ContactGeometry::of_derivatives(
+                zero,
+                design.alpha.lift(tan, 1.0 + tan * tan),
+                zero,
+                zero,
+                self.params.r,
+            )
         };
-        let kin = Kinematics {
-            x: state.x,
-            theta: state.theta,
-            geometry: robot.geometry(state.x),
-            sin_theta: sin_t,
-            cos_theta: cos_t,
+        let xi_ddot = |torque: S| {
+            let acc = robot.accelerations_of(&g, sin_t, cos_t, m.x_dot, m.theta_dot, torque);
+            acc.w_ddot + sh.G1 * acc.theta_ddot + sh.G2 * m.theta_dot * m.theta_dot
         };
-        let xi_ddot = |torque: f64| {
-            let a = robot.accelerations_with(&kin, &state, torque);
-            a.w_ddot + sh.G1 * a.theta_ddot + sh.G2 * m.theta_dot * m.theta_dot
-        };
-        let at_zero = xi_ddot(0.0);
-        let gain = xi_ddot(1.0) - at_zero;
+        let at_zero = xi_ddot(S::constant(0.0));
+        let gain = xi_ddot(S::constant(1.0)) - at_zero;
         LfbcOutput {
-            torque: saturate((v - at_zero) / gain, self.t_max),
+            torque: saturate_of((v - at_zero) / gain, self.t_max),
             guarded,
             terms,
         }
@@ -813,6 +898,18 @@ impl Lfbc {
             }
         }
         out
+    }
+}
+
+impl Lfbc {
+    /// [`Controller::output`] over dual numbers: the exact directional derivative of the
+    /// torque, V1 and z (the construction moving with the measured slope; held beyond the
+    /// slope limit, as the f64 law does).
+    pub fn output_of(&self, m: &Measurement<Dual>) -> LfbcOutput<Dual> {
+        match self.law.torque_of(m) {
+            Ok(out) => out,
+            Err(_) => self.law.torque_with_of(&self.design.lifted(), m),
+        }
     }
 }
 

@@ -34,6 +34,10 @@ pub trait Scalar:
     fn sin_cos(self) -> (Self, Self);
     /// atan2(self, x).
     fn atan2(self, x: Self) -> Self;
+    /// ln(self).
+    fn ln(self) -> Self;
+    /// Whether the derivative part is zero (always for `f64`).
+    fn is_constant(self) -> bool;
 }
 
 impl Scalar for f64 {
@@ -60,6 +64,14 @@ impl Scalar for f64 {
     #[inline]
     fn atan2(self, x: Self) -> Self {
         f64::atan2(self, x)
+    }
+    #[inline]
+    fn ln(self) -> Self {
+        f64::ln(self)
+    }
+    #[inline]
+    fn is_constant(self) -> bool {
+        true
     }
 }
 
@@ -124,6 +136,17 @@ impl Scalar for Dual {
             v: self.v.atan2(x.v),
             d: (x.v * self.d - self.v * x.d) / r2,
         }
+    }
+    #[inline]
+    fn ln(self) -> Self {
+        Dual {
+            v: self.v.ln(),
+            d: self.d / self.v,
+        }
+    }
+    #[inline]
+    fn is_constant(self) -> bool {
+        self.d == 0.0
     }
 }
 
@@ -207,5 +230,7 @@ mod tests {
         let a = x.atan2(Dual::constant(2.0));
         assert!((a.d - 2.0 / (4.0 + 0.49)).abs() < 1e-15);
         assert_eq!(x.lift(5.0, 3.0), Dual::new(5.0, 3.0));
+        assert!((x.ln().d - 1.0 / 0.7).abs() < 1e-15);
+        assert!(!x.is_constant() && Dual::constant(2.0).is_constant());
     }
 }
