@@ -204,6 +204,10 @@ fn reads_the_model_structure() {
     assert_eq!(md.derivatives[0].dependencies, Some(vec![2, 8]));
     assert_eq!(md.initial_unknowns.len(), 2);
     assert_eq!(md.initial_unknowns[0].dependencies, None);
+    // Model Exchange: the state `temp` (index 1 in `variables`) and its derivative.
+    assert_eq!(md.number_of_event_indicators, 1);
+    assert_eq!(md.continuous_states(), [(1, 2)]);
+    assert_eq!(md.model_exchange_identifier.as_deref(), Some("SampleME"));
 }
 
 #[test]
@@ -286,6 +290,23 @@ fn errors_name_what_is_wrong() {
         (
             r#"<fmiModelDescription fmiVersion="2.0" modelName="m" guid="g"><ModelVariables>"#,
             "the document ends inside <ModelVariables>",
+        ),
+        // An importer allocates numberOfEventIndicators values per evaluation.
+        (
+            r#"<fmiModelDescription fmiVersion="2.0" modelName="m" guid="g" numberOfEventIndicators="1000000000000"/>"#,
+            "numberOfEventIndicators=\"1000000000000\" is implausible",
+        ),
+        (
+            r#"<fmiModelDescription fmiVersion="2.0" modelName="m" guid="g"><ModelVariables>
+               <ScalarVariable name="a" valueReference="1"><Real/></ScalarVariable></ModelVariables>
+               <ModelStructure><Derivatives><Unknown index="1"/></Derivatives></ModelStructure></fmiModelDescription>"#,
+            "variable 1 has no valid `derivative` attribute",
+        ),
+        (
+            r#"<fmiModelDescription fmiVersion="2.0" modelName="m" guid="g"><ModelVariables>
+               <ScalarVariable name="a" valueReference="1"><Real derivative="9"/></ScalarVariable></ModelVariables>
+               <ModelStructure><Derivatives><Unknown index="1"/></Derivatives></ModelStructure></fmiModelDescription>"#,
+            "variable 1 has no valid `derivative` attribute",
         ),
     ];
     for (xml, expected) in cases {
