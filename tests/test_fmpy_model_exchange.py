@@ -12,7 +12,9 @@ Measured here (largest state difference to the reference over runs of up to 1.5 
 loop, every one of them unstable and most ending in a fall): fmpy's rtol 1e-8 gives
 1.9e-6 (incline) to 5.5e-5 (bump); 1e-10 gives 2.9e-8 to 5.1e-7; 1e-12 gives 4.5e-10 to
 1.3e-8. The difference falls with the tolerance at every run: it is CVode's error on an
-unstable body, not a difference of the model. So the agreement is required at rtol 1e-10.
+unstable body (the upright pitch grows like e^{4.2 t}), not a difference of the model. So
+the agreement is required at rtol 1e-10; rtol 1e-8 suffices near upright (0.5 s from
+0.01 rad: 5.2e-7).
 """
 
 import io
@@ -79,17 +81,17 @@ def start_values(plant, case):
     )
 
 
-def reference(binary, case):
+def reference(binary, case, stop=STOP):
     _, preset, terrain, _, x0, x_dot0, theta0, torque = case
-    numbers = [x0, x_dot0, theta0, 0.0, torque, STOP, STEP, 1e-12]
+    numbers = [x0, x_dot0, theta0, 0.0, torque, stop, STEP, 1e-12]
     run = subprocess.run([str(binary), preset, terrain, *map(repr, numbers)], capture_output=True, text=True, timeout=120)
     assert run.returncode == 0, run.stderr
     return np.genfromtxt(io.StringIO(run.stdout), delimiter=",", names=True)
 
 
-def model_exchange(plant, case, rtol):
+def model_exchange(plant, case, rtol, stop=STOP):
     return simulate_fmu(
-        str(plant), fmi_type="ModelExchange", solver="CVode", stop_time=STOP, output_interval=STEP,
+        str(plant), fmi_type="ModelExchange", solver="CVode", stop_time=stop, output_interval=STEP,
         relative_tolerance=rtol, start_values=start_values(plant, case), output=STATES,
     )
 
@@ -120,6 +122,18 @@ def test_model_exchange_equals_the_in_process_model(trajectory, case):
     # The difference is the integrator's: it shrinks with the tolerance.
     coarse = largest_difference(model_exchange(plant, case, 1e-8), ref)
     assert largest_difference(me, ref) < coarse / 5
+
+
+def test_near_upright_the_default_like_tolerance_suffices(trajectory):
+    """Half a second close to upright (theta <= 0.05 rad): CVode at rtol 1e-8 is within
+    1e-6 of the in-process model (measured 5.2e-7); it is the falls and the fast
+    divergence of the other runs that need 1e-10."""
+    plant = fmu("TwrPlant")
+    case = ("flat", "table-2-1", "flat", {}, 0.0, 0.3, 0.01, 0.0)
+    ref = reference(trajectory, case, stop=0.5)
+    me = model_exchange(plant, case, 1e-8, stop=0.5)
+    assert len(me) == len(ref) == 51
+    assert largest_difference(me, ref) <= TOLERANCE
 
 
 @pytest.mark.parametrize("case", CASES, ids=[c[0] for c in CASES])

@@ -1,7 +1,8 @@
 //! The controllers' exact directional derivatives (each law written once over a
-//! `Scalar`, evaluated with dual numbers) against sixth-order Richardson central
-//! differences of the f64 law, over random robots, measurements and directions; and the
-//! f64 evaluation of the generic laws is the law the FMUs run, bit for bit.
+//! `Scalar`, evaluated with dual numbers) against Richardson-extrapolated central
+//! differences of the f64 law, to 1e-9 relative beyond the differences' own error
+//! estimate, over random robots, measurements and directions; and the f64 evaluation of
+//! the generic laws is the law the FMUs run, bit for bit.
 
 use proptest::prelude::*;
 use twr_control::{
@@ -70,8 +71,11 @@ fn seeded(m: &[f64; 6], d: &[f64; 6]) -> Measurement<Dual> {
     }
 }
 
-/// Sixth-order Richardson central difference of `f` along `d` at `m`.
-fn along(f: &dyn Fn(&Measurement) -> Vec<f64>, m: &[f64; 6], d: &[f64; 6]) -> Vec<f64> {
+/// Richardson-extrapolated central differences of `f` along `d` at `m` at steps h/2^k;
+/// per output the estimate where two successive ones agree best, with the larger of the
+/// gaps on either side as its uncertainty (Ridders' rule), plus the rounding of the
+/// values over the step.
+fn along(f: &dyn Fn(&Measurement) -> Vec<f64>, m: &[f64; 6], d: &[f64; 6]) -> Vec<(f64, f64)> {
     let cd = |h: f64| {
         let shift = |s: f64| {
             let x: [f64; 6] = std::array::from_fn(|i| m[i] + s * d[i]);
@@ -83,26 +87,49 @@ fn along(f: &dyn Fn(&Measurement) -> Vec<f64>, m: &[f64; 6], d: &[f64; 6]) -> Ve
             .map(|(a, b)| (a - b) / (2.0 * h))
             .collect::<Vec<_>>()
     };
-    let (c1, c2, c3) = (cd(1e-3), cd(5e-4), cd(2.5e-4));
-    (0..c1.len())
+    let steps: Vec<Vec<f64>> = (0..8).map(|k| cd(2e-3 / 2f64.powi(k))).collect();
+    // Two Richardson levels (4th, then 6th order) at each step.
+    let estimates: Vec<Vec<f64>> = (0..steps.len() - 2)
+        .map(|k| {
+            (0..steps[k].len())
+                .map(|i| {
+                    let r1 = (4.0 * steps[k + 1][i] - steps[k][i]) / 3.0;
+                    let r2 = (4.0 * steps[k + 2][i] - steps[k + 1][i]) / 3.0;
+                    (16.0 * r2 - r1) / 15.0
+                })
+                .collect()
+        })
+        .collect();
+    let values = f(&at(m));
+    (0..estimates[0].len())
         .map(|i| {
-            let r1 = (4.0 * c2[i] - c1[i]) / 3.0;
-            let r2 = (4.0 * c3[i] - c2[i]) / 3.0;
-            (16.0 * r2 - r1) / 15.0
+            let gap = |k: usize| (estimates[k][i] - estimates[k + 1][i]).abs();
+            let last = estimates.len() - 2;
+            let best = (0..=last)
+                .min_by(|&a, &b| gap(a).total_cmp(&gap(b)))
+                .unwrap_or(0);
+            let around = gap(best.saturating_sub(1)).max(gap((best + 1).min(last)));
+            let h = 2e-3 / 2f64.powi(best as i32 + 3);
+            let rounding = 8.0 * f64::EPSILON * values[i].abs() / h;
+            (estimates[best + 1][i], around + rounding)
         })
         .collect()
 }
 
-fn relative(exact: &[f64], numeric: &[f64], values: &[f64]) -> f64 {
+/// The exact derivative's error beyond the difference quotient's own uncertainty,
+/// relative to its size (or 1e-5 of the value where it nearly vanishes).
+fn relative(exact: &[f64], numeric: &[(f64, f64)], values: &[f64]) -> f64 {
     exact
         .iter()
         .zip(numeric)
         .zip(values)
-        .map(|((e, n), v)| (e - n).abs() / e.abs().max(1e-5 * v.abs().max(1.0)))
+        .map(|((e, (n, uncertainty)), v)| {
+            ((e - n).abs() - uncertainty).max(0.0) / e.abs().max(1e-5 * v.abs().max(1.0))
+        })
         .fold(0.0, f64::max)
 }
 
-const BOUND: f64 = 1e-7;
+const BOUND: f64 = 1e-9;
 
 proptest! {
     #![proptest_config(ProptestConfig { cases: 64, failure_persistence: None, ..ProptestConfig::default() })]
