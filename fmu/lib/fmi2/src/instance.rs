@@ -604,6 +604,13 @@ impl<M: Model> Instance<M> {
             .expect("built above"))
     }
 
+    /// The model to evaluate now and the values it reads (see [`Self::model_now`]).
+    fn evaluated(&mut self) -> Result<(&M, &Values), CallError> {
+        self.model_now()?;
+        let model = self.model.as_ref().or(self.init_model.as_ref());
+        Ok((model.expect("built by model_now"), &self.values))
+    }
+
     /// Checks a state-vector argument's length against the model's.
     fn state_vector_length(&self, argument: &str, n: usize) -> Result<(), CallError> {
         if n == self.states.len() {
@@ -686,19 +693,7 @@ impl<M: Model> Instance<M> {
                 "event indicators",
             ));
         }
-        let values = &self.values;
-        let model = match (&self.model, &mut self.init_model) {
-            (Some(m), _) => m,
-            (None, slot) => {
-                if self.state != MachineState::InitializationMode {
-                    return Err(errors::not_allowed(self.state, self.experiment.interface));
-                }
-                if slot.is_none() {
-                    *slot = Some(M::initialize(values, &self.experiment)?);
-                }
-                slot.as_ref().expect("built above")
-            }
-        };
+        let (model, values) = self.evaluated()?;
         model.event_indicators(values, out);
         if let Some(i) = out.iter().position(|z| !z.is_finite()) {
             return Err(errors::non_finite_indicator(i, out[i]));
@@ -775,16 +770,7 @@ impl<M: Model> Instance<M> {
                 return Err(errors::not_finite(v, s));
             }
         }
-        let values = &self.values;
-        let model = match (&self.model, &mut self.init_model) {
-            (Some(m), _) => m,
-            (None, slot) => {
-                if slot.is_none() {
-                    *slot = Some(M::initialize(values, &self.experiment)?);
-                }
-                slot.as_ref().expect("built above")
-            }
-        };
+        let (model, values) = self.evaluated()?;
         model.directional_derivative(values, known, seed, unknown, out);
         if let Some(i) = out.iter().position(|d| !d.is_finite()) {
             return Err(errors::non_finite_output(
