@@ -1,5 +1,5 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="2.0" modelName="TwrBaseline" guid="{e6b81f43-1389-71a2-3fc1-77adace019a4}" description="Baseline LQR with integral of the speed error for the two-wheeled robot" version="0.1.0" generationTool="twr-fmi2 0.1.0" variableNamingConvention="flat" numberOfEventIndicators="0">
+<fmiModelDescription fmiVersion="2.0" modelName="TwrBaseline" guid="{ce87425c-42df-4e4f-7950-33bf64e2e652}" description="Baseline LQR with integral of the speed error for the two-wheeled robot" version="0.1.0" generationTool="twr-fmi2 0.1.0" author="the twr-fmi developers" copyright="Copyright (c) 2026 the twr-fmi developers" license="MIT OR Apache-2.0" variableNamingConvention="flat" numberOfEventIndicators="0">
   <CoSimulation modelIdentifier="TwrBaseline" needsExecutionTool="false" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false" maxOutputDerivativeOrder="0" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="true"/>
   <UnitDefinitions>
     <Unit name="1">
@@ -37,9 +37,11 @@
     </Unit>
     <Unit name="rad">
       <BaseUnit rad="1"/>
+      <DisplayUnit name="deg" factor="57.29577951308232"/>
     </Unit>
     <Unit name="rad/s">
       <BaseUnit s="-1" rad="1"/>
+      <DisplayUnit name="deg/s" factor="57.29577951308232"/>
     </Unit>
   </UnitDefinitions>
   <TypeDefinitions>
@@ -60,22 +62,22 @@
   <DefaultExperiment startTime="0.0" stopTime="10.0" tolerance="1e-8" stepSize="0.001"/>
   <ModelVariables>
     <ScalarVariable name="x_dot" valueReference="0" description="Measured horizontal speed (plant output x_dot)" causality="input" variability="continuous">
-      <Real unit="m/s" start="0.0"/>
+      <Real quantity="Velocity" unit="m/s" start="0.0"/>
     </ScalarVariable>
     <ScalarVariable name="theta" valueReference="1" description="Measured pitch (plant output theta)" causality="input" variability="continuous">
-      <Real unit="rad" start="0.0"/>
+      <Real quantity="Angle" unit="rad" displayUnit="deg" start="0.0"/>
     </ScalarVariable>
     <ScalarVariable name="theta_dot" valueReference="2" description="Measured pitch rate (plant output theta_dot)" causality="input" variability="continuous">
-      <Real unit="rad/s" start="0.0"/>
+      <Real quantity="AngularVelocity" unit="rad/s" displayUnit="deg/s" start="0.0"/>
     </ScalarVariable>
     <ScalarVariable name="v_ref" valueReference="3" description="Speed reference" causality="input" variability="continuous">
-      <Real unit="m/s" start="0.0"/>
+      <Real quantity="Velocity" unit="m/s" start="0.0"/>
     </ScalarVariable>
     <ScalarVariable name="T" valueReference="4" description="Motor torque T = T_e - K X, saturated at +-T_max" causality="output" variability="continuous" initial="calculated">
-      <Real unit="N.m"/>
+      <Real quantity="Torque" unit="N.m"/>
     </ScalarVariable>
     <ScalarVariable name="speed_error_integral" valueReference="5" description="Integral of x_dot - v_ref since initialization (the controller&apos;s state)" causality="output" variability="continuous" initial="calculated">
-      <Real unit="m"/>
+      <Real quantity="Length" unit="m"/>
     </ScalarVariable>
     <ScalarVariable name="K1" valueReference="6" description="LQR gain on the speed-error integral" causality="calculatedParameter" variability="fixed" initial="calculated">
       <Real unit="N.m/m"/>
@@ -84,19 +86,19 @@
       <Real unit="N.s"/>
     </ScalarVariable>
     <ScalarVariable name="K3" valueReference="8" description="LQR gain on theta - theta_e" causality="calculatedParameter" variability="fixed" initial="calculated">
-      <Real unit="N.m/rad"/>
+      <Real quantity="RotationalSpringConstant" unit="N.m/rad"/>
     </ScalarVariable>
     <ScalarVariable name="K4" valueReference="9" description="LQR gain on theta_dot" causality="calculatedParameter" variability="fixed" initial="calculated">
-      <Real unit="N.m.s/rad"/>
+      <Real quantity="RotationalDampingConstant" unit="N.m.s/rad"/>
     </ScalarVariable>
     <ScalarVariable name="theta_e" valueReference="10" description="Equilibrium pitch on the design slope" causality="calculatedParameter" variability="fixed" initial="calculated">
-      <Real unit="rad"/>
+      <Real quantity="Angle" unit="rad" displayUnit="deg"/>
     </ScalarVariable>
     <ScalarVariable name="T_e" valueReference="11" description="Holding torque on the design slope" causality="calculatedParameter" variability="fixed" initial="calculated">
-      <Real unit="N.m"/>
+      <Real quantity="Torque" unit="N.m"/>
     </ScalarVariable>
     <ScalarVariable name="design_slope" valueReference="12" description="Slope the LQR is designed for (&gt; 0 uphill)" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="rad" start="0.0"/>
+      <Real quantity="Angle" unit="rad" displayUnit="deg" start="0.0"/>
     </ScalarVariable>
     <ScalarVariable name="Q1" valueReference="13" description="Q weight of the speed-error integral" causality="parameter" variability="fixed" initial="exact">
       <Real unit="1" start="1.0"/>
@@ -114,37 +116,37 @@
       <Real unit="1" start="1.0"/>
     </ScalarVariable>
     <ScalarVariable name="T_max" valueReference="18" description="Torque limit (default not binding)" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="N.m" start="10000.0"/>
+      <Real quantity="Torque" unit="N.m" start="10000.0"/>
     </ScalarVariable>
     <ScalarVariable name="preset" valueReference="19" description="Robot parameters: custom (the values below) or a named preset" causality="parameter" variability="fixed" initial="exact">
       <Enumeration declaredType="RobotPreset" start="1"/>
     </ScalarVariable>
     <ScalarVariable name="M" valueReference="20" description="Body mass" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="kg" start="43.0"/>
+      <Real quantity="Mass" unit="kg" start="43.0"/>
     </ScalarVariable>
     <ScalarVariable name="I_p" valueReference="21" description="Body pitch inertia about its centre of mass" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="kg.m2" start="0.56"/>
+      <Real quantity="MomentOfInertia" unit="kg.m2" start="0.56"/>
     </ScalarVariable>
     <ScalarVariable name="l" valueReference="22" description="Axle to body centre of mass" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="m" start="0.024"/>
+      <Real quantity="Length" unit="m" start="0.024"/>
     </ScalarVariable>
     <ScalarVariable name="m" valueReference="23" description="Mass of one wheel" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="kg" start="2.77"/>
+      <Real quantity="Mass" unit="kg" start="2.77"/>
     </ScalarVariable>
     <ScalarVariable name="I" valueReference="24" description="Spin inertia of one wheel" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="kg.m2" start="0.0891"/>
+      <Real quantity="MomentOfInertia" unit="kg.m2" start="0.0891"/>
     </ScalarVariable>
     <ScalarVariable name="r" valueReference="25" description="Wheel radius" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="m" start="0.196"/>
+      <Real quantity="Length" unit="m" start="0.196"/>
     </ScalarVariable>
     <ScalarVariable name="n_w" valueReference="26" description="Number of wheels" causality="parameter" variability="fixed" initial="exact">
       <Integer start="2"/>
     </ScalarVariable>
     <ScalarVariable name="g" valueReference="27" description="Gravitational acceleration" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="m/s2" start="9.81"/>
+      <Real quantity="Acceleration" unit="m/s2" start="9.81"/>
     </ScalarVariable>
     <ScalarVariable name="b" valueReference="28" description="Viscous friction between body and wheels (total); the Table 2-1 motors have 0.0584" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="N.m.s/rad" start="0.0"/>
+      <Real quantity="RotationalDampingConstant" unit="N.m.s/rad" start="0.0"/>
     </ScalarVariable>
   </ModelVariables>
   <ModelStructure>

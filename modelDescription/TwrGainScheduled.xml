@@ -1,5 +1,5 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="2.0" modelName="TwrGainScheduled" guid="{f8723912-bd2b-548e-c0fe-ade38fe66300}" description="Gain-scheduled LQR over the wheel-terrain contact angle for the two-wheeled robot" version="0.1.0" generationTool="twr-fmi2 0.1.0" variableNamingConvention="flat" numberOfEventIndicators="0">
+<fmiModelDescription fmiVersion="2.0" modelName="TwrGainScheduled" guid="{b3f797b1-d1dd-e4a7-5f89-266b88f43cc6}" description="Gain-scheduled LQR over the wheel-terrain contact angle for the two-wheeled robot" version="0.1.0" generationTool="twr-fmi2 0.1.0" author="the twr-fmi developers" copyright="Copyright (c) 2026 the twr-fmi developers" license="MIT OR Apache-2.0" variableNamingConvention="flat" numberOfEventIndicators="0">
   <CoSimulation modelIdentifier="TwrGainScheduled" needsExecutionTool="false" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false" maxOutputDerivativeOrder="0" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="true"/>
   <UnitDefinitions>
     <Unit name="1">
@@ -37,9 +37,11 @@
     </Unit>
     <Unit name="rad">
       <BaseUnit rad="1"/>
+      <DisplayUnit name="deg" factor="57.29577951308232"/>
     </Unit>
     <Unit name="rad/s">
       <BaseUnit s="-1" rad="1"/>
+      <DisplayUnit name="deg/s" factor="57.29577951308232"/>
     </Unit>
   </UnitDefinitions>
   <TypeDefinitions>
@@ -75,28 +77,28 @@
   <DefaultExperiment startTime="0.0" stopTime="10.0" tolerance="1e-8" stepSize="0.001"/>
   <ModelVariables>
     <ScalarVariable name="x_dot" valueReference="0" description="Measured horizontal speed (plant output x_dot)" causality="input" variability="continuous">
-      <Real unit="m/s" start="0.0"/>
+      <Real quantity="Velocity" unit="m/s" start="0.0"/>
     </ScalarVariable>
     <ScalarVariable name="theta" valueReference="1" description="Measured pitch (plant output theta)" causality="input" variability="continuous">
-      <Real unit="rad" start="0.0"/>
+      <Real quantity="Angle" unit="rad" displayUnit="deg" start="0.0"/>
     </ScalarVariable>
     <ScalarVariable name="theta_dot" valueReference="2" description="Measured pitch rate (plant output theta_dot)" causality="input" variability="continuous">
-      <Real unit="rad/s" start="0.0"/>
+      <Real quantity="AngularVelocity" unit="rad/s" displayUnit="deg/s" start="0.0"/>
     </ScalarVariable>
     <ScalarVariable name="alpha" valueReference="3" description="Measured contact angle (plant output alpha), used when alpha_source = input" causality="input" variability="continuous">
-      <Real unit="rad" start="0.0"/>
+      <Real quantity="Angle" unit="rad" displayUnit="deg" start="0.0"/>
     </ScalarVariable>
     <ScalarVariable name="phi" valueReference="4" description="Wheel angle (plant output phi), used when alpha_source = wheel_angle" causality="input" variability="continuous">
-      <Real unit="rad" start="0.0"/>
+      <Real quantity="Angle" unit="rad" displayUnit="deg" start="0.0"/>
     </ScalarVariable>
     <ScalarVariable name="v_ref" valueReference="5" description="Speed reference" causality="input" variability="continuous">
-      <Real unit="m/s" start="0.0"/>
+      <Real quantity="Velocity" unit="m/s" start="0.0"/>
     </ScalarVariable>
     <ScalarVariable name="T" valueReference="6" description="Motor torque T = T_e(alpha) - K(alpha) X, saturated at +-T_max" causality="output" variability="continuous" initial="calculated">
-      <Real unit="N.m"/>
+      <Real quantity="Torque" unit="N.m"/>
     </ScalarVariable>
     <ScalarVariable name="alpha_used" valueReference="7" description="The scheduling angle used" causality="output" variability="continuous" initial="calculated">
-      <Real unit="rad"/>
+      <Real quantity="Angle" unit="rad" displayUnit="deg"/>
     </ScalarVariable>
     <ScalarVariable name="K1" valueReference="8" description="Interpolated gain on the speed-error integral" causality="output" variability="continuous" initial="calculated">
       <Real unit="N.m/m"/>
@@ -105,19 +107,19 @@
       <Real unit="N.s"/>
     </ScalarVariable>
     <ScalarVariable name="K3" valueReference="10" description="Interpolated gain on theta - theta_e" causality="output" variability="continuous" initial="calculated">
-      <Real unit="N.m/rad"/>
+      <Real quantity="RotationalSpringConstant" unit="N.m/rad"/>
     </ScalarVariable>
     <ScalarVariable name="K4" valueReference="11" description="Interpolated gain on theta_dot" causality="output" variability="continuous" initial="calculated">
-      <Real unit="N.m.s/rad"/>
+      <Real quantity="RotationalDampingConstant" unit="N.m.s/rad"/>
     </ScalarVariable>
     <ScalarVariable name="theta_e" valueReference="12" description="Interpolated equilibrium pitch" causality="output" variability="continuous" initial="calculated">
-      <Real unit="rad"/>
+      <Real quantity="Angle" unit="rad" displayUnit="deg"/>
     </ScalarVariable>
     <ScalarVariable name="T_e" valueReference="13" description="Interpolated holding torque" causality="output" variability="continuous" initial="calculated">
-      <Real unit="N.m"/>
+      <Real quantity="Torque" unit="N.m"/>
     </ScalarVariable>
     <ScalarVariable name="speed_error_integral" valueReference="14" description="Integral of x_dot - v_ref (the controller&apos;s state)" causality="output" variability="continuous" initial="calculated">
-      <Real unit="m"/>
+      <Real quantity="Length" unit="m"/>
     </ScalarVariable>
     <ScalarVariable name="grid_points" valueReference="15" description="Number of grid slopes with a design" causality="calculatedParameter" variability="fixed" initial="calculated">
       <Real unit="1"/>
@@ -126,13 +128,13 @@
       <Real unit="1"/>
     </ScalarVariable>
     <ScalarVariable name="alpha_min" valueReference="17" description="Smallest grid slope" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="rad" start="-0.5235987755982988"/>
+      <Real quantity="Angle" unit="rad" displayUnit="deg" start="-0.5235987755982988"/>
     </ScalarVariable>
     <ScalarVariable name="alpha_max" valueReference="18" description="Largest grid slope" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="rad" start="0.5235987755982988"/>
+      <Real quantity="Angle" unit="rad" displayUnit="deg" start="0.5235987755982988"/>
     </ScalarVariable>
     <ScalarVariable name="alpha_step" valueReference="19" description="Grid step" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="rad" start="0.08726646259971647"/>
+      <Real quantity="Angle" unit="rad" displayUnit="deg" start="0.08726646259971647"/>
     </ScalarVariable>
     <ScalarVariable name="Q1" valueReference="20" description="Q weight of the speed-error integral" causality="parameter" variability="fixed" initial="exact">
       <Real unit="1" start="1.0"/>
@@ -156,64 +158,64 @@
       <Enumeration declaredType="TerrainKind" start="1"/>
     </ScalarVariable>
     <ScalarVariable name="slope" valueReference="27" description="Slope of the incline, &gt; 0 uphill toward +x" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="rad" start="0.0"/>
+      <Real quantity="Angle" unit="rad" displayUnit="deg" start="0.0"/>
     </ScalarVariable>
     <ScalarVariable name="bump_height" valueReference="28" description="Crest height of the bump" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="m" start="0.184"/>
+      <Real quantity="Length" unit="m" start="0.184"/>
     </ScalarVariable>
     <ScalarVariable name="bump_center" valueReference="29" description="Centre of the bump" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="m" start="2.0"/>
+      <Real quantity="Length" unit="m" start="2.0"/>
     </ScalarVariable>
     <ScalarVariable name="bump_half_width" valueReference="30" description="Half-width of the bump" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="m" start="1.0"/>
+      <Real quantity="Length" unit="m" start="1.0"/>
     </ScalarVariable>
     <ScalarVariable name="wave_height" valueReference="31" description="Crest-to-trough height of the wavy footpath" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="m" start="0.05"/>
+      <Real quantity="Length" unit="m" start="0.05"/>
     </ScalarVariable>
     <ScalarVariable name="wavelength" valueReference="32" description="Wavelength of the wavy footpath" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="m" start="2.0"/>
+      <Real quantity="Length" unit="m" start="2.0"/>
     </ScalarVariable>
     <ScalarVariable name="table_points" valueReference="33" description="Terrain points &apos;x z; x z; ...&apos; [m], x increasing, flat outside" causality="parameter" variability="fixed" initial="exact">
       <String start="0 0; 1 0; 1.5 0.05; 2.5 0.05; 3 0"/>
     </ScalarVariable>
     <ScalarVariable name="table_smoothing" valueReference="34" description="Gaussian smoothing width of the table terrain" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="m" start="0.1"/>
+      <Real quantity="Length" unit="m" start="0.1"/>
     </ScalarVariable>
     <ScalarVariable name="x0" valueReference="35" description="Contact point at initialization (wheel_angle)" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="m" start="0.0"/>
+      <Real quantity="Length" unit="m" start="0.0"/>
     </ScalarVariable>
     <ScalarVariable name="T_max" valueReference="36" description="Torque limit (default not binding)" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="N.m" start="10000.0"/>
+      <Real quantity="Torque" unit="N.m" start="10000.0"/>
     </ScalarVariable>
     <ScalarVariable name="preset" valueReference="37" description="Robot parameters: custom (the values below) or a named preset" causality="parameter" variability="fixed" initial="exact">
       <Enumeration declaredType="RobotPreset" start="1"/>
     </ScalarVariable>
     <ScalarVariable name="M" valueReference="38" description="Body mass" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="kg" start="43.0"/>
+      <Real quantity="Mass" unit="kg" start="43.0"/>
     </ScalarVariable>
     <ScalarVariable name="I_p" valueReference="39" description="Body pitch inertia about its centre of mass" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="kg.m2" start="0.56"/>
+      <Real quantity="MomentOfInertia" unit="kg.m2" start="0.56"/>
     </ScalarVariable>
     <ScalarVariable name="l" valueReference="40" description="Axle to body centre of mass" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="m" start="0.024"/>
+      <Real quantity="Length" unit="m" start="0.024"/>
     </ScalarVariable>
     <ScalarVariable name="m" valueReference="41" description="Mass of one wheel" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="kg" start="2.77"/>
+      <Real quantity="Mass" unit="kg" start="2.77"/>
     </ScalarVariable>
     <ScalarVariable name="I" valueReference="42" description="Spin inertia of one wheel" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="kg.m2" start="0.0891"/>
+      <Real quantity="MomentOfInertia" unit="kg.m2" start="0.0891"/>
     </ScalarVariable>
     <ScalarVariable name="r" valueReference="43" description="Wheel radius" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="m" start="0.196"/>
+      <Real quantity="Length" unit="m" start="0.196"/>
     </ScalarVariable>
     <ScalarVariable name="n_w" valueReference="44" description="Number of wheels" causality="parameter" variability="fixed" initial="exact">
       <Integer start="2"/>
     </ScalarVariable>
     <ScalarVariable name="g" valueReference="45" description="Gravitational acceleration" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="m/s2" start="9.81"/>
+      <Real quantity="Acceleration" unit="m/s2" start="9.81"/>
     </ScalarVariable>
     <ScalarVariable name="b" valueReference="46" description="Viscous friction between body and wheels (total); the Table 2-1 motors have 0.0584" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="N.m.s/rad" start="0.0"/>
+      <Real quantity="RotationalDampingConstant" unit="N.m.s/rad" start="0.0"/>
     </ScalarVariable>
   </ModelVariables>
   <ModelStructure>

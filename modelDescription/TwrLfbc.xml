@@ -1,6 +1,6 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="2.0" modelName="TwrLfbc" guid="{5a933f56-c343-dd28-891b-3142c1670920}" description="Corrected control-Lyapunov-function controller (LFBC) for the two-wheeled robot" version="0.1.0" generationTool="twr-fmi2 0.1.0" variableNamingConvention="flat" numberOfEventIndicators="0">
-  <CoSimulation modelIdentifier="TwrLfbc" needsExecutionTool="false" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false" maxOutputDerivativeOrder="0" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="false"/>
+<fmiModelDescription fmiVersion="2.0" modelName="TwrLfbc" guid="{8525e5bd-9166-26a9-d2d0-2952714b4a40}" description="Corrected control-Lyapunov-function controller (LFBC) for the two-wheeled robot" version="0.1.0" generationTool="twr-fmi2 0.1.0" author="the twr-fmi developers" copyright="Copyright (c) 2026 the twr-fmi developers" license="MIT OR Apache-2.0" variableNamingConvention="flat" numberOfEventIndicators="0">
+  <CoSimulation modelIdentifier="TwrLfbc" needsExecutionTool="false" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false" maxOutputDerivativeOrder="0" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="true"/>
   <UnitDefinitions>
     <Unit name="1">
       <BaseUnit/>
@@ -31,9 +31,11 @@
     </Unit>
     <Unit name="rad">
       <BaseUnit rad="1"/>
+      <DisplayUnit name="deg" factor="57.29577951308232"/>
     </Unit>
     <Unit name="rad/s">
       <BaseUnit s="-1" rad="1"/>
+      <DisplayUnit name="deg/s" factor="57.29577951308232"/>
     </Unit>
   </UnitDefinitions>
   <TypeDefinitions>
@@ -54,22 +56,22 @@
   <DefaultExperiment startTime="0.0" stopTime="10.0" tolerance="1e-8" stepSize="0.001"/>
   <ModelVariables>
     <ScalarVariable name="x_dot" valueReference="0" description="Measured horizontal speed (plant output x_dot)" causality="input" variability="continuous">
-      <Real unit="m/s" start="0.0"/>
+      <Real quantity="Velocity" unit="m/s" start="0.0"/>
     </ScalarVariable>
     <ScalarVariable name="theta" valueReference="1" description="Measured pitch (plant output theta)" causality="input" variability="continuous">
-      <Real unit="rad" start="0.0"/>
+      <Real quantity="Angle" unit="rad" displayUnit="deg" start="0.0"/>
     </ScalarVariable>
     <ScalarVariable name="theta_dot" valueReference="2" description="Measured pitch rate (plant output theta_dot)" causality="input" variability="continuous">
-      <Real unit="rad/s" start="0.0"/>
+      <Real quantity="AngularVelocity" unit="rad/s" displayUnit="deg/s" start="0.0"/>
     </ScalarVariable>
     <ScalarVariable name="alpha" valueReference="3" description="Measured contact angle (plant output alpha); the law is built on the tangent plane" causality="input" variability="continuous">
-      <Real unit="rad" start="0.0"/>
+      <Real quantity="Angle" unit="rad" displayUnit="deg" start="0.0"/>
     </ScalarVariable>
     <ScalarVariable name="v_ref" valueReference="4" description="Speed reference" causality="input" variability="continuous">
-      <Real unit="m/s" start="0.0"/>
+      <Real quantity="Velocity" unit="m/s" start="0.0"/>
     </ScalarVariable>
     <ScalarVariable name="T" valueReference="5" description="Motor torque from the exact inversion of the CLF law, saturated at +-T_max" causality="output" variability="continuous" initial="calculated">
-      <Real unit="N.m"/>
+      <Real quantity="Torque" unit="N.m"/>
     </ScalarVariable>
     <ScalarVariable name="V1" valueReference="6" description="Lyapunov function V1 = kd V0 + W^2/2 at the inputs (non-increasing in the domain)" causality="output" variability="continuous" initial="calculated">
       <Real unit="1"/>
@@ -81,22 +83,22 @@
       <Boolean/>
     </ScalarVariable>
     <ScalarVariable name="theta_e" valueReference="9" description="Equilibrium pitch on the design slope" causality="calculatedParameter" variability="fixed" initial="calculated">
-      <Real unit="rad"/>
+      <Real quantity="Angle" unit="rad" displayUnit="deg"/>
     </ScalarVariable>
     <ScalarVariable name="T_e" valueReference="10" description="Holding torque on the design slope" causality="calculatedParameter" variability="fixed" initial="calculated">
-      <Real unit="N.m"/>
+      <Real quantity="Torque" unit="N.m"/>
     </ScalarVariable>
     <ScalarVariable name="omega" valueReference="11" description="Time scale sqrt(A&apos;(theta_e)) on the design slope" causality="calculatedParameter" variability="fixed" initial="calculated">
-      <Real unit="1/s"/>
+      <Real quantity="Frequency" unit="1/s"/>
     </ScalarVariable>
     <ScalarVariable name="H0" valueReference="12" description="Length scale H(theta_e) on the design slope" causality="calculatedParameter" variability="fixed" initial="calculated">
-      <Real unit="m"/>
+      <Real quantity="Length" unit="m"/>
     </ScalarVariable>
     <ScalarVariable name="region_theta_min" valueReference="13" description="Guaranteed region on the design slope: lower pitch bound" causality="calculatedParameter" variability="fixed" initial="calculated">
-      <Real unit="rad"/>
+      <Real quantity="Angle" unit="rad" displayUnit="deg"/>
     </ScalarVariable>
     <ScalarVariable name="region_theta_max" valueReference="14" description="Guaranteed region on the design slope: upper pitch bound" causality="calculatedParameter" variability="fixed" initial="calculated">
-      <Real unit="rad"/>
+      <Real quantity="Angle" unit="rad" displayUnit="deg"/>
     </ScalarVariable>
     <ScalarVariable name="region_level" valueReference="15" description="Guaranteed region: states with V1 below this level and pitch within the bounds" causality="calculatedParameter" variability="fixed" initial="calculated">
       <Real unit="1"/>
@@ -114,40 +116,40 @@
       <Real unit="1" start="0.05"/>
     </ScalarVariable>
     <ScalarVariable name="design_slope" valueReference="20" description="Slope at which the design values and the region are reported" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="rad" start="0.0"/>
+      <Real quantity="Angle" unit="rad" displayUnit="deg" start="0.0"/>
     </ScalarVariable>
     <ScalarVariable name="T_max" valueReference="21" description="Torque limit (default not binding)" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="N.m" start="10000.0"/>
+      <Real quantity="Torque" unit="N.m" start="10000.0"/>
     </ScalarVariable>
     <ScalarVariable name="preset" valueReference="22" description="Robot parameters: custom (the values below) or a named preset" causality="parameter" variability="fixed" initial="exact">
       <Enumeration declaredType="RobotPreset" start="1"/>
     </ScalarVariable>
     <ScalarVariable name="M" valueReference="23" description="Body mass" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="kg" start="43.0"/>
+      <Real quantity="Mass" unit="kg" start="43.0"/>
     </ScalarVariable>
     <ScalarVariable name="I_p" valueReference="24" description="Body pitch inertia about its centre of mass" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="kg.m2" start="0.56"/>
+      <Real quantity="MomentOfInertia" unit="kg.m2" start="0.56"/>
     </ScalarVariable>
     <ScalarVariable name="l" valueReference="25" description="Axle to body centre of mass" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="m" start="0.024"/>
+      <Real quantity="Length" unit="m" start="0.024"/>
     </ScalarVariable>
     <ScalarVariable name="m" valueReference="26" description="Mass of one wheel" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="kg" start="2.77"/>
+      <Real quantity="Mass" unit="kg" start="2.77"/>
     </ScalarVariable>
     <ScalarVariable name="I" valueReference="27" description="Spin inertia of one wheel" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="kg.m2" start="0.0891"/>
+      <Real quantity="MomentOfInertia" unit="kg.m2" start="0.0891"/>
     </ScalarVariable>
     <ScalarVariable name="r" valueReference="28" description="Wheel radius" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="m" start="0.196"/>
+      <Real quantity="Length" unit="m" start="0.196"/>
     </ScalarVariable>
     <ScalarVariable name="n_w" valueReference="29" description="Number of wheels" causality="parameter" variability="fixed" initial="exact">
       <Integer start="2"/>
     </ScalarVariable>
     <ScalarVariable name="g" valueReference="30" description="Gravitational acceleration" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="m/s2" start="9.81"/>
+      <Real quantity="Acceleration" unit="m/s2" start="9.81"/>
     </ScalarVariable>
     <ScalarVariable name="b" valueReference="31" description="Viscous friction between body and wheels (total); the Table 2-1 motors have 0.0584" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="N.m.s/rad" start="0.0"/>
+      <Real quantity="RotationalDampingConstant" unit="N.m.s/rad" start="0.0"/>
     </ScalarVariable>
   </ModelVariables>
   <ModelStructure>

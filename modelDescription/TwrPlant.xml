@@ -1,5 +1,5 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="2.0" modelName="TwrPlant" guid="{d588f36d-65fd-d49a-e67b-c32365e8cf48}" description="Two-wheeled robot (pendulum body on wheels, no slip) on flat, inclined or uneven terrain" version="0.1.0" generationTool="twr-fmi2 0.1.0" variableNamingConvention="flat" numberOfEventIndicators="3">
+<fmiModelDescription fmiVersion="2.0" modelName="TwrPlant" guid="{0806c5bb-f9e6-7a77-cd35-5f67728e31e4}" description="Two-wheeled robot (pendulum body on wheels, no slip) on flat, inclined or uneven terrain" version="0.1.0" generationTool="twr-fmi2 0.1.0" author="the twr-fmi developers" copyright="Copyright (c) 2026 the twr-fmi developers" license="MIT OR Apache-2.0" variableNamingConvention="flat" numberOfEventIndicators="3">
   <ModelExchange modelIdentifier="TwrPlant" needsExecutionTool="false" completedIntegratorStepNotNeeded="true" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="true"/>
   <CoSimulation modelIdentifier="TwrPlant" needsExecutionTool="false" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false" maxOutputDerivativeOrder="0" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="true"/>
   <UnitDefinitions>
@@ -38,12 +38,15 @@
     </Unit>
     <Unit name="rad">
       <BaseUnit rad="1"/>
+      <DisplayUnit name="deg" factor="57.29577951308232"/>
     </Unit>
     <Unit name="rad/s">
       <BaseUnit s="-1" rad="1"/>
+      <DisplayUnit name="deg/s" factor="57.29577951308232"/>
     </Unit>
     <Unit name="rad/s2">
       <BaseUnit s="-2" rad="1"/>
+      <DisplayUnit name="deg/s2" factor="57.29577951308232"/>
     </Unit>
   </UnitDefinitions>
   <TypeDefinitions>
@@ -73,46 +76,46 @@
   <DefaultExperiment startTime="0.0" stopTime="5.0" tolerance="1e-8" stepSize="0.001"/>
   <ModelVariables>
     <ScalarVariable name="T" valueReference="0" description="Total motor torque on the wheels, &gt; 0 drives forward; the body receives -T; saturated at +-T_max" causality="input" variability="continuous">
-      <Real unit="N.m" start="0.0"/>
+      <Real quantity="Torque" unit="N.m" start="0.0"/>
     </ScalarVariable>
     <ScalarVariable name="x" valueReference="1" description="Horizontal position of the wheel-terrain contact point (continuous state)" causality="output" variability="continuous" initial="calculated">
-      <Real unit="m"/>
+      <Real quantity="Length" unit="m"/>
     </ScalarVariable>
     <ScalarVariable name="x_dot" valueReference="2" description="Horizontal speed of the contact point (continuous state)" causality="output" variability="continuous" initial="calculated">
-      <Real unit="m/s"/>
+      <Real quantity="Velocity" unit="m/s"/>
     </ScalarVariable>
     <ScalarVariable name="theta" valueReference="3" description="Body pitch from vertical, &gt; 0 with the centre of mass ahead of the axle (continuous state)" causality="output" variability="continuous" initial="calculated">
-      <Real unit="rad"/>
+      <Real quantity="Angle" unit="rad" displayUnit="deg"/>
     </ScalarVariable>
     <ScalarVariable name="theta_dot" valueReference="4" description="Pitch rate (continuous state)" causality="output" variability="continuous" initial="calculated">
-      <Real unit="rad/s"/>
+      <Real quantity="AngularVelocity" unit="rad/s" displayUnit="deg/s"/>
     </ScalarVariable>
     <ScalarVariable name="phi" valueReference="5" description="Wheel angle relative to the world, &gt; 0 rolling forward (continuous state)" causality="output" variability="continuous" initial="calculated">
-      <Real unit="rad"/>
+      <Real quantity="Angle" unit="rad" displayUnit="deg"/>
     </ScalarVariable>
     <ScalarVariable name="phi_dot" valueReference="6" description="Wheel rate sigma x_dot / r (no slip on a curve)" causality="output" variability="continuous" initial="calculated">
-      <Real unit="rad/s"/>
+      <Real quantity="AngularVelocity" unit="rad/s" displayUnit="deg/s"/>
     </ScalarVariable>
     <ScalarVariable name="alpha" valueReference="7" description="Contact angle atan f&apos;(x), &gt; 0 uphill toward +x" causality="output" variability="continuous" initial="calculated">
-      <Real unit="rad"/>
+      <Real quantity="Angle" unit="rad" displayUnit="deg"/>
     </ScalarVariable>
     <ScalarVariable name="alpha_dot" valueReference="8" description="Rate of the contact angle" causality="output" variability="continuous" initial="calculated">
-      <Real unit="rad/s"/>
+      <Real quantity="AngularVelocity" unit="rad/s" displayUnit="deg/s"/>
     </ScalarVariable>
     <ScalarVariable name="z" valueReference="9" description="Terrain height f(x) at the contact point" causality="output" variability="continuous" initial="calculated">
-      <Real unit="m"/>
+      <Real quantity="Length" unit="m"/>
     </ScalarVariable>
     <ScalarVariable name="E" valueReference="10" description="Mechanical energy K + V, heights from z = 0" causality="output" variability="continuous" initial="calculated">
-      <Real unit="J"/>
+      <Real quantity="Energy" unit="J"/>
     </ScalarVariable>
     <ScalarVariable name="P_motor" valueReference="11" description="Motor power T (phi_dot - theta_dot)" causality="output" variability="continuous" initial="calculated">
-      <Real unit="W"/>
+      <Real quantity="Power" unit="W"/>
     </ScalarVariable>
     <ScalarVariable name="N" valueReference="12" description="Normal contact force (all wheels), &lt;= 0 means lift-off" causality="output" variability="continuous" initial="calculated">
-      <Real unit="N"/>
+      <Real quantity="Force" unit="N"/>
     </ScalarVariable>
     <ScalarVariable name="F_t" valueReference="13" description="Tangential contact force along the ground, &gt; 0 pushing forward" causality="output" variability="continuous" initial="calculated">
-      <Real unit="N"/>
+      <Real quantity="Force" unit="N"/>
     </ScalarVariable>
     <ScalarVariable name="fallen" valueReference="14" description="The body has reached the ground: |theta + alpha| &gt;= pi/2 (sticky; under Model Exchange updated at events)" causality="output" variability="discrete" initial="calculated">
       <Boolean/>
@@ -124,79 +127,79 @@
       <Boolean/>
     </ScalarVariable>
     <ScalarVariable name="alpha_limit" valueReference="17" description="Steepest slope with an equilibrium, asin(M l / ((M + n_w m) r))" causality="calculatedParameter" variability="fixed" initial="calculated">
-      <Real unit="rad"/>
+      <Real quantity="Angle" unit="rad" displayUnit="deg"/>
     </ScalarVariable>
     <ScalarVariable name="M" valueReference="18" description="Body mass" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="kg" start="43.0"/>
+      <Real quantity="Mass" unit="kg" start="43.0"/>
     </ScalarVariable>
     <ScalarVariable name="I_p" valueReference="19" description="Body pitch inertia about its centre of mass" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="kg.m2" start="0.56"/>
+      <Real quantity="MomentOfInertia" unit="kg.m2" start="0.56"/>
     </ScalarVariable>
     <ScalarVariable name="l" valueReference="20" description="Axle to body centre of mass" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="m" start="0.024"/>
+      <Real quantity="Length" unit="m" start="0.024"/>
     </ScalarVariable>
     <ScalarVariable name="m" valueReference="21" description="Mass of one wheel" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="kg" start="2.77"/>
+      <Real quantity="Mass" unit="kg" start="2.77"/>
     </ScalarVariable>
     <ScalarVariable name="I" valueReference="22" description="Spin inertia of one wheel" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="kg.m2" start="0.0891"/>
+      <Real quantity="MomentOfInertia" unit="kg.m2" start="0.0891"/>
     </ScalarVariable>
     <ScalarVariable name="r" valueReference="23" description="Wheel radius" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="m" start="0.196"/>
+      <Real quantity="Length" unit="m" start="0.196"/>
     </ScalarVariable>
     <ScalarVariable name="n_w" valueReference="24" description="Number of wheels" causality="parameter" variability="fixed" initial="exact">
       <Integer start="2"/>
     </ScalarVariable>
     <ScalarVariable name="g" valueReference="25" description="Gravitational acceleration" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="m/s2" start="9.81"/>
+      <Real quantity="Acceleration" unit="m/s2" start="9.81"/>
     </ScalarVariable>
     <ScalarVariable name="b" valueReference="26" description="Viscous friction between body and wheels (total); the Table 2-1 motors have 0.0584" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="N.m.s/rad" start="0.0"/>
+      <Real quantity="RotationalDampingConstant" unit="N.m.s/rad" start="0.0"/>
     </ScalarVariable>
     <ScalarVariable name="mu" valueReference="27" description="Coulomb friction coefficient wheel-ground, for the slipping flag" causality="parameter" variability="fixed" initial="exact">
       <Real unit="1" start="0.8"/>
     </ScalarVariable>
     <ScalarVariable name="T_max" valueReference="28" description="Motor torque limit: T is saturated at +-T_max" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="N.m" start="1000.0"/>
+      <Real quantity="Torque" unit="N.m" start="1000.0"/>
     </ScalarVariable>
     <ScalarVariable name="terrain" valueReference="29" description="Terrain kind" causality="parameter" variability="fixed" initial="exact">
       <Enumeration declaredType="TerrainKind" start="1"/>
     </ScalarVariable>
     <ScalarVariable name="slope" valueReference="30" description="Slope of the incline, &gt; 0 uphill toward +x" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="rad" start="0.0"/>
+      <Real quantity="Angle" unit="rad" displayUnit="deg" start="0.0"/>
     </ScalarVariable>
     <ScalarVariable name="bump_height" valueReference="31" description="Crest height of the bump" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="m" start="0.184"/>
+      <Real quantity="Length" unit="m" start="0.184"/>
     </ScalarVariable>
     <ScalarVariable name="bump_center" valueReference="32" description="Centre of the bump" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="m" start="2.0"/>
+      <Real quantity="Length" unit="m" start="2.0"/>
     </ScalarVariable>
     <ScalarVariable name="bump_half_width" valueReference="33" description="Half-width of the bump" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="m" start="1.0"/>
+      <Real quantity="Length" unit="m" start="1.0"/>
     </ScalarVariable>
     <ScalarVariable name="wave_height" valueReference="34" description="Crest-to-trough height of the wavy footpath" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="m" start="0.05"/>
+      <Real quantity="Length" unit="m" start="0.05"/>
     </ScalarVariable>
     <ScalarVariable name="wavelength" valueReference="35" description="Wavelength of the wavy footpath" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="m" start="2.0"/>
+      <Real quantity="Length" unit="m" start="2.0"/>
     </ScalarVariable>
     <ScalarVariable name="table_points" valueReference="36" description="Terrain points &apos;x z; x z; ...&apos; [m], x increasing, flat outside" causality="parameter" variability="fixed" initial="exact">
       <String start="0 0; 1 0; 1.5 0.05; 2.5 0.05; 3 0"/>
     </ScalarVariable>
     <ScalarVariable name="table_smoothing" valueReference="37" description="Gaussian smoothing width of the table terrain" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="m" start="0.1"/>
+      <Real quantity="Length" unit="m" start="0.1"/>
     </ScalarVariable>
     <ScalarVariable name="x0" valueReference="38" description="Initial x" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="m" start="0.0"/>
+      <Real quantity="Length" unit="m" start="0.0"/>
     </ScalarVariable>
     <ScalarVariable name="x_dot0" valueReference="39" description="Initial x_dot" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="m/s" start="0.0"/>
+      <Real quantity="Velocity" unit="m/s" start="0.0"/>
     </ScalarVariable>
     <ScalarVariable name="theta0" valueReference="40" description="Initial pitch, |theta0 + alpha(x0)| &lt; pi/2 (above the local ground)" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="rad" start="0.0"/>
+      <Real quantity="Angle" unit="rad" displayUnit="deg" start="0.0"/>
     </ScalarVariable>
     <ScalarVariable name="theta_dot0" valueReference="41" description="Initial pitch rate" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="rad/s" start="0.0"/>
+      <Real quantity="AngularVelocity" unit="rad/s" displayUnit="deg/s" start="0.0"/>
     </ScalarVariable>
     <ScalarVariable name="stop_on_fall" valueReference="42" description="End the run at the instant the body reaches the ground (Co-Simulation: fmi2Discard; Model Exchange: terminateSimulation at the event)" causality="parameter" variability="fixed" initial="exact">
       <Boolean start="true"/>
@@ -208,19 +211,19 @@
       <Enumeration declaredType="RobotPreset" start="1"/>
     </ScalarVariable>
     <ScalarVariable name="der_x" valueReference="45" description="Time derivative of x: x_dot" causality="local" variability="continuous" initial="calculated">
-      <Real unit="m/s" derivative="2"/>
+      <Real quantity="Velocity" unit="m/s" derivative="2"/>
     </ScalarVariable>
     <ScalarVariable name="der_x_dot" valueReference="46" description="Time derivative of x_dot: the contact point&apos;s horizontal acceleration" causality="local" variability="continuous" initial="calculated">
-      <Real unit="m/s2" derivative="3"/>
+      <Real quantity="Acceleration" unit="m/s2" derivative="3"/>
     </ScalarVariable>
     <ScalarVariable name="der_theta" valueReference="47" description="Time derivative of theta: theta_dot" causality="local" variability="continuous" initial="calculated">
-      <Real unit="rad/s" derivative="4"/>
+      <Real quantity="AngularVelocity" unit="rad/s" displayUnit="deg/s" derivative="4"/>
     </ScalarVariable>
     <ScalarVariable name="der_theta_dot" valueReference="48" description="Time derivative of theta_dot: the pitch acceleration" causality="local" variability="continuous" initial="calculated">
-      <Real unit="rad/s2" derivative="5"/>
+      <Real quantity="AngularAcceleration" unit="rad/s2" displayUnit="deg/s2" derivative="5"/>
     </ScalarVariable>
     <ScalarVariable name="der_phi" valueReference="49" description="Time derivative of phi: sigma x_dot / r" causality="local" variability="continuous" initial="calculated">
-      <Real unit="rad/s" derivative="6"/>
+      <Real quantity="AngularVelocity" unit="rad/s" displayUnit="deg/s" derivative="6"/>
     </ScalarVariable>
   </ModelVariables>
   <ModelStructure>

@@ -99,3 +99,19 @@ def test_bump_with_a_torque_input_matches_fmpy(tmp_path):
     assert_same_results(reference, result)
     assert reference["time"][-1] == 3.0
     assert np.ptp(reference["z"]) > 0.01, "the run reaches the bump"
+
+
+def test_start_values_in_degrees(tmp_path):
+    """The angles' DisplayUnit deg (factor 180/pi): fmpy converts (5, 'deg') to rad, and
+    the run is the one started from that number of radians."""
+    plant = plant_fmu()
+    md = read_model_description(str(plant))
+    rad = next(u for u in md.unitDefinitions if u.name == "rad")
+    deg = next(d for d in rad.displayUnits if d.name == "deg")
+    assert deg.factor == 180.0 / np.pi
+    theta0 = next(v for v in md.modelVariables if v.name == "theta0")
+    assert theta0.declaredType is None and theta0.unit == "rad" and theta0.displayUnit == "deg"
+    in_degrees = simulate_fmu(str(plant), stop_time=0.5, start_values={"theta0": (5.0, "deg")})
+    in_radians = simulate_fmu(str(plant), stop_time=0.5, start_values={"theta0": 5.0 / deg.factor})
+    assert np.array_equal(in_degrees["theta"], in_radians["theta"])
+    assert abs(in_degrees["theta"][0] - np.deg2rad(5.0)) < 1e-15

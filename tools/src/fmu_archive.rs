@@ -12,10 +12,69 @@ use zip::{CompressionMethod, ZipWriter};
 
 use twr_import::PLATFORM;
 
-/// Writes `out_dir/<modelIdentifier>.fmu` (deflate): `modelDescription.xml`,
-/// `binaries/linux64/<id>.so` (a copy of `library`) and `documentation/index.html`.
-/// The archive is written beside its destination and renamed into place.
+/// The licence texts packed with every FMU.
+const LICENSES: [(&str, &str); 2] = [
+    ("LICENSE-MIT", include_str!("../../LICENSE-MIT")),
+    ("LICENSE-APACHE", include_str!("../../LICENSE-APACHE")),
+];
+
+/// When the FMU was generated, reproducibly: `SOURCE_DATE_EPOCH` if set, else the time of
+/// the source tree's last commit; `None` if neither is known (then the attribute is left
+/// out). Two packs of one commit are byte-identical.
+pub fn generation_time() -> Option<String> {
+    let epoch: i64 = match std::env::var("SOURCE_DATE_EPOCH") {
+        Ok(v) => v.trim().parse().ok()?,
+        Err(_) => {
+            let tree = Path::new(env!("CARGO_MANIFEST_DIR")).join("..");
+            let out = std::process::Command::new("git")
+                .args(["log", "-1", "--format=%ct"])
+                .current_dir(tree)
+                .output()
+                .ok()?;
+            String::from_utf8(out.stdout).ok()?.trim().parse().ok()?
+        }
+    };
+    Some(iso_8601(epoch))
+}
+
+/// Seconds since 1970 as `YYYY-MM-DDTHH:MM:SSZ` (proleptic Gregorian, UTC).
+fn iso_8601(epoch: i64) -> String {
+    let (days, secs) = (epoch.div_euclid(86_400), epoch.rem_euclid(86_400));
+    // Civil date from days since 1970-01-01 (H. Hinnant's algorithm).
+    let z = days + 719_468;
+    let era = z.div_euclid(146_097);
+    let doe = z - era * 146_097;
+    let yoe = (doe - doe / 1460 + doe / 36_524 - doe / 146_096) / 365;
+    let doy = doe - (365 * yoe + yoe / 4 - yoe / 100);
+    let mp = (5 * doy + 2) / 153;
+    let day = doy - (153 * mp + 2) / 5 + 1;
+    let month = if mp < 10 { mp + 3 } else { mp - 9 };
+    let year = yoe + era * 400 + i64::from(month <= 2);
+    format!(
+        "{year:04}-{month:02}-{day:02}T{:02}:{:02}:{:02}Z",
+        secs / 3600,
+        secs / 60 % 60,
+        secs % 60
+    )
+}
+
+/// The model description with `generationDateAndTime` (after `generationTool`).
+fn with_generation_time(xml: &str, time: Option<&str>) -> String {
+    match (time, xml.find("\" variableNamingConvention=")) {
+        (Some(t), Some(at)) if !xml.contains("generationDateAndTime=") => {
+            format!("{}\" generationDateAndTime=\"{t}{}", &xml[..at], &xml[at..])
+        }
+        _ => xml.to_owned(),
+    }
+}
+
+/// Writes `out_dir/<modelIdentifier>.fmu` (deflate): `modelDescription.xml` (with a
+/// reproducible `generationDateAndTime`), `binaries/linux64/<id>.so` (a copy of
+/// `library`), `documentation/index.html` and the licence texts. The archive is written beside its
+/// destination and renamed into place.
 pub fn pack(artifacts: &FmuArtifacts, library: &Path, out_dir: &Path) -> Result<PathBuf> {
+    let model_description =
+        with_generation_time(&artifacts.model_description, generation_time().as_deref());
     let id = artifacts.model_identifier.as_str();
     let binary = fs::read(library)
         .with_context(|| format!("cannot read the shared library {}", library.display()))?;
@@ -30,11 +89,16 @@ pub fn pack(artifacts: &FmuArtifacts, library: &Path, out_dir: &Path) -> Result<
             .unix_permissions(0o644);
         let executable = text.unix_permissions(0o755);
         zip.start_file("modelDescription.xml", text)?;
-        zip.write_all(artifacts.model_description.as_bytes())?;
+        zip.write_all(model_description.as_bytes())?;
         zip.start_file(format!("binaries/{PLATFORM}/{id}.so"), executable)?;
         zip.write_all(&binary)?;
         zip.start_file("documentation/index.html", text)?;
         zip.write_all(artifacts.documentation_html.as_bytes())?;
+        // The licence the modelDescription declares (MIT OR Apache-2.0), with the binary.
+        for (name, body) in LICENSES {
+            zip.start_file(format!("documentation/licenses/{name}.txt"), text)?;
+            zip.write_all(body.as_bytes())?;
+        }
         zip.finish()?.flush()?;
         Ok(())
     };
@@ -45,4 +109,22 @@ pub fn pack(artifacts: &FmuArtifacts, library: &Path, out_dir: &Path) -> Result<
     fs::rename(&partial, &destination)
         .with_context(|| format!("cannot move the archive to {}", destination.display()))?;
     Ok(destination)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn dates_are_iso_8601_utc() {
+        assert_eq!(iso_8601(0), "1970-01-01T00:00:00Z");
+        assert_eq!(iso_8601(951_782_400), "2000-02-29T00:00:00Z");
+        assert_eq!(iso_8601(1_797_428_096), "2026-12-16T13:34:56Z");
+        let xml = r#"<fmiModelDescription generationTool="t" variableNamingConvention="flat">"#;
+        assert_eq!(
+            with_generation_time(xml, Some("2026-12-16T12:54:56Z")),
+            r#"<fmiModelDescription generationTool="t" generationDateAndTime="2026-12-16T12:54:56Z" variableNamingConvention="flat">"#
+        );
+        assert_eq!(with_generation_time(xml, None), xml);
+    }
 }

@@ -40,7 +40,7 @@ fn entry(archive: &mut ZipArchive<std::fs::File>, name: &str) -> (Vec<u8>, Compr
 }
 
 #[test]
-fn pack_writes_the_three_entries_deflated() {
+fn pack_writes_the_entries_deflated() {
     let work = tempfile::tempdir().unwrap();
     let library = fake_library(work.path());
     let out = work.path().join("out/fmu");
@@ -55,8 +55,16 @@ fn pack_writes_the_three_entries_deflated() {
         [
             "binaries/linux64/Fake.so",
             "documentation/index.html",
+            "documentation/licenses/LICENSE-APACHE.txt",
+            "documentation/licenses/LICENSE-MIT.txt",
             "modelDescription.xml"
         ]
+    );
+    let (mit, _, _) = entry(&mut archive, "documentation/licenses/LICENSE-MIT.txt");
+    assert!(
+        String::from_utf8(mit)
+            .unwrap()
+            .starts_with("Copyright (c) 2026 the twr-fmi developers")
     );
     let (xml, method, _) = entry(&mut archive, "modelDescription.xml");
     assert_eq!(xml, artifacts().model_description.as_bytes());
@@ -70,6 +78,34 @@ fn pack_writes_the_three_entries_deflated() {
     // No partial file left behind.
     let leftovers: Vec<_> = std::fs::read_dir(&out).unwrap().collect();
     assert_eq!(leftovers.len(), 1);
+}
+
+/// The generation time is the commit's (or SOURCE_DATE_EPOCH's), inserted as an
+/// attribute of fmiModelDescription; a description without the anchor is kept as is.
+#[test]
+fn the_generation_time_is_reproducible() {
+    let work = tempfile::tempdir().unwrap();
+    let library = fake_library(work.path());
+    let mut a = artifacts();
+    a.model_description = a.model_description.replace(
+        r#"guid="{0}">"#,
+        r#"guid="{0}" variableNamingConvention="flat">"#,
+    );
+    let path = twr_tools::pack(&a, &library, work.path()).unwrap();
+    let mut archive = ZipArchive::new(std::fs::File::open(&path).unwrap()).unwrap();
+    let xml = String::from_utf8(entry(&mut archive, "modelDescription.xml").0).unwrap();
+    match twr_tools::fmu_archive::generation_time() {
+        Some(t) => {
+            assert_eq!(t.len(), 20, "{t}");
+            assert!(
+                xml.contains(&format!(
+                    r#"generationDateAndTime="{t}" variableNamingConvention"#
+                )),
+                "{xml}"
+            );
+        }
+        None => assert!(!xml.contains("generationDateAndTime"), "{xml}"),
+    }
 }
 
 #[test]

@@ -22,10 +22,17 @@ pub fn documentation_html<M: Model>() -> String {
         "<!DOCTYPE html>\n<html lang=\"en\">\n<head>\n<meta charset=\"utf-8\">\n<title>{id}</title>\n\
          <style>body{{font-family:sans-serif;max-width:70em;margin:2em auto}}table{{border-collapse:collapse}}\
          td,th{{border:1px solid #ccc;padding:2px 6px;text-align:left;vertical-align:top}}</style>\n</head>\n<body>\n\
-         <h1>{id}</h1>\n<p><b>{}</b></p>\n<p>FMI 2.0 Co-Simulation, version {}, guid <code>{}</code>.</p>\n",
+         <h1>{id}</h1>\n<p><b>{}</b></p>\n<p>FMI 2.0 {}, version {}, guid <code>{}</code>; {}, licence {}.</p>\n",
         escape(info.description),
+        if M::MODEL_EXCHANGE {
+            "Model Exchange and Co-Simulation"
+        } else {
+            "Co-Simulation"
+        },
         escape(info.version),
-        escape(&crate::guid::<M>())
+        escape(&crate::guid::<M>()),
+        escape(crate::xml::COPYRIGHT),
+        escape(env!("CARGO_PKG_LICENSE"))
     ));
     for paragraph in info.documentation.split("\n\n") {
         h.push_str(&format!("<p>{}</p>\n", escape(paragraph.trim())));

@@ -1,4 +1,6 @@
-//! The units FMUs may use, with their SI base-unit exponents for `<UnitDefinitions>`.
+//! The units FMUs may use, with their SI base-unit exponents for `<UnitDefinitions>`, the
+//! physical quantity they measure (the `quantity` attribute) and the display unit tools
+//! offer for them (degrees for angles).
 
 /// Exponents of the SI base units (and rad) of a unit.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
@@ -13,34 +15,85 @@ pub struct BaseUnit {
     pub rad: i8,
 }
 
-const fn unit(kg: i8, m: i8, s: i8, rad: i8) -> BaseUnit {
-    BaseUnit { kg, m, s, rad }
+/// A known unit.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Unit {
+    /// The name, as written in `unit=`.
+    pub name: &'static str,
+    /// Its base units.
+    pub base: BaseUnit,
+    /// The quantity a variable of this unit measures, if it names one (gains do not).
+    pub quantity: Option<&'static str>,
+    /// A display unit: (name, factor) with display value = factor × value.
+    pub display: Option<(&'static str, f64)>,
 }
 
-/// The known units: name (as written in `unit=`) and base units (kg, m, s, rad).
-pub const UNITS: &[(&str, BaseUnit)] = &[
-    ("m", unit(0, 1, 0, 0)),
-    ("m/s", unit(0, 1, -1, 0)),
-    ("m/s2", unit(0, 1, -2, 0)),
-    ("s", unit(0, 0, 1, 0)),
-    ("1/s", unit(0, 0, -1, 0)),
-    ("rad", unit(0, 0, 0, 1)),
-    ("rad/s", unit(0, 0, -1, 1)),
-    ("rad/s2", unit(0, 0, -2, 1)),
-    ("kg", unit(1, 0, 0, 0)),
-    ("kg.m2", unit(1, 2, 0, 0)),
-    ("N", unit(1, 1, -2, 0)),
-    ("N.s", unit(1, 1, -1, 0)),
-    ("N.m", unit(1, 2, -2, 0)),
-    ("N.m/m", unit(1, 1, -2, 0)),
-    ("N.m/rad", unit(1, 2, -2, -1)),
-    ("N.m.s/rad", unit(1, 2, -1, -1)),
-    ("J", unit(1, 2, -2, 0)),
-    ("W", unit(1, 2, -3, 0)),
-    ("1", unit(0, 0, 0, 0)),
+/// Degrees per radian.
+const DEG: f64 = 180.0 / std::f64::consts::PI;
+
+const fn unit(
+    name: &'static str,
+    (kg, m, s, rad): (i8, i8, i8, i8),
+    quantity: Option<&'static str>,
+    display: Option<(&'static str, f64)>,
+) -> Unit {
+    Unit {
+        name,
+        base: BaseUnit { kg, m, s, rad },
+        quantity,
+        display,
+    }
+}
+
+/// The known units.
+pub const UNITS: &[Unit] = &[
+    unit("m", (0, 1, 0, 0), Some("Length"), None),
+    unit("m/s", (0, 1, -1, 0), Some("Velocity"), None),
+    unit("m/s2", (0, 1, -2, 0), Some("Acceleration"), None),
+    unit("s", (0, 0, 1, 0), Some("Time"), None),
+    unit("1/s", (0, 0, -1, 0), Some("Frequency"), None),
+    unit("rad", (0, 0, 0, 1), Some("Angle"), Some(("deg", DEG))),
+    unit(
+        "rad/s",
+        (0, 0, -1, 1),
+        Some("AngularVelocity"),
+        Some(("deg/s", DEG)),
+    ),
+    unit(
+        "rad/s2",
+        (0, 0, -2, 1),
+        Some("AngularAcceleration"),
+        Some(("deg/s2", DEG)),
+    ),
+    unit("kg", (1, 0, 0, 0), Some("Mass"), None),
+    unit("kg.m2", (1, 2, 0, 0), Some("MomentOfInertia"), None),
+    unit("N", (1, 1, -2, 0), Some("Force"), None),
+    unit("N.s", (1, 1, -1, 0), None, None),
+    unit("N.m", (1, 2, -2, 0), Some("Torque"), None),
+    unit("N.m/m", (1, 1, -2, 0), None, None),
+    unit(
+        "N.m/rad",
+        (1, 2, -2, -1),
+        Some("RotationalSpringConstant"),
+        None,
+    ),
+    unit(
+        "N.m.s/rad",
+        (1, 2, -1, -1),
+        Some("RotationalDampingConstant"),
+        None,
+    ),
+    unit("J", (1, 2, -2, 0), Some("Energy"), None),
+    unit("W", (1, 2, -3, 0), Some("Power"), None),
+    unit("1", (0, 0, 0, 0), None, None),
 ];
+
+/// The unit called `name`, if it is known.
+pub fn unit_named(name: &str) -> Option<&'static Unit> {
+    UNITS.iter().find(|u| u.name == name)
+}
 
 /// The base units of `name`, if it is a known unit.
 pub fn base_unit(name: &str) -> Option<BaseUnit> {
-    UNITS.iter().find(|(n, _)| *n == name).map(|(_, b)| *b)
+    unit_named(name).map(|u| u.base)
 }

@@ -2,7 +2,7 @@
 
 use crate::categories::CATEGORIES;
 use crate::model::Model;
-use crate::units::base_unit;
+use crate::units::unit_named;
 use crate::variable::{Causality, Enumeration, Initial, Start, VarType, Variable};
 use quick_xml::Writer;
 use quick_xml::events::{BytesDecl, BytesEnd, BytesStart, Event};
@@ -47,6 +47,11 @@ pub fn model_exchange_capabilities<M: Model>() -> [(&'static str, &'static str);
 const fn flag(b: bool) -> &'static str {
     if b { "true" } else { "false" }
 }
+
+/// `author` of every FMU.
+pub const AUTHOR: &str = "the twr-fmi developers";
+/// `copyright` of every FMU.
+pub const COPYRIGHT: &str = "Copyright (c) 2026 the twr-fmi developers";
 
 /// Shortest text that reads back to the same f64.
 fn real(x: f64) -> String {
@@ -134,6 +139,9 @@ fn write<M: Model>(guid: &str) -> String {
                 "generationTool",
                 concat!("twr-fmi2 ", env!("CARGO_PKG_VERSION")),
             ),
+            ("author", AUTHOR),
+            ("copyright", COPYRIGHT),
+            ("license", env!("CARGO_PKG_LICENSE")),
             ("variableNamingConvention", "flat"),
             ("numberOfEventIndicators", &M::EVENT_INDICATORS.to_string()),
         ],
@@ -152,7 +160,8 @@ fn write<M: Model>(guid: &str) -> String {
     if !units.is_empty() {
         open(&mut w, "UnitDefinitions", &[]);
         for unit in units {
-            let base = base_unit(unit).unwrap_or_else(|| panic!("unknown unit `{unit}`"));
+            let known = unit_named(unit).unwrap_or_else(|| panic!("unknown unit `{unit}`"));
+            let base = known.base;
             open(&mut w, "Unit", &[("name", unit)]);
             let exps = [
                 ("kg", base.kg),
@@ -167,6 +176,13 @@ fn write<M: Model>(guid: &str) -> String {
                 .collect();
             let attrs: Vec<(&str, &str)> = texts.iter().map(|(n, e)| (*n, e.as_str())).collect();
             empty(&mut w, "BaseUnit", &attrs);
+            if let Some((name, factor)) = known.display {
+                empty(
+                    &mut w,
+                    "DisplayUnit",
+                    &[("name", name), ("factor", &real(factor))],
+                );
+            }
             close(&mut w, "Unit");
         }
         close(&mut w, "UnitDefinitions");
@@ -251,7 +267,14 @@ fn write<M: Model>(guid: &str) -> String {
         let element = match v.ty {
             VarType::Real { unit, min, max } => {
                 if !unit.is_empty() {
+                    let known = unit_named(unit).unwrap_or_else(|| panic!("unknown unit `{unit}`"));
+                    if let Some(q) = known.quantity {
+                        type_attrs.push(("quantity", q.to_owned()));
+                    }
                     type_attrs.push(("unit", unit.to_owned()));
+                    if let Some((display, _)) = known.display {
+                        type_attrs.push(("displayUnit", display.to_owned()));
+                    }
                 }
                 if let Some(m) = min {
                     type_attrs.push(("min", real(m)));
