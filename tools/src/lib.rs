@@ -15,6 +15,7 @@ pub mod master;
 pub mod metrics;
 pub mod output;
 pub mod plot;
+pub mod portable;
 pub mod region;
 pub mod registry;
 pub mod report;

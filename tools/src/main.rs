@@ -6,8 +6,10 @@ use std::process::ExitCode;
 use anyhow::{Context, Result, anyhow};
 use clap::{Parser, Subcommand, ValueEnum};
 use twr_import::ArchiveLimits;
-use twr_import::built::{library_dirs, target_dir};
-use twr_tools::registry::{REGISTRY, build_and_pack, pack_registered};
+use twr_import::built::target_dir;
+use twr_tools::registry::{
+    REGISTRY, build_and_pack, build_fmus, pack_registered_with, release_first,
+};
 use twr_tools::trajectory::CsvStream;
 use twr_tools::{InputTable, SimulationOptions};
 
@@ -393,11 +395,16 @@ fn run(cli: Cli) -> Result<()> {
                 None if build => &["release"],
                 None => &["release", "debug"],
             };
-            if build {
-                build_and_pack(&target, names[0])?;
-            }
+            let dirs = if build {
+                build_fmus(&target, names[0])?
+            } else {
+                names
+                    .iter()
+                    .flat_map(|p| release_first(&target, p))
+                    .collect()
+            };
             let out = out.unwrap_or_else(|| target.join("fmu"));
-            let report = pack_registered(REGISTRY, &library_dirs(&target, names), &out)?;
+            let report = pack_registered_with(REGISTRY, &dirs, &out, true)?;
             for note in &report.skipped {
                 println!("note: {note}");
             }

@@ -174,6 +174,18 @@ pub fn pack_registered(
     profile_dirs: &[PathBuf],
     out_dir: &Path,
 ) -> Result<PackReport> {
+    pack_registered_with(entries, profile_dirs, out_dir, false)
+}
+
+/// [`pack_registered`]; with `strip` the libraries of release builds are stripped and
+/// their debug information is written beside the archives (`<out_dir>/<id>.so.debug`);
+/// debug builds are packed as they are.
+pub fn pack_registered_with(
+    entries: &[RegistryEntry],
+    profile_dirs: &[PathBuf],
+    out_dir: &Path,
+    strip: bool,
+) -> Result<PackReport> {
     if entries.is_empty() {
         bail!("no FMU is registered (tools/src/registry.rs)");
     }
@@ -187,9 +199,20 @@ pub fn pack_registered(
         match found {
             Some(library) => {
                 let artifacts = artifacts_of(entry, &library)?;
+                let work = tempfile::tempdir().context("a temporary directory for packing")?;
+                let release = library.components().any(|c| c.as_os_str() == "release");
+                let packed = if strip && release {
+                    std::fs::create_dir_all(out_dir)
+                        .with_context(|| format!("cannot create {}", out_dir.display()))?;
+                    let debug = out_dir.join(format!("{}.so.debug", entry.model_identifier));
+                    crate::portable::strip(&library, work.path(), &debug)?
+                } else {
+                    None
+                };
+                let library = packed.as_deref().unwrap_or(&library);
                 report
                     .packed
-                    .push(fmu_archive::pack(&artifacts, &library, out_dir)?);
+                    .push(fmu_archive::pack(&artifacts, library, out_dir)?);
             }
             None => {
                 let searched: Vec<String> = profile_dirs
@@ -218,28 +241,68 @@ pub fn pack_registered(
     Ok(report)
 }
 
-/// Builds every registered FMU (and `twr`) with cargo when run from a source tree (one
-/// line on stderr says what it builds; cargo is quick when all is up to date), then packs
-/// the `profile`'s libraries into `<target>/fmu`, which it returns.
-pub fn build_and_pack(target: &Path, profile: &str) -> Result<PathBuf> {
+/// Builds every registered FMU (and `twr`) when run from a source tree (one line on
+/// stderr says what it builds; cargo is quick when all is up to date) and returns the
+/// directories that hold the libraries. A release build is portable (cargo-zigbuild,
+/// glibc 2.17: [`crate::portable`]) where cargo-zigbuild is found, else plain cargo (with
+/// a note: the FMUs then need this machine's glibc).
+pub fn build_fmus(target: &Path, profile: &str) -> Result<Vec<PathBuf>> {
     let workspace = Path::new(env!("CARGO_MANIFEST_DIR")).join("..");
-    if workspace.join("Cargo.toml").is_file() {
-        let args = build_args(profile == "release");
-        eprintln!("twr: cargo {} (if out of date)", args.join(" "));
-        let status = Command::new(std::env::var_os("CARGO").unwrap_or_else(|| "cargo".into()))
-            .current_dir(&workspace)
-            .args(&args)
-            .arg("--quiet")
-            .status()
-            .context("running cargo to build the FMUs")?;
-        ensure!(status.success(), "building the FMUs failed");
+    let release = profile == "release";
+    if !workspace.join("Cargo.toml").is_file() {
+        return Ok(release_first(target, profile));
     }
+    let args = build_args(release);
+    if release && let Some(zig) = crate::portable::zigbuild(&workspace) {
+        crate::portable::build(&workspace, &zig, &args)?;
+        // `twr` itself is needed as a native binary too.
+        run_cargo(&workspace, &["build", "--release", "-p", "twr-tools"])?;
+        return Ok(library_dirs_in(&crate::portable::library_dir(target)));
+    }
+    if release {
+        eprintln!(
+            "twr: note: cargo-zigbuild not found (pip install ziglang cargo-zigbuild): a plain build, whose FMUs need glibc >= this machine's"
+        );
+    }
+    let args: Vec<&str> = args.iter().map(String::as_str).collect();
+    run_cargo(&workspace, &args)?;
+    Ok(twr_import::built::library_dirs(target, &[profile]))
+}
+
+fn run_cargo(workspace: &Path, args: &[&str]) -> Result<()> {
+    eprintln!("twr: cargo {} (if out of date)", args.join(" "));
+    let status = Command::new(std::env::var_os("CARGO").unwrap_or_else(|| "cargo".into()))
+        .current_dir(workspace)
+        .args(args)
+        .arg("--quiet")
+        .status()
+        .context("running cargo to build the FMUs")?;
+    ensure!(status.success(), "building the FMUs failed");
+    Ok(())
+}
+
+fn library_dirs_in(dir: &Path) -> Vec<PathBuf> {
+    vec![dir.to_path_buf(), dir.join("deps")]
+}
+
+/// The library directories of `profile` in `target`; for release the portable build's
+/// first when it has been made.
+pub fn release_first(target: &Path, profile: &str) -> Vec<PathBuf> {
+    let mut dirs = Vec::new();
+    let portable = crate::portable::library_dir(target);
+    if profile == "release" && portable.is_dir() {
+        dirs.extend(library_dirs_in(&portable));
+    }
+    dirs.extend(twr_import::built::library_dirs(target, &[profile]));
+    dirs
+}
+
+/// [`build_fmus`], then packs them into `<target>/fmu` (release libraries stripped, their
+/// debug information beside the archives), which it returns.
+pub fn build_and_pack(target: &Path, profile: &str) -> Result<PathBuf> {
+    let dirs = build_fmus(target, profile)?;
     let fmu_dir = target.join("fmu");
-    pack_registered(
-        REGISTRY,
-        &twr_import::built::library_dirs(target, &[profile]),
-        &fmu_dir,
-    )?;
+    pack_registered_with(REGISTRY, &dirs, &fmu_dir, profile == "release")?;
     Ok(fmu_dir)
 }
 
