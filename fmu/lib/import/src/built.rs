@@ -78,9 +78,15 @@ pub fn default_library_dirs() -> Vec<PathBuf> {
         .unwrap_or_default()
 }
 
-/// Finds `lib<crate_lib_name>.so` in [`default_library_dirs`], in order.
+/// Finds `lib<crate_lib_name>.so` in `$TWR_LIBRARY_DIR` (when set: the tests then run
+/// against those libraries, e.g. the binaries taken out of the packed archives), else in
+/// [`default_library_dirs`], in order.
 pub fn built_library(crate_lib_name: &str) -> Option<PathBuf> {
     let file = format!("lib{crate_lib_name}.so");
+    if let Some(dir) = std::env::var_os("TWR_LIBRARY_DIR") {
+        let path = PathBuf::from(dir).join(&file);
+        return path.is_file().then_some(path);
+    }
     default_library_dirs()
         .into_iter()
         .map(|d| d.join(&file))
