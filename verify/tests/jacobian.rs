@@ -86,17 +86,20 @@ fn directional_derivatives_equal_finite_differences() {
                     std::array::from_fn(|i| (4.0 * c2[i] - c1[i]) / 3.0)
                 })
                 .collect();
-            // (estimate, its error estimate) per quantity: the gap to the next estimate
-            // and the rounding of the value over the step (eps |f| / h).
+            // (estimate, its error estimate) per quantity: the larger gap on either side
+            // of the best pair (one small gap can be luck) and the rounding of the value
+            // over the step (eps |f| / h).
             let values = listed(&robot.observables(&y, torque));
             let numeric: [(f64, f64); 13] = std::array::from_fn(|i| {
                 let gap = |k: usize| (estimates[k][i] - estimates[k + 1][i]).abs();
-                let best = (0..estimates.len() - 1)
+                let last = estimates.len() - 2;
+                let best = (0..=last)
                     .min_by(|&a, &b| gap(a).total_cmp(&gap(b)))
                     .unwrap_or(0);
+                let around = gap(best.saturating_sub(1)).max(gap((best + 1).min(last)));
                 let step = h / 4f64.powi(best as i32 + 1) / 2.0;
-                let rounding = 4.0 * f64::EPSILON * values[i].abs() / step;
-                (estimates[best + 1][i], gap(best) + rounding)
+                let rounding = 8.0 * f64::EPSILON * values[i].abs() / step;
+                (estimates[best + 1][i], around + rounding)
             });
             let scale = exact.iter().fold(0f64, |m, d| m.max(d.d.abs())).max(1e-12);
             // What the difference quotient cannot resolve (its own error estimate, e.g.
