@@ -426,7 +426,8 @@ pub fn run(o: &BenchOptions) -> Result<String> {
         STEP * 1e3,
         o.repeats
     );
-    println!("{}", md.lines().next().unwrap_or(""));
+    // Progress on stderr; the table goes to stdout once, at the end (main prints it).
+    eprintln!("{}", md.lines().next().unwrap_or(""));
     let mut ratios = Vec::new();
     for case in &CASES {
         let controller = fmu(case.controller)?;
@@ -470,7 +471,7 @@ pub fn run(o: &BenchOptions) -> Result<String> {
                 format!("differ by {same:.1e}")
             }
         );
-        println!("{row}");
+        eprintln!("{row}");
         md.push_str(&row);
         md.push('\n');
         ratios.push((
@@ -578,7 +579,7 @@ pub fn run(o: &BenchOptions) -> Result<String> {
                     w.show(1.0),
                     w.median * threads as f64 / steps_done.max(1) as f64 * 1e6
                 );
-                println!("{row}");
+                eprintln!("{row}");
                 md.push_str(&row);
                 md.push('\n');
                 maps.extend(map);
@@ -618,7 +619,7 @@ pub fn run(o: &BenchOptions) -> Result<String> {
             }
         }
         for d in differences {
-            println!("{d}");
+            eprintln!("{d}");
             let _ = writeln!(md, "\n{d}.");
         }
     }

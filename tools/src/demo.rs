@@ -15,9 +15,13 @@ pub const SUITE: [(&str, &str); 3] = [
     ("demo-bump", include_str!("../scenarios/demo-bump.toml")),
 ];
 
-/// [`build_and_pack`] (release), then runs the suite into `out` and returns the summary.
-pub fn run(target: &Path, out: &Path) -> Result<String> {
-    let fmu_dir = build_and_pack(target, "release")?;
+/// [`build_and_pack`] (release) unless `fmu_dir` holds the FMUs already, then runs the
+/// suite into `out` and returns the summary.
+pub fn run(target: &Path, fmu_dir: Option<&Path>, out: &Path) -> Result<String> {
+    let fmu_dir = match fmu_dir {
+        Some(dir) => dir.to_path_buf(),
+        None => build_and_pack(target, "release")?,
+    };
     let mut fmus = FmuCache::new(&fmu_dir);
     let mut summary = String::from("# twr demo\n\n");
     for (stem, text) in SUITE {

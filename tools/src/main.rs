@@ -17,7 +17,7 @@ use twr_tools::{InputTable, SimulationOptions};
 #[command(
     name = "twr",
     version,
-    about = "Two-wheeled robot FMUs: pack, simulate"
+    about = "Two-wheeled robot FMUs (FMI 2.0): pack, simulate, linearize, co-simulate, stability regions, the thesis' reproduction, benchmarks"
 )]
 struct Cli {
     #[command(subcommand)]
@@ -57,7 +57,7 @@ enum Command {
         #[arg(long)]
         build: bool,
         /// Output directory [default: <target>/fmu].
-        #[arg(long)]
+        #[arg(short = 'o', long)]
         out: Option<PathBuf>,
         /// Take the libraries from this profile only [default: release, then debug].
         #[arg(long, value_enum)]
@@ -69,12 +69,13 @@ enum Command {
     },
     /// Write the FMI cross-check files (rules v4.1) of every .fmu in a directory.
     Crosscheck {
-        /// Directory of the .fmu archives.
-        #[arg(long, default_value = "target/fmu")]
-        fmu_dir: PathBuf,
-        /// Output root: <out>/fmus/2.0/cs/linux64/twr-fmi/<version>/<Model>/.
-        #[arg(long, default_value = "target/crosscheck")]
-        out: PathBuf,
+        /// Directory of the .fmu archives [default: <target>/fmu].
+        #[arg(long)]
+        fmu_dir: Option<PathBuf>,
+        /// Output root: <out>/fmus/2.0/cs/linux64/twr-fmi/<version>/<Model>/ [default:
+        /// <target>/crosscheck].
+        #[arg(short = 'o', long)]
+        out: Option<PathBuf>,
     },
     /// Co-simulate a plant FMU with a controller FMU: inputs wired to outputs of the same
     /// name, fixed communication step; per step: controller inputs from the plant, the
@@ -86,7 +87,8 @@ enum Command {
         /// The controller .fmu.
         #[arg(long)]
         controller: PathBuf,
-        /// A start value, COMPONENT.NAME=VALUE (COMPONENT: plant or controller; repeatable).
+        /// A start value, COMPONENT.NAME=VALUE (COMPONENT: plant or controller; repeatable;
+        /// NAME_deg=VALUE in degrees for an angle NAME).
         #[arg(long = "set", value_name = "COMPONENT.NAME=VALUE")]
         set: Vec<String>,
         /// Explicit connection FROM=TO, e.g. plant.theta=controller.theta (repeatable).
@@ -102,7 +104,7 @@ enum Command {
         #[arg(long, default_value_t = 1e-3)]
         step: f64,
         /// Result CSV (time, then plant.* and controller.* outputs).
-        #[arg(long, default_value = "cosim.csv")]
+        #[arg(short = 'o', long, default_value = "cosim.csv")]
         out: PathBuf,
         /// Run even if it is very long (more than 10^7 steps).
         #[arg(long)]
@@ -118,7 +120,7 @@ enum Command {
         #[arg(long)]
         fmu_dir: Option<PathBuf>,
         /// Output directory [default: <target>/runs].
-        #[arg(long)]
+        #[arg(short = 'o', long)]
         out: Option<PathBuf>,
         /// Run even runs that are very long (more than 10^7 steps).
         #[arg(long)]
@@ -128,8 +130,11 @@ enum Command {
     /// ground, on a slope and over the bump, prints the summary, writes CSV and figures.
     Demo {
         /// Output directory [default: <target>/demo].
-        #[arg(long)]
+        #[arg(short = 'o', long)]
         out: Option<PathBuf>,
+        /// Use the FMUs in this directory instead of building and packing them.
+        #[arg(long)]
+        fmu_dir: Option<PathBuf>,
     },
     /// Run one Co-Simulation FMU with fixed communication steps (fmpy's semantics).
     Simulate {
@@ -148,14 +153,14 @@ enum Command {
         /// Relative tolerance [default: DefaultExperiment, else not passed].
         #[arg(long)]
         tolerance: Option<f64>,
-        /// A start value, NAME=VALUE (repeatable).
+        /// A start value, NAME=VALUE (repeatable; NAME_deg=VALUE in degrees for an angle NAME).
         #[arg(long = "set", value_name = "NAME=VALUE")]
         set: Vec<String>,
         /// Input signals: CSV with a time column first, then one column per input.
         #[arg(long)]
         input: Option<PathBuf>,
         /// Result CSV [default: <fmu name>_out.csv].
-        #[arg(long)]
+        #[arg(short = 'o', long)]
         out: Option<PathBuf>,
         /// Turn the FMU's debug logging on and print its messages to stderr.
         #[arg(long)]
@@ -218,14 +223,14 @@ enum Command {
         #[arg(long)]
         fmu_dir: Option<PathBuf>,
         /// Also write the tables to this markdown file.
-        #[arg(long)]
+        #[arg(short = 'o', long)]
         out: Option<PathBuf>,
     },
     /// Regenerate the thesis' figure set (region maps of Figs 3-5, 5-4..5-7, 5-10, 5-14 and
     /// the transients of chapters 4-6) and REPORT.md with the claims table.
     Reproduce {
         /// Output directory [default: <target>/reproduce].
-        #[arg(long)]
+        #[arg(short = 'o', long)]
         out: Option<PathBuf>,
         /// Grid points per axis of each region map.
         #[arg(long, default_value_t = 60)]
@@ -308,7 +313,7 @@ struct RegionArgs {
     #[arg(long)]
     fmu_dir: Option<PathBuf>,
     /// Output directory [default: <target>/region/<run>].
-    #[arg(long)]
+    #[arg(short = 'o', long)]
     out: Option<PathBuf>,
     /// Sweep even a grid of more than 10^6 points.
     #[arg(long)]
@@ -323,7 +328,7 @@ enum RegionAction {
         #[arg(required = true)]
         parts: Vec<PathBuf>,
         /// Merged CSV (the map is written beside it).
-        #[arg(long)]
+        #[arg(short = 'o', long)]
         out: PathBuf,
     },
 }
@@ -455,10 +460,10 @@ fn run(cli: Cli) -> Result<()> {
             );
             Ok(())
         }
-        Command::Demo { out } => {
+        Command::Demo { out, fmu_dir } => {
             let target = target_dir();
             let out = out.unwrap_or_else(|| target.join("demo"));
-            let summary = twr_tools::demo::run(&target, &out)?;
+            let summary = twr_tools::demo::run(&target, fmu_dir.as_deref(), &out)?;
             println!("{summary}");
             println!(
                 "wrote CSV, figures (PNG, SVG) and summary.md to {}",
@@ -540,7 +545,13 @@ fn run(cli: Cli) -> Result<()> {
             println!("wrote {}", out.join("REPORT.md").display());
             Ok(())
         }
-        Command::Crosscheck { fmu_dir, out } => twr_tools::crosscheck::command(&fmu_dir, &out),
+        Command::Crosscheck { fmu_dir, out } => {
+            let target = target_dir();
+            twr_tools::crosscheck::command(
+                &fmu_dir.unwrap_or_else(|| target.join("fmu")),
+                &out.unwrap_or_else(|| target.join("crosscheck")),
+            )
+        }
         Command::Linearize {
             fmu,
             set,
@@ -551,11 +562,7 @@ fn run(cli: Cli) -> Result<()> {
         } => {
             let start_values = set
                 .iter()
-                .map(|s| {
-                    s.split_once('=')
-                        .map(|(n, v)| (n.trim().to_owned(), v.to_owned()))
-                        .ok_or_else(|| anyhow!("--set {s}: expected NAME=VALUE"))
-                })
+                .map(|s| twr_tools::simulate::start_value_arg(s))
                 .collect::<Result<Vec<_>>>()?;
             let options = twr_tools::linearize::LinearizeOptions {
                 start_values,
@@ -592,11 +599,7 @@ fn run(cli: Cli) -> Result<()> {
         } => {
             let start_values = set
                 .iter()
-                .map(|s| {
-                    s.split_once('=')
-                        .map(|(n, v)| (n.trim().to_owned(), v.to_owned()))
-                        .ok_or_else(|| anyhow!("--set {s}: expected NAME=VALUE"))
-                })
+                .map(|s| twr_tools::simulate::start_value_arg(s))
                 .collect::<Result<Vec<_>>>()?;
             let input = input
                 .map(|path| InputTable::from_csv_file(&path))
@@ -660,7 +663,9 @@ fn cosim_command(
             "controller" => 1,
             other => anyhow::bail!("--set {s}: unknown component {other} (plant or controller)"),
         };
-        start[i].push((name.to_owned(), value.to_owned()));
+        start[i].push(twr_tools::simulate::start_value_arg(&format!(
+            "{name}={value}"
+        ))?);
     }
     let connections = connect
         .iter()

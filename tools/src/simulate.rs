@@ -165,6 +165,29 @@ fn round_half_even(x: f64) -> f64 {
     }
 }
 
+/// A `--set NAME=VALUE` argument as (name, value text); `NAME_deg=VALUE` sets `NAME` to
+/// VALUE degrees in radians, as the scenario files do.
+pub fn start_value_arg(arg: &str) -> Result<(String, String)> {
+    let (name, value) = arg
+        .split_once('=')
+        .ok_or_else(|| anyhow!("--set {arg}: expected NAME=VALUE"))?;
+    let name = name.trim();
+    match name.strip_suffix("_deg") {
+        Some(base) if !base.is_empty() => {
+            let degrees: f64 = value
+                .trim()
+                .parse()
+                .map_err(|_| anyhow!("--set {arg}: a value in degrees must be a number"))?;
+            let radians = degrees.to_radians();
+            if !radians.is_finite() {
+                bail!("--set {arg}: {degrees} is not a finite number");
+            }
+            Ok((base.to_owned(), format!("{radians:?}")))
+        }
+        _ => Ok((name.to_owned(), value.to_owned())),
+    }
+}
+
 /// A start value converted to the variable's type.
 #[derive(Clone, Debug, PartialEq)]
 pub enum StartValue {

@@ -86,3 +86,45 @@ fn pack_then_simulate() {
         "{stderr}"
     );
 }
+
+/// `NAME_deg=VALUE` on the command line is VALUE degrees in radians (as in scenario
+/// files), and `-o` is `--out`.
+#[test]
+fn degrees_and_short_out_on_the_command_line() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("fmu");
+    let profile = twr_import::built::current_profile();
+    let pack = twr()
+        .args(["pack", "--profile", profile, "-o"])
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert!(
+        pack.status.success(),
+        "{}",
+        String::from_utf8_lossy(&pack.stderr)
+    );
+    let fmu = out.join("TwrPlant.fmu");
+    let run = |set: &str, csv: &str| {
+        let path = dir.path().join(csv);
+        let r = twr()
+            .arg("simulate")
+            .arg(&fmu)
+            .args(["--stop", "0.2", "--step", "0.01", "--set", set, "-o"])
+            .arg(&path)
+            .output()
+            .unwrap();
+        assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
+        std::fs::read_to_string(path).unwrap()
+    };
+    let radians = format!("theta0={:?}", 5f64.to_radians());
+    assert_eq!(run("theta0_deg=5", "deg.csv"), run(&radians, "rad.csv"));
+    let bad = twr()
+        .arg("simulate")
+        .arg(&fmu)
+        .args(["--set", "theta0_deg=five"])
+        .output()
+        .unwrap();
+    assert!(!bad.status.success());
+    assert!(String::from_utf8_lossy(&bad.stderr).contains("a value in degrees must be a number"));
+}
