@@ -9,16 +9,14 @@ The Rust side is the example `fmu/lib/control/examples/care_json.rs`, built once
     /tmp/twr-venv/bin/python -m pytest tests/test_care_scipy.py
 """
 
-import os
-import shutil
 import subprocess
-from pathlib import Path
 
 import numpy as np
 import pytest
 from scipy.linalg import solve_continuous_are
 
-ROOT = Path(__file__).resolve().parent.parent
+from twr_support import cargo_example
+
 
 # Required agreement: ||P_rust - P_scipy||_F <= RTOL ||P_scipy||_F.
 RTOL = 1e-9
@@ -83,24 +81,7 @@ def parse_output(text):
 
 @pytest.fixture(scope="session")
 def care_json():
-    if "TWR_CARE_JSON" in os.environ:
-        path = Path(os.environ["TWR_CARE_JSON"])
-        if not path.is_file():
-            pytest.fail(f"TWR_CARE_JSON={path} is not a file")
-        return path
-    cargo = shutil.which("cargo") or str(Path.home() / ".cargo" / "bin" / "cargo")
-    command = [cargo, "build", "--release", "-q", "-p", "twr-control", "--example", "care_json"]
-    try:
-        build = subprocess.run(command, cwd=ROOT, capture_output=True, text=True, timeout=1800)
-    except (OSError, subprocess.TimeoutExpired) as e:
-        pytest.fail(f"{' '.join(command)} could not run: {e}")
-    if build.returncode != 0:
-        pytest.fail(f"{' '.join(command)} failed:\n{build.stdout}{build.stderr}")
-    target = Path(os.environ.get("CARGO_TARGET_DIR", ROOT / "target"))
-    path = target / "release" / "examples" / "care_json"
-    if not path.is_file():
-        pytest.fail(f"the build succeeded but {path} does not exist")
-    return path
+    return cargo_example("twr-control", "care_json", "TWR_CARE_JSON")
 
 
 def solve_in_rust(binary, cases, directory):

@@ -19,17 +19,14 @@ the agreement is required at rtol 1e-10; rtol 1e-8 suffices near upright (0.5 s 
 
 import io
 import json
-import os
-import shutil
 import subprocess
-from pathlib import Path
 
 import numpy as np
 import pytest
 from fmpy import read_model_description, simulate_fmu
 from fmpy.validation import validate_fmu
 
-from twr_support import ROOT, fmu, twr_binary
+from twr_support import cargo_example, fmu, twr_binary
 
 STATES = ["x", "x_dot", "theta", "theta_dot", "phi"]
 # Required: largest |ME - reference| over the states and the output grid, at rtol 1e-10.
@@ -50,20 +47,7 @@ STEP = 0.01
 
 @pytest.fixture(scope="session")
 def trajectory():
-    if "TWR_TRAJECTORY" in os.environ:
-        path = Path(os.environ["TWR_TRAJECTORY"])
-        if not path.is_file():
-            pytest.fail(f"TWR_TRAJECTORY={path} is not a file")
-        return path
-    cargo = shutil.which("cargo") or str(Path.home() / ".cargo" / "bin" / "cargo")
-    command = [cargo, "build", "--release", "-q", "-p", "twr-model", "--example", "trajectory"]
-    build = subprocess.run(command, cwd=ROOT, capture_output=True, text=True, timeout=1800)
-    if build.returncode != 0:
-        pytest.fail(f"{' '.join(command)} failed:\n{build.stdout}{build.stderr}")
-    path = Path(os.environ.get("CARGO_TARGET_DIR", ROOT / "target")) / "release" / "examples" / "trajectory"
-    if not path.is_file():
-        pytest.fail(f"the build succeeded but {path} does not exist")
-    return path
+    return cargo_example("twr-model", "trajectory", "TWR_TRAJECTORY")
 
 
 def enumeration_value(plant, variable, item):

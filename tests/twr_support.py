@@ -8,6 +8,7 @@ target/release/twr and target/debug/twr. Build and pack first:
 """
 
 import os
+import shutil
 import subprocess
 from pathlib import Path
 
@@ -41,4 +42,26 @@ def fmu(name: str) -> Path:
     path = FMU_DIR / f"{name}.fmu"
     if not path.is_file():
         pytest.fail(f"{path} not found; {BUILD_HINT}")
+    return path
+
+
+def cargo_example(package: str, example: str, override: str) -> Path:
+    """The release build of a workspace example (built here once per call; cargo is quick
+    when it is up to date), or the binary `$<override>` names. A failed build fails the test."""
+    if override in os.environ:
+        path = Path(os.environ[override])
+        if not path.is_file():
+            pytest.fail(f"{override}={path} is not a file")
+        return path
+    cargo = shutil.which("cargo") or str(Path.home() / ".cargo" / "bin" / "cargo")
+    command = [cargo, "build", "--release", "-q", "-p", package, "--example", example]
+    try:
+        build = subprocess.run(command, cwd=ROOT, capture_output=True, text=True, timeout=1800)
+    except (OSError, subprocess.TimeoutExpired) as e:
+        pytest.fail(f"{' '.join(command)} could not run: {e}")
+    if build.returncode != 0:
+        pytest.fail(f"{' '.join(command)} failed:\n{build.stdout}{build.stderr}")
+    path = Path(os.environ.get("CARGO_TARGET_DIR", ROOT / "target")) / "release" / "examples" / example
+    if not path.is_file():
+        pytest.fail(f"the build succeeded but {path} does not exist")
     return path

@@ -566,16 +566,7 @@ impl LfbcLaw {
         // the design's slope (tan α as Incline computes it).
         let a = design.alpha.value();
         let g = if design.alpha.is_constant() {
-            let fixed = robot.geometry(0.0);
-            ContactGeometry {
-                z: S::constant(fixed.z),
-                cos_alpha: S::constant(fixed.cos_alpha),
-                sin_alpha: S::constant(fixed.sin_alpha),
-                dalpha_dx: S::constant(fixed.dalpha_dx),
-                arc_rate: S::constant(fixed.arc_rate),
-                sigma: S::constant(fixed.sigma),
-                dsigma_dx: S::constant(fixed.dsigma_dx),
-            }
+            robot.geometry(0.0).lifted()
         } else {
             let tan = a.tan();
             let zero = S::constant(0.0);

@@ -324,34 +324,24 @@ fn write<M: Model>(guid: &str) -> String {
             .collect();
         (deps.join(" "), vec!["dependent"; deps.len()].join(" "))
     };
-    open(&mut w, "ModelStructure", &[]);
-    open(&mut w, "Outputs", &[]);
-    for (i, v) in variables.iter().enumerate() {
-        if v.causality == Causality::Output {
+    // One <Unknown> per variable `pick` selects, with its dependencies.
+    let unknowns = |w: &mut Out, section: &str, pick: &dyn Fn(&Variable) -> bool| {
+        open(w, section, &[]);
+        for (i, v) in variables.iter().enumerate().filter(|(_, v)| pick(v)) {
             let index = (i + 1).to_string();
             let (deps, kinds) = dependencies(v);
             let mut attrs = vec![("index", index.as_str()), ("dependencies", deps.as_str())];
             if !kinds.is_empty() {
                 attrs.push(("dependenciesKind", kinds.as_str()));
             }
-            empty(&mut w, "Unknown", &attrs);
+            empty(w, "Unknown", &attrs);
         }
-    }
-    close(&mut w, "Outputs");
+        close(w, section);
+    };
+    open(&mut w, "ModelStructure", &[]);
+    unknowns(&mut w, "Outputs", &|v| v.causality == Causality::Output);
     if variables.iter().any(|v| v.derivative_of.is_some()) {
-        open(&mut w, "Derivatives", &[]);
-        for (i, v) in variables.iter().enumerate() {
-            if v.derivative_of.is_some() {
-                let index = (i + 1).to_string();
-                let (deps, kinds) = dependencies(v);
-                let mut attrs = vec![("index", index.as_str()), ("dependencies", deps.as_str())];
-                if !kinds.is_empty() {
-                    attrs.push(("dependenciesKind", kinds.as_str()));
-                }
-                empty(&mut w, "Unknown", &attrs);
-            }
-        }
-        close(&mut w, "Derivatives");
+        unknowns(&mut w, "Derivatives", &|v| v.derivative_of.is_some());
     }
     // Calculated outputs, state derivatives and calculated parameters; their
     // dependencies attribute is left out, which the standard reads as "may depend on

@@ -39,6 +39,19 @@ impl ContactGeometry {
     pub fn alpha(&self) -> f64 {
         self.sin_alpha.atan2(self.cos_alpha)
     }
+
+    /// The same geometry as constants of any [`Scalar`].
+    pub fn lifted<S: Scalar>(&self) -> ContactGeometry<S> {
+        ContactGeometry {
+            z: S::constant(self.z),
+            cos_alpha: S::constant(self.cos_alpha),
+            sin_alpha: S::constant(self.sin_alpha),
+            dalpha_dx: S::constant(self.dalpha_dx),
+            arc_rate: S::constant(self.arc_rate),
+            sigma: S::constant(self.sigma),
+            dsigma_dx: S::constant(self.dsigma_dx),
+        }
+    }
 }
 
 impl<S: Scalar> ContactGeometry<S> {
