@@ -1,5 +1,5 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="2.0" modelName="TwrGainScheduled" guid="{b3f797b1-d1dd-e4a7-5f89-266b88f43cc6}" description="Gain-scheduled LQR over the wheel-terrain contact angle for the two-wheeled robot" version="0.1.0" generationTool="twr-fmi2 0.1.0" author="the twr-fmi developers" copyright="Copyright (c) 2026 the twr-fmi developers" license="MIT OR Apache-2.0" variableNamingConvention="flat" numberOfEventIndicators="0">
+<fmiModelDescription fmiVersion="2.0" modelName="TwrGainScheduled" guid="{aee734df-94f1-9d76-8cc8-c54215206cec}" description="Gain-scheduled LQR over the wheel-terrain contact angle for the two-wheeled robot" version="0.1.0" generationTool="twr-fmi2 0.1.0" author="the twr-fmi developers" copyright="Copyright (c) 2026 the twr-fmi developers" license="MIT OR Apache-2.0" variableNamingConvention="flat" numberOfEventIndicators="0">
   <CoSimulation modelIdentifier="TwrGainScheduled" needsExecutionTool="false" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false" maxOutputDerivativeOrder="0" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="true"/>
   <UnitDefinitions>
     <Unit name="1">
@@ -136,20 +136,20 @@
     <ScalarVariable name="alpha_step" valueReference="19" description="Grid step" causality="parameter" variability="fixed" initial="exact">
       <Real quantity="Angle" unit="rad" displayUnit="deg" start="0.08726646259971647"/>
     </ScalarVariable>
-    <ScalarVariable name="Q1" valueReference="20" description="Q weight of the speed-error integral" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="1" start="1.0"/>
+    <ScalarVariable name="Q1" valueReference="20" description="Q weight of the speed-error integral" causality="parameter" variability="tunable" initial="exact">
+      <Real unit="1" min="0.0" start="1.0"/>
     </ScalarVariable>
-    <ScalarVariable name="Q2" valueReference="21" description="Q weight of the speed error" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="1" start="1.0"/>
+    <ScalarVariable name="Q2" valueReference="21" description="Q weight of the speed error" causality="parameter" variability="tunable" initial="exact">
+      <Real unit="1" min="0.0" start="1.0"/>
     </ScalarVariable>
-    <ScalarVariable name="Q3" valueReference="22" description="Q weight of the pitch error" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="1" start="1.0"/>
+    <ScalarVariable name="Q3" valueReference="22" description="Q weight of the pitch error" causality="parameter" variability="tunable" initial="exact">
+      <Real unit="1" min="0.0" start="1.0"/>
     </ScalarVariable>
-    <ScalarVariable name="Q4" valueReference="23" description="Q weight of the pitch rate" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="1" start="1.0"/>
+    <ScalarVariable name="Q4" valueReference="23" description="Q weight of the pitch rate" causality="parameter" variability="tunable" initial="exact">
+      <Real unit="1" min="0.0" start="1.0"/>
     </ScalarVariable>
-    <ScalarVariable name="R" valueReference="24" description="R weight of the torque" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="1" start="1.0"/>
+    <ScalarVariable name="R" valueReference="24" description="R weight of the torque" causality="parameter" variability="tunable" initial="exact">
+      <Real unit="1" min="5e-324" start="1.0"/>
     </ScalarVariable>
     <ScalarVariable name="alpha_source" valueReference="25" description="Where the scheduling angle comes from" causality="parameter" variability="fixed" initial="exact">
       <Enumeration declaredType="AlphaSource" start="1"/>
@@ -158,7 +158,7 @@
       <Enumeration declaredType="TerrainKind" start="1"/>
     </ScalarVariable>
     <ScalarVariable name="slope" valueReference="27" description="Slope of the incline, &gt; 0 uphill toward +x" causality="parameter" variability="fixed" initial="exact">
-      <Real quantity="Angle" unit="rad" displayUnit="deg" start="0.0"/>
+      <Real quantity="Angle" unit="rad" displayUnit="deg" min="-1.5707963267948963" max="1.5707963267948963" start="0.0"/>
     </ScalarVariable>
     <ScalarVariable name="bump_height" valueReference="28" description="Crest height of the bump" causality="parameter" variability="fixed" initial="exact">
       <Real quantity="Length" unit="m" start="0.184"/>
@@ -167,55 +167,55 @@
       <Real quantity="Length" unit="m" start="2.0"/>
     </ScalarVariable>
     <ScalarVariable name="bump_half_width" valueReference="30" description="Half-width of the bump" causality="parameter" variability="fixed" initial="exact">
-      <Real quantity="Length" unit="m" start="1.0"/>
+      <Real quantity="Length" unit="m" min="1e-6" start="1.0"/>
     </ScalarVariable>
     <ScalarVariable name="wave_height" valueReference="31" description="Crest-to-trough height of the wavy footpath" causality="parameter" variability="fixed" initial="exact">
       <Real quantity="Length" unit="m" start="0.05"/>
     </ScalarVariable>
     <ScalarVariable name="wavelength" valueReference="32" description="Wavelength of the wavy footpath" causality="parameter" variability="fixed" initial="exact">
-      <Real quantity="Length" unit="m" start="2.0"/>
+      <Real quantity="Length" unit="m" min="1e-6" start="2.0"/>
     </ScalarVariable>
     <ScalarVariable name="table_points" valueReference="33" description="Terrain points &apos;x z; x z; ...&apos; [m], x increasing, flat outside" causality="parameter" variability="fixed" initial="exact">
       <String start="0 0; 1 0; 1.5 0.05; 2.5 0.05; 3 0"/>
     </ScalarVariable>
     <ScalarVariable name="table_smoothing" valueReference="34" description="Gaussian smoothing width of the table terrain" causality="parameter" variability="fixed" initial="exact">
-      <Real quantity="Length" unit="m" start="0.1"/>
+      <Real quantity="Length" unit="m" min="1e-6" start="0.1"/>
     </ScalarVariable>
     <ScalarVariable name="x0" valueReference="35" description="Contact point at initialization (wheel_angle)" causality="parameter" variability="fixed" initial="exact">
       <Real quantity="Length" unit="m" start="0.0"/>
     </ScalarVariable>
-    <ScalarVariable name="T_max" valueReference="36" description="Torque limit (default not binding)" causality="parameter" variability="fixed" initial="exact">
-      <Real quantity="Torque" unit="N.m" start="10000.0"/>
+    <ScalarVariable name="T_max" valueReference="36" description="Torque limit (default not binding)" causality="parameter" variability="tunable" initial="exact">
+      <Real quantity="Torque" unit="N.m" min="5e-324" start="10000.0"/>
     </ScalarVariable>
     <ScalarVariable name="preset" valueReference="37" description="Robot parameters: custom (the values below) or a named preset" causality="parameter" variability="fixed" initial="exact">
       <Enumeration declaredType="RobotPreset" start="1"/>
     </ScalarVariable>
     <ScalarVariable name="M" valueReference="38" description="Body mass" causality="parameter" variability="fixed" initial="exact">
-      <Real quantity="Mass" unit="kg" start="43.0"/>
+      <Real quantity="Mass" unit="kg" min="5e-324" start="43.0"/>
     </ScalarVariable>
     <ScalarVariable name="I_p" valueReference="39" description="Body pitch inertia about its centre of mass" causality="parameter" variability="fixed" initial="exact">
-      <Real quantity="MomentOfInertia" unit="kg.m2" start="0.56"/>
+      <Real quantity="MomentOfInertia" unit="kg.m2" min="5e-324" start="0.56"/>
     </ScalarVariable>
     <ScalarVariable name="l" valueReference="40" description="Axle to body centre of mass" causality="parameter" variability="fixed" initial="exact">
-      <Real quantity="Length" unit="m" start="0.024"/>
+      <Real quantity="Length" unit="m" min="5e-324" start="0.024"/>
     </ScalarVariable>
     <ScalarVariable name="m" valueReference="41" description="Mass of one wheel" causality="parameter" variability="fixed" initial="exact">
-      <Real quantity="Mass" unit="kg" start="2.77"/>
+      <Real quantity="Mass" unit="kg" min="5e-324" start="2.77"/>
     </ScalarVariable>
     <ScalarVariable name="I" valueReference="42" description="Spin inertia of one wheel" causality="parameter" variability="fixed" initial="exact">
-      <Real quantity="MomentOfInertia" unit="kg.m2" start="0.0891"/>
+      <Real quantity="MomentOfInertia" unit="kg.m2" min="5e-324" start="0.0891"/>
     </ScalarVariable>
     <ScalarVariable name="r" valueReference="43" description="Wheel radius" causality="parameter" variability="fixed" initial="exact">
-      <Real quantity="Length" unit="m" start="0.196"/>
+      <Real quantity="Length" unit="m" min="5e-324" start="0.196"/>
     </ScalarVariable>
     <ScalarVariable name="n_w" valueReference="44" description="Number of wheels" causality="parameter" variability="fixed" initial="exact">
-      <Integer start="2"/>
+      <Integer min="1" start="2"/>
     </ScalarVariable>
     <ScalarVariable name="g" valueReference="45" description="Gravitational acceleration" causality="parameter" variability="fixed" initial="exact">
-      <Real quantity="Acceleration" unit="m/s2" start="9.81"/>
+      <Real quantity="Acceleration" unit="m/s2" min="5e-324" start="9.81"/>
     </ScalarVariable>
     <ScalarVariable name="b" valueReference="46" description="Viscous friction between body and wheels (total); the Table 2-1 motors have 0.0584" causality="parameter" variability="fixed" initial="exact">
-      <Real quantity="RotationalDampingConstant" unit="N.m.s/rad" start="0.0"/>
+      <Real quantity="RotationalDampingConstant" unit="N.m.s/rad" min="0.0" start="0.0"/>
     </ScalarVariable>
   </ModelVariables>
   <ModelStructure>

@@ -1,5 +1,5 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="2.0" modelName="TwrLfbc" guid="{8525e5bd-9166-26a9-d2d0-2952714b4a40}" description="Corrected control-Lyapunov-function controller (LFBC) for the two-wheeled robot" version="0.1.0" generationTool="twr-fmi2 0.1.0" author="the twr-fmi developers" copyright="Copyright (c) 2026 the twr-fmi developers" license="MIT OR Apache-2.0" variableNamingConvention="flat" numberOfEventIndicators="0">
+<fmiModelDescription fmiVersion="2.0" modelName="TwrLfbc" guid="{605319a8-a862-2d36-683b-ada1a894a41c}" description="Corrected control-Lyapunov-function controller (LFBC) for the two-wheeled robot" version="0.1.0" generationTool="twr-fmi2 0.1.0" author="the twr-fmi developers" copyright="Copyright (c) 2026 the twr-fmi developers" license="MIT OR Apache-2.0" variableNamingConvention="flat" numberOfEventIndicators="0">
   <CoSimulation modelIdentifier="TwrLfbc" needsExecutionTool="false" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false" maxOutputDerivativeOrder="0" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="true"/>
   <UnitDefinitions>
     <Unit name="1">
@@ -103,53 +103,53 @@
     <ScalarVariable name="region_level" valueReference="15" description="Guaranteed region: states with V1 below this level and pitch within the bounds" causality="calculatedParameter" variability="fixed" initial="calculated">
       <Real unit="1"/>
     </ScalarVariable>
-    <ScalarVariable name="k1" valueReference="16" description="Gain k1 &gt; 1 (law valid where k1 b_n^2 &gt; 1)" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="1" start="1.5"/>
+    <ScalarVariable name="k1" valueReference="16" description="Gain k1 &gt; 1 (law valid where k1 b_n^2 &gt; 1)" causality="parameter" variability="tunable" initial="exact">
+      <Real unit="1" min="1.0000000000000002" start="1.5"/>
     </ScalarVariable>
-    <ScalarVariable name="kd" valueReference="17" description="Gain kd &gt; 0 (weight of V0)" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="1" start="4.0"/>
+    <ScalarVariable name="kd" valueReference="17" description="Gain kd &gt; 0 (weight of V0)" causality="parameter" variability="tunable" initial="exact">
+      <Real unit="1" min="5e-324" start="4.0"/>
     </ScalarVariable>
-    <ScalarVariable name="kz" valueReference="18" description="Gain kz &gt; 0 (default 1/(3^1.5 sqrt(k1 - 1)) for k1 = 1.5)" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="1" start="0.2721655269759087"/>
+    <ScalarVariable name="kz" valueReference="18" description="Gain kz &gt; 0 (default 1/(3^1.5 sqrt(k1 - 1)) for k1 = 1.5)" causality="parameter" variability="tunable" initial="exact">
+      <Real unit="1" min="5e-324" start="0.2721655269759087"/>
     </ScalarVariable>
-    <ScalarVariable name="guard" valueReference="19" description="Smallest k1 b_n^2 - 1 used in the law (fallback near the singular set)" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="1" start="0.05"/>
+    <ScalarVariable name="guard" valueReference="19" description="Smallest k1 b_n^2 - 1 used in the law (fallback near the singular set)" causality="parameter" variability="tunable" initial="exact">
+      <Real unit="1" min="5e-324" start="0.05"/>
     </ScalarVariable>
     <ScalarVariable name="design_slope" valueReference="20" description="Slope at which the design values and the region are reported" causality="parameter" variability="fixed" initial="exact">
       <Real quantity="Angle" unit="rad" displayUnit="deg" start="0.0"/>
     </ScalarVariable>
-    <ScalarVariable name="T_max" valueReference="21" description="Torque limit (default not binding)" causality="parameter" variability="fixed" initial="exact">
-      <Real quantity="Torque" unit="N.m" start="10000.0"/>
+    <ScalarVariable name="T_max" valueReference="21" description="Torque limit (default not binding)" causality="parameter" variability="tunable" initial="exact">
+      <Real quantity="Torque" unit="N.m" min="5e-324" start="10000.0"/>
     </ScalarVariable>
     <ScalarVariable name="preset" valueReference="22" description="Robot parameters: custom (the values below) or a named preset" causality="parameter" variability="fixed" initial="exact">
       <Enumeration declaredType="RobotPreset" start="1"/>
     </ScalarVariable>
     <ScalarVariable name="M" valueReference="23" description="Body mass" causality="parameter" variability="fixed" initial="exact">
-      <Real quantity="Mass" unit="kg" start="43.0"/>
+      <Real quantity="Mass" unit="kg" min="5e-324" start="43.0"/>
     </ScalarVariable>
     <ScalarVariable name="I_p" valueReference="24" description="Body pitch inertia about its centre of mass" causality="parameter" variability="fixed" initial="exact">
-      <Real quantity="MomentOfInertia" unit="kg.m2" start="0.56"/>
+      <Real quantity="MomentOfInertia" unit="kg.m2" min="5e-324" start="0.56"/>
     </ScalarVariable>
     <ScalarVariable name="l" valueReference="25" description="Axle to body centre of mass" causality="parameter" variability="fixed" initial="exact">
-      <Real quantity="Length" unit="m" start="0.024"/>
+      <Real quantity="Length" unit="m" min="5e-324" start="0.024"/>
     </ScalarVariable>
     <ScalarVariable name="m" valueReference="26" description="Mass of one wheel" causality="parameter" variability="fixed" initial="exact">
-      <Real quantity="Mass" unit="kg" start="2.77"/>
+      <Real quantity="Mass" unit="kg" min="5e-324" start="2.77"/>
     </ScalarVariable>
     <ScalarVariable name="I" valueReference="27" description="Spin inertia of one wheel" causality="parameter" variability="fixed" initial="exact">
-      <Real quantity="MomentOfInertia" unit="kg.m2" start="0.0891"/>
+      <Real quantity="MomentOfInertia" unit="kg.m2" min="5e-324" start="0.0891"/>
     </ScalarVariable>
     <ScalarVariable name="r" valueReference="28" description="Wheel radius" causality="parameter" variability="fixed" initial="exact">
-      <Real quantity="Length" unit="m" start="0.196"/>
+      <Real quantity="Length" unit="m" min="5e-324" start="0.196"/>
     </ScalarVariable>
     <ScalarVariable name="n_w" valueReference="29" description="Number of wheels" causality="parameter" variability="fixed" initial="exact">
-      <Integer start="2"/>
+      <Integer min="1" start="2"/>
     </ScalarVariable>
     <ScalarVariable name="g" valueReference="30" description="Gravitational acceleration" causality="parameter" variability="fixed" initial="exact">
-      <Real quantity="Acceleration" unit="m/s2" start="9.81"/>
+      <Real quantity="Acceleration" unit="m/s2" min="5e-324" start="9.81"/>
     </ScalarVariable>
     <ScalarVariable name="b" valueReference="31" description="Viscous friction between body and wheels (total); the Table 2-1 motors have 0.0584" causality="parameter" variability="fixed" initial="exact">
-      <Real quantity="RotationalDampingConstant" unit="N.m.s/rad" start="0.0"/>
+      <Real quantity="RotationalDampingConstant" unit="N.m.s/rad" min="0.0" start="0.0"/>
     </ScalarVariable>
   </ModelVariables>
   <ModelStructure>

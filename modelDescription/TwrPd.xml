@@ -1,5 +1,5 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="2.0" modelName="TwrPd" guid="{b0dbc71b-77da-329f-c1f3-5991330912a8}" description="PD control of the pitch of the two-wheeled robot (model validation)" version="0.1.0" generationTool="twr-fmi2 0.1.0" author="the twr-fmi developers" copyright="Copyright (c) 2026 the twr-fmi developers" license="MIT OR Apache-2.0" variableNamingConvention="flat" numberOfEventIndicators="0">
+<fmiModelDescription fmiVersion="2.0" modelName="TwrPd" guid="{fa36226a-4184-b242-306e-750ee4aa9608}" description="PD control of the pitch of the two-wheeled robot (model validation)" version="0.1.0" generationTool="twr-fmi2 0.1.0" author="the twr-fmi developers" copyright="Copyright (c) 2026 the twr-fmi developers" license="MIT OR Apache-2.0" variableNamingConvention="flat" numberOfEventIndicators="0">
   <CoSimulation modelIdentifier="TwrPd" needsExecutionTool="false" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false" maxOutputDerivativeOrder="0" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="true"/>
   <UnitDefinitions>
     <Unit name="N.m">
@@ -73,47 +73,47 @@
     <ScalarVariable name="T_e" valueReference="6" description="Holding torque on the design slope" causality="calculatedParameter" variability="fixed" initial="calculated">
       <Real quantity="Torque" unit="N.m"/>
     </ScalarVariable>
-    <ScalarVariable name="kp" valueReference="7" description="Proportional gain on the pitch error (must exceed the gravity stiffness to balance)" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="kp" valueReference="7" description="Proportional gain on the pitch error (must exceed the gravity stiffness to balance)" causality="parameter" variability="tunable" initial="exact">
       <Real quantity="RotationalSpringConstant" unit="N.m/rad" start="30.0"/>
     </ScalarVariable>
-    <ScalarVariable name="kd" valueReference="8" description="Derivative gain on the pitch rate" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="kd" valueReference="8" description="Derivative gain on the pitch rate" causality="parameter" variability="tunable" initial="exact">
       <Real quantity="RotationalDampingConstant" unit="N.m.s/rad" start="5.0"/>
     </ScalarVariable>
-    <ScalarVariable name="design_slope" valueReference="9" description="Slope whose equilibrium is held (&gt; 0 uphill)" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="design_slope" valueReference="9" description="Slope whose equilibrium is held (&gt; 0 uphill)" causality="parameter" variability="tunable" initial="exact">
       <Real quantity="Angle" unit="rad" displayUnit="deg" start="0.0"/>
     </ScalarVariable>
-    <ScalarVariable name="T_max" valueReference="10" description="Torque limit (default not binding)" causality="parameter" variability="fixed" initial="exact">
-      <Real quantity="Torque" unit="N.m" start="10000.0"/>
+    <ScalarVariable name="T_max" valueReference="10" description="Torque limit (default not binding)" causality="parameter" variability="tunable" initial="exact">
+      <Real quantity="Torque" unit="N.m" min="5e-324" start="10000.0"/>
     </ScalarVariable>
     <ScalarVariable name="preset" valueReference="11" description="Robot parameters: custom (the values below) or a named preset" causality="parameter" variability="fixed" initial="exact">
       <Enumeration declaredType="RobotPreset" start="1"/>
     </ScalarVariable>
     <ScalarVariable name="M" valueReference="12" description="Body mass" causality="parameter" variability="fixed" initial="exact">
-      <Real quantity="Mass" unit="kg" start="43.0"/>
+      <Real quantity="Mass" unit="kg" min="5e-324" start="43.0"/>
     </ScalarVariable>
     <ScalarVariable name="I_p" valueReference="13" description="Body pitch inertia about its centre of mass" causality="parameter" variability="fixed" initial="exact">
-      <Real quantity="MomentOfInertia" unit="kg.m2" start="0.56"/>
+      <Real quantity="MomentOfInertia" unit="kg.m2" min="5e-324" start="0.56"/>
     </ScalarVariable>
     <ScalarVariable name="l" valueReference="14" description="Axle to body centre of mass" causality="parameter" variability="fixed" initial="exact">
-      <Real quantity="Length" unit="m" start="0.024"/>
+      <Real quantity="Length" unit="m" min="5e-324" start="0.024"/>
     </ScalarVariable>
     <ScalarVariable name="m" valueReference="15" description="Mass of one wheel" causality="parameter" variability="fixed" initial="exact">
-      <Real quantity="Mass" unit="kg" start="2.77"/>
+      <Real quantity="Mass" unit="kg" min="5e-324" start="2.77"/>
     </ScalarVariable>
     <ScalarVariable name="I" valueReference="16" description="Spin inertia of one wheel" causality="parameter" variability="fixed" initial="exact">
-      <Real quantity="MomentOfInertia" unit="kg.m2" start="0.0891"/>
+      <Real quantity="MomentOfInertia" unit="kg.m2" min="5e-324" start="0.0891"/>
     </ScalarVariable>
     <ScalarVariable name="r" valueReference="17" description="Wheel radius" causality="parameter" variability="fixed" initial="exact">
-      <Real quantity="Length" unit="m" start="0.196"/>
+      <Real quantity="Length" unit="m" min="5e-324" start="0.196"/>
     </ScalarVariable>
     <ScalarVariable name="n_w" valueReference="18" description="Number of wheels" causality="parameter" variability="fixed" initial="exact">
-      <Integer start="2"/>
+      <Integer min="1" start="2"/>
     </ScalarVariable>
     <ScalarVariable name="g" valueReference="19" description="Gravitational acceleration" causality="parameter" variability="fixed" initial="exact">
-      <Real quantity="Acceleration" unit="m/s2" start="9.81"/>
+      <Real quantity="Acceleration" unit="m/s2" min="5e-324" start="9.81"/>
     </ScalarVariable>
     <ScalarVariable name="b" valueReference="20" description="Viscous friction between body and wheels (total); the Table 2-1 motors have 0.0584" causality="parameter" variability="fixed" initial="exact">
-      <Real quantity="RotationalDampingConstant" unit="N.m.s/rad" start="0.0"/>
+      <Real quantity="RotationalDampingConstant" unit="N.m.s/rad" min="0.0" start="0.0"/>
     </ScalarVariable>
   </ModelVariables>
   <ModelStructure>

@@ -18,6 +18,14 @@ pub enum Verdict {
         /// Time [s].
         t: f64,
     },
+    /// Balanced to the end, but did not cover the distance asked for: it stayed put or
+    /// crept (on the bump, a controller that holds the robot at its foot).
+    Stalled {
+        /// Largest distance from the start reached [m].
+        travelled: f64,
+        /// The distance asked for [m].
+        distance: f64,
+    },
     /// The wheels lifted off (N ≤ 0) first at t [s].
     LiftedOff {
         /// Time [s].
@@ -38,6 +46,13 @@ impl fmt::Display for Verdict {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         match self {
             Verdict::Balanced => f.write_str("balanced"),
+            Verdict::Stalled {
+                travelled,
+                distance,
+            } => write!(
+                f,
+                "balanced but stalled: {travelled:.3} m of {distance:.3} m travelled"
+            ),
             Verdict::Fell { x, t } => write!(f, "fell at x = {x:.3} m, t = {t:.3} s"),
             Verdict::LiftedOff { t } => write!(f, "lifted off at t = {t:.3} s"),
             Verdict::Slipped { t } => write!(f, "slipped at t = {t:.3} s"),
@@ -52,7 +67,8 @@ impl fmt::Display for Verdict {
 pub struct Metrics {
     /// ISE = ∫(θ − θ_e(α))² dt [rad² s] (3.30).
     pub ise: f64,
-    /// Time to travel the given distance [s] (3.31), if reached.
+    /// Time for the wheel centre to travel the given distance [s] (3.31), if reached
+    /// without falling.
     pub travel_time: Option<f64>,
     /// ∫ T ω dt with ω = φ̇ − θ̇ [J] (3.32).
     pub energy: f64,
@@ -66,6 +82,12 @@ pub struct Metrics {
     pub verdict: Verdict,
     /// The cumulative ISE at each row (for plots) [rad² s].
     pub ise_curve: Vec<f64>,
+}
+
+/// The largest |x − x(0)| of a run [m].
+fn travelled(x: &[f64]) -> f64 {
+    let x0 = x.first().copied().unwrap_or(0.0);
+    x.iter().fold(0.0, |m, xi| m.max((xi - x0).abs()))
 }
 
 /// θ_e at contact angle α: the corrected (2.19), held at ±π/2 beyond the slope limit
@@ -112,9 +134,15 @@ pub fn metrics(
         energy_abs += 0.5 * dt * (power[i].abs() + power[i - 1].abs());
         ise_curve[i] = ise;
     }
+    // The distance the robot covers is its wheel centre's (a plant without that output:
+    // the contact point's, the same on level ground at both ends).
+    let robot_x = tr.column("plant.x_w").unwrap_or_else(|| x.clone());
     let travel_time = distance.and_then(|d| {
-        let x0 = *x.first()?;
-        x.iter().position(|xi| (xi - x0).abs() >= d).map(|i| t[i])
+        let x0 = *robot_x.first()?;
+        robot_x
+            .iter()
+            .position(|xi| (xi - x0).abs() >= d)
+            .map(|i| t[i])
     });
     let last_out = error.iter().rposition(|e| e.abs() > settle_tolerance);
     let settling_time = match last_out {
@@ -131,7 +159,13 @@ pub fn metrics(
         (None, None) => match (first(&lifted), first(&slipping)) {
             (Some(t), _) => Verdict::LiftedOff { t },
             (None, Some(t)) => Verdict::Slipped { t },
-            (None, None) => Verdict::Balanced,
+            (None, None) => match distance {
+                Some(d) if travel_time.is_none() => Verdict::Stalled {
+                    travelled: travelled(&robot_x),
+                    distance: d,
+                },
+                _ => Verdict::Balanced,
+            },
         },
         (end, fall) => {
             let i = fall.unwrap_or(t.len().saturating_sub(1));
@@ -141,6 +175,8 @@ pub fn metrics(
             }
         }
     };
+    // A run that fell did not arrive, whatever distance it covered on the way down.
+    let travel_time = travel_time.filter(|_| !matches!(verdict, Verdict::Fell { .. }));
     Metrics {
         ise,
         travel_time,

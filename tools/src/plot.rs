@@ -14,6 +14,7 @@ use anyhow::{Context, Result, anyhow, bail};
 use plotters::coord::Shift;
 use plotters::coord::ranged1d::Ranged;
 use plotters::coord::types::RangedCoordf64;
+use plotters::element::DashedPathElement;
 use plotters::prelude::*;
 use plotters::style::text_anchor::{HPos, Pos, VPos};
 use plotters::style::{FontStyle, register_font};
@@ -39,14 +40,20 @@ impl<'a> RunSeries<'a> {
     }
 }
 
-/// One panel: which signal, its axis label (with unit), e.g. ("theta", "pitch θ [rad]").
+/// One panel: which signal, its axis label (with the unit drawn), and the factor from the
+/// signal's SI unit to it, e.g. ("plant.theta", "pitch θ [deg]", 180/π).
 #[derive(Debug, Clone, Copy)]
 pub struct Panel<'a> {
     /// Signal name looked up in every run's `signals`.
     pub signal: &'a str,
     /// Y-axis label, with unit.
     pub label: &'a str,
+    /// Drawn value = signal value × scale (1 for the signal's own unit).
+    pub scale: f64,
 }
+
+/// [`Panel::scale`] from rad (rad/s) to deg (deg/s).
+pub const DEGREES: f64 = 180.0 / std::f64::consts::PI;
 
 /// Figure width [px].
 pub const WIDTH: u32 = 1200;
@@ -88,6 +95,12 @@ const PALETTE: [RGBColor; 10] = [
     RGBColor(0xbc, 0xbd, 0x22),
     RGBColor(0x17, 0xbe, 0xcf),
 ];
+
+/// Dash pattern per run, (dash, gap) [px] or solid: beside the colour, so that runs whose
+/// curves coincide (baseline and gain-scheduled on flat ground) stay distinguishable and
+/// the figure reads in grey scale. A length of 4 against the palette's 10 makes the
+/// (colour, dash) pairs of 20 runs distinct.
+const DASHES: [Option<(u32, u32)>; 4] = [None, Some((14, 7)), Some((4, 5)), Some((22, 6))];
 
 /// Writes `<stem>.png` (1200 px wide, ~300 px per panel) and `<stem>.svg` with one panel per
 /// entry of `panels`, every run drawn in every panel (skipping a run that lacks the signal).
@@ -208,7 +221,12 @@ impl<'a> Figure<'a> {
                 let Some(values) = run.signal(panel.signal) else {
                     continue;
                 };
-                let segments = finite_segments(run.time, values);
+                let mut segments = finite_segments(run.time, values);
+                if panel.scale != 1.0 {
+                    for p in segments.iter_mut().flatten() {
+                        p.1 *= panel.scale;
+                    }
+                }
                 let total: usize = segments.iter().map(|s| s.len()).sum();
                 let mut reduced = Vec::with_capacity(segments.len());
                 for seg in segments {
@@ -483,10 +501,19 @@ fn draw<DB: DrawingBackend>(
         for line in &panel.lines {
             let color = PALETTE[line.run % PALETTE.len()];
             let style = color.stroke_width(LINE_WIDTH);
+            let dash = DASHES[line.run % DASHES.len()];
             for seg in &line.segments {
                 if seg.len() == 1 {
                     // An isolated sample would be an invisible line: mark it.
                     chart.draw_series(std::iter::once(Circle::new(seg[0], 3, color.filled())))?;
+                } else if let Some((on, off)) = dash {
+                    // Dashed lines need no join care: every dash is a short stroke.
+                    chart.draw_series(std::iter::once(DashedPathElement::new(
+                        seg.iter().copied(),
+                        on,
+                        off,
+                        style,
+                    )))?;
                 } else if joined {
                     chart.draw_series(LineSeries::new(seg.iter().copied(), style))?;
                 } else {
@@ -554,10 +581,16 @@ fn draw_legend<DB: DrawingBackend>(
         let mut x = (WIDTH as i32 - width) / 2;
         for &(run, w) in row {
             let color = PALETTE[run % PALETTE.len()];
-            area.draw(&PathElement::new(
-                vec![(x, y), (x + LEGEND_SAMPLE, y)],
-                color.stroke_width(3),
-            ))?;
+            let sample = vec![(x, y), (x + LEGEND_SAMPLE, y)];
+            match DASHES[run % DASHES.len()] {
+                Some((on, off)) => area.draw(&DashedPathElement::new(
+                    sample,
+                    on.min(11),
+                    off.min(5),
+                    color.stroke_width(3),
+                ))?,
+                None => area.draw(&PathElement::new(sample, color.stroke_width(3)))?,
+            }
             area.draw(&Text::new(
                 figure.run_labels[run],
                 (x + LEGEND_SAMPLE + LEGEND_GAP, y),
@@ -572,6 +605,33 @@ fn draw_legend<DB: DrawingBackend>(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_panel_draws_its_signal_times_its_scale() {
+        let time = [0.0, 1.0, 2.0];
+        let theta = [0.0, 0.5, -0.25];
+        let runs = [RunSeries {
+            label: "run",
+            time: &time,
+            signals: vec![("theta", &theta)],
+        }];
+        let panel = |scale| Panel {
+            signal: "theta",
+            label: "pitch",
+            scale,
+        };
+        let fig = Figure::prepare("t", &[panel(1.0), panel(DEGREES)], &runs).unwrap();
+        let peak = |k: usize| {
+            fig.panels[k].lines[0]
+                .segments
+                .iter()
+                .flatten()
+                .fold(f64::MIN, |m, p| m.max(p.1))
+        };
+        assert_eq!(peak(0), 0.5);
+        assert_eq!(peak(1), 0.5 * DEGREES);
+        assert!(fig.panels[1].y.end > 0.5 * DEGREES && fig.panels[1].y.start < -0.25 * DEGREES);
+    }
 
     #[test]
     fn decimation_keeps_peaks_and_bounds_the_count() {

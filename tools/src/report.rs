@@ -10,7 +10,7 @@ use anyhow::{Context, Result, anyhow};
 use crate::cosim::{ComponentSpec, CosimSpec, cosimulate};
 use crate::metrics::{Metrics, Verdict, metrics};
 use crate::output::{OutputDir, unique_names, write_text};
-use crate::plot::{Panel, RunSeries, plot_runs};
+use crate::plot::{DEGREES, Panel, RunSeries, plot_runs};
 use crate::scenario::{Run, ScenarioFile};
 use crate::trajectory::Trajectory;
 use twr_import::{OpenedFmu, open};
@@ -69,26 +69,40 @@ impl FmuCache {
 }
 
 /// The panels of the thesis-style transient figures.
-pub const PANELS: [Panel<'static>; 5] = [
+/// The last is the ISE, computed from the metrics; the others are recorded signals.
+/// Position and speed are the wheel centre's (the robot's), not the contact point's x
+/// and ẋ: in the bump's hollows the contact point runs ahead of the wheel (ẋ = 6 m/s
+/// while the robot rolls at 0.5 m/s).
+pub const PANELS: [Panel<'static>; 6] = [
     Panel {
         signal: "plant.theta",
-        label: "pitch θ [rad]",
+        label: "pitch θ [deg]",
+        scale: DEGREES,
     },
     Panel {
         signal: "plant.theta_dot",
-        label: "pitch rate θ̇ [rad/s]",
+        label: "pitch rate θ̇ [deg/s]",
+        scale: DEGREES,
     },
     Panel {
-        signal: "plant.x_dot",
-        label: "speed ẋ [m/s]",
+        signal: "plant.x_w",
+        label: "position x_w [m]",
+        scale: 1.0,
+    },
+    Panel {
+        signal: "plant.v_w",
+        label: "speed v_w [m/s]",
+        scale: 1.0,
     },
     Panel {
         signal: "controller.T",
         label: "torque T [N m]",
+        scale: 1.0,
     },
     Panel {
         signal: "ISE",
         label: "ISE [rad² s]",
+        scale: 1.0,
     },
 ];
 
@@ -145,7 +159,7 @@ pub fn run_scenario(
             Some((
                 r,
                 t.column("time")?,
-                PANELS[..4]
+                PANELS[..PANELS.len() - 1]
                     .iter()
                     .map(|p| t.column(p.signal).unwrap_or_default())
                     .collect::<Vec<_>>(),
@@ -156,7 +170,7 @@ pub fn run_scenario(
         let series: Vec<RunSeries> = columns
             .iter()
             .map(|(r, time, signals)| {
-                let mut s: Vec<(&str, &[f64])> = PANELS[..4]
+                let mut s: Vec<(&str, &[f64])> = PANELS[..PANELS.len() - 1]
                     .iter()
                     .zip(signals)
                     .map(|(p, v)| (p.signal, v.as_slice()))

@@ -199,7 +199,7 @@ fn infeasible_designs_fail_initialization_with_the_reason() {
             "6.227 deg",
         ),
         ("twr_pd", "TwrPd", &[("design_slope", -0.2)], "6.227 deg"),
-        ("twr_lfbc", "TwrLfbc", &[("k1", 1.0)], "`k1` = 1"),
+        ("twr_lfbc", "TwrLfbc", &[("guard", 0.75)], "`guard` = 0.75"),
         (
             "twr_gain_scheduled",
             "TwrGainScheduled",

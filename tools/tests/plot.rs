@@ -23,14 +23,17 @@ const PANELS: [Panel<'static>; 3] = [
     Panel {
         signal: "theta",
         label: "pitch θ [rad]",
+        scale: 1.0,
     },
     Panel {
         signal: "dtheta",
         label: "pitch rate dθ/dt [rad/s]",
+        scale: 1.0,
     },
     Panel {
         signal: "tau",
         label: "wheel torque τ [N·m]",
+        scale: 1.0,
     },
 ];
 
@@ -138,6 +141,7 @@ fn long_constant_and_missing_signals() {
     let psi = [Panel {
         signal: "psi",
         label: "yaw ψ [rad]",
+        scale: 1.0,
     }];
     let err = plot_runs(&dir.path().join("bad"), "Bad", &psi, &runs).unwrap_err();
     assert!(err.to_string().contains("psi"), "{err}");

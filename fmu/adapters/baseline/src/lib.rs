@@ -10,6 +10,7 @@ use twr_interface::controller::{
 use twr_interface::measured::{THETA, THETA_DOT, V_REF, X_DOT};
 use twr_interface::robot::{self, RobotKeys};
 use twr_model::dual::Dual;
+use twr_model::params::Requirement;
 
 const FEED: &[&str] = &["x_dot", "theta", "theta_dot", "v_ref"];
 const D: BaselineParams = BaselineParams::DEFAULT;
@@ -27,12 +28,12 @@ twr_interface::variables! {
     K4: f64 => Variable::real_calculated_parameter("N.m.s/rad", "LQR gain on theta_dot"),
     theta_e: f64 => Variable::real_calculated_parameter("rad", "Equilibrium pitch on the design slope"),
     T_e: f64 => Variable::real_calculated_parameter("N.m", "Holding torque on the design slope"),
-    design_slope: f64 => Variable::real_parameter(D.design_slope, "rad", "Slope the LQR is designed for (> 0 uphill)"),
-    Q1: f64 => Variable::real_parameter(D.weights.q[0], "1", "Q weight of the speed-error integral"),
-    Q2: f64 => Variable::real_parameter(D.weights.q[1], "1", "Q weight of the speed error"),
-    Q3: f64 => Variable::real_parameter(D.weights.q[2], "1", "Q weight of the pitch error"),
-    Q4: f64 => Variable::real_parameter(D.weights.q[3], "1", "Q weight of the pitch rate"),
-    R: f64 => Variable::real_parameter(D.weights.r, "1", "R weight of the torque"),
+    design_slope: f64 => Variable::real_parameter(D.design_slope, "rad", "Slope the LQR is designed for (> 0 uphill)").tunable(),
+    Q1: f64 => Variable::real_parameter(D.weights.q[0], "1", "Q weight of the speed-error integral").with_min(Requirement::NonNegative.min()).tunable(),
+    Q2: f64 => Variable::real_parameter(D.weights.q[1], "1", "Q weight of the speed error").with_min(Requirement::NonNegative.min()).tunable(),
+    Q3: f64 => Variable::real_parameter(D.weights.q[2], "1", "Q weight of the pitch error").with_min(Requirement::NonNegative.min()).tunable(),
+    Q4: f64 => Variable::real_parameter(D.weights.q[3], "1", "Q weight of the pitch rate").with_min(Requirement::NonNegative.min()).tunable(),
+    R: f64 => Variable::real_parameter(D.weights.r, "1", "R weight of the torque").with_min(Requirement::Positive.min()).tunable(),
     T_max: f64 => T_MAX,
     @preset,
     @robot,
@@ -97,3 +98,16 @@ impl ControllerFmu for TwrBaseline {
 const ROBOT: RobotKeys = RobotKeys::of(&TABLE);
 
 export_fmi2!(ControllerModel<TwrBaseline>);
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The modelDescription's min/max are the bounds initialize enforces.
+    #[test]
+    fn declared_bounds_agree_with_the_rules() {
+        let checked =
+            twr_fmi2::conformance::declared_bounds_agree::<ControllerModel<TwrBaseline>>().unwrap();
+        assert!(checked > 0);
+    }
+}

@@ -16,6 +16,7 @@ use twr_interface::measured::{ALPHA, PHI, THETA, THETA_DOT, V_REF, X_DOT};
 use twr_interface::robot::{self, RobotKeys};
 use twr_interface::terrain::{self, TerrainKeys};
 use twr_model::dual::Dual;
+use twr_model::params::Requirement;
 
 /// Where the scheduling angle comes from (items in the order of [`AlphaSource`]).
 pub static ALPHA_SOURCE: Enumeration = Enumeration {
@@ -56,11 +57,11 @@ twr_interface::variables! {
     alpha_min: f64 => Variable::real_parameter(D.alpha_min, "rad", "Smallest grid slope"),
     alpha_max: f64 => Variable::real_parameter(D.alpha_max, "rad", "Largest grid slope"),
     alpha_step: f64 => Variable::real_parameter(D.alpha_step, "rad", "Grid step"),
-    Q1: f64 => Variable::real_parameter(D.weights.q[0], "1", "Q weight of the speed-error integral"),
-    Q2: f64 => Variable::real_parameter(D.weights.q[1], "1", "Q weight of the speed error"),
-    Q3: f64 => Variable::real_parameter(D.weights.q[2], "1", "Q weight of the pitch error"),
-    Q4: f64 => Variable::real_parameter(D.weights.q[3], "1", "Q weight of the pitch rate"),
-    R: f64 => Variable::real_parameter(D.weights.r, "1", "R weight of the torque"),
+    Q1: f64 => Variable::real_parameter(D.weights.q[0], "1", "Q weight of the speed-error integral").with_min(Requirement::NonNegative.min()).tunable(),
+    Q2: f64 => Variable::real_parameter(D.weights.q[1], "1", "Q weight of the speed error").with_min(Requirement::NonNegative.min()).tunable(),
+    Q3: f64 => Variable::real_parameter(D.weights.q[2], "1", "Q weight of the pitch error").with_min(Requirement::NonNegative.min()).tunable(),
+    Q4: f64 => Variable::real_parameter(D.weights.q[3], "1", "Q weight of the pitch rate").with_min(Requirement::NonNegative.min()).tunable(),
+    R: f64 => Variable::real_parameter(D.weights.r, "1", "R weight of the torque").with_min(Requirement::Positive.min()).tunable(),
     alpha_source: i32 => Variable::enumeration_parameter(&ALPHA_SOURCE, 1, "Where the scheduling angle comes from"),
     @terrain,
     x0: f64 => Variable::real_parameter(0.0, "m", "Contact point at initialization (wheel_angle)"),
@@ -165,3 +166,17 @@ const ROBOT: RobotKeys = RobotKeys::of(&TABLE);
 const TERRAIN: TerrainKeys = TerrainKeys::of(&TABLE);
 
 export_fmi2!(ControllerModel<TwrGainScheduled>);
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The modelDescription's min/max are the bounds initialize enforces.
+    #[test]
+    fn declared_bounds_agree_with_the_rules() {
+        let checked =
+            twr_fmi2::conformance::declared_bounds_agree::<ControllerModel<TwrGainScheduled>>()
+                .unwrap();
+        assert!(checked > 0);
+    }
+}

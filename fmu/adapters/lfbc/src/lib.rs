@@ -10,6 +10,7 @@ use twr_interface::controller::{
 use twr_interface::measured::{ALPHA, THETA, THETA_DOT, V_REF, X_DOT};
 use twr_interface::robot::{self, RobotKeys};
 use twr_model::dual::Dual;
+use twr_model::params::Requirement;
 
 const FEED: &[&str] = &["x_dot", "theta", "theta_dot", "alpha", "v_ref"];
 const D: LfbcParams = LfbcParams::DEFAULT;
@@ -31,10 +32,10 @@ twr_interface::variables! {
     region_theta_min: f64 => Variable::real_calculated_parameter("rad", "Guaranteed region on the design slope: lower pitch bound"),
     region_theta_max: f64 => Variable::real_calculated_parameter("rad", "Guaranteed region on the design slope: upper pitch bound"),
     region_level: f64 => Variable::real_calculated_parameter("1", "Guaranteed region: states with V1 below this level and pitch within the bounds"),
-    k1: f64 => Variable::real_parameter(D.gains.k1, "1", "Gain k1 > 1 (law valid where k1 b_n^2 > 1)"),
-    kd: f64 => Variable::real_parameter(D.gains.kd, "1", "Gain kd > 0 (weight of V0)"),
-    kz: f64 => Variable::real_parameter(D.gains.kz, "1", "Gain kz > 0 (default 1/(3^1.5 sqrt(k1 - 1)) for k1 = 1.5)"),
-    guard: f64 => Variable::real_parameter(D.guard, "1", "Smallest k1 b_n^2 - 1 used in the law (fallback near the singular set)"),
+    k1: f64 => Variable::real_parameter(D.gains.k1, "1", "Gain k1 > 1 (law valid where k1 b_n^2 > 1)").with_min(1.0f64.next_up()).tunable(),
+    kd: f64 => Variable::real_parameter(D.gains.kd, "1", "Gain kd > 0 (weight of V0)").with_min(Requirement::Positive.min()).tunable(),
+    kz: f64 => Variable::real_parameter(D.gains.kz, "1", "Gain kz > 0 (default 1/(3^1.5 sqrt(k1 - 1)) for k1 = 1.5)").with_min(Requirement::Positive.min()).tunable(),
+    guard: f64 => Variable::real_parameter(D.guard, "1", "Smallest k1 b_n^2 - 1 used in the law (fallback near the singular set)").with_min(Requirement::Positive.min()).tunable(),
     design_slope: f64 => Variable::real_parameter(D.design_slope, "rad", "Slope at which the design values and the region are reported"),
     T_max: f64 => T_MAX,
     @preset,
@@ -113,3 +114,16 @@ impl ControllerFmu for TwrLfbc {
 const ROBOT: RobotKeys = RobotKeys::of(&TABLE);
 
 export_fmi2!(ControllerModel<TwrLfbc>);
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The modelDescription's min/max are the bounds initialize enforces.
+    #[test]
+    fn declared_bounds_agree_with_the_rules() {
+        let checked =
+            twr_fmi2::conformance::declared_bounds_agree::<ControllerModel<TwrLfbc>>().unwrap();
+        assert!(checked > 0);
+    }
+}

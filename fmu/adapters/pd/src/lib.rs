@@ -22,9 +22,9 @@ twr_interface::variables! {
     T: f64 => Variable::real_output("N.m", "Motor torque T = T_e + kp (theta - theta_e) + kd theta_dot, saturated at +-T_max").feedthrough(FEED),
     theta_e: f64 => Variable::real_calculated_parameter("rad", "Equilibrium pitch on the design slope"),
     T_e: f64 => Variable::real_calculated_parameter("N.m", "Holding torque on the design slope"),
-    kp: f64 => Variable::real_parameter(D.kp, "N.m/rad", "Proportional gain on the pitch error (must exceed the gravity stiffness to balance)"),
-    kd: f64 => Variable::real_parameter(D.kd, "N.m.s/rad", "Derivative gain on the pitch rate"),
-    design_slope: f64 => Variable::real_parameter(D.design_slope, "rad", "Slope whose equilibrium is held (> 0 uphill)"),
+    kp: f64 => Variable::real_parameter(D.kp, "N.m/rad", "Proportional gain on the pitch error (must exceed the gravity stiffness to balance)").tunable(),
+    kd: f64 => Variable::real_parameter(D.kd, "N.m.s/rad", "Derivative gain on the pitch rate").tunable(),
+    design_slope: f64 => Variable::real_parameter(D.design_slope, "rad", "Slope whose equilibrium is held (> 0 uphill)").tunable(),
     T_max: f64 => T_MAX,
     @preset,
     @robot,
@@ -80,3 +80,16 @@ impl ControllerFmu for TwrPd {
 const ROBOT: RobotKeys = RobotKeys::of(&TABLE);
 
 export_fmi2!(ControllerModel<TwrPd>);
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The modelDescription's min/max are the bounds initialize enforces.
+    #[test]
+    fn declared_bounds_agree_with_the_rules() {
+        let checked =
+            twr_fmi2::conformance::declared_bounds_agree::<ControllerModel<TwrPd>>().unwrap();
+        assert!(checked > 0);
+    }
+}

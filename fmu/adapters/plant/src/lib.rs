@@ -12,6 +12,7 @@ use twr_interface::robot::{self, RobotKeys};
 use twr_interface::terrain::{self, TerrainKeys};
 use twr_model::dopri5::Tolerance;
 use twr_model::dual::Dual;
+use twr_model::params::Requirement;
 use twr_model::stepper::{StepEnd, Stepper};
 use twr_model::{Num, Robot, STATE_DIM, State, TerrainKind, fall_margin, slope_limit};
 
@@ -30,7 +31,7 @@ const ON_DYNAMICS: &[&str] = &["T", "x", "x_dot", "theta", "theta_dot"];
 twr_interface::variables! {
     T: f64 => Variable::real_input(0.0, "N.m", "Total motor torque on the wheels, > 0 drives forward; the body receives -T; saturated at +-T_max"),
     x: f64 => Variable::real_output("m", "Horizontal position of the wheel-terrain contact point (continuous state)").dependencies(STATE_X),
-    x_dot: f64 => Variable::real_output("m/s", "Horizontal speed of the contact point (continuous state)").dependencies(STATE_X_DOT),
+    x_dot: f64 => Variable::real_output("m/s", "Horizontal speed of the contact point (continuous state); in a hollow the contact point moves faster than the robot: see v_w").dependencies(STATE_X_DOT),
     theta: f64 => Variable::real_output("rad", "Body pitch from vertical, > 0 with the centre of mass ahead of the axle (continuous state)").dependencies(STATE_THETA),
     theta_dot: f64 => Variable::real_output("rad/s", "Pitch rate (continuous state)").dependencies(STATE_THETA_DOT),
     phi: f64 => Variable::real_output("rad", "Wheel angle relative to the world, > 0 rolling forward (continuous state)").dependencies(STATE_PHI),
@@ -38,6 +39,9 @@ twr_interface::variables! {
     alpha: f64 => Variable::real_output("rad", "Contact angle atan f'(x), > 0 uphill toward +x").dependencies(STATE_X),
     alpha_dot: f64 => Variable::real_output("rad/s", "Rate of the contact angle").dependencies(ON_PATH),
     z: f64 => Variable::real_output("m", "Terrain height f(x) at the contact point").dependencies(STATE_X),
+    x_w: f64 => Variable::real_output("m", "Horizontal position of the wheel centre (axle) W = C + r n: where the robot is").dependencies(STATE_X),
+    z_w: f64 => Variable::real_output("m", "Height of the wheel centre W = C + r n").dependencies(STATE_X),
+    v_w: f64 => Variable::real_output("m/s", "Speed of the wheel centre along its path, sigma x_dot = r phi_dot, > 0 forward: the robot's speed (x_dot, the contact point's, runs ahead of it in hollows)").dependencies(ON_PATH),
     E: f64 => Variable::real_output("J", "Mechanical energy K + V, heights from z = 0").dependencies(ON_MOTION),
     P_motor: f64 => Variable::real_output("W", "Motor power T (phi_dot - theta_dot)").dependencies(ON_POWER),
     N: f64 => Variable::real_output("N", "Normal contact force (all wheels), <= 0 means lift-off").dependencies(ON_DYNAMICS),
@@ -47,15 +51,15 @@ twr_interface::variables! {
     slipping: bool => Variable::boolean_output("Friction cannot hold: |F_t| > mu N (under Model Exchange updated at events)").dependencies(ON_DYNAMICS),
     alpha_limit: f64 => Variable::real_calculated_parameter("rad", "Steepest slope with an equilibrium, asin(M l / ((M + n_w m) r))"),
     @robot,
-    mu: f64 => Variable::real_parameter(0.8, "1", "Coulomb friction coefficient wheel-ground, for the slipping flag"),
-    T_max: f64 => Variable::real_parameter(1000.0, "N.m", "Motor torque limit: T is saturated at +-T_max"),
+    mu: f64 => Variable::real_parameter(0.8, "1", "Coulomb friction coefficient wheel-ground, for the slipping flag").with_min(Requirement::NonNegative.min()).tunable(),
+    T_max: f64 => Variable::real_parameter(1000.0, "N.m", "Motor torque limit: T is saturated at +-T_max").with_min(Requirement::Positive.min()).tunable(),
     @terrain,
     x0: f64 => Variable::real_parameter(0.0, "m", "Initial x"),
     x_dot0: f64 => Variable::real_parameter(0.0, "m/s", "Initial x_dot"),
     theta0: f64 => Variable::real_parameter(0.0, "rad", "Initial pitch, |theta0 + alpha(x0)| < pi/2 (above the local ground)"),
     theta_dot0: f64 => Variable::real_parameter(0.0, "rad/s", "Initial pitch rate"),
     stop_on_fall: bool => Variable::boolean_parameter(true, "End the run at the instant the body reaches the ground (Co-Simulation: fmi2Discard; Model Exchange: terminateSimulation at the event)"),
-    rtol: f64 => Variable::real_parameter(1e-8, "1", "Relative tolerance of the adaptive integrator of doStep (the experiment's tolerance, if tighter, wins); unused under Model Exchange"),
+    rtol: f64 => Variable::real_parameter(1e-8, "1", "Relative tolerance of the adaptive integrator of doStep (the experiment's tolerance, if tighter, wins); unused under Model Exchange").with_min(Tolerance::MIN_RTOL).with_max(1.0f64.next_down()),
     @preset,
     der_x: f64 => Variable::real_derivative("x", "m/s", "Time derivative of x: x_dot").dependencies(STATE_X_DOT),
     der_x_dot: f64 => Variable::real_derivative("x_dot", "m/s2", "Time derivative of x_dot: the contact point's horizontal acceleration").dependencies(ON_DYNAMICS),
@@ -244,6 +248,7 @@ impl Model for Plant {
     fn update_outputs(&self, values: &mut Values) {
         let s = &self.stepper;
         let y = s.y();
+        let wheel_centre = s.robot().wheel_centre_of(y[0], &s.kinematics().geometry);
         let outputs = [
             (vr::x, y[0]),
             (vr::x_dot, y[1]),
@@ -254,6 +259,9 @@ impl Model for Plant {
             (vr::alpha, s.alpha()),
             (vr::alpha_dot, s.alpha_dot()),
             (vr::z, s.kinematics().geometry.z),
+            (vr::x_w, wheel_centre[0]),
+            (vr::z_w, wheel_centre[1]),
+            (vr::v_w, s.kinematics().geometry.sigma * y[1]),
             (vr::E, s.energy().total()),
             (vr::alpha_limit, self.alpha_limit),
         ];
@@ -429,6 +437,9 @@ impl Model for Plant {
                     u if u == vr::alpha.vr() => o.alpha.d,
                     u if u == vr::alpha_dot.vr() => o.alpha_dot.d,
                     u if u == vr::z.vr() => o.z.d,
+                    u if u == vr::x_w.vr() => o.wheel_centre[0].d,
+                    u if u == vr::z_w.vr() => o.wheel_centre[1].d,
+                    u if u == vr::v_w.vr() => o.wheel_speed.d,
                     u if u == vr::E.vr() => o.energy.d,
                     u if u == vr::P_motor.vr() => o.motor_power.d,
                     u if u == vr::N.vr() => o.normal.d,
@@ -453,3 +464,15 @@ const DERIVATIVES: [twr_fmi2::Key<f64>; STATE_DIM] = [
 ];
 
 export_fmi2!(Plant, model_exchange);
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The modelDescription's min/max are the bounds initialize enforces.
+    #[test]
+    fn declared_bounds_agree_with_the_rules() {
+        let checked = twr_fmi2::conformance::declared_bounds_agree::<Plant>().unwrap();
+        assert!(checked > 0);
+    }
+}

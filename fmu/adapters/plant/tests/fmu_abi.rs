@@ -231,12 +231,20 @@ fn the_start_pitch_is_bounded_relative_to_the_local_ground() {
 fn impossible_parameters_fail_initialization_with_the_reason() {
     let lib = library();
     type Setter = Box<dyn Fn(&Fmi2Instance)>;
-    let cases: [(&str, Setter, &str); 5] = [
-        (
-            "mass",
-            Box::new(|i| i.set_real(&[vr::M.vr()], &[-1.0]).unwrap()),
-            "`M` = -1",
-        ),
+    // Below a declared min: refused at once by fmi2SetReal, the value is not taken.
+    let inst = instance(&lib, "mass");
+    let err = inst
+        .set_real(&[vr::M.vr()], &[-1.0])
+        .unwrap_err()
+        .to_string();
+    assert!(
+        err.contains("`M`") && err.contains("below its minimum"),
+        "{err}"
+    );
+    inst.enter_initialization_mode().unwrap();
+    inst.exit_initialization_mode().unwrap();
+    // Rules of several parameters: refused by fmi2ExitInitializationMode.
+    let cases: [(&str, Setter, &str); 4] = [
         (
             "pitch",
             Box::new(|i| i.set_real(&[vr::theta0.vr()], &[1.6]).unwrap()),

@@ -13,7 +13,7 @@ use std::fmt::{self, Display};
 use crate::categories;
 use crate::model::Model;
 use crate::state_machine::{Interface, MachineState};
-use crate::variable::{BaseType, Causality, Enumeration, Variable};
+use crate::variable::{BaseType, Causality, Enumeration, VarType, Variable};
 
 /// The reason of a refused call (the function is added by the entry point).
 pub type CallError = String;
@@ -287,6 +287,11 @@ pub fn state_guid(found: &str, ours: &str) -> CallError {
     ))
 }
 
+/// A tunable parameter's new value does not rebuild the model (`why` from the model).
+pub fn retune_refused(why: &str) -> CallError {
+    format!("the new parameter value is refused, the old one is kept: {why}")
+}
+
 /// The saved parameters no longer initialize the model (`why` from the model).
 pub fn state_parameters(why: &str) -> CallError {
     format!("argument `FMUstate`: the saved parameters are invalid: {why}")
@@ -440,10 +445,17 @@ pub fn catalog<M: Model>() -> Vec<ErrorDoc> {
             when: "NaN or ±Inf",
             example: not_finite(v, f64::NAN),
         });
+    }
+    // Only variables that have bounds, with their own bounds.
+    let bounded_real = vars.iter().find_map(|v| match v.ty {
+        VarType::Real { min: Some(min), .. } => Some((v, min)),
+        _ => None,
+    });
+    if let Some((v, min)) = bounded_real {
         docs.push(ErrorDoc {
             functions: "fmi2SetReal",
             when: "outside the variable's min/max",
-            example: below_minimum(v, -1.0, 0.0),
+            example: below_minimum(v, if min > 0.0 { 0.0 } else { min - 1.0 }, min),
         });
     }
     if let Some((v, e)) = enumeration {
@@ -453,11 +465,29 @@ pub fn catalog<M: Model>() -> Vec<ErrorDoc> {
             example: not_an_item(v, 0, e),
         });
     }
-    if let Some(v) = integer {
+    let bounded_integer = vars.iter().find_map(|v| match v.ty {
+        VarType::Integer { min, max } if min.is_some() || max.is_some() => Some((v, min, max)),
+        _ => None,
+    });
+    if let Some((v, min, max)) = bounded_integer {
+        let outside = min.map_or_else(
+            || max.unwrap_or(0).saturating_add(1),
+            |m| m.saturating_sub(1),
+        );
         docs.push(ErrorDoc {
             functions: "fmi2SetInteger",
             when: "outside the variable's min/max",
-            example: integer_out_of_range(v, -1, Some(1), Some(4)),
+            example: integer_out_of_range(v, outside, min, max),
+        });
+    }
+    if vars
+        .iter()
+        .any(|v| v.variability == crate::variable::Variability::Tunable)
+    {
+        docs.push(ErrorDoc {
+            functions: "fmi2Set* of a tunable parameter after initialization",
+            when: "the new value breaks a parameter rule: the value is not taken, the model continues with the old one",
+            example: retune_refused("<the rule's message, as fmi2ExitInitializationMode gives it>"),
         });
     }
     if let Some(v) = string {

@@ -426,6 +426,20 @@ impl<M: Model> Instance<M> {
         let only_inputs = vrs
             .iter()
             .all(|&vr| M::variables()[vr as usize].causality == Causality::Input);
+        if !only_inputs && self.model.is_some() {
+            // Tunable parameters after initialization (`settable` admitted only those):
+            // the model is rebuilt from the new values and continues from its state, as
+            // fmi2SetFMUstate does. A refused value leaves values and model as they were.
+            let mut values = self.values.clone();
+            for (i, &vr) in vrs.iter().enumerate() {
+                *values.slot_mut(vr) = value(i);
+            }
+            let model = self.retuned(&values)?;
+            self.values = values;
+            self.model = Some(model);
+            self.outputs_stale = true;
+            return Ok(());
+        }
         if only_inputs && self.model.is_some() && M::SPLIT_FEEDTHROUGH {
             self.feedthrough_stale = true;
         } else {
@@ -436,6 +450,21 @@ impl<M: Model> Instance<M> {
             *self.values.slot_mut(vr) = value(i);
         }
         Ok(())
+    }
+
+    /// The model built from `values` (tuned parameters) with the current model's dynamic
+    /// state carried over.
+    fn retuned(&self, values: &Values) -> Result<M, CallError> {
+        let current = self.model.as_ref().expect("called with a model");
+        let mut saved = ByteWriter::new();
+        current.save(&mut saved);
+        let saved = saved.into_bytes();
+        let mut model =
+            M::initialize(values, &self.experiment).map_err(|e| errors::retune_refused(&e))?;
+        model
+            .restore(&mut ByteReader::new(&saved))
+            .map_err(|e| errors::retune_refused(&e))?;
+        Ok(model)
     }
 
     /// fmi2SetReal: rejects NaN, ±Inf and values outside [min, max].

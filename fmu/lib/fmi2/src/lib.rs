@@ -8,6 +8,7 @@
 
 pub mod bytes;
 pub mod categories;
+pub mod conformance;
 mod docs;
 pub mod errors;
 mod export;

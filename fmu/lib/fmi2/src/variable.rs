@@ -171,6 +171,13 @@ pub enum Start {
     String(&'static str),
 }
 
+/// `x` as an Integer bound (a compile-time error in a const if it is not whole).
+const fn whole(x: f64) -> i32 {
+    let i = x as i32;
+    assert!(i as f64 == x, "an Integer bound must be a whole number");
+    i
+}
+
 /// One scalar variable of an FMU.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Variable {
@@ -388,6 +395,55 @@ impl Variable {
     /// states) and on nothing else.
     pub const fn dependencies(mut self, knowns: &'static [&'static str]) -> Self {
         self.depends_on = knowns;
+        self
+    }
+
+    /// The same Real or Integer variable with the smallest value it accepts (`min`):
+    /// fmi2SetReal/fmi2SetInteger refuse anything below. An Integer's bound must be a
+    /// whole number.
+    pub const fn with_min(mut self, min: f64) -> Self {
+        self.ty = match self.ty {
+            VarType::Real { unit, max, .. } => VarType::Real {
+                unit,
+                min: Some(min),
+                max,
+            },
+            VarType::Integer { max, .. } => VarType::Integer {
+                min: Some(whole(min)),
+                max,
+            },
+            _ => panic!("min/max apply to Real and Integer variables"),
+        };
+        self
+    }
+
+    /// The same Real or Integer variable with the largest value it accepts (`max`).
+    pub const fn with_max(mut self, max: f64) -> Self {
+        self.ty = match self.ty {
+            VarType::Real { unit, min, .. } => VarType::Real {
+                unit,
+                min,
+                max: Some(max),
+            },
+            VarType::Integer { min, .. } => VarType::Integer {
+                min,
+                max: Some(whole(max)),
+            },
+            _ => panic!("min/max apply to Real and Integer variables"),
+        };
+        self
+    }
+
+    /// The same parameter, tunable: it may be set between steps (Co-Simulation) and in
+    /// event mode (Model Exchange); the glue then rebuilds the model from the new
+    /// parameters and carries its dynamic state over ([`crate::Model::save`]/`restore`),
+    /// so whatever depends on the parameter (gains, limits) is derived again.
+    pub const fn tunable(mut self) -> Self {
+        assert!(
+            matches!(self.causality, Causality::Parameter),
+            "only parameters are tunable"
+        );
+        self.variability = Variability::Tunable;
         self
     }
 

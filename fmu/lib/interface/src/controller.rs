@@ -11,6 +11,7 @@ use twr_fmi2::{
     DefaultExperiment, Experiment, Key, Model, ModelInfo, ParameterRule, StepOutcome, Values,
 };
 use twr_model::dual::Dual;
+use twr_model::params::Requirement;
 
 use crate::measured::MeasurementKeys;
 
@@ -137,7 +138,9 @@ pub const T_MAX: Variable = Variable::real_parameter(
     DEFAULT_TORQUE_LIMIT,
     "N.m",
     "Torque limit (default not binding)",
-);
+)
+.with_min(Requirement::Positive.min())
+.tunable();
 
 /// The rule of `T_max`.
 pub const TORQUE_LIMIT_RULES: &[ParameterRule] = &[ParameterRule {

@@ -38,32 +38,41 @@ pub const PRESET_VARIABLE: Variable = Variable::enumeration_parameter(
     "Robot parameters: custom (the values below) or a named preset",
 );
 /// `M` [kg].
-pub const M: Variable = Variable::real_parameter(T21.M, "kg", "Body mass");
+pub const M: Variable =
+    Variable::real_parameter(T21.M, "kg", "Body mass").with_min(Params::requirement_of("M").min());
 /// `I_p` [kg m²].
 pub const I_P: Variable = Variable::real_parameter(
     T21.I_p,
     "kg.m2",
     "Body pitch inertia about its centre of mass",
-);
+)
+.with_min(Params::requirement_of("I_p").min());
 /// `l` [m].
-pub const L: Variable = Variable::real_parameter(T21.l, "m", "Axle to body centre of mass");
+pub const L: Variable = Variable::real_parameter(T21.l, "m", "Axle to body centre of mass")
+    .with_min(Params::requirement_of("l").min());
 /// `m` [kg], per wheel.
-pub const WHEEL_MASS: Variable = Variable::real_parameter(T21.m, "kg", "Mass of one wheel");
+pub const WHEEL_MASS: Variable = Variable::real_parameter(T21.m, "kg", "Mass of one wheel")
+    .with_min(Params::requirement_of("m").min());
 /// `I` [kg m²], per wheel.
 pub const WHEEL_INERTIA: Variable =
-    Variable::real_parameter(T21.I, "kg.m2", "Spin inertia of one wheel");
+    Variable::real_parameter(T21.I, "kg.m2", "Spin inertia of one wheel")
+        .with_min(Params::requirement_of("I").min());
 /// `r` [m].
-pub const R: Variable = Variable::real_parameter(T21.r, "m", "Wheel radius");
+pub const R: Variable = Variable::real_parameter(T21.r, "m", "Wheel radius")
+    .with_min(Params::requirement_of("r").min());
 /// `n_w`.
-pub const N_W: Variable = Variable::integer_parameter(T21.n_w as i32, "Number of wheels");
+pub const N_W: Variable = Variable::integer_parameter(T21.n_w as i32, "Number of wheels")
+    .with_min(Params::requirement_of("n_w").min());
 /// `g` [m/s²].
-pub const G: Variable = Variable::real_parameter(T21.g, "m/s2", "Gravitational acceleration");
+pub const G: Variable = Variable::real_parameter(T21.g, "m/s2", "Gravitational acceleration")
+    .with_min(Params::requirement_of("g").min());
 /// `b` [N m s/rad].
 pub const B: Variable = Variable::real_parameter(
     T21.b,
     "N.m.s/rad",
     "Viscous friction between body and wheels (total); the Table 2-1 motors have 0.0584",
-);
+)
+.with_min(Params::requirement_of("b").min());
 
 /// The robot group's declarations, spliced by [`crate::variables!`] for `@robot`.
 #[doc(hidden)]

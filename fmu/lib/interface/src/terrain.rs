@@ -4,7 +4,7 @@
 use twr_fmi2::variable::{Enumeration, Variable};
 use twr_fmi2::{Key, ParameterRule, Values};
 use twr_model::TerrainKind;
-use twr_model::terrain::{Kind, TerrainSpec};
+use twr_model::terrain::{Kind, MAX_SLOPE, MIN_FEATURE, TerrainSpec};
 
 /// Every kind of [`Kind::ALL`] with its description, in order.
 const KIND_ITEMS: [(&str, &str); Kind::ALL.len()] = {
@@ -42,7 +42,9 @@ pub const KIND: Variable =
     Variable::enumeration_parameter(&TERRAIN, item_of(D.kind), "Terrain kind");
 /// `slope` [rad].
 pub const SLOPE: Variable =
-    Variable::real_parameter(D.slope, "rad", "Slope of the incline, > 0 uphill toward +x");
+    Variable::real_parameter(D.slope, "rad", "Slope of the incline, > 0 uphill toward +x")
+        .with_min(-MAX_SLOPE)
+        .with_max(MAX_SLOPE);
 /// `bump_height` [m].
 pub const BUMP_HEIGHT: Variable =
     Variable::real_parameter(D.bump_height, "m", "Crest height of the bump");
@@ -51,7 +53,8 @@ pub const BUMP_CENTER: Variable =
     Variable::real_parameter(D.bump_center, "m", "Centre of the bump");
 /// `bump_half_width` [m].
 pub const BUMP_HALF_WIDTH: Variable =
-    Variable::real_parameter(D.bump_half_width, "m", "Half-width of the bump");
+    Variable::real_parameter(D.bump_half_width, "m", "Half-width of the bump")
+        .with_min(MIN_FEATURE);
 /// `wave_height` [m].
 pub const WAVE_HEIGHT: Variable = Variable::real_parameter(
     D.wave_height,
@@ -60,7 +63,8 @@ pub const WAVE_HEIGHT: Variable = Variable::real_parameter(
 );
 /// `wavelength` [m].
 pub const WAVELENGTH: Variable =
-    Variable::real_parameter(D.wavelength, "m", "Wavelength of the wavy footpath");
+    Variable::real_parameter(D.wavelength, "m", "Wavelength of the wavy footpath")
+        .with_min(MIN_FEATURE);
 /// `table_points` [m].
 pub const TABLE_POINTS: Variable = Variable::string_parameter(
     D.table_points,
@@ -71,7 +75,8 @@ pub const TABLE_SMOOTHING: Variable = Variable::real_parameter(
     D.table_smoothing,
     "m",
     "Gaussian smoothing width of the table terrain",
-);
+)
+.with_min(MIN_FEATURE);
 
 /// The terrain group's declarations, spliced by [`crate::variables!`] for `@terrain`.
 #[doc(hidden)]

@@ -129,7 +129,18 @@ impl Requirement {
         }
     }
 
-    fn holds(self, value: f64) -> bool {
+    /// The smallest value that satisfies the requirement: an FMU's `min` for the
+    /// parameter (`> 0` is the smallest positive double, 5e-324).
+    pub const fn min(self) -> f64 {
+        match self {
+            Requirement::Positive => f64::from_bits(1),
+            Requirement::NonNegative => 0.0,
+            Requirement::AtLeastOne => 1.0,
+        }
+    }
+
+    /// Whether `value` satisfies the requirement.
+    pub fn holds(self, value: f64) -> bool {
         match self {
             Requirement::Positive => value.is_finite() && value > 0.0,
             Requirement::NonNegative => value.is_finite() && value >= 0.0,
@@ -218,6 +229,23 @@ impl Params {
         },
     ];
 
+    /// The requirement [`Params::RULES`] places on the parameter `name` (a compile-time
+    /// error in a const if no rule names it).
+    pub const fn requirement_of(name: &str) -> Requirement {
+        let mut i = 0;
+        while i < Self::RULES.len() {
+            let mut j = 0;
+            while j < Self::RULES[i].parameters.len() {
+                if const_str_eq(Self::RULES[i].parameters[j], name) {
+                    return Self::RULES[i].requirement;
+                }
+                j += 1;
+            }
+            i += 1;
+        }
+        panic!("Params::RULES names no such parameter")
+    }
+
     /// Table 2-1 of the thesis (MODEL.md §10), with b = 0.
     pub const fn table_2_1() -> Self {
         Self::TABLE_2_1
@@ -281,6 +309,22 @@ impl Params {
     pub fn J(&self) -> f64 {
         self.M * self.l * self.l + self.I_p
     }
+}
+
+/// `a == b` in a const context.
+const fn const_str_eq(a: &str, b: &str) -> bool {
+    let (a, b) = (a.as_bytes(), b.as_bytes());
+    if a.len() != b.len() {
+        return false;
+    }
+    let mut i = 0;
+    while i < a.len() {
+        if a[i] != b[i] {
+            return false;
+        }
+        i += 1;
+    }
+    true
 }
 
 #[cfg(test)]

@@ -347,11 +347,13 @@ impl<T: Terrain> Robot<T> {
 
     /// Wheel-centre position W = C + r n [m] (x, z).
     pub fn wheel_centre(&self, x: f64) -> [f64; 2] {
-        let g = self.geometry(x);
-        [
-            x - self.params.r * g.sin_alpha,
-            g.z + self.params.r * g.cos_alpha,
-        ]
+        self.wheel_centre_of(x, &self.geometry(x))
+    }
+
+    /// Wheel-centre position W = C + r n [m] (x, z) from the geometry `g` at `x`.
+    pub fn wheel_centre_of<S: Scalar>(&self, x: S, g: &ContactGeometry<S>) -> [S; 2] {
+        let r = self.params.r;
+        [x - g.sin_alpha * r, g.z + g.cos_alpha * r]
     }
 
     /// Body centre-of-mass position P = W + l (sin θ, cos θ) [m] (x, z).
@@ -441,6 +443,8 @@ impl<T: Terrain> Robot<T> {
             alpha: g.alpha_of(),
             alpha_dot: g.dalpha_dx * x_dot,
             z: g.z,
+            wheel_centre: self.wheel_centre_of(x, &g),
+            wheel_speed: g.sigma * x_dot,
             energy: self.energy_of(&g, sin_t, cos_t, x_dot, theta_dot).total(),
             motor_power: torque * (wheel_rate - theta_dot),
             normal: contact.normal,
@@ -463,6 +467,10 @@ pub struct Observables<S = f64> {
     pub alpha_dot: S,
     /// f(x) [m].
     pub z: S,
+    /// Wheel centre W = C + r n [m] (x, z).
+    pub wheel_centre: [S; 2],
+    /// Speed of the wheel centre along its path, ẇ = σ ẋ [m/s] (signed, > 0 forward).
+    pub wheel_speed: S,
     /// E = K + V [J].
     pub energy: S,
     /// T (φ̇ − θ̇) [W].

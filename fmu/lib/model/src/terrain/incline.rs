@@ -4,6 +4,9 @@ use super::{Extent, Profile, Terrain};
 use crate::ParamError;
 use std::f64::consts::FRAC_PI_2;
 
+/// The steepest slope accepted [rad]: the largest double below π/2.
+pub const MAX_SLOPE: f64 = FRAC_PI_2.next_down();
+
 /// A plane z = tan(β) x through the origin; β > 0 rises toward +x (uphill).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Incline {
@@ -14,7 +17,7 @@ pub struct Incline {
 impl Incline {
     /// A plane of slope `slope` = β [rad], |β| < π/2.
     pub fn new(slope: f64) -> Result<Self, ParamError> {
-        if !(slope.is_finite() && slope.abs() < FRAC_PI_2) {
+        if !(slope.is_finite() && slope.abs() <= MAX_SLOPE) {
             return Err(ParamError {
                 name: "slope",
                 value: slope,

@@ -9,7 +9,7 @@ mod wavy;
 
 pub use bump::Bump;
 pub use flat::Flat;
-pub use incline::Incline;
+pub use incline::{Incline, MAX_SLOPE};
 pub use spec::{TerrainSpec, parse_points};
 pub use table::Table;
 pub use wavy::Wavy;
