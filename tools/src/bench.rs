@@ -279,6 +279,8 @@ pub fn through_fmus(
         stop_time: duration,
         step: STEP,
         yes: false,
+        scheme: Default::default(),
+        wire_by_name: true,
     };
     let trajectory = cosimulate(&spec)?;
     let last = |name: &str| -> Result<f64> {

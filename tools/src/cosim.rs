@@ -8,6 +8,7 @@ use anyhow::{Context, Result};
 use twr_import::OpenedFmu;
 
 use crate::limits;
+pub use crate::master::Scheme;
 use crate::master::{Master, parse_start_values};
 pub use crate::signal::Signal;
 use crate::simulate::Recorder;
@@ -44,6 +45,11 @@ pub struct CosimSpec<'a> {
     pub step: f64,
     /// Run even when the run is very long (see [`crate::limits::confirm_run`]).
     pub yes: bool,
+    /// How outputs reach inputs (see [`crate::master`]).
+    pub scheme: Scheme,
+    /// Also wire every input to the output of the same name of another component (off
+    /// for an SSP, whose connections are all listed).
+    pub wire_by_name: bool,
 }
 
 /// Runs the co-simulation; the trajectory's columns are `time`, then each component's
@@ -62,7 +68,13 @@ pub fn cosimulate_to(spec: &CosimSpec, sink: &mut dyn RowSink) -> Result<EndReas
         .iter()
         .map(|c| (c.name.clone(), c.fmu))
         .collect();
-    let mut master = Master::new(&components, &spec.connections, &spec.signals)?;
+    let mut master = Master::wired(
+        &components,
+        &spec.connections,
+        &spec.signals,
+        spec.wire_by_name,
+    )?;
+    master.set_scheme(spec.scheme);
     let mut start_values = Vec::new();
     let mut recorders = Vec::new();
     for c in &spec.components {

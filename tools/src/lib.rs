@@ -23,6 +23,7 @@ pub mod reproduce;
 pub mod scenario;
 pub mod signal;
 pub mod simulate;
+pub mod ssp;
 pub mod trajectory;
 
 pub use fmu_archive::pack;

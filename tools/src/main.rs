@@ -36,6 +36,37 @@ struct Cli {
     max_ratio: f64,
 }
 
+/// `--scheme`.
+#[derive(Clone, Copy, ValueEnum)]
+enum SchemeArg {
+    GaussSeidel,
+    Jacobi,
+}
+
+impl From<SchemeArg> for twr_tools::master::Scheme {
+    fn from(s: SchemeArg) -> Self {
+        match s {
+            SchemeArg::GaussSeidel => twr_tools::master::Scheme::GaussSeidel,
+            SchemeArg::Jacobi => twr_tools::master::Scheme::Jacobi,
+        }
+    }
+}
+
+/// What `twr cosim` runs.
+enum CosimSystem {
+    /// An SSP archive, with a parameter set chosen instead of the bound ones.
+    Ssp {
+        path: PathBuf,
+        parameter_set: Option<String>,
+    },
+    /// A plant and a controller FMU wired by name, plus explicit connections.
+    Pair {
+        plant: PathBuf,
+        controller: PathBuf,
+        connect: Vec<String>,
+    },
+}
+
 #[derive(Clone, Copy, ValueEnum)]
 enum Profile {
     Release,
@@ -79,27 +110,44 @@ enum Command {
     },
     /// Co-simulate a plant FMU with a controller FMU: inputs wired to outputs of the same
     /// name, fixed communication step; per step: controller inputs from the plant, the
-    /// controller's T to the plant, record, then step the plant and the controller.
+    /// controller's T to the plant, record, then step the plant and the controller. Or a
+    /// closed loop packed as SSP (`twr pack` writes one per controller): its FMUs, its
+    /// connections and its parameter set.
     Cosim {
+        /// A closed loop as an SSP 1.0 archive, instead of --plant and --controller.
+        #[arg(value_name = "SYSTEM.ssp", conflicts_with_all = ["plant", "controller", "connect"], required_unless_present_all = ["plant", "controller"])]
+        ssp: Option<PathBuf>,
         /// The plant .fmu.
-        #[arg(long)]
-        plant: PathBuf,
+        #[arg(long, requires = "controller")]
+        plant: Option<PathBuf>,
         /// The controller .fmu.
-        #[arg(long)]
-        controller: PathBuf,
-        /// A start value, COMPONENT.NAME=VALUE (COMPONENT: plant or controller; repeatable;
-        /// NAME_deg=VALUE in degrees for an angle NAME).
+        #[arg(long, requires = "plant")]
+        controller: Option<PathBuf>,
+        /// With an SSP: the parameter set NAME of the archive (resources/NAME.ssv) or a
+        /// .ssv file, instead of the sets its system binds.
+        #[arg(long, value_name = "NAME|FILE.ssv", requires = "ssp")]
+        parameter_set: Option<String>,
+        /// A start value, COMPONENT.NAME=VALUE (COMPONENT: plant or controller, or an
+        /// element of the SSP; repeatable; NAME_deg=VALUE in degrees for an angle NAME);
+        /// applied after the parameter set.
         #[arg(long = "set", value_name = "COMPONENT.NAME=VALUE")]
         set: Vec<String>,
         /// Explicit connection FROM=TO, e.g. plant.theta=controller.theta (repeatable).
         #[arg(long = "connect", value_name = "FROM=TO")]
         connect: Vec<String>,
-        /// Constant speed reference for controller.v_ref [m/s].
-        #[arg(long, default_value_t = 0.0)]
-        v_ref: f64,
-        /// Stop time [s].
-        #[arg(long, default_value_t = 10.0)]
-        stop: f64,
+        /// Constant speed reference for controller.v_ref [m/s] [default: 0; with an SSP:
+        /// the parameter set's start value].
+        #[arg(long)]
+        v_ref: Option<f64>,
+        /// How outputs reach inputs at a communication point: gauss-seidel (the
+        /// controller's torque from this step's measurement) or jacobi (every output of
+        /// the last step at once; inputs at their start values before the first step, as
+        /// fmpy's SSP master).
+        #[arg(long, value_enum, default_value_t = SchemeArg::GaussSeidel)]
+        scheme: SchemeArg,
+        /// Stop time [s] [default: 10; with an SSP: its DefaultExperiment's].
+        #[arg(long)]
+        stop: Option<f64>,
         /// Communication step [s].
         #[arg(long, default_value_t = 1e-3)]
         step: f64,
@@ -416,27 +464,39 @@ fn run(cli: Cli) -> Result<()> {
             for path in &report.packed {
                 println!("packed {}", path.display());
             }
+            for path in twr_tools::registry::pack_closed_loops(&report.packed, &out)? {
+                println!("packed {}", path.display());
+            }
             Ok(())
         }
         Command::Cosim {
+            ssp,
             plant,
             controller,
+            parameter_set,
             set,
             connect,
             v_ref,
+            scheme,
             stop,
             step,
             out,
             yes,
-        } => cosim_command(
-            &plant,
-            &controller,
-            &set,
-            &connect,
-            (v_ref, stop, step),
-            &out,
-            yes,
-        ),
+        } => {
+            let system = match (ssp, plant, controller) {
+                (Some(ssp), _, _) => CosimSystem::Ssp {
+                    path: ssp,
+                    parameter_set,
+                },
+                (None, Some(plant), Some(controller)) => CosimSystem::Pair {
+                    plant,
+                    controller,
+                    connect,
+                },
+                _ => anyhow::bail!("give SYSTEM.ssp, or --plant and --controller"),
+            };
+            cosim_command(&system, &set, (v_ref, scheme.into(), stop, step), &out, yes)
+        }
         Command::Run {
             scenarios,
             fmu_dir,
@@ -637,20 +697,68 @@ fn run(cli: Cli) -> Result<()> {
     }
 }
 
-/// `twr cosim`: the plant and the controller through the master, every output recorded.
+/// `twr cosim`: the plant and the controller (or the SSP's components) through the
+/// master, every output recorded.
 fn cosim_command(
-    plant: &Path,
-    controller: &Path,
+    system: &CosimSystem,
     set: &[String],
-    connect: &[String],
-    (v_ref, stop, step): (f64, f64, f64),
+    (v_ref, scheme, stop, step): (Option<f64>, twr_tools::master::Scheme, Option<f64>, f64),
     out: &Path,
     yes: bool,
 ) -> Result<()> {
+    use twr_import::OpenedFmu;
     use twr_tools::cosim::{ComponentSpec, CosimSpec, Signal, cosimulate_to};
-    let plant_fmu = twr_import::open(plant)?;
-    let controller_fmu = twr_import::open(controller)?;
-    let mut start = [Vec::new(), Vec::new()];
+    use twr_tools::ssp::OpenedSsp;
+    // The components (name, FMU), their start values, connections, stop time.
+    let pair: Vec<OpenedFmu>;
+    let ssp: OpenedSsp;
+    let (names, fmus, mut start, connections, default_stop, by_name) = match system {
+        CosimSystem::Pair {
+            plant,
+            controller,
+            connect,
+        } => {
+            pair = vec![twr_import::open(plant)?, twr_import::open(controller)?];
+            let connections = connect
+                .iter()
+                .map(|c| {
+                    c.split_once('=')
+                        .map(|(a, b)| (a.to_owned(), b.to_owned()))
+                        .ok_or_else(|| anyhow!("--connect {c}: expected FROM=TO"))
+                })
+                .collect::<Result<Vec<_>>>()?;
+            (
+                vec!["plant".into(), "controller".into()],
+                pair.iter().collect::<Vec<&OpenedFmu>>(),
+                vec![Vec::<(String, String)>::new(), Vec::new()],
+                connections,
+                10.0,
+                true,
+            )
+        }
+        CosimSystem::Ssp {
+            path,
+            parameter_set,
+        } => {
+            ssp = OpenedSsp::open(path)?;
+            let sets = match parameter_set {
+                Some(name) => vec![ssp.parameter_set(name)?],
+                None => ssp.bound_sets()?,
+            };
+            (
+                ssp.system
+                    .components
+                    .iter()
+                    .map(|c| c.name.clone())
+                    .collect(),
+                ssp.fmus.iter().collect(),
+                ssp.start_values(&sets)?,
+                ssp.connections(),
+                ssp.system.stop_time.unwrap_or(10.0),
+                false,
+            )
+        }
+    };
     for s in set {
         let (path, value) = s
             .split_once('=')
@@ -658,56 +766,52 @@ fn cosim_command(
         let (component, name) = path
             .split_once('.')
             .ok_or_else(|| anyhow!("--set {s}: expected COMPONENT.NAME=VALUE"))?;
-        let i = match component {
-            "plant" => 0,
-            "controller" => 1,
-            other => anyhow::bail!("--set {s}: unknown component {other} (plant or controller)"),
-        };
+        let i = names.iter().position(|n| n == component).ok_or_else(|| {
+            anyhow!(
+                "--set {s}: unknown component {component} ({})",
+                names.join(" or ")
+            )
+        })?;
         start[i].push(twr_tools::simulate::start_value_arg(&format!(
             "{name}={value}"
         ))?);
     }
-    let connections = connect
-        .iter()
-        .map(|c| {
-            c.split_once('=')
-                .map(|(a, b)| (a.to_owned(), b.to_owned()))
-                .ok_or_else(|| anyhow!("--connect {c}: expected FROM=TO"))
-        })
-        .collect::<Result<Vec<_>>>()?;
-    let [plant_start, controller_start] = start;
+    // A speed reference signal: given, or 0 for a pair (an SSP's set holds its own).
+    let v_ref = v_ref.or(by_name.then_some(0.0));
+    let signals = match (v_ref, names.iter().position(|n| n == "controller")) {
+        (Some(v), Some(c)) if fmus[c].model_description.find("v_ref").is_some() => {
+            vec![("controller.v_ref".to_owned(), Signal::Constant(v))]
+        }
+        _ => Vec::new(),
+    };
     let spec = CosimSpec {
-        components: vec![
-            ComponentSpec {
-                name: "plant".into(),
-                fmu: &plant_fmu,
-                start_values: plant_start,
+        components: names
+            .iter()
+            .zip(&fmus)
+            .zip(start)
+            .map(|((name, fmu), start_values)| ComponentSpec {
+                name: name.clone(),
+                fmu,
+                start_values,
                 record: None,
-            },
-            ComponentSpec {
-                name: "controller".into(),
-                fmu: &controller_fmu,
-                start_values: controller_start,
-                record: None,
-            },
-        ],
+            })
+            .collect(),
         connections,
-        signals: if controller_fmu.model_description.find("v_ref").is_some() {
-            vec![("controller.v_ref".into(), Signal::Constant(v_ref))]
-        } else {
-            Vec::new()
-        },
+        signals,
         start_time: 0.0,
-        stop_time: stop,
+        stop_time: stop.unwrap_or(default_stop),
         step,
         yes,
+        scheme,
+        wire_by_name: by_name,
     };
     let mut csv = CsvStream::create(out)?;
     let ended = cosimulate_to(&spec, &mut csv)?;
     let rows = csv.finish()?;
     println!(
-        "{} steps, {ended}; wrote {}",
+        "{} steps ({}), {ended}; wrote {}",
         rows.saturating_sub(1),
+        scheme.name(),
         out.display()
     );
     Ok(())

@@ -12,6 +12,13 @@
 //!    fresh when the plant reads it ([`Master::propagate`]);
 //! 3. the caller reads what it needs (records a row, checks a criterion);
 //! 4. every component does fmi2DoStep(t_k, h), in list order ([`Master::step`]).
+//!
+//! That is the Gauss-Seidel scheme ([`Scheme::GaussSeidel`], the default). With
+//! [`Scheme::Jacobi`] every input is set from the outputs as they were after the last
+//! step, all read before any is set (no input sees a value set in the same exchange), and
+//! before the first step the inputs keep their start values: the scheme of fmpy's SSP
+//! master (`fmpy.ssp.simulation.simulate_ssp`), whose connectors start at 0.0, the start
+//! value of every connected input of our FMUs.
 
 use std::collections::{HashMap, HashSet};
 use std::sync::Arc;
@@ -26,6 +33,28 @@ use crate::signal::Signal;
 use crate::simulate::{
     StartValue, apply_start_values, settable_in_initialization_mode, settable_in_instantiated,
 };
+
+/// The order in which outputs reach inputs at a communication point.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum Scheme {
+    /// In propagation order: a component's inputs are set from outputs that may depend
+    /// on inputs set just before (a direct-feedthrough torque computed from this step's
+    /// measurement).
+    #[default]
+    GaussSeidel,
+    /// All outputs read, then all inputs set; none before the first step.
+    Jacobi,
+}
+
+impl Scheme {
+    /// The CLI name.
+    pub fn name(self) -> &'static str {
+        match self {
+            Scheme::GaussSeidel => "gauss-seidel",
+            Scheme::Jacobi => "jacobi",
+        }
+    }
+}
 
 /// Where an input's value comes from.
 enum Source {
@@ -66,6 +95,8 @@ enum BatchSource {
         component: usize,
         vr: u32,
         base: BaseType,
+        /// The value read (Booleans as 0/1), for the Jacobi scheme's second phase.
+        held: i32,
     },
     /// External signals, in the order of `vrs`.
     Signals {
@@ -160,6 +191,7 @@ fn batches(wires: Vec<Wire>) -> Result<(Vec<Batch>, Vec<SignalSlot>)> {
                         component,
                         vr,
                         base,
+                        held: 0,
                     },
                 };
                 out.push(Batch {
@@ -214,6 +246,9 @@ pub struct Master<'a> {
     signal_slots: Vec<(String, usize, usize)>,
     /// The instances have been initialized since they were created (a new run resets).
     used: bool,
+    scheme: Scheme,
+    /// A step was taken since the run started (Jacobi: exchanges begin after it).
+    stepped: bool,
 }
 
 impl<'a> Master<'a> {
@@ -225,6 +260,18 @@ impl<'a> Master<'a> {
         components: &[(String, &'a OpenedFmu)],
         connections: &[(String, String)],
         signals: &[(String, Signal)],
+    ) -> Result<Self> {
+        Self::wired(components, connections, signals, true)
+    }
+
+    /// [`Master::new`], with the by-name wiring only if `by_name` (a system description
+    /// such as an SSP lists every connection: an input it does not connect keeps its
+    /// start value).
+    pub fn wired(
+        components: &[(String, &'a OpenedFmu)],
+        connections: &[(String, String)],
+        signals: &[(String, Signal)],
+        by_name: bool,
     ) -> Result<Self> {
         let index: HashMap<&str, usize> = components
             .iter()
@@ -283,7 +330,7 @@ impl<'a> Master<'a> {
                 Source::Signal(to.clone(), signal.clone()),
             )?;
         }
-        for t in 0..components.len() {
+        for t in (0..components.len()).filter(|_| by_name) {
             for input in md_of(t)
                 .variables
                 .iter()
@@ -341,7 +388,14 @@ impl<'a> Master<'a> {
             batches,
             signal_slots,
             used: false,
+            scheme: Scheme::GaussSeidel,
+            stepped: false,
         })
+    }
+
+    /// Uses `scheme` from the next run on.
+    pub fn set_scheme(&mut self, scheme: Scheme) {
+        self.scheme = scheme;
     }
 
     /// The components, in list order.
@@ -417,6 +471,7 @@ impl<'a> Master<'a> {
         stop: f64,
     ) -> Result<()> {
         let reset = std::mem::replace(&mut self.used, true);
+        self.stepped = false;
         for batch in &mut self.batches {
             if let BatchSource::Signals { last, .. } = &mut batch.from {
                 *last = None;
@@ -449,9 +504,30 @@ impl<'a> Master<'a> {
         Ok(())
     }
 
-    /// Sets every connected input from its source at time `t` (in propagation order).
+    /// Sets every connected input from its source at time `t`: in propagation order
+    /// (Gauss-Seidel), or all outputs read first and none before the first step (Jacobi).
     pub fn propagate(&mut self, t: f64) -> Result<()> {
         let live = &self.components;
+        let jacobi = self.scheme == Scheme::Jacobi;
+        if jacobi {
+            // Phase 1: every output as the last step left it.
+            for batch in self.batches.iter_mut().filter(|_| self.stepped) {
+                match &mut batch.from {
+                    BatchSource::Reals {
+                        component,
+                        vrs,
+                        buffer,
+                    } => live[*component].instance.get_real(vrs, buffer)?,
+                    BatchSource::Other {
+                        component,
+                        vr,
+                        base,
+                        held,
+                    } => *held = read_other(&live[*component].instance, *vr, *base)?,
+                    BatchSource::Signals { .. } => {}
+                }
+            }
+        }
         for batch in &mut self.batches {
             let target = &live[batch.target].instance;
             match &mut batch.from {
@@ -478,32 +554,30 @@ impl<'a> Master<'a> {
                         }
                     }
                 }
+                // Jacobi: the inputs keep their start values until the first step.
+                _ if jacobi && !self.stepped => {}
                 BatchSource::Reals {
                     component,
                     vrs,
                     buffer,
                 } => {
-                    live[*component].instance.get_real(vrs, buffer)?;
+                    if !jacobi {
+                        live[*component].instance.get_real(vrs, buffer)?;
+                    }
                     target.set_real(&batch.vrs, buffer)?;
                 }
                 BatchSource::Other {
                     component,
                     vr,
                     base,
+                    held,
                 } => {
-                    let source = &live[*component].instance;
+                    if !jacobi {
+                        *held = read_other(&live[*component].instance, *vr, *base)?;
+                    }
                     match base {
-                        BaseType::Boolean => {
-                            let mut v = [false];
-                            source.get_boolean(&[*vr], &mut v)?;
-                            target.set_boolean(&batch.vrs, &v)?;
-                        }
-                        BaseType::Integer => {
-                            let mut v = [0];
-                            source.get_integer(&[*vr], &mut v)?;
-                            target.set_integer(&batch.vrs, &v)?;
-                        }
-                        other => bail!("cannot connect a {other:?} output"),
+                        BaseType::Boolean => target.set_boolean(&batch.vrs, &[*held != 0])?,
+                        _ => target.set_integer(&batch.vrs, &[*held])?,
                     }
                 }
             }
@@ -514,6 +588,7 @@ impl<'a> Master<'a> {
     /// fmi2DoStep(t, h) of every component in list order. `Some` if one returned
     /// fmi2Discard (the others after it are not stepped): the run ends there.
     pub fn step(&mut self, t: f64, h: f64) -> Result<Option<Ended>> {
+        self.stepped = true;
         for (i, c) in self.components.iter().enumerate() {
             let status = c
                 .instance
@@ -552,6 +627,23 @@ impl<'a> Master<'a> {
     pub fn model_description(&self, i: usize) -> &ModelDescription {
         &self.components[i].fmu.model_description
     }
+}
+
+/// A Boolean (as 0/1) or Integer output of `source`.
+fn read_other(source: &Fmi2Instance, vr: u32, base: BaseType) -> Result<i32> {
+    Ok(match base {
+        BaseType::Boolean => {
+            let mut v = [false];
+            source.get_boolean(&[vr], &mut v)?;
+            i32::from(v[0])
+        }
+        BaseType::Integer => {
+            let mut v = [0];
+            source.get_integer(&[vr], &mut v)?;
+            v[0]
+        }
+        other => bail!("cannot connect a {other:?} output"),
+    })
 }
 
 /// Parses start values `(name, text)` against `md`.

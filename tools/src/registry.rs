@@ -167,6 +167,44 @@ pub struct PackReport {
     pub skipped: Vec<String>,
 }
 
+/// The scenario files whose runs become the closed loops' parameter sets: the demo's
+/// first (its flat-ground run is the set each system binds), then the thesis chapters'.
+pub fn scenario_suites() -> Vec<(&'static str, &'static str)> {
+    crate::demo::SUITE
+        .iter()
+        .chain(crate::reproduce::TRANSIENTS.iter())
+        .copied()
+        .collect()
+}
+
+/// Writes one `.ssp` per plant + controller pair among `packed` (the `.fmu` archives
+/// [`pack_registered_with`] wrote) into `out_dir` (see [`crate::ssp`]); returns them.
+pub fn pack_closed_loops(packed: &[PathBuf], out_dir: &Path) -> Result<Vec<PathBuf>> {
+    let archive = |entry: &RegistryEntry| {
+        packed
+            .iter()
+            .find(|p| p.file_stem().is_some_and(|s| s == entry.model_identifier))
+    };
+    let suites = scenario_suites();
+    let mut out = Vec::new();
+    for plant in REGISTRY.iter().filter(|e| e.kind == FmuKind::Plant) {
+        let Some(plant_fmu) = archive(plant) else {
+            continue;
+        };
+        for controller in REGISTRY.iter().filter(|e| e.kind == FmuKind::Controller) {
+            if let Some(controller_fmu) = archive(controller) {
+                out.push(crate::ssp::pack_closed_loop(
+                    plant_fmu,
+                    controller_fmu,
+                    &suites,
+                    out_dir,
+                )?);
+            }
+        }
+    }
+    Ok(out)
+}
+
 /// Packs every entry whose library is found in one of `profile_dirs` (first match wins)
 /// into `out_dir`; fails when none is built, naming the cargo command that builds them.
 pub fn pack_registered(

@@ -229,6 +229,8 @@ fn simulate_run(
         stop_time: run.stop_time,
         step: run.step,
         yes,
+        scheme: Default::default(),
+        wire_by_name: true,
     };
     let trajectory = cosimulate(&spec).with_context(|| format!("run {}", run.name))?;
     let m = metrics(&trajectory, &run.params, run.distance, run.settle_tolerance);

@@ -31,6 +31,8 @@ fn spec<'a>(
         stop_time: 1.0,
         step: 1e-3,
         yes: false,
+        scheme: Default::default(),
+        wire_by_name: true,
     }
 }
 

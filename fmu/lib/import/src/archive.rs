@@ -80,10 +80,15 @@ pub fn set_limits(limits: ArchiveLimits) {
     *LIMITS.write().unwrap_or_else(|e| e.into_inner()) = limits;
 }
 
+/// The limits of [`set_limits`] (the defaults unless set), for other archives a tool
+/// unpacks the same way (an SSP holding FMUs).
+pub fn limits() -> ArchiveLimits {
+    *LIMITS.read().unwrap_or_else(|e| e.into_inner())
+}
+
 /// [`open_with`] the limits of [`set_limits`] (the defaults unless set).
 pub fn open(fmu_path: &Path) -> Result<OpenedFmu> {
-    let limits = *LIMITS.read().unwrap_or_else(|e| e.into_inner());
-    open_with(fmu_path, &limits)
+    open_with(fmu_path, &limits())
 }
 
 /// Unpacks an `.fmu` (or takes an already unpacked directory), parses its model

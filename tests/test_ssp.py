@@ -1,0 +1,156 @@
+"""The closed loops `twr pack` writes as SSP 1.0 archives (one per controller), against
+fmpy's SSP master `fmpy.ssp.simulation.simulate_ssp`:
+
+- SystemStructure.ssd and every .ssv validate against the SSP 1.0 XSDs fmpy ships;
+- a parameter set with a non-default start (theta0 = 5 deg) applied through its .ssv:
+  fmpy (steps every component, then exchanges: Jacobi, connectors at 0.0 before the
+  first exchange) equals `twr cosim X.ssp --scheme jacobi` bit for bit on every plant
+  output the system connects; `twr cosim X.ssp` (Gauss-Seidel, the default) differs by
+  the one-step lag of the torque, which is printed;
+- `twr cosim X.ssp --parameter-set NAME` equals `twr cosim --plant --controller` with
+  the same start values.
+
+fmpy quirks the comparison accounts for (fmpy 0.3.32): its time accumulates (t += h), so
+the step is 2^-10 s, exact in binary, for both; its row k holds the values after the
+step from t_k, which are our row k + 1; it sets an Enumeration with int(value), so the
+set's item names are given to it as numbers; it does not apply the .ssd's parameter
+bindings, so the set is passed as `parameter_set`.
+"""
+
+import os
+import subprocess
+import tempfile
+import zipfile
+from pathlib import Path
+
+import numpy as np
+import pytest
+from fmpy import read_model_description
+from fmpy.ssp.simulation import simulate_ssp
+from fmpy.ssp.ssd import read_ssd, read_ssv
+from fmpy.util import read_csv
+from lxml import etree
+
+import fmpy.ssp.ssd as fmpy_ssd
+
+from twr_support import FMU_DIR, BUILD_HINT, twr_binary, FMU_IDS
+
+SCHEMA = Path(fmpy_ssd.__file__).parent / "schema"
+STEP = 2.0**-10
+STOP = 2.0
+CONTROLLERS = [i for i in FMU_IDS if i != "TwrPlant"]
+
+
+def ssp(controller: str) -> Path:
+    path = FMU_DIR / f"TwrPlant-{controller}.ssp"
+    if not path.is_file():
+        pytest.fail(f"{path} not found; {BUILD_HINT}")
+    return path
+
+
+def twr(*args: str) -> None:
+    run = subprocess.run([str(twr_binary()), *args], capture_output=True, text=True, timeout=300)
+    assert run.returncode == 0, run.stderr
+
+
+@pytest.mark.parametrize("controller", CONTROLLERS)
+def test_ssd_and_ssv_are_valid_ssp_1_0(controller):
+    ssd_schema = etree.XMLSchema(file=str(SCHEMA / "SystemStructureDescription.xsd"))
+    ssv_schema = etree.XMLSchema(file=str(SCHEMA / "SystemStructureParameterValues.xsd"))
+    with zipfile.ZipFile(ssp(controller)) as z:
+        names = z.namelist()
+        ssd = etree.fromstring(z.read("SystemStructure.ssd"))
+        assert ssd_schema.validate(ssd), ssd_schema.error_log
+        sets = [n for n in names if n.endswith(".ssv")]
+        assert f"resources/flat-{controller_run(controller)}.ssv" in sets, sets
+        for name in sets:
+            root = etree.fromstring(z.read(name))
+            assert ssv_schema.validate(root), (name, ssv_schema.error_log)
+        assert {"resources/TwrPlant.fmu", f"resources/{controller}.fmu"} <= set(names)
+    # fmpy reads it (validating again) and finds both components and the connections.
+    system = read_ssd(str(ssp(controller))).system
+    assert [c.name for c in system.elements] == ["plant", "controller"]
+    assert any(c.startConnector == "T" and c.endElement == "plant" for c in system.connections)
+
+
+def controller_run(controller: str) -> str:
+    """The run-name suffix of the demo scenarios (flat-baseline, flat-lfbc, ...)."""
+    return {
+        "TwrBaseline": "baseline",
+        "TwrGainScheduled": "gain-scheduled",
+        "TwrLfbc": "lfbc",
+        "TwrPd": "pd",
+    }[controller]
+
+
+def fmpy_parameter_set(path: Path, name: str):
+    """The set as fmpy reads it, with Enumeration item names turned into the numbers
+    fmpy's set_value needs (it calls int(value))."""
+    parameter_set = read_ssv(str(path), resource=f"resources/{name}.ssv")
+    with zipfile.ZipFile(path) as z, tempfile.TemporaryDirectory() as tmp:
+        mds = {}
+        for member in z.namelist():
+            if member.endswith(".fmu"):
+                target = Path(tmp) / Path(member).name
+                target.write_bytes(z.read(member))
+                md = read_model_description(str(target))
+                mds[md.coSimulation.modelIdentifier] = md
+    plant = mds.pop("TwrPlant")
+    (controller,) = mds.values()
+    by_element = {"plant": plant, "controller": controller}
+    for p in parameter_set.parameters:
+        element, variable = p.name.split(".", 1)
+        v = next(v for v in by_element[element].modelVariables if v.name == variable)
+        if p.type == "Enumeration":
+            items = v.declaredType.items
+            p.value = str(next(i.value for i in items if i.name == p.value))
+        assert p.type != "Boolean", "fmpy 0.3.32 sets every Boolean string to True"
+    return parameter_set
+
+
+@pytest.mark.parametrize("controller", CONTROLLERS)
+def test_fmpy_ssp_master_equals_twr_cosim_jacobi(controller, tmp_path):
+    path = ssp(controller)
+    name = f"flat-{controller_run(controller)}"
+    parameter_set = fmpy_parameter_set(path, name)
+    theta0 = next(float(p.value) for p in parameter_set.parameters if p.name == "plant.theta0")
+    assert theta0 == pytest.approx(np.radians(5.0), abs=1e-15)
+    ours = {}
+    for scheme in ("jacobi", "gauss-seidel"):
+        out = tmp_path / f"{scheme}.csv"
+        twr("cosim", str(path), "--parameter-set", name, "--scheme", scheme,
+            "--stop", repr(STOP), "--step", repr(STEP), "-o", str(out))
+        ours[scheme] = read_csv(str(out))
+    fmpy_rows = simulate_ssp(str(path), stop_time=STOP, step_size=STEP, parameter_set=parameter_set)
+    assert len(fmpy_rows) == round(STOP / STEP)
+    jacobi, seidel = ours["jacobi"], ours["gauss-seidel"]
+    assert len(jacobi) == len(fmpy_rows) + 1
+    assert jacobi["plant.theta"][0] == theta0, "the set's theta0 was applied"
+    compared = []
+    for column in fmpy_rows.dtype.names[1:]:
+        element, connector = column.split(".", 1)
+        if element != "plant" or column not in jacobi.dtype.names:
+            continue
+        # fmpy row k: after the step from t_k = our row k + 1.
+        theirs, mine = fmpy_rows[column], jacobi[column][1:]
+        assert np.array_equal(theirs, mine), (
+            f"{column}: fmpy and twr --scheme jacobi differ by up to {np.max(np.abs(theirs - mine)):.3e}")
+        compared.append(column)
+    assert "plant.theta" in compared and "plant.x_dot" in compared, compared
+    # The two schemes: the same loop, the torque one step later under Jacobi.
+    d_theta = np.max(np.abs(jacobi["plant.theta"] - seidel["plant.theta"]))
+    d_speed = np.max(np.abs(jacobi["plant.x_dot"] - seidel["plant.x_dot"]))
+    print(f"{controller}: Jacobi vs Gauss-Seidel over {STOP} s at h = 2^-10 s: "
+          f"max |d theta| = {d_theta:.3e} rad, max |d x_dot| = {d_speed:.3e} m/s")
+    assert 0 < d_theta < 0.01, d_theta
+
+
+def test_a_parameter_set_equals_the_same_start_values_on_the_command_line(tmp_path):
+    path = ssp("TwrLfbc")
+    a, b = tmp_path / "ssp.csv", tmp_path / "pair.csv"
+    twr("cosim", str(path), "--parameter-set", "bump-lfbc", "--stop", "3", "-o", str(a))
+    twr("cosim", "--plant", str(FMU_DIR / "TwrPlant.fmu"), "--controller", str(FMU_DIR / "TwrLfbc.fmu"),
+        "--set", "plant.M=45", "--set", "plant.I_p=1.3", "--set", "plant.l=0.19",
+        "--set", "plant.terrain=bump", "--set", "controller.preset=chapter-4",
+        "--v-ref", "0.5", "--stop", "3", "-o", str(b))
+    assert a.read_bytes() == b.read_bytes()

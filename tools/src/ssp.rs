@@ -1,0 +1,909 @@
+//! Closed loops as SSP 1.0 archives (System Structure and Parameterization): one `.ssp`
+//! per plant + controller pair, written by `twr pack`, read by `twr cosim`.
+//!
+//! An archive holds `SystemStructure.ssd` (the system `closed_loop` with the components
+//! `plant` and `controller`, their connectors and the connections: every controller input
+//! that is a plant output, and the controller's outputs into the plant's inputs of the
+//! same name), the two FMUs under `resources/`, and one parameter set (`.ssv`) per thesis
+//! scenario run of that controller under `resources/`, named after the run. The system
+//! binds the first set (the demo's flat-ground run); the others are alternatives a user
+//! picks (`twr cosim X.ssp --parameter-set bump-lfbc`, or fmpy's
+//! `simulate_ssp(..., parameter_set=read_ssv(...))`).
+//!
+//! A parameter set holds the scenario's start values as `plant.NAME` / `controller.NAME`,
+//! typed by the model descriptions (Real with unit, Integer, Boolean, String, Enumeration
+//! by item name), and the speed reference `controller.v_ref` when constant: the
+//! controller's `v_ref` is an input no connection drives, so it keeps that start value.
+
+use std::collections::BTreeMap;
+use std::fs::{self, File};
+use std::io::{self, Write};
+use std::path::{Path, PathBuf};
+
+use anyhow::{Context, Result, anyhow, bail};
+use quick_xml::Writer;
+use quick_xml::events::{BytesDecl, BytesEnd, BytesStart, Event};
+use twr_import::model_description::{Causality, ModelDescription, VariableKind};
+use zip::write::SimpleFileOptions;
+use zip::{CompressionMethod, ZipWriter};
+
+use crate::scenario::ScenarioFile;
+use crate::signal::Signal;
+
+const NS_SSD: &str = "http://ssp-standard.org/SSP1/SystemStructureDescription";
+const NS_SSC: &str = "http://ssp-standard.org/SSP1/SystemStructureCommon";
+const NS_SSV: &str = "http://ssp-standard.org/SSP1/SystemStructureParameterValues";
+/// The MIME type of an FMU component (SSP 1.0, 5.3.2).
+const FMU_TYPE: &str = "application/x-fmu-sharedlibrary";
+
+/// One typed parameter value of a set.
+#[derive(Clone, Debug, PartialEq)]
+pub enum ParameterValue {
+    /// `<ssv:Real value unit>`.
+    Real(f64, Option<String>),
+    /// `<ssv:Integer>`.
+    Integer(i32),
+    /// `<ssv:Boolean>`.
+    Boolean(bool),
+    /// `<ssv:String>`.
+    String(String),
+    /// `<ssv:Enumeration>`: the item name.
+    Enumeration(String),
+}
+
+impl ParameterValue {
+    /// The value as start-value text for [`crate::simulate::StartValue::parse`].
+    pub fn text(&self) -> String {
+        match self {
+            ParameterValue::Real(x, _) => format!("{x:?}"),
+            ParameterValue::Integer(i) => i.to_string(),
+            ParameterValue::Boolean(b) => b.to_string(),
+            ParameterValue::String(s) | ParameterValue::Enumeration(s) => s.clone(),
+        }
+    }
+}
+
+/// A parameter set (one `.ssv`): names are `component.variable`.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ParameterSet {
+    /// The set's name (the file is `resources/<name>.ssv`).
+    pub name: String,
+    /// `(component.variable, value)` in file order.
+    pub parameters: Vec<(String, ParameterValue)>,
+}
+
+/// One component of a system.
+#[derive(Clone, Debug, PartialEq)]
+pub struct SspComponent {
+    /// Element name (`plant`, `controller`).
+    pub name: String,
+    /// The FMU's path inside the archive (`resources/TwrPlant.fmu`).
+    pub source: String,
+}
+
+/// A connection `from` (element, connector) → `to` (element, connector).
+pub type SspConnection = ((String, String), (String, String));
+
+/// A system read from (or written to) an `.ssp`.
+#[derive(Clone, Debug, PartialEq)]
+pub struct SspSystem {
+    /// The components in document order (the plant first in ours).
+    pub components: Vec<SspComponent>,
+    /// The connections.
+    pub connections: Vec<SspConnection>,
+    /// The parameter sets bound to the system, in order (later ones win).
+    pub bound: Vec<String>,
+    /// `DefaultExperiment` start and stop time [s], if given.
+    pub start_time: Option<f64>,
+    /// See `start_time`.
+    pub stop_time: Option<f64>,
+}
+
+type Out = Writer<Vec<u8>>;
+
+fn start(name: &str, attrs: &[(&str, &str)]) -> BytesStart<'static> {
+    let mut e = BytesStart::new(name.to_owned());
+    e.extend_attributes(attrs.iter().copied());
+    e
+}
+
+fn open(w: &mut Out, name: &str, attrs: &[(&str, &str)]) -> io::Result<()> {
+    w.write_event(Event::Start(start(name, attrs)))
+}
+
+fn close(w: &mut Out, name: &str) -> io::Result<()> {
+    w.write_event(Event::End(BytesEnd::new(name)))
+}
+
+fn empty(w: &mut Out, name: &str, attrs: &[(&str, &str)]) -> io::Result<()> {
+    w.write_event(Event::Empty(start(name, attrs)))
+}
+
+fn document(body: impl FnOnce(&mut Out) -> io::Result<()>) -> String {
+    let mut w = Writer::new_with_indent(Vec::new(), b' ', 2);
+    let written = w
+        .write_event(Event::Decl(BytesDecl::new("1.0", Some("UTF-8"), None)))
+        .and_then(|()| body(&mut w));
+    written.expect("writing to a Vec cannot fail");
+    let mut text = String::from_utf8(w.into_inner()).expect("the writer writes UTF-8");
+    text.push('\n');
+    text
+}
+
+/// The connections of the closed loop by name: every controller input that is a plant
+/// output of the same type, and every plant input that is a controller output.
+pub fn closed_loop_connections(
+    plant: &ModelDescription,
+    controller: &ModelDescription,
+) -> Vec<SspConnection> {
+    let mut out = Vec::new();
+    let mut wire = |from: (&str, &ModelDescription), to: (&str, &ModelDescription)| {
+        for input in
+            to.1.variables
+                .iter()
+                .filter(|v| v.causality == Causality::Input)
+        {
+            if let Some(output) = from.1.find(&input.name).filter(|v| {
+                v.causality == Causality::Output && v.kind.base_type() == input.kind.base_type()
+            }) {
+                out.push((
+                    (from.0.to_owned(), output.name.clone()),
+                    (to.0.to_owned(), input.name.clone()),
+                ));
+            }
+        }
+    };
+    wire(("plant", plant), ("controller", controller));
+    wire(("controller", controller), ("plant", plant));
+    out
+}
+
+/// The type element of a connector or a parameter's unit, from the model description.
+fn unit_of(md: &ModelDescription, name: &str) -> Option<String> {
+    md.find(name)
+        .and_then(|v| md.unit_of(v))
+        .filter(|u| !u.is_empty())
+        .map(str::to_owned)
+}
+
+/// `SystemStructure.ssd` of the closed loop of `plant` and `controller`.
+pub fn system_structure(
+    plant: (&ModelDescription, &str),
+    controller: (&ModelDescription, &str),
+    default_set: Option<&str>,
+    stop_time: f64,
+) -> String {
+    let connections = closed_loop_connections(plant.0, controller.0);
+    let name = format!(
+        "{}_{}",
+        plant.0.model_name.replace(' ', "_"),
+        controller.0.model_name.replace(' ', "_")
+    );
+    document(|w| {
+        open(
+            w,
+            "ssd:SystemStructureDescription",
+            &[
+                ("xmlns:ssc", NS_SSC),
+                ("xmlns:ssd", NS_SSD),
+                ("version", "1.0"),
+                ("name", &name),
+                ("generationTool", concat!("twr ", env!("CARGO_PKG_VERSION"))),
+            ],
+        )?;
+        open(
+            w,
+            "ssd:System",
+            &[
+                ("name", "closed_loop"),
+                (
+                    "description",
+                    "The plant and the controller, each controller input fed by the plant output of the same name, the plant's torque T by the controller",
+                ),
+            ],
+        )?;
+        if let Some(set) = default_set {
+            open(w, "ssd:ParameterBindings", &[])?;
+            empty(
+                w,
+                "ssd:ParameterBinding",
+                &[
+                    ("type", "application/x-ssp-parameter-set"),
+                    ("source", &format!("resources/{set}.ssv")),
+                ],
+            )?;
+            close(w, "ssd:ParameterBindings")?;
+        }
+        open(w, "ssd:Elements", &[])?;
+        for (element, (md, source)) in [("plant", plant), ("controller", controller)] {
+            open(
+                w,
+                "ssd:Component",
+                &[("name", element), ("type", FMU_TYPE), ("source", source)],
+            )?;
+            open(w, "ssd:Connectors", &[])?;
+            for v in md.variables.iter().filter(|v| {
+                connections.iter().any(|(f, t)| {
+                    (f.0 == element && f.1 == v.name) || (t.0 == element && t.1 == v.name)
+                })
+            }) {
+                let kind = if v.causality == Causality::Input {
+                    "input"
+                } else {
+                    "output"
+                };
+                open(w, "ssd:Connector", &[("name", &v.name), ("kind", kind)])?;
+                match (&v.kind, unit_of(md, &v.name)) {
+                    (VariableKind::Real { .. }, Some(unit)) => {
+                        empty(w, "ssc:Real", &[("unit", &unit)])?
+                    }
+                    (VariableKind::Real { .. }, None) => empty(w, "ssc:Real", &[])?,
+                    (VariableKind::Integer { .. }, _) => empty(w, "ssc:Integer", &[])?,
+                    (VariableKind::Boolean { .. }, _) => empty(w, "ssc:Boolean", &[])?,
+                    _ => {}
+                }
+                close(w, "ssd:Connector")?;
+            }
+            close(w, "ssd:Connectors")?;
+            close(w, "ssd:Component")?;
+        }
+        close(w, "ssd:Elements")?;
+        open(w, "ssd:Connections", &[])?;
+        for ((fe, fc), (te, tc)) in &connections {
+            empty(
+                w,
+                "ssd:Connection",
+                &[
+                    ("startElement", fe),
+                    ("startConnector", fc),
+                    ("endElement", te),
+                    ("endConnector", tc),
+                ],
+            )?;
+        }
+        close(w, "ssd:Connections")?;
+        close(w, "ssd:System")?;
+        empty(
+            w,
+            "ssd:DefaultExperiment",
+            &[
+                ("startTime", "0.0"),
+                ("stopTime", &format!("{stop_time:?}")),
+            ],
+        )?;
+        close(w, "ssd:SystemStructureDescription")
+    })
+}
+
+/// A parameter set as an `.ssv` document.
+pub fn parameter_values(set: &ParameterSet) -> String {
+    document(|w| {
+        open(
+            w,
+            "ssv:ParameterSet",
+            &[
+                ("xmlns:ssc", NS_SSC),
+                ("xmlns:ssv", NS_SSV),
+                ("version", "1.0"),
+                ("name", &set.name),
+            ],
+        )?;
+        open(w, "ssv:Parameters", &[])?;
+        for (name, value) in &set.parameters {
+            open(w, "ssv:Parameter", &[("name", name)])?;
+            match value {
+                ParameterValue::Real(x, unit) => {
+                    let x = format!("{x:?}");
+                    let mut attrs = vec![("value", x.as_str())];
+                    if let Some(u) = unit {
+                        attrs.push(("unit", u));
+                    }
+                    empty(w, "ssv:Real", &attrs)?;
+                }
+                ParameterValue::Integer(i) => {
+                    empty(w, "ssv:Integer", &[("value", &i.to_string())])?
+                }
+                ParameterValue::Boolean(b) => {
+                    empty(w, "ssv:Boolean", &[("value", &b.to_string())])?
+                }
+                ParameterValue::String(s) => empty(w, "ssv:String", &[("value", s)])?,
+                ParameterValue::Enumeration(s) => empty(w, "ssv:Enumeration", &[("value", s)])?,
+            }
+            close(w, "ssv:Parameter")?;
+        }
+        close(w, "ssv:Parameters")?;
+        close(w, "ssv:ParameterSet")
+    })
+}
+
+/// The value `text` of variable `name` of `md`, typed for a parameter set.
+fn typed(md: &ModelDescription, name: &str, text: &str) -> Result<ParameterValue> {
+    let v = md
+        .find(name)
+        .ok_or_else(|| anyhow!("{} has no variable \"{name}\"", md.model_name))?;
+    let bad = || anyhow!("\"{text}\" is not a value of {name}");
+    Ok(match &v.kind {
+        VariableKind::Real { .. } => {
+            ParameterValue::Real(text.trim().parse().map_err(|_| bad())?, unit_of(md, name))
+        }
+        VariableKind::Integer { .. } => {
+            ParameterValue::Integer(text.trim().parse().map_err(|_| bad())?)
+        }
+        VariableKind::Boolean { .. } => ParameterValue::Boolean(
+            twr_import::model_description::parse_xml_bool(&text.trim().to_ascii_lowercase())
+                .ok_or_else(bad)?,
+        ),
+        VariableKind::String { .. } => ParameterValue::String(text.to_owned()),
+        VariableKind::Enumeration { declared_type, .. } => {
+            let items = md.enumeration_items(declared_type).unwrap_or_default();
+            let item = items
+                .iter()
+                .find(|i| i.name == text.trim() || text.trim().parse() == Ok(i.value))
+                .ok_or_else(bad)?;
+            ParameterValue::Enumeration(item.name.clone())
+        }
+    })
+}
+
+/// The parameter sets of `controller`: one per feasible run of the scenario files
+/// `suites` that uses it with a constant speed reference (a time signal is no parameter),
+/// first come first kept by name.
+pub fn parameter_sets(
+    plant: &ModelDescription,
+    controller: &ModelDescription,
+    suites: &[(&str, &str)],
+) -> Result<Vec<ParameterSet>> {
+    let id = controller
+        .co_simulation
+        .as_ref()
+        .map(|c| c.model_identifier.as_str())
+        .unwrap_or_default();
+    let mut sets: BTreeMap<String, ParameterSet> = BTreeMap::new();
+    let mut order = Vec::new();
+    for (name, text) in suites {
+        let file = ScenarioFile::parse_named(text, name)?;
+        for run in file.runs()? {
+            if run.controller != id || run.infeasible.is_some() || sets.contains_key(&run.name) {
+                continue;
+            }
+            let Signal::Constant(v_ref) = run.v_ref else {
+                continue;
+            };
+            let mut parameters = Vec::new();
+            for (n, t) in &run.plant {
+                parameters.push((format!("plant.{n}"), typed(plant, n, t)?));
+            }
+            for (n, t) in &run.controller_parameters {
+                parameters.push((format!("controller.{n}"), typed(controller, n, t)?));
+            }
+            if controller.find("v_ref").is_some() {
+                parameters.push((
+                    "controller.v_ref".to_owned(),
+                    ParameterValue::Real(v_ref, unit_of(controller, "v_ref")),
+                ));
+            }
+            order.push(run.name.clone());
+            sets.insert(
+                run.name.clone(),
+                ParameterSet {
+                    name: run.name.clone(),
+                    parameters,
+                },
+            );
+        }
+    }
+    Ok(order.into_iter().filter_map(|n| sets.remove(&n)).collect())
+}
+
+/// Writes `out_dir/<plant>-<controller>.ssp` holding the two `.fmu` archives (as packed),
+/// the system structure and the parameter sets of `suites`; returns its path.
+pub fn pack_closed_loop(
+    plant_fmu: &Path,
+    controller_fmu: &Path,
+    suites: &[(&str, &str)],
+    out_dir: &Path,
+) -> Result<PathBuf> {
+    let read_md = |fmu: &Path| -> Result<(ModelDescription, String)> {
+        let file = File::open(fmu).with_context(|| format!("cannot open {}", fmu.display()))?;
+        let mut zip = zip::ZipArchive::new(io::BufReader::new(file))
+            .with_context(|| format!("{} is not a zip archive", fmu.display()))?;
+        let mut text = String::new();
+        io::Read::read_to_string(&mut zip.by_name("modelDescription.xml")?, &mut text)?;
+        let md = ModelDescription::parse(&text)?;
+        let id = md.model_identifier()?.to_owned();
+        Ok((md, id))
+    };
+    let (plant, plant_id) = read_md(plant_fmu)?;
+    let (controller, controller_id) = read_md(controller_fmu)?;
+    let sets = parameter_sets(&plant, &controller, suites)?;
+    let stop_time = controller.default_experiment.stop_time.unwrap_or(10.0);
+    let plant_source = format!("resources/{plant_id}.fmu");
+    let controller_source = format!("resources/{controller_id}.fmu");
+    let ssd = system_structure(
+        (&plant, &plant_source),
+        (&controller, &controller_source),
+        sets.first().map(|s| s.name.as_str()),
+        stop_time,
+    );
+    fs::create_dir_all(out_dir).with_context(|| format!("cannot create {}", out_dir.display()))?;
+    let name = format!("{plant_id}-{controller_id}.ssp");
+    let destination = out_dir.join(&name);
+    let partial = out_dir.join(format!(".{name}.partial"));
+    let write = || -> Result<()> {
+        let mut zip = ZipWriter::new(io::BufWriter::new(File::create(&partial)?));
+        let deflated = SimpleFileOptions::default()
+            .compression_method(CompressionMethod::Deflated)
+            .unix_permissions(0o644);
+        // The FMUs are zip archives already: stored, not compressed again.
+        let stored = deflated.compression_method(CompressionMethod::Stored);
+        zip.start_file("SystemStructure.ssd", deflated)?;
+        zip.write_all(ssd.as_bytes())?;
+        for (source, fmu) in [
+            (&plant_source, plant_fmu),
+            (&controller_source, controller_fmu),
+        ] {
+            zip.start_file(source.as_str(), stored)?;
+            zip.write_all(&fs::read(fmu)?)?;
+        }
+        for set in &sets {
+            zip.start_file(format!("resources/{}.ssv", set.name), deflated)?;
+            zip.write_all(parameter_values(set).as_bytes())?;
+        }
+        zip.finish()?.flush()?;
+        Ok(())
+    };
+    if let Err(e) = write() {
+        let _ = fs::remove_file(&partial);
+        return Err(e.context(format!("cannot write {}", partial.display())));
+    }
+    fs::rename(&partial, &destination)
+        .with_context(|| format!("cannot move the archive to {}", destination.display()))?;
+    Ok(destination)
+}
+
+// ---- reading ----
+
+/// The attribute `name` of `e`, unescaped.
+fn attr(e: &BytesStart, name: &str) -> Result<Option<String>> {
+    match e.try_get_attribute(name)? {
+        Some(a) => Ok(Some(a.unescape_value()?.into_owned())),
+        None => Ok(None),
+    }
+}
+
+fn required(e: &BytesStart, name: &str) -> Result<String> {
+    attr(e, name)?.ok_or_else(|| {
+        anyhow!(
+            "<{}> has no `{name}` attribute",
+            String::from_utf8_lossy(e.name().as_ref())
+        )
+    })
+}
+
+/// The local part of a (prefixed) element name.
+fn local(e: &BytesStart) -> String {
+    String::from_utf8_lossy(e.local_name().as_ref()).into_owned()
+}
+
+fn seconds(e: &BytesStart, name: &str) -> Result<Option<f64>> {
+    attr(e, name)?
+        .map(|t| {
+            t.trim()
+                .parse::<f64>()
+                .ok()
+                .filter(|x| x.is_finite())
+                .ok_or_else(|| anyhow!("DefaultExperiment {name}=\"{t}\" is not a time"))
+        })
+        .transpose()
+}
+
+/// Reads `SystemStructure.ssd`: the top-level system's components (FMUs), connections,
+/// system-level parameter bindings (sources inside the archive) and default experiment.
+/// Nested systems, signal dictionaries and parameter mappings are refused by name.
+pub fn read_system_structure(xml: &str) -> Result<SspSystem> {
+    let mut reader = quick_xml::Reader::from_str(xml);
+    let mut system = SspSystem {
+        components: Vec::new(),
+        connections: Vec::new(),
+        bound: Vec::new(),
+        start_time: None,
+        stop_time: None,
+    };
+    // The open elements (local names), to know where a binding or a connector sits.
+    let mut path: Vec<String> = Vec::new();
+    let mut seen_root = false;
+    loop {
+        let event = reader
+            .read_event()
+            .context("SystemStructure.ssd is not well-formed XML")?;
+        let (e, is_empty) = match &event {
+            Event::Start(e) => (e, false),
+            Event::Empty(e) => (e, true),
+            Event::End(_) => {
+                path.pop();
+                continue;
+            }
+            Event::Eof => break,
+            _ => continue,
+        };
+        let name = local(e);
+        let parent = path.last().map(String::as_str);
+        match (parent, name.as_str()) {
+            (None, "SystemStructureDescription") => {
+                seen_root = true;
+                let version = attr(e, "version")?.unwrap_or_default();
+                if !version.starts_with("1.") {
+                    bail!("SSP version \"{version}\": only 1.x is read");
+                }
+            }
+            (None, other) => {
+                bail!("the root element is <{other}>, not <ssd:SystemStructureDescription>")
+            }
+            (Some("Elements"), "System") => {
+                bail!("nested systems are not supported (one system of FMU components)")
+            }
+            (Some("Elements"), "Component") => {
+                let kind = attr(e, "type")?.unwrap_or_else(|| FMU_TYPE.to_owned());
+                if kind != FMU_TYPE {
+                    bail!("component type \"{kind}\" is not an FMU ({FMU_TYPE})");
+                }
+                system.components.push(SspComponent {
+                    name: required(e, "name")?,
+                    source: required(e, "source")?,
+                });
+            }
+            (Some("Elements"), "SignalDictionaryReference") => {
+                bail!("signal dictionaries are not supported")
+            }
+            (Some("Connections"), "Connection") => {
+                if !is_empty {
+                    // A connection with a transformation changes values: not supported.
+                    bail!(
+                        "connection {}.{} -> {}.{}: transformations are not supported",
+                        required(e, "startElement")?,
+                        required(e, "startConnector")?,
+                        required(e, "endElement")?,
+                        required(e, "endConnector")?
+                    );
+                }
+                system.connections.push((
+                    (required(e, "startElement")?, required(e, "startConnector")?),
+                    (required(e, "endElement")?, required(e, "endConnector")?),
+                ));
+            }
+            (Some("ParameterBindings"), "ParameterBinding") => {
+                let owner = path.iter().rev().nth(1).map(String::as_str);
+                if owner != Some("System") {
+                    bail!(
+                        "parameter bindings of components are not supported (bind them to the system)"
+                    );
+                }
+                if attr(e, "prefix")?.is_some_and(|p| !p.is_empty()) {
+                    bail!("parameter bindings with a prefix are not supported");
+                }
+                match attr(e, "source")? {
+                    Some(source) => system.bound.push(source),
+                    None => bail!("inline parameter values are not supported (use a .ssv file)"),
+                }
+            }
+            (Some("ParameterBinding"), "ParameterMapping") => {
+                bail!("parameter mappings are not supported")
+            }
+            (Some("SystemStructureDescription"), "DefaultExperiment") => {
+                system.start_time = seconds(e, "startTime")?;
+                system.stop_time = seconds(e, "stopTime")?;
+            }
+            _ => {}
+        }
+        if !is_empty {
+            path.push(name);
+        }
+    }
+    if !seen_root {
+        bail!("SystemStructure.ssd is empty");
+    }
+    if system.components.is_empty() {
+        bail!("the system has no FMU component");
+    }
+    for ((fe, _), (te, _)) in &system.connections {
+        for element in [fe, te] {
+            if !system.components.iter().any(|c| &c.name == element) {
+                bail!(
+                    "a connection names element \"{element}\", which the system does not have (connections to the system's own connectors are not supported)"
+                );
+            }
+        }
+    }
+    Ok(system)
+}
+
+/// Reads a `.ssv` parameter set.
+pub fn read_parameter_values(xml: &str) -> Result<ParameterSet> {
+    let mut reader = quick_xml::Reader::from_str(xml);
+    let mut set = ParameterSet {
+        name: String::new(),
+        parameters: Vec::new(),
+    };
+    let mut current: Option<String> = None;
+    loop {
+        let event = reader
+            .read_event()
+            .context("the parameter set is not well-formed XML")?;
+        let e = match &event {
+            Event::Start(e) | Event::Empty(e) => e,
+            Event::Eof => break,
+            _ => continue,
+        };
+        let name = local(e);
+        match name.as_str() {
+            "ParameterSet" => set.name = attr(e, "name")?.unwrap_or_default(),
+            "Parameter" => current = Some(required(e, "name")?),
+            "Real" | "Integer" | "Boolean" | "String" | "Enumeration" => {
+                let Some(parameter) = current.take() else {
+                    continue;
+                };
+                let text = required(e, "value")?;
+                let bad = || anyhow!("parameter {parameter}: \"{text}\" is not a {name}");
+                let value = match name.as_str() {
+                    "Real" => {
+                        let unit = attr(e, "unit")?;
+                        ParameterValue::Real(text.trim().parse().map_err(|_| bad())?, unit)
+                    }
+                    "Integer" => ParameterValue::Integer(text.trim().parse().map_err(|_| bad())?),
+                    "Boolean" => ParameterValue::Boolean(
+                        twr_import::model_description::parse_xml_bool(text.trim())
+                            .ok_or_else(bad)?,
+                    ),
+                    "String" => ParameterValue::String(text),
+                    _ => ParameterValue::Enumeration(text),
+                };
+                set.parameters.push((parameter, value));
+            }
+            "Binary" => bail!("binary parameters are not supported"),
+            _ => {}
+        }
+    }
+    Ok(set)
+}
+
+// ---- running ----
+
+/// An `.ssp` unpacked (into a temporary directory, removed on drop), its system read and
+/// its FMUs opened.
+pub struct OpenedSsp {
+    /// The system.
+    pub system: SspSystem,
+    /// The components' FMUs, in the order of `system.components`.
+    pub fmus: Vec<twr_import::OpenedFmu>,
+    /// The unpacked root.
+    pub root: PathBuf,
+    _dir: twr_import::cleanup::TempDir,
+}
+
+/// `source` as a plain relative path inside the archive (no URI scheme, no `..`, not
+/// absolute).
+fn inside(source: &str) -> Result<PathBuf> {
+    let path = Path::new(source);
+    let plain = !source.contains(':')
+        && path.components().all(|c| {
+            matches!(
+                c,
+                std::path::Component::Normal(_) | std::path::Component::CurDir
+            )
+        });
+    if plain && !source.is_empty() {
+        Ok(path.to_path_buf())
+    } else {
+        bail!(
+            "source \"{source}\" is not a path inside the archive (relative, without `..` or a URI scheme): refused"
+        )
+    }
+}
+
+impl OpenedSsp {
+    /// Unpacks `ssp` with the importer's checks and limits, reads its system structure
+    /// and opens every component's FMU.
+    pub fn open(ssp: &Path) -> Result<Self> {
+        let dir =
+            twr_import::cleanup::TempDir::new().context("cannot create a temporary directory")?;
+        let file = File::open(ssp).with_context(|| format!("cannot open {}", ssp.display()))?;
+        twr_import::archive::unpack(
+            io::BufReader::new(file),
+            dir.path(),
+            &twr_import::archive::limits(),
+        )
+        .with_context(|| format!("cannot unpack {}", ssp.display()))?;
+        let root = dir.path().to_path_buf();
+        let ssd_path = root.join("SystemStructure.ssd");
+        let ssd = fs::read_to_string(&ssd_path)
+            .with_context(|| format!("{} has no SystemStructure.ssd", ssp.display()))?;
+        let system =
+            read_system_structure(&ssd).with_context(|| format!("in {}", ssp.display()))?;
+        let mut fmus = Vec::new();
+        for c in &system.components {
+            let path =
+                root.join(inside(&c.source).with_context(|| format!("component {}", c.name))?);
+            fmus.push(twr_import::open(&path).with_context(|| {
+                format!("component {} ({}) of {}", c.name, c.source, ssp.display())
+            })?);
+        }
+        Ok(OpenedSsp {
+            system,
+            fmus,
+            root,
+            _dir: dir,
+        })
+    }
+
+    /// The parameter set `name_or_path`: a set of the archive by name
+    /// (`resources/<name>.ssv`) or by its path inside it, else a `.ssv` file.
+    pub fn parameter_set(&self, name_or_path: &str) -> Result<ParameterSet> {
+        let candidates = [
+            inside(&format!("resources/{name_or_path}.ssv")).ok(),
+            inside(name_or_path).ok(),
+        ];
+        let path = candidates
+            .into_iter()
+            .flatten()
+            .map(|p| self.root.join(p))
+            .find(|p| p.is_file())
+            .unwrap_or_else(|| PathBuf::from(name_or_path));
+        let text = fs::read_to_string(&path).with_context(|| {
+            let names: Vec<String> = fs::read_dir(self.root.join("resources"))
+                .into_iter()
+                .flatten()
+                .flatten()
+                .filter_map(|e| {
+                    let n = e.file_name().to_string_lossy().into_owned();
+                    n.strip_suffix(".ssv").map(str::to_owned)
+                })
+                .collect();
+            format!(
+                "no parameter set \"{name_or_path}\" (in the archive: {})",
+                if names.is_empty() {
+                    "none".to_owned()
+                } else {
+                    names.join(", ")
+                }
+            )
+        })?;
+        read_parameter_values(&text).with_context(|| format!("in {}", path.display()))
+    }
+
+    /// The sets bound to the system, in order.
+    pub fn bound_sets(&self) -> Result<Vec<ParameterSet>> {
+        self.system
+            .bound
+            .iter()
+            .map(|source| {
+                let path = self.root.join(inside(source)?);
+                let text = fs::read_to_string(&path).with_context(|| {
+                    format!("the bound parameter set {source} is not in the archive")
+                })?;
+                read_parameter_values(&text).with_context(|| format!("in {source}"))
+            })
+            .collect()
+    }
+
+    /// The start values per component (`(name, text)`, in component order) of `sets`,
+    /// applied in order: a parameter named `element.variable` goes to that component.
+    pub fn start_values(&self, sets: &[ParameterSet]) -> Result<Vec<Vec<(String, String)>>> {
+        let mut out = vec![Vec::new(); self.system.components.len()];
+        for set in sets {
+            for (name, value) in &set.parameters {
+                let (element, variable) = name.split_once('.').ok_or_else(|| {
+                    anyhow!(
+                        "parameter set {}: \"{name}\" is not ELEMENT.VARIABLE",
+                        set.name
+                    )
+                })?;
+                let i = self
+                    .system
+                    .components
+                    .iter()
+                    .position(|c| c.name == element)
+                    .ok_or_else(|| {
+                        anyhow!(
+                            "parameter set {}: \"{name}\": the system has no element \"{element}\"",
+                            set.name
+                        )
+                    })?;
+                out[i].push((variable.to_owned(), value.text()));
+            }
+        }
+        Ok(out)
+    }
+
+    /// The connections as the master takes them (`"element.connector"` pairs).
+    pub fn connections(&self) -> Vec<(String, String)> {
+        self.system
+            .connections
+            .iter()
+            .map(|((fe, fc), (te, tc))| (format!("{fe}.{fc}"), format!("{te}.{tc}")))
+            .collect()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_parameter_set_reads_back_as_written() {
+        let set = ParameterSet {
+            name: "s".into(),
+            parameters: vec![
+                (
+                    "plant.theta0".into(),
+                    ParameterValue::Real(0.1, Some("rad".into())),
+                ),
+                ("plant.n_w".into(), ParameterValue::Integer(2)),
+                ("plant.stop_on_fall".into(), ParameterValue::Boolean(false)),
+                (
+                    "plant.table_points".into(),
+                    ParameterValue::String("0 0; 1 <2>".into()),
+                ),
+                (
+                    "plant.terrain".into(),
+                    ParameterValue::Enumeration("bump".into()),
+                ),
+            ],
+        };
+        assert_eq!(read_parameter_values(&parameter_values(&set)).unwrap(), set);
+    }
+
+    #[test]
+    fn sources_outside_the_archive_are_refused() {
+        for bad in [
+            "../x.fmu",
+            "/etc/x.fmu",
+            "resources/../../x.fmu",
+            "file:///x.fmu",
+            "",
+        ] {
+            assert!(inside(bad).is_err(), "{bad}");
+        }
+        assert!(inside("resources/TwrPlant.fmu").is_ok());
+    }
+
+    #[test]
+    fn what_the_reader_does_not_support_is_refused_by_name() {
+        let wrap = |body: &str| {
+            format!(
+                r#"<ssd:SystemStructureDescription xmlns:ssd="{NS_SSD}" version="1.0" name="n"><ssd:System name="s">{body}</ssd:System></ssd:SystemStructureDescription>"#
+            )
+        };
+        let component =
+            r#"<ssd:Elements><ssd:Component name="p" source="resources/P.fmu"/></ssd:Elements>"#;
+        let cases = [
+            (wrap(""), "no FMU component"),
+            (
+                wrap(r#"<ssd:Elements><ssd:System name="inner"/></ssd:Elements>"#),
+                "nested systems",
+            ),
+            (
+                wrap(&format!(
+                    r#"{component}<ssd:Connections><ssd:Connection startElement="p" startConnector="a" endElement="q" endConnector="b"/></ssd:Connections>"#
+                )),
+                "element \"q\"",
+            ),
+            (
+                wrap(&format!(
+                    r#"<ssd:ParameterBindings><ssd:ParameterBinding><ssd:ParameterValues/></ssd:ParameterBinding></ssd:ParameterBindings>{component}"#
+                )),
+                "inline parameter values",
+            ),
+            (
+                r#"<ssd:SystemStructureDescription xmlns:ssd="x" version="2.0" name="n"/>"#
+                    .to_owned(),
+                "only 1.x",
+            ),
+        ];
+        for (xml, expected) in cases {
+            let err = format!("{:#}", read_system_structure(&xml).unwrap_err());
+            assert!(err.contains(expected), "{expected}: {err}");
+        }
+        let ok = read_system_structure(&wrap(component)).unwrap();
+        assert_eq!(ok.components[0].source, "resources/P.fmu");
+    }
+}
