@@ -15,7 +15,7 @@ Each communication step, at t_k = start + k h:
 
 Usage (from the repository root, with the venv of tests/requirements.txt):
 
-    target/venv/bin/python tools/examples/closed_loop_fmpy.py --theta0-deg 5 --csv run.csv
+    target/venv/bin/python tools/examples/closed_loop_fmpy.py --theta0-deg 5 --csv target/examples/run.csv
 
 writes a figure (pitch, position, torque against time) and prints one summary line.
 """

@@ -429,7 +429,7 @@ pub fn run(o: &BenchOptions) -> Result<String> {
         o.repeats
     );
     // Progress on stderr; the table goes to stdout once, at the end (main prints it).
-    eprintln!("{}", md.lines().next().unwrap_or(""));
+    crate::progress!("{}", md.lines().next().unwrap_or(""));
     let mut ratios = Vec::new();
     for case in &CASES {
         let controller = fmu(case.controller)?;
@@ -473,7 +473,7 @@ pub fn run(o: &BenchOptions) -> Result<String> {
                 format!("differ by {same:.1e}")
             }
         );
-        eprintln!("{row}");
+        crate::progress!("{row}");
         md.push_str(&row);
         md.push('\n');
         ratios.push((
@@ -581,7 +581,7 @@ pub fn run(o: &BenchOptions) -> Result<String> {
                     w.show(1.0),
                     w.median * threads as f64 / steps_done.max(1) as f64 * 1e6
                 );
-                eprintln!("{row}");
+                crate::progress!("{row}");
                 md.push_str(&row);
                 md.push('\n');
                 maps.extend(map);
@@ -621,7 +621,7 @@ pub fn run(o: &BenchOptions) -> Result<String> {
             }
         }
         for d in differences {
-            eprintln!("{d}");
+            crate::progress!("{d}");
             let _ = writeln!(md, "\n{d}.");
         }
     }

@@ -68,11 +68,23 @@ fn with_generation_time(xml: &str, time: Option<&str>) -> String {
     }
 }
 
+/// [`pack_documented`] with the documentation of the FMU alone (wired to no other FMU).
+pub fn pack(artifacts: &FmuArtifacts, library: &Path, out_dir: &Path) -> Result<PathBuf> {
+    let md = twr_import::ModelDescription::parse(&artifacts.model_description)?;
+    let docs = crate::fmu_docs::documentation(&artifacts.documentation_html, &md, &[&md]);
+    pack_documented(artifacts, library, &docs, out_dir)
+}
+
 /// Writes `out_dir/<modelIdentifier>.fmu` (deflate): `modelDescription.xml` (with a
 /// reproducible `generationDateAndTime`), `binaries/linux64/<id>.so` (a copy of
-/// `library`), `documentation/index.html` and the licence texts. The archive is written beside its
-/// destination and renamed into place.
-pub fn pack(artifacts: &FmuArtifacts, library: &Path, out_dir: &Path) -> Result<PathBuf> {
+/// `library`), `documentation/` (`docs`, see [`crate::fmu_docs`]) and the licence texts.
+/// The archive is written beside its destination and renamed into place.
+pub fn pack_documented(
+    artifacts: &FmuArtifacts,
+    library: &Path,
+    docs: &crate::fmu_docs::Documentation,
+    out_dir: &Path,
+) -> Result<PathBuf> {
     let model_description =
         with_generation_time(&artifacts.model_description, generation_time().as_deref());
     let id = artifacts.model_identifier.as_str();
@@ -93,7 +105,11 @@ pub fn pack(artifacts: &FmuArtifacts, library: &Path, out_dir: &Path) -> Result<
         zip.start_file(format!("binaries/{PLATFORM}/{id}.so"), executable)?;
         zip.write_all(&binary)?;
         zip.start_file("documentation/index.html", text)?;
-        zip.write_all(artifacts.documentation_html.as_bytes())?;
+        zip.write_all(docs.index.as_bytes())?;
+        for (name, body) in &docs.files {
+            zip.start_file(format!("documentation/{name}"), text)?;
+            zip.write_all(body.as_bytes())?;
+        }
         // The licence the modelDescription declares (MIT OR Apache-2.0), with the binary.
         for (name, body) in LICENSES {
             zip.start_file(format!("documentation/licenses/{name}.txt"), text)?;

@@ -7,6 +7,7 @@ use anyhow::{Context, Result, anyhow};
 use clap::{Parser, Subcommand, ValueEnum};
 use twr_import::ArchiveLimits;
 use twr_import::built::target_dir;
+use twr_tools::platform_binary::ForeignBinary;
 use twr_tools::registry::{
     REGISTRY, build_and_pack, build_fmus, pack_registered_with, release_first,
 };
@@ -22,17 +23,23 @@ use twr_tools::{InputTable, SimulationOptions};
 struct Cli {
     #[command(subcommand)]
     command: Command,
+    /// Say less: no progress bars or step-by-step lines (results, warnings and errors only).
+    #[arg(short, long, global = true, conflicts_with = "verbose")]
+    quiet: bool,
+    /// Say more: the FMUs opened and the co-simulation's connections.
+    #[arg(short, long, global = true)]
+    verbose: bool,
     /// Unpacking an FMU: entries in the archive at most.
-    #[arg(long, global = true, default_value_t = ArchiveLimits::DEFAULT.max_entries)]
+    #[arg(long, global = true, help_heading = "Unpacking limits (every command)", default_value_t = ArchiveLimits::DEFAULT.max_entries)]
     max_entries: usize,
     /// Unpacking an FMU: uncompressed bytes of one entry at most.
-    #[arg(long, global = true, default_value_t = ArchiveLimits::DEFAULT.max_entry_bytes)]
+    #[arg(long, global = true, help_heading = "Unpacking limits (every command)", default_value_t = ArchiveLimits::DEFAULT.max_entry_bytes)]
     max_entry_bytes: u64,
     /// Unpacking an FMU: uncompressed bytes in all at most.
-    #[arg(long, global = true, default_value_t = ArchiveLimits::DEFAULT.max_total_bytes)]
+    #[arg(long, global = true, help_heading = "Unpacking limits (every command)", default_value_t = ArchiveLimits::DEFAULT.max_total_bytes)]
     max_total_bytes: u64,
     /// Unpacking an FMU: how many times an entry may expand (beyond its first MiB).
-    #[arg(long, global = true, default_value_t = ArchiveLimits::DEFAULT.max_ratio)]
+    #[arg(long, global = true, help_heading = "Unpacking limits (every command)", default_value_t = ArchiveLimits::DEFAULT.max_ratio)]
     max_ratio: f64,
 }
 
@@ -75,13 +82,22 @@ enum Profile {
 
 #[derive(Subcommand)]
 enum Command {
-    /// The FMUs of this toolkit: id, crate, kind, description (the one list).
+    /// List the FMUs of this toolkit (id, crate, kind, description).
+    #[command(after_help = "Example:\n  twr list --tsv | cut -f1")]
     List {
         /// Tab-separated `id crate lib kind description`, no header (for scripts).
         #[arg(long)]
         tsv: bool,
     },
-    /// Pack every built FMU crate into <out>/<modelIdentifier>.fmu.
+    /// Pack the FMUs into .fmu archives, and the closed loops into .ssp archives.
+    ///
+    /// Every built FMU crate goes into <out>/<modelIdentifier>.fmu (modelDescription,
+    /// binaries/linux64, documentation, licences); one SSP per plant + controller pair
+    /// goes beside them. Release builds are portable (glibc 2.17 via cargo-zigbuild when
+    /// installed) and stripped, with the debug information in <out>/<id>.so.debug.
+    #[command(
+        after_help = "Examples:\n  twr pack --build\n  twr pack --add-binary win64=build/TwrPlant.dll \\\n      --add-binary darwin64=build/TwrPlant.dylib"
+    )]
     Pack {
         /// Build them first (cargo build of every registered FMU, in the chosen profile;
         /// from a source tree).
@@ -97,8 +113,14 @@ enum Command {
         /// this executable, else ./target].
         #[arg(long)]
         target_dir: Option<PathBuf>,
+        /// Add a library built elsewhere to its FMU, PLATFORM=FILE (repeatable): PLATFORM
+        /// one of FMI 2.0's folders (win32, win64, linux32, darwin32, darwin64), FILE named
+        /// <modelIdentifier>.dll|.so|.dylib, exporting every fmi2 function the FMU needs.
+        #[arg(long = "add-binary", value_name = "PLATFORM=FILE", value_parser = parse_foreign_binary)]
+        add_binary: Vec<ForeignBinary>,
     },
     /// Write the FMI cross-check files (rules v4.1) of every .fmu in a directory.
+    #[command(after_help = "Example:\n  twr crosscheck -o target/crosscheck")]
     Crosscheck {
         /// Directory of the .fmu archives [default: <target>/fmu].
         #[arg(long)]
@@ -108,11 +130,16 @@ enum Command {
         #[arg(short = 'o', long)]
         out: Option<PathBuf>,
     },
-    /// Co-simulate a plant FMU with a controller FMU: inputs wired to outputs of the same
-    /// name, fixed communication step; per step: controller inputs from the plant, the
-    /// controller's T to the plant, record, then step the plant and the controller. Or a
-    /// closed loop packed as SSP (`twr pack` writes one per controller): its FMUs, its
-    /// connections and its parameter set.
+    /// Co-simulate a plant with a controller, or a closed loop packed as SSP.
+    ///
+    /// Inputs are wired to outputs of the same name (plus --connect); fixed communication
+    /// step. Per step (Gauss-Seidel): controller inputs from the plant, the controller's T
+    /// to the plant, record, then step the plant and the controller; --scheme jacobi steps
+    /// both first and exchanges after (fmpy's SSP master). An .ssp (`twr pack` writes one
+    /// per controller) brings its FMUs, connections and parameter sets.
+    #[command(
+        after_help = "Examples:\n  twr cosim --plant target/fmu/TwrPlant.fmu --controller target/fmu/TwrLfbc.fmu \\\n      --set plant.theta0_deg=10 --stop 5 -o target/lfbc.csv\n  twr cosim target/fmu/TwrPlant-TwrLfbc.ssp --parameter-set bump-lfbc -o target/bump.csv"
+    )]
     Cosim {
         /// A closed loop as an SSP 1.0 archive, instead of --plant and --controller.
         #[arg(value_name = "SYSTEM.ssp", conflicts_with_all = ["plant", "controller", "connect"], required_unless_present_all = ["plant", "controller"])]
@@ -158,8 +185,11 @@ enum Command {
         #[arg(long)]
         yes: bool,
     },
-    /// Run scenario files (TOML, see tools/scenarios/): co-simulations, metrics, CSV,
-    /// figures and a summary table.
+    /// Run scenario files: co-simulations, metrics, CSV, figures and a summary table.
+    ///
+    /// A scenario file (TOML, see tools/scenarios/README.md) names the controller, the
+    /// terrain, start values and the runs to compare.
+    #[command(after_help = "Example:\n  twr run tools/scenarios/ch4-baseline.toml -o target/runs")]
     Run {
         /// Scenario files.
         #[arg(required = true)]
@@ -174,8 +204,11 @@ enum Command {
         #[arg(long)]
         yes: bool,
     },
-    /// The default demo: builds and packs the FMUs if needed, runs every controller on flat
-    /// ground, on a slope and over the bump, prints the summary, writes CSV and figures.
+    /// The demo: every controller on flat ground, on a slope and over the bump.
+    ///
+    /// Builds and packs the FMUs if needed, prints the summary table, writes CSV and
+    /// figures.
+    #[command(after_help = "Example:\n  twr demo -o target/demo")]
     Demo {
         /// Output directory [default: <target>/demo].
         #[arg(short = 'o', long)]
@@ -185,6 +218,9 @@ enum Command {
         fmu_dir: Option<PathBuf>,
     },
     /// Run one Co-Simulation FMU with fixed communication steps (fmpy's semantics).
+    #[command(
+        after_help = "Example:\n  twr simulate target/fmu/TwrPlant.fmu --set theta0_deg=5 --stop 1 -o target/plant.csv"
+    )]
     Simulate {
         /// The .fmu archive (or an unpacked FMU directory).
         fmu: PathBuf,
@@ -217,10 +253,12 @@ enum Command {
         #[arg(long)]
         yes: bool,
     },
-    /// The linear model x' = A x + B u, y = C x + D u of any FMI 2.0 FMU at an operating
-    /// point: Model Exchange states, Real inputs, continuous Real outputs; from
-    /// fmi2GetDirectionalDerivative where provided, else central differences. A
-    /// Co-Simulation-only FMU gives D only.
+    /// Linearize any FMI 2.0 FMU at an operating point (A, B, C, D).
+    ///
+    /// x' = A x + B u, y = C x + D u: Model Exchange states, Real inputs, continuous Real
+    /// outputs; from fmi2GetDirectionalDerivative where provided, else central
+    /// differences. A Co-Simulation-only FMU gives D only.
+    #[command(after_help = "Example:\n  twr linearize target/fmu/TwrPlant.fmu --set theta0=0")]
     Linearize {
         /// The .fmu archive (or an unpacked FMU directory).
         fmu: PathBuf,
@@ -242,12 +280,21 @@ enum Command {
         #[arg(long)]
         csv: Option<PathBuf>,
     },
-    /// Region of attraction: sweep a grid of two variables (theta0, theta_dot0, x_dot0,
-    /// v_ref, slope; `_deg` for degrees) of one scenario run, map converged / fell / ...
-    /// `twr region merge PARTS --out CSV` joins the CSVs of `--shard` runs.
+    /// Region of attraction: sweep two start values of a scenario run, map the outcomes.
+    ///
+    /// The axes are theta0, theta_dot0, x_dot0, x0, v_ref or slope (`_deg` for degrees);
+    /// each point is a closed-loop run classified converged / fell / slipped / lifted /
+    /// stalled / ... `twr region merge PARTS -o CSV` joins the CSVs of `--shard` runs.
+    #[command(
+        after_help = "Examples:\n  twr region tools/scenarios/ch4-baseline.toml --x theta0_deg:-60:60:41 \\\n      --y theta_dot0:-3:3:41 -o target/region\n  twr region tools/scenarios/ch4-baseline.toml --x theta0_deg:-60:60:41 \\\n      --y theta_dot0:-3:3:41 --shard 0/2 -o target/part0"
+    )]
     Region(RegionArgs),
-    /// Speed side by side in one run: the closed loop in process, through the FMUs with
-    /// the twr master, in an fmpy loop; a region sweep; the plant's accuracy.
+    /// Benchmark: the closed loop in process, through the FMUs, in fmpy; a sweep; accuracy.
+    ///
+    /// Speeds side by side in one run (ratios, not absolute times): the closed loop in
+    /// process, through the FMUs with the twr master, in an fmpy loop; a region sweep;
+    /// the plant's accuracy against a fine reference.
+    #[command(after_help = "Example:\n  twr bench -o target/bench.md")]
     Bench {
         /// Repetitions of each closed-loop figure (median, min, max).
         #[arg(long, default_value_t = 5)]
@@ -274,8 +321,11 @@ enum Command {
         #[arg(short = 'o', long)]
         out: Option<PathBuf>,
     },
-    /// Regenerate the thesis' figure set (region maps of Figs 3-5, 5-4..5-7, 5-10, 5-14 and
-    /// the transients of chapters 4-6) and REPORT.md with the claims table.
+    /// Regenerate the thesis' figures and REPORT.md with its claims table.
+    ///
+    /// Region maps of Figs 3-5, 5-4..5-7, 5-10, 5-14 and the transients of chapters 4-6;
+    /// each claim of the thesis checked against them (held, failed, not comparable).
+    #[command(after_help = "Example:\n  twr reproduce --grid 12 -o target/reproduce")]
     Reproduce {
         /// Output directory [default: <target>/reproduce].
         #[arg(short = 'o', long)]
@@ -411,6 +461,11 @@ fn region_command(a: RegionArgs) -> Result<()> {
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
+    twr_tools::verbosity::set(match (cli.quiet, cli.verbose) {
+        (true, _) => -1,
+        (_, true) => 1,
+        _ => 0,
+    });
     if let Err(e) = twr_import::cleanup::remove_on_signals() {
         eprintln!("twr: warning: {e}");
     }
@@ -429,6 +484,42 @@ fn main() -> ExitCode {
     }
 }
 
+fn parse_foreign_binary(arg: &str) -> Result<ForeignBinary> {
+    ForeignBinary::parse(arg)
+}
+
+/// `twr pack --add-binary`: each library into the packed FMU it is named after (before
+/// the SSP archives, which embed the FMUs, are written).
+fn add_foreign_binaries(packed: &[PathBuf], binaries: &[ForeignBinary]) -> Result<()> {
+    let id_of = |fmu: &PathBuf| {
+        fmu.file_stem()
+            .unwrap_or_default()
+            .to_string_lossy()
+            .into_owned()
+    };
+    for b in binaries {
+        let id = b.model_identifier()?;
+        anyhow::ensure!(
+            packed.iter().any(|p| id_of(p) == id),
+            "--add-binary {}: no packed FMU has the model identifier `{id}`",
+            b.file.display()
+        );
+    }
+    for fmu in packed {
+        let mine: Vec<&ForeignBinary> = binaries
+            .iter()
+            .filter(|b| b.model_identifier().is_ok_and(|m| m == id_of(fmu)))
+            .collect();
+        if !mine.is_empty() {
+            twr_tools::platform_binary::add_to_archive(fmu, &mine)?;
+            for b in mine {
+                println!("added {} to {}", b.file.display(), fmu.display());
+            }
+        }
+    }
+    Ok(())
+}
+
 fn run(cli: Cli) -> Result<()> {
     match cli.command {
         Command::List { tsv } => {
@@ -440,6 +531,7 @@ fn run(cli: Cli) -> Result<()> {
             out,
             profile,
             target_dir: target,
+            add_binary,
         } => {
             let target = target.unwrap_or_else(target_dir);
             let names: &[&str] = match profile {
@@ -464,6 +556,7 @@ fn run(cli: Cli) -> Result<()> {
             for path in &report.packed {
                 println!("packed {}", path.display());
             }
+            add_foreign_binaries(&report.packed, &add_binary)?;
             for path in twr_tools::registry::pack_closed_loops(&report.packed, &out)? {
                 println!("packed {}", path.display());
             }
@@ -823,4 +916,42 @@ fn default_out(fmu: &Path) -> PathBuf {
         .file_stem()
         .map_or_else(|| "result".into(), |s| s.to_string_lossy().into_owned());
     PathBuf::from(format!("{stem}_out.csv"))
+}
+
+#[cfg(test)]
+mod tests {
+    use clap::CommandFactory;
+
+    use super::Cli;
+
+    /// Every subcommand's help ends with an example, and each example is a valid command
+    /// line (a `\` continues it on the next line).
+    #[test]
+    fn every_subcommand_has_an_example_that_parses() {
+        let cli = Cli::command();
+        for sub in cli.get_subcommands().filter(|s| s.get_name() != "help") {
+            let help = sub
+                .get_after_help()
+                .map(|h| h.to_string())
+                .unwrap_or_default();
+            let examples: Vec<String> = help
+                .replace("\\\n", " ")
+                .lines()
+                .map(str::trim)
+                .filter(|l| l.starts_with("twr "))
+                .map(str::to_owned)
+                .collect();
+            assert!(
+                !examples.is_empty(),
+                "twr {} has no example",
+                sub.get_name()
+            );
+            for example in examples {
+                let words = example.split_whitespace().take_while(|w| *w != "|");
+                if let Err(e) = Cli::command().try_get_matches_from(words) {
+                    panic!("`{example}` does not parse: {e}");
+                }
+            }
+        }
+    }
 }

@@ -74,6 +74,25 @@ struct Wire {
     source: Source,
 }
 
+/// `from -> to` of a wire, by component and variable names (for `twr -v`).
+fn describe(components: &[(String, &OpenedFmu)], w: &Wire) -> String {
+    let name = |c: usize, vr: u32, causality: Causality| {
+        let (component, fmu) = &components[c];
+        let variable = fmu
+            .model_description
+            .variables
+            .iter()
+            .find(|v| v.value_reference == vr && v.causality == causality)
+            .map_or("?", |v| v.name.as_str());
+        format!("{component}.{variable}")
+    };
+    let from = match &w.source {
+        Source::Output { component, vr, .. } => name(*component, *vr, Causality::Output),
+        Source::Signal(to, _) => format!("signal {to}"),
+    };
+    format!("{from} -> {}", name(w.component, w.vr, Causality::Input))
+}
+
 /// The wires into one component from one source, set with one batched call per step
 /// (one get and one set instead of one pair per variable).
 struct Batch {
@@ -288,7 +307,17 @@ impl<'a> Master<'a> {
                     .find(input)
                     .filter(|v| v.causality == Causality::Input)
                     .ok_or_else(|| {
-                        anyhow!("{} has no input \"{input}\"", components[component].0)
+                        let md = md_of(component);
+                        let inputs = md
+                            .variables
+                            .iter()
+                            .filter(|v| v.causality == Causality::Input)
+                            .map(|v| v.name.as_str());
+                        anyhow!(
+                            "{} has no input \"{input}\"{}",
+                            components[component].0,
+                            crate::suggest::did_you_mean(input, inputs)
+                        )
                     })?;
                 if wired.insert((component, v.value_reference)) {
                     wires.push(Wire {
@@ -301,10 +330,13 @@ impl<'a> Master<'a> {
                 Ok(())
             };
         let component = |name: &str| {
-            index
-                .get(name)
-                .copied()
-                .ok_or_else(|| anyhow!("no component \"{name}\""))
+            index.get(name).copied().ok_or_else(|| {
+                let names = components.iter().map(|(n, _)| n.as_str());
+                anyhow!(
+                    "no component \"{name}\"{}",
+                    crate::suggest::did_you_mean(name, names)
+                )
+            })
         };
         for (from, to) in connections {
             let (fc, fv) = split(from)?;
@@ -313,7 +345,17 @@ impl<'a> Master<'a> {
             let out = md_of(f)
                 .find(fv)
                 .filter(|v| v.causality == Causality::Output)
-                .ok_or_else(|| anyhow!("{fc} has no output \"{fv}\""))?;
+                .ok_or_else(|| {
+                    let outputs = md_of(f)
+                        .variables
+                        .iter()
+                        .filter(|v| v.causality == Causality::Output)
+                        .map(|v| v.name.as_str());
+                    anyhow!(
+                        "{fc} has no output \"{fv}\"{}",
+                        crate::suggest::did_you_mean(fv, outputs)
+                    )
+                })?;
             let source = Source::Output {
                 component: f,
                 vr: out.value_reference,
@@ -363,6 +405,11 @@ impl<'a> Master<'a> {
             };
             (std::cmp::Reverse(w.component), source)
         });
+        if crate::verbosity::verbose() {
+            for w in &wires {
+                crate::detail!("twr: connection {}", describe(components, w));
+            }
+        }
         let (batches, signal_slots) = batches(wires)?;
 
         let mut live = Vec::new();

@@ -47,7 +47,7 @@ pub fn build(workspace: &Path, zigbuild: &(PathBuf, OsString), args: &[String]) 
         format!("{TARGET}.{GLIBC}"),
         "--quiet".to_owned(),
     ]);
-    eprintln!(
+    crate::progress!(
         "twr: cargo-zigbuild {} (portable: glibc {GLIBC}; if out of date)",
         zig_args.join(" ")
     );

@@ -228,15 +228,33 @@ pub fn pack_registered_with(
         bail!("no FMU is registered (tools/src/registry.rs)");
     }
     let mut report = PackReport::default();
+    // Every built FMU's artifacts first: each one's documentation wires it to the others.
+    let mut built = Vec::new();
     for entry in entries {
         let file = entry.library_file();
         let found = profile_dirs
             .iter()
             .map(|d| d.join(&file))
             .find(|p| p.is_file());
-        match found {
-            Some(library) => {
-                let artifacts = artifacts_of(entry, &library)?;
+        let artifacts = found
+            .as_ref()
+            .map(|library| artifacts_of(entry, library))
+            .transpose()?;
+        built.push((entry, found, artifacts));
+    }
+    let descriptions = built
+        .iter()
+        .filter_map(|(_, _, a)| a.as_ref())
+        .map(|a| twr_import::ModelDescription::parse(&a.model_description))
+        .collect::<Result<Vec<_>, _>>()?;
+    let family: Vec<&twr_import::ModelDescription> = descriptions.iter().collect();
+    for (entry, found, artifacts) in built {
+        let file = entry.library_file();
+        match found.zip(artifacts) {
+            Some((library, artifacts)) => {
+                let md = twr_import::ModelDescription::parse(&artifacts.model_description)?;
+                let docs =
+                    crate::fmu_docs::documentation(&artifacts.documentation_html, &md, &family);
                 let work = tempfile::tempdir().context("a temporary directory for packing")?;
                 let release = library.components().any(|c| c.as_os_str() == "release");
                 let packed = if strip && release {
@@ -248,9 +266,9 @@ pub fn pack_registered_with(
                     None
                 };
                 let library = packed.as_deref().unwrap_or(&library);
-                report
-                    .packed
-                    .push(fmu_archive::pack(&artifacts, library, out_dir)?);
+                report.packed.push(fmu_archive::pack_documented(
+                    &artifacts, library, &docs, out_dir,
+                )?);
             }
             None => {
                 let searched: Vec<String> = profile_dirs
@@ -308,7 +326,7 @@ pub fn build_fmus(target: &Path, profile: &str) -> Result<Vec<PathBuf>> {
 }
 
 fn run_cargo(workspace: &Path, args: &[&str]) -> Result<()> {
-    eprintln!("twr: cargo {} (if out of date)", args.join(" "));
+    crate::progress!("twr: cargo {} (if out of date)", args.join(" "));
     let status = Command::new(std::env::var_os("CARGO").unwrap_or_else(|| "cargo".into()))
         .current_dir(workspace)
         .args(args)

@@ -49,12 +49,34 @@ impl FmuCache {
     pub fn load(&mut self, id: &str) -> Result<()> {
         if !self.opened.contains_key(id) {
             let path = self.dir.join(format!("{id}.fmu"));
-            let fmu = open(&path).with_context(|| {
-                format!(
-                    "opening {} (build and pack the FMUs: twr pack)",
-                    path.display()
-                )
-            })?;
+            if !path.is_file() {
+                // A misspelt controller (or plant) name in a scenario, most likely.
+                let packed: Vec<String> = std::fs::read_dir(&self.dir)
+                    .into_iter()
+                    .flatten()
+                    .flatten()
+                    .filter_map(|e| {
+                        let name = e.file_name().into_string().ok()?;
+                        name.strip_suffix(".fmu").map(str::to_owned)
+                    })
+                    .collect();
+                let hint = crate::suggest::did_you_mean(id, packed.iter().map(String::as_str));
+                anyhow::bail!(
+                    "no FMU \"{id}\"{hint}: {} is missing (the packed FMUs there: {}; build and pack them: twr pack --build)",
+                    path.display(),
+                    if packed.is_empty() {
+                        "none".to_owned()
+                    } else {
+                        packed.join(", ")
+                    }
+                );
+            }
+            let fmu = open(&path).with_context(|| format!("opening {}", path.display()))?;
+            crate::detail!(
+                "twr: opened {} (guid {})",
+                path.display(),
+                fmu.model_description.guid
+            );
             self.opened.insert(id.to_owned(), fmu);
         }
         Ok(())

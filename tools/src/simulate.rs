@@ -272,7 +272,8 @@ pub(crate) fn settable_variable<'a>(
         format!("{} can set: {}", md.model_name, names.join(", "))
     };
     let Some(v) = md.find(name) else {
-        bail!("the model has no variable \"{name}\" ({})", choices());
+        let hint = crate::suggest::did_you_mean(name, md.variables.iter().map(|v| v.name.as_str()));
+        bail!("the model has no variable \"{name}\"{hint} ({})", choices());
     };
     if !settable(v) {
         let what = match v.causality {

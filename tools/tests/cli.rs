@@ -128,3 +128,84 @@ fn degrees_and_short_out_on_the_command_line() {
     assert!(!bad.status.success());
     assert!(String::from_utf8_lossy(&bad.stderr).contains("a value in degrees must be a number"));
 }
+
+/// A misspelt variable, axis, run or controller name gets the closest real one.
+#[test]
+fn misspelt_names_get_a_did_you_mean() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("fmu");
+    let profile = twr_import::built::current_profile();
+    let pack = twr()
+        .args(["pack", "--profile", profile, "-o"])
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert!(
+        pack.status.success(),
+        "{}",
+        String::from_utf8_lossy(&pack.stderr)
+    );
+    let refused = |args: &[&str]| {
+        let r = twr().args(args).output().unwrap();
+        assert!(!r.status.success(), "{args:?} succeeded");
+        // `twr run` reports a failed run in its summary (stdout).
+        format!(
+            "{}{}",
+            String::from_utf8_lossy(&r.stdout),
+            String::from_utf8_lossy(&r.stderr)
+        )
+    };
+    let plant = out.join("TwrPlant.fmu");
+    let plant = plant.to_str().unwrap();
+    let e = refused(&["simulate", plant, "--set", "thetta0=0.1"]);
+    assert!(
+        e.contains("no variable \"thetta0\" (did you mean \"theta0\"?)"),
+        "{e}"
+    );
+
+    let scenarios = concat!(env!("CARGO_MANIFEST_DIR"), "/scenarios/ch4-baseline.toml");
+    let fmu_dir = out.to_str().unwrap();
+    let region = |x: &str, run: &str| {
+        refused(&[
+            "region",
+            scenarios,
+            "--fmu-dir",
+            fmu_dir,
+            "--x",
+            x,
+            "--y",
+            "theta_dot0:-1:1:2",
+            "--run",
+            run,
+        ])
+    };
+    let e = region("thetta0_deg:-5:5:2", "ch4-baseline-5deg");
+    assert!(
+        e.contains("unknown variable thetta0 (did you mean \"theta0\"?)"),
+        "{e}"
+    );
+    let e = region("theta0_deg:-5:5:2", "ch4-baseline-5dg");
+    assert!(
+        e.contains("no run \"ch4-baseline-5dg\" (did you mean \"ch4-baseline-5deg\"?)"),
+        "{e}"
+    );
+
+    let scenario = dir.path().join("typo.toml");
+    std::fs::write(
+        &scenario,
+        "title = \"t\"\ndescription = \"d\"\ncontroller = \"TwrLfcb\"\nstop_time = 0.1\n[[run]]\nname = \"r\"\n",
+    )
+    .unwrap();
+    let e = refused(&[
+        "run",
+        scenario.to_str().unwrap(),
+        "--fmu-dir",
+        fmu_dir,
+        "-o",
+        dir.path().join("runs").to_str().unwrap(),
+    ]);
+    assert!(
+        e.contains("no FMU \"TwrLfcb\" (did you mean \"TwrLfbc\"?)"),
+        "{e}"
+    );
+}

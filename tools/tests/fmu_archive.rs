@@ -57,6 +57,8 @@ fn pack_writes_the_entries_deflated() {
             "documentation/index.html",
             "documentation/licenses/LICENSE-APACHE.txt",
             "documentation/licenses/LICENSE-MIT.txt",
+            "documentation/model.html",
+            "documentation/robot.svg",
             "modelDescription.xml"
         ]
     );
@@ -73,7 +75,19 @@ fn pack_writes_the_entries_deflated() {
     assert_eq!(so, std::fs::read(&library).unwrap());
     assert_eq!(mode & 0o777, 0o755);
     let (html, _, mode) = entry(&mut archive, "documentation/index.html");
-    assert_eq!(html, artifacts().documentation_html.as_bytes());
+    // The FMU's own page, with the figure, wiring, example and model link inserted
+    // before its end (tools/src/fmu_docs.rs).
+    let html = String::from_utf8(html).unwrap();
+    assert!(html.starts_with("<html><body>Fake"), "{html}");
+    assert!(html.ends_with("</body></html>\n"), "{html}");
+    for part in [
+        "<img src=\"robot.svg\"",
+        "Closed loop",
+        "fmpy-example",
+        "model.html",
+    ] {
+        assert!(html.contains(part), "{part} missing: {html}");
+    }
     assert_eq!(mode & 0o777, 0o644);
     // No partial file left behind.
     let leftovers: Vec<_> = std::fs::read_dir(&out).unwrap().collect();

@@ -77,5 +77,12 @@ fn every_fmu_documents_its_error_messages_and_parameter_rules() {
             html.contains("<h3>Parameter rules</h3>"),
             "{id} lists no parameter rules"
         );
+        // The rules' examples are breaches tried on the FMU with the message it gave.
+        if id == "TwrPlant" {
+            assert!(
+                html.contains("theta0 = 1.6</code></td><td><code class=\"message\">parameter `theta0` = 1.6 rad: |theta0 + alpha(x0)| must be below pi/2"),
+                "{id}: the theta0 rule's example"
+            );
+        }
     }
 }

@@ -92,8 +92,12 @@ impl FromStr for Axis {
             "v_ref" => Var::VRef,
             "slope" => Var::Slope,
             other => bail!(
-                "axis \"{s}\": unknown variable {other} (theta0, theta_dot0, x_dot0, x0, v_ref, \
-                 slope, optionally with _deg)"
+                "axis \"{s}\": unknown variable {other}{} (theta0, theta_dot0, x_dot0, x0, v_ref, \
+                 slope, optionally with _deg)",
+                crate::suggest::did_you_mean(
+                    other,
+                    ["theta0", "theta_dot0", "x_dot0", "x0", "v_ref", "slope"]
+                )
             ),
         };
         ensure!(
@@ -121,6 +125,13 @@ impl FromStr for Axis {
             max,
             n,
         })
+    }
+}
+
+impl Axis {
+    /// The CSV column of the axis: the variable, `_deg` when in degrees (`theta0_deg`).
+    pub fn column(&self) -> String {
+        format!("{}{}", self.var.name(), if self.deg { "_deg" } else { "" })
     }
 }
 

@@ -284,19 +284,21 @@ impl FromStr for RegionCsv {
     fn from_str(text: &str) -> Result<Self> {
         let mut kv = std::collections::HashMap::new();
         let mut rows = Vec::new();
-        let mut seen_columns = false;
+        // The first line that is not a comment names the columns.
+        let mut columns: Option<&str> = None;
         for line in text.lines() {
             if let Some(c) = line.strip_prefix("# ") {
                 if let Some((k, v)) = c.split_once(" = ") {
                     kv.insert(k.to_owned(), v.to_owned());
                 }
-            } else if line == "x,y,verdict,t_end" {
-                seen_columns = true;
-            } else if !line.trim().is_empty() {
-                ensure!(seen_columns, "no x,y,verdict,t_end header line");
+            } else if line.trim().is_empty() {
+            } else if columns.is_none() {
+                columns = Some(line);
+            } else {
                 rows.push(line.to_owned());
             }
         }
+        let columns = columns.ok_or_else(|| anyhow!("no column line (X,Y,verdict,t_end)"))?;
         let get = |k: &str| {
             kv.get(k)
                 .cloned()
@@ -398,11 +400,17 @@ impl FromStr for RegionCsv {
                 "header \"{k}\" = {v} is not a positive number"
             );
         }
+        // Named after the swept variables (earlier maps: x,y).
+        let named = format!("{},{},verdict,t_end", header.x.column(), header.y.column());
+        ensure!(
+            columns == named || columns == "x,y,verdict,t_end",
+            "the column line is \"{columns}\", expected \"{named}\" (the axes of the header)"
+        );
         let mut points = Vec::with_capacity(rows.len());
         for (line, row) in rows.iter().enumerate() {
             let bad = || anyhow!("data row {}: \"{row}\"", line + 1);
             let f: Vec<&str> = row.split(',').collect();
-            ensure!(f.len() == 4, "{}: expected x,y,verdict,t_end", bad());
+            ensure!(f.len() == 4, "{}: expected {named}", bad());
             let number = |t: &str| t.trim().parse::<f64>().ok().filter(|v| v.is_finite());
             let (x, y) = number(f[0]).zip(number(f[1])).ok_or_else(bad)?;
             let (ix, iy) = header
@@ -427,7 +435,8 @@ impl FromStr for RegionCsv {
 }
 
 impl RegionCsv {
-    /// The CSV text: `# ` header comment lines, then `x,y,verdict,t_end`.
+    /// The CSV text: `# ` header comment lines, then the columns (the swept variables, as
+    /// in `theta0_deg,theta_dot0,verdict,t_end`) and one row per point.
     pub fn to_csv(&self) -> String {
         let mut s = String::new();
         for line in self.header.lines() {
@@ -435,7 +444,11 @@ impl RegionCsv {
             s.push_str(&line);
             s.push('\n');
         }
-        s.push_str("x,y,verdict,t_end\n");
+        s.push_str(&format!(
+            "{},{},verdict,t_end\n",
+            self.header.x.column(),
+            self.header.y.column()
+        ));
         for p in &self.points {
             s.push_str(&format!(
                 "{},{},{},{}\n",

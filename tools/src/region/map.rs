@@ -121,7 +121,17 @@ fn draw_map<DB: DrawingBackend>(
     let (cx, cy) = (h.x.cell(), h.y.cell());
     let xr = (h.x.min - cx / 2.0)..(h.x.max + cx / 2.0);
     let yr = (h.y.min - cy / 2.0)..(h.y.max + cy / 2.0);
-    let title = format!("Region of attraction: {} ({})", h.run, h.controller);
+    // What the axes sweep, not only the run's name: a run named for a 10° incline whose
+    // slope is an axis is not a map at 10°.
+    let swept_slope = [h.x.var, h.y.var].contains(&Var::Slope);
+    let title = format!(
+        "{}: {} × {} (run {}{})",
+        h.controller,
+        h.x.var.name(),
+        h.y.var.name(),
+        h.run,
+        if swept_slope { ", slope swept" } else { "" }
+    );
     let mut chart = ChartBuilder::on(&map)
         .caption(title, ("sans-serif", 24))
         .margin(12)

@@ -37,9 +37,10 @@ pub fn select_run(file: &ScenarioFile, name: Option<&str>) -> Result<Run> {
             .ok_or_else(|| anyhow!("the scenario has no run")),
         Some(name) => {
             let names: Vec<String> = runs.iter().map(|r| r.name.clone()).collect();
+            let hint = crate::suggest::did_you_mean(name, names.iter().map(String::as_str));
             runs.into_iter()
                 .find(|r| r.name == name)
-                .ok_or_else(|| anyhow!("no run \"{name}\" (runs: {})", names.join(", ")))
+                .ok_or_else(|| anyhow!("no run \"{name}\"{hint} (runs: {})", names.join(", ")))
         }
     }
 }

@@ -507,7 +507,7 @@ pub fn sweep(spec: &SweepSpec) -> Result<SweepResult> {
         .num_threads(threads)
         .build()
         .context("building the thread pool")?;
-    let bar = if spec.progress {
+    let bar = if spec.progress && !crate::verbosity::quiet() {
         indicatif::ProgressBar::new(indices.len() as u64)
     } else {
         indicatif::ProgressBar::hidden()

@@ -362,9 +362,16 @@ pub fn run(o: &ReproduceOptions) -> Result<Reproduction> {
 
     let mut runs = HashMap::new();
     let mut transient_md = String::new();
+    let variants = variants(o);
+    let steps = TRANSIENTS.len() + variants.len() * REGION_FIGURES.len();
+    let mut step = 0;
+    let mut counter = || {
+        step += 1;
+        format!("[{step}/{steps}, {:.0} s]", started.elapsed().as_secs_f64())
+    };
     for (stem, text) in TRANSIENTS {
         let file = ScenarioFile::parse_named(text, &format!("tools/scenarios/{stem}.toml"))?;
-        eprintln!("transients: {stem}");
+        crate::progress!("{} transients: {stem}", counter());
         let results = run_scenario(&file, stem, &mut fmus, &transients_dir, false)?;
         let _ = writeln!(transient_md, "### {stem}.toml\n\n{}\n", file.description);
         if results.iter().any(|r| r.trajectory.is_some()) {
@@ -379,7 +386,6 @@ pub fn run(o: &ReproduceOptions) -> Result<Reproduction> {
 
     let region_file =
         ScenarioFile::parse_named(REGION_RUNS, "tools/scenarios/thesis-regions.toml")?;
-    let variants = variants(o);
     let mut variant_maps: Vec<HashMap<&'static str, Map>> = Vec::new();
     for (k, variant) in variants.iter().enumerate() {
         let mut maps = HashMap::new();
@@ -408,10 +414,16 @@ pub fn run(o: &ReproduceOptions) -> Result<Reproduction> {
                 },
                 shard: (0, 1),
                 threads: o.threads,
-                progress: false,
+                progress: true,
                 yes: false,
             };
-            eprintln!("regions [{}]: {} ({})", variant.label(), fig.id, fig.title);
+            crate::progress!(
+                "{} regions [{}]: {} ({})",
+                counter(),
+                variant.label(),
+                fig.id,
+                fig.title
+            );
             let result = sweep(&spec).with_context(|| format!("region {}", fig.id))?;
             result.csv.write(&dir.join(format!("{}.csv", fig.id)))?;
             if k == 0 {

@@ -49,7 +49,7 @@ impl ControllerFmu for TwrBaseline {
     const INFO: ModelInfo = ModelInfo {
         model_identifier: "TwrBaseline",
         description: "Baseline LQR with integral of the speed error for the two-wheeled robot",
-        documentation: "Full state feedback T = T_e - K X with X = [integral of (x_dot - v_ref), x_dot - v_ref, theta - theta_e, theta_dot], K from the continuous algebraic Riccati equation of the corrected linearization (MODEL.md section 6) about the equilibrium on design_slope, with Q = diag(Q1..Q4) and R. The integral is the controller's state, advanced by doStep with the inputs held.\n\nAn infeasible design (no equilibrium on the design slope, a Riccati failure, invalid weights) fails fmi2ExitInitializationMode with the reason.",
+        documentation: "Full state feedback T = T_e - K X with X = [integral of (x_dot - v_ref), x_dot - v_ref, theta - theta_e, theta_dot], K from the continuous algebraic Riccati equation of the corrected linearization (MODEL.md section 6) about the equilibrium on design_slope, with Q = diag(Q1..Q4) and R. The integral is the controller's state, advanced by doStep with the inputs held.\n\nNegative Q weights and R <= 0 are refused by fmi2SetReal (their min). An infeasible design (no equilibrium on the design slope, a Riccati failure) fails fmi2ExitInitializationMode with the reason.",
         version: env!("CARGO_PKG_VERSION"),
         default_experiment: CLOSED_LOOP_EXPERIMENT,
     };

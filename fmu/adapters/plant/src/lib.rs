@@ -149,7 +149,7 @@ impl Model for Plant {
         description: "Two-wheeled robot (pendulum body on wheels, no slip) on flat, inclined or uneven terrain",
         documentation: "The corrected Lagrangian model of MODEL.md: generalised coordinates x (contact point) and theta (pitch), wheel angle phi from exact no-slip rolling on the curve z = f(x). Input T is the total motor torque on the wheels; m and I are per wheel.\n\n\
             doStep integrates the nonlinear equations with an adaptive Dormand-Prince 5(4) integrator (tolerance rtol) to the next communication point; T is held over the step. With stop_on_fall the step ends at the instant |theta + alpha| reaches pi/2 and returns fmi2Discard, with fmi2Terminated true and fmi2LastSuccessfulTime at that instant.\n\n\
-            Impossible parameters (non-positive masses or lengths, a terrain hollow tighter than the wheel, |theta0 + alpha(x0)| >= pi/2) make fmi2ExitInitializationMode fail with a message naming the parameter and the limit.",
+            Non-positive masses or lengths and other values outside a variable's min/max are refused by fmi2SetReal; impossible combinations (a terrain hollow tighter than the wheel, |theta0 + alpha(x0)| >= pi/2) make fmi2ExitInitializationMode fail with a message naming the parameter and the limit. T_max and mu are tunable: set between steps, they apply from the next step.",
         version: env!("CARGO_PKG_VERSION"),
         default_experiment: DefaultExperiment {
             start_time: 0.0,

@@ -5,6 +5,66 @@ use crate::model::Model;
 use crate::variable::{Start, VarType};
 use crate::xml::{co_simulation_capabilities, enumerations, model_exchange_capabilities};
 
+/// A breach of `rule` and the message [`Model::initialize`] gives for it: values of the
+/// rule's parameters (within their min/max) tried from the start values, under each item
+/// of every Enumeration parameter in turn (a terrain rule needs its terrain), until one
+/// is refused with a message naming the parameter (in backquotes, as every rule's message
+/// does). `None` if no candidate breaks it: its bounds are the declared min/max, which
+/// fmi2SetReal enforces before initialization is reached.
+fn rule_example<M: Model>(rule: &crate::ParameterRule) -> Option<(String, String)> {
+    use crate::values::{Value, Values};
+    use crate::variable::Causality;
+    let table = M::variables();
+    let start = Values::start(table);
+    let mut contexts = vec![(String::new(), start.clone())];
+    for v in table {
+        if let (Causality::Parameter, VarType::Enumeration(e)) = (v.causality, v.ty) {
+            for (i, (item, _)) in e.items.iter().enumerate() {
+                let mut values = start.clone();
+                *values.slot_mut(v.vr) = Value::Integer(i as i32 + 1);
+                contexts.push((format!("{} = {item}, ", v.name), values));
+            }
+        }
+    }
+    const REALS: [f64; 12] = [
+        0.0, -1.0, 1.0, 0.2, -0.2, 1.6, -1.6, 1e3, -1e3, 1e9, -1e9, 1e-12,
+    ];
+    for name in rule.parameters {
+        let Some(v) = table.iter().find(|v| v.name == *name) else {
+            continue;
+        };
+        let candidates: Vec<(String, Value)> = match v.ty {
+            VarType::Real { min, max, .. } => REALS
+                .iter()
+                .filter(|x| min.is_none_or(|m| **x >= m) && max.is_none_or(|m| **x <= m))
+                .map(|x| (format!("{x}"), Value::Real(*x)))
+                .collect(),
+            VarType::Integer { min, max } => [0, -1, 100_000]
+                .iter()
+                .filter(|x| min.is_none_or(|m| **x >= m) && max.is_none_or(|m| **x <= m))
+                .map(|x| (x.to_string(), Value::Integer(*x)))
+                .collect(),
+            VarType::String => ["0 0; 1", "0 0; 0 0", "x"]
+                .iter()
+                .map(|t| (format!("\"{t}\""), Value::String((*t).to_owned())))
+                .collect(),
+            _ => Vec::new(),
+        };
+        for (context, values) in &contexts {
+            for (text, value) in &candidates {
+                let mut values = values.clone();
+                *values.slot_mut(v.vr) = value.clone();
+                if let Err(message) = M::initialize(&values, &crate::Experiment::default())
+                    && message.contains(&format!("`{name}`"))
+                {
+                    return Some((format!("{context}{name} = {text}"), message));
+                }
+            }
+        }
+    }
+    None
+}
+
 fn escape(s: &str) -> String {
     s.replace('&', "&amp;")
         .replace('<', "&lt;")
@@ -37,7 +97,18 @@ pub fn documentation_html<M: Model>() -> String {
     for paragraph in info.documentation.split("\n\n") {
         h.push_str(&format!("<p>{}</p>\n", escape(paragraph.trim())));
     }
-    h.push_str("<h2>Variables</h2>\n<table>\n<tr><th>name</th><th>vr</th><th>type</th><th>causality</th><th>variability</th><th>initial</th><th>start</th><th>unit</th><th>min</th><th>max</th><th>description</th></tr>\n");
+    h.push_str("<h2>Variables</h2>\n");
+    if M::variables()
+        .iter()
+        .any(|v| v.variability == crate::variable::Variability::Tunable)
+    {
+        h.push_str(
+            "<p>Parameters of variability <code>tunable</code> may also be set between steps \
+             (and in event mode): the FMU derives again what depends on them (gains, equilibrium, \
+             limits) and continues from its current state; a value its rules refuse is not taken.</p>\n",
+        );
+    }
+    h.push_str("<table>\n<tr><th>name</th><th>vr</th><th>type</th><th>causality</th><th>variability</th><th>initial</th><th>start</th><th>unit</th><th>min</th><th>max</th><th>description</th></tr>\n");
     for v in M::variables() {
         let (ty, unit, min, max) = match v.ty {
             VarType::Real { unit, min, max } => (
@@ -141,10 +212,12 @@ pub fn documentation_html<M: Model>() -> String {
     let rules: Vec<&crate::ParameterRule> = M::PARAMETER_RULES.iter().copied().flatten().collect();
     if !rules.is_empty() {
         h.push_str(
-            "<h3>Parameter rules</h3>\n<p>Beyond each variable's min/max, fmi2ExitInitializationMode \
-             refuses parameters that break these rules, with <code>parameter `&lt;name&gt;` = &lt;value&gt;: \
-             &lt;reason&gt;</code>, and stays in initialization mode (set a valid value and call it again):</p>\n\
-             <table>\n<tr><th>parameters</th><th>rule</th></tr>\n",
+            "<h3>Parameter rules</h3>\n<p>Beyond each variable's min/max (which fmi2SetReal and \
+             fmi2SetInteger enforce), fmi2ExitInitializationMode refuses parameters that break these \
+             rules, names the parameter and the limit, and stays in initialization mode (set a valid \
+             value and call it again). Each example is a breach tried on this FMU, from the start \
+             values, and the message it really gives:</p>\n\
+             <table>\n<tr><th>parameters</th><th>rule</th><th>example breach</th><th>message</th></tr>\n",
         );
         for r in rules {
             let names: Vec<String> = r
@@ -152,10 +225,19 @@ pub fn documentation_html<M: Model>() -> String {
                 .iter()
                 .map(|p| format!("<code>{}</code>", escape(p)))
                 .collect();
+            let (setting, message) = rule_example::<M>(r).unwrap_or_else(|| {
+                (
+                    "(none from the start values: within min/max every value tried passes)"
+                        .to_owned(),
+                    String::new(),
+                )
+            });
             h.push_str(&format!(
-                "<tr><td>{}</td><td>{}</td></tr>\n",
+                "<tr><td>{}</td><td>{}</td><td><code class=\"breach\">{}</code></td><td><code class=\"message\">{}</code></td></tr>\n",
                 names.join(", "),
-                escape(r.rule)
+                escape(r.rule),
+                escape(&setting),
+                escape(&message)
             ));
         }
         h.push_str("</table>\n");
