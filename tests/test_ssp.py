@@ -53,6 +53,20 @@ def twr(*args: str) -> None:
     assert run.returncode == 0, run.stderr
 
 
+def assert_units_defined(root):
+    """Every `unit` a document names is one of its own Units (SSP 1.0: a unit attribute
+    references the document's unit definitions; the XSD does not check it), with the
+    right SI exponents."""
+    ssc = "{http://ssp-standard.org/SSP1/SystemStructureCommon}"
+    defined = {u.get("name"): u.find(f"{ssc}BaseUnit").attrib for u in root.iter(f"{ssc}Unit")}
+    used = {e.get("unit") for e in root.iter() if e.get("unit") is not None}
+    assert used, "no unit named at all"
+    assert used <= set(defined), used - set(defined)
+    expected = {"rad": {"rad": "1"}, "N.m": {"kg": "1", "m": "2", "s": "-2"}, "m/s": {"m": "1", "s": "-1"}}
+    for name, exponents in expected.items():
+        assert defined.get(name, exponents) == exponents, (name, defined.get(name))
+
+
 @pytest.mark.parametrize("controller", CONTROLLERS)
 def test_ssd_and_ssv_are_valid_ssp_1_0(controller):
     ssd_schema = etree.XMLSchema(file=str(SCHEMA / "SystemStructureDescription.xsd"))
@@ -61,11 +75,13 @@ def test_ssd_and_ssv_are_valid_ssp_1_0(controller):
         names = z.namelist()
         ssd = etree.fromstring(z.read("SystemStructure.ssd"))
         assert ssd_schema.validate(ssd), ssd_schema.error_log
+        assert_units_defined(ssd)
         sets = [n for n in names if n.endswith(".ssv")]
         assert f"resources/flat-{controller_run(controller)}.ssv" in sets, sets
         for name in sets:
             root = etree.fromstring(z.read(name))
             assert ssv_schema.validate(root), (name, ssv_schema.error_log)
+            assert_units_defined(root)
         assert {"resources/TwrPlant.fmu", f"resources/{controller}.fmu"} <= set(names)
     # fmpy reads it (validating again) and finds both components and the connections.
     system = read_ssd(str(ssp(controller))).system

@@ -88,7 +88,8 @@ fn describe(components: &[(String, &OpenedFmu)], w: &Wire) -> String {
     };
     let from = match &w.source {
         Source::Output { component, vr, .. } => name(*component, *vr, Causality::Output),
-        Source::Signal(to, _) => format!("signal {to}"),
+        // A constant or a time signal (--v-ref, a scenario's v_ref).
+        Source::Signal(..) => "signal".to_owned(),
     };
     format!("{from} -> {}", name(w.component, w.vr, Causality::Input))
 }

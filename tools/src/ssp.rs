@@ -263,6 +263,21 @@ pub fn system_structure(
         }
         close(w, "ssd:Connections")?;
         close(w, "ssd:System")?;
+        let units: Vec<String> = [("plant", plant.0), ("controller", controller.0)]
+            .into_iter()
+            .flat_map(|(element, md)| {
+                md.variables
+                    .iter()
+                    .filter(|v| {
+                        connections.iter().any(|(f, t)| {
+                            (f.0 == element && f.1 == v.name) || (t.0 == element && t.1 == v.name)
+                        })
+                    })
+                    .filter_map(|v| unit_of(md, &v.name))
+                    .collect::<Vec<_>>()
+            })
+            .collect();
+        units_element(w, "ssd:Units", &units)?;
         empty(
             w,
             "ssd:DefaultExperiment",
@@ -273,6 +288,35 @@ pub fn system_structure(
         )?;
         close(w, "ssd:SystemStructureDescription")
     })
+}
+
+/// `<ssd:Units>` or `<ssv:Units>` (`element`) defining `names` (SSP 1.0: a `unit` attribute names a unit of the
+/// document's Units): the SI exponents of twr-fmi's unit table; nothing for no units.
+fn units_element(w: &mut Out, element: &str, names: &[String]) -> io::Result<()> {
+    let mut names: Vec<&String> = names.iter().collect();
+    names.sort_unstable();
+    names.dedup();
+    let known: Vec<_> = names
+        .iter()
+        .filter_map(|n| twr_fmi2::units::unit_named(n))
+        .collect();
+    if known.is_empty() {
+        return Ok(());
+    }
+    open(w, element, &[])?;
+    for unit in known {
+        let b = unit.base;
+        let exponents: Vec<(&str, String)> = [("kg", b.kg), ("m", b.m), ("s", b.s), ("rad", b.rad)]
+            .into_iter()
+            .filter(|(_, e)| *e != 0)
+            .map(|(n, e)| (n, e.to_string()))
+            .collect();
+        let attrs: Vec<(&str, &str)> = exponents.iter().map(|(n, e)| (*n, e.as_str())).collect();
+        open(w, "ssc:Unit", &[("name", unit.name)])?;
+        empty(w, "ssc:BaseUnit", &attrs)?;
+        close(w, "ssc:Unit")?;
+    }
+    close(w, element)
 }
 
 /// A parameter set as an `.ssv` document.
@@ -312,6 +356,15 @@ pub fn parameter_values(set: &ParameterSet) -> String {
             close(w, "ssv:Parameter")?;
         }
         close(w, "ssv:Parameters")?;
+        let units: Vec<String> = set
+            .parameters
+            .iter()
+            .filter_map(|(_, v)| match v {
+                ParameterValue::Real(_, Some(u)) => Some(u.clone()),
+                _ => None,
+            })
+            .collect();
+        units_element(w, "ssv:Units", &units)?;
         close(w, "ssv:ParameterSet")
     })
 }

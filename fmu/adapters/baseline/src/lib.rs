@@ -98,6 +98,7 @@ impl ControllerFmu for TwrBaseline {
 const ROBOT: RobotKeys = RobotKeys::of(&TABLE);
 
 export_fmi2!(ControllerModel<TwrBaseline>);
+twr_fmi3::export_fmi3!(ControllerModel<TwrBaseline>);
 
 #[cfg(test)]
 mod tests {

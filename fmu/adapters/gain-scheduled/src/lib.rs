@@ -166,6 +166,7 @@ const ROBOT: RobotKeys = RobotKeys::of(&TABLE);
 const TERRAIN: TerrainKeys = TerrainKeys::of(&TABLE);
 
 export_fmi2!(ControllerModel<TwrGainScheduled>);
+twr_fmi3::export_fmi3!(ControllerModel<TwrGainScheduled>);
 
 #[cfg(test)]
 mod tests {

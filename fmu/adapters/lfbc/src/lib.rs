@@ -114,6 +114,7 @@ impl ControllerFmu for TwrLfbc {
 const ROBOT: RobotKeys = RobotKeys::of(&TABLE);
 
 export_fmi2!(ControllerModel<TwrLfbc>);
+twr_fmi3::export_fmi3!(ControllerModel<TwrLfbc>);
 
 #[cfg(test)]
 mod tests {

@@ -80,6 +80,7 @@ impl ControllerFmu for TwrPd {
 const ROBOT: RobotKeys = RobotKeys::of(&TABLE);
 
 export_fmi2!(ControllerModel<TwrPd>);
+twr_fmi3::export_fmi3!(ControllerModel<TwrPd>);
 
 #[cfg(test)]
 mod tests {

@@ -351,6 +351,20 @@ impl Model for Plant {
 
     const MODEL_EXCHANGE: bool = true;
     const EVENT_INDICATORS: usize = EVENT_INDICATORS;
+    const EVENT_INDICATOR_VARIABLES: &'static [(&'static str, &'static str)] = &[
+        (
+            "indicator_body_above_ground",
+            "pi/2 - |theta + alpha| [rad]: positive while the body is above the ground",
+        ),
+        (
+            "indicator_wheels_on_ground",
+            "normal force N [N]: positive while the wheels press on the ground",
+        ),
+        (
+            "indicator_friction_holds",
+            "mu N - |F_t| [N]: positive while friction holds the wheels (no slip)",
+        ),
+    ];
     const PROVIDES_DIRECTIONAL_DERIVATIVE: bool = true;
 
     fn continuous_states(&self, out: &mut [f64]) {
@@ -464,6 +478,7 @@ const DERIVATIVES: [twr_fmi2::Key<f64>; STATE_DIM] = [
 ];
 
 export_fmi2!(Plant, model_exchange);
+twr_fmi3::export_fmi3!(Plant);
 
 #[cfg(test)]
 mod tests {

@@ -30,7 +30,13 @@ pub use model::{
 pub use state_machine::Interface;
 pub use values::{Key, ValueType, Values};
 pub use variable::{Enumeration, Variable};
-pub use xml::{co_simulation_capabilities, model_description, model_exchange_capabilities};
+pub use xml::{
+    AUTHOR, COPYRIGHT, co_simulation_capabilities, model_description, model_exchange_capabilities,
+};
+/// The parts of a variable table every modelDescription writer needs (FMI 2.0 and 3.0).
+pub mod table {
+    pub use crate::xml::{enumerations, real, units};
+}
 
 /// The guid of model `M`: a hash of its whole interface (the modelDescription with the
 /// guid left out), formatted as a UUID. Any change of a variable, unit, default or flag

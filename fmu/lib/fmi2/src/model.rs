@@ -143,6 +143,11 @@ pub trait Model: Sized + 'static {
     /// Model Exchange: the number of event indicators.
     const EVENT_INDICATORS: usize = 0;
 
+    /// Model Exchange: a name and a description (with its sign: positive while all is
+    /// well) for each event indicator, in order. FMI 3.0 declares them as variables;
+    /// as many as [`Model::EVENT_INDICATORS`].
+    const EVENT_INDICATOR_VARIABLES: &'static [(&'static str, &'static str)] = &[];
+
     /// [`Model::directional_derivative`] is implemented and exact
     /// (providesDirectionalDerivative).
     const PROVIDES_DIRECTIONAL_DERIVATIVE: bool = false;

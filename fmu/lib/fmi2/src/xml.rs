@@ -54,7 +54,7 @@ pub const AUTHOR: &str = "the twr-fmi developers";
 pub const COPYRIGHT: &str = "Copyright (c) 2026 the twr-fmi developers";
 
 /// Shortest text that reads back to the same f64.
-fn real(x: f64) -> String {
+pub fn real(x: f64) -> String {
     format!("{x:?}")
 }
 
@@ -80,7 +80,7 @@ fn close(w: &mut Out, name: &str) {
 }
 
 /// The distinct enumeration types of a table, in order of first use.
-pub(crate) fn enumerations(variables: &[Variable]) -> Vec<&'static Enumeration> {
+pub fn enumerations(variables: &[Variable]) -> Vec<&'static Enumeration> {
     let mut out: Vec<&'static Enumeration> = Vec::new();
     for v in variables {
         if let VarType::Enumeration(e) = v.ty
@@ -93,7 +93,7 @@ pub(crate) fn enumerations(variables: &[Variable]) -> Vec<&'static Enumeration> 
 }
 
 /// The distinct units of a table, sorted.
-pub(crate) fn units(variables: &[Variable]) -> Vec<&'static str> {
+pub fn units(variables: &[Variable]) -> Vec<&'static str> {
     let mut out: Vec<&'static str> = variables
         .iter()
         .filter_map(|v| match v.ty {

@@ -499,6 +499,17 @@ impl Fmi2Library {
         })
     }
 
+    /// The FMI 3.0 `modelDescription.xml` a library built with twr-fmi3 exports
+    /// (`twrModelDescription3`), if it does.
+    pub fn model_description_3(&self) -> Option<String> {
+        type Text = unsafe extern "C" fn() -> *const c_char;
+        // SAFETY: the symbol, when present, has the signature of `Text` (twr-fmi3's
+        // export_fmi3!).
+        let f = unsafe { self._library.get::<Text>(b"twrModelDescription3") }.ok()?;
+        // SAFETY: returns a static NUL-terminated string or NULL (checked).
+        unsafe { c_string(f(), "twrModelDescription3") }.ok()
+    }
+
     /// The path the library was loaded from.
     pub fn path(&self) -> &Path {
         &self.path

@@ -1,0 +1,406 @@
+//! The FMI 3.0 `modelDescription.xml` of a model, from the same variable table as its
+//! FMI 2.0 description (`twr_fmi2::model_description`). What differs is the standard's,
+//! not the model's:
+//!
+//! - types are `Float64`, `Int32`, `Boolean`, `String` (its start a `<Start>` element) and
+//!   `Enumeration` of an `EnumerationType`;
+//! - the independent variable `time` is declared, and each event indicator is a
+//!   variable; both get the value references after the table's (see [`time_vr`],
+//!   [`event_indicator_vr`]), so every 2.0 value reference means the same in 3.0;
+//! - ModelStructure names value references, not indices; `derivative` is the state's
+//!   value reference;
+//! - the `instantiationToken` is a hash of this description, as the 2.0 guid is of that one.
+
+use quick_xml::Writer;
+use quick_xml::events::{BytesDecl, BytesEnd, BytesStart, Event};
+use twr_fmi2::categories::CATEGORIES;
+use twr_fmi2::table::{enumerations, real, units};
+use twr_fmi2::units::unit_named;
+use twr_fmi2::variable::{Causality, Initial, Start, VarType, Variable};
+use twr_fmi2::{AUTHOR, COPYRIGHT, Model};
+
+/// The value reference of the independent variable `time`: the first after the table.
+pub fn time_vr<M: Model>() -> u32 {
+    M::variables().len() as u32
+}
+
+/// The value reference of event indicator `i` (0-based): after `time`.
+pub fn event_indicator_vr<M: Model>(i: usize) -> u32 {
+    time_vr::<M>() + 1 + i as u32
+}
+
+/// The Co-Simulation capability flags (FMI 3.0 names) of `M`.
+pub fn co_simulation_capabilities<M: Model>() -> [(&'static str, &'static str); 11] {
+    [
+        ("needsExecutionTool", "false"),
+        ("canBeInstantiatedOnlyOncePerProcess", "false"),
+        ("canGetAndSetFMUState", "true"),
+        ("canSerializeFMUState", "true"),
+        (
+            "providesDirectionalDerivatives",
+            flag(M::PROVIDES_DIRECTIONAL_DERIVATIVE),
+        ),
+        ("providesAdjointDerivatives", "false"),
+        ("canHandleVariableCommunicationStepSize", "true"),
+        ("maxOutputDerivativeOrder", "0"),
+        ("providesIntermediateUpdate", "false"),
+        ("mightReturnEarlyFromDoStep", "false"),
+        // No event mode in Co-Simulation: the plant ends a step at a fall instead.
+        ("hasEventMode", "false"),
+    ]
+}
+
+/// The Model Exchange capability flags (FMI 3.0 names) of `M`.
+pub fn model_exchange_capabilities<M: Model>() -> [(&'static str, &'static str); 7] {
+    [
+        ("needsExecutionTool", "false"),
+        ("canBeInstantiatedOnlyOncePerProcess", "false"),
+        ("canGetAndSetFMUState", "true"),
+        ("canSerializeFMUState", "true"),
+        (
+            "providesDirectionalDerivatives",
+            flag(M::PROVIDES_DIRECTIONAL_DERIVATIVE),
+        ),
+        ("providesAdjointDerivatives", "false"),
+        // fmi3CompletedIntegratorStep never asks for an event: it may be skipped.
+        ("needsCompletedIntegratorStep", "false"),
+    ]
+}
+
+const fn flag(b: bool) -> &'static str {
+    if b { "true" } else { "false" }
+}
+
+type Out = Writer<Vec<u8>>;
+
+fn empty(w: &mut Out, name: &str, attrs: &[(&str, &str)]) {
+    let mut e = BytesStart::new(name);
+    e.extend_attributes(attrs.iter().copied());
+    w.write_event(Event::Empty(e))
+        .expect("writing to a Vec cannot fail");
+}
+
+fn open(w: &mut Out, name: &str, attrs: &[(&str, &str)]) {
+    let mut e = BytesStart::new(name);
+    e.extend_attributes(attrs.iter().copied());
+    w.write_event(Event::Start(e))
+        .expect("writing to a Vec cannot fail");
+}
+
+fn close(w: &mut Out, name: &str) {
+    w.write_event(Event::End(BytesEnd::new(name)))
+        .expect("writing to a Vec cannot fail");
+}
+
+/// The instantiation token of `M` (FMI 3.0): a hash of its 3.0 interface (this
+/// description with the token left out), formatted as a UUID in braces.
+pub fn instantiation_token<M: Model>() -> String {
+    let text = write::<M>("{00000000-0000-0000-0000-000000000000}");
+    let a = twr_fmi2::bytes::fnv1a(twr_fmi2::bytes::FNV_OFFSET, text.as_bytes());
+    let b = twr_fmi2::bytes::fnv1a(a ^ 0x9e37_79b9_7f4a_7c15, text.as_bytes());
+    format!(
+        "{{{:08x}-{:04x}-{:04x}-{:04x}-{:012x}}}",
+        a >> 32,
+        (a >> 16) & 0xffff,
+        a & 0xffff,
+        b >> 48,
+        b & 0xffff_ffff_ffff
+    )
+}
+
+/// The complete FMI 3.0 `modelDescription.xml` of `M`. Panics on a table that cannot be
+/// described (as the 2.0 writer does): a bug in the FMU crate, found by its tests.
+pub fn model_description<M: Model>() -> String {
+    write::<M>(&instantiation_token::<M>())
+}
+
+fn write<M: Model>(token: &str) -> String {
+    let info = M::INFO;
+    let variables = M::variables();
+    assert_eq!(
+        M::EVENT_INDICATOR_VARIABLES.len(),
+        if M::MODEL_EXCHANGE {
+            M::EVENT_INDICATORS
+        } else {
+            0
+        },
+        "{}: one EVENT_INDICATOR_VARIABLES entry per event indicator",
+        info.model_identifier
+    );
+    let vr_of = |name: &str| {
+        variables
+            .iter()
+            .find(|v| v.name == name)
+            .unwrap_or_else(|| panic!("`{name}` is not a variable"))
+            .vr
+            .to_string()
+    };
+    let mut w = Writer::new_with_indent(Vec::new(), b' ', 2);
+    w.write_event(Event::Decl(BytesDecl::new("1.0", Some("UTF-8"), None)))
+        .expect("writing to a Vec cannot fail");
+    open(
+        &mut w,
+        "fmiModelDescription",
+        &[
+            ("fmiVersion", "3.0"),
+            ("modelName", info.model_identifier),
+            ("instantiationToken", token),
+            ("description", info.description),
+            ("version", info.version),
+            (
+                "generationTool",
+                concat!("twr-fmi3 ", env!("CARGO_PKG_VERSION")),
+            ),
+            ("author", AUTHOR),
+            ("copyright", COPYRIGHT),
+            ("license", env!("CARGO_PKG_LICENSE")),
+            ("variableNamingConvention", "flat"),
+        ],
+    );
+    if M::MODEL_EXCHANGE {
+        let mut me = vec![("modelIdentifier", info.model_identifier)];
+        me.extend(model_exchange_capabilities::<M>());
+        empty(&mut w, "ModelExchange", &me);
+    }
+    let mut cs = vec![("modelIdentifier", info.model_identifier)];
+    cs.extend(co_simulation_capabilities::<M>());
+    empty(&mut w, "CoSimulation", &cs);
+
+    let mut unit_names = units(variables);
+    if !unit_names.contains(&"s") {
+        unit_names.push("s"); // time's
+        unit_names.sort_unstable();
+    }
+    open(&mut w, "UnitDefinitions", &[]);
+    for unit in unit_names {
+        let known = unit_named(unit).unwrap_or_else(|| panic!("unknown unit `{unit}`"));
+        let base = known.base;
+        open(&mut w, "Unit", &[("name", unit)]);
+        let exps = [
+            ("kg", base.kg),
+            ("m", base.m),
+            ("s", base.s),
+            ("rad", base.rad),
+        ];
+        let texts: Vec<(&str, String)> = exps
+            .iter()
+            .filter(|(_, e)| *e != 0)
+            .map(|(n, e)| (*n, e.to_string()))
+            .collect();
+        let attrs: Vec<(&str, &str)> = texts.iter().map(|(n, e)| (*n, e.as_str())).collect();
+        empty(&mut w, "BaseUnit", &attrs);
+        if let Some((name, factor)) = known.display {
+            empty(
+                &mut w,
+                "DisplayUnit",
+                &[("name", name), ("factor", &real(factor))],
+            );
+        }
+        close(&mut w, "Unit");
+    }
+    close(&mut w, "UnitDefinitions");
+
+    let enums = enumerations(variables);
+    if !enums.is_empty() {
+        open(&mut w, "TypeDefinitions", &[]);
+        for e in enums {
+            open(&mut w, "EnumerationType", &[("name", e.name)]);
+            for (i, (name, description)) in e.items.iter().enumerate() {
+                let value = (i + 1).to_string();
+                empty(
+                    &mut w,
+                    "Item",
+                    &[
+                        ("name", name),
+                        ("value", &value),
+                        ("description", description),
+                    ],
+                );
+            }
+            close(&mut w, "EnumerationType");
+        }
+        close(&mut w, "TypeDefinitions");
+    }
+
+    open(&mut w, "LogCategories", &[]);
+    for (name, description) in CATEGORIES {
+        empty(
+            &mut w,
+            "Category",
+            &[("name", name), ("description", description)],
+        );
+    }
+    close(&mut w, "LogCategories");
+
+    let de = info.default_experiment;
+    empty(
+        &mut w,
+        "DefaultExperiment",
+        &[
+            ("startTime", &real(de.start_time)),
+            ("stopTime", &real(de.stop_time)),
+            ("tolerance", &real(de.tolerance)),
+            ("stepSize", &real(de.step_size)),
+        ],
+    );
+
+    open(&mut w, "ModelVariables", &[]);
+    for v in variables {
+        variable(&mut w, v, &vr_of);
+    }
+    let time = time_vr::<M>().to_string();
+    empty(
+        &mut w,
+        "Float64",
+        &[
+            ("name", "time"),
+            ("valueReference", &time),
+            ("description", "Simulation time"),
+            ("causality", "independent"),
+            ("variability", "continuous"),
+            ("quantity", "Time"),
+            ("unit", "s"),
+        ],
+    );
+    for (i, (name, description)) in M::EVENT_INDICATOR_VARIABLES.iter().enumerate() {
+        let vr = event_indicator_vr::<M>(i).to_string();
+        empty(
+            &mut w,
+            "Float64",
+            &[
+                ("name", name),
+                ("valueReference", &vr),
+                ("description", description),
+                ("causality", "local"),
+                ("variability", "continuous"),
+                ("initial", "calculated"),
+            ],
+        );
+    }
+    close(&mut w, "ModelVariables");
+
+    // An unknown's dependencies are the knowns it depends on directly: inputs, and under
+    // Model Exchange the continuous states (an unknown without declared dependencies
+    // depends on none).
+    let unknown = |w: &mut Out, element: &str, v: &Variable| {
+        let vr = v.vr.to_string();
+        let deps: Vec<String> = v.depends_on.iter().map(|d| vr_of(d)).collect();
+        let (deps, kinds) = (deps.join(" "), vec!["dependent"; deps.len()].join(" "));
+        let mut attrs = vec![("valueReference", vr.as_str()), ("dependencies", &deps)];
+        if !kinds.is_empty() {
+            attrs.push(("dependenciesKind", &kinds));
+        }
+        empty(w, element, &attrs);
+    };
+    open(&mut w, "ModelStructure", &[]);
+    for v in variables
+        .iter()
+        .filter(|v| v.causality == Causality::Output)
+    {
+        unknown(&mut w, "Output", v);
+    }
+    for v in variables.iter().filter(|v| v.derivative_of.is_some()) {
+        unknown(&mut w, "ContinuousStateDerivative", v);
+    }
+    // Calculated outputs, state derivatives and calculated parameters, without a
+    // dependencies attribute: "may depend on every known", exact for values computed
+    // from all parameters and start values.
+    for v in variables.iter().filter(|v| {
+        v.initial == Initial::Calculated
+            && (matches!(
+                v.causality,
+                Causality::Output | Causality::CalculatedParameter
+            ) || v.derivative_of.is_some())
+    }) {
+        let vr = v.vr.to_string();
+        empty(&mut w, "InitialUnknown", &[("valueReference", &vr)]);
+    }
+    // The indicators depend on the states and the input (no dependencies attribute).
+    for i in 0..M::EVENT_INDICATOR_VARIABLES.len() {
+        let vr = event_indicator_vr::<M>(i).to_string();
+        empty(&mut w, "EventIndicator", &[("valueReference", &vr)]);
+    }
+    close(&mut w, "ModelStructure");
+    close(&mut w, "fmiModelDescription");
+    let mut xml = String::from_utf8(w.into_inner()).expect("quick-xml writes UTF-8");
+    xml.push('\n');
+    xml
+}
+
+/// One `<Float64>`, `<Int32>`, `<Boolean>`, `<String>` or `<Enumeration>` of the table.
+fn variable(w: &mut Out, v: &Variable, vr_of: &dyn Fn(&str) -> String) {
+    let vr = v.vr.to_string();
+    let mut attrs: Vec<(&str, String)> = vec![
+        ("name", v.name.to_owned()),
+        ("valueReference", vr),
+        ("description", v.description.to_owned()),
+        ("causality", v.causality.as_str().to_owned()),
+        ("variability", v.variability.as_str().to_owned()),
+    ];
+    // `initial` is given whenever the standard allows it, so readers need no defaults.
+    if !matches!(v.causality, Causality::Input) {
+        attrs.push(("initial", v.initial.as_str().to_owned()));
+    }
+    let start = v.start.map(|s| match s {
+        Start::Real(x) => real(x),
+        Start::Integer(i) => i.to_string(),
+        Start::Boolean(b) => b.to_string(),
+        Start::String(s) => s.to_owned(),
+    });
+    let element = match v.ty {
+        VarType::Real { unit, min, max } => {
+            if !unit.is_empty() {
+                let known = unit_named(unit).unwrap_or_else(|| panic!("unknown unit `{unit}`"));
+                if let Some(q) = known.quantity {
+                    attrs.push(("quantity", q.to_owned()));
+                }
+                attrs.push(("unit", unit.to_owned()));
+                if let Some((display, _)) = known.display {
+                    attrs.push(("displayUnit", display.to_owned()));
+                }
+            }
+            if let Some(m) = min {
+                attrs.push(("min", real(m)));
+            }
+            if let Some(m) = max {
+                attrs.push(("max", real(m)));
+            }
+            if let Some(state) = v.derivative_of {
+                attrs.push(("derivative", vr_of(state)));
+            }
+            "Float64"
+        }
+        VarType::Integer { min, max } => {
+            if let Some(m) = min {
+                attrs.push(("min", m.to_string()));
+            }
+            if let Some(m) = max {
+                attrs.push(("max", m.to_string()));
+            }
+            "Int32"
+        }
+        VarType::Boolean => "Boolean",
+        VarType::String => "String",
+        VarType::Enumeration(e) => {
+            attrs.push(("declaredType", e.name.to_owned()));
+            "Enumeration"
+        }
+    };
+    if element == "String" {
+        let attrs: Vec<(&str, &str)> = attrs.iter().map(|(k, v)| (*k, v.as_str())).collect();
+        match start {
+            Some(s) => {
+                open(w, element, &attrs);
+                empty(w, "Start", &[("value", &s)]);
+                close(w, element);
+            }
+            None => empty(w, element, &attrs),
+        }
+        return;
+    }
+    if let Some(s) = start {
+        attrs.push(("start", s));
+    }
+    let attrs: Vec<(&str, &str)> = attrs.iter().map(|(k, v)| (*k, v.as_str())).collect();
+    empty(w, element, &attrs);
+}

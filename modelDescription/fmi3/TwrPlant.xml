@@ -1,0 +1,191 @@
+<?xml version="1.0" encoding="UTF-8"?>
+<fmiModelDescription fmiVersion="3.0" modelName="TwrPlant" instantiationToken="{afda6aab-a2fb-5613-2828-20b7f690382a}" description="Two-wheeled robot (pendulum body on wheels, no slip) on flat, inclined or uneven terrain" version="0.1.0" generationTool="twr-fmi3 0.1.0" author="the twr-fmi developers" copyright="Copyright (c) 2026 the twr-fmi developers" license="MIT OR Apache-2.0" variableNamingConvention="flat">
+  <ModelExchange modelIdentifier="TwrPlant" needsExecutionTool="false" canBeInstantiatedOnlyOncePerProcess="false" canGetAndSetFMUState="true" canSerializeFMUState="true" providesDirectionalDerivatives="true" providesAdjointDerivatives="false" needsCompletedIntegratorStep="false"/>
+  <CoSimulation modelIdentifier="TwrPlant" needsExecutionTool="false" canBeInstantiatedOnlyOncePerProcess="false" canGetAndSetFMUState="true" canSerializeFMUState="true" providesDirectionalDerivatives="true" providesAdjointDerivatives="false" canHandleVariableCommunicationStepSize="true" maxOutputDerivativeOrder="0" providesIntermediateUpdate="false" mightReturnEarlyFromDoStep="false" hasEventMode="false"/>
+  <UnitDefinitions>
+    <Unit name="1">
+      <BaseUnit/>
+    </Unit>
+    <Unit name="J">
+      <BaseUnit kg="1" m="2" s="-2"/>
+    </Unit>
+    <Unit name="N">
+      <BaseUnit kg="1" m="1" s="-2"/>
+    </Unit>
+    <Unit name="N.m">
+      <BaseUnit kg="1" m="2" s="-2"/>
+    </Unit>
+    <Unit name="N.m.s/rad">
+      <BaseUnit kg="1" m="2" s="-1" rad="-1"/>
+    </Unit>
+    <Unit name="W">
+      <BaseUnit kg="1" m="2" s="-3"/>
+    </Unit>
+    <Unit name="kg">
+      <BaseUnit kg="1"/>
+    </Unit>
+    <Unit name="kg.m2">
+      <BaseUnit kg="1" m="2"/>
+    </Unit>
+    <Unit name="m">
+      <BaseUnit m="1"/>
+    </Unit>
+    <Unit name="m/s">
+      <BaseUnit m="1" s="-1"/>
+    </Unit>
+    <Unit name="m/s2">
+      <BaseUnit m="1" s="-2"/>
+    </Unit>
+    <Unit name="rad">
+      <BaseUnit rad="1"/>
+      <DisplayUnit name="deg" factor="57.29577951308232"/>
+    </Unit>
+    <Unit name="rad/s">
+      <BaseUnit s="-1" rad="1"/>
+      <DisplayUnit name="deg/s" factor="57.29577951308232"/>
+    </Unit>
+    <Unit name="rad/s2">
+      <BaseUnit s="-2" rad="1"/>
+      <DisplayUnit name="deg/s2" factor="57.29577951308232"/>
+    </Unit>
+    <Unit name="s">
+      <BaseUnit s="1"/>
+    </Unit>
+  </UnitDefinitions>
+  <TypeDefinitions>
+    <EnumerationType name="TerrainKind">
+      <Item name="flat" value="1" description="Horizontal ground z = 0"/>
+      <Item name="incline" value="2" description="Plane of slope `slope` through the origin"/>
+      <Item name="bump" value="3" description="Corrected (6.1) bump: bump_height, bump_center, bump_half_width"/>
+      <Item name="wavy" value="4" description="Footpath z = wave_height/2 (1 - cos(2 pi x / wavelength))"/>
+      <Item name="table" value="5" description="Points `table_points` smoothed by a Gaussian of width table_smoothing"/>
+    </EnumerationType>
+    <EnumerationType name="RobotPreset">
+      <Item name="custom" value="1" description="The parameters M, I_p, l, m, I, r, n_w, g, b as set"/>
+      <Item name="table-2-1" value="2" description="Table 2-1: M = 43 kg, I_p = 0.56 kg m2, l = 0.024 m (b = 0)"/>
+      <Item name="chapter-4" value="3" description="Chapter 4 body: M = 45 kg, I_p = 1.3 kg m2, l = 0.19 m, Table 2-1 wheels (b = 0)"/>
+    </EnumerationType>
+  </TypeDefinitions>
+  <LogCategories>
+    <Category name="logEvents" description="Model events: initialization summary, falls, ends of runs"/>
+    <Category name="logStatusWarning" description="Calls that return fmi2Warning, with the reason"/>
+    <Category name="logStatusDiscard" description="Steps that return fmi2Discard, with the reason"/>
+    <Category name="logStatusError" description="Calls that return fmi2Error, with the function, variable and reason"/>
+  </LogCategories>
+  <DefaultExperiment startTime="0.0" stopTime="5.0" tolerance="1e-8" stepSize="0.001"/>
+  <ModelVariables>
+    <Float64 name="T" valueReference="0" description="Total motor torque on the wheels, &gt; 0 drives forward; the body receives -T; saturated at +-T_max" causality="input" variability="continuous" quantity="Torque" unit="N.m" start="0.0"/>
+    <Float64 name="x" valueReference="1" description="Horizontal position of the wheel-terrain contact point (continuous state)" causality="output" variability="continuous" initial="calculated" quantity="Length" unit="m"/>
+    <Float64 name="x_dot" valueReference="2" description="Horizontal speed of the contact point (continuous state); in a hollow the contact point moves faster than the robot: see v_w" causality="output" variability="continuous" initial="calculated" quantity="Velocity" unit="m/s"/>
+    <Float64 name="theta" valueReference="3" description="Body pitch from vertical, &gt; 0 with the centre of mass ahead of the axle (continuous state)" causality="output" variability="continuous" initial="calculated" quantity="Angle" unit="rad" displayUnit="deg"/>
+    <Float64 name="theta_dot" valueReference="4" description="Pitch rate (continuous state)" causality="output" variability="continuous" initial="calculated" quantity="AngularVelocity" unit="rad/s" displayUnit="deg/s"/>
+    <Float64 name="phi" valueReference="5" description="Wheel angle relative to the world, &gt; 0 rolling forward (continuous state)" causality="output" variability="continuous" initial="calculated" quantity="Angle" unit="rad" displayUnit="deg"/>
+    <Float64 name="phi_dot" valueReference="6" description="Wheel rate sigma x_dot / r (no slip on a curve)" causality="output" variability="continuous" initial="calculated" quantity="AngularVelocity" unit="rad/s" displayUnit="deg/s"/>
+    <Float64 name="alpha" valueReference="7" description="Contact angle atan f&apos;(x), &gt; 0 uphill toward +x" causality="output" variability="continuous" initial="calculated" quantity="Angle" unit="rad" displayUnit="deg"/>
+    <Float64 name="alpha_dot" valueReference="8" description="Rate of the contact angle" causality="output" variability="continuous" initial="calculated" quantity="AngularVelocity" unit="rad/s" displayUnit="deg/s"/>
+    <Float64 name="z" valueReference="9" description="Terrain height f(x) at the contact point" causality="output" variability="continuous" initial="calculated" quantity="Length" unit="m"/>
+    <Float64 name="x_w" valueReference="10" description="Horizontal position of the wheel centre (axle) W = C + r n: where the robot is" causality="output" variability="continuous" initial="calculated" quantity="Length" unit="m"/>
+    <Float64 name="z_w" valueReference="11" description="Height of the wheel centre W = C + r n" causality="output" variability="continuous" initial="calculated" quantity="Length" unit="m"/>
+    <Float64 name="v_w" valueReference="12" description="Speed of the wheel centre along its path, sigma x_dot = r phi_dot, &gt; 0 forward: the robot&apos;s speed (x_dot, the contact point&apos;s, runs ahead of it in hollows)" causality="output" variability="continuous" initial="calculated" quantity="Velocity" unit="m/s"/>
+    <Float64 name="E" valueReference="13" description="Mechanical energy K + V, heights from z = 0" causality="output" variability="continuous" initial="calculated" quantity="Energy" unit="J"/>
+    <Float64 name="P_motor" valueReference="14" description="Motor power T (phi_dot - theta_dot)" causality="output" variability="continuous" initial="calculated" quantity="Power" unit="W"/>
+    <Float64 name="N" valueReference="15" description="Normal contact force (all wheels), &lt;= 0 means lift-off" causality="output" variability="continuous" initial="calculated" quantity="Force" unit="N"/>
+    <Float64 name="F_t" valueReference="16" description="Tangential contact force along the ground, &gt; 0 pushing forward" causality="output" variability="continuous" initial="calculated" quantity="Force" unit="N"/>
+    <Boolean name="fallen" valueReference="17" description="The body has reached the ground: |theta + alpha| &gt;= pi/2 (sticky; under Model Exchange updated at events)" causality="output" variability="discrete" initial="calculated"/>
+    <Boolean name="lifted" valueReference="18" description="The wheels lift off: N &lt;= 0 (under Model Exchange updated at events)" causality="output" variability="discrete" initial="calculated"/>
+    <Boolean name="slipping" valueReference="19" description="Friction cannot hold: |F_t| &gt; mu N (under Model Exchange updated at events)" causality="output" variability="discrete" initial="calculated"/>
+    <Float64 name="alpha_limit" valueReference="20" description="Steepest slope with an equilibrium, asin(M l / ((M + n_w m) r))" causality="calculatedParameter" variability="fixed" initial="calculated" quantity="Angle" unit="rad" displayUnit="deg"/>
+    <Float64 name="M" valueReference="21" description="Body mass" causality="parameter" variability="fixed" initial="exact" quantity="Mass" unit="kg" min="5e-324" start="43.0"/>
+    <Float64 name="I_p" valueReference="22" description="Body pitch inertia about its centre of mass" causality="parameter" variability="fixed" initial="exact" quantity="MomentOfInertia" unit="kg.m2" min="5e-324" start="0.56"/>
+    <Float64 name="l" valueReference="23" description="Axle to body centre of mass" causality="parameter" variability="fixed" initial="exact" quantity="Length" unit="m" min="5e-324" start="0.024"/>
+    <Float64 name="m" valueReference="24" description="Mass of one wheel" causality="parameter" variability="fixed" initial="exact" quantity="Mass" unit="kg" min="5e-324" start="2.77"/>
+    <Float64 name="I" valueReference="25" description="Spin inertia of one wheel" causality="parameter" variability="fixed" initial="exact" quantity="MomentOfInertia" unit="kg.m2" min="5e-324" start="0.0891"/>
+    <Float64 name="r" valueReference="26" description="Wheel radius" causality="parameter" variability="fixed" initial="exact" quantity="Length" unit="m" min="5e-324" start="0.196"/>
+    <Int32 name="n_w" valueReference="27" description="Number of wheels" causality="parameter" variability="fixed" initial="exact" min="1" start="2"/>
+    <Float64 name="g" valueReference="28" description="Gravitational acceleration" causality="parameter" variability="fixed" initial="exact" quantity="Acceleration" unit="m/s2" min="5e-324" start="9.81"/>
+    <Float64 name="b" valueReference="29" description="Viscous friction between body and wheels (total); the Table 2-1 motors have 0.0584" causality="parameter" variability="fixed" initial="exact" quantity="RotationalDampingConstant" unit="N.m.s/rad" min="0.0" start="0.0"/>
+    <Float64 name="mu" valueReference="30" description="Coulomb friction coefficient wheel-ground, for the slipping flag" causality="parameter" variability="tunable" initial="exact" unit="1" min="0.0" start="0.8"/>
+    <Float64 name="T_max" valueReference="31" description="Motor torque limit: T is saturated at +-T_max" causality="parameter" variability="tunable" initial="exact" quantity="Torque" unit="N.m" min="5e-324" start="1000.0"/>
+    <Enumeration name="terrain" valueReference="32" description="Terrain kind" causality="parameter" variability="fixed" initial="exact" declaredType="TerrainKind" start="1"/>
+    <Float64 name="slope" valueReference="33" description="Slope of the incline, &gt; 0 uphill toward +x" causality="parameter" variability="fixed" initial="exact" quantity="Angle" unit="rad" displayUnit="deg" min="-1.5707963267948963" max="1.5707963267948963" start="0.0"/>
+    <Float64 name="bump_height" valueReference="34" description="Crest height of the bump" causality="parameter" variability="fixed" initial="exact" quantity="Length" unit="m" start="0.184"/>
+    <Float64 name="bump_center" valueReference="35" description="Centre of the bump" causality="parameter" variability="fixed" initial="exact" quantity="Length" unit="m" start="2.0"/>
+    <Float64 name="bump_half_width" valueReference="36" description="Half-width of the bump" causality="parameter" variability="fixed" initial="exact" quantity="Length" unit="m" min="1e-6" start="1.0"/>
+    <Float64 name="wave_height" valueReference="37" description="Crest-to-trough height of the wavy footpath" causality="parameter" variability="fixed" initial="exact" quantity="Length" unit="m" start="0.05"/>
+    <Float64 name="wavelength" valueReference="38" description="Wavelength of the wavy footpath" causality="parameter" variability="fixed" initial="exact" quantity="Length" unit="m" min="1e-6" start="2.0"/>
+    <String name="table_points" valueReference="39" description="Terrain points &apos;x z; x z; ...&apos; [m], x increasing, flat outside" causality="parameter" variability="fixed" initial="exact">
+      <Start value="0 0; 1 0; 1.5 0.05; 2.5 0.05; 3 0"/>
+    </String>
+    <Float64 name="table_smoothing" valueReference="40" description="Gaussian smoothing width of the table terrain" causality="parameter" variability="fixed" initial="exact" quantity="Length" unit="m" min="1e-6" start="0.1"/>
+    <Float64 name="x0" valueReference="41" description="Initial x" causality="parameter" variability="fixed" initial="exact" quantity="Length" unit="m" start="0.0"/>
+    <Float64 name="x_dot0" valueReference="42" description="Initial x_dot" causality="parameter" variability="fixed" initial="exact" quantity="Velocity" unit="m/s" start="0.0"/>
+    <Float64 name="theta0" valueReference="43" description="Initial pitch, |theta0 + alpha(x0)| &lt; pi/2 (above the local ground)" causality="parameter" variability="fixed" initial="exact" quantity="Angle" unit="rad" displayUnit="deg" start="0.0"/>
+    <Float64 name="theta_dot0" valueReference="44" description="Initial pitch rate" causality="parameter" variability="fixed" initial="exact" quantity="AngularVelocity" unit="rad/s" displayUnit="deg/s" start="0.0"/>
+    <Boolean name="stop_on_fall" valueReference="45" description="End the run at the instant the body reaches the ground (Co-Simulation: fmi2Discard; Model Exchange: terminateSimulation at the event)" causality="parameter" variability="fixed" initial="exact" start="true"/>
+    <Float64 name="rtol" valueReference="46" description="Relative tolerance of the adaptive integrator of doStep (the experiment&apos;s tolerance, if tighter, wins); unused under Model Exchange" causality="parameter" variability="fixed" initial="exact" unit="1" min="2.220446049250313e-14" max="0.9999999999999999" start="1e-8"/>
+    <Enumeration name="preset" valueReference="47" description="Robot parameters: custom (the values below) or a named preset" causality="parameter" variability="fixed" initial="exact" declaredType="RobotPreset" start="1"/>
+    <Float64 name="der_x" valueReference="48" description="Time derivative of x: x_dot" causality="local" variability="continuous" initial="calculated" quantity="Velocity" unit="m/s" derivative="1"/>
+    <Float64 name="der_x_dot" valueReference="49" description="Time derivative of x_dot: the contact point&apos;s horizontal acceleration" causality="local" variability="continuous" initial="calculated" quantity="Acceleration" unit="m/s2" derivative="2"/>
+    <Float64 name="der_theta" valueReference="50" description="Time derivative of theta: theta_dot" causality="local" variability="continuous" initial="calculated" quantity="AngularVelocity" unit="rad/s" displayUnit="deg/s" derivative="3"/>
+    <Float64 name="der_theta_dot" valueReference="51" description="Time derivative of theta_dot: the pitch acceleration" causality="local" variability="continuous" initial="calculated" quantity="AngularAcceleration" unit="rad/s2" displayUnit="deg/s2" derivative="4"/>
+    <Float64 name="der_phi" valueReference="52" description="Time derivative of phi: sigma x_dot / r" causality="local" variability="continuous" initial="calculated" quantity="AngularVelocity" unit="rad/s" displayUnit="deg/s" derivative="5"/>
+    <Float64 name="time" valueReference="53" description="Simulation time" causality="independent" variability="continuous" quantity="Time" unit="s"/>
+    <Float64 name="indicator_body_above_ground" valueReference="54" description="pi/2 - |theta + alpha| [rad]: positive while the body is above the ground" causality="local" variability="continuous" initial="calculated"/>
+    <Float64 name="indicator_wheels_on_ground" valueReference="55" description="normal force N [N]: positive while the wheels press on the ground" causality="local" variability="continuous" initial="calculated"/>
+    <Float64 name="indicator_friction_holds" valueReference="56" description="mu N - |F_t| [N]: positive while friction holds the wheels (no slip)" causality="local" variability="continuous" initial="calculated"/>
+  </ModelVariables>
+  <ModelStructure>
+    <Output valueReference="1" dependencies="1" dependenciesKind="dependent"/>
+    <Output valueReference="2" dependencies="2" dependenciesKind="dependent"/>
+    <Output valueReference="3" dependencies="3" dependenciesKind="dependent"/>
+    <Output valueReference="4" dependencies="4" dependenciesKind="dependent"/>
+    <Output valueReference="5" dependencies="5" dependenciesKind="dependent"/>
+    <Output valueReference="6" dependencies="1 2" dependenciesKind="dependent dependent"/>
+    <Output valueReference="7" dependencies="1" dependenciesKind="dependent"/>
+    <Output valueReference="8" dependencies="1 2" dependenciesKind="dependent dependent"/>
+    <Output valueReference="9" dependencies="1" dependenciesKind="dependent"/>
+    <Output valueReference="10" dependencies="1" dependenciesKind="dependent"/>
+    <Output valueReference="11" dependencies="1" dependenciesKind="dependent"/>
+    <Output valueReference="12" dependencies="1 2" dependenciesKind="dependent dependent"/>
+    <Output valueReference="13" dependencies="1 2 3 4" dependenciesKind="dependent dependent dependent dependent"/>
+    <Output valueReference="14" dependencies="0 1 2 4" dependenciesKind="dependent dependent dependent dependent"/>
+    <Output valueReference="15" dependencies="0 1 2 3 4" dependenciesKind="dependent dependent dependent dependent dependent"/>
+    <Output valueReference="16" dependencies="0 1 2 3 4" dependenciesKind="dependent dependent dependent dependent dependent"/>
+    <Output valueReference="17" dependencies="1 3" dependenciesKind="dependent dependent"/>
+    <Output valueReference="18" dependencies="0 1 2 3 4" dependenciesKind="dependent dependent dependent dependent dependent"/>
+    <Output valueReference="19" dependencies="0 1 2 3 4" dependenciesKind="dependent dependent dependent dependent dependent"/>
+    <ContinuousStateDerivative valueReference="48" dependencies="2" dependenciesKind="dependent"/>
+    <ContinuousStateDerivative valueReference="49" dependencies="0 1 2 3 4" dependenciesKind="dependent dependent dependent dependent dependent"/>
+    <ContinuousStateDerivative valueReference="50" dependencies="4" dependenciesKind="dependent"/>
+    <ContinuousStateDerivative valueReference="51" dependencies="0 1 2 3 4" dependenciesKind="dependent dependent dependent dependent dependent"/>
+    <ContinuousStateDerivative valueReference="52" dependencies="1 2" dependenciesKind="dependent dependent"/>
+    <InitialUnknown valueReference="1"/>
+    <InitialUnknown valueReference="2"/>
+    <InitialUnknown valueReference="3"/>
+    <InitialUnknown valueReference="4"/>
+    <InitialUnknown valueReference="5"/>
+    <InitialUnknown valueReference="6"/>
+    <InitialUnknown valueReference="7"/>
+    <InitialUnknown valueReference="8"/>
+    <InitialUnknown valueReference="9"/>
+    <InitialUnknown valueReference="10"/>
+    <InitialUnknown valueReference="11"/>
+    <InitialUnknown valueReference="12"/>
+    <InitialUnknown valueReference="13"/>
+    <InitialUnknown valueReference="14"/>
+    <InitialUnknown valueReference="15"/>
+    <InitialUnknown valueReference="16"/>
+    <InitialUnknown valueReference="17"/>
+    <InitialUnknown valueReference="18"/>
+    <InitialUnknown valueReference="19"/>
+    <InitialUnknown valueReference="20"/>
+    <InitialUnknown valueReference="48"/>
+    <InitialUnknown valueReference="49"/>
+    <InitialUnknown valueReference="50"/>
+    <InitialUnknown valueReference="51"/>
+    <InitialUnknown valueReference="52"/>
+    <EventIndicator valueReference="54"/>
+    <EventIndicator valueReference="55"/>
+    <EventIndicator valueReference="56"/>
+  </ModelStructure>
+</fmiModelDescription>
