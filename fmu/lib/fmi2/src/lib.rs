@@ -35,7 +35,10 @@ pub use xml::{
 };
 /// The parts of a variable table every modelDescription writer needs (FMI 2.0 and 3.0).
 pub mod table {
-    pub use crate::xml::{enumerations, real, units};
+    pub use crate::xml::{
+        Out, close, empty, enumerations, log_categories_and_default_experiment, open, real,
+        unit_definitions, units,
+    };
 }
 
 /// The guid of model `M`: a hash of its whole interface (the modelDescription with the
@@ -67,7 +70,12 @@ pub fn guid<M: Model>() -> String {
 }
 
 fn compute_guid<M: Model>() -> String {
-    let text = xml::interface_text::<M>();
+    uuid_of(&xml::interface_text::<M>())
+}
+
+/// A UUID-shaped hash of `text` in braces (two FNV-1a passes): the 2.0 guid and the 3.0
+/// instantiationToken of a model description.
+pub fn uuid_of(text: &str) -> String {
     let a = bytes::fnv1a(bytes::FNV_OFFSET, text.as_bytes());
     let b = bytes::fnv1a(a ^ 0x9e37_79b9_7f4a_7c15, text.as_bytes());
     format!(

@@ -58,23 +58,27 @@ pub fn real(x: f64) -> String {
     format!("{x:?}")
 }
 
-type Out = Writer<Vec<u8>>;
+/// The writer every model description is written with.
+pub type Out = Writer<Vec<u8>>;
 
-fn empty(w: &mut Out, name: &str, attrs: &[(&str, &str)]) {
+/// `<name attrs/>`.
+pub fn empty(w: &mut Out, name: &str, attrs: &[(&str, &str)]) {
     let mut e = BytesStart::new(name);
     e.extend_attributes(attrs.iter().copied());
     w.write_event(Event::Empty(e))
         .expect("writing to a Vec cannot fail");
 }
 
-fn open(w: &mut Out, name: &str, attrs: &[(&str, &str)]) {
+/// `<name attrs>`.
+pub fn open(w: &mut Out, name: &str, attrs: &[(&str, &str)]) {
     let mut e = BytesStart::new(name);
     e.extend_attributes(attrs.iter().copied());
     w.write_event(Event::Start(e))
         .expect("writing to a Vec cannot fail");
 }
 
-fn close(w: &mut Out, name: &str) {
+/// `</name>`.
+pub fn close(w: &mut Out, name: &str) {
     w.write_event(Event::End(BytesEnd::new(name)))
         .expect("writing to a Vec cannot fail");
 }
@@ -104,6 +108,63 @@ pub fn units(variables: &[Variable]) -> Vec<&'static str> {
     out.sort_unstable();
     out.dedup();
     out
+}
+
+/// `<UnitDefinitions>` of `names` (units of [`crate::units`]; FMI 2.0 and 3.0 write them
+/// alike): base-unit exponents and the display unit.
+pub fn unit_definitions(w: &mut Out, names: &[&str]) {
+    open(w, "UnitDefinitions", &[]);
+    for &unit in names {
+        let known = unit_named(unit).unwrap_or_else(|| panic!("unknown unit `{unit}`"));
+        let base = known.base;
+        open(w, "Unit", &[("name", unit)]);
+        let exps = [
+            ("kg", base.kg),
+            ("m", base.m),
+            ("s", base.s),
+            ("rad", base.rad),
+        ];
+        let texts: Vec<(&str, String)> = exps
+            .iter()
+            .filter(|(_, e)| *e != 0)
+            .map(|(n, e)| (*n, e.to_string()))
+            .collect();
+        let attrs: Vec<(&str, &str)> = texts.iter().map(|(n, e)| (*n, e.as_str())).collect();
+        empty(w, "BaseUnit", &attrs);
+        if let Some((name, factor)) = known.display {
+            empty(
+                w,
+                "DisplayUnit",
+                &[("name", name), ("factor", &real(factor))],
+            );
+        }
+        close(w, "Unit");
+    }
+    close(w, "UnitDefinitions");
+}
+
+/// `<LogCategories>` and `<DefaultExperiment>` (the same in FMI 2.0 and 3.0).
+pub fn log_categories_and_default_experiment(w: &mut Out, info: &crate::ModelInfo) {
+    open(w, "LogCategories", &[]);
+    for (name, description) in CATEGORIES {
+        empty(
+            w,
+            "Category",
+            &[("name", name), ("description", description)],
+        );
+    }
+    close(w, "LogCategories");
+    let de = info.default_experiment;
+    empty(
+        w,
+        "DefaultExperiment",
+        &[
+            ("startTime", &real(de.start_time)),
+            ("stopTime", &real(de.stop_time)),
+            ("tolerance", &real(de.tolerance)),
+            ("stepSize", &real(de.step_size)),
+        ],
+    );
 }
 
 /// The complete `modelDescription.xml` of model `M`. Panics on a table that cannot be
@@ -158,34 +219,7 @@ fn write<M: Model>(guid: &str) -> String {
 
     let units = units(variables);
     if !units.is_empty() {
-        open(&mut w, "UnitDefinitions", &[]);
-        for unit in units {
-            let known = unit_named(unit).unwrap_or_else(|| panic!("unknown unit `{unit}`"));
-            let base = known.base;
-            open(&mut w, "Unit", &[("name", unit)]);
-            let exps = [
-                ("kg", base.kg),
-                ("m", base.m),
-                ("s", base.s),
-                ("rad", base.rad),
-            ];
-            let texts: Vec<(&str, String)> = exps
-                .iter()
-                .filter(|(_, e)| *e != 0)
-                .map(|(n, e)| (*n, e.to_string()))
-                .collect();
-            let attrs: Vec<(&str, &str)> = texts.iter().map(|(n, e)| (*n, e.as_str())).collect();
-            empty(&mut w, "BaseUnit", &attrs);
-            if let Some((name, factor)) = known.display {
-                empty(
-                    &mut w,
-                    "DisplayUnit",
-                    &[("name", name), ("factor", &real(factor))],
-                );
-            }
-            close(&mut w, "Unit");
-        }
-        close(&mut w, "UnitDefinitions");
+        unit_definitions(&mut w, &units);
     }
 
     let enums = enumerations(variables);
@@ -212,27 +246,7 @@ fn write<M: Model>(guid: &str) -> String {
         close(&mut w, "TypeDefinitions");
     }
 
-    open(&mut w, "LogCategories", &[]);
-    for (name, description) in CATEGORIES {
-        empty(
-            &mut w,
-            "Category",
-            &[("name", name), ("description", description)],
-        );
-    }
-    close(&mut w, "LogCategories");
-
-    let de = info.default_experiment;
-    empty(
-        &mut w,
-        "DefaultExperiment",
-        &[
-            ("startTime", &real(de.start_time)),
-            ("stopTime", &real(de.stop_time)),
-            ("tolerance", &real(de.tolerance)),
-            ("stepSize", &real(de.step_size)),
-        ],
-    );
+    log_categories_and_default_experiment(&mut w, &info);
 
     // Indices in ModelVariables and ModelStructure are 1-based positions in the table.
     let index_of = |name: &str| {

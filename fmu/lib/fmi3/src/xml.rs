@@ -12,9 +12,11 @@
 //! - the `instantiationToken` is a hash of this description, as the 2.0 guid is of that one.
 
 use quick_xml::Writer;
-use quick_xml::events::{BytesDecl, BytesEnd, BytesStart, Event};
-use twr_fmi2::categories::CATEGORIES;
-use twr_fmi2::table::{enumerations, real, units};
+use quick_xml::events::{BytesDecl, Event};
+use twr_fmi2::table::{
+    Out, close, empty, enumerations, log_categories_and_default_experiment, open, real,
+    unit_definitions, units,
+};
 use twr_fmi2::units::unit_named;
 use twr_fmi2::variable::{Causality, Initial, Start, VarType, Variable};
 use twr_fmi2::{AUTHOR, COPYRIGHT, Model};
@@ -71,41 +73,10 @@ const fn flag(b: bool) -> &'static str {
     if b { "true" } else { "false" }
 }
 
-type Out = Writer<Vec<u8>>;
-
-fn empty(w: &mut Out, name: &str, attrs: &[(&str, &str)]) {
-    let mut e = BytesStart::new(name);
-    e.extend_attributes(attrs.iter().copied());
-    w.write_event(Event::Empty(e))
-        .expect("writing to a Vec cannot fail");
-}
-
-fn open(w: &mut Out, name: &str, attrs: &[(&str, &str)]) {
-    let mut e = BytesStart::new(name);
-    e.extend_attributes(attrs.iter().copied());
-    w.write_event(Event::Start(e))
-        .expect("writing to a Vec cannot fail");
-}
-
-fn close(w: &mut Out, name: &str) {
-    w.write_event(Event::End(BytesEnd::new(name)))
-        .expect("writing to a Vec cannot fail");
-}
-
 /// The instantiation token of `M` (FMI 3.0): a hash of its 3.0 interface (this
 /// description with the token left out), formatted as a UUID in braces.
 pub fn instantiation_token<M: Model>() -> String {
-    let text = write::<M>("{00000000-0000-0000-0000-000000000000}");
-    let a = twr_fmi2::bytes::fnv1a(twr_fmi2::bytes::FNV_OFFSET, text.as_bytes());
-    let b = twr_fmi2::bytes::fnv1a(a ^ 0x9e37_79b9_7f4a_7c15, text.as_bytes());
-    format!(
-        "{{{:08x}-{:04x}-{:04x}-{:04x}-{:012x}}}",
-        a >> 32,
-        (a >> 16) & 0xffff,
-        a & 0xffff,
-        b >> 48,
-        b & 0xffff_ffff_ffff
-    )
+    twr_fmi2::uuid_of(&write::<M>("{00000000-0000-0000-0000-000000000000}"))
 }
 
 /// The complete FMI 3.0 `modelDescription.xml` of `M`. Panics on a table that cannot be
@@ -171,34 +142,7 @@ fn write<M: Model>(token: &str) -> String {
         unit_names.push("s"); // time's
         unit_names.sort_unstable();
     }
-    open(&mut w, "UnitDefinitions", &[]);
-    for unit in unit_names {
-        let known = unit_named(unit).unwrap_or_else(|| panic!("unknown unit `{unit}`"));
-        let base = known.base;
-        open(&mut w, "Unit", &[("name", unit)]);
-        let exps = [
-            ("kg", base.kg),
-            ("m", base.m),
-            ("s", base.s),
-            ("rad", base.rad),
-        ];
-        let texts: Vec<(&str, String)> = exps
-            .iter()
-            .filter(|(_, e)| *e != 0)
-            .map(|(n, e)| (*n, e.to_string()))
-            .collect();
-        let attrs: Vec<(&str, &str)> = texts.iter().map(|(n, e)| (*n, e.as_str())).collect();
-        empty(&mut w, "BaseUnit", &attrs);
-        if let Some((name, factor)) = known.display {
-            empty(
-                &mut w,
-                "DisplayUnit",
-                &[("name", name), ("factor", &real(factor))],
-            );
-        }
-        close(&mut w, "Unit");
-    }
-    close(&mut w, "UnitDefinitions");
+    unit_definitions(&mut w, &unit_names);
 
     let enums = enumerations(variables);
     if !enums.is_empty() {
@@ -222,27 +166,7 @@ fn write<M: Model>(token: &str) -> String {
         close(&mut w, "TypeDefinitions");
     }
 
-    open(&mut w, "LogCategories", &[]);
-    for (name, description) in CATEGORIES {
-        empty(
-            &mut w,
-            "Category",
-            &[("name", name), ("description", description)],
-        );
-    }
-    close(&mut w, "LogCategories");
-
-    let de = info.default_experiment;
-    empty(
-        &mut w,
-        "DefaultExperiment",
-        &[
-            ("startTime", &real(de.start_time)),
-            ("stopTime", &real(de.stop_time)),
-            ("tolerance", &real(de.tolerance)),
-            ("stepSize", &real(de.step_size)),
-        ],
-    );
+    log_categories_and_default_experiment(&mut w, &info);
 
     open(&mut w, "ModelVariables", &[]);
     for v in variables {
