@@ -7,6 +7,24 @@ fn twr() -> Command {
     Command::new(env!("CARGO_BIN_EXE_twr"))
 }
 
+/// The FMUs of this test's profile packed with `twr pack -o` into `<temp>/fmu`.
+fn packed() -> (tempfile::TempDir, std::path::PathBuf) {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("fmu");
+    let profile = twr_import::built::current_profile();
+    let pack = twr()
+        .args(["pack", "--profile", profile, "-o"])
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert!(
+        pack.status.success(),
+        "{}",
+        String::from_utf8_lossy(&pack.stderr)
+    );
+    (dir, out)
+}
+
 #[test]
 fn pack_then_simulate() {
     let dir = tempfile::tempdir().unwrap();
@@ -91,19 +109,7 @@ fn pack_then_simulate() {
 /// files), and `-o` is `--out`.
 #[test]
 fn degrees_and_short_out_on_the_command_line() {
-    let dir = tempfile::tempdir().unwrap();
-    let out = dir.path().join("fmu");
-    let profile = twr_import::built::current_profile();
-    let pack = twr()
-        .args(["pack", "--profile", profile, "-o"])
-        .arg(&out)
-        .output()
-        .unwrap();
-    assert!(
-        pack.status.success(),
-        "{}",
-        String::from_utf8_lossy(&pack.stderr)
-    );
+    let (dir, out) = packed();
     let fmu = out.join("TwrPlant.fmu");
     let run = |set: &str, csv: &str| {
         let path = dir.path().join(csv);
@@ -132,19 +138,7 @@ fn degrees_and_short_out_on_the_command_line() {
 /// A misspelt variable, axis, run or controller name gets the closest real one.
 #[test]
 fn misspelt_names_get_a_did_you_mean() {
-    let dir = tempfile::tempdir().unwrap();
-    let out = dir.path().join("fmu");
-    let profile = twr_import::built::current_profile();
-    let pack = twr()
-        .args(["pack", "--profile", profile, "-o"])
-        .arg(&out)
-        .output()
-        .unwrap();
-    assert!(
-        pack.status.success(),
-        "{}",
-        String::from_utf8_lossy(&pack.stderr)
-    );
+    let (dir, out) = packed();
     let refused = |args: &[&str]| {
         let r = twr().args(args).output().unwrap();
         assert!(!r.status.success(), "{args:?} succeeded");
