@@ -94,8 +94,7 @@ pub fn pack_documented(
     let destination = out_dir.join(format!("{id}.fmu"));
     let partial = out_dir.join(format!(".{id}.fmu.partial"));
 
-    let write = || -> Result<()> {
-        let mut zip = ZipWriter::new(io::BufWriter::new(File::create(&partial)?));
+    write_zip(&partial, &destination, |zip| {
         let text = SimpleFileOptions::default()
             .compression_method(CompressionMethod::Deflated)
             .unix_permissions(0o644);
@@ -115,16 +114,30 @@ pub fn pack_documented(
             zip.start_file(format!("documentation/licenses/{name}.txt"), text)?;
             zip.write_all(body.as_bytes())?;
         }
+        Ok(())
+    })?;
+    Ok(destination)
+}
+
+/// Writes a zip archive to `partial` with `fill` and renames it to `destination`, so that
+/// `destination` appears only complete; on an error `partial` is removed.
+pub fn write_zip(
+    partial: &Path,
+    destination: &Path,
+    fill: impl FnOnce(&mut ZipWriter<io::BufWriter<File>>) -> Result<()>,
+) -> Result<()> {
+    let write = || -> Result<()> {
+        let mut zip = ZipWriter::new(io::BufWriter::new(File::create(partial)?));
+        fill(&mut zip)?;
         zip.finish()?.flush()?;
         Ok(())
     };
     if let Err(e) = write() {
-        let _ = fs::remove_file(&partial);
+        let _ = fs::remove_file(partial);
         return Err(e.context(format!("cannot write {}", partial.display())));
     }
-    fs::rename(&partial, &destination)
-        .with_context(|| format!("cannot move the archive to {}", destination.display()))?;
-    Ok(destination)
+    fs::rename(partial, destination)
+        .with_context(|| format!("cannot move the archive to {}", destination.display()))
 }
 
 #[cfg(test)]

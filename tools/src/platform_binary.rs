@@ -15,7 +15,7 @@ use object::read::macho::{FatArch, MachOFatFile32, MachOFatFile64};
 use object::{Architecture, BinaryFormat, FileKind, Object, ObjectKind};
 use twr_import::{Fmi2Functions, Fmi2MeFunctions};
 use zip::write::SimpleFileOptions;
-use zip::{CompressionMethod, ZipArchive, ZipWriter};
+use zip::{CompressionMethod, ZipArchive};
 
 /// One platform folder of FMI 2.0 (section 2.1: `binaries/<platform>`).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -266,8 +266,7 @@ pub fn add_to_archive(fmu: &Path, binaries: &[&ForeignBinary]) -> Result<()> {
         added.push((entry, data));
     }
     let partial = fmu.with_extension("fmu.partial");
-    let mut write = || -> Result<()> {
-        let mut zip = ZipWriter::new(std::io::BufWriter::new(fs::File::create(&partial)?));
+    crate::fmu_archive::write_zip(&partial, fmu, |zip| {
         for i in 0..archive.len() {
             zip.raw_copy_file(archive.by_index_raw(i)?)?;
         }
@@ -278,16 +277,8 @@ pub fn add_to_archive(fmu: &Path, binaries: &[&ForeignBinary]) -> Result<()> {
             zip.start_file(entry.as_str(), options)?;
             zip.write_all(data)?;
         }
-        zip.finish()?.flush()?;
         Ok(())
-    };
-    if let Err(e) = write() {
-        let _ = fs::remove_file(&partial);
-        return Err(e.context(format!("cannot write {}", partial.display())));
-    }
-    fs::rename(&partial, fmu)
-        .with_context(|| format!("cannot move the archive to {}", fmu.display()))?;
-    Ok(())
+    })
 }
 
 #[cfg(test)]

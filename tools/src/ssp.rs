@@ -24,8 +24,8 @@ use anyhow::{Context, Result, anyhow, bail};
 use quick_xml::Writer;
 use quick_xml::events::{BytesDecl, BytesEnd, BytesStart, Event};
 use twr_import::model_description::{Causality, ModelDescription, VariableKind};
+use zip::CompressionMethod;
 use zip::write::SimpleFileOptions;
-use zip::{CompressionMethod, ZipWriter};
 
 use crate::scenario::ScenarioFile;
 use crate::signal::Signal;
@@ -482,8 +482,7 @@ pub fn pack_closed_loop(
     let name = format!("{plant_id}-{controller_id}.ssp");
     let destination = out_dir.join(&name);
     let partial = out_dir.join(format!(".{name}.partial"));
-    let write = || -> Result<()> {
-        let mut zip = ZipWriter::new(io::BufWriter::new(File::create(&partial)?));
+    crate::fmu_archive::write_zip(&partial, &destination, |zip| {
         let deflated = SimpleFileOptions::default()
             .compression_method(CompressionMethod::Deflated)
             .unix_permissions(0o644);
@@ -502,15 +501,8 @@ pub fn pack_closed_loop(
             zip.start_file(format!("resources/{}.ssv", set.name), deflated)?;
             zip.write_all(parameter_values(set).as_bytes())?;
         }
-        zip.finish()?.flush()?;
         Ok(())
-    };
-    if let Err(e) = write() {
-        let _ = fs::remove_file(&partial);
-        return Err(e.context(format!("cannot write {}", partial.display())));
-    }
-    fs::rename(&partial, &destination)
-        .with_context(|| format!("cannot move the archive to {}", destination.display()))?;
+    })?;
     Ok(destination)
 }
 
