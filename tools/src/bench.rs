@@ -563,6 +563,7 @@ pub fn run(o: &BenchOptions) -> Result<String> {
                         threads: None,
                         progress: false,
                         yes: false,
+                        cancel: None,
                     })?;
                     walls.push(r.stats.wall.as_secs_f64());
                     steps_done = r.stats.steps;

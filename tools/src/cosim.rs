@@ -52,6 +52,21 @@ pub struct CosimSpec<'a> {
     pub wire_by_name: bool,
 }
 
+/// The signal `twr cosim` drives the `controller.v_ref` input with: the constant `v_ref`,
+/// if it is given and the component named `controller` has that input.
+pub fn speed_reference(
+    names: &[String],
+    fmus: &[&OpenedFmu],
+    v_ref: Option<f64>,
+) -> Vec<(String, Signal)> {
+    match (v_ref, names.iter().position(|n| n == "controller")) {
+        (Some(v), Some(c)) if fmus[c].model_description.find("v_ref").is_some() => {
+            vec![("controller.v_ref".to_owned(), Signal::Constant(v))]
+        }
+        _ => Vec::new(),
+    }
+}
+
 /// Runs the co-simulation; the trajectory's columns are `time`, then each component's
 /// recorded outputs as `component.name`.
 pub fn cosimulate(spec: &CosimSpec) -> Result<Trajectory> {

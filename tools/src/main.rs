@@ -829,7 +829,7 @@ fn cosim_command(
     yes: bool,
 ) -> Result<()> {
     use twr_import::OpenedFmu;
-    use twr_tools::cosim::{ComponentSpec, CosimSpec, Signal, cosimulate_to};
+    use twr_tools::cosim::{ComponentSpec, CosimSpec, cosimulate_to};
     use twr_tools::ssp::OpenedSsp;
     // The components (name, FMU), their start values, connections, stop time.
     let pair: Vec<OpenedFmu>;
@@ -900,12 +900,7 @@ fn cosim_command(
     }
     // A speed reference signal: given, or 0 for a pair (an SSP's set holds its own).
     let v_ref = v_ref.or(by_name.then_some(0.0));
-    let signals = match (v_ref, names.iter().position(|n| n == "controller")) {
-        (Some(v), Some(c)) if fmus[c].model_description.find("v_ref").is_some() => {
-            vec![("controller.v_ref".to_owned(), Signal::Constant(v))]
-        }
-        _ => Vec::new(),
-    };
+    let signals = twr_tools::cosim::speed_reference(&names, &fmus, v_ref);
     let spec = CosimSpec {
         components: names
             .iter()

@@ -61,6 +61,7 @@ fn try_sweep(
         threads: Some(2),
         progress: false,
         yes: false,
+        cancel: None,
     })
 }
 

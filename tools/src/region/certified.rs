@@ -12,7 +12,8 @@ use twr_control::{
 };
 use twr_model::dopri5::Tolerance;
 
-use super::axis::{Axis, Var};
+use super::axis::Var;
+use super::grid::Dimension;
 use crate::scenario::{Run, robot_params};
 use crate::signal::Signal;
 
@@ -71,26 +72,31 @@ pub enum Scope {
     PerSlope,
 }
 
-/// Which certified sets the axes allow, or why none.
-pub fn scope(x: &Axis, y: &Axis) -> Result<Scope, String> {
-    if let Some(axis) = [x, y].into_iter().find(|a| a.var == Var::VRef) {
-        return Err(format!(
-            "the swept {} changes the loop at every point",
-            axis.var.name()
-        ));
+/// Which certified sets the grid's dimensions allow, or why none.
+pub fn scope(dims: &[Dimension]) -> Result<Scope, String> {
+    let mut slope = false;
+    for d in dims {
+        match d {
+            Dimension::Range(a) if a.var == Var::VRef => {
+                return Err(format!(
+                    "the swept {} changes the loop at every point",
+                    a.var.name()
+                ));
+            }
+            Dimension::Range(a) => slope |= a.var == Var::Slope,
+            Dimension::Robots(_) => {
+                return Err("the sampled robots change the loop at every point".to_owned());
+            }
+        }
     }
-    Ok(if x.var == Var::Slope || y.var == Var::Slope {
-        Scope::PerSlope
-    } else {
-        Scope::One
-    })
+    Ok(if slope { Scope::PerSlope } else { Scope::One })
 }
 
 impl CertifiedSet {
-    /// The certified set of `run` swept over `x` × `y` (initial states only), or why there
+    /// The certified set of `run` swept over `dims` (initial states only), or why there
     /// is none.
-    pub fn of_run(run: &Run, x: &Axis, y: &Axis) -> Result<Self, String> {
-        if scope(x, y)? == Scope::PerSlope {
+    pub fn of_run(run: &Run, dims: &[Dimension]) -> Result<Self, String> {
+        if scope(dims)? == Scope::PerSlope {
             return Err("the slope is swept: each slope has its own set".to_owned());
         }
         Self::of_plane_run(run)

@@ -10,6 +10,7 @@ pub mod axis;
 pub mod certified;
 pub mod criterion;
 pub mod csv;
+pub mod grid;
 pub mod map;
 pub mod sweep;
 
@@ -17,12 +18,16 @@ pub use axis::{Axis, Var};
 pub use certified::CertifiedSet;
 pub use criterion::{Criterion, Kind, Verdict};
 pub use csv::{CertifiedSlice, LfbcSetup, Point, RegionCsv, RegionHeader, merge};
+pub use grid::{Dimension, Grid, RobotSamples};
 pub use map::plot_map;
-pub use sweep::{SweepResult, SweepSpec, SweepStats, sweep};
+pub use sweep::{Study, StudyChunk, StudySetup, SweepResult, SweepSpec, SweepStats, sweep};
 
 use std::path::{Path, PathBuf};
+use std::sync::atomic::AtomicBool;
 
 use anyhow::{Context, Result, anyhow, ensure};
+
+use twr_import::OpenedFmu;
 
 use crate::scenario::{Run, ScenarioFile};
 use csv::parse_shard;
@@ -106,17 +111,36 @@ fn print_summary(csv: &RegionCsv) {
     println!("{} points: {}", csv.points.len(), counts.join(", "));
 }
 
-/// `twr region`: sweeps, writes `<out>/region.csv` (or `region-shard-I-of-N.csv`) and,
-/// for a complete grid, the map.
-pub fn command(o: &RegionOptions) -> Result<()> {
-    let file = ScenarioFile::from_file(&o.scenario)?;
-    let mut run = select_run(&file, o.run.as_deref())?;
-    if let Some(step) = o.step {
+impl RegionOptions {
+    /// The success criterion of the options (tolerances in SI units).
+    pub fn criterion(&self) -> Criterion {
+        Criterion {
+            kind: self.criterion,
+            horizon: self.horizon,
+            tol_theta: self.tol_theta_deg.to_radians(),
+            tol_rate: self.tol_rate,
+            tol_speed: self.tol_speed,
+            hold: self.hold,
+            certified_stop: self.certified_stop,
+        }
+    }
+}
+
+/// The run `name` of `file` (the first if `None`), its communication step replaced by
+/// `step` if given.
+pub fn run_of(file: &ScenarioFile, name: Option<&str>, step: Option<f64>) -> Result<Run> {
+    let mut run = select_run(file, name)?;
+    if let Some(step) = step {
         ensure!(step.is_finite() && step > 0.0, "--step {step}: must be > 0");
         run.step = step;
     }
+    Ok(run)
+}
+
+/// The plant and controller FMUs of `run`, opened from `fmu_dir`.
+pub fn open_fmus(run: &Run, fmu_dir: &Path) -> Result<(OpenedFmu, OpenedFmu)> {
     let open = |id: &str| {
-        let path = o.fmu_dir.join(format!("{id}.fmu"));
+        let path = fmu_dir.join(format!("{id}.fmu"));
         twr_import::open(&path).with_context(|| {
             format!(
                 "opening {} (build and pack the FMUs: twr pack)",
@@ -124,6 +148,40 @@ pub fn command(o: &RegionOptions) -> Result<()> {
             )
         })
     };
+    Ok((open("TwrPlant")?, open(&run.controller)?))
+}
+
+/// The sweep of `o` over `run` with FMUs opened from `o.fmu_dir`; `cancel`, set from
+/// another thread, stops it with an error.
+pub fn sweep_run(
+    o: &RegionOptions,
+    run: Run,
+    progress: bool,
+    cancel: Option<&AtomicBool>,
+) -> Result<SweepResult> {
+    let shard = o.shard.as_deref().map_or(Ok((0, 1)), parse_shard)?;
+    let (plant, controller) = open_fmus(&run, &o.fmu_dir)?;
+    sweep(&SweepSpec {
+        scenario: o.scenario.display().to_string(),
+        run,
+        plant: &plant,
+        controller: &controller,
+        x: o.x.parse()?,
+        y: o.y.parse()?,
+        criterion: o.criterion(),
+        shard,
+        threads: o.threads,
+        progress,
+        yes: o.yes,
+        cancel,
+    })
+}
+
+/// `twr region`: sweeps, writes `<out>/region.csv` (or `region-shard-I-of-N.csv`) and,
+/// for a complete grid, the map.
+pub fn command(o: &RegionOptions) -> Result<()> {
+    let file = ScenarioFile::from_file(&o.scenario)?;
+    let run = run_of(&file, o.run.as_deref(), o.step)?;
     let shard = o.shard.as_deref().map_or(Ok((0, 1)), parse_shard)?;
     let out = match &o.out {
         Some(out) => out.clone(),
@@ -134,29 +192,7 @@ pub fn command(o: &RegionOptions) -> Result<()> {
     };
     // Before hours of work, not after.
     crate::output::OutputDir::create(&out)?;
-    let (plant, controller) = (open("TwrPlant")?, open(&run.controller)?);
-    let spec = SweepSpec {
-        scenario: o.scenario.display().to_string(),
-        run,
-        plant: &plant,
-        controller: &controller,
-        x: o.x.parse()?,
-        y: o.y.parse()?,
-        criterion: Criterion {
-            kind: o.criterion,
-            horizon: o.horizon,
-            tol_theta: o.tol_theta_deg.to_radians(),
-            tol_rate: o.tol_rate,
-            tol_speed: o.tol_speed,
-            hold: o.hold,
-            certified_stop: o.certified_stop,
-        },
-        shard,
-        threads: o.threads,
-        progress: true,
-        yes: o.yes,
-    };
-    let result = sweep(&spec)?;
+    let result = sweep_run(o, run, true, None)?;
     let s = result.stats;
     print_summary(&result.csv);
     println!(

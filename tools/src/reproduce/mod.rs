@@ -416,6 +416,7 @@ pub fn run(o: &ReproduceOptions) -> Result<Reproduction> {
                 threads: o.threads,
                 progress: true,
                 yes: false,
+                cancel: None,
             };
             crate::progress!(
                 "{} regions [{}]: {} ({})",

@@ -1,0 +1,214 @@
+"""Region studies on a Dask cluster: ``twr.dask.region(client, scenario, axes, ...)``.
+
+The grid of a :class:`twr.Study` is cut into chunks of consecutive point numbers; each
+chunk is one Dask task, computed by one worker thread (Rust, one plant and one
+controller instance, GIL released). Results stream back as tasks finish, or, with
+``store=``, each task writes its chunk into a zarr store itself (a shared filesystem or
+object store for a real cluster) and marks it done, so a study that outgrows memory, a
+client that stops or a worker that dies loses nothing: Dask re-runs the tasks of a lost
+worker, a chunk's slot is written whole or not at all and rewritten identically, and a
+call with the same ``store`` resumes with the chunks not yet done.
+
+From a shell (the documented form of ``twr region --dask``)::
+
+    python -m twr.dask tcp://scheduler:8786 tools/scenarios/thesis-regions.toml \\
+        --run flat-lfbc-table-2-1 --axis theta0_deg:-90:90:30 --axis theta_dot0:-5:5:30 \\
+        --axis x_dot0:-1:1:30 --store lfbc.zarr
+"""
+
+from __future__ import annotations
+
+import argparse
+import hashlib
+import math
+import time
+from typing import Sequence
+
+import numpy as np
+
+from . import NOT_COMPUTED, VERDICTS, Study, TwrError
+
+__all__ = ["region", "open_store", "chunk_ranges", "main"]
+
+
+def chunk_ranges(points: int, chunk: int) -> list:
+    """The point ranges ``(start, stop)`` of chunks of ``chunk`` points."""
+    return [(a, min(a + chunk, points)) for a in range(0, points, chunk)]
+
+
+def _default_chunk(points: int, workers: int) -> int:
+    # About 16 tasks per worker (balance, and little lost when one dies), each at least
+    # 64 points so that scheduling (a few ms per task) stays under 1 % of the work.
+    return max(64, min(100_000, math.ceil(points / max(1, 16 * workers))))
+
+
+def _fingerprint(study: Study, chunk: int) -> str:
+    """What a store's contents depend on (a resumed study must match it)."""
+    s = study.spec
+    text = "\n".join([s.run, s.controller, s.criterion, " ".join(s.dims), str(chunk),
+                      repr(s.certified_level), repr(s.certificate_note)])
+    return hashlib.sha256(text.encode()).hexdigest()
+
+
+def _open_group(store, study: Study, chunk: int, resume: bool):
+    import zarr
+    n = study.points
+    fingerprint = _fingerprint(study, chunk)
+    ranges = chunk_ranges(n, chunk)
+    group = zarr.open_group(store, mode="a")
+    if "fingerprint" in group.attrs:
+        if group.attrs["fingerprint"] != fingerprint:
+            raise TwrError(f"the store {store} holds another study (other run, axes, criterion "
+                           "or chunk size): choose a new store")
+        if not resume:
+            raise TwrError(f"the store {store} exists: pass resume=True to continue it")
+        return group
+    group.create_array("verdict", shape=(n,), chunks=(chunk,), dtype="u1",
+                       fill_value=NOT_COMPUTED, overwrite=True)
+    group.create_array("t_end", shape=(n,), chunks=(chunk,), dtype="f8",
+                       fill_value=math.nan, overwrite=True)
+    # One byte per chunk, each its own zarr chunk: marks written by different workers
+    # never share a file.
+    group.create_array("done", shape=(len(ranges),), chunks=(1,), dtype="u1", fill_value=0,
+                       overwrite=True)
+    group.create_array("steps", shape=(len(ranges),), chunks=(1,), dtype="u8", fill_value=0,
+                       overwrite=True)
+    group.attrs.update({"fingerprint": fingerprint, "chunk": chunk, "points": n,
+                        "shape": list(study.shape), "axes": list(study.spec.dims),
+                        "verdicts": list(VERDICTS)})
+    return group
+
+
+def _compute_chunk(spec, i: int, start: int, stop: int, store):
+    """One task: the chunk's points on this worker thread; into the store, if any."""
+    codes, t_end, simulated, steps = spec.evaluate(start, stop, 1)
+    if store is None:
+        return i, codes, t_end, simulated, steps
+    import zarr
+    group = zarr.open_group(store, mode="r+")
+    group["verdict"][start:stop] = np.frombuffer(codes, dtype=np.uint8)
+    group["t_end"][start:stop] = np.frombuffer(t_end, dtype="<f8")
+    group["steps"][i] = steps
+    # Last: a chunk marked done is completely written.
+    group["done"][i] = 1
+    return i, None, None, simulated, steps
+
+
+def region(client, scenario, axes: Sequence[str], run: str | None = None, *,
+           chunk_size: int | None = None, store=None, resume: bool = True,
+           progress: bool = True, **options):
+    """Computes the study ``twr.Study(scenario, axes, run, **options)`` on the Dask
+    ``client``'s workers and returns it as an ``xarray.Dataset`` (see
+    :meth:`twr.Study.dataset`), equal bit for bit to the same study computed on one
+    machine (and, for two axes, to ``twr region``).
+
+    ``chunk_size``: points per task (default: about 16 tasks per worker). ``store``: a
+    zarr store (path or URL) the workers write into as they finish; an existing one of
+    the same study is resumed (``resume=False``: refuse). ``progress``: Dask's progress
+    bar. ``attrs`` of the result: ``simulated`` points, communication ``steps``, the
+    ``wall`` time [s] and ``chunks``.
+    """
+    from distributed import as_completed, progress as dask_progress
+
+    started = time.perf_counter()
+    study = Study(scenario, axes, run, **options)
+    n = study.points
+    workers = max(1, len(client.scheduler_info().get("workers", {})))
+    chunk = int(chunk_size or _default_chunk(n, workers))
+    if chunk < 1:
+        raise TwrError(f"chunk_size={chunk_size}: must be ≥ 1")
+    ranges = chunk_ranges(n, chunk)
+    group = None
+    todo = list(range(len(ranges)))
+    if store is not None:
+        group = _open_group(store, study, chunk, resume)
+        done = group["done"][:]
+        todo = [i for i in todo if not done[i]]
+    token = _fingerprint(study, chunk)[:16]
+    futures = [
+        client.submit(_compute_chunk, study.spec, i, *ranges[i], store,
+                      key=f"twr-region-{token}-{i}", pure=False)
+        for i in todo
+    ]
+    if progress and futures:
+        dask_progress(futures)
+    verdict = np.full(n, NOT_COMPUTED, dtype=np.uint8)
+    t_end = np.full(n, math.nan)
+    simulated = steps = 0
+    for future, (i, codes, ends, sim, st) in as_completed(futures, with_results=True):
+        simulated += sim
+        steps += st
+        if codes is not None:
+            a, b = ranges[i]
+            verdict[a:b] = np.frombuffer(codes, dtype=np.uint8)
+            t_end[a:b] = np.frombuffer(ends, dtype="<f8")
+        future.release()
+    attrs = {"chunks": len(ranges), "chunks_computed": len(todo)}
+    if group is not None:
+        verdict = group["verdict"][:]
+        t_end = group["t_end"][:]
+        steps = int(group["steps"][:].sum())
+        missing = int((group["done"][:] == 0).sum())
+        if missing:
+            raise TwrError(f"{missing} chunks of {store} are not done after the run")
+        attrs["store"] = str(store)
+    else:
+        attrs["simulated"] = simulated
+    attrs.update({"steps": steps, "wall": time.perf_counter() - started})
+    return study.dataset(verdict, t_end, attrs)
+
+
+def open_store(store, scenario, run: str | None = None, **options):
+    """The (possibly unfinished) study of ``store`` as a Dataset: the points of chunks
+    not done are :data:`twr.NOT_COMPUTED`. The arguments after ``store`` are the study's."""
+    import zarr
+    group = zarr.open_group(store, mode="r")
+    study = Study(scenario, group.attrs["axes"], run, **options)
+    if group.attrs["fingerprint"] != _fingerprint(study, group.attrs["chunk"]):
+        raise TwrError(f"the store {store} holds another study")
+    return study.dataset(group["verdict"][:], group["t_end"][:], {"store": str(store)})
+
+
+def main(argv=None):
+    """``python -m twr.dask SCHEDULER SCENARIO --axis ... [--store S]``."""
+    p = argparse.ArgumentParser(prog="python -m twr.dask", description=(
+        "twr region on a Dask cluster: the study's verdicts into a zarr store or netCDF file"))
+    p.add_argument("scheduler", help="scheduler address, e.g. tcp://host:8786, or 'local' "
+                   "for a LocalCluster of this machine's cores")
+    p.add_argument("scenario")
+    p.add_argument("--run")
+    p.add_argument("--axis", action="append", required=True,
+                   help="VAR:MIN:MAX:N or robots:N:SPREAD:SEED (repeat; first fastest)")
+    p.add_argument("--criterion", default="pitch", choices=["pitch", "full", "certified"])
+    p.add_argument("--horizon", type=float, default=10.0)
+    p.add_argument("--tol-theta-deg", type=float, default=1.0)
+    p.add_argument("--tol-rate", type=float, default=0.05)
+    p.add_argument("--tol-speed", type=float, default=0.05)
+    p.add_argument("--hold", type=float, default=1.0)
+    p.add_argument("--no-certified-stop", action="store_true")
+    p.add_argument("--step", type=float)
+    p.add_argument("--chunk-size", type=int)
+    p.add_argument("--store", help="zarr store the workers write into (resumable)")
+    p.add_argument("--out", help="netCDF file of the result (default: none)")
+    a = p.parse_args(argv)
+    from distributed import Client, LocalCluster
+    cluster = LocalCluster(threads_per_worker=1) if a.scheduler == "local" else None
+    with Client(cluster if cluster is not None else a.scheduler) as client:
+        ds = region(client, a.scenario, a.axis, a.run, chunk_size=a.chunk_size, store=a.store,
+                    criterion=a.criterion, horizon=a.horizon, tol_theta_deg=a.tol_theta_deg,
+                    tol_rate=a.tol_rate, tol_speed=a.tol_speed, hold=a.hold,
+                    certified_stop=not a.no_certified_stop, step=a.step)
+    if cluster is not None:
+        cluster.close()
+    codes, counts = np.unique(ds["verdict"].values, return_counts=True)
+    summary = ", ".join(f"{VERDICTS[c] if c < len(VERDICTS) else 'not computed'} {k}"
+                        for c, k in zip(codes, counts))
+    print(f"{ds.attrs['criterion']}\n{int(np.prod(list(ds.sizes.values())))} points: {summary}")
+    print(f"{ds.attrs['steps']} steps in {ds.attrs['wall']:.1f} s")
+    if a.out:
+        ds.to_netcdf(a.out)
+        print(f"wrote {a.out}")
+
+
+if __name__ == "__main__":
+    main()
