@@ -2,6 +2,8 @@
 balances the robot from 5 degrees and writes its figure and CSV; the notebook is stored
 without outputs and runs top to bottom under nbclient (the ipykernel of this interpreter),
 drawing its figures and a region map of which a share strictly between 0 and 1 converges.
+The Dask study scripts (study_region_4d.py, study_robustness.py) run at --size small on a
+LocalCluster of 2 worker processes and write their figure and a netCDF file of every point.
 
 FMUs and twr as in twr_support.py ($TWR_FMU_DIR, $TWR_BIN).
 """
@@ -15,6 +17,7 @@ import sys
 
 import nbformat
 import numpy as np
+import pytest
 from nbclient import NotebookClient
 
 from twr_support import FMU_DIR, ROOT, fmu, twr_binary
@@ -22,6 +25,18 @@ from twr_support import FMU_DIR, ROOT, fmu, twr_binary
 EXAMPLES = ROOT / "tools" / "examples"
 SCRIPT = EXAMPLES / "closed_loop_fmpy.py"
 NOTEBOOK = EXAMPLES / "closed_loop_and_region.ipynb"
+# The study scripts at --size small: their netCDF file, their figure, the dims of the
+# dataset (sizes) and the summary lines they print (patterns).
+STUDIES = {
+    "study_region_4d.py": (
+        "region_4d.nc", "region_4d_marginals.png",
+        {"controller": 2, "theta0_deg": 4, "theta_dot0": 4, "x_dot0": 3, "slope_deg": 3},
+        [r"^baseline \(incline-baseline-chapter-4-10deg, TwrBaseline\): converged share (\S+) ",
+         r"^lfbc \(incline-lfbc-chapter-4-10deg, TwrLfbc\): converged share (\S+) "]),
+    "study_robustness.py": (
+        "robustness.nc", "robustness.png", {"theta0_deg": 5, "theta_dot0": 5, "robot": 8},
+        [r"^converged share (\S+) "]),
+}
 
 
 def assert_png(data: bytes, what: str) -> None:
@@ -122,3 +137,38 @@ def test_notebook_runs_top_to_bottom(tmp_path, monkeypatch):
 
     prefix = "".join(o.get("text", "") for o in nb.cells[-1].outputs).strip()
     assert prefix == f"kernel prefix: {sys.prefix}"
+
+
+@pytest.mark.parametrize("script", sorted(STUDIES))
+def test_study_script_at_small_size(tmp_path, script):
+    """The study at --size small on 2 worker processes: exit 0, a PNG, a netCDF file of the
+    expected dims with every point computed, and a converged share strictly between 0 and 1."""
+    pytest.importorskip("distributed")
+    xr = pytest.importorskip("xarray")
+    nc_name, png_name, dims, patterns = STUDIES[script]
+    out = tmp_path / "out"
+    command = [sys.executable, str(EXAMPLES / script), "--size", "small", "--workers", "2",
+               "--out", str(out)]
+    run = subprocess.run(command, cwd=tmp_path, capture_output=True, text=True, timeout=300)
+    assert run.returncode == 0, f"{script} failed:\n{run.stdout}{run.stderr}"
+    for pattern in patterns:
+        match = re.search(pattern, run.stdout, re.MULTILINE)
+        assert match, f"no line {pattern!r} in:\n{run.stdout}"
+        assert 0.0 < float(match[1]) < 1.0, match[0]
+    assert "runs/s" in run.stdout
+
+    assert_png((out / png_name).read_bytes(), png_name)
+    with xr.open_dataset(out / nc_name) as ds:
+        assert dict(ds["verdict"].sizes) == dims
+        verdict = ds["verdict"].values
+        assert np.issubdtype(verdict.dtype, np.integer)
+        assert (verdict != 255).all(), "points not computed (NOT_COMPUTED = 255)"
+        meanings = ds["verdict"].attrs["flag_meanings"].split()
+        assert verdict.min() >= 0 and verdict.max() < len(meanings)
+        assert ds["t_end"].sizes == ds["verdict"].sizes and np.isfinite(ds["t_end"].values).all()
+        if "robot" in dims:
+            share = ds["share"]
+            assert dict(share.sizes) == {"theta0_deg": 5, "theta_dot0": 5}
+            ok = np.isin(verdict, [meanings.index("converged"), meanings.index("certified")])
+            assert np.allclose(share.values, ok.mean(axis=ds["verdict"].dims.index("robot")))
+            assert {"M", "I_p", "l"} <= set(ds.coords)

@@ -374,9 +374,22 @@ struct StudyArgs {
     scenario_name: String,
     run: Option<String>,
     dims: Vec<String>,
-    fmu_dir: PathBuf,
+    /// None: the FMUs bundled with the package of the process computing (on a cluster,
+    /// each worker's own installation).
+    fmu_dir: Option<PathBuf>,
     step: Option<f64>,
     criterion: CriterionArgs,
+}
+
+/// The bundled FMUs' folder of this process' package (set by `twr/__init__.py`).
+static BUNDLE: Mutex<Option<PathBuf>> = Mutex::new(None);
+
+#[pyfunction]
+fn set_bundle_dir(path: PathBuf) -> PyResult<()> {
+    *BUNDLE
+        .lock()
+        .map_err(|_| TwrError::new_err("internal error: poisoned lock"))? = Some(path);
+    Ok(())
 }
 
 fn prepared(args: &StudyArgs) -> Result<Arc<Prepared>> {
@@ -388,7 +401,15 @@ fn prepared(args: &StudyArgs) -> Result<Arc<Prepared>> {
     }
     let file = ScenarioFile::parse_named(&args.scenario_text, &args.scenario_name)?;
     let run = region::run_of(&file, args.run.as_deref(), args.step)?;
-    let (plant, controller) = region::open_fmus(&run, &args.fmu_dir)?;
+    let fmu_dir = match &args.fmu_dir {
+        Some(dir) => dir.clone(),
+        None => BUNDLE
+            .lock()
+            .map_err(|_| anyhow!("poisoned"))?
+            .clone()
+            .ok_or_else(|| anyhow!("no FMU folder given and none bundled"))?,
+    };
+    let (plant, controller) = region::open_fmus(&run, &fmu_dir)?;
     let grid = Grid::parse(&args.dims)?;
     let criterion = args.criterion.criterion()?;
     let study = Study {
@@ -429,14 +450,14 @@ struct StudySpec {
 #[pymethods]
 impl StudySpec {
     #[new]
-    #[pyo3(signature = (scenario_text, scenario_name, dims, fmu_dir, run=None, criterion="pitch", horizon=10.0, tol_theta_deg=1.0, tol_rate=0.05, tol_speed=0.05, hold=1.0, certified_stop=true, step=None))]
+    #[pyo3(signature = (scenario_text, scenario_name, dims, fmu_dir=None, run=None, criterion="pitch", horizon=10.0, tol_theta_deg=1.0, tol_rate=0.05, tol_speed=0.05, hold=1.0, certified_stop=true, step=None))]
     #[allow(clippy::too_many_arguments)]
     fn new(
         py: Python<'_>,
         scenario_text: String,
         scenario_name: String,
         dims: Vec<String>,
-        fmu_dir: PathBuf,
+        fmu_dir: Option<PathBuf>,
         run: Option<String>,
         criterion: &str,
         horizon: f64,
@@ -627,6 +648,7 @@ fn _twr(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(region_map, m)?)?;
     m.add_function(wrap_pyfunction!(verdicts, m)?)?;
     m.add_function(wrap_pyfunction!(point_limits, m)?)?;
+    m.add_function(wrap_pyfunction!(set_bundle_dir, m)?)?;
     m.add_class::<StudySpec>()?;
     Ok(())
 }

@@ -41,6 +41,8 @@ NOT_COMPUTED = 255
 
 PathLike = Union[str, "os.PathLike[str]"]
 _BUNDLE = pathlib.Path(__file__).resolve().parent / "fmus"
+# A study without fmu_dir opens the FMUs of the package of the process computing it.
+_twr.set_bundle_dir(str(_BUNDLE))
 
 
 def fmu_dir(fmi: int = 2) -> pathlib.Path:
@@ -212,7 +214,7 @@ class Study:
     any range can be computed anywhere, again, and the pieces join bit for bit.
 
     The criterion arguments are ``twr region``'s. ``fmu_dir`` defaults to the bundled
-    FMUs (on a cluster: the FMUs of the twr installed on each worker).
+    FMUs of the process that computes (on a cluster: of the twr installed on each worker).
     """
 
     def __init__(self, scenario: PathLike, axes: Sequence[str], run: str | None = None, *,
@@ -225,7 +227,7 @@ class Study:
             text = path.read_text()
         except OSError as e:
             raise TwrError(f"cannot read the scenario file {path}: {e.strerror}") from None
-        folder = os.fspath(fmu_dir) if fmu_dir is not None else str(globals()["fmu_dir"]())
+        folder = os.fspath(fmu_dir) if fmu_dir is not None else None
         self.spec = StudySpec(text, str(path), [str(a) for a in axes], folder, run, criterion,
                               horizon, tol_theta_deg, tol_rate, tol_speed, hold,
                               certified_stop, step)

@@ -1,0 +1,169 @@
+"""twr.dask.region on a dask.distributed LocalCluster of 2 worker processes: the same
+bits as `twr region` (2 axes) and as the study computed on one machine (any axes, random
+robots), a zarr store that resumes, and a worker killed mid-run that loses nothing.
+
+See twr_support.py for the FMUs and twr; the twr package must be installed.
+"""
+
+import os
+import signal
+import threading
+import time
+
+import numpy as np
+import pytest
+
+distributed = pytest.importorskip("distributed")
+zarr = pytest.importorskip("zarr")
+
+import twr  # noqa: E402
+import twr.dask  # noqa: E402
+from twr_support import FMU_DIR, ROOT, twr_binary  # noqa: E402
+
+SCENARIO = str(ROOT / "tools" / "scenarios" / "thesis-regions.toml")
+
+
+@pytest.fixture(scope="module")
+def client():
+    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
+                                  dashboard_address=":0") as cluster:
+        with distributed.Client(cluster) as c:
+            yield c
+
+
+def same_bits(a, b) -> bool:
+    a, b = np.asarray(a, dtype=np.float64), np.asarray(b, dtype=np.float64)
+    return a.shape == b.shape and np.array_equal(a.view(np.uint64), b.view(np.uint64))
+
+
+def assert_same(ds, ref):
+    assert ds["verdict"].dims == ref["verdict"].dims
+    assert (ds["verdict"].values == ref["verdict"].values).all()
+    assert same_bits(ds["t_end"].values, ref["t_end"].values)
+    assert (ds["verdict"].values != twr.NOT_COMPUTED).all()
+
+
+def test_two_axes_equal_twr_region(client, tmp_path):
+    """The verdicts and end times of the CLI's CSV, read back exactly."""
+    import subprocess
+    x, y, run = "theta0_deg:-70:70:9", "theta_dot0:-4:4:7", "flat-baseline-table-2-1"
+    subprocess.run([str(twr_binary()), "-q", "region", SCENARIO, "--run", run, "--x", x, "--y", y,
+                    "--fmu-dir", str(FMU_DIR), "-o", str(tmp_path), "--threads", "2"],
+                   check=True, timeout=300)
+    lines = [r for r in (tmp_path / "region.csv").read_text().splitlines() if not r.startswith("#")]
+    words = [r.split(",")[2] for r in lines[1:]]
+    ends = [float(r.split(",")[3]) for r in lines[1:]]
+    ds = twr.dask.region(client, SCENARIO, [x, y], run, chunk_size=5, progress=False,
+                         fmu_dir=FMU_DIR)
+    flat = ds["verdict"].values.reshape(-1, order="F")
+    assert [twr.VERDICTS[c] for c in flat] == words
+    assert same_bits(ds["t_end"].values.reshape(-1, order="F"), ends)
+    assert ds.attrs["chunks"] == 13 and ds.attrs["simulated"] > 0
+
+
+def test_four_axes_with_robots_equal_one_machine(client):
+    axes = ["theta0_deg:-40:40:4", "robots:3:0.2:11", "x_dot0:-0.5:0.5:2", "theta_dot0:-2:2:3"]
+    run = "flat-lfbc-table-2-1"
+    local = twr.Study(SCENARIO, axes, run, fmu_dir=FMU_DIR).compute(threads=2)
+    ds = twr.dask.region(client, SCENARIO, axes, run, chunk_size=7, progress=False, fmu_dir=FMU_DIR)
+    assert ds["verdict"].shape == (4, 3, 2, 3)
+    assert_same(ds, local)
+    assert same_bits(ds["M"].values, local["M"].values)
+
+
+def test_a_store_resumes_with_the_chunks_not_done(client, tmp_path):
+    axes, run = ["theta0_deg:-60:60:6", "theta_dot0:-3:3:5"], "flat-lfbc-table-2-1"
+    store = str(tmp_path / "study.zarr")
+    study = twr.Study(SCENARIO, axes, run, fmu_dir=FMU_DIR)
+    # A run that stopped after chunks 0 and 3 of 5: computed as the tasks do.
+    twr.dask._open_group(store, study, 6, resume=True)
+    for i in (0, 3):
+        a, b = twr.dask.chunk_ranges(study.points, 6)[i]
+        twr.dask._compute_chunk(study.spec, i, a, b, store)
+    partial = twr.dask.open_store(store, SCENARIO, run, fmu_dir=FMU_DIR)
+    assert (partial["verdict"].values == twr.NOT_COMPUTED).sum() == 30 - 12
+    ds = twr.dask.region(client, SCENARIO, axes, run, chunk_size=6, store=store, progress=False,
+                         fmu_dir=FMU_DIR)
+    assert ds.attrs["chunks"] == 5 and ds.attrs["chunks_computed"] == 3
+    assert_same(ds, study.compute())
+    # Done: nothing left to compute; another study is refused.
+    again = twr.dask.region(client, SCENARIO, axes, run, chunk_size=6, store=store, progress=False,
+                            fmu_dir=FMU_DIR)
+    assert again.attrs["chunks_computed"] == 0
+    assert_same(again, ds)
+    with pytest.raises(twr.TwrError, match="holds another study"):
+        twr.dask.region(client, SCENARIO, axes, "flat-baseline-table-2-1", chunk_size=6,
+                        store=store, progress=False, fmu_dir=FMU_DIR)
+    with pytest.raises(twr.TwrError, match="resume=True"):
+        twr.dask.region(client, SCENARIO, axes, run, chunk_size=6, store=store, resume=False,
+                        progress=False, fmu_dir=FMU_DIR)
+
+
+def test_a_worker_killed_mid_run_loses_nothing(tmp_path):
+    """SIGKILL to one of the two worker processes once the first chunks are done: Dask
+    re-runs its tasks (the nanny restarts it), the store ends complete, equal bit for bit
+    to the study on one machine, with each chunk's steps counted once."""
+    axes = ["theta0_deg:-10:10:24", "theta_dot0:-0.5:0.5:10"]
+    run = "flat-baseline-table-2-1"
+    options = dict(certified_stop=False, fmu_dir=FMU_DIR)
+    study = twr.Study(SCENARIO, axes, run, **options)
+    store = str(tmp_path / "killed.zarr")
+    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
+                                  dashboard_address=":0") as cluster, \
+            distributed.Client(cluster) as client:
+        result, failure = {}, []
+
+        def sweep():
+            try:
+                result["ds"] = twr.dask.region(client, SCENARIO, axes, run, chunk_size=6,
+                                               store=store, progress=False, **options)
+            except BaseException as e:  # noqa: BLE001 - reported below
+                failure.append(e)
+
+        worker = threading.Thread(target=sweep)
+        worker.start()
+        deadline = time.monotonic() + 120
+        done = 0
+        while time.monotonic() < deadline and worker.is_alive():
+            try:
+                done = int(zarr.open_group(store, mode="r")["done"][:].sum())
+            except Exception:  # the store is being created
+                done = 0
+            if done >= 3:
+                break
+            time.sleep(0.02)
+        assert worker.is_alive() and 3 <= done < 40, f"{done} of 40 chunks done before the kill"
+        pids = client.run(os.getpid)
+        victim = sorted(pids)[0]
+        processing = client.processing()
+        os.kill(pids[victim], signal.SIGKILL)
+        worker.join(timeout=300)
+        assert not worker.is_alive() and not failure, failure
+        # The victim was busy with a chunk when it died.
+        assert processing.get(victim), processing
+    ds = result["ds"]
+    assert ds.attrs["chunks"] == 40
+    local = study.compute(threads=2)
+    assert_same(ds, local)
+    codes, t_end, _, steps = study.spec.evaluate(0, study.points, 2)
+    assert ds.attrs["steps"] == steps
+
+
+def test_the_command_line_form(tmp_path):
+    """`python -m twr.dask local ...` (the documented `twr region --dask`): its netCDF file
+    holds the study of one machine."""
+    import subprocess
+    import sys
+    import xarray as xr
+    out = tmp_path / "study.nc"
+    axes = ["theta0_deg:-50:50:5", "x_dot0:-0.5:0.5:3"]
+    run = subprocess.run(
+        [sys.executable, "-m", "twr.dask", "local", SCENARIO, "--run", "flat-lfbc-table-2-1",
+         "--axis", axes[0], "--axis", axes[1], "--chunk-size", "4", "--out", str(out)],
+        capture_output=True, text=True, timeout=300)
+    assert run.returncode == 0, run.stderr
+    assert "15 points:" in run.stdout and f"wrote {out}" in run.stdout
+    with xr.open_dataset(out) as ds:
+        local = twr.Study(SCENARIO, axes, "flat-lfbc-table-2-1").compute()
+        assert_same(ds.load(), local)
+        assert ds.attrs["run"] == "flat-lfbc-table-2-1"
