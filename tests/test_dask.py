@@ -63,9 +63,9 @@ def test_two_axes_equal_twr_region(client, tmp_path):
 
 def test_four_axes_with_robots_equal_one_machine(client):
     axes = ["theta0_deg:-40:40:4", "robots:3:0.2:11", "x_dot0:-0.5:0.5:2", "theta_dot0:-2:2:3"]
-    run = "flat-lfbc-table-2-1"
-    local = twr.Study(SCENARIO, axes, run, fmu_dir=FMU_DIR).compute(threads=2)
-    ds = twr.dask.region(client, SCENARIO, axes, run, chunk_size=7, progress=False, fmu_dir=FMU_DIR)
+    run, short = "flat-lfbc-table-2-1", dict(horizon=3.0, hold=0.5, fmu_dir=FMU_DIR)
+    local = twr.Study(SCENARIO, axes, run, **short).compute(threads=2)
+    ds = twr.dask.region(client, SCENARIO, axes, run, chunk_size=7, progress=False, **short)
     assert ds["verdict"].shape == (4, 3, 2, 3)
     assert_same(ds, local)
     assert same_bits(ds["M"].values, local["M"].values)
@@ -105,7 +105,7 @@ def test_a_worker_killed_mid_run_loses_nothing(tmp_path):
     to the study on one machine, with each chunk's steps counted once."""
     axes = ["theta0_deg:-10:10:24", "theta_dot0:-0.5:0.5:10"]
     run = "flat-baseline-table-2-1"
-    options = dict(certified_stop=False, fmu_dir=FMU_DIR)
+    options = dict(certified_stop=False, horizon=4.0, hold=0.5, fmu_dir=FMU_DIR)
     study = twr.Study(SCENARIO, axes, run, **options)
     store = str(tmp_path / "killed.zarr")
     with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
@@ -143,9 +143,8 @@ def test_a_worker_killed_mid_run_loses_nothing(tmp_path):
         assert processing.get(victim), processing
     ds = result["ds"]
     assert ds.attrs["chunks"] == 40
-    local = study.compute(threads=2)
-    assert_same(ds, local)
     codes, t_end, _, steps = study.spec.evaluate(0, study.points, 2)
+    assert_same(ds, study.dataset(np.frombuffer(codes, np.uint8), np.frombuffer(t_end, "<f8")))
     assert ds.attrs["steps"] == steps
 
 

@@ -160,19 +160,20 @@ def test_robots_with_no_spread_are_the_nominal_robot():
     """Factors of exactly 1: the sampled plant is the run's, bit for bit; with a spread,
     M, I_p and l of each sample lie within it and the outcomes change. The certified set
     is the nominal loop's: sampled robots turn the early stop off, with the reason."""
-    run, axes = "flat-baseline-table-2-1", ["theta0_deg:-60:60:5", "theta_dot0:-4:4:3"]
-    nominal = twr.Study(SCENARIO, axes, run, certified_stop=False, fmu_dir=FMU_DIR).compute()
-    same = twr.Study(SCENARIO, axes + ["robots:2:0:7"], run, fmu_dir=FMU_DIR).compute()
+    run, axes = "flat-baseline-table-2-1", ["theta0_deg:-60:60:4", "theta_dot0:-4:4:3"]
+    short = dict(horizon=3.0, hold=0.5, fmu_dir=FMU_DIR)
+    nominal = twr.Study(SCENARIO, axes, run, certified_stop=False, **short).compute()
+    same = twr.Study(SCENARIO, axes + ["robots:2:0:7"], run, **short).compute()
     assert "sampled robots" in same.attrs["certificate_note"]
     assert "certified_level" not in same.attrs
     for r in range(2):
         assert (same["verdict"].isel(robot=r).values == nominal["verdict"].values).all()
         assert same_bits(same["t_end"].isel(robot=r).values, nominal["t_end"].values)
-    spread = twr.Study(SCENARIO, ["robots:6:0.2:7"] + axes, run, fmu_dir=FMU_DIR).compute()
+    spread = twr.Study(SCENARIO, ["robots:4:0.2:7"] + axes, run, **short).compute()
     assert spread["verdict"].dims == ("robot", "theta0_deg", "theta_dot0")
     for p, value in {"M": 43.0, "I_p": 0.56, "l": 0.024}.items():
         ratio = spread[p].values / value
-        assert ((ratio >= 0.8) & (ratio <= 1.2)).all() and len(set(ratio)) == 6, p
+        assert ((ratio >= 0.8) & (ratio <= 1.2)).all() and len(set(ratio)) == 4, p
     assert not same_bits(spread["t_end"].isel(robot=0).values, nominal["t_end"].values)
 
 

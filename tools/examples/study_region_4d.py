@@ -43,7 +43,6 @@ Sizes: ``--size small`` (4 × 4 × 3 × 3 = 144 points per controller, seconds: 
 from __future__ import annotations
 
 import argparse
-import importlib.util
 import itertools
 import math
 import os
@@ -70,50 +69,6 @@ def axis_specs(shape) -> list:
     return [f"{name}:{lo:g}:{hi:g}:{n}" for (name, lo, hi), n in zip(AXES, shape)]
 
 
-def netcdf_engine() -> str:
-    """netCDF4 or h5netcdf (netCDF-4 files) if usable, else scipy (netCDF-3)."""
-    if importlib.util.find_spec("netCDF4"):
-        return "netcdf4"
-    if importlib.util.find_spec("h5netcdf") and importlib.util.find_spec("h5py"):
-        return "h5netcdf"
-    return "scipy"
-
-
-def write_netcdf(ds, path: Path) -> str:
-    """``ds`` to ``path``; netCDF-3 (scipy) has no unsigned bytes nor 64-bit integers: the
-    verdict codes are stored as int16 there (255, not computed, stays 255)."""
-    engine = netcdf_engine()
-    ds = ds.copy()
-    if engine == "scipy":
-        ds["verdict"] = ds["verdict"].astype("int16")
-        ds["verdict"].attrs["flag_values"] = np.asarray(ds["verdict"].attrs["flag_values"], "int16")
-        for key, value in list(ds.attrs.items()):
-            if isinstance(value, (int, np.integer)) and not -2**31 <= value < 2**31:
-                ds.attrs[key] = float(value)
-    ds.to_netcdf(path, engine=engine)
-    return engine
-
-
-def start_client(args):
-    """A Dask client: of the scheduler at --scheduler, or of a new LocalCluster."""
-    from distributed import Client, LocalCluster
-    if args.scheduler:
-        return Client(args.scheduler), None
-    cluster = LocalCluster(n_workers=args.workers, threads_per_worker=1, processes=True,
-                           dashboard_address=":0")
-    client = Client(cluster)
-    client.wait_for_workers(args.workers)
-    return client, cluster
-
-
-def stored_chunk(store: Path):
-    """The chunk size of an existing zarr store (a resumed study must keep it)."""
-    if not store.exists():
-        return None
-    import zarr
-    return zarr.open_group(str(store), mode="r").attrs.get("chunk")
-
-
 def compute(client, args, shape, workers: int):
     """Both controllers' studies: one Dataset with a controller dimension, and the wall time
     of each."""
@@ -125,7 +80,6 @@ def compute(client, args, shape, workers: int):
         store = chunk = None
         if args.store:
             store = Path(args.store) / f"{label}.zarr"
-            chunk = args.chunk_size or stored_chunk(store)
             store.parent.mkdir(parents=True, exist_ok=True)
         started = time.perf_counter()
         ds = twr.dask.region(client, args.scenario, axis_specs(shape), run,
@@ -241,20 +195,16 @@ def parse(argv):
 def main(argv=None) -> int:
     args = parse(argv)
     import twr
+    import twr.dask
     shape = (args.points,) * len(AXES) if args.points else SIZES[args.size]
     started = time.perf_counter()
     try:
         args.out.mkdir(parents=True, exist_ok=True)
-        client, cluster = start_client(args)
-        try:
+        with twr.dask.connect(args.scheduler, args.workers) as client:
             workers = max(1, len(client.scheduler_info().get("workers", {})))
             ds, walls = compute(client, args, shape, workers)
-        finally:
-            client.close()
-            if cluster is not None:
-                cluster.close()
         nc, png = args.out / "region_4d.nc", args.out / "region_4d_marginals.png"
-        engine = write_netcdf(ds, nc)
+        engine = twr.to_netcdf(ds, nc)
         draw_marginals(ds, png)
     except (twr.TwrError, OSError) as e:
         print(f"study_region_4d: {e}", file=sys.stderr)

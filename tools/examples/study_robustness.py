@@ -42,7 +42,6 @@ full`` (1000 robots × 100 × 100 = 10^7 runs)::
 from __future__ import annotations
 
 import argparse
-import importlib.util
 import os
 import sys
 import time
@@ -59,50 +58,6 @@ MAP = [("theta0_deg", -85.0, 85.0), ("theta_dot0", -10.0, 10.0)]
 # Size: (robots, points per map axis).
 SIZES = {"small": (8, 5), "full": (1000, 100)}
 RUNS = {"baseline": "flat-baseline-table-2-1", "lfbc": "flat-lfbc-table-2-1"}
-
-
-def netcdf_engine() -> str:
-    """netCDF4 or h5netcdf (netCDF-4 files) if usable, else scipy (netCDF-3)."""
-    if importlib.util.find_spec("netCDF4"):
-        return "netcdf4"
-    if importlib.util.find_spec("h5netcdf") and importlib.util.find_spec("h5py"):
-        return "h5netcdf"
-    return "scipy"
-
-
-def write_netcdf(ds, path: Path) -> str:
-    """``ds`` to ``path``; netCDF-3 (scipy) has no unsigned bytes nor 64-bit integers: the
-    verdict codes are stored as int16 there (255, not computed, stays 255)."""
-    engine = netcdf_engine()
-    ds = ds.copy()
-    if engine == "scipy":
-        ds["verdict"] = ds["verdict"].astype("int16")
-        ds["verdict"].attrs["flag_values"] = np.asarray(ds["verdict"].attrs["flag_values"], "int16")
-        for key, value in list(ds.attrs.items()):
-            if isinstance(value, (int, np.integer)) and not -2**31 <= value < 2**31:
-                ds.attrs[key] = float(value)
-    ds.to_netcdf(path, engine=engine)
-    return engine
-
-
-def start_client(args):
-    """A Dask client: of the scheduler at --scheduler, or of a new LocalCluster."""
-    from distributed import Client, LocalCluster
-    if args.scheduler:
-        return Client(args.scheduler), None
-    cluster = LocalCluster(n_workers=args.workers, threads_per_worker=1, processes=True,
-                           dashboard_address=":0")
-    client = Client(cluster)
-    client.wait_for_workers(args.workers)
-    return client, cluster
-
-
-def stored_chunk(store: Path):
-    """The chunk size of an existing zarr store (a resumed study must keep it)."""
-    if not store.exists():
-        return None
-    import zarr
-    return zarr.open_group(str(store), mode="r").attrs.get("chunk")
 
 
 def draw(ds, path: Path) -> None:
@@ -179,20 +134,14 @@ def main(argv=None) -> int:
         args.out.mkdir(parents=True, exist_ok=True)
         chunk = args.chunk_size
         if args.store:
-            chunk = chunk or stored_chunk(args.store)
             args.store.parent.mkdir(parents=True, exist_ok=True)
-        client, cluster = start_client(args)
-        try:
+        with twr.dask.connect(args.scheduler, args.workers) as client:
             workers = max(1, len(client.scheduler_info().get("workers", {})))
             computing = time.perf_counter()
             ds = twr.dask.region(client, args.scenario, axes, run, chunk_size=chunk,
                                  store=None if args.store is None else str(args.store),
                                  progress=args.progress, horizon=args.horizon)
             wall = time.perf_counter() - computing
-        finally:
-            client.close()
-            if cluster is not None:
-                cluster.close()
         missing = int((ds["verdict"] == twr.NOT_COMPUTED).sum())
         if missing:
             raise twr.TwrError(f"{missing} points were not computed")
@@ -203,7 +152,7 @@ def main(argv=None) -> int:
         ds.attrs.update({"spread": args.spread, "seed": args.seed, "horizon": args.horizon,
                          "scenario": str(args.scenario), "workers": workers, "wall": wall})
         nc, png = args.out / "robustness.nc", args.out / "robustness.png"
-        engine = write_netcdf(ds, nc)
+        engine = twr.to_netcdf(ds, nc)
         draw(ds, png)
     except (twr.TwrError, OSError) as e:
         print(f"study_robustness: {e}", file=sys.stderr)

@@ -52,6 +52,28 @@ pub struct CosimSpec<'a> {
     pub wire_by_name: bool,
 }
 
+impl<'a> ComponentSpec<'a> {
+    /// The components named `names`, each with its FMU and start values, every output
+    /// recorded.
+    pub fn recording_all(
+        names: &[String],
+        fmus: &[&'a OpenedFmu],
+        start_values: Vec<Vec<(String, String)>>,
+    ) -> Vec<Self> {
+        names
+            .iter()
+            .zip(fmus)
+            .zip(start_values)
+            .map(|((name, fmu), start_values)| ComponentSpec {
+                name: name.clone(),
+                fmu,
+                start_values,
+                record: None,
+            })
+            .collect()
+    }
+}
+
 /// The signal `twr cosim` drives the `controller.v_ref` input with: the constant `v_ref`,
 /// if it is given and the component named `controller` has that input.
 pub fn speed_reference(

@@ -459,13 +459,15 @@ fn region_command(a: RegionArgs) -> Result<()> {
         run: a.run,
         x: a.x.ok_or_else(|| missing("--x"))?,
         y: a.y.ok_or_else(|| missing("--y"))?,
-        horizon: a.horizon,
-        tol_theta_deg: a.tol_theta_deg,
-        tol_rate: a.tol_rate,
-        criterion: a.criterion.parse()?,
-        tol_speed: a.tol_speed,
-        hold: a.hold,
-        certified_stop: !a.no_certified_stop,
+        criterion: twr_tools::region::CriterionOptions {
+            kind: a.criterion.parse()?,
+            horizon: a.horizon,
+            tol_theta_deg: a.tol_theta_deg,
+            tol_rate: a.tol_rate,
+            tol_speed: a.tol_speed,
+            hold: a.hold,
+            certified_stop: !a.no_certified_stop,
+        },
         shard: a.shard,
         step: a.step,
         fmu_dir: a.fmu_dir.unwrap_or_else(|| target.join("fmu")),
@@ -902,17 +904,7 @@ fn cosim_command(
     let v_ref = v_ref.or(by_name.then_some(0.0));
     let signals = twr_tools::cosim::speed_reference(&names, &fmus, v_ref);
     let spec = CosimSpec {
-        components: names
-            .iter()
-            .zip(&fmus)
-            .zip(start)
-            .map(|((name, fmu), start_values)| ComponentSpec {
-                name: name.clone(),
-                fmu,
-                start_values,
-                record: None,
-            })
-            .collect(),
+        components: ComponentSpec::recording_all(&names, &fmus, start),
         connections,
         signals,
         start_time: 0.0,

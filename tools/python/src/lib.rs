@@ -16,14 +16,13 @@ use std::sync::{Arc, Mutex, OnceLock, mpsc};
 use std::time::Duration;
 
 use anyhow::{Context, Result, anyhow, bail};
-use pyo3::IntoPyObjectExt;
 use pyo3::prelude::*;
 use pyo3::types::{PyBytes, PyDict, PyTuple};
 use twr_import::OpenedFmu;
 use twr_tools::cosim::{ComponentSpec, CosimSpec, Scheme, cosimulate_to};
 use twr_tools::region::{
-    self, Criterion, Dimension, Grid, Kind, RegionOptions, Study, StudySetup, Verdict,
-    grid::SAMPLED_PARAMETERS,
+    self, Criterion, CriterionOptions, Dimension, Grid, Kind, RegionOptions, Study, StudySetup,
+    Verdict, grid::SAMPLED_PARAMETERS,
 };
 use twr_tools::scenario::{Run, ScenarioFile};
 use twr_tools::simulate::{SimulationOptions, simulate_to, start_value_arg};
@@ -195,7 +194,7 @@ fn cosim<'py>(
     let (names, values, ended) = interruptible(py, |cancel| {
         let fmus = [twr_import::open(&plant)?, twr_import::open(&controller)?];
         let names = ["plant".to_owned(), "controller".to_owned()];
-        let starts = [
+        let starts = vec![
             start_values(&plant_start)?,
             start_values(&controller_start)?,
         ];
@@ -203,17 +202,7 @@ fn cosim<'py>(
         // As `twr cosim` for a pair: v_ref 0 unless given.
         let signals = twr_tools::cosim::speed_reference(&names, &refs, Some(v_ref.unwrap_or(0.0)));
         let spec = CosimSpec {
-            components: names
-                .iter()
-                .zip(&fmus)
-                .zip(starts)
-                .map(|((name, fmu), start_values)| ComponentSpec {
-                    name: name.clone(),
-                    fmu,
-                    start_values,
-                    record: None,
-                })
-                .collect(),
+            components: ComponentSpec::recording_all(&names, &refs, starts),
             connections,
             signals,
             start_time: 0.0,
@@ -244,8 +233,10 @@ fn code(v: Verdict) -> u8 {
     Verdict::ALL.iter().position(|w| *w == v).unwrap_or(255) as u8
 }
 
-/// The criterion options every region call shares.
-#[derive(Clone, Debug)]
+/// The criterion options of every region call, a dict from Python (`twr._criterion`),
+/// with `twr region`'s names.
+#[derive(Clone, Debug, FromPyObject, IntoPyObject)]
+#[pyo3(from_item_all)]
 struct CriterionArgs {
     kind: String,
     horizon: f64,
@@ -257,22 +248,31 @@ struct CriterionArgs {
 }
 
 impl CriterionArgs {
-    fn criterion(&self) -> Result<Criterion> {
-        Ok(Criterion {
-            kind: self.kind.parse::<Kind>()?,
-            horizon: self.horizon,
-            tol_theta: self.tol_theta_deg.to_radians(),
-            tol_rate: self.tol_rate,
-            tol_speed: self.tol_speed,
-            hold: self.hold,
-            certified_stop: self.certified_stop,
+    fn options(&self) -> Result<CriterionOptions> {
+        let CriterionArgs {
+            ref kind,
+            horizon,
+            tol_theta_deg,
+            tol_rate,
+            tol_speed,
+            hold,
+            certified_stop,
+        } = *self;
+        Ok(CriterionOptions {
+            kind: kind.parse::<Kind>()?,
+            horizon,
+            tol_theta_deg,
+            tol_rate,
+            tol_speed,
+            hold,
+            certified_stop,
         })
     }
 }
 
 /// `twr region SCENARIO --x X --y Y`: the map's points and header, and its CSV text.
 #[pyfunction(name = "region")]
-#[pyo3(signature = (scenario, x, y, fmu_dir, run=None, criterion="pitch", horizon=10.0, tol_theta_deg=1.0, tol_rate=0.05, tol_speed=0.05, hold=1.0, certified_stop=true, shard=None, step=None, threads=None, yes=false))]
+#[pyo3(signature = (scenario, x, y, fmu_dir, criterion, run=None, shard=None, step=None, threads=None, yes=false))]
 #[allow(clippy::too_many_arguments)]
 fn region_map<'py>(
     py: Python<'py>,
@@ -280,33 +280,20 @@ fn region_map<'py>(
     x: String,
     y: String,
     fmu_dir: PathBuf,
+    criterion: CriterionArgs,
     run: Option<String>,
-    criterion: &str,
-    horizon: f64,
-    tol_theta_deg: f64,
-    tol_rate: f64,
-    tol_speed: f64,
-    hold: f64,
-    certified_stop: bool,
     shard: Option<String>,
     step: Option<f64>,
     threads: Option<usize>,
     yes: bool,
 ) -> PyResult<Bound<'py, PyDict>> {
-    let kind = criterion.parse::<Kind>().map_err(error)?;
     let csv = interruptible(py, |cancel| {
         let o = RegionOptions {
             scenario,
             run,
             x,
             y,
-            horizon,
-            tol_theta_deg,
-            tol_rate,
-            criterion: kind,
-            tol_speed,
-            hold,
-            certified_stop,
+            criterion: criterion.options()?,
             shard,
             step,
             fmu_dir,
@@ -411,7 +398,7 @@ fn prepared(args: &StudyArgs) -> Result<Arc<Prepared>> {
     };
     let (plant, controller) = region::open_fmus(&run, &fmu_dir)?;
     let grid = Grid::parse(&args.dims)?;
-    let criterion = args.criterion.criterion()?;
+    let criterion = args.criterion.options()?.criterion();
     let study = Study {
         run: run.clone(),
         plant: &plant,
@@ -450,22 +437,16 @@ struct StudySpec {
 #[pymethods]
 impl StudySpec {
     #[new]
-    #[pyo3(signature = (scenario_text, scenario_name, dims, fmu_dir=None, run=None, criterion="pitch", horizon=10.0, tol_theta_deg=1.0, tol_rate=0.05, tol_speed=0.05, hold=1.0, certified_stop=true, step=None))]
+    #[pyo3(signature = (scenario_text, scenario_name, dims, criterion, fmu_dir=None, run=None, step=None))]
     #[allow(clippy::too_many_arguments)]
     fn new(
         py: Python<'_>,
         scenario_text: String,
         scenario_name: String,
         dims: Vec<String>,
+        criterion: CriterionArgs,
         fmu_dir: Option<PathBuf>,
         run: Option<String>,
-        criterion: &str,
-        horizon: f64,
-        tol_theta_deg: f64,
-        tol_rate: f64,
-        tol_speed: f64,
-        hold: f64,
-        certified_stop: bool,
         step: Option<f64>,
     ) -> PyResult<Self> {
         let args = StudyArgs {
@@ -475,15 +456,7 @@ impl StudySpec {
             dims,
             fmu_dir,
             step,
-            criterion: CriterionArgs {
-                kind: criterion.to_owned(),
-                horizon,
-                tol_theta_deg,
-                tol_rate,
-                tol_speed,
-                hold,
-                certified_stop,
-            },
+            criterion,
         };
         let prepared = interruptible(py, |_| prepared(&args))?;
         Ok(StudySpec { args, prepared })
@@ -493,26 +466,16 @@ impl StudySpec {
         slf: &Bound<'py, Self>,
     ) -> PyResult<(Bound<'py, PyAny>, Bound<'py, PyTuple>)> {
         let a = &slf.get().args;
-        let c = &a.criterion;
-        let py = slf.py();
-        let args = PyTuple::new(
-            py,
-            [
-                a.scenario_text.clone().into_bound_py_any(py)?,
-                a.scenario_name.clone().into_bound_py_any(py)?,
-                a.dims.clone().into_bound_py_any(py)?,
-                a.fmu_dir.clone().into_bound_py_any(py)?,
-                a.run.clone().into_bound_py_any(py)?,
-                c.kind.clone().into_bound_py_any(py)?,
-                c.horizon.into_bound_py_any(py)?,
-                c.tol_theta_deg.into_bound_py_any(py)?,
-                c.tol_rate.into_bound_py_any(py)?,
-                c.tol_speed.into_bound_py_any(py)?,
-                c.hold.into_bound_py_any(py)?,
-                c.certified_stop.into_bound_py_any(py)?,
-                a.step.into_bound_py_any(py)?,
-            ],
-        )?;
+        let args = (
+            a.scenario_text.clone(),
+            a.scenario_name.clone(),
+            a.dims.clone(),
+            a.criterion.clone(),
+            a.fmu_dir.clone(),
+            a.run.clone(),
+            a.step,
+        )
+            .into_pyobject(slf.py())?;
         Ok((slf.get_type().into_any(), args))
     }
 

@@ -67,6 +67,40 @@ pub struct Criterion {
     pub certified_stop: bool,
 }
 
+/// The criterion as `twr region`'s options give it (the pitch tolerance in degrees).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct CriterionOptions {
+    /// What counts as success.
+    pub kind: Kind,
+    /// Horizon [s].
+    pub horizon: f64,
+    /// Pitch tolerance [deg].
+    pub tol_theta_deg: f64,
+    /// Pitch-rate tolerance [rad/s].
+    pub tol_rate: f64,
+    /// Speed tolerance [m/s] (criterion full).
+    pub tol_speed: f64,
+    /// Hold time [s]; 0 = checked at the end of the horizon.
+    pub hold: f64,
+    /// The certified early stop.
+    pub certified_stop: bool,
+}
+
+impl CriterionOptions {
+    /// The criterion (tolerances in SI units).
+    pub fn criterion(&self) -> Criterion {
+        Criterion {
+            kind: self.kind,
+            horizon: self.horizon,
+            tol_theta: self.tol_theta_deg.to_radians(),
+            tol_rate: self.tol_rate,
+            tol_speed: self.tol_speed,
+            hold: self.hold,
+            certified_stop: self.certified_stop,
+        }
+    }
+}
+
 impl Default for Criterion {
     /// Pitch, 10 s horizon, 1°, 0.05 rad/s, (0.05 m/s), held 1 s, certified stop on.
     fn default() -> Self {

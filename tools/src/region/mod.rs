@@ -16,7 +16,7 @@ pub mod sweep;
 
 pub use axis::{Axis, Var};
 pub use certified::CertifiedSet;
-pub use criterion::{Criterion, Kind, Verdict};
+pub use criterion::{Criterion, CriterionOptions, Kind, Verdict};
 pub use csv::{CertifiedSlice, LfbcSetup, Point, RegionCsv, RegionHeader, merge};
 pub use grid::{Dimension, Grid, RobotSamples};
 pub use map::plot_map;
@@ -61,20 +61,8 @@ pub struct RegionOptions {
     pub x: String,
     /// y axis text.
     pub y: String,
-    /// Horizon [s].
-    pub horizon: f64,
-    /// Pitch tolerance [deg].
-    pub tol_theta_deg: f64,
-    /// Pitch-rate tolerance [rad/s].
-    pub tol_rate: f64,
-    /// What counts as success.
-    pub criterion: Kind,
-    /// Speed tolerance [m/s] (criterion full).
-    pub tol_speed: f64,
-    /// Hold time [s]; 0 = checked at the end of the horizon.
-    pub hold: f64,
-    /// The certified early stop.
-    pub certified_stop: bool,
+    /// When a point counts as converged.
+    pub criterion: CriterionOptions,
     /// Shard `I/N`.
     pub shard: Option<String>,
     /// Communication step override [s] (default: the run's).
@@ -109,21 +97,6 @@ fn print_summary(csv: &RegionCsv) {
         .map(|(v, n)| format!("{} {n}", v.as_str()))
         .collect();
     println!("{} points: {}", csv.points.len(), counts.join(", "));
-}
-
-impl RegionOptions {
-    /// The success criterion of the options (tolerances in SI units).
-    pub fn criterion(&self) -> Criterion {
-        Criterion {
-            kind: self.criterion,
-            horizon: self.horizon,
-            tol_theta: self.tol_theta_deg.to_radians(),
-            tol_rate: self.tol_rate,
-            tol_speed: self.tol_speed,
-            hold: self.hold,
-            certified_stop: self.certified_stop,
-        }
-    }
 }
 
 /// The run `name` of `file` (the first if `None`), its communication step replaced by
@@ -168,7 +141,7 @@ pub fn sweep_run(
         controller: &controller,
         x: o.x.parse()?,
         y: o.y.parse()?,
-        criterion: o.criterion(),
+        criterion: o.criterion.criterion(),
         shard,
         threads: o.threads,
         progress,

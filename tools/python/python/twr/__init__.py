@@ -31,7 +31,7 @@ from ._twr import StudySpec, TwrError
 
 __all__ = [
     "NOT_COMPUTED", "VERDICTS", "Study", "TwrError", "Trajectory", "converged", "cosim", "fmu_dir",
-    "fmu_path", "region", "simulate",
+    "fmu_path", "region", "simulate", "to_netcdf",
 ]
 
 #: The verdict words; a point's verdict code is the position of its word.
@@ -164,6 +164,13 @@ def _verdict_attrs() -> dict:
     }
 
 
+def _criterion(kind, horizon, tol_theta_deg, tol_rate, tol_speed, hold, certified_stop) -> dict:
+    """The criterion options as the Rust side takes them (twr region's names)."""
+    return {"kind": str(kind), "horizon": float(horizon), "tol_theta_deg": float(tol_theta_deg),
+            "tol_rate": float(tol_rate), "tol_speed": float(tol_speed), "hold": float(hold),
+            "certified_stop": bool(certified_stop)}
+
+
 def region(scenario: PathLike, x: str, y: str, run: str | None = None, *,
            criterion: str = "pitch", horizon: float = 10.0, tol_theta_deg: float = 1.0,
            tol_rate: float = 0.05, tol_speed: float = 0.05, hold: float = 1.0,
@@ -176,8 +183,9 @@ def region(scenario: PathLike, x: str, y: str, run: str | None = None, *,
     ``attrs["csv"]``. ``as_dataset=False``: a dict of numpy arrays instead.
     """
     folder = os.fspath(fmu_dir) if fmu_dir is not None else str(globals()["fmu_dir"]())
-    r = _twr.region(os.fspath(scenario), x, y, folder, run, criterion, horizon, tol_theta_deg,
-                    tol_rate, tol_speed, hold, certified_stop, shard, step, threads, yes)
+    r = _twr.region(os.fspath(scenario), x, y, folder,
+                    _criterion(criterion, horizon, tol_theta_deg, tol_rate, tol_speed, hold,
+                               certified_stop), run, shard, step, threads, yes)
     (xname, xunit, xlabel, xs), (yname, yunit, ylabel, ys) = r["x"], r["y"]
     nx, ny = len(xs), len(ys)
     verdict = np.full(nx * ny, NOT_COMPUTED, dtype=np.uint8)
@@ -228,9 +236,9 @@ class Study:
         except OSError as e:
             raise TwrError(f"cannot read the scenario file {path}: {e.strerror}") from None
         folder = os.fspath(fmu_dir) if fmu_dir is not None else None
-        self.spec = StudySpec(text, str(path), [str(a) for a in axes], folder, run, criterion,
-                              horizon, tol_theta_deg, tol_rate, tol_speed, hold,
-                              certified_stop, step)
+        self.spec = StudySpec(text, str(path), [str(a) for a in axes],
+                              _criterion(criterion, horizon, tol_theta_deg, tol_rate, tol_speed,
+                                         hold, certified_stop), folder, run, step)
 
     @property
     def points(self) -> int:
@@ -288,3 +296,26 @@ def converged(ds) -> "object":
     """Where the verdict is converged or certified (a boolean DataArray)."""
     codes = [VERDICTS.index("converged"), VERDICTS.index("certified")]
     return ds["verdict"].isin(codes)
+
+
+def to_netcdf(ds, path: PathLike) -> str:
+    """Writes a map or study Dataset to a netCDF file; returns the engine used. netCDF-4
+    (netCDF4, or h5netcdf with h5py) keeps the uint8 verdict codes; netCDF-3 (scipy, the
+    fallback) has no unsigned bytes nor 64-bit integers: the codes are stored as int16
+    there (255, not computed, stays 255) and large integer attributes as floats."""
+    import importlib.util
+    if importlib.util.find_spec("netCDF4"):
+        engine = "netcdf4"
+    elif importlib.util.find_spec("h5netcdf") and importlib.util.find_spec("h5py"):
+        engine = "h5netcdf"
+    else:
+        engine = "scipy"
+    if engine == "scipy":
+        ds = ds.copy()
+        ds["verdict"] = ds["verdict"].astype("int16")
+        ds["verdict"].attrs["flag_values"] = np.asarray(ds["verdict"].attrs["flag_values"], "int16")
+        for key, value in list(ds.attrs.items()):
+            if isinstance(value, (int, np.integer)) and not -2**31 <= value < 2**31:
+                ds.attrs[key] = float(value)
+    ds.to_netcdf(os.fspath(path), engine=engine)
+    return engine

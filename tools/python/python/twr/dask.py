@@ -28,7 +28,7 @@ import numpy as np
 
 from . import NOT_COMPUTED, VERDICTS, Study, TwrError
 
-__all__ = ["region", "open_store", "chunk_ranges", "main"]
+__all__ = ["region", "open_store", "chunk_ranges", "connect", "main"]
 
 
 def chunk_ranges(points: int, chunk: int) -> list:
@@ -40,6 +40,29 @@ def _default_chunk(points: int, workers: int) -> int:
     # About 16 tasks per worker (balance, and little lost when one dies), each at least
     # 64 points so that scheduling (a few ms per task) stays under 1 % of the work.
     return max(64, min(100_000, math.ceil(points / max(1, 16 * workers))))
+
+
+def connect(scheduler: str | None = None, workers: int | None = None):
+    """A Dask client: of the scheduler at ``scheduler`` (``tcp://host:8786``), or of a new
+    LocalCluster of ``workers`` processes (default: one per core) of one thread each, which
+    closes with the client."""
+    from distributed import Client
+    if scheduler:
+        return Client(scheduler)
+    client = Client(n_workers=workers, threads_per_worker=1, processes=True,
+                    dashboard_address=":0")
+    if workers:
+        client.wait_for_workers(workers)
+    return client
+
+
+def _stored_chunk(store):
+    """The chunk size of an existing study store, if any."""
+    import zarr
+    try:
+        return zarr.open_group(store, mode="r").attrs.get("chunk")
+    except (FileNotFoundError, zarr.errors.GroupNotFoundError, KeyError):
+        return None
 
 
 def _fingerprint(study: Study, chunk: int) -> str:
@@ -102,9 +125,9 @@ def region(client, scenario, axes: Sequence[str], run: str | None = None, *,
     :meth:`twr.Study.dataset`), equal bit for bit to the same study computed on one
     machine (and, for two axes, to ``twr region``).
 
-    ``chunk_size``: points per task (default: about 16 tasks per worker). ``store``: a
-    zarr store (path or URL) the workers write into as they finish; an existing one of
-    the same study is resumed (``resume=False``: refuse). ``progress``: Dask's progress
+    ``chunk_size``: points per task (default: an existing store's, else about 16 tasks per
+    worker). ``store``: a zarr store (path or URL) the workers write into as they finish;
+    an existing one of the same study is resumed (``resume=False``: refuse). ``progress``: Dask's progress
     bar. ``attrs`` of the result: ``simulated`` points, communication ``steps``, the
     ``wall`` time [s] and ``chunks``.
     """
@@ -114,7 +137,8 @@ def region(client, scenario, axes: Sequence[str], run: str | None = None, *,
     study = Study(scenario, axes, run, **options)
     n = study.points
     workers = max(1, len(client.scheduler_info().get("workers", {})))
-    chunk = int(chunk_size or _default_chunk(n, workers))
+    chunk = int(chunk_size or (store is not None and _stored_chunk(store))
+                or _default_chunk(n, workers))
     if chunk < 1:
         raise TwrError(f"chunk_size={chunk_size}: must be ≥ 1")
     ranges = chunk_ranges(n, chunk)
@@ -191,23 +215,19 @@ def main(argv=None):
     p.add_argument("--store", help="zarr store the workers write into (resumable)")
     p.add_argument("--out", help="netCDF file of the result (default: none)")
     a = p.parse_args(argv)
-    from distributed import Client, LocalCluster
-    cluster = LocalCluster(threads_per_worker=1) if a.scheduler == "local" else None
-    with Client(cluster if cluster is not None else a.scheduler) as client:
+    with connect(None if a.scheduler == "local" else a.scheduler) as client:
         ds = region(client, a.scenario, a.axis, a.run, chunk_size=a.chunk_size, store=a.store,
                     criterion=a.criterion, horizon=a.horizon, tol_theta_deg=a.tol_theta_deg,
                     tol_rate=a.tol_rate, tol_speed=a.tol_speed, hold=a.hold,
                     certified_stop=not a.no_certified_stop, step=a.step)
-    if cluster is not None:
-        cluster.close()
     codes, counts = np.unique(ds["verdict"].values, return_counts=True)
     summary = ", ".join(f"{VERDICTS[c] if c < len(VERDICTS) else 'not computed'} {k}"
                         for c, k in zip(codes, counts))
     print(f"{ds.attrs['criterion']}\n{int(np.prod(list(ds.sizes.values())))} points: {summary}")
     print(f"{ds.attrs['steps']} steps in {ds.attrs['wall']:.1f} s")
     if a.out:
-        ds.to_netcdf(a.out)
-        print(f"wrote {a.out}")
+        from . import to_netcdf
+        print(f"wrote {a.out} ({to_netcdf(ds, a.out)})")
 
 
 if __name__ == "__main__":
