@@ -166,3 +166,22 @@ def test_the_command_line_form(tmp_path):
         local = twr.Study(SCENARIO, axes, "flat-lfbc-table-2-1").compute()
         assert_same(ds.load(), local)
         assert ds.attrs["run"] == "flat-lfbc-table-2-1"
+
+
+def test_another_client_in_the_process_changes_nothing(client):
+    """as_completed and progress take the current client: with a second one (of another
+    cluster) created after it, the call must still use, and finish on, the client it was
+    given (it waited for ever before)."""
+    result = {}
+    with distributed.LocalCluster(n_workers=1, processes=False, dashboard_address=":0") as cl, \
+            distributed.Client(cl) as other:
+        assert distributed.get_client() is other
+        call = threading.Thread(target=lambda: result.update(ds=twr.dask.region(
+            client, SCENARIO, ["theta0_deg:-30:30:3"], "flat-lfbc-table-2-1", chunk_size=1,
+            progress=True, fmu_dir=FMU_DIR)), daemon=True)
+        call.start()
+        call.join(timeout=120)
+        assert not call.is_alive(), "twr.dask.region did not finish with a second client"
+    local = twr.Study(SCENARIO, ["theta0_deg:-30:30:3"], "flat-lfbc-table-2-1",
+                      fmu_dir=FMU_DIR).compute()
+    assert_same(result["ds"], local)

@@ -148,25 +148,28 @@ def region(client, scenario, axes: Sequence[str], run: str | None = None, *,
         group = _open_group(store, study, chunk, resume)
         done = group["done"][:]
         todo = [i for i in todo if not done[i]]
-    token = _fingerprint(study, chunk)[:16]
-    futures = [
-        client.submit(_compute_chunk, study.spec, i, *ranges[i], store,
-                      key=f"twr-region-{token}-{i}", pure=False)
-        for i in todo
-    ]
-    if progress and futures:
-        dask_progress(futures)
-    verdict = np.full(n, NOT_COMPUTED, dtype=np.uint8)
-    t_end = np.full(n, math.nan)
-    simulated = steps = 0
-    for future, (i, codes, ends, sim, st) in as_completed(futures, with_results=True):
-        simulated += sim
-        steps += st
-        if codes is not None:
-            a, b = ranges[i]
-            verdict[a:b] = np.frombuffer(codes, dtype=np.uint8)
-            t_end[a:b] = np.frombuffer(ends, dtype="<f8")
-        future.release()
+    # as_completed and progress use the current client: with several in the process, it
+    # must be this one (else they wait on another's connections, for ever).
+    with client.as_current():
+        token = _fingerprint(study, chunk)[:16]
+        futures = [
+            client.submit(_compute_chunk, study.spec, i, *ranges[i], store,
+                          key=f"twr-region-{token}-{i}", pure=False)
+            for i in todo
+        ]
+        if progress and futures:
+            dask_progress(futures)
+        verdict = np.full(n, NOT_COMPUTED, dtype=np.uint8)
+        t_end = np.full(n, math.nan)
+        simulated = steps = 0
+        for future, (i, codes, ends, sim, st) in as_completed(futures, with_results=True):
+            simulated += sim
+            steps += st
+            if codes is not None:
+                a, b = ranges[i]
+                verdict[a:b] = np.frombuffer(codes, dtype=np.uint8)
+                t_end[a:b] = np.frombuffer(ends, dtype="<f8")
+            future.release()
     attrs = {"chunks": len(ranges), "chunks_computed": len(todo)}
     if group is not None:
         verdict = group["verdict"][:]
