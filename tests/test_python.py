@@ -224,15 +224,16 @@ def test_bad_study_arguments_raise():
 
 
 def long_study():
-    """About 10 s of work on one thread: converging points, no early stop."""
-    return twr.Study(SCENARIO, ["theta0_deg:-5:5:200", "theta_dot0:-0.1:0.1:10"],
+    """Tens of seconds of work on one thread (release FMUs): converging points, no early
+    stop."""
+    return twr.Study(SCENARIO, ["theta0_deg:-5:5:200", "theta_dot0:-0.1:0.1:50"],
                      "flat-baseline-table-2-1", certified_stop=False, fmu_dir=FMU_DIR)
 
 
 def test_the_gil_is_released_while_rust_runs():
     """Another Python thread keeps running during a call (it would be stopped if the call
-    held the GIL): it counts at least 100 times in a call of about 0.5 s."""
-    study = twr.Study(SCENARIO, ["theta0_deg:-5:5:40", "theta_dot0:-0.1:0.1:2"],
+    held the GIL): it counts at least 100 times in a call of about 1 s (release FMUs)."""
+    study = twr.Study(SCENARIO, ["theta0_deg:-5:5:200", "theta_dot0:-0.1:0.1:2"],
                       "flat-baseline-table-2-1", certified_stop=False, fmu_dir=FMU_DIR)
     ticks, stop = [0], threading.Event()
 
