@@ -45,7 +45,6 @@ from __future__ import annotations
 import argparse
 import itertools
 import math
-import os
 import sys
 import time
 from pathlib import Path
@@ -161,6 +160,7 @@ def summary(ds, walls, workers: int) -> list:
 
 
 def parse(argv):
+    import twr.dask
     p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0],
                                 formatter_class=argparse.RawDescriptionHelpFormatter,
                                 epilog="See the module docstring for the full-size commands.")
@@ -168,27 +168,17 @@ def parse(argv):
                    help="small: 4 x 4 x 3 x 3 points (CI); full: 30 per axis (810 000 runs "
                    "per controller)")
     p.add_argument("--points", type=int, metavar="N", help="N points on every axis instead")
-    p.add_argument("--workers", type=int, default=os.cpu_count() or 1,
-                   help="worker processes of the LocalCluster (default: every core)")
-    p.add_argument("--scheduler", metavar="ADDR",
-                   help="a Dask scheduler, e.g. tcp://host:8786, instead of a LocalCluster")
     p.add_argument("--store", metavar="DIR", help="zarr stores DIR/<controller>.zarr the "
                    "workers write into (resumable: run the same command again)")
-    p.add_argument("--chunk-size", type=int, help="points per Dask task (default: about 16 "
-                   "tasks per worker)")
     p.add_argument("--horizon", type=float, default=10.0, help="simulated time per point at "
                    "most [s] (default 10)")
     p.add_argument("--scenario", type=Path, default=SCENARIO)
     p.add_argument("--out", type=Path, default=Path("study-4d"), help="output folder")
-    p.add_argument("--progress", action="store_true", default=None,
-                   help="Dask's progress bar (default: if stdout is a terminal)")
+    twr.dask.add_cluster_arguments(p)
     args = p.parse_args(argv)
     if args.points is not None and args.points < 1:
         p.error("--points must be at least 1")
-    if args.workers < 1:
-        p.error("--workers must be at least 1")
-    if args.progress is None:
-        args.progress = sys.stdout.isatty()
+    twr.dask.check_cluster_arguments(p, args)
     return args
 
 

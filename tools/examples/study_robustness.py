@@ -42,7 +42,6 @@ full`` (1000 robots × 100 × 100 = 10^7 runs)::
 from __future__ import annotations
 
 import argparse
-import os
 import sys
 import time
 from pathlib import Path
@@ -80,6 +79,7 @@ def draw(ds, path: Path) -> None:
 
 
 def parse(argv):
+    import twr.dask
     p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0],
                                 formatter_class=argparse.RawDescriptionHelpFormatter,
                                 epilog="See the module docstring for the full-size commands.")
@@ -93,30 +93,20 @@ def parse(argv):
     p.add_argument("--controller", choices=sorted(RUNS), default="baseline",
                    help="baseline: run flat-baseline-table-2-1, lfbc: flat-lfbc-table-2-1")
     p.add_argument("--run", help="any run of the scenario file instead")
-    p.add_argument("--workers", type=int, default=os.cpu_count() or 1,
-                   help="worker processes of the LocalCluster (default: every core)")
-    p.add_argument("--scheduler", metavar="ADDR",
-                   help="a Dask scheduler, e.g. tcp://host:8786, instead of a LocalCluster")
     p.add_argument("--store", type=Path, metavar="PATH",
                    help="zarr store the workers write into (resumable: run the same command again)")
-    p.add_argument("--chunk-size", type=int, help="points per Dask task (default: about 16 "
-                   "tasks per worker)")
     p.add_argument("--horizon", type=float, default=10.0, help="simulated time per point at "
                    "most [s] (default 10)")
     p.add_argument("--scenario", type=Path, default=SCENARIO)
     p.add_argument("--out", type=Path, default=Path("study-robustness"), help="output folder")
-    p.add_argument("--progress", action="store_true", default=None,
-                   help="Dask's progress bar (default: if stdout is a terminal)")
+    twr.dask.add_cluster_arguments(p)
     args = p.parse_args(argv)
     for name in ("robots", "points"):
         if getattr(args, name) is not None and getattr(args, name) < 1:
             p.error(f"--{name} must be at least 1")
-    if args.workers < 1:
-        p.error("--workers must be at least 1")
     if not 0.0 <= args.spread < 1.0:
         p.error("--spread must be in [0, 1)")
-    if args.progress is None:
-        args.progress = sys.stdout.isatty()
+    twr.dask.check_cluster_arguments(p, args)
     return args
 
 

@@ -28,7 +28,8 @@ import numpy as np
 
 from . import NOT_COMPUTED, VERDICTS, Study, TwrError
 
-__all__ = ["region", "open_store", "chunk_ranges", "connect", "main"]
+__all__ = ["region", "open_store", "chunk_ranges", "connect", "add_cluster_arguments",
+           "check_cluster_arguments", "main"]
 
 
 def chunk_ranges(points: int, chunk: int) -> list:
@@ -54,6 +55,31 @@ def connect(scheduler: str | None = None, workers: int | None = None):
     if workers:
         client.wait_for_workers(workers)
     return client
+
+
+def add_cluster_arguments(parser) -> None:
+    """The options of a study script on Dask: --workers, --scheduler, --chunk-size,
+    --progress (check them with :func:`check_cluster_arguments`)."""
+    import os
+    parser.add_argument("--workers", type=int, default=os.cpu_count() or 1,
+                        help="worker processes of the LocalCluster (default: every core)")
+    parser.add_argument("--scheduler", metavar="ADDR",
+                        help="a Dask scheduler, e.g. tcp://host:8786, instead of a LocalCluster")
+    parser.add_argument("--chunk-size", type=int, help="points per Dask task (default: about 16 "
+                        "tasks per worker)")
+    parser.add_argument("--progress", action="store_true", default=None,
+                        help="Dask's progress bar (default: if stdout is a terminal)")
+
+
+def check_cluster_arguments(parser, args) -> None:
+    """Refuses bad values of :func:`add_cluster_arguments`' options; fills --progress."""
+    import sys
+    if args.workers < 1:
+        parser.error("--workers must be at least 1")
+    if args.chunk_size is not None and args.chunk_size < 1:
+        parser.error("--chunk-size must be at least 1")
+    if args.progress is None:
+        args.progress = sys.stdout.isatty()
 
 
 def _stored_chunk(store):
