@@ -29,6 +29,7 @@ pub mod ssp;
 pub mod suggest;
 pub mod trajectory;
 pub mod verbosity;
+pub mod verify;
 
 pub use fmu_archive::pack;
 pub use input::InputTable;

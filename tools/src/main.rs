@@ -306,6 +306,41 @@ enum Command {
         after_help = "Examples:\n  twr region tools/scenarios/ch4-baseline.toml --x theta0_deg:-60:60:41 \\\n      --y theta_dot0:-3:3:41 -o target/region\n  twr region tools/scenarios/ch4-baseline.toml --x theta0_deg:-60:60:41 \\\n      --y theta_dot0:-3:3:41 --shard 0/2 -o target/part0"
     )]
     Region(RegionArgs),
+    /// Verify any FMU's behaviour: generic laws and the laws of a TOML file, on random cases.
+    ///
+    /// Generic laws need no configuration: determinism (two instances), reset, FMU state
+    /// save/restore and serialization, step-size convergence (h, h/2, h/4; order
+    /// reported), variable communication steps, outputs finite and within min/max,
+    /// ModelStructure dependencies, initial unknowns, directional derivatives
+    /// (Co-Simulation; Model Exchange too where the FMU has it). A law file adds physics in
+    /// the FMU's variable names (conserved, balance, fixed_point, symmetry, bound). A
+    /// failure is shrunk to a minimal case and printed with the command that reproduces
+    /// it. Exit code 0 when every law holds, 1 otherwise.
+    #[command(
+        after_help = "Examples:\n  twr verify target/fmu/TwrPlant.fmu --laws modelDescription/laws/TwrPlant.toml\n  twr verify my.fmu --cases 20 --seed 7 --junit target/verify.xml\n  twr verify my.fmu --only determinism --only reset"
+    )]
+    Verify {
+        /// The .fmu archive (or an unpacked FMU directory), FMI 2.0 or 3.0.
+        fmu: PathBuf,
+        /// A law file (TOML): [experiment], [parameters], [inputs], [[law]]s.
+        #[arg(long)]
+        laws: Option<PathBuf>,
+        /// Random cases per law [default: the law file's [experiment] cases, else 8].
+        #[arg(long)]
+        cases: Option<usize>,
+        /// Seed of the random cases (a case is a function of seed and number).
+        #[arg(long, default_value_t = 1)]
+        seed: u64,
+        /// Also write a JUnit XML report here.
+        #[arg(long, value_name = "OUT.xml")]
+        junit: Option<PathBuf>,
+        /// Check only this law (repeatable).
+        #[arg(long, value_name = "LAW")]
+        only: Vec<String>,
+        /// Candidate cases tried to shrink one failure, at most.
+        #[arg(long, default_value_t = 200)]
+        shrink_budget: usize,
+    },
     /// Benchmark: the closed loop in process, through the FMUs, in fmpy; a sweep; accuracy.
     ///
     /// Speeds side by side in one run (ratios, not absolute times): the closed loop in
@@ -496,12 +531,25 @@ fn main() -> ExitCode {
     });
     match run(cli) {
         Ok(()) => ExitCode::SUCCESS,
+        Err(e) if e.is::<LawsFailed>() => ExitCode::FAILURE,
         Err(e) => {
             eprintln!("twr: error: {e:#}");
             ExitCode::FAILURE
         }
     }
 }
+
+/// `twr verify` found a law that fails (already reported: exit 1, no error line).
+#[derive(Debug)]
+struct LawsFailed;
+
+impl std::fmt::Display for LawsFailed {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str("a law failed")
+    }
+}
+
+impl std::error::Error for LawsFailed {}
 
 fn parse_foreign_binary(arg: &str) -> Result<ForeignBinary> {
     ForeignBinary::parse(arg)
@@ -656,6 +704,41 @@ fn run(cli: Cli) -> Result<()> {
             Ok(())
         }
         Command::Region(args) => region_command(args),
+        Command::Verify {
+            fmu,
+            laws,
+            cases,
+            seed,
+            junit,
+            only,
+            shrink_budget,
+        } => {
+            use twr_tools::verify::{self, VerifyOptions, report};
+            let options = VerifyOptions {
+                fmu,
+                laws,
+                cases,
+                seed,
+                only,
+                shrink_budget,
+            };
+            let mut heading_printed = false;
+            let report = verify::verify(&options, |setup, cases, result| {
+                if !heading_printed {
+                    println!("{}", report::heading(setup, &options, cases));
+                    heading_printed = true;
+                }
+                println!("{}", report::law_text(setup, &options, cases, result));
+            })?;
+            println!("{}", report::summary(&report));
+            if let Some(path) = junit {
+                report::write_junit(&report, &path)?;
+            }
+            if !report.passed() {
+                return Err(LawsFailed.into());
+            }
+            Ok(())
+        }
         Command::Bench {
             repeats,
             duration,

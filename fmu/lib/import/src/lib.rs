@@ -26,4 +26,4 @@ pub use instance::{
 };
 pub use library::{Fmi2Functions, Fmi2Library, Fmi2MeFunctions, ImportError};
 pub use model_description::ModelDescription;
-pub use slave::{Slave, StepEnd};
+pub use slave::{Slave, SlaveLibrary, StepEnd};

@@ -58,6 +58,66 @@ pub enum Slave {
     V3(Fmi3Slave),
 }
 
+/// The loaded library of an FMU of either standard, for a master or a checker that
+/// creates many instances of one FMU (loaded once, shared by them).
+#[derive(Clone, Debug)]
+pub enum SlaveLibrary {
+    /// FMI 2.0.
+    V2(Arc<Fmi2Library>),
+    /// FMI 3.0.
+    V3(Arc<Fmi3Library>),
+}
+
+impl SlaveLibrary {
+    /// Loads the FMU's Co-Simulation library, by the standard its model description names.
+    pub fn load(fmu: &OpenedFmu) -> Result<SlaveLibrary, ImportError> {
+        Ok(if fmu.model_description.fmi_version == "3.0" {
+            SlaveLibrary::V3(Arc::new(Fmi3Library::load(&fmu.library_path)?))
+        } else {
+            SlaveLibrary::V2(Arc::new(Fmi2Library::load(&fmu.library_path)?))
+        })
+    }
+
+    /// A new Co-Simulation instance (or, with `options.model_exchange`, Model Exchange).
+    pub fn instantiate(
+        &self,
+        fmu: &OpenedFmu,
+        instance_name: &str,
+        options: InstantiateOptions,
+    ) -> Result<Slave, ImportError> {
+        let md = &fmu.model_description;
+        match self {
+            SlaveLibrary::V3(library) => {
+                let instance = Fmi3Instance::instantiate(
+                    library,
+                    instance_name,
+                    &md.guid,
+                    &fmu.resource_path,
+                    options,
+                )?;
+                let enumerations = md
+                    .variables
+                    .iter()
+                    .filter(|v| matches!(v.kind, VariableKind::Enumeration { .. }))
+                    .map(|v| v.value_reference)
+                    .collect();
+                Ok(Slave::V3(Fmi3Slave {
+                    instance,
+                    enumerations,
+                    experiment: Cell::default(),
+                }))
+            }
+            SlaveLibrary::V2(library) => Ok(Slave::V2(Fmi2Instance::instantiate_with(
+                library,
+                instance_name,
+                &md.guid,
+                &fmu.resource_uri,
+                options,
+            )?)),
+        }
+    }
+}
+
 impl Slave {
     /// Loads the FMU's library and instantiates it for Co-Simulation, by the standard its
     /// model description names.
@@ -66,37 +126,7 @@ impl Slave {
         instance_name: &str,
         options: InstantiateOptions,
     ) -> Result<Slave, ImportError> {
-        let md = &fmu.model_description;
-        if md.fmi_version == "3.0" {
-            let library = Arc::new(Fmi3Library::load(&fmu.library_path)?);
-            let instance = Fmi3Instance::instantiate(
-                &library,
-                instance_name,
-                &md.guid,
-                &fmu.resource_path,
-                options,
-            )?;
-            let enumerations = md
-                .variables
-                .iter()
-                .filter(|v| matches!(v.kind, VariableKind::Enumeration { .. }))
-                .map(|v| v.value_reference)
-                .collect();
-            Ok(Slave::V3(Fmi3Slave {
-                instance,
-                enumerations,
-                experiment: Cell::default(),
-            }))
-        } else {
-            let library = Arc::new(Fmi2Library::load(&fmu.library_path)?);
-            Ok(Slave::V2(Fmi2Instance::instantiate_with(
-                &library,
-                instance_name,
-                &md.guid,
-                &fmu.resource_uri,
-                options,
-            )?))
-        }
+        SlaveLibrary::load(fmu)?.instantiate(fmu, instance_name, options)
     }
 
     /// "2.0" or "3.0".
@@ -292,6 +322,34 @@ impl Slave {
                     Ok(StepEnd::Complete)
                 }
             }
+        }
+    }
+
+    /// The instance's FMU state as bytes (FMI 2.0: fmi2GetFMUstate +
+    /// fmi2SerializeFMUstate + fmi2FreeFMUstate; FMI 3.0: the same three of fmi3).
+    pub fn serialized_state(&self) -> Result<Vec<u8>, ImportError> {
+        match self {
+            Slave::V2(i) => {
+                let state = i.get_fmu_state()?;
+                let bytes = i.serialize_fmu_state(&state);
+                let freed = i.free_fmu_state(state);
+                let bytes = bytes?;
+                freed.map(|()| bytes)
+            }
+            Slave::V3(s) => s.instance.serialized_state(),
+        }
+    }
+
+    /// Continues from bytes of [`Self::serialized_state`] (deserialize, set, free).
+    pub fn restore_serialized_state(&self, bytes: &[u8]) -> Result<(), ImportError> {
+        match self {
+            Slave::V2(i) => {
+                let state = i.deserialize_fmu_state(bytes)?;
+                let set = i.set_fmu_state(&state);
+                let freed = i.free_fmu_state(state);
+                set.and(freed)
+            }
+            Slave::V3(s) => s.instance.restore_serialized_state(bytes),
         }
     }
 
