@@ -199,7 +199,9 @@ impl Expr {
                 .strip_prefix("vv")
                 .and_then(|n| n.parse().ok())
                 .filter(|&n: &usize| n < slots.len())
-                .ok_or_else(|| anyhow!("{what}: unknown name `{var}` in \"{text}\""))?;
+                .ok_or_else(|| {
+                    anyhow!("{what}: the FMU has no variable `{var}` (in \"{text}\"; names that are not identifiers go in backquotes)")
+                })?;
             ordered.push(slots[id]);
         }
         Ok(Expr {

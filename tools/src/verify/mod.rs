@@ -40,7 +40,7 @@ pub struct VerifyOptions {
 }
 
 /// Cases when neither `--cases` nor the law file says.
-pub const DEFAULT_CASES: usize = 8;
+pub const DEFAULT_CASES: usize = 32;
 
 /// A law to check: generic or from the law file.
 #[derive(Clone, Debug)]

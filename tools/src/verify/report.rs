@@ -109,7 +109,7 @@ pub fn summary(report: &Report) -> String {
     let passed = count(|v| matches!(v, Verdict::Pass { .. }));
     let skipped = count(|v| matches!(v, Verdict::Skip(_)));
     format!(
-        "{}: {passed} laws hold, {failed} fail, {skipped} do not apply ({:.1} s)",
+        "{}: {passed} laws hold, {failed} fail, {skipped} do not apply ({:.2} s)",
         if failed == 0 { "verified" } else { "FAILED" },
         report.seconds
     )
