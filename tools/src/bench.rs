@@ -108,6 +108,10 @@ pub struct BenchOptions {
     pub sweep_repeats: usize,
     /// Python with fmpy (None: c is skipped).
     pub python: Option<PathBuf>,
+    /// TwrPlant's law file, for the speed of `twr verify` (None: skipped).
+    pub plant_laws: Option<PathBuf>,
+    /// Cases of that verification.
+    pub verify_cases: usize,
 }
 
 /// Median, min and max of samples.
@@ -518,6 +522,15 @@ pub fn run(o: &BenchOptions) -> Result<String> {
     }
     md.push_str(".\n");
 
+    if let Some(laws) = &o.plant_laws {
+        md.push_str(&verify_speed(
+            &o.fmu_dir.join("TwrPlant.fmu"),
+            laws,
+            o.verify_cases,
+            o.repeats,
+        )?);
+    }
+
     let (dx, dtheta) = tolerance_check(o.duration)?;
     let _ = writeln!(
         md,
@@ -629,4 +642,60 @@ pub fn run(o: &BenchOptions) -> Result<String> {
 
     md.push_str("\nTargets (benchmarks, not tests): b at least 50 × c; a/b ≤ 1.5; the sweep under 2 s on 2 cores; the plant within 1e-6 of the tight run.\n");
     Ok(md)
+}
+
+/// `twr verify` of TwrPlant with its law file: cases per second (every law on every
+/// case), and what one case costs in plain runs of its horizon (`twr simulate` of the
+/// default case, side by side in the same process).
+fn verify_speed(fmu: &Path, laws: &Path, cases: usize, repeats: usize) -> Result<String> {
+    use crate::verify::{self, VerifyOptions};
+    let options = VerifyOptions {
+        fmu: fmu.to_owned(),
+        laws: Some(laws.to_owned()),
+        cases: Some(cases),
+        seed: 1,
+        only: Vec::new(),
+        shrink_budget: 200,
+    };
+    let (mut rates, mut plain) = (Vec::new(), Vec::new());
+    let mut last = None;
+    for _ in 0..repeats.max(1) {
+        let report = verify::verify(&options, |_, _, _| {})?;
+        ensure!(
+            report.passed(),
+            "TwrPlant fails its law file:\n{}",
+            verify::report::text(&report)
+        );
+        rates.push(cases as f64 / report.seconds);
+        let (setup, horizon) = (&report.setup, report.setup.steps as f64 * report.setup.h);
+        let (t, _) = timed(|| {
+            simulate(
+                &setup.fmu,
+                &SimulationOptions {
+                    stop_time: Some(setup.start_time + horizon),
+                    step_size: Some(setup.h),
+                    ..SimulationOptions::default()
+                },
+            )
+        })?;
+        plain.push(t);
+        last = Some((
+            report.results.len(),
+            report
+                .results
+                .iter()
+                .filter(|r| matches!(r.verdict, verify::Verdict::Pass { .. }))
+                .count(),
+        ));
+    }
+    let (rate, run) = (Stat::of(&rates), Stat::of(&plain));
+    let (laws_n, checked) = last.unwrap_or_default();
+    Ok(format!(
+        "\n`twr verify` TwrPlant with {} ({cases} cases, {checked} of {laws_n} laws apply): {} cases per second \
+         ({:.0} plain runs of the same horizon per case: one run {:.2} ms).\n",
+        laws.display(),
+        rate.show(1.0),
+        run.median.recip() / rate.median,
+        run.median * 1e3
+    ))
 }

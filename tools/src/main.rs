@@ -325,7 +325,7 @@ enum Command {
         /// A law file (TOML): [experiment], [parameters], [inputs], [[law]]s.
         #[arg(long)]
         laws: Option<PathBuf>,
-        /// Random cases per law [default: the law file's [experiment] cases, else 8].
+        /// Random cases per law [default: the law file's [experiment] cases, else 32].
         #[arg(long)]
         cases: Option<usize>,
         /// Seed of the random cases (a case is a function of seed and number).
@@ -369,6 +369,12 @@ enum Command {
         /// Use the packed FMUs of this directory instead of building and packing them.
         #[arg(long)]
         fmu_dir: Option<PathBuf>,
+        /// TwrPlant's law file, for the speed of `twr verify` (skipped where it is not a file).
+        #[arg(long, default_value = "modelDescription/laws/TwrPlant.toml")]
+        plant_laws: PathBuf,
+        /// Cases of that `twr verify` run.
+        #[arg(long, default_value_t = 16)]
+        verify_cases: usize,
         /// Also write the tables to this markdown file.
         #[arg(short = 'o', long)]
         out: Option<PathBuf>,
@@ -747,6 +753,8 @@ fn run(cli: Cli) -> Result<()> {
             python,
             no_fmpy,
             fmu_dir,
+            plant_laws,
+            verify_cases,
             out,
         } => {
             let target = target_dir();
@@ -772,6 +780,8 @@ fn run(cli: Cli) -> Result<()> {
                 grid,
                 sweep_repeats,
                 python,
+                plant_laws: Some(plant_laws).filter(|p| p.is_file()),
+                verify_cases,
             })?;
             println!("\n{md}");
             if let Some(out) = out {
