@@ -591,6 +591,27 @@ fn moved(setup: &Setup, variable: usize, value: Setting) -> Setting {
     }
 }
 
+/// The values `read` gives with input `j` moved from its value at step `k` (then put back).
+fn with_input_moved(
+    slave: &twr_import::Slave,
+    setup: &Setup,
+    case: &Case,
+    j: usize,
+    k: usize,
+    read: impl FnOnce() -> Result<Vec<f64>, String>,
+) -> Result<Vec<f64>, String> {
+    let (input, value) = (&setup.inputs[j], case.inputs[j].at(k));
+    set(
+        slave,
+        setup,
+        input.variable,
+        moved(setup, input.variable, value),
+    )?;
+    let after = read();
+    set(slave, setup, input.variable, value)?;
+    after
+}
+
 /// A known of a dependency check: a variable moved alone.
 struct Known {
     /// 1-based variable index (as in `dependencies`).
@@ -689,17 +710,7 @@ fn dependencies(setup: &Setup, case: &Case) -> Checked {
         let base = sim.read()?;
         let at = format!("at t = {} s", setup.time_of(k));
         let found = independence(&unknowns, &knowns, &base, &at, |j| {
-            let input = &setup.inputs[j];
-            let value = case.inputs[j].at(k);
-            set(
-                &sim.slave,
-                setup,
-                input.variable,
-                moved(setup, input.variable, value),
-            )?;
-            let after = sim.read();
-            set(&sim.slave, setup, input.variable, value)?;
-            after
+            with_input_moved(&sim.slave, setup, case, j, k, || sim.read())
         })?;
         if let Some((d, m)) = found {
             return Ok(Outcome::Fail(d, m));
@@ -1037,21 +1048,10 @@ fn me_dependencies(setup: &Setup, case: &Case) -> Checked {
                 y[q] += 0.1 * (1.0 + y[q].abs());
                 sim.eval(case, &y, k)
             } else {
-                let input = &setup.inputs[q - states.len()];
-                let value = case.inputs[q - states.len()].at(k);
-                set(
-                    &sim.slave,
-                    setup,
-                    input.variable,
-                    moved(setup, input.variable, value),
-                )?;
-                let after = sim
-                    .fmi2()
-                    .set_continuous_states(&x)
-                    .map_err(text)
-                    .and_then(|()| sim.values());
-                set(&sim.slave, setup, input.variable, value)?;
-                after
+                with_input_moved(&sim.slave, setup, case, q - states.len(), k, || {
+                    sim.fmi2().set_continuous_states(&x).map_err(text)?;
+                    sim.values()
+                })
             }
         })?;
         if let Some((d, m)) = found {

@@ -473,23 +473,16 @@ impl UserLaw {
             }
             Kind::FixedPoint(positions) => {
                 let first = rows[0].1;
-                let mut w = (0.0, rows[0].0, positions[0]);
-                for &(t, row) in &rows {
-                    for &p in positions {
-                        let d = (row[p] - first[p]).abs();
-                        let d = if d.is_nan() { f64::INFINITY } else { d };
-                        if d > w.0 {
-                            w = (d, t, p);
-                        }
-                    }
-                }
+                let (d, t, p) = largest(rows.iter().flat_map(|&(t, row)| {
+                    positions
+                        .iter()
+                        .map(move |&p| ((row[p] - first[p]).abs(), t, p))
+                }));
                 verdict(
-                    w.0,
+                    d,
                     format!(
-                        "{} moved by {:.3e} from its start by t = {} s",
-                        setup.name_at(w.2),
-                        w.0,
-                        w.1
+                        "{} moved by {d:.3e} from its start by t = {t} s",
+                        setup.name_at(p)
                     ),
                 )
             }
@@ -507,27 +500,23 @@ impl UserLaw {
                     ));
                 }
                 let mirrored_rows = samples(setup, &other);
-                let mut w = (0.0, rows[0].0, 0usize);
-                for (&(t, a), &(_, b)) in rows.iter().zip(&mirrored_rows) {
-                    for (&p, sign) in odd
-                        .iter()
-                        .map(|p| (p, -1.0))
-                        .chain(even.iter().map(|p| (p, 1.0)))
-                    {
-                        let d = (b[p] - sign * a[p]).abs();
-                        let d = if d.is_nan() { f64::INFINITY } else { d };
-                        if d > w.0 {
-                            w = (d, t, p);
-                        }
-                    }
-                }
+                let signs: Vec<(usize, f64)> = odd
+                    .iter()
+                    .map(|&p| (p, -1.0))
+                    .chain(even.iter().map(|&p| (p, 1.0)))
+                    .collect();
+                let (d, t, p) = largest(rows.iter().zip(&mirrored_rows).flat_map(
+                    |(&(t, a), &(_, b))| {
+                        signs
+                            .iter()
+                            .map(move |&(p, sign)| ((b[p] - sign * a[p]).abs(), t, p))
+                    },
+                ));
                 verdict(
-                    w.0,
+                    d,
                     format!(
-                        "{} of the mirrored run is off by {:.3e} at t = {} s",
-                        setup.name_at(w.2),
-                        w.0,
-                        w.1
+                        "{} of the mirrored run is off by {d:.3e} at t = {t} s",
+                        setup.name_at(p)
                     ),
                 )
             }
@@ -621,6 +610,14 @@ fn samples<'t>(setup: &Setup, trace: &'t Trace) -> Vec<(f64, &'t [f64])> {
             [(t, trace.before[i].as_slice()), (t, trace.at[i].as_slice())]
         })
         .collect()
+}
+
+/// The largest deviation (NaN counts as infinite), its time and record position.
+fn largest(items: impl Iterator<Item = (f64, f64, usize)>) -> (f64, f64, usize) {
+    items.fold((0.0, 0.0, 0), |w, (d, t, p)| {
+        let d = if d.is_nan() { f64::INFINITY } else { d };
+        if d > w.0 { (d, t, p) } else { w }
+    })
 }
 
 /// The largest residual (NaN counts as infinite) and where.
