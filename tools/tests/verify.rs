@@ -152,7 +152,7 @@ fn a_failing_law_is_shrunk_to_its_cause_and_its_reproduction_reproduces_it() {
     let dir = tempfile::tempdir().unwrap();
     let wrong = dir.path().join("wrong.toml");
     let text = std::fs::read_to_string(law_file("TwrPd.toml")).unwrap();
-    let mutated = text.replace("+ kd*theta_dot)\"", "- kd*theta_dot)\"");
+    let mutated = text.replace("+ kd*theta_dot", "- kd*theta_dot");
     assert_ne!(text, mutated);
     std::fs::write(&wrong, mutated).unwrap();
     let fmu = common::fmu_dir().join("TwrPd.fmu");
@@ -194,7 +194,7 @@ fn a_failing_law_is_shrunk_to_its_cause_and_its_reproduction_reproduces_it() {
     assert_eq!(out.matches("FAIL").count(), 2, "{out}"); // the law and the summary line
     let xml = std::fs::read_to_string(&junit).unwrap();
     assert!(
-        xml.contains("failures=\"1\"") && xml.contains("<failure message=\"T - (T_e"),
+        xml.contains("failures=\"1\"") && xml.contains("<failure message=\"T - (abs(T_e"),
         "{xml}"
     );
 

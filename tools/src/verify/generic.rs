@@ -190,9 +190,6 @@ impl Generic {
             Generic::DirectionalDerivatives if !cs.provides_directional_derivative => {
                 no("the FMU does not provide directional derivatives")
             }
-            Generic::DirectionalDerivatives if !v2 => no(
-                "directional derivatives are checked for FMI 2.0 (this importer does not call fmi3GetDirectionalDerivative)",
-            ),
             Generic::DirectionalDerivatives if setup.real_inputs().is_empty() => {
                 no("the FMU has no Real inputs")
             }
@@ -881,7 +878,6 @@ fn directional_derivatives(setup: &Setup, case: &Case) -> Checked {
             .iter()
             .map(|&j| case.inputs[j].at(k).as_f64())
             .collect();
-        let fmi2 = sim.slave.as_fmi2().expect("checked by skip_reason");
         let outcome = against_differences(
             &names,
             &unknown_names,
@@ -891,7 +887,8 @@ fn directional_derivatives(setup: &Setup, case: &Case) -> Checked {
                 let mut out = vec![0.0; unknown_vrs.len()];
                 let known =
                     [setup.md.variables[setup.inputs[real_inputs[j]].variable].value_reference];
-                fmi2.get_directional_derivative(&unknown_vrs, &known, &[1.0], &mut out)
+                sim.slave
+                    .get_directional_derivative(&unknown_vrs, &known, &[1.0], &mut out)
                     .map_err(text)?;
                 Ok(out)
             },

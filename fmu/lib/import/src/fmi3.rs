@@ -617,6 +617,46 @@ impl Fmi3Instance {
         })
     }
 
+    /// `fmi3GetDirectionalDerivative`: the derivatives of the `unknown` variables along
+    /// `seed` over the `known` ones (same length as `known`), into `out` (same length as
+    /// `unknown`; scalar variables only).
+    pub fn get_directional_derivative(
+        &self,
+        unknown: &[u32],
+        known: &[u32],
+        seed: &[f64],
+        out: &mut [f64],
+    ) -> Result<(), ImportError> {
+        if known.len() != seed.len() || unknown.len() != out.len() {
+            return Err(ImportError::Status {
+                function: "fmi3GetDirectionalDerivative",
+                status: Fmi2Status::Error,
+                log: format!(
+                    "{} knowns with {} seeds, {} unknowns with {} outputs",
+                    known.len(),
+                    seed.len(),
+                    unknown.len(),
+                    out.len()
+                ),
+            });
+        }
+        let f = self.library.functions.get_directional_derivative;
+        // SAFETY: every slice holds the length passed with it.
+        self.checked("fmi3GetDirectionalDerivative", || unsafe {
+            f(
+                self.instance,
+                unknown.as_ptr(),
+                unknown.len(),
+                known.as_ptr(),
+                known.len(),
+                seed.as_ptr(),
+                seed.len(),
+                out.as_mut_ptr(),
+                out.len(),
+            )
+        })
+    }
+
     /// `fmi3GetFloat64`.
     pub fn get_float64(&self, vrs: &[u32], out: &mut [f64]) -> Result<(), ImportError> {
         self.get(

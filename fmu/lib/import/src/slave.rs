@@ -325,6 +325,22 @@ impl Slave {
         }
     }
 
+    /// GetDirectionalDerivative of the `unknown` over the `known` variables along `seed`.
+    pub fn get_directional_derivative(
+        &self,
+        unknown: &[u32],
+        known: &[u32],
+        seed: &[f64],
+        out: &mut [f64],
+    ) -> Result<(), ImportError> {
+        match self {
+            Slave::V2(i) => i.get_directional_derivative(unknown, known, seed, out),
+            Slave::V3(s) => s
+                .instance
+                .get_directional_derivative(unknown, known, seed, out),
+        }
+    }
+
     /// The instance's FMU state as bytes (FMI 2.0: fmi2GetFMUstate +
     /// fmi2SerializeFMUstate + fmi2FreeFMUstate; FMI 3.0: the same three of fmi3).
     pub fn serialized_state(&self) -> Result<Vec<u8>, ImportError> {
