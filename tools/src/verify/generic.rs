@@ -173,8 +173,7 @@ impl Generic {
     pub fn skip_reason(self, setup: &Setup) -> Option<String> {
         let md = &setup.md;
         let cs = md.co_simulation.as_ref().expect("checked by Setup::new");
-        let v2 = md.fmi_version != "3.0";
-        let me = v2 && md.model_exchange_identifier.is_some();
+        let me = md.model_exchange_identifier.is_some();
         let no = |why: &str| Some(why.to_owned());
         match self {
             Generic::FmuState if !cs.can_get_and_set_fmu_state => {
@@ -201,11 +200,7 @@ impl Generic {
             | Generic::MeOutputsInBounds
                 if !me =>
             {
-                no(if v2 {
-                    "the FMU has no Model Exchange interface"
-                } else {
-                    "Model Exchange is checked for FMI 2.0 FMUs"
-                })
+                no("the FMU has no Model Exchange interface")
             }
             Generic::MeFmuState if !cs.can_get_and_set_fmu_state => {
                 no("the FMU cannot get and set its state")
@@ -976,17 +971,31 @@ fn me_fmu_state(setup: &Setup, case: &Case) -> Checked {
     let a = MeSim::start(setup, case, "verify-a")?;
     let (x, k) = a.point(case, 0);
     let kept = vec![a.eval(case, &x, k)?];
-    let fmi2 = a.fmi2();
-    let state = fmi2.get_fmu_state().map_err(text)?;
-    let bytes = fmi2.serialize_fmu_state(&state).map_err(text);
-    for j in 1..me_points(case).max(2) {
-        let (x, k) = a.point(case, j);
-        a.eval(case, &x, k)?;
+    let others = |a: &MeSim| -> Result<(), String> {
+        for j in 1..me_points(case).max(2) {
+            let (x, k) = a.point(case, j);
+            a.eval(case, &x, k)?;
+        }
+        Ok(())
+    };
+    let bytes = a.slave.serialized_state().map_err(text);
+    match a.slave.as_fmi2() {
+        Some(fmi2) => {
+            let state = fmi2.get_fmu_state().map_err(text)?;
+            others(&a)?;
+            fmi2.set_fmu_state(&state).map_err(text)?;
+            fmi2.free_fmu_state(state).map_err(text)?;
+        }
+        None => {
+            // FMI 3.0 through this importer: get + serialize, restore into the same instance.
+            others(&a)?;
+            a.slave
+                .restore_serialized_state(bytes.as_ref()?)
+                .map_err(text)?;
+        }
     }
-    fmi2.set_fmu_state(&state).map_err(text)?;
-    fmi2.free_fmu_state(state).map_err(text)?;
     let restored = vec![a.values()?];
-    if let Outcome::Fail(d, m) = me_compare(setup, &kept, &restored, "after fmi2SetFMUstate") {
+    if let Outcome::Fail(d, m) = me_compare(setup, &kept, &restored, "after SetFMUstate") {
         return Ok(Outcome::Fail(d, m));
     }
     if setup
@@ -1046,7 +1055,7 @@ fn me_dependencies(setup: &Setup, case: &Case) -> Checked {
                 sim.eval(case, &y, k)
             } else {
                 with_input_moved(&sim.slave, setup, case, q - states.len(), k, || {
-                    sim.fmi2().set_continuous_states(&x).map_err(text)?;
+                    sim.slave.set_continuous_states(&x).map_err(text)?;
                     sim.values()
                 })
             }
@@ -1107,7 +1116,7 @@ fn me_directional_derivatives(setup: &Setup, case: &Case) -> Checked {
             |q| {
                 let mut out = vec![0.0; unknown_vrs.len()];
                 let known = [md.variables[known_vars[q]].value_reference];
-                sim.fmi2()
+                sim.slave
                     .get_directional_derivative(&unknown_vrs, &known, &[1.0], &mut out)
                     .map_err(text)?;
                 Ok(out)
@@ -1116,7 +1125,7 @@ fn me_directional_derivatives(setup: &Setup, case: &Case) -> Checked {
                 if q < n {
                     let mut y = x.clone();
                     y[q] = v;
-                    sim.fmi2().set_continuous_states(&y).map_err(text)?;
+                    sim.slave.set_continuous_states(&y).map_err(text)?;
                 } else {
                     set(&sim.slave, setup, known_vars[q], Setting::Real(v))?;
                 }

@@ -3,7 +3,7 @@
 
 use std::cell::Cell;
 
-use twr_import::{Fmi2Instance, InstantiateOptions, Slave, StepEnd};
+use twr_import::{InstantiateOptions, Slave, StepEnd};
 
 use super::case::{Case, Rng};
 use super::setup::{Setting, Setup};
@@ -254,23 +254,16 @@ impl<'s> MeSim<'s> {
         Ok(sim)
     }
 
-    /// The FMI 2.0 instance.
-    pub fn fmi2(&self) -> &Fmi2Instance {
-        self.slave
-            .as_fmi2()
-            .expect("Model Exchange is checked for FMI 2.0 FMUs only")
-    }
-
     /// Initialization, event iteration, continuous-time mode (on a new or reset instance).
     pub fn initialize(&mut self, case: &Case) -> Result<(), String> {
-        let i = self.fmi2();
+        let i = &self.slave;
         i.setup_experiment(self.setup.tolerance, self.setup.start_time, None)
             .map_err(text)?;
-        set_start(&self.slave, self.setup, case)?;
+        set_start(i, self.setup, case)?;
         i.enter_initialization_mode().map_err(text)?;
         i.exit_initialization_mode().map_err(text)?;
         for _ in 0..100 {
-            let e = i.new_discrete_states().map_err(text)?;
+            let e = i.update_discrete_states().map_err(text)?;
             if e.terminate_simulation {
                 return Err(
                     "the FMU asked to terminate during the event iteration at initialization"
@@ -308,7 +301,7 @@ impl<'s> MeSim<'s> {
 
     /// Derivatives and recorded variables at states `x` with the case's inputs of step `k`.
     pub fn eval(&self, case: &Case, x: &[f64], k: usize) -> Result<MeValues, String> {
-        let i = self.fmi2();
+        let i = &self.slave;
         i.set_time(self.setup.start_time).map_err(text)?;
         i.set_continuous_states(x).map_err(text)?;
         for (input, signal) in self.setup.inputs.iter().zip(&case.inputs) {
@@ -320,7 +313,7 @@ impl<'s> MeSim<'s> {
     /// Derivatives and recorded variables now.
     pub fn values(&self) -> Result<MeValues, String> {
         let mut d = vec![0.0; self.x0.len()];
-        self.fmi2().get_derivatives(&mut d).map_err(text)?;
+        self.slave.get_derivatives(&mut d).map_err(text)?;
         d.extend(read(&self.slave, self.setup)?);
         Ok(d)
     }

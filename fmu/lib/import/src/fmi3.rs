@@ -15,8 +15,8 @@ use std::sync::atomic::{AtomicUsize, Ordering};
 use twr_fmi2::types::Fmi2Status;
 
 use crate::instance::{
-    InstantiateOptions, LiveEnv, LogBuffer, LogMessage, LoggerEnv, join_messages, parse_status,
-    twr_import_log_sink,
+    EventInfo, InstantiateOptions, LiveEnv, LogBuffer, LogMessage, LoggerEnv, join_messages,
+    parse_status, twr_import_log_sink,
 };
 use crate::library::{ImportError, c_string, fmi_functions};
 
@@ -614,6 +614,88 @@ impl Fmi3Instance {
                 values.as_ptr(),
                 values.len(),
             )
+        })
+    }
+
+    /// `fmi3EnterContinuousTimeMode` (Model Exchange).
+    pub fn enter_continuous_time_mode(&self) -> Result<(), ImportError> {
+        let f = self
+            .library
+            .model_exchange_functions()?
+            .enter_continuous_time_mode;
+        self.call0("fmi3EnterContinuousTimeMode", f)
+    }
+
+    /// `fmi3UpdateDiscreteStates` (Model Exchange, in event mode): the same facts as
+    /// FMI 2.0's fmi2NewDiscreteStates.
+    pub fn update_discrete_states(&self) -> Result<EventInfo, ImportError> {
+        let f = self
+            .library
+            .model_exchange_functions()?
+            .update_discrete_states;
+        let (mut needed, mut terminate, mut nominals, mut values, mut defined) = (0, 0, 0, 0, 0);
+        let mut next = 0.0;
+        // SAFETY: six valid out-pointers.
+        self.checked("fmi3UpdateDiscreteStates", || unsafe {
+            f(
+                self.instance,
+                &mut needed,
+                &mut terminate,
+                &mut nominals,
+                &mut values,
+                &mut defined,
+                &mut next,
+            )
+        })?;
+        Ok(EventInfo {
+            new_discrete_states_needed: needed != 0,
+            terminate_simulation: terminate != 0,
+            nominals_changed: nominals != 0,
+            states_changed: values != 0,
+            next_event_time: (defined != 0).then_some(next),
+        })
+    }
+
+    /// `fmi3SetTime` (Model Exchange).
+    pub fn set_time(&self, time: f64) -> Result<(), ImportError> {
+        let f = self.library.model_exchange_functions()?.set_time;
+        // SAFETY: a plain value.
+        self.checked("fmi3SetTime", || unsafe { f(self.instance, time) })
+    }
+
+    /// `fmi3SetContinuousStates` (Model Exchange).
+    pub fn set_continuous_states(&self, x: &[f64]) -> Result<(), ImportError> {
+        let f = self
+            .library
+            .model_exchange_functions()?
+            .set_continuous_states;
+        // SAFETY: the slice and its length.
+        self.checked("fmi3SetContinuousStates", || unsafe {
+            f(self.instance, x.as_ptr(), x.len())
+        })
+    }
+
+    /// `fmi3GetContinuousStates` (Model Exchange).
+    pub fn get_continuous_states(&self, out: &mut [f64]) -> Result<(), ImportError> {
+        let f = self
+            .library
+            .model_exchange_functions()?
+            .get_continuous_states;
+        // SAFETY: the slice and its length.
+        self.checked("fmi3GetContinuousStates", || unsafe {
+            f(self.instance, out.as_mut_ptr(), out.len())
+        })
+    }
+
+    /// `fmi3GetContinuousStateDerivatives` (Model Exchange).
+    pub fn get_derivatives(&self, out: &mut [f64]) -> Result<(), ImportError> {
+        let f = self
+            .library
+            .model_exchange_functions()?
+            .get_continuous_state_derivatives;
+        // SAFETY: the slice and its length.
+        self.checked("fmi3GetContinuousStateDerivatives", || unsafe {
+            f(self.instance, out.as_mut_ptr(), out.len())
         })
     }
 

@@ -1,5 +1,6 @@
-//! A Co-Simulation instance of either standard behind one interface, for masters that
-//! wire FMUs by name across versions (a 3.0 plant with a 2.0 controller): [`Slave`].
+//! An instance of either standard behind one interface, for masters that wire FMUs by
+//! name across versions (a 3.0 plant with a 2.0 controller) and for checkers: [`Slave`]
+//! (Co-Simulation, and the Model Exchange calls a checker needs).
 //!
 //! What differs between the standards is hidden here: FMI 2.0 sets up the experiment in
 //! its own call, FMI 3.0 passes it to fmi3EnterInitializationMode (kept until then); FMI
@@ -13,7 +14,7 @@ use twr_fmi2::types::{Fmi2Status, Fmi2StatusKind};
 
 use crate::archive::OpenedFmu;
 use crate::fmi3::{Fmi3Instance, Fmi3Library};
-use crate::instance::{Fmi2Instance, InstantiateOptions, LogMessage};
+use crate::instance::{EventInfo, Fmi2Instance, InstantiateOptions, LogMessage};
 use crate::library::{Fmi2Library, ImportError};
 use crate::model_description::VariableKind;
 
@@ -338,6 +339,54 @@ impl Slave {
             Slave::V3(s) => s
                 .instance
                 .get_directional_derivative(unknown, known, seed, out),
+        }
+    }
+
+    /// Model Exchange: EnterContinuousTimeMode.
+    pub fn enter_continuous_time_mode(&self) -> Result<(), ImportError> {
+        match self {
+            Slave::V2(i) => i.enter_continuous_time_mode(),
+            Slave::V3(s) => s.instance.enter_continuous_time_mode(),
+        }
+    }
+
+    /// Model Exchange: fmi2NewDiscreteStates / fmi3UpdateDiscreteStates.
+    pub fn update_discrete_states(&self) -> Result<EventInfo, ImportError> {
+        match self {
+            Slave::V2(i) => i.new_discrete_states(),
+            Slave::V3(s) => s.instance.update_discrete_states(),
+        }
+    }
+
+    /// Model Exchange: SetTime.
+    pub fn set_time(&self, time: f64) -> Result<(), ImportError> {
+        match self {
+            Slave::V2(i) => i.set_time(time),
+            Slave::V3(s) => s.instance.set_time(time),
+        }
+    }
+
+    /// Model Exchange: SetContinuousStates.
+    pub fn set_continuous_states(&self, x: &[f64]) -> Result<(), ImportError> {
+        match self {
+            Slave::V2(i) => i.set_continuous_states(x),
+            Slave::V3(s) => s.instance.set_continuous_states(x),
+        }
+    }
+
+    /// Model Exchange: GetContinuousStates.
+    pub fn get_continuous_states(&self, out: &mut [f64]) -> Result<(), ImportError> {
+        match self {
+            Slave::V2(i) => i.get_continuous_states(out),
+            Slave::V3(s) => s.instance.get_continuous_states(out),
+        }
+    }
+
+    /// Model Exchange: GetDerivatives / GetContinuousStateDerivatives.
+    pub fn get_derivatives(&self, out: &mut [f64]) -> Result<(), ImportError> {
+        match self {
+            Slave::V2(i) => i.get_derivatives(out),
+            Slave::V3(s) => s.instance.get_derivatives(out),
         }
     }
 
