@@ -176,6 +176,11 @@ impl Generic {
         let me = md.model_exchange_identifier.is_some();
         let no = |why: &str| Some(why.to_owned());
         match self {
+            Generic::Determinism | Generic::SerializedState | Generic::MeDeterminism
+                if cs.can_be_instantiated_only_once_per_process =>
+            {
+                no("it needs two instances, and the FMU can be instantiated only once per process")
+            }
             Generic::FmuState if !cs.can_get_and_set_fmu_state => {
                 no("the FMU cannot get and set its state (canGetAndSetFMUstate=\"false\")")
             }
