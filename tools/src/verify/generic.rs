@@ -1003,12 +1003,9 @@ fn me_fmu_state(setup: &Setup, case: &Case) -> Checked {
     if let Outcome::Fail(d, m) = me_compare(setup, &kept, &restored, "after SetFMUstate") {
         return Ok(Outcome::Fail(d, m));
     }
-    if setup
-        .md
-        .co_simulation
-        .as_ref()
-        .is_some_and(|cs| cs.can_serialize_fmu_state)
-    {
+    if setup.md.co_simulation.as_ref().is_some_and(|cs| {
+        cs.can_serialize_fmu_state && !cs.can_be_instantiated_only_once_per_process
+    }) {
         let b = MeSim::start(setup, case, "verify-b")?;
         b.slave.restore_serialized_state(&bytes?).map_err(text)?;
         let other = vec![b.values()?];
