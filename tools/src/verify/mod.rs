@@ -304,13 +304,20 @@ pub fn check_law(setup: &Setup, law: Law, cases: &[Case], budget: usize) -> LawR
             Verdict::Pass {
                 worst,
                 worst_case,
-                note: (!orders.is_empty()).then(|| {
-                    format!(
+                note: if !orders.is_empty() {
+                    Some(format!(
                         "observed order {:.2} (median of {} cases above the floor)",
                         orders[orders.len() / 2],
                         orders.len()
-                    )
-                }),
+                    ))
+                } else if matches!(law, Law::Generic(Generic::StepConvergence)) {
+                    Some(format!(
+                        "every difference below the floor {:e}: converged, no order to measure",
+                        setup.floor
+                    ))
+                } else {
+                    None
+                },
             }
         }
     });
