@@ -1,10 +1,14 @@
 //! `twr verify`'s engine and command line: cases are pure functions of (seed, number),
 //! law-file expressions read variables by name, bad law files are refused with the law
 //! and the variable named, and a failing law is shrunk to its cause with reproduction
-//! lines that reproduce it. (Every packed FMU against its law file: tools/test; the
-//! mutants: tests/verify_mutants.rs; FMUs written in C: tests/test_verify_c.py.)
+//! lines that reproduce it; the mutants of the plant are each caught by their law
+//! ([`mutants`]). (Every packed FMU against its law file: tools/test; FMUs written in C:
+//! tests/test_verify_c.py.)
 
 mod common;
+// One test binary for both (each test binary links the whole tools library).
+#[path = "verify/mutants.rs"]
+mod mutants;
 
 use std::path::{Path, PathBuf};
 use std::process::Command;

@@ -1,5 +1,5 @@
 //! TwrPlantMutant: the TwrPlant FMU with one deliberate fault, so that
-//! `tools/tests/verify_mutants.rs` can show that `twr verify` catches what it claims to.
+//! `tools/tests/verify/mutants.rs` can show that `twr verify` catches what it claims to.
 //!
 //! The model wraps [`twr_plant::Plant`] and delegates everything, with the plant's own
 //! variable table: TwrPlant's law file applies unchanged. The fault is chosen when an

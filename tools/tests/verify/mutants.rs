@@ -1,4 +1,4 @@
-//! `twr verify` catches what it claims to: TwrPlantMutant (tests/mutants), TwrPlant with
+//! `twr verify` catches what it claims to (a module of tests/verify.rs): TwrPlantMutant (tests/mutants), TwrPlant with
 //! one deliberate fault chosen by the environment variable TWR_MUTANT, must fail the law
 //! that names the fault, and only laws of a small expected set; the un-mutated wrapper
 //! passes everything. A fifth fault, a ModelStructure that hides a dependency, is the
