@@ -793,7 +793,8 @@ fn initial_unknowns(setup: &Setup, case: &Case) -> Checked {
 /// Directional derivatives against central differences: `dd(j)` the FMU's derivatives
 /// of the unknowns along known `j`, `at(j, v)` the unknowns with known `j` set to `v`.
 /// The residual is the worst |dd − fd| over its tolerance 1e-4 max(|dd|, |fd|) +
-/// 1e-7 (1 + |y|); above 1 fails, unless dd matches a one-sided difference (a kink).
+/// 1e-7 (1 + |y|); above 1 fails, unless dd matches a second-order one-sided difference
+/// (a kink).
 fn against_differences(
     names: &[String],
     unknown_names: &[String],
@@ -809,15 +810,22 @@ fn against_differences(
         let delta = 6e-6 * (1.0 + u.abs());
         let plus = at(j, u + delta)?;
         let minus = at(j, u - delta)?;
-        at(j, u)?;
+        // Two points further out, only where the central difference disagrees; the
+        // known is set back to u before the next one.
+        let mut further: Option<(Vec<f64>, Vec<f64>)> = None;
         for (i, &d) in exact.iter().enumerate() {
             let fd = (plus[i] - minus[i]) / ((u + delta) - (u - delta));
             let tolerance = |fd: f64| 1e-4 * d.abs().max(fd.abs()) + 1e-7 * (1.0 + base[i].abs());
             let mut ratio = (d - fd).abs() / tolerance(fd);
             if ratio > 1.0 {
-                // At a kink (a table node, a saturation) either one-sided derivative is right.
-                let forward = (plus[i] - base[i]) / ((u + delta) - u);
-                let backward = (base[i] - minus[i]) / (u - (u - delta));
+                // At a kink (a table node, a saturation) either one-sided derivative is
+                // right: second-order one-sided differences, exact for a quadratic.
+                if further.is_none() {
+                    further = Some((at(j, u + 2.0 * delta)?, at(j, u - 2.0 * delta)?));
+                }
+                let (plus2, minus2) = further.as_ref().expect("just computed");
+                let forward = (-3.0 * base[i] + 4.0 * plus[i] - plus2[i]) / (2.0 * delta);
+                let backward = (3.0 * base[i] - 4.0 * minus[i] + minus2[i]) / (2.0 * delta);
                 let one_sided = f64::min(
                     (d - forward).abs() / tolerance(forward),
                     (d - backward).abs() / tolerance(backward),
@@ -838,6 +846,7 @@ fn against_differences(
             }
             worst = f64::max(worst, ratio);
         }
+        at(j, u)?;
     }
     Ok(Outcome::Pass(worst))
 }
