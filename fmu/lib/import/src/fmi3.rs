@@ -681,10 +681,7 @@ impl Fmi3Instance {
             .library
             .model_exchange_functions()?
             .get_continuous_states;
-        // SAFETY: the slice and its length.
-        self.checked("fmi3GetContinuousStates", || unsafe {
-            f(self.instance, out.as_mut_ptr(), out.len())
-        })
+        self.get_vector("fmi3GetContinuousStates", f, out)
     }
 
     /// `fmi3GetContinuousStateDerivatives` (Model Exchange).
@@ -693,8 +690,18 @@ impl Fmi3Instance {
             .library
             .model_exchange_functions()?
             .get_continuous_state_derivatives;
+        self.get_vector("fmi3GetContinuousStateDerivatives", f, out)
+    }
+
+    /// A Model Exchange getter of a Float64 vector into `out`.
+    fn get_vector(
+        &self,
+        function: &'static str,
+        f: Fmi3GetVectorFn,
+        out: &mut [f64],
+    ) -> Result<(), ImportError> {
         // SAFETY: the slice and its length.
-        self.checked("fmi3GetContinuousStateDerivatives", || unsafe {
+        self.checked(function, || unsafe {
             f(self.instance, out.as_mut_ptr(), out.len())
         })
     }
