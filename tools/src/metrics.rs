@@ -5,6 +5,7 @@ use std::fmt;
 use twr_model::Params;
 
 use crate::trajectory::{EndReason, Trajectory};
+use twr_model::NanMax;
 
 /// How a run ended, for the robot.
 #[derive(Clone, Debug, PartialEq)]
@@ -87,7 +88,7 @@ pub struct Metrics {
 /// The largest |x − x(0)| of a run [m].
 fn travelled(x: &[f64]) -> f64 {
     let x0 = x.first().copied().unwrap_or(0.0);
-    x.iter().fold(0.0, |m, xi| m.max((xi - x0).abs()))
+    x.iter().map(|xi| (xi - x0).abs()).nan_max()
 }
 
 /// θ_e at contact angle α: the corrected (2.19), held at ±π/2 beyond the slope limit
@@ -182,7 +183,7 @@ pub fn metrics(
         travel_time,
         energy,
         energy_abs,
-        peak_torque: torque.iter().fold(0.0, |m, v| m.max(v.abs())),
+        peak_torque: torque.iter().map(|v| v.abs()).nan_max(),
         settling_time,
         verdict,
         ise_curve,

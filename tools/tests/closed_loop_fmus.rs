@@ -11,6 +11,7 @@ use twr_control::{
 use twr_fmi2::types::Fmi2Status;
 use twr_import::ModelDescription;
 use twr_import::{Fmi2Instance, Fmi2Library, built_library};
+use twr_model::NanMax;
 use twr_model::dopri5::{Dopri5, Tolerance};
 use twr_model::terrain::Flat;
 use twr_model::{Params, Robot, STATE_DIM, State};
@@ -128,9 +129,9 @@ fn compare(name: &str, fmu: &[[f64; 3]], local: &[[f64; 3]]) {
                 .zip(b)
                 .map(|(x, y)| (x - y).abs() / (1.0 + y.abs()))
         })
-        .fold(0.0, f64::max);
+        .nan_max();
     let last = fmu.last().unwrap();
-    let peak = fmu.iter().map(|r| r[2].abs()).fold(0.0, f64::max);
+    let peak = fmu.iter().map(|r| r[2].abs()).nan_max();
     println!(
         "{name}: FMU loop vs in-process worst difference {worst:.2e}; final theta {:.2e} rad, x_dot {:.2e} m/s; peak |T| {peak:.3} N m",
         last[0], last[1]

@@ -64,12 +64,8 @@ fn continuous_in_alpha_and_hurwitz_between_grid_points() {
             // Continuity: a step of 1e-7 rad moves the gains by O(1e-7).
             let (k, _, _) = s.at(alpha);
             let (k2, _, _) = s.at(alpha + 1e-7);
-            let jump = k
-                .iter()
-                .zip(k2)
-                .map(|(a, b)| (a - b).abs())
-                .fold(0.0, f64::max);
-            let scale = k.iter().fold(0f64, |m, v| m.max(v.abs()));
+            let jump = k.iter().zip(k2).map(|(a, b)| (a - b).abs()).nan_max();
+            let scale = k.iter().map(|v| v.abs()).nan_max();
             prop_assert!(jump <= 1e-5 * scale, "gain jump {jump} at {deg} deg");
             // The interpolated gains stabilize the linearization at α itself.
             let lin = linearize(&p, alpha, 0.0).unwrap();
@@ -85,3 +81,4 @@ fn continuous_in_alpha_and_hurwitz_between_grid_points() {
 }
 
 use proptest::prop_assert;
+use twr_model::NanMax;

@@ -3,6 +3,7 @@
 //! the generic code against the model's own functions.
 
 use proptest::prelude::*;
+use twr_model::NanMax;
 use twr_model::dual::Dual;
 use twr_model::{Observables, Robot, STATE_DIM, Terrain, TerrainKind};
 use twr_verify::{check_property, params_with_friction, robot_with, state};
@@ -101,7 +102,7 @@ fn directional_derivatives_equal_finite_differences() {
                 let rounding = 8.0 * f64::EPSILON * values[i].abs() / step;
                 (estimates[best + 1][i], around + rounding)
             });
-            let scale = exact.iter().fold(0f64, |m, d| m.max(d.d.abs())).max(1e-12);
+            let scale = exact.iter().map(|d| d.d.abs()).nan_max().max(1e-12);
             // What the difference quotient cannot resolve (its own error estimate, e.g.
             // rounding of a large value over a small step) is not held against the exact
             // derivative.
@@ -119,7 +120,7 @@ fn directional_derivatives_equal_finite_differences() {
                 .map(|(e, &(n, uncertainty))| {
                     ((e.d - n).abs() - uncertainty).max(0.0) / e.d.abs().max(1e-2 * scale)
                 })
-                .fold(0.0, f64::max))
+                .nan_max())
         },
     );
 }

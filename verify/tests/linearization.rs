@@ -3,6 +3,7 @@
 
 use nalgebra::{Matrix4, Vector4};
 use proptest::prelude::*;
+use twr_model::NanMax;
 use twr_model::terrain::Incline;
 use twr_model::{Params, Robot, State, horizontal_closed_form, linearize, slope_limit};
 use twr_verify::{central_difference, check_property, params, params_with_friction};
@@ -55,11 +56,11 @@ fn finite_difference(p: Params, alpha: f64, v_ref: f64) -> (Matrix4<f64>, Vector
 #[allow(non_snake_case)]
 fn mismatch(A1: &Matrix4<f64>, B1: &Vector4<f64>, A2: &Matrix4<f64>, B2: &Vector4<f64>) -> f64 {
     let row_error = |a: &[f64], n: &[f64]| {
-        let scale = a.iter().fold(0f64, |m, v| m.max(v.abs())).max(1e-300);
+        let scale = a.iter().map(|v| v.abs()).nan_max().max(1e-300);
         a.iter()
             .zip(n)
             .map(|(a, n)| (a - n).abs() / scale)
-            .fold(0.0, f64::max)
+            .nan_max()
     };
     let rows = (0..4).map(|i| {
         let a: Vec<f64> = A1.row(i).iter().copied().collect();

@@ -1,6 +1,7 @@
 //! Terrain derivatives against finite differences, and the bump facts of MODEL.md §7.
 
 use proptest::prelude::*;
+use twr_model::NanMax;
 use twr_model::terrain::{Bump, Profile, maximize_over_extent, tightest_hollow, validate_terrain};
 use twr_model::{Params, Terrain, TerrainKind};
 use twr_verify::{central_difference, check_property, terrain};
@@ -40,7 +41,7 @@ fn derivatives_match_finite_differences() {
             Ok(checks
                 .iter()
                 .map(|&(analytic, numeric, k)| (analytic - numeric).abs() / peak(&t, k))
-                .fold(0.0, f64::max))
+                .nan_max())
         },
     );
 }

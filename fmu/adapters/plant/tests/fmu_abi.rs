@@ -5,6 +5,7 @@
 use std::sync::Arc;
 use twr_fmi2::types::{Fmi2Status, Fmi2StatusKind};
 use twr_import::{Fmi2Instance, Fmi2Library, built_library};
+use twr_model::NanMax;
 use twr_plant::{Plant, vr};
 
 const H: f64 = 1e-3;
@@ -82,7 +83,7 @@ fn energy_is_conserved_through_the_outputs() {
     bump_run(&inst, 5.0);
     let e0 = outputs(&inst)[9];
     let rows = steps(&inst, 0, 5000, |_| 0.0);
-    let drift = rows.iter().map(|r| (r[9] - e0).abs()).fold(0.0, f64::max) / e0.abs();
+    let drift = rows.iter().map(|r| (r[9] - e0).abs()).nan_max() / e0.abs();
     println!("FMU energy drift over 5 s on the bump (T = b = 0, rtol 1e-8): {drift:.3e}");
     assert!(drift <= 1e-7, "relative drift {drift:e}");
     // The robot crossed onto the bump: the terrain was really uneven.

@@ -10,6 +10,7 @@
 use std::fmt;
 
 use nalgebra::{Cholesky, Complex, DMatrix, Dyn, SVD, Schur, SymmetricEigen};
+use twr_model::NanMax;
 
 /// Cap on the Newton iterations of the sign function; quadratic convergence needs ~10.
 const MAX_SIGN_ITERATIONS: usize = 100;
@@ -322,11 +323,8 @@ fn matrix_sign(mut z: DMatrix<f64>) -> Result<(DMatrix<f64>, usize), CareError> 
         let Some(z_inv) = lu.try_inverse() else {
             return Err(singular);
         };
-        let z_norm = z.column_iter().map(|c| c.lp_norm(1)).fold(0.0, f64::max);
-        let z_inv_norm = z_inv
-            .column_iter()
-            .map(|c| c.lp_norm(1))
-            .fold(0.0, f64::max);
+        let z_norm = z.column_iter().map(|c| c.lp_norm(1)).nan_max();
+        let z_inv_norm = z_inv.column_iter().map(|c| c.lp_norm(1)).nan_max();
         // An inverse this ill-conditioned is noise, not a step towards the sign.
         let condition = z_norm * z_inv_norm;
         if condition.is_nan() || condition * f64::EPSILON >= 1.0 {
@@ -343,7 +341,7 @@ fn matrix_sign(mut z: DMatrix<f64>) -> Result<(DMatrix<f64>, usize), CareError> 
         let next_change = (&next - &z)
             .column_iter()
             .map(|col| col.lp_norm(1))
-            .fold(0.0, f64::max)
+            .nan_max()
             / z_norm;
         if !next_change.is_finite() {
             return Err(singular);

@@ -35,6 +35,7 @@ use crate::controller::Controller;
 use crate::gain_scheduled::GainScheduled;
 use crate::lfbc::Lfbc;
 use crate::measurement::Measurement;
+use twr_model::NanMax;
 
 /// A controller whose sampled closed loop can be certified: how many of its saved
 /// numbers ([`Controller::save`]) belong to the closed-loop state (the rest, such as an
@@ -373,11 +374,7 @@ impl<C: LoopController> SampledLoop<C> {
                 "the loop's linearization is not finite".to_owned(),
             ));
         }
-        let spectral_radius = ad
-            .complex_eigenvalues()
-            .iter()
-            .map(|z| z.norm())
-            .fold(0.0, f64::max);
+        let spectral_radius = ad.complex_eigenvalues().iter().map(|z| z.norm()).nan_max();
         if spectral_radius.is_nan() || spectral_radius >= 1.0 {
             return Err(CertificateError::Unstable(spectral_radius));
         }

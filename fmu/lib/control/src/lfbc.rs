@@ -995,6 +995,7 @@ impl GuaranteedSet<'_> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use twr_model::NanMax;
 
     #[test]
     fn a_rebuilt_controller_equals_a_fresh_one() {
@@ -1026,7 +1027,7 @@ mod tests {
                 .map(|k| {
                     (lfbc.potential(&design, theta(k)) - exact[k]).abs() / (1.0 + exact[k].abs())
                 })
-                .fold(0.0, f64::max);
+                .nan_max();
             assert!(worst < 1e-12, "table vs quadrature {worst:e}");
         }
     }

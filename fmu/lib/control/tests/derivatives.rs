@@ -9,6 +9,7 @@ use twr_control::{
     AlphaSource, Baseline, BaselineParams, Controller, GainScheduled, GainScheduledParams, Lfbc,
     LfbcParams, Measurement, Pd, PdParams,
 };
+use twr_model::NanMax;
 use twr_model::dual::Dual;
 use twr_model::terrain::Bump;
 use twr_model::{Params, TerrainKind};
@@ -126,7 +127,7 @@ fn relative(exact: &[f64], numeric: &[(f64, f64)], values: &[f64]) -> f64 {
         .map(|((e, (n, uncertainty)), v)| {
             ((e - n).abs() - uncertainty).max(0.0) / e.abs().max(1e-5 * v.abs().max(1.0))
         })
-        .fold(0.0, f64::max)
+        .nan_max()
 }
 
 const BOUND: f64 = 1e-9;

@@ -698,6 +698,7 @@ impl Dopri5 {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::NanMax;
     use approx::{assert_abs_diff_eq, assert_relative_eq};
     use core::f64::consts::PI;
 
@@ -713,10 +714,7 @@ mod tests {
     }
 
     fn max_abs_diff<const N: usize>(a: &[f64; N], b: &[f64; N]) -> f64 {
-        a.iter()
-            .zip(b)
-            .map(|(x, y)| (x - y).abs())
-            .fold(0.0, f64::max)
+        a.iter().zip(b).map(|(x, y)| (x - y).abs()).nan_max()
     }
 
     #[test]

@@ -59,7 +59,7 @@ pub mod terrain;
 pub use equilibrium::{Equilibrium, NoEquilibrium, equilibrium, slope_limit};
 pub use geometry::ContactGeometry;
 pub use linearize::{Linearization, OperatingPoint, horizontal_closed_form, linearize};
-pub use num::Num;
+pub use num::{NanMax, Num};
 pub use params::{ParamError, Params, Preset};
 pub use robot::{Accelerations, ContactForces, Energy, Kinematics, ModelError, Observables, Robot};
 pub use state::{STATE_DIM, State};

@@ -1,6 +1,24 @@
-//! Numbers in messages.
+//! Numbers in messages, and the largest of numbers that may hold a NaN.
 
 use std::fmt;
+
+/// The largest of an iterator's numbers (at least 0), NaN if one of them is NaN.
+/// `f64::max` drops a NaN, so `fold(0.0, f64::max)` judges a NaN residual as 0: every
+/// worst-case measure that decides something uses this instead.
+pub trait NanMax: Iterator<Item = f64> + Sized {
+    /// See the trait.
+    fn nan_max(self) -> f64 {
+        self.fold(0.0, |m, v| {
+            if m.is_nan() || v.is_nan() {
+                f64::NAN
+            } else {
+                m.max(v)
+            }
+        })
+    }
+}
+
+impl<I: Iterator<Item = f64>> NanMax for I {}
 
 /// A number for a message: the shortest text that reads back to exactly it, in exponent
 /// form outside 1e-4 ≤ |x| < 1e6 (so a rejected 1e300 reads "1e300", not 301 digits).
@@ -21,7 +39,18 @@ impl fmt::Display for Num {
 
 #[cfg(test)]
 mod tests {
-    use super::Num;
+    use super::{NanMax, Num};
+
+    #[test]
+    fn a_nan_is_never_dropped_from_a_maximum() {
+        assert_eq!([1.0, 3.0, 2.0].into_iter().nan_max(), 3.0);
+        assert_eq!(std::iter::empty().nan_max(), 0.0);
+        for at in 0..3 {
+            let mut v = [1.0, 2.0, 3.0];
+            v[at] = f64::NAN;
+            assert!(v.into_iter().nan_max().is_nan(), "NaN at {at}");
+        }
+    }
 
     #[test]
     fn short_and_exact() {
