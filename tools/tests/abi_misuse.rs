@@ -1079,8 +1079,9 @@ fn accepted_parameters_never_give_non_finite_outputs_with_fmi2ok() {
     let fmus = fmus();
     let plant = fmus.iter().find(|f| f.is_plant()).unwrap();
     // The cases: x_dot0 = 1e300 made E = inf, M = 1e300 made N = F_t = NaN, both
-    // with fmi2OK. Now fmi2ExitInitializationMode refuses them, naming the output.
-    for (name, x, output) in [("x_dot0", 1e300, "`E`"), ("M", 1e300, "the model computed")] {
+    // with fmi2OK. Now fmi2ExitInitializationMode refuses them, naming the output (E) or,
+    // for a parameter the model cannot compute with, the parameter (M).
+    for (name, x, output) in [("x_dot0", 1e300, "`E`"), ("M", 1e300, "`M` = 1e300")] {
         let raw = plant.instance("huge");
         raw.ok(raw.set_real(plant.vr(name), x), name);
         raw.init_mode();

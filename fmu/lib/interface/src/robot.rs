@@ -109,9 +109,10 @@ const PRESET_RULE: ParameterRule = ParameterRule {
     rule: "custom: M, I_p, l, m, I, r, n_w, g, b are used as set and checked by the rules below; a named preset replaces them",
 };
 
-/// The preset rule, then [`Params::RULES`] (what `Params::validate` checks) in words.
-const ROBOT_RULES: [ParameterRule; 1 + Params::RULES.len()] = {
-    let mut out = [PRESET_RULE; 1 + Params::RULES.len()];
+/// The preset rule, then [`Params::RULES`] and [`Params::JOINT_RULE`] (what
+/// `Params::validate` checks) in words.
+const ROBOT_RULES: [ParameterRule; 2 + Params::RULES.len()] = {
+    let mut out = [PRESET_RULE; 2 + Params::RULES.len()];
     let mut i = 0;
     while i < Params::RULES.len() {
         out[i + 1] = ParameterRule {
@@ -120,6 +121,10 @@ const ROBOT_RULES: [ParameterRule; 1 + Params::RULES.len()] = {
         };
         i += 1;
     }
+    out[1 + Params::RULES.len()] = ParameterRule {
+        parameters: &["M", "I_p", "l", "m", "I", "r", "n_w", "g"],
+        rule: Params::JOINT_RULE,
+    };
     out
 };
 

@@ -171,6 +171,17 @@ pub struct ParamError {
 
 impl fmt::Display for ParamError {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        if self.requirement == Params::JOINT_RULE {
+            // Not a rule of this parameter alone (its declared min/max allow the value).
+            return write!(
+                f,
+                "the robot's parameters do not fit together: with `{}` = {} (the farthest \
+                 from the Table 2-1 robot) they must be {}",
+                self.name,
+                crate::Num(self.value),
+                self.requirement
+            );
+        }
         write!(
             f,
             "parameter `{}` = {} is invalid: it must be {}",
@@ -272,8 +283,19 @@ impl Params {
         }
     }
 
-    /// Checks every rule of [`Params::RULES`]: finite, masses, inertias, lengths and g > 0,
-    /// b ≥ 0, n_w ≥ 1. The error names the first offending parameter.
+    /// What the parameters must satisfy together (beyond [`Params::RULES`], each alone):
+    /// the products and quotients the equations of motion divide by or multiply with are
+    /// finite and positive, so that no start computes a NaN from valid-looking values.
+    pub const JOINT_RULE: &'static str = "of a size the model can compute with, together: \
+         M_t = M + n_w m, m_eff = M_t + n_w I / r^2, J = M l^2 + I_p, M l, M g l and M_t g r \
+         finite, and m_eff J - (M l)^2 finite and > 0";
+
+    /// Checks every rule of [`Params::RULES`] (finite, masses, inertias, lengths and g > 0,
+    /// b ≥ 0, n_w ≥ 1), then [`Params::JOINT_RULE`]. The error names the first offending
+    /// parameter; for the joint rule, the one farthest (in orders of magnitude) from the
+    /// Table 2-1 robot: `M = 1e300` is blamed on M, not on the NaN it would compute. (The
+    /// declared min/max of each parameter are its own rule; the joint rule can refuse a
+    /// value inside them when another parameter is extreme too, or it alone is.)
     pub fn validate(&self) -> Result<(), ParamError> {
         for rule in Self::RULES {
             for &name in rule.parameters {
@@ -287,7 +309,35 @@ impl Params {
                 }
             }
         }
-        Ok(())
+        let (m_eff, ml) = (self.m_eff(), self.M * self.l);
+        // The equations of motion divide by D = m_eff J - (M l cos(θ+α))², smallest at
+        // cos = 1; the rest must be numbers.
+        let d = m_eff * self.J() - ml * ml;
+        let finite = [
+            self.M_t(),
+            m_eff,
+            self.J(),
+            ml,
+            ml * self.g,
+            self.M_t() * self.g * self.r,
+            d,
+        ];
+        if finite.iter().all(|v| v.is_finite()) && d > 0.0 {
+            return Ok(());
+        }
+        let typical = Self::TABLE_2_1;
+        let name = ["M", "I_p", "l", "m", "I", "r", "n_w", "g"]
+            .into_iter()
+            .max_by(|a, b| {
+                let off = |n: &str| (self.named(n) / typical.named(n)).ln().abs();
+                off(a).total_cmp(&off(b))
+            })
+            .expect("a parameter");
+        Err(ParamError {
+            name,
+            value: self.named(name),
+            requirement: Self::JOINT_RULE,
+        })
     }
 
     /// Total wheel count as a real number.
@@ -365,6 +415,38 @@ mod tests {
             ..Params::default()
         };
         assert_eq!(p.validate().unwrap_err().name, "b");
+        // Valid alone, not together: blamed on the parameter, not on the NaN.
+        for (p, name) in [
+            (
+                Params {
+                    M: 1e300,
+                    ..Params::default()
+                },
+                "M",
+            ),
+            (
+                Params {
+                    r: 1e-200,
+                    ..Params::default()
+                },
+                "r",
+            ),
+            (
+                Params {
+                    l: 1e200,
+                    ..Params::default()
+                },
+                "l",
+            ),
+        ] {
+            let e = p.validate().unwrap_err();
+            assert_eq!(e.name, name, "{e}");
+            assert!(
+                e.to_string()
+                    .contains("of a size the model can compute with"),
+                "{e}"
+            );
+        }
     }
 
     #[test]
