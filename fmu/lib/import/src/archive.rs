@@ -16,6 +16,7 @@ use zip::ZipArchive;
 
 use crate::cleanup::TempDir;
 use crate::model_description::ModelDescription;
+pub use crate::model_description::check_identifier;
 
 /// The platform directory of our binaries inside an FMI 2.0 FMU.
 pub const PLATFORM: &str = "linux64";
@@ -59,6 +60,20 @@ const MAX_MODEL_DESCRIPTION_BYTES: u64 = 64 << 20;
 /// The ratio limit applies once an entry has produced this much.
 const RATIO_FREE_BYTES: u64 = 1 << 20;
 
+/// What the unpacking of one whole has used of its [`ArchiveLimits`]: an archive and the
+/// archives inside it (an SSP and its FMUs) share one set of limits, so a nested archive
+/// cannot multiply them (200 components naming one FMU, each unpacked anew).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Unpacked {
+    /// Entries unpacked so far.
+    pub entries: usize,
+    /// Bytes written so far.
+    pub bytes: u64,
+    /// The size of the outermost archive's file [bytes] (the whole's expansion ratio is
+    /// `bytes` over it).
+    pub outer_bytes: u64,
+}
+
 /// An FMU unpacked for simulation (into a temporary directory, removed on drop).
 #[derive(Debug)]
 pub struct OpenedFmu {
@@ -75,6 +90,52 @@ pub struct OpenedFmu {
     /// instantiate functions.
     pub resource_path: String,
     _tempdir: Option<TempDir>,
+}
+
+impl OpenedFmu {
+    /// The shared library of the Model Exchange interface
+    /// (`binaries/<platform>/<ME modelIdentifier>.so`), checked as the Co-Simulation one is
+    /// (a regular file, an ELF file that fits its headers) before anyone loads it; an error
+    /// if the FMU has no Model Exchange interface.
+    pub fn model_exchange_library(&self) -> Result<PathBuf> {
+        let md = &self.model_description;
+        let id = md
+            .model_exchange_identifier
+            .as_deref()
+            .ok_or_else(|| anyhow::anyhow!("{} does not support Model Exchange", md.model_name))?;
+        checked_library(&self.root, md, id, "Model Exchange")
+    }
+}
+
+/// `binaries/<platform>/<id>.so` under `root`: the identifier plain (again: a description
+/// may be built by hand), the file a regular file and a loadable ELF file.
+fn checked_library(
+    root: &Path,
+    md: &ModelDescription,
+    id: &str,
+    interface: &str,
+) -> Result<PathBuf> {
+    check_identifier(id)?;
+    // The platform folder is named by the standard the description follows.
+    let platform = if md.fmi_version == "3.0" {
+        PLATFORM_3
+    } else {
+        PLATFORM
+    };
+    let path = root
+        .join("binaries")
+        .join(platform)
+        .join(format!("{id}.so"));
+    match fs::symlink_metadata(&path) {
+        Ok(m) if m.file_type().is_file() => {}
+        Ok(_) => bail!("binaries/{platform}/{id}.so ({interface}) is not a regular file"),
+        Err(_) => bail!(
+            "has no binaries/{platform}/{id}.so ({interface}; found: {})",
+            list_binaries(root)
+        ),
+    }
+    crate::elf::check_loadable(&path)?;
+    Ok(path)
 }
 
 /// The limits [`open`] applies: [`ArchiveLimits::DEFAULT`] unless [`set_limits`] changed
@@ -101,13 +162,23 @@ pub fn open(fmu_path: &Path) -> Result<OpenedFmu> {
 /// description and locates its Co-Simulation library, all checked as described in the
 /// module documentation.
 pub fn open_with(fmu_path: &Path, limits: &ArchiveLimits) -> Result<OpenedFmu> {
+    open_counted(fmu_path, limits, &mut Unpacked::default())
+}
+
+/// [`open_with`] as part of a whole that has already `used` some of the limits (an FMU
+/// inside an SSP); adds what this FMU uses.
+pub fn open_counted(
+    fmu_path: &Path,
+    limits: &ArchiveLimits,
+    used: &mut Unpacked,
+) -> Result<OpenedFmu> {
     let (root, tempdir) = if fmu_path.is_dir() {
         (fmu_path.to_path_buf(), None)
     } else {
         let tempdir = TempDir::new().context("cannot create a temporary directory")?;
         let file =
             File::open(fmu_path).with_context(|| format!("cannot open {}", fmu_path.display()))?;
-        unpack(io::BufReader::new(file), tempdir.path(), limits)
+        unpack_counted(io::BufReader::new(file), tempdir.path(), limits, used)
             .with_context(|| format!("cannot unpack {}", fmu_path.display()))?;
         (tempdir.path().to_path_buf(), Some(tempdir))
     };
@@ -115,30 +186,8 @@ pub fn open_with(fmu_path: &Path, limits: &ArchiveLimits) -> Result<OpenedFmu> {
     let md_path = root.join("modelDescription.xml");
     let model_description = read_model_description(&md_path).with_context(in_fmu)?;
     let id = model_description.model_identifier().with_context(in_fmu)?;
-    check_identifier(id).with_context(in_fmu)?;
-    // The platform folder is named by the standard the description follows.
-    let platform = if model_description.fmi_version == "3.0" {
-        PLATFORM_3
-    } else {
-        PLATFORM
-    };
-    let library_path = root
-        .join("binaries")
-        .join(platform)
-        .join(format!("{id}.so"));
-    match fs::symlink_metadata(&library_path) {
-        Ok(m) if m.file_type().is_file() => {}
-        Ok(_) => bail!(
-            "{}: binaries/{platform}/{id}.so is not a regular file",
-            fmu_path.display()
-        ),
-        Err(_) => bail!(
-            "{} has no binaries/{platform}/{id}.so (found: {})",
-            fmu_path.display(),
-            list_binaries(&root)
-        ),
-    }
-    crate::elf::check_loadable(&library_path).with_context(in_fmu)?;
+    let library_path = checked_library(&root, &model_description, id, "Co-Simulation")
+        .with_context(|| fmu_path.display().to_string())?;
     let resources = root.join("resources");
     fs::create_dir_all(&resources)
         .with_context(|| format!("cannot create {}", resources.display()))?;
@@ -153,21 +202,6 @@ pub fn open_with(fmu_path: &Path, limits: &ArchiveLimits) -> Result<OpenedFmu> {
         resource_path,
         _tempdir: tempdir,
     })
-}
-
-/// A modelIdentifier names the library file and prefixes the C functions: a C
-/// identifier, so it can never be a path.
-pub fn check_identifier(id: &str) -> Result<()> {
-    let ok = !id.is_empty()
-        && id.len() <= 200
-        && id.bytes().all(|b| b.is_ascii_alphanumeric() || b == b'_')
-        && !id.as_bytes()[0].is_ascii_digit();
-    ensure!(
-        ok,
-        "modelIdentifier {id:?} is not a plain identifier (letters, digits and _, not starting \
-         with a digit, at most 200): refusing to load a library by that name"
-    );
-    Ok(())
 }
 
 /// Reads `modelDescription.xml`: a regular file (not a link), at most 64 MiB.
@@ -242,12 +276,23 @@ fn announced_entries<R: Read + io::Seek>(reader: &mut R) -> Option<u64> {
 }
 
 /// Unpacks `archive` into `root` (an empty directory), checking every entry first.
-pub fn unpack<R: Read + io::Seek>(
+pub fn unpack<R: Read + io::Seek>(reader: R, root: &Path, limits: &ArchiveLimits) -> Result<()> {
+    unpack_counted(reader, root, limits, &mut Unpacked::default())
+}
+
+/// [`unpack`] as part of a whole that has already `used` some of the limits: the entries
+/// and bytes of all its archives count together, and so does the expansion of the whole
+/// over the outermost file (the first archive unpacked with this `used`).
+pub fn unpack_counted<R: Read + io::Seek>(
     mut reader: R,
     root: &Path,
     limits: &ArchiveLimits,
+    used: &mut Unpacked,
 ) -> Result<()> {
     let announced = announced_entries(&mut reader);
+    if used.outer_bytes == 0 {
+        used.outer_bytes = reader.seek(io::SeekFrom::End(0))?.max(1);
+    }
     reader.seek(io::SeekFrom::Start(0))?;
     let mut archive = ZipArchive::new(reader).context("not a zip archive")?;
     if let Some(n) = announced
@@ -259,13 +304,20 @@ pub fn unpack<R: Read + io::Seek>(
             archive.len()
         );
     }
+    let nested = used.entries > 0;
+    used.entries += archive.len();
     ensure!(
-        archive.len() <= limits.max_entries,
-        "{} entries, more than the {} allowed (raise --max-entries)",
-        archive.len(),
+        used.entries <= limits.max_entries,
+        "{} entries{}, more than the {} allowed (raise --max-entries)",
+        used.entries,
+        if nested {
+            " with the archives it is part of"
+        } else {
+            ""
+        },
         limits.max_entries
     );
-    let mut total = 0u64;
+    let mut total = used.bytes;
     for i in 0..archive.len() {
         let mut entry = archive
             .by_index(i)
@@ -324,8 +376,22 @@ pub fn unpack<R: Read + io::Seek>(
             );
             ensure!(
                 total <= limits.max_total_bytes,
-                "the archive unpacks to more than the {} bytes allowed (raise --max-total-bytes)",
-                limits.max_total_bytes
+                "the archive unpacks to more than the {} bytes allowed{} (raise --max-total-bytes)",
+                limits.max_total_bytes,
+                if nested {
+                    ", with the archives it is part of"
+                } else {
+                    ""
+                }
+            );
+            ensure!(
+                !nested
+                    || total <= RATIO_FREE_BYTES
+                    || total as f64 / used.outer_bytes as f64 <= limits.max_ratio,
+                "the archives inside it unpack to more than {} times the size of the outer \
+                 archive ({} bytes): a zip bomb? (raise --max-ratio)",
+                limits.max_ratio,
+                used.outer_bytes
             );
             ensure!(
                 written <= RATIO_FREE_BYTES
@@ -337,6 +403,7 @@ pub fn unpack<R: Read + io::Seek>(
                 .with_context(|| format!("cannot write {}", target.display()))?;
         }
     }
+    used.bytes = total;
     Ok(())
 }
 
@@ -374,4 +441,128 @@ pub fn file_uri(path: &Path) -> String {
         }
     }
     uri
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::io::Cursor;
+    use zip::write::SimpleFileOptions;
+
+    fn archive(entries: &[(&str, &[u8])], method: zip::CompressionMethod) -> Vec<u8> {
+        let mut out = zip::ZipWriter::new(Cursor::new(Vec::new()));
+        for (name, data) in entries {
+            out.start_file(
+                *name,
+                SimpleFileOptions::default().compression_method(method),
+            )
+            .unwrap();
+            out.write_all(data).unwrap();
+        }
+        out.finish().unwrap().into_inner()
+    }
+
+    #[test]
+    fn nested_archives_share_one_set_of_limits() {
+        let inner = archive(&[("a.bin", &[7u8; 4000])], zip::CompressionMethod::Stored);
+        let outer = archive(&[("inner.zip", &inner)], zip::CompressionMethod::Stored);
+        let limits = ArchiveLimits {
+            max_total_bytes: 13_000,
+            ..ArchiveLimits::DEFAULT
+        };
+        let dir = tempfile::tempdir().unwrap();
+        let mut used = Unpacked::default();
+        unpack_counted(
+            Cursor::new(&outer),
+            &dir.path().join("o"),
+            &limits,
+            &mut used,
+        )
+        .unwrap();
+        assert_eq!(used.entries, 1);
+        assert_eq!(used.outer_bytes, outer.len() as u64);
+        // Alone each inner unpack fits; together (with the stored copy) the third exceeds 13 000 bytes.
+        for k in 0..2 {
+            unpack_counted(
+                Cursor::new(&inner),
+                &dir.path().join(format!("i{k}")),
+                &limits,
+                &mut used,
+            )
+            .unwrap();
+        }
+        let e = unpack_counted(
+            Cursor::new(&inner),
+            &dir.path().join("i2"),
+            &limits,
+            &mut used,
+        )
+        .unwrap_err();
+        assert!(
+            format!("{e:#}").contains("with the archives it is part of"),
+            "{e:#}"
+        );
+        assert!(unpack(Cursor::new(&inner), &dir.path().join("alone"), &limits).is_ok());
+        // Entries count together too.
+        let few = ArchiveLimits {
+            max_entries: 2,
+            ..ArchiveLimits::DEFAULT
+        };
+        let mut used = Unpacked::default();
+        unpack_counted(Cursor::new(&outer), &dir.path().join("p"), &few, &mut used).unwrap();
+        unpack_counted(Cursor::new(&inner), &dir.path().join("q"), &few, &mut used).unwrap();
+        let e = unpack_counted(Cursor::new(&inner), &dir.path().join("r"), &few, &mut used)
+            .unwrap_err();
+        assert!(
+            format!("{e:#}").contains("3 entries with the archives it is part of"),
+            "{e:#}"
+        );
+    }
+
+    #[test]
+    fn nested_archives_may_not_expand_the_whole_beyond_the_ratio() {
+        // 2 MiB of 3-bit noise deflates about 2.6-fold: below a ratio limit of 3 for the
+        // entry, above it for the whole (the stored inner archive plus what it unpacks).
+        let mut z = 1u64;
+        let noise: Vec<u8> = (0..2 << 20)
+            .map(|_| {
+                z = z
+                    .wrapping_mul(6364136223846793005)
+                    .wrapping_add(1442695040888963407);
+                (z >> 61) as u8
+            })
+            .collect();
+        let inner = archive(&[("n.bin", &noise)], zip::CompressionMethod::Deflated);
+        let outer = archive(&[("inner.zip", &inner)], zip::CompressionMethod::Stored);
+        let ratio = noise.len() as f64 / inner.len() as f64;
+        assert!((2.0..3.0).contains(&ratio), "{ratio}");
+        let limits = ArchiveLimits {
+            max_ratio: 3.0,
+            ..ArchiveLimits::DEFAULT
+        };
+        let dir = tempfile::tempdir().unwrap();
+        assert!(unpack(Cursor::new(&inner), &dir.path().join("alone"), &limits).is_ok());
+        let mut used = Unpacked::default();
+        unpack_counted(
+            Cursor::new(&outer),
+            &dir.path().join("o"),
+            &limits,
+            &mut used,
+        )
+        .unwrap();
+        let e = unpack_counted(
+            Cursor::new(&inner),
+            &dir.path().join("i"),
+            &limits,
+            &mut used,
+        )
+        .unwrap_err();
+        let text = format!("{e:#}");
+        assert!(
+            text.contains(
+                "the archives inside it unpack to more than 3 times the size of the outer archive"
+            ) && text.contains("--max-ratio"),
+            "{text}"
+        );
+    }
 }

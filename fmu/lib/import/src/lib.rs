@@ -15,9 +15,11 @@ pub mod instance;
 pub mod library;
 pub mod model_description;
 pub mod slave;
+pub mod watchdog;
 
 pub use archive::{
-    ArchiveLimits, OpenedFmu, PLATFORM, PLATFORM_3, file_uri, open, open_with, set_limits,
+    ArchiveLimits, OpenedFmu, PLATFORM, PLATFORM_3, Unpacked, file_uri, open, open_counted,
+    open_with, set_limits,
 };
 pub use built::{built_library, target_dir};
 pub use fmi3::{Fmi3Instance, Fmi3Library, StepOutcome};

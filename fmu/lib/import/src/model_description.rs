@@ -433,6 +433,29 @@ pub struct ModelDescription {
     pub initial_unknowns: Vec<Unknown>,
 }
 
+/// A modelIdentifier names a shared library file and prefixes its C functions, so it must
+/// be a C identifier and can never be a path: checked when the description is read, for
+/// every interface (Co-Simulation, Model Exchange; FMI 3.0's ScheduledExecution too), so
+/// no library is ever looked up by a name that is not one.
+pub fn check_identifier(id: &str) -> Result<()> {
+    let ok = !id.is_empty()
+        && id.len() <= 200
+        && id.bytes().all(|b| b.is_ascii_alphanumeric() || b == b'_')
+        && !id.as_bytes()[0].is_ascii_digit();
+    if !ok {
+        bail!(
+            "modelIdentifier {id:?} is not a plain identifier (letters, digits and _, not \
+             starting with a digit, at most 200): refusing to load a library by that name"
+        );
+    }
+    Ok(())
+}
+
+fn plain_identifier(id: String) -> Result<String> {
+    check_identifier(&id)?;
+    Ok(id)
+}
+
 impl ModelDescription {
     /// The continuous states (ModelStructure/Derivatives order): for each, the index in
     /// [`ModelDescription::variables`] of the state and of its derivative.
@@ -698,7 +721,7 @@ impl Parser {
             }
             "CoSimulation" if self.parent() == Some("fmiModelDescription") => {
                 self.md.co_simulation = Some(CoSimulation {
-                    model_identifier: a.required("modelIdentifier")?,
+                    model_identifier: plain_identifier(a.required("modelIdentifier")?)?,
                     needs_execution_tool: a.flag("needsExecutionTool")?,
                     can_handle_variable_communication_step_size: a
                         .flag("canHandleVariableCommunicationStepSize")?,
@@ -723,9 +746,14 @@ impl Parser {
                 });
             }
             "ModelExchange" if self.parent() == Some("fmiModelDescription") => {
-                self.md.model_exchange_identifier = Some(a.required("modelIdentifier")?);
+                self.md.model_exchange_identifier =
+                    Some(plain_identifier(a.required("modelIdentifier")?)?);
                 self.md.model_exchange_provides_directional_derivative =
                     a.flag(self.directional_derivative_flag())?;
+            }
+            // Not supported as an interface, but its library name is checked like the others.
+            "ScheduledExecution" if self.parent() == Some("fmiModelDescription") => {
+                plain_identifier(a.required("modelIdentifier")?)?;
             }
             // FMI 3.0 type definitions: the type element is the definition.
             "Float64Type" | "Float32Type" | "Int32Type" | "BooleanType" | "StringType"

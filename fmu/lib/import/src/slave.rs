@@ -79,6 +79,22 @@ impl SlaveLibrary {
         })
     }
 
+    /// Loads the FMU's Model Exchange library (its own modelIdentifier, which may differ
+    /// from the Co-Simulation one), checked first by [`OpenedFmu::model_exchange_library`].
+    pub fn load_model_exchange(fmu: &OpenedFmu) -> Result<SlaveLibrary, ImportError> {
+        let path = fmu
+            .model_exchange_library()
+            .map_err(|e| ImportError::Load {
+                path: fmu.root.clone(),
+                reason: format!("{e:#}"),
+            })?;
+        Ok(if fmu.model_description.fmi_version == "3.0" {
+            SlaveLibrary::V3(Arc::new(Fmi3Library::load(&path)?))
+        } else {
+            SlaveLibrary::V2(Arc::new(Fmi2Library::load(&path)?))
+        })
+    }
+
     /// A new Co-Simulation instance (or, with `options.model_exchange`, Model Exchange).
     pub fn instantiate(
         &self,
@@ -87,6 +103,11 @@ impl SlaveLibrary {
         options: InstantiateOptions,
     ) -> Result<Slave, ImportError> {
         let md = &fmu.model_description;
+        let _call = crate::watchdog::call(match self {
+            SlaveLibrary::V2(_) => &"fmi2Instantiate",
+            SlaveLibrary::V3(_) if options.model_exchange => &"fmi3InstantiateModelExchange",
+            SlaveLibrary::V3(_) => &"fmi3InstantiateCoSimulation",
+        });
         match self {
             SlaveLibrary::V3(library) => {
                 let instance = Fmi3Instance::instantiate(
@@ -120,6 +141,19 @@ impl SlaveLibrary {
 }
 
 impl Slave {
+    /// Marks a call for the watchdog, named as the standard of this instance names it.
+    #[inline]
+    fn watched(
+        &self,
+        fmi2: &'static &'static str,
+        fmi3: &'static &'static str,
+    ) -> crate::watchdog::Call {
+        crate::watchdog::call(match self {
+            Slave::V2(_) => fmi2,
+            Slave::V3(_) => fmi3,
+        })
+    }
+
     /// Loads the FMU's library and instantiates it for Co-Simulation, by the standard its
     /// model description names.
     pub fn instantiate(
@@ -153,6 +187,7 @@ impl Slave {
         start: f64,
         stop: Option<f64>,
     ) -> Result<(), ImportError> {
+        let _call = self.watched(&"fmi2SetupExperiment", &"fmi3EnterInitializationMode");
         match self {
             Slave::V2(i) => i.setup_experiment(tolerance, start, stop),
             Slave::V3(s) => {
@@ -168,6 +203,10 @@ impl Slave {
 
     /// EnterInitializationMode (FMI 3.0: with the experiment of [`Self::setup_experiment`]).
     pub fn enter_initialization_mode(&self) -> Result<(), ImportError> {
+        let _call = self.watched(
+            &"fmi2EnterInitializationMode",
+            &"fmi3EnterInitializationMode",
+        );
         match self {
             Slave::V2(i) => i.enter_initialization_mode(),
             Slave::V3(s) => {
@@ -180,6 +219,7 @@ impl Slave {
 
     /// ExitInitializationMode.
     pub fn exit_initialization_mode(&self) -> Result<(), ImportError> {
+        let _call = self.watched(&"fmi2ExitInitializationMode", &"fmi3ExitInitializationMode");
         match self {
             Slave::V2(i) => i.exit_initialization_mode(),
             Slave::V3(s) => s.instance.exit_initialization_mode(),
@@ -188,6 +228,7 @@ impl Slave {
 
     /// Terminate.
     pub fn terminate(&self) -> Result<(), ImportError> {
+        let _call = self.watched(&"fmi2Terminate", &"fmi3Terminate");
         match self {
             Slave::V2(i) => i.terminate(),
             Slave::V3(s) => s.instance.terminate(),
@@ -196,6 +237,7 @@ impl Slave {
 
     /// Reset.
     pub fn reset(&self) -> Result<(), ImportError> {
+        let _call = self.watched(&"fmi2Reset", &"fmi3Reset");
         match self {
             Slave::V2(i) => i.reset(),
             Slave::V3(s) => s.instance.reset(),
@@ -204,6 +246,7 @@ impl Slave {
 
     /// Real (Float64) values.
     pub fn get_real(&self, vrs: &[u32], out: &mut [f64]) -> Result<(), ImportError> {
+        let _call = self.watched(&"fmi2GetReal", &"fmi3GetFloat64");
         match self {
             Slave::V2(i) => i.get_real(vrs, out),
             Slave::V3(s) => s.instance.get_float64(vrs, out),
@@ -212,6 +255,7 @@ impl Slave {
 
     /// Sets Real (Float64) values.
     pub fn set_real(&self, vrs: &[u32], values: &[f64]) -> Result<(), ImportError> {
+        let _call = self.watched(&"fmi2SetReal", &"fmi3SetFloat64");
         match self {
             Slave::V2(i) => i.set_real(vrs, values),
             Slave::V3(s) => s.instance.set_float64(vrs, values),
@@ -220,6 +264,7 @@ impl Slave {
 
     /// Integer and enumeration values (FMI 3.0: Int32, and Int64 for enumerations).
     pub fn get_integer(&self, vrs: &[u32], out: &mut [i32]) -> Result<(), ImportError> {
+        let _call = self.watched(&"fmi2GetInteger", &"fmi3GetInt32");
         match self {
             Slave::V2(i) => i.get_integer(vrs, out),
             Slave::V3(s) => {
@@ -243,6 +288,7 @@ impl Slave {
 
     /// Sets Integer and enumeration values (FMI 3.0: Int32, and Int64 for enumerations).
     pub fn set_integer(&self, vrs: &[u32], values: &[i32]) -> Result<(), ImportError> {
+        let _call = self.watched(&"fmi2SetInteger", &"fmi3SetInt32");
         match self {
             Slave::V2(i) => i.set_integer(vrs, values),
             Slave::V3(s) => {
@@ -260,6 +306,7 @@ impl Slave {
 
     /// Boolean values.
     pub fn get_boolean(&self, vrs: &[u32], out: &mut [bool]) -> Result<(), ImportError> {
+        let _call = self.watched(&"fmi2GetBoolean", &"fmi3GetBoolean");
         match self {
             Slave::V2(i) => i.get_boolean(vrs, out),
             Slave::V3(s) => s.instance.get_boolean(vrs, out),
@@ -268,6 +315,7 @@ impl Slave {
 
     /// Sets Boolean values.
     pub fn set_boolean(&self, vrs: &[u32], values: &[bool]) -> Result<(), ImportError> {
+        let _call = self.watched(&"fmi2SetBoolean", &"fmi3SetBoolean");
         match self {
             Slave::V2(i) => i.set_boolean(vrs, values),
             Slave::V3(s) => s.instance.set_boolean(vrs, values),
@@ -276,6 +324,7 @@ impl Slave {
 
     /// String values.
     pub fn get_string(&self, vrs: &[u32]) -> Result<Vec<String>, ImportError> {
+        let _call = self.watched(&"fmi2GetString", &"fmi3GetString");
         match self {
             Slave::V2(i) => i.get_string(vrs),
             Slave::V3(s) => s.instance.get_string(vrs),
@@ -284,6 +333,7 @@ impl Slave {
 
     /// Sets String values.
     pub fn set_string(&self, vrs: &[u32], values: &[&str]) -> Result<(), ImportError> {
+        let _call = self.watched(&"fmi2SetString", &"fmi3SetString");
         match self {
             Slave::V2(i) => i.set_string(vrs, values),
             Slave::V3(s) => s.instance.set_string(vrs, values),
@@ -292,6 +342,7 @@ impl Slave {
 
     /// DoStep from `t` over `h` (s).
     pub fn do_step(&self, t: f64, h: f64) -> Result<StepEnd, ImportError> {
+        let _call = self.watched(&"fmi2DoStep", &"fmi3DoStep");
         match self {
             Slave::V2(i) => match i.do_step(t, h, true)? {
                 Fmi2Status::Ok | Fmi2Status::Warning => Ok(StepEnd::Complete),
@@ -334,6 +385,10 @@ impl Slave {
         seed: &[f64],
         out: &mut [f64],
     ) -> Result<(), ImportError> {
+        let _call = self.watched(
+            &"fmi2GetDirectionalDerivative",
+            &"fmi3GetDirectionalDerivative",
+        );
         match self {
             Slave::V2(i) => i.get_directional_derivative(unknown, known, seed, out),
             Slave::V3(s) => s
@@ -344,6 +399,10 @@ impl Slave {
 
     /// Model Exchange: EnterContinuousTimeMode.
     pub fn enter_continuous_time_mode(&self) -> Result<(), ImportError> {
+        let _call = self.watched(
+            &"fmi2EnterContinuousTimeMode",
+            &"fmi3EnterContinuousTimeMode",
+        );
         match self {
             Slave::V2(i) => i.enter_continuous_time_mode(),
             Slave::V3(s) => s.instance.enter_continuous_time_mode(),
@@ -352,6 +411,7 @@ impl Slave {
 
     /// Model Exchange: fmi2NewDiscreteStates / fmi3UpdateDiscreteStates.
     pub fn update_discrete_states(&self) -> Result<EventInfo, ImportError> {
+        let _call = self.watched(&"fmi2NewDiscreteStates", &"fmi3UpdateDiscreteStates");
         match self {
             Slave::V2(i) => i.new_discrete_states(),
             Slave::V3(s) => s.instance.update_discrete_states(),
@@ -360,6 +420,7 @@ impl Slave {
 
     /// Model Exchange: SetTime.
     pub fn set_time(&self, time: f64) -> Result<(), ImportError> {
+        let _call = self.watched(&"fmi2SetTime", &"fmi3SetTime");
         match self {
             Slave::V2(i) => i.set_time(time),
             Slave::V3(s) => s.instance.set_time(time),
@@ -368,6 +429,7 @@ impl Slave {
 
     /// Model Exchange: SetContinuousStates.
     pub fn set_continuous_states(&self, x: &[f64]) -> Result<(), ImportError> {
+        let _call = self.watched(&"fmi2SetContinuousStates", &"fmi3SetContinuousStates");
         match self {
             Slave::V2(i) => i.set_continuous_states(x),
             Slave::V3(s) => s.instance.set_continuous_states(x),
@@ -376,6 +438,7 @@ impl Slave {
 
     /// Model Exchange: GetContinuousStates.
     pub fn get_continuous_states(&self, out: &mut [f64]) -> Result<(), ImportError> {
+        let _call = self.watched(&"fmi2GetContinuousStates", &"fmi3GetContinuousStates");
         match self {
             Slave::V2(i) => i.get_continuous_states(out),
             Slave::V3(s) => s.instance.get_continuous_states(out),
@@ -384,6 +447,7 @@ impl Slave {
 
     /// Model Exchange: GetDerivatives / GetContinuousStateDerivatives.
     pub fn get_derivatives(&self, out: &mut [f64]) -> Result<(), ImportError> {
+        let _call = self.watched(&"fmi2GetDerivatives", &"fmi3GetContinuousStateDerivatives");
         match self {
             Slave::V2(i) => i.get_derivatives(out),
             Slave::V3(s) => s.instance.get_derivatives(out),
@@ -393,6 +457,7 @@ impl Slave {
     /// The instance's FMU state as bytes (FMI 2.0: fmi2GetFMUstate +
     /// fmi2SerializeFMUstate + fmi2FreeFMUstate; FMI 3.0: the same three of fmi3).
     pub fn serialized_state(&self) -> Result<Vec<u8>, ImportError> {
+        let _call = self.watched(&"fmi2SerializeFMUstate", &"fmi3SerializeFMUState");
         match self {
             Slave::V2(i) => {
                 let state = i.get_fmu_state()?;
@@ -407,6 +472,7 @@ impl Slave {
 
     /// Continues from bytes of [`Self::serialized_state`] (deserialize, set, free).
     pub fn restore_serialized_state(&self, bytes: &[u8]) -> Result<(), ImportError> {
+        let _call = self.watched(&"fmi2DeSerializeFMUstate", &"fmi3DeserializeFMUState");
         match self {
             Slave::V2(i) => {
                 let state = i.deserialize_fmu_state(bytes)?;
