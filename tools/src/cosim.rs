@@ -112,6 +112,9 @@ pub fn cosimulate_to(spec: &CosimSpec, sink: &mut dyn RowSink) -> Result<EndReas
         spec.wire_by_name,
     )?;
     master.set_scheme(spec.scheme);
+    for w in master.warnings() {
+        crate::warning!("{w}");
+    }
     let mut start_values = Vec::new();
     let mut recorders = Vec::new();
     for c in &spec.components {
@@ -144,6 +147,7 @@ pub fn cosimulate_to(spec: &CosimSpec, sink: &mut dyn RowSink) -> Result<EndReas
     };
 
     let mut ended = EndReason::StopTime;
+    twr_import::watchdog::set_context("the co-simulation run");
     for k in 0..=steps {
         let t = spec.start_time + k as f64 * spec.step;
         master.propagate(t)?;

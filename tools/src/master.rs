@@ -228,6 +228,106 @@ fn split(path: &str) -> Result<(&str, &str)> {
         .ok_or_else(|| anyhow!("\"{path}\" is not COMPONENT.VARIABLE"))
 }
 
+/// A variable of a component: (component index, value reference).
+type Port = (usize, u32);
+
+/// The warnings of a wiring: outputs connected to their own component's inputs, and the
+/// algebraic loops: cycles through connections (output -> input) and direct feedthrough
+/// inside a component (input -> output, from ModelStructure: an output without a
+/// `dependencies` attribute depends on every input).
+fn loop_warnings(components: &[(String, &OpenedFmu)], wires: &[Wire]) -> Vec<String> {
+    let mut warnings = Vec::new();
+    let name = |c: usize, vr: u32, causality: Causality| {
+        let md = &components[c].1.model_description;
+        md.variables
+            .iter()
+            .find(|v| v.value_reference == vr && v.causality == causality)
+            .map_or_else(
+                || "?".to_owned(),
+                |v| format!("{}.{}", components[c].0, v.name),
+            )
+    };
+    // Connections out of each (component, output vr): the inputs they feed.
+    let mut feeds: HashMap<Port, Vec<Port>> = HashMap::new();
+    for w in wires {
+        if let Source::Output { component, vr, .. } = w.source {
+            if component == w.component {
+                warnings.push(format!(
+                    "{} is connected to {}, an input of its own component",
+                    name(component, vr, Causality::Output),
+                    name(w.component, w.vr, Causality::Input)
+                ));
+            }
+            feeds
+                .entry((component, vr))
+                .or_default()
+                .push((w.component, w.vr));
+        }
+    }
+    // The outputs of component c that depend directly on its input `vr`.
+    let feedthrough = |c: usize, vr: u32| -> Vec<u32> {
+        let md = &components[c].1.model_description;
+        let Some(input) = md
+            .variables
+            .iter()
+            .position(|v| v.value_reference == vr && v.causality == Causality::Input)
+        else {
+            return Vec::new();
+        };
+        md.outputs
+            .iter()
+            .filter(|u| {
+                u.dependencies
+                    .as_ref()
+                    .is_none_or(|d| d.contains(&(input + 1)))
+            })
+            .filter_map(|u| md.variables.get(u.index - 1))
+            .map(|v| v.value_reference)
+            .collect()
+    };
+    // Depth-first search over inputs; a path that comes back to an input on the stack is
+    // a loop, reported once (by its smallest input).
+    let inputs: Vec<Port> = {
+        let mut v: Vec<Port> = feeds.values().flatten().copied().collect();
+        v.sort_unstable();
+        v.dedup();
+        v
+    };
+    let mut reported: HashSet<Vec<Port>> = HashSet::new();
+    for &start in &inputs {
+        // Paths from `start`, each ending at the input it reached.
+        let mut stack: Vec<Vec<Port>> = vec![vec![start]];
+        let mut seen: HashSet<Port> = HashSet::new();
+        while let Some(path) = stack.pop() {
+            let at = *path.last().expect("a path is never empty");
+            for out in feedthrough(at.0, at.1) {
+                for &next in feeds.get(&(at.0, out)).into_iter().flatten() {
+                    if next == start {
+                        let mut key = path.clone();
+                        key.sort_unstable();
+                        if reported.insert(key) {
+                            let mut text: Vec<String> = path
+                                .iter()
+                                .map(|&(c, vr)| name(c, vr, Causality::Input))
+                                .collect();
+                            text.push(name(start.0, start.1, Causality::Input));
+                            warnings.push(format!(
+                                "an algebraic loop: {} (each input reaches the next through a direct feedthrough and a connection); the master does not iterate it, so one value in it lags one communication step",
+                                text.join(" -> ")
+                            ));
+                        }
+                    } else if !path.contains(&next) && seen.insert(next) {
+                        let mut longer = path.clone();
+                        longer.push(next);
+                        stack.push(longer);
+                    }
+                }
+            }
+        }
+    }
+    warnings
+}
+
 /// One component of a [`Master`].
 pub struct Component<'a> {
     /// Instance name (`plant`, `controller`).
@@ -262,6 +362,8 @@ pub struct Master<'a> {
     batches: Vec<Batch>,
     /// Where each signal input's value sits: (batch, position), by "component.input".
     signal_slots: Vec<(String, usize, usize)>,
+    /// What the wiring does that a user should know (algebraic loops, self-connections).
+    warnings: Vec<String>,
     /// The instances have been initialized since they were created (a new run resets).
     used: bool,
     scheme: Scheme,
@@ -298,8 +400,16 @@ impl<'a> Master<'a> {
             .collect();
         let md_of = |i: usize| &components[i].1.model_description;
 
+        for (i, (name, _)) in components.iter().enumerate() {
+            if components[..i].iter().any(|(n, _)| n == name) {
+                bail!("two components are named \"{name}\": component names must be unique");
+            }
+        }
         let mut wires: Vec<Wire> = Vec::new();
         let mut wired: HashSet<(usize, u32)> = HashSet::new();
+        // Who drives each input explicitly (a connection or a signal), for the refusal of
+        // a second driver.
+        let mut drivers: HashMap<(usize, u32), String> = HashMap::new();
         let mut add =
             |wires: &mut Vec<Wire>, component: usize, input: &str, source: Source| -> Result<()> {
                 let v = md_of(component)
@@ -337,10 +447,26 @@ impl<'a> Master<'a> {
                 )
             })
         };
+        let mut explicit = |t: usize, input: &str, driver: String| -> Result<()> {
+            let vr = md_of(t)
+                .find(input)
+                .filter(|v| v.causality == Causality::Input)
+                .map(|v| v.value_reference);
+            if let Some(vr) = vr
+                && let Some(first) = drivers.insert((t, vr), driver.clone())
+            {
+                bail!(
+                    "input {}.{input} is driven twice (by {first} and by {driver}): an input has one source",
+                    components[t].0
+                );
+            }
+            Ok(())
+        };
         for (from, to) in connections {
             let (fc, fv) = split(from)?;
             let (tc, tv) = split(to)?;
             let (f, t) = (component(fc)?, component(tc)?);
+            explicit(t, tv, format!("the connection from {from}"))?;
             let out = md_of(f)
                 .find(fv)
                 .filter(|v| v.causality == Causality::Output)
@@ -355,6 +481,21 @@ impl<'a> Master<'a> {
                         crate::suggest::did_you_mean(fv, outputs)
                     )
                 })?;
+            // Values pass unconverted: a connection between different units is refused.
+            if let Some(input) = md_of(t)
+                .find(tv)
+                .filter(|v| v.causality == Causality::Input)
+            {
+                let unit = |i: usize, v| md_of(i).unit_of(v).filter(|u| !u.is_empty());
+                if let (Some(a), Some(b)) = (unit(f, out), unit(t, input))
+                    && a != b
+                {
+                    bail!(
+                        "the connection {from} -> {to} joins an output in {a} to an input in {b}: \
+                         the master passes values unconverted, so the units must be the same"
+                    );
+                }
+            }
             let source = Source::Output {
                 component: f,
                 vr: out.value_reference,
@@ -364,6 +505,7 @@ impl<'a> Master<'a> {
         }
         for (to, signal) in signals {
             let (tc, tv) = split(to)?;
+            explicit(component(tc)?, tv, "a signal".to_owned())?;
             add(
                 &mut wires,
                 component(tc)?,
@@ -409,6 +551,7 @@ impl<'a> Master<'a> {
                 crate::detail!("twr: connection {}", describe(components, w));
             }
         }
+        let warnings = loop_warnings(components, &wires);
         let (batches, signal_slots) = batches(wires)?;
 
         let mut live = Vec::new();
@@ -425,10 +568,18 @@ impl<'a> Master<'a> {
             components: live,
             batches,
             signal_slots,
+            warnings,
             used: false,
             scheme: Scheme::GaussSeidel,
             stepped: false,
         })
+    }
+
+    /// What the wiring does that a user should know: each algebraic loop (a cycle of
+    /// connections and direct feedthroughs, which this master does not iterate) and each
+    /// output connected to an input of its own component.
+    pub fn warnings(&self) -> &[String] {
+        &self.warnings
     }
 
     /// Uses `scheme` from the next run on.

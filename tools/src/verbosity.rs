@@ -40,3 +40,11 @@ macro_rules! detail {
         }
     };
 }
+
+/// `eprintln!` of `twr: warning: ...`, always.
+#[macro_export]
+macro_rules! warning {
+    ($($arg:tt)*) => {
+        eprintln!("twr: warning: {}", format_args!($($arg)*));
+    };
+}

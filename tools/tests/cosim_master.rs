@@ -100,3 +100,122 @@ fn connections_of_different_types_and_unknown_recorded_outputs_are_refused() {
     assert_eq!(t.names[..2], ["time", "plant.theta"]);
     assert!(t.names.iter().any(|n| n == "controller.T"));
 }
+
+#[test]
+fn wiring_refuses_two_sources_and_two_names_and_reports_loops() {
+    use twr_tools::master::Master;
+    let dir = common::fmu_dir();
+    let plant = twr_import::open(&dir.join("TwrPlant.fmu")).unwrap();
+    let controller = twr_import::open(&dir.join("TwrBaseline.fmu")).unwrap();
+    let components = [
+        ("plant".to_owned(), &plant),
+        ("controller".to_owned(), &controller),
+    ];
+    let c = |a: &str, b: &str| (a.to_owned(), b.to_owned());
+    let wired = |connections: &[(String, String)], signals: &[(String, Signal)]| {
+        Master::wired(&components, connections, signals, true).map(|m| m.warnings().to_vec())
+    };
+    // The by-name wiring of our pair has no loop and no self-connection.
+    assert_eq!(wired(&[], &[]).unwrap(), Vec::<String>::new());
+    // One input, two drivers (two connections, or a connection and a signal): refused.
+    let e = wired(
+        &[
+            c("plant.theta", "controller.theta"),
+            c("plant.x", "controller.theta"),
+        ],
+        &[],
+    )
+    .err()
+    .unwrap();
+    assert!(
+        e.to_string()
+            .contains("input controller.theta is driven twice (by the connection from plant.theta and by the connection from plant.x)"),
+        "{e}"
+    );
+    let e = wired(
+        &[c("plant.x_dot", "controller.v_ref")],
+        &[("controller.v_ref".into(), Signal::Constant(0.1))],
+    )
+    .err()
+    .unwrap();
+    assert!(e.to_string().contains("driven twice"), "{e}");
+    // A controller unpacked and edited so that the units allow the connections below
+    // (speed_error_integral in m/s, theta in N).
+    let edited = tempfile::tempdir().unwrap();
+    let archive = std::fs::File::open(dir.join("TwrBaseline.fmu")).unwrap();
+    zip::ZipArchive::new(archive)
+        .unwrap()
+        .extract(edited.path())
+        .unwrap();
+    let md_path = edited.path().join("modelDescription.xml");
+    let xml = std::fs::read_to_string(&md_path).unwrap();
+    let at = xml.find(r#"name="speed_error_integral""#).unwrap();
+    let unit = at + xml[at..].find(r#"unit="m""#).unwrap();
+    let xml = format!(
+        "{}unit=\"m/s\"{}",
+        &xml[..unit],
+        &xml[unit + r#"unit="m""#.len()..]
+    );
+    let at = xml.find(r#"name="theta""#).unwrap();
+    let unit = at + xml[at..].find(r#"unit="rad""#).unwrap();
+    let xml = format!(
+        "{}unit=\"N\"{}",
+        &xml[..unit],
+        &xml[unit + r#"unit="rad""#.len()..]
+    );
+    std::fs::write(&md_path, xml).unwrap();
+    let looped = twr_import::open(edited.path()).unwrap();
+    // The normal force depends on the torque at once, and the controller's torque on its
+    // pitch input: N -> theta closes an algebraic loop.
+    let edited_pair = [
+        ("plant".to_owned(), &plant),
+        ("controller".to_owned(), &looped),
+    ];
+    let warnings = Master::wired(&edited_pair, &[c("plant.N", "controller.theta")], &[], true)
+        .unwrap()
+        .warnings()
+        .to_vec();
+    assert_eq!(warnings.len(), 1, "{warnings:?}");
+    assert!(
+        warnings[0].starts_with("an algebraic loop: ")
+            && warnings[0].contains("controller.theta")
+            && warnings[0].contains("plant.T"),
+        "{warnings:?}"
+    );
+    // An output into its own component's input.
+    // An output into its own component's input.
+    let warnings = Master::wired(
+        &[("controller".to_owned(), &looped)],
+        &[c("controller.speed_error_integral", "controller.v_ref")],
+        &[],
+        false,
+    )
+    .unwrap()
+    .warnings()
+    .to_vec();
+    assert_eq!(
+        warnings,
+        [
+            "controller.speed_error_integral is connected to controller.v_ref, an input of its own component"
+        ],
+    );
+    // Different units: refused (values pass unconverted).
+    let e = wired(&[c("plant.x", "controller.theta")], &[])
+        .err()
+        .unwrap();
+    assert!(
+        e.to_string()
+            .contains("joins an output in m to an input in rad"),
+        "{e}"
+    );
+    // Two components of one name.
+    let twice = [
+        ("plant".to_owned(), &plant),
+        ("plant".to_owned(), &controller),
+    ];
+    let e = Master::wired(&twice, &[], &[], true).err().unwrap();
+    assert!(
+        e.to_string().contains("two components are named \"plant\""),
+        "{e}"
+    );
+}
