@@ -1,6 +1,7 @@
-//! `twr linearize`: the linear model ẋ = A x + B u, y = C x + D u of any FMI 2.0 FMU at
-//! an operating point, from fmi2GetDirectionalDerivative where the FMU provides it and by
-//! central differences otherwise.
+//! `twr linearize`: the linear model ẋ = A x + B u, y = C x + D u of any FMI 2.0 or 3.0
+//! FMU at an operating point, from GetDirectionalDerivative where the FMU provides it
+//! (spot-checked against central differences: a disagreement is a warning) and by central
+//! differences otherwise. Every value judged is finite, or the linearization is refused.
 //!
 //! With Model Exchange the states are the FMU's continuous states (ModelStructure/
 //! Derivatives), u its Real inputs, y its continuous Real outputs; a Co-Simulation-only
@@ -10,15 +11,15 @@
 use std::fmt::Write as _;
 use std::fs;
 use std::path::{Path, PathBuf};
-use std::sync::Arc;
 
 use anyhow::{Context, Result, anyhow, bail};
 use nalgebra::{DMatrix, DVector};
 use serde::Serialize;
 use twr_import::model_description::{BaseType, Causality, ModelDescription, Variability};
-use twr_import::{Fmi2Instance, Fmi2Library, InstantiateOptions, OpenedFmu, PLATFORM};
+use twr_import::{InstantiateOptions, OpenedFmu, Slave, SlaveLibrary};
 
 use crate::simulate::{StartValue, settable_variable};
+use twr_model::NanMax;
 
 /// Where the linearization is taken.
 #[derive(Clone, Debug, PartialEq)]
@@ -87,6 +88,8 @@ pub struct LinearizeOptions {
 pub struct Linearization {
     /// modelName.
     pub model: String,
+    /// fmiVersion ("2.0" or "3.0").
+    pub fmi_version: String,
     /// "ModelExchange" or "CoSimulation".
     pub interface: &'static str,
     /// How A, B, C, D were obtained.
@@ -111,6 +114,8 @@ pub struct Linearization {
     pub C: Vec<Vec<f64>>,
     /// ∂y/∂u.
     pub D: Vec<Vec<f64>>,
+    /// What a user should know (directional derivatives that disagree with differences).
+    pub warnings: Vec<String>,
 }
 
 fn rows(m: &DMatrix<f64>) -> Vec<Vec<f64>> {
@@ -168,16 +173,48 @@ impl Signals {
 
 /// An instance at its operating point, and how to differentiate it there.
 struct Point<'a> {
-    instance: &'a Fmi2Instance,
+    instance: &'a Slave,
     signals: &'a Signals,
     model_exchange: bool,
     x: Vec<f64>,
     u: Vec<f64>,
 }
 
+/// Refuses a non-finite value among `values` (named by `names`, with `what` saying
+/// which of the FMU's results they are): a NaN must never pass as a number.
+fn finite(values: &[f64], names: impl Fn(usize) -> String, what: &str) -> Result<()> {
+    match values.iter().position(|v| !v.is_finite()) {
+        Some(i) => bail!(
+            "{what} {} = {}: not a finite number, so nothing can be judged from it",
+            names(i),
+            values[i]
+        ),
+        None => Ok(()),
+    }
+}
+
 impl Point<'_> {
     fn input_vrs(&self) -> Vec<u32> {
         self.signals.inputs.iter().map(|(_, vr)| *vr).collect()
+    }
+
+    fn output_vrs(&self) -> Vec<u32> {
+        self.signals.outputs.iter().map(|(_, vr)| *vr).collect()
+    }
+
+    /// The name of state or input j (a column of [A B]).
+    fn column_name(&self, j: usize) -> &str {
+        let n = self.x.len();
+        if j < n {
+            &self.signals.states[j].0
+        } else {
+            &self.signals.inputs[j - n].0
+        }
+    }
+
+    /// The name of derivative i (a row of [A B]).
+    fn derivative_name(&self, i: usize) -> String {
+        format!("der({})", self.signals.states[i].0)
     }
 
     /// Moves the instance to (x, u).
@@ -189,16 +226,21 @@ impl Point<'_> {
         Ok(())
     }
 
-    /// (derivatives, outputs) at (x, u).
+    /// (derivatives, outputs) at (x, u), every value finite.
     fn evaluate(&self, x: &[f64], u: &[f64]) -> Result<(Vec<f64>, Vec<f64>)> {
         self.go(x, u)?;
         let mut d = vec![0.0; self.signals.derivatives.len()];
         if self.model_exchange && !d.is_empty() {
             self.instance.get_derivatives(&mut d)?;
         }
-        let vrs: Vec<u32> = self.signals.outputs.iter().map(|(_, vr)| *vr).collect();
-        let mut y = vec![0.0; vrs.len()];
-        self.instance.get_real(&vrs, &mut y)?;
+        let mut y = vec![0.0; self.signals.outputs.len()];
+        self.instance.get_real(&self.output_vrs(), &mut y)?;
+        finite(&d, |i| self.derivative_name(i), "the FMU's derivative")?;
+        finite(
+            &y,
+            |i| self.signals.outputs[i].0.clone(),
+            "the FMU's output",
+        )?;
         Ok((d, y))
     }
 
@@ -225,10 +267,9 @@ impl Point<'_> {
                     }
                     Ok(out)
                 };
-                let outputs: Vec<u32> = self.signals.outputs.iter().map(|(_, vr)| *vr).collect();
                 Ok((
                     directional(&self.signals.derivatives)?,
-                    directional(&outputs)?,
+                    directional(&self.output_vrs())?,
                 ))
             }
             Method::FiniteDifferences => {
@@ -254,77 +295,187 @@ impl Point<'_> {
         }
     }
 
-    /// [A B; C D] (A: n×n, B: n×m, C: p×n, D: p×m).
+    /// [A B; C D] (A: n×n, B: n×m, C: p×n, D: p×m), every entry finite.
     fn jacobian(&self, method: Method) -> Result<(DMatrix<f64>, DMatrix<f64>)> {
         let (n, m, p) = (self.x.len(), self.u.len(), self.signals.outputs.len());
         let mut top = DMatrix::zeros(n, n + m);
         let mut bottom = DMatrix::zeros(p, n + m);
         for j in 0..n + m {
             let (d, y) = self.column(j, method)?;
+            let of = |what: &str| format!("{what} along {}", self.column_name(j));
+            finite(&d, |i| self.derivative_name(i), &of("the derivative of"))?;
+            finite(
+                &y,
+                |i| self.signals.outputs[i].0.clone(),
+                &of("the derivative of output"),
+            )?;
             top.set_column(j, &DVector::from_vec(d));
             bottom.set_column(j, &DVector::from_vec(y));
         }
         Ok((top, bottom))
     }
 
-    /// Newton's method on the derivatives over (states, inputs): the least-norm step
-    /// (pseudo-inverse of [A B]) each iteration.
+    /// Whether the derivatives `d` vanish at the point, judged per derivative in its own
+    /// units: |ẋ_i| is below 1e-12 of what a relative change of every state and input
+    /// makes of it (Σ_j |∂ẋ_i/∂z_j| max(1, |z_j|), from the Jacobian `top` = [A B]). A
+    /// derivative that no state or input changes is zero only if it is exactly 0: a
+    /// constant 1e7 is never an equilibrium, however large the states are.
+    fn vanishes(&self, d: &[f64], top: &DMatrix<f64>) -> bool {
+        let scale: Vec<f64> = self
+            .x
+            .iter()
+            .chain(&self.u)
+            .map(|z| z.abs().max(1.0))
+            .collect();
+        d.iter().enumerate().all(|(i, di)| {
+            let reach: f64 = (0..top.ncols()).map(|j| top[(i, j)].abs() * scale[j]).sum();
+            di.is_finite() && di.abs() <= 1e-12 * reach
+        })
+    }
+
+    /// The Newton step from (x, u) with derivatives `d` and Jacobian `top`: the
+    /// least-norm one (pseudo-inverse of [A B]).
+    fn newton_step(&self, d: &[f64], top: &DMatrix<f64>) -> Result<(Vec<f64>, Vec<f64>)> {
+        let n = self.x.len();
+        let step = top
+            .clone()
+            .pseudo_inverse(1e-12)
+            .map_err(|e| anyhow!("equilibrium: {e}"))?
+            * DVector::from_column_slice(d);
+        let (mut x, mut u) = (self.x.clone(), self.u.clone());
+        for (k, s) in step.iter().enumerate() {
+            if k < n {
+                x[k] -= s;
+            } else {
+                u[k - n] -= s;
+            }
+        }
+        Ok((x, u))
+    }
+
+    /// Newton's method on the derivatives over (states, inputs) until
+    /// [`Point::vanishes`], then a few more steps while they still shrink the largest
+    /// derivative (to rounding: Newton converges quadratically).
     fn seek_equilibrium(&mut self, method: Method) -> Result<()> {
         let n = self.x.len();
         if n == 0 {
             bail!("an equilibrium needs continuous states: this FMU has none (use --at start)");
         }
-        let mut residual = f64::INFINITY;
+        let largest = |d: &[f64]| {
+            d.iter()
+                .enumerate()
+                .map(|(i, v)| (i, v.abs()))
+                .max_by(|a, b| a.1.total_cmp(&b.1))
+                .unwrap_or((0, 0.0))
+        };
+        let mut worst = (0, f64::INFINITY);
         for _ in 0..50 {
             let (d, _) = self.evaluate(&self.x, &self.u)?;
-            let scale = self.x.iter().fold(1f64, |a, v| a.max(v.abs()));
-            residual = d.iter().fold(0f64, |a, v| a.max(v.abs()));
-            if residual <= 1e-12 * scale {
+            let (top, _) = self.jacobian(method)?;
+            worst = largest(&d);
+            if self.vanishes(&d, &top) && method == Method::DirectionalDerivatives {
+                // Judged again with differences: an FMU's directional derivatives can be
+                // wrong, and a wrong Jacobian makes any derivative look small.
+                let (differences, _) = self.jacobian(Method::FiniteDifferences)?;
+                if !self.vanishes(&d, &differences) {
+                    bail!(
+                        "no equilibrium near the start: {} = {}, which the FMU's directional derivatives call negligible but central differences do not (its directional derivatives may be wrong: try --finite-differences)",
+                        self.derivative_name(worst.0),
+                        worst.1
+                    );
+                }
+            }
+            if self.vanishes(&d, &top) {
+                let (mut d, mut top) = (d, top);
+                for _ in 0..3 {
+                    let (x, u) = self.newton_step(&d, &top)?;
+                    let Ok((next, _)) = self.evaluate(&x, &u) else {
+                        break;
+                    };
+                    if largest(&next).1 >= largest(&d).1 {
+                        break;
+                    }
+                    (self.x, self.u, d) = (x, u, next);
+                    top = self.jacobian(method)?.0;
+                }
                 self.go(&self.x, &self.u)?;
                 return Ok(());
             }
-            let (top, _) = self.jacobian(method)?;
-            let step = top
-                .pseudo_inverse(1e-12)
-                .map_err(|e| anyhow!("equilibrium: {e}"))?
-                * DVector::from_vec(d);
-            for (k, s) in step.iter().enumerate() {
-                if k < n {
-                    self.x[k] -= s;
-                } else {
-                    self.u[k - n] -= s;
-                }
+            let (x, u) = self.newton_step(&d, &top)?;
+            if x == self.x && u == self.u {
+                bail!(
+                    "no equilibrium near the start: {} = {} and no state or input changes it there",
+                    self.derivative_name(worst.0),
+                    worst.1
+                );
             }
-            if self.x.iter().chain(&self.u).any(|v| !v.is_finite()) {
+            if x.iter().chain(&u).any(|v| !v.is_finite()) {
                 break;
             }
+            (self.x, self.u) = (x, u);
         }
         bail!(
-            "no equilibrium found near the start: Newton's method did not converge (largest derivative {residual:e}); set a start closer to one"
+            "no equilibrium found near the start: Newton's method did not converge (largest derivative |{}| = {:e}); set a start closer to one",
+            self.derivative_name(worst.0),
+            worst.1
         )
+    }
+
+    /// Directional derivatives against central differences in a few columns (all up to
+    /// eight, else eight spread over [A B; C D]): a warning for each column where they
+    /// disagree beyond what differences can resolve.
+    fn spot_check(&self, top: &DMatrix<f64>, bottom: &DMatrix<f64>) -> Result<Vec<String>> {
+        let columns = top.ncols();
+        let picked: Vec<usize> = if columns <= 8 {
+            (0..columns).collect()
+        } else {
+            (0..8).map(|k| k * (columns - 1) / 7).collect()
+        };
+        let mut warnings = Vec::new();
+        for j in picked {
+            let (d, y) = self.column(j, Method::FiniteDifferences)?;
+            let exact: Vec<f64> = top
+                .column(j)
+                .iter()
+                .chain(bottom.column(j).iter())
+                .copied()
+                .collect();
+            let differences: Vec<f64> = d.into_iter().chain(y).collect();
+            let largest = differences.iter().map(|v| v.abs()).nan_max();
+            let bad = exact
+                .iter()
+                .zip(&differences)
+                .enumerate()
+                .find(|(_, (a, b))| {
+                    (*a - *b).abs() > 1e-4 * a.abs().max(b.abs()) + 1e-6 * largest + 1e-9
+                });
+            if let Some((i, (a, b))) = bad {
+                let n = self.x.len();
+                let row = if i < n {
+                    self.derivative_name(i)
+                } else {
+                    self.signals.outputs[i - n].0.clone()
+                };
+                warnings.push(format!(
+                    "the FMU's directional derivative of {row} along {} is {a:.6e}, central differences give {b:.6e}: its directional derivatives may be wrong (--finite-differences does not use them)",
+                    self.column_name(j)
+                ));
+            }
+        }
+        Ok(warnings)
     }
 }
 
-/// Linearizes the FMU at `options.at`.
+/// Linearizes the FMU (FMI 2.0 or 3.0; Model Exchange where it has the interface, else
+/// Co-Simulation) at `options.at`.
 pub fn linearize(fmu: &OpenedFmu, options: &LinearizeOptions) -> Result<Linearization> {
     let md = &fmu.model_description;
     let model_exchange = md.model_exchange_identifier.is_some();
+    // Every library is checked (a plain identifier, a regular ELF file) before it loads.
     let library = if model_exchange {
-        let id = md.model_exchange_identifier.as_deref().unwrap_or_default();
-        let path = fmu
-            .root
-            .join("binaries")
-            .join(PLATFORM)
-            .join(format!("{id}.so"));
-        if !fs::symlink_metadata(&path).is_ok_and(|m| m.is_file()) {
-            bail!(
-                "{}: binaries/{PLATFORM}/{id}.so (Model Exchange) is not a regular file",
-                md.model_name
-            );
-        }
-        Arc::new(Fmi2Library::load(&path)?)
+        SlaveLibrary::load_model_exchange(fmu)?
     } else {
-        Arc::new(Fmi2Library::load(&fmu.library_path)?)
+        SlaveLibrary::load(fmu)?
     };
     let provides = if model_exchange {
         md.model_exchange_provides_directional_derivative
@@ -345,20 +496,17 @@ pub fn linearize(fmu: &OpenedFmu, options: &LinearizeOptions) -> Result<Lineariz
         let v = settable_variable(md, name)?;
         pending.push((v.value_reference, StartValue::parse(md, v, text)?));
     }
-    let slave = twr_import::Slave::V2(Fmi2Instance::instantiate_with(
-        &library,
+    let instance = library.instantiate(
+        fmu,
         &md.model_name,
-        &md.guid,
-        &fmu.resource_uri,
         InstantiateOptions {
             model_exchange,
             ..InstantiateOptions::default()
         },
-    )?);
-    let instance = slave.as_fmi2().expect("an FMI 2.0 instance");
+    )?;
     let set_all = || -> Result<()> {
         for (vr, value) in &pending {
-            value.set(&slave, *vr)?;
+            value.set(&instance, *vr)?;
         }
         Ok(())
     };
@@ -370,7 +518,7 @@ pub fn linearize(fmu: &OpenedFmu, options: &LinearizeOptions) -> Result<Lineariz
     let mut x = vec![0.0; signals.states.len()];
     if model_exchange {
         for _ in 0..100 {
-            let info = instance.new_discrete_states()?;
+            let info = instance.update_discrete_states()?;
             if info.terminate_simulation {
                 bail!("{} ended the run at its first event", md.model_name);
             }
@@ -386,6 +534,8 @@ pub fn linearize(fmu: &OpenedFmu, options: &LinearizeOptions) -> Result<Lineariz
     let input_vrs: Vec<u32> = signals.inputs.iter().map(|(_, vr)| *vr).collect();
     let mut u = vec![0.0; input_vrs.len()];
     instance.get_real(&input_vrs, &mut u)?;
+    finite(&x, |i| signals.states[i].0.clone(), "the FMU's state")?;
+    finite(&u, |i| signals.inputs[i].0.clone(), "the FMU's input")?;
 
     match &options.at {
         OperatingPoint::Start | OperatingPoint::Equilibrium => {}
@@ -414,7 +564,7 @@ pub fn linearize(fmu: &OpenedFmu, options: &LinearizeOptions) -> Result<Lineariz
         }
     }
     let mut point = Point {
-        instance,
+        instance: &instance,
         signals: &signals,
         model_exchange,
         x,
@@ -426,11 +576,17 @@ pub fn linearize(fmu: &OpenedFmu, options: &LinearizeOptions) -> Result<Lineariz
     }
     let (x_dot, _) = point.evaluate(&point.x, &point.u)?;
     let (top, bottom) = point.jacobian(method)?;
+    let warnings = if method == Method::DirectionalDerivatives {
+        point.spot_check(&top, &bottom)?
+    } else {
+        Vec::new()
+    };
     let n = point.x.len();
     let m = point.u.len();
     let names = |v: &[(String, u32)]| v.iter().map(|(n, _)| n.clone()).collect::<Vec<_>>();
     Ok(Linearization {
         model: md.model_name.clone(),
+        fmi_version: md.fmi_version.clone(),
         interface: if model_exchange {
             "ModelExchange"
         } else {
@@ -447,6 +603,7 @@ pub fn linearize(fmu: &OpenedFmu, options: &LinearizeOptions) -> Result<Lineariz
         B: rows(&top.columns(n, m).into_owned()),
         C: rows(&bottom.columns(0, n).into_owned()),
         D: rows(&bottom.columns(n, m).into_owned()),
+        warnings,
     })
 }
 
@@ -458,6 +615,8 @@ impl Linearization {
             self.model,
             self.interface,
             match self.method {
+                Method::DirectionalDerivatives if self.fmi_version == "3.0" =>
+                    "fmi3GetDirectionalDerivative",
                 Method::DirectionalDerivatives => "fmi2GetDirectionalDerivative",
                 Method::FiniteDifferences => "central differences",
             }

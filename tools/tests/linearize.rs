@@ -209,3 +209,42 @@ fn a_controller_gives_d_and_errors_are_clear() {
     assert!("x=nan".parse::<OperatingPoint>().is_err());
     assert!("theta".parse::<OperatingPoint>().is_err());
 }
+
+#[test]
+fn the_fmi3_twin_linearizes_to_the_same_bits_and_its_derivatives_pass_the_spot_check() {
+    let fmi3 =
+        twr_import::open(&twr_tools::registry::fmi3_dir(common::fmu_dir()).join("TwrPlant.fmu"))
+            .unwrap();
+    let sets = [
+        ("preset", "chapter-4".to_owned()),
+        ("terrain", "incline".to_owned()),
+        ("slope", "0.1".to_owned()),
+    ];
+    let two = linearize(
+        &plant(),
+        &options(&sets, OperatingPoint::Equilibrium, false),
+    )
+    .unwrap();
+    let three = linearize(&fmi3, &options(&sets, OperatingPoint::Equilibrium, false)).unwrap();
+    assert_eq!(
+        (two.fmi_version.as_str(), three.fmi_version.as_str()),
+        ("2.0", "3.0")
+    );
+    assert_eq!(
+        (&two.x, &two.u, &two.A, &two.B),
+        (&three.x, &three.u, &three.A, &three.B)
+    );
+    assert!(three.to_text().contains("fmi3GetDirectionalDerivative"));
+    // Exact derivatives agree with differences: no warning.
+    assert!(
+        two.warnings.is_empty() && three.warnings.is_empty(),
+        "{:?}",
+        three.warnings
+    );
+    // At the equilibrium every derivative vanishes in its own units.
+    assert!(
+        three.x_dot.iter().all(|d| d.abs() < 1e-9),
+        "{:?}",
+        three.x_dot
+    );
+}
