@@ -23,9 +23,10 @@ use twr_control::{Baseline, BaselineParams, Controller, Lfbc, LfbcParams, Measur
 use twr_model::dopri5::Tolerance;
 use twr_model::stepper::{StepEnd, Stepper};
 use twr_model::terrain::{Kind, TerrainSpec};
-use twr_model::{Preset, Robot, State, TerrainKind};
+use twr_model::{NanMax, Preset, Robot, State, TerrainKind};
 
 use crate::cosim::{ComponentSpec, CosimSpec, Signal, cosimulate};
+use crate::limits;
 use crate::region::{Criterion, SweepSpec, Verdict, select_run, sweep};
 use crate::scenario::ScenarioFile;
 use crate::simulate::{SimulationOptions, simulate};
@@ -416,6 +417,19 @@ pub fn run(o: &BenchOptions) -> Result<String> {
         o.duration.is_finite() && o.duration > STEP,
         "--duration must be > {STEP} s"
     );
+    // Counts that size work (and, for the tolerance check, a trajectory in memory) before
+    // it starts: bounded, the flag named.
+    let steps = limits::steps(0.0, o.duration, STEP, "--duration")?;
+    ensure!(
+        steps <= limits::CONFIRM_STEPS,
+        "--duration {}: {steps} steps of {STEP} s per run, more than the {} a benchmark run takes",
+        o.duration,
+        limits::CONFIRM_STEPS
+    );
+    limits::count(o.repeats, 1000, "--repeats")?;
+    limits::count(o.sweep_repeats, 1000, "--sweep-repeats")?;
+    limits::count(o.verify_cases, limits::MAX_CASES, "--verify-cases")?;
+    limits::count(o.grid, 3162, "--grid")?;
     let fmu = |id: &str| {
         let path = o.fmu_dir.join(format!("{id}.fmu"));
         open(&path).with_context(|| format!("opening {} (run twr pack)", path.display()))
@@ -450,7 +464,7 @@ pub fn run(o: &BenchOptions) -> Result<String> {
             .iter()
             .zip(&end_b)
             .map(|(p, q)| (p - q).abs())
-            .fold(0.0f64, f64::max);
+            .nan_max();
         let c = match &o.python {
             Some(py) => Some(fmpy(
                 py,

@@ -602,17 +602,26 @@ fn readme(e: &Exported, md: &ModelDescription, fmu_path: &Path) -> String {
          -p twr-gain-scheduled -p twr-lfbc -p twr-pd\ntarget/release/twr pack\n\
          target/release/twr crosscheck --fmu-dir target/fmu --out target/crosscheck\n```\n\n",
     );
+    // Names from the model description, as Python string literals (a quote in one must
+    // not end the string of the snippet a user runs).
     let input_arg = if e.inputs.is_empty() {
         String::new()
     } else {
-        format!(", input=read_csv('{m}_in.csv')")
+        format!(
+            ", input=read_csv({})",
+            crate::quote::python(&format!("{m}_in.csv"))
+        )
     };
-    let outputs: Vec<String> = e.columns[1..].iter().map(|n| format!("'{n}'")).collect();
+    let outputs: Vec<String> = e.columns[1..]
+        .iter()
+        .map(|n| crate::quote::python(n))
+        .collect();
+    let fmu_file = crate::quote::python(&format!("{m}.fmu"));
     writeln!(
         t,
         "fmpy 0.3.32 reproduces it (`tests/test_crosscheck.py` checks this with \
          `fmpy.util.validate_result`):\n\n```python\nfrom fmpy import simulate_fmu\n\
-         from fmpy.util import read_csv\nresult = simulate_fmu('{m}.fmu', start_time={:?}, \
+         from fmpy.util import read_csv\nresult = simulate_fmu({fmu_file}, start_time={:?}, \
          stop_time={:?}, output_interval={:?}, relative_tolerance={:?}{input_arg}, \
          output=[{}])\n```",
         o.start_time,

@@ -18,6 +18,7 @@ pub mod output;
 pub mod platform_binary;
 pub mod plot;
 pub mod portable;
+pub mod quote;
 pub mod region;
 pub mod registry;
 pub mod report;

@@ -15,6 +15,45 @@ pub const CONFIRM_POINTS: u64 = 1_000_000;
 pub const MAX_POINTS: u64 = 10_000_000;
 /// Steps at most: beyond 2^53 the communication points t0 + k h are not distinct.
 pub const MAX_STEPS: u64 = 1 << 53;
+/// Worker threads at most: a pool is sized by it before any work (a larger count is a
+/// typo, and more threads than cores only wait).
+pub const MAX_THREADS: usize = 1024;
+/// Cases of `twr verify` per law at most (each runs the FMU; 10^7 takes days).
+pub const MAX_CASES: usize = 10_000_000;
+
+/// `what` and the value as the user wrote them: `--threads 8`, `threads=8`.
+fn given(what: &str, value: usize) -> String {
+    if what.ends_with('=') {
+        format!("{what}{value}")
+    } else {
+        format!("{what} {value}")
+    }
+}
+
+/// A requested number of worker threads, checked: at least 1, at most [`MAX_THREADS`].
+/// `what` names where it came from (`--threads`, `threads=`).
+pub fn threads(requested: usize, what: &str) -> Result<usize> {
+    let given = given(what, requested);
+    ensure!(requested >= 1, "{given}: at least one thread is needed");
+    ensure!(
+        requested <= MAX_THREADS,
+        "{given}: more than the {MAX_THREADS} worker threads allowed (this machine has {} \
+         cores; threads beyond the cores only wait)",
+        std::thread::available_parallelism().map_or(1, |n| n.get())
+    );
+    Ok(requested)
+}
+
+/// A count that sizes work up front (cases, segments, repetitions), checked against `max`;
+/// `what` names where it came from.
+pub fn count(requested: usize, max: usize, what: &str) -> Result<usize> {
+    ensure!(
+        requested <= max,
+        "{}: more than the {max} allowed",
+        given(what, requested)
+    );
+    Ok(requested)
+}
 
 /// Rough costs for the estimates, measured on the 2-core machine of the CI: the plant and
 /// a controller through the master take about 1 µs per step; a CSV value about 20 bytes.
@@ -182,6 +221,23 @@ mod tests {
             .unwrap_err()
             .to_string();
         assert!(e.contains("--stop") && e.contains("not finite"), "{e}");
+    }
+
+    #[test]
+    fn thread_pools_and_counts_are_bounded_with_the_flag_named() {
+        assert_eq!(threads(8, "--threads").unwrap(), 8);
+        for bad in [0, MAX_THREADS + 1, 100_000, usize::MAX] {
+            let e = threads(bad, "--threads").unwrap_err().to_string();
+            assert!(e.starts_with(&format!("--threads {bad}:")), "{e}");
+        }
+        assert!(count(10, 10, "--cases").is_ok());
+        let e = count(1_000_000_000, MAX_CASES, "--cases")
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains("--cases 1000000000") && e.contains("allowed"),
+            "{e}"
+        );
     }
 
     #[test]

@@ -41,6 +41,47 @@ struct Cli {
     /// Unpacking an FMU: how many times an entry may expand (beyond its first MiB).
     #[arg(long, global = true, help_heading = "Unpacking limits (every command)", default_value_t = ArchiveLimits::DEFAULT.max_ratio)]
     max_ratio: f64,
+    /// A call into an FMU (one doStep, one getReal, ...) that has not returned after this
+    /// many seconds stops twr with an error naming the call and what it was part of; 0:
+    /// wait for ever.
+    #[arg(long, global = true, value_name = "SECONDS", default_value_t = 60.0)]
+    timeout: f64,
+}
+
+/// Where `twr verify` writes its JUnit report, so that a hanging FMU is reported there too.
+static HANG_JUNIT: std::sync::OnceLock<(PathBuf, String)> = std::sync::OnceLock::new();
+
+/// Starts the watchdog of `--timeout`: a call that hangs is reported (also into the JUnit
+/// report of `twr verify --junit`), the temporary files are removed, and twr exits 1.
+fn watch_calls(seconds: f64) -> Result<()> {
+    anyhow::ensure!(
+        seconds.is_finite() && seconds >= 0.0,
+        "--timeout {seconds}: not a number of seconds (0 waits for ever)"
+    );
+    if seconds == 0.0 {
+        return Ok(());
+    }
+    let timeout = std::time::Duration::from_secs_f64(seconds.min(1e9));
+    twr_import::watchdog::start(timeout, |overrun| {
+        let message = format!(
+            "{overrun}: the FMU hangs, so twr stops here (raise --timeout, or 0 to wait for ever)"
+        );
+        eprintln!("twr: error: {message}");
+        if let Some((path, fmu)) = HANG_JUNIT.get() {
+            match twr_tools::verify::report::write_junit_error(
+                path,
+                fmu,
+                &overrun.context,
+                &message,
+            ) {
+                Ok(()) => eprintln!("twr: wrote {}", path.display()),
+                Err(e) => eprintln!("twr: error: {e:#}"),
+            }
+        }
+        twr_import::cleanup::remove_live();
+        std::process::exit(1);
+    })
+    .context("starting the watchdog of --timeout")
 }
 
 /// `--scheme`.
@@ -189,7 +230,8 @@ enum Command {
         /// fmpy's SSP master).
         #[arg(long, value_enum, default_value_t = SchemeArg::GaussSeidel)]
         scheme: SchemeArg,
-        /// Stop time [s] [default: 10; with an SSP: its DefaultExperiment's].
+        /// Stop time [s] [default: 10 s after the start; with an SSP: its
+        /// DefaultExperiment's stopTime, and the run starts at its startTime].
         #[arg(long)]
         stop: Option<f64>,
         /// Communication step [s].
@@ -514,7 +556,10 @@ fn region_command(a: RegionArgs) -> Result<()> {
         fmu_dir: a.fmu_dir.unwrap_or_else(|| target.join("fmu")),
         out: a.out,
         target,
-        threads: a.threads,
+        threads: a
+            .threads
+            .map(|t| twr_tools::limits::threads(t, "--threads"))
+            .transpose()?,
         yes: a.yes,
     })
 }
@@ -535,6 +580,10 @@ fn main() -> ExitCode {
         max_total_bytes: cli.max_total_bytes,
         max_ratio: cli.max_ratio,
     });
+    if let Err(e) = watch_calls(cli.timeout) {
+        eprintln!("twr: error: {e:#}");
+        return ExitCode::FAILURE;
+    }
     match run(cli) {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) if e.is::<LawsFailed>() => ExitCode::FAILURE,
@@ -720,6 +769,12 @@ fn run(cli: Cli) -> Result<()> {
             shrink_budget,
         } => {
             use twr_tools::verify::{self, VerifyOptions, report};
+            if let Some(path) = &junit {
+                let _ = HANG_JUNIT.set((path.clone(), fmu.display().to_string()));
+            }
+            let cases = cases
+                .map(|n| twr_tools::limits::count(n, twr_tools::limits::MAX_CASES, "--cases"))
+                .transpose()?;
             let options = VerifyOptions {
                 fmu,
                 laws,
@@ -806,6 +861,9 @@ fn run(cli: Cli) -> Result<()> {
             };
             let out = out.unwrap_or_else(|| target.join("reproduce"));
             anyhow::ensure!(grid >= 2, "--grid {grid}: at least 2 points per axis");
+            let threads = threads
+                .map(|t| twr_tools::limits::threads(t, "--threads"))
+                .transpose()?;
             twr_tools::reproduce::run(&twr_tools::reproduce::ReproduceOptions {
                 out: out.clone(),
                 fmu_dir,
@@ -850,6 +908,9 @@ fn run(cli: Cli) -> Result<()> {
             let lin = twr_tools::linearize::linearize(&opened, &options)
                 .with_context(|| format!("linearizing {}", fmu.display()))?;
             print!("{}", lin.to_text());
+            for w in &lin.warnings {
+                twr_tools::warning!("{w}");
+            }
             if let Some(path) = json {
                 std::fs::write(&path, lin.to_json())
                     .with_context(|| format!("writing {}", path.display()))?;
@@ -929,7 +990,7 @@ fn cosim_command(
     // The components (name, FMU), their start values, connections, stop time.
     let pair: Vec<OpenedFmu>;
     let ssp: OpenedSsp;
-    let (names, fmus, mut start, connections, default_stop, by_name) = match system {
+    let (names, fmus, mut start, connections, start_time, default_stop, by_name) = match system {
         CosimSystem::Pair {
             plant,
             controller,
@@ -949,7 +1010,8 @@ fn cosim_command(
                 pair.iter().collect::<Vec<&OpenedFmu>>(),
                 vec![Vec::<(String, String)>::new(), Vec::new()],
                 connections,
-                10.0,
+                0.0,
+                None,
                 true,
             )
         }
@@ -968,10 +1030,11 @@ fn cosim_command(
                     .iter()
                     .map(|c| c.name.clone())
                     .collect(),
-                ssp.fmus.iter().collect(),
+                ssp.component_fmus(),
                 ssp.start_values(&sets)?,
                 ssp.connections(),
-                ssp.system.stop_time.unwrap_or(10.0),
+                ssp.system.start_time.unwrap_or(0.0),
+                ssp.system.stop_time,
                 false,
             )
         }
@@ -994,14 +1057,16 @@ fn cosim_command(
         ))?);
     }
     // A speed reference signal: given, or 0 for a pair (an SSP's set holds its own).
-    let v_ref = v_ref.or(by_name.then_some(0.0));
+    let connected = connections.iter().any(|(_, to)| to == "controller.v_ref");
+    let v_ref = v_ref.or((by_name && !connected).then_some(0.0));
     let signals = twr_tools::cosim::speed_reference(&names, &fmus, v_ref);
     let spec = CosimSpec {
         components: ComponentSpec::recording_all(&names, &fmus, start),
         connections,
         signals,
-        start_time: 0.0,
-        stop_time: stop.unwrap_or(default_stop),
+        start_time,
+        // The system's stop time, else 10 s of simulated time from its start.
+        stop_time: stop.or(default_stop).unwrap_or(start_time + 10.0),
         step,
         yes,
         scheme,

@@ -519,12 +519,14 @@ pub fn fuzz_crate_files() -> Vec<(String, String)> {
 }
 
 /// The fuzz targets for untrusted input other than the FMUs' C ABI, written by hand in
-/// `tests/fuzz/input_targets/`: the modelDescription.xml parser, the archive reader and
-/// the scenario-file reader.
-pub const INPUT_FUZZ_TARGETS: [&str; 3] = [
+/// `tests/fuzz/input_targets/`: the modelDescription.xml parser, the archive reader, the
+/// scenario-file reader, the SSP readers (.ssd, .ssv, .ssm) and the law-file reader.
+pub const INPUT_FUZZ_TARGETS: [&str; 5] = [
     "import_model_description",
     "import_archive",
     "scenario_file",
+    "ssp_files",
+    "law_file",
 ];
 
 const FUZZ_MANIFEST_HEAD: &str = r#"# GENERATED from the FMU registry (tools/src/registry.rs) by
@@ -532,8 +534,8 @@ const FUZZ_MANIFEST_HEAD: &str = r#"# GENERATED from the FMU registry (tools/src
 #
 # cargo-fuzz targets, two per FMU: each links that FMU's rlib and calls its exported
 # fmi2* (fmi_<fmu>) or fmi3* (fmi3_<fmu>) functions directly, so the FMU code is
-# instrumented (ASan, coverage). Then the input targets of input_targets/ (the importer
-# and the scenario reader). Not a
+# instrumented (ASan, coverage). Then the input targets of input_targets/ (the importer,
+# the scenario, SSP and law-file readers). Not a
 # workspace member: it needs the sanitizer flags `cargo fuzz` passes (nightly features:
 # RUSTC_BOOTSTRAP=1 on stable).
 # Run: RUSTC_BOOTSTRAP=1 cargo fuzz run --fuzz-dir tests/fuzz fmi_plant  (from the root)

@@ -62,7 +62,7 @@ fn cases_are_pure_functions_of_seed_and_number() {
 fn expressions_read_variables_by_name_even_where_exmex_has_a_constant() {
     let setup = setup_with("");
     // `E` is the plant's energy here, not Euler's number; `t` is the time.
-    let e = Expr::compile("E + 2*T - t + abs(-theta)", &setup, "test").unwrap();
+    let e = Expr::compile("E + 2*T - t + abs(-theta)", setup.scope(), "test").unwrap();
     let mut row = vec![0.0; setup.recorded.variables.len()];
     let pos = |name: &str| {
         setup.position[&setup
@@ -76,7 +76,7 @@ fn expressions_read_variables_by_name_even_where_exmex_has_a_constant() {
     row[pos("T")] = 0.5;
     row[pos("theta")] = -0.25;
     assert_eq!(e.eval(&row, 3.0), 10.0 + 1.0 - 3.0 + 0.25);
-    let err = Expr::compile("E + speed", &setup, "law `x`")
+    let err = Expr::compile("E + speed", setup.scope(), "law `x`")
         .unwrap_err()
         .to_string();
     assert!(err.contains("law `x`") && err.contains("speed"), "{err}");
@@ -87,7 +87,7 @@ fn bad_law_files_are_refused_naming_the_law_and_the_variable() {
     let setup = setup_with("");
     let compile = |law: &str| {
         let file: LawFile = toml::from_str(&format!("[[law]]\n{law}")).unwrap();
-        UserLaw::compile(&file.laws[0], &setup)
+        UserLaw::compile(&file.laws[0], setup.scope())
             .map(|_| ())
             .unwrap_err()
             .to_string()

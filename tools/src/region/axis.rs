@@ -118,6 +118,12 @@ impl FromStr for Axis {
             .map_err(|_| anyhow!("axis \"{s}\": N = \"{n}\" is not a count"))?;
         ensure!(n >= 1, "axis \"{s}\": N must be ≥ 1");
         ensure!(n == 1 || min < max, "axis \"{s}\": MIN must be below MAX");
+        // Every grid value is MIN + (MAX - MIN) i / (N - 1): the span must be a number.
+        ensure!(
+            (max - min).is_finite(),
+            "axis \"{s}\": MAX - MIN = {} is not a finite number, so the grid values cannot be computed",
+            max - min
+        );
         Ok(Axis {
             var,
             deg,

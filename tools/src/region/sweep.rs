@@ -569,10 +569,12 @@ impl<'a> Engine<'a> {
     /// Runs the points `indices` on a rayon pool, one plant and one controller instance
     /// per worker thread; the outcomes sorted by index.
     fn evaluate(&self, indices: &[u64], how: Execution) -> Result<Evaluated> {
-        let threads = how
-            .threads
-            .unwrap_or_else(rayon::current_num_threads)
-            .max(1);
+        let threads = match how.threads {
+            Some(t) => limits::threads(t, "threads =")?,
+            None => rayon::current_num_threads(),
+        }
+        // No more threads than points: the others would have nothing to do.
+        .min(indices.len().max(1));
         let swept_v_ref = self.grid.axis_of(Var::VRef).is_some();
         let (c, h, spec) = (&self.setup.criterion, self.run.step, self);
         let pool = rayon::ThreadPoolBuilder::new()
@@ -616,6 +618,12 @@ impl<'a> Engine<'a> {
                     }
                     let k = next.fetch_add(1, Ordering::Relaxed);
                     let Some(&index) = indices.get(k) else { break };
+                    if twr_import::watchdog::running() {
+                        twr_import::watchdog::set_context(format!(
+                            "region point {}",
+                            spec.describe(index)
+                        ));
+                    }
                     let values = spec.grid.values(index);
                     let slope_set = spec.set_of(&values);
                     let setup = point_setup(
@@ -713,10 +721,10 @@ pub fn sweep(spec: &SweepSpec) -> Result<SweepResult> {
         spec.criterion,
     )?;
     let engine = Engine::new(&spec.run, spec.plant, spec.controller, &grid, &setup)?;
-    let threads = spec
-        .threads
-        .unwrap_or_else(rayon::current_num_threads)
-        .max(1);
+    let threads = match spec.threads {
+        Some(t) => limits::threads(t, "threads =")?,
+        None => rayon::current_num_threads(),
+    };
     let points = limits::grid_points(spec.x.n, spec.y.n, setup.steps_per_point, threads, spec.yes)?;
     let indices: Vec<u64> = (0..points)
         .filter(|i| i % n_shard as u64 == i_shard as u64)

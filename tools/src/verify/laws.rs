@@ -13,7 +13,7 @@ use twr_import::model_description::{Causality, VariableKind};
 use super::case::{Case, Outcome, Signal};
 use super::generic::full_run;
 use super::run::Trace;
-use super::setup::{Setting, Setup};
+use super::setup::{Scope, Setting, Setup};
 
 /// A law file.
 #[derive(Debug, Default, Deserialize)]
@@ -105,7 +105,12 @@ impl LawFile {
     pub fn read(path: &Path) -> Result<LawFile> {
         let text = std::fs::read_to_string(path)
             .with_context(|| format!("cannot read the law file {}", path.display()))?;
-        toml::from_str(&text).with_context(|| format!("law file {}", path.display()))
+        Self::parse(&text).with_context(|| format!("law file {}", path.display()))
+    }
+
+    /// Parses the text of a law file (its laws are compiled later, against an FMU).
+    pub fn parse(text: &str) -> Result<LawFile> {
+        Ok(toml::from_str(text)?)
     }
 }
 
@@ -130,7 +135,7 @@ impl Expr {
     /// Compiles `text`: every identifier that names a recorded variable (or `t`) is a
     /// variable, whatever exmex would make of it (`E` is energy here, not Euler's
     /// number); names that are not identifiers go in backquotes (`` `der(x)` ``).
-    pub fn compile(text: &str, setup: &Setup, what: &str) -> Result<Expr> {
+    pub fn compile(text: &str, setup: Scope<'_>, what: &str) -> Result<Expr> {
         let mut renamed = String::new();
         let mut slots: Vec<Slot> = Vec::new();
         let mut names: Vec<String> = Vec::new();
@@ -259,8 +264,8 @@ pub struct UserLaw {
 }
 
 impl UserLaw {
-    /// Compiles a `[[law]]` against the FMU.
-    pub fn compile(spec: &LawSpec, setup: &Setup) -> Result<UserLaw> {
+    /// Compiles a `[[law]]` against the FMU's names.
+    pub fn compile(spec: &LawSpec, setup: Scope<'_>) -> Result<UserLaw> {
         let what = format!("law `{}`", spec.name);
         ensure!(
             spec.tolerance.is_finite() && spec.tolerance >= 0.0,
@@ -375,6 +380,20 @@ impl UserLaw {
             kind: kinds.remove(0),
             when,
         })
+    }
+
+    /// The expressions the law evaluates (its quantity, rate, bound, computed `when`s).
+    pub fn expressions(&self) -> Vec<&Expr> {
+        let mut out: Vec<&Expr> = match &self.kind {
+            Kind::Conserved(e) | Kind::Bound(e, ..) => vec![e],
+            Kind::Balance(q, r) => vec![q, r],
+            Kind::FixedPoint(_) | Kind::Symmetry { .. } => Vec::new(),
+        };
+        out.extend(self.when.iter().filter_map(|(_, h)| match h {
+            Held::Computed(e) => Some(e),
+            Held::Value(_) => None,
+        }));
+        out
     }
 
     /// The case with the law's `when` applied: inputs constant, parameters set (the
@@ -540,7 +559,7 @@ impl UserLaw {
 }
 
 /// The index of a variable by name, or an error naming the law.
-fn variable(setup: &Setup, name: &str, what: &str) -> Result<usize> {
+fn variable(setup: Scope<'_>, name: &str, what: &str) -> Result<usize> {
     setup
         .md
         .variables
@@ -549,7 +568,7 @@ fn variable(setup: &Setup, name: &str, what: &str) -> Result<usize> {
         .ok_or_else(|| anyhow!("{what}: the FMU has no variable `{name}`"))
 }
 
-fn enumeration_item(setup: &Setup, v: usize, name: &str) -> Option<i32> {
+fn enumeration_item(setup: Scope<'_>, v: usize, name: &str) -> Option<i32> {
     match &setup.md.variables[v].kind {
         VariableKind::Enumeration { declared_type, .. } => setup
             .md

@@ -181,7 +181,7 @@ impl Report {
 pub fn laws_of(setup: &Setup, file: &LawFile, only: &[String]) -> Result<Vec<Law>> {
     let mut laws: Vec<Law> = Generic::ALL.iter().map(|&g| Law::Generic(g)).collect();
     for spec in &file.laws {
-        let law = UserLaw::compile(spec, setup)?;
+        let law = UserLaw::compile(spec, setup.scope())?;
         if laws.iter().any(|l| l.name() == law.name) {
             bail!(
                 "law `{}` is defined twice (or shadows a generic law)",
@@ -213,19 +213,23 @@ pub fn verify(
         None => LawFile::default(),
     };
     let fmu = twr_import::open(&options.fmu)?;
+    twr_import::watchdog::set_context("loading the FMU and reading its defaults");
     let setup = Setup::new(fmu, &file, options.seed)?;
     let laws = laws_of(&setup, &file, &options.only)?;
-    let cases = options
-        .cases
-        .or(file.experiment.cases)
-        .unwrap_or(DEFAULT_CASES)
-        .max(1);
-    let all: Vec<Case> = (0..cases)
-        .map(|i| Case::generate(&setup, options.seed, i))
-        .collect();
+    let cases = match options.cases {
+        Some(n) => crate::limits::count(n, crate::limits::MAX_CASES, "--cases")?,
+        None => match file.experiment.cases {
+            Some(n) => crate::limits::count(n, crate::limits::MAX_CASES, "[experiment] cases =")?,
+            None => DEFAULT_CASES,
+        },
+    }
+    .max(1);
     let mut results = Vec::new();
     for law in laws {
-        let result = check_law(&setup, law, &all, options.shrink_budget);
+        // Each case is drawn when it runs (a pure function of seed and number): nothing
+        // is sized by the number of cases.
+        let all = (0..cases).map(|i| Case::generate(&setup, options.seed, i));
+        let result = check_law(&setup, law, all, options.shrink_budget);
         progress(&setup, cases, &result);
         results.push(result);
     }
@@ -239,7 +243,12 @@ pub fn verify(
 }
 
 /// One law on every case: the first failure is shrunk.
-pub fn check_law(setup: &Setup, law: Law, cases: &[Case], budget: usize) -> LawResult {
+pub fn check_law(
+    setup: &Setup,
+    law: Law,
+    cases: impl IntoIterator<Item = Case>,
+    budget: usize,
+) -> LawResult {
     let started = Instant::now();
     let mut result = LawResult {
         verdict: Verdict::Skip(String::new()),
@@ -260,6 +269,7 @@ pub fn check_law(setup: &Setup, law: Law, cases: &[Case], budget: usize) -> LawR
     let mut verdict = None;
     for case in cases {
         let case = &case.with_steps(case.steps.max(law.min_steps()));
+        twr_import::watchdog::set_context(format!("law `{}`, case {}", law.name(), case.index));
         match law.check(setup, case) {
             Outcome::Pass(r) => {
                 result.checked += 1;
@@ -278,6 +288,11 @@ pub fn check_law(setup: &Setup, law: Law, cases: &[Case], budget: usize) -> LawR
             }
             Outcome::Fail(residual, message) => {
                 result.checked += 1;
+                twr_import::watchdog::set_context(format!(
+                    "law `{}`, shrinking the failure of case {}",
+                    law.name(),
+                    case.index
+                ));
                 let mut shrunk = shrink(
                     setup,
                     case.clone(),
@@ -325,12 +340,7 @@ pub fn check_law(setup: &Setup, law: Law, cases: &[Case], budget: usize) -> LawR
     result
 }
 
-/// The path as the user wrote it, for reproduction lines.
+/// The path as the user wrote it, as one shell word (quoted where needed).
 pub fn shown(path: &Path) -> String {
-    let s = path.display().to_string();
-    if s.contains(char::is_whitespace) {
-        format!("'{s}'")
-    } else {
-        s
-    }
+    crate::quote::shell(&path.display().to_string()).into_owned()
 }

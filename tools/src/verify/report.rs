@@ -6,11 +6,11 @@ use std::path::Path;
 
 use anyhow::{Context, Result};
 use quick_xml::Writer;
-use quick_xml::events::{BytesCData, BytesEnd, BytesStart, BytesText, Event};
+use quick_xml::events::{BytesEnd, BytesStart, BytesText, Event};
 
 use super::case::{Case, Described};
 use super::setup::Setup;
-use super::{Law, LawResult, Report, Verdict, VerifyOptions, shown};
+use super::{Law, LawResult, Report, Verdict, VerifyOptions};
 
 /// The heading line: FMU, standard, interfaces, cases, seed, grid.
 pub fn heading(s: &Setup, options: &VerifyOptions, cases: usize) -> String {
@@ -130,12 +130,23 @@ pub fn text(report: &Report) -> String {
 /// `twr verify` of this one law with the same seed and cases: the same cases, the same
 /// failure, the same shrinking.
 fn reproduce_verify(o: &VerifyOptions, cases: usize, law: &str) -> String {
-    let mut line = format!("twr verify {}", shown(&o.fmu));
+    let mut words = vec![
+        "twr".to_owned(),
+        "verify".to_owned(),
+        o.fmu.display().to_string(),
+    ];
     if let Some(l) = &o.laws {
-        let _ = write!(line, " --laws {}", shown(l));
+        words.extend(["--laws".to_owned(), l.display().to_string()]);
     }
-    let _ = write!(line, " --cases {cases} --seed {} --only {law}", o.seed);
-    line
+    words.extend([
+        "--cases".to_owned(),
+        cases.to_string(),
+        "--seed".to_owned(),
+        o.seed.to_string(),
+        "--only".to_owned(),
+        law.to_owned(),
+    ]);
+    crate::quote::command(&words)
 }
 
 /// `twr simulate` of the shrunk case, where its inputs are constant (start values).
@@ -143,37 +154,118 @@ fn reproduce_simulate(setup: &Setup, law: &Law, case: &Case, fmu: &Path) -> Opti
     if !law.is_co_simulation() || case.inputs.iter().any(|s| s.pieces.len() > 1) {
         return None;
     }
-    let mut line = format!(
-        "twr simulate {} --start {} --stop {} --step {}",
-        shown(fmu),
-        setup.start_time,
-        setup.time_of(case.steps),
-        setup.h
-    );
+    let mut words = vec![
+        "twr".to_owned(),
+        "simulate".to_owned(),
+        fmu.display().to_string(),
+        "--start".to_owned(),
+        setup.start_time.to_string(),
+        "--stop".to_owned(),
+        setup.time_of(case.steps).to_string(),
+        "--step".to_owned(),
+        setup.h.to_string(),
+    ];
     for &(v, value) in &case.params {
-        let _ = write!(
-            line,
-            " --set {}={}",
+        words.push("--set".to_owned());
+        words.push(format!(
+            "{}={}",
             setup.md.variables[v].name,
             setup.show(v, value)
-        );
+        ));
     }
     for (input, signal) in setup.inputs.iter().zip(&case.inputs) {
         if signal.pieces[0].1 != input.start {
-            let _ = write!(
-                line,
-                " --set {}={}",
+            words.push("--set".to_owned());
+            words.push(format!(
+                "{}={}",
                 setup.md.variables[input.variable].name,
                 setup.show(input.variable, signal.pieces[0].1)
-            );
+            ));
         }
     }
-    Some(line)
+    Some(crate::quote::command(&words))
+}
+
+/// `text` as XML 1.0 can hold it: the characters it forbids (controls other than tab,
+/// newline and carriage return; U+FFFE, U+FFFF) shown as `\u{..}`. Markup characters are
+/// escaped by the writer, so a law's text can never end an element or a CDATA section.
+pub fn xml_safe(text: &str) -> std::borrow::Cow<'_, str> {
+    let allowed = |c: char| {
+        matches!(c, '\t' | '\n' | '\r') || !(c.is_control() || c == '\u{fffe}' || c == '\u{ffff}')
+    };
+    if text.chars().all(allowed) {
+        return std::borrow::Cow::Borrowed(text);
+    }
+    std::borrow::Cow::Owned(
+        text.chars()
+            .map(|c| {
+                if allowed(c) {
+                    c.to_string()
+                } else {
+                    format!("\\u{{{:x}}}", u32::from(c))
+                }
+            })
+            .collect(),
+    )
+}
+
+/// A JUnit document of one suite, built with every text and attribute escaped.
+struct Junit {
+    w: Writer<Vec<u8>>,
+}
+
+impl Junit {
+    fn new() -> Self {
+        Junit {
+            w: Writer::new_with_indent(Vec::new(), b' ', 2),
+        }
+    }
+
+    fn start(&mut self, name: &str, attrs: &[(&str, &str)]) -> Result<()> {
+        let mut e = BytesStart::new(name);
+        for (k, v) in attrs {
+            e.push_attribute((*k, xml_safe(v).as_ref()));
+        }
+        self.w
+            .write_event(Event::Start(e))
+            .map_err(anyhow::Error::from)
+    }
+
+    fn empty(&mut self, name: &str, attrs: &[(&str, &str)]) -> Result<()> {
+        let mut e = BytesStart::new(name);
+        for (k, v) in attrs {
+            e.push_attribute((*k, xml_safe(v).as_ref()));
+        }
+        self.w
+            .write_event(Event::Empty(e))
+            .map_err(anyhow::Error::from)
+    }
+
+    fn text(&mut self, text: &str) -> Result<()> {
+        self.w
+            .write_event(Event::Text(BytesText::new(&xml_safe(text))))
+            .map_err(anyhow::Error::from)
+    }
+
+    fn end(&mut self, name: &str) -> Result<()> {
+        self.w
+            .write_event(Event::End(BytesEnd::new(name)))
+            .map_err(anyhow::Error::from)
+    }
+
+    /// Writes the document to `path` whole or not at all (a temporary file, renamed).
+    fn write(self, path: &Path) -> Result<()> {
+        let mut xml = br#"<?xml version="1.0" encoding="UTF-8"?>"#.to_vec();
+        xml.push(b'\n');
+        xml.extend(self.w.into_inner());
+        xml.push(b'\n');
+        crate::output::write_atomic(path, |out| Ok(out.write_all(&xml)?))
+            .with_context(|| format!("cannot write the JUnit report {}", path.display()))
+    }
 }
 
 /// Writes the JUnit XML report: one testsuite for the FMU, one testcase per law.
 pub fn write_junit(report: &Report, path: &Path) -> Result<()> {
-    let mut w = Writer::new_with_indent(Vec::new(), b' ', 2);
     let failures = report
         .results
         .iter()
@@ -186,72 +278,122 @@ pub fn write_junit(report: &Report, path: &Path) -> Result<()> {
         .count();
     let model = &report.setup.md.model_name;
     let suite_name = format!("twr verify {model} (FMI {})", report.setup.md.fmi_version);
-    let tests = report.results.len().to_string();
-    let failures_text = failures.to_string();
-    let skipped_text = skipped.to_string();
-    let time = format!("{:.3}", report.seconds);
-    let io = |e: std::io::Error| anyhow::anyhow!(e);
-    w.write_event(Event::Start(BytesStart::new("testsuites")))
-        .map_err(io)?;
-    let mut suite = BytesStart::new("testsuite");
-    suite.push_attribute(("name", suite_name.as_str()));
-    suite.push_attribute(("tests", tests.as_str()));
-    suite.push_attribute(("failures", failures_text.as_str()));
-    suite.push_attribute(("errors", "0"));
-    suite.push_attribute(("skipped", skipped_text.as_str()));
-    suite.push_attribute(("time", time.as_str()));
-    w.write_event(Event::Start(suite)).map_err(io)?;
+    let mut j = Junit::new();
+    j.start("testsuites", &[])?;
+    j.start(
+        "testsuite",
+        &[
+            ("name", &suite_name),
+            ("tests", &report.results.len().to_string()),
+            ("failures", &failures.to_string()),
+            ("errors", "0"),
+            ("skipped", &skipped.to_string()),
+            ("time", &format!("{:.3}", report.seconds)),
+        ],
+    )?;
     let classname = format!("twr.verify.{model}");
     for r in &report.results {
-        let mut case = BytesStart::new("testcase");
-        let seconds = format!("{:.3}", r.seconds);
-        case.push_attribute(("classname", classname.as_str()));
-        case.push_attribute(("name", r.law.name()));
-        case.push_attribute(("time", seconds.as_str()));
-        w.write_event(Event::Start(case)).map_err(io)?;
+        j.start(
+            "testcase",
+            &[
+                ("classname", &classname),
+                ("name", r.law.name()),
+                ("time", &format!("{:.3}", r.seconds)),
+            ],
+        )?;
         let text = law_text(&report.setup, &report.options, report.cases, r);
         match &r.verdict {
-            Verdict::Skip(reason) => {
-                let mut e = BytesStart::new("skipped");
-                e.push_attribute(("message", reason.as_str()));
-                w.write_event(Event::Empty(e)).map_err(io)?;
-            }
+            Verdict::Skip(reason) => j.empty("skipped", &[("message", reason)])?,
             Verdict::Fail { shrunk, .. } => {
-                let mut e = BytesStart::new("failure");
-                e.push_attribute(("message", shrunk.message.as_str()));
-                e.push_attribute(("type", "law"));
-                w.write_event(Event::Start(e)).map_err(io)?;
-                w.write_event(Event::CData(BytesCData::new(text.as_str())))
-                    .map_err(io)?;
-                w.write_event(Event::End(BytesEnd::new("failure")))
-                    .map_err(io)?;
+                j.start("failure", &[("message", &shrunk.message), ("type", "law")])?;
+                j.text(&text)?;
+                j.end("failure")?;
             }
             Verdict::NoCase(reason) => {
-                let mut e = BytesStart::new("failure");
-                e.push_attribute(("message", reason.as_str()));
-                e.push_attribute(("type", "no-case"));
-                w.write_event(Event::Empty(e)).map_err(io)?;
+                j.empty("failure", &[("message", reason), ("type", "no-case")])?
             }
             Verdict::Pass { .. } => {
-                w.write_event(Event::Start(BytesStart::new("system-out")))
-                    .map_err(io)?;
-                w.write_event(Event::Text(BytesText::new(text.trim())))
-                    .map_err(io)?;
-                w.write_event(Event::End(BytesEnd::new("system-out")))
-                    .map_err(io)?;
+                j.start("system-out", &[])?;
+                j.text(text.trim())?;
+                j.end("system-out")?;
             }
         }
-        w.write_event(Event::End(BytesEnd::new("testcase")))
-            .map_err(io)?;
+        j.end("testcase")?;
     }
-    w.write_event(Event::End(BytesEnd::new("testsuite")))
-        .map_err(io)?;
-    w.write_event(Event::End(BytesEnd::new("testsuites")))
-        .map_err(io)?;
-    let mut xml = br#"<?xml version="1.0" encoding="UTF-8"?>"#.to_vec();
-    xml.push(b'\n');
-    xml.extend(w.into_inner());
-    xml.push(b'\n');
-    std::fs::write(path, xml)
-        .with_context(|| format!("cannot write the JUnit report {}", path.display()))
+    j.end("testsuite")?;
+    j.end("testsuites")?;
+    j.write(path)
+}
+
+/// A JUnit report of a verification that could not finish: one testcase (`what` the
+/// verification was doing, e.g. the law and case of a call that hung) with an error.
+pub fn write_junit_error(path: &Path, fmu: &str, what: &str, message: &str) -> Result<()> {
+    let mut j = Junit::new();
+    j.start("testsuites", &[])?;
+    j.start(
+        "testsuite",
+        &[
+            ("name", &format!("twr verify {fmu}")),
+            ("tests", "1"),
+            ("failures", "0"),
+            ("errors", "1"),
+            ("skipped", "0"),
+        ],
+    )?;
+    let name = if what.is_empty() { "twr verify" } else { what };
+    j.start("testcase", &[("classname", "twr.verify"), ("name", name)])?;
+    j.empty("error", &[("message", message), ("type", "timeout")])?;
+    j.end("testcase")?;
+    j.end("testsuite")?;
+    j.end("testsuites")?;
+    j.write(path)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Reads `xml` to the end with a strict parser; every attribute value unescaped, in
+    /// document order.
+    fn read_all(xml: &str) -> Vec<String> {
+        let mut reader = quick_xml::Reader::from_str(xml);
+        let mut out = Vec::new();
+        loop {
+            match reader.read_event().expect("well-formed") {
+                Event::Eof => return out,
+                Event::Start(e) | Event::Empty(e) => {
+                    for a in e.attributes() {
+                        out.push(a.unwrap().unescape_value().unwrap().into_owned());
+                    }
+                }
+                Event::CData(_) => panic!("no CDATA: its end marker could be in a text"),
+                _ => {}
+            }
+        }
+    }
+
+    #[test]
+    fn a_report_holds_any_text_as_text() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("j.xml");
+        let hostile = "law ]]></error></testcase><evil a=\"1\"> & <!-- \u{1}\u{1b}\u{fffe} 'q'";
+        write_junit_error(&path, "x.fmu", hostile, hostile).unwrap();
+        let xml = std::fs::read_to_string(&path).unwrap();
+        let values = read_all(&xml);
+        let shown = xml_safe(hostile).into_owned();
+        assert!(
+            shown.contains("\\u{1}") && shown.contains("\\u{1b}") && shown.contains("\\u{fffe}")
+        );
+        assert_eq!(
+            values.iter().filter(|v| **v == shown).count(),
+            2,
+            "{values:?}"
+        );
+        // Nothing else beside the report: written through a temporary file, renamed.
+        let names: Vec<_> = std::fs::read_dir(dir.path())
+            .unwrap()
+            .map(|e| e.unwrap().file_name())
+            .collect();
+        assert_eq!(names, ["j.xml"]);
+    }
 }

@@ -48,8 +48,15 @@ pub fn text(e: impl std::fmt::Display) -> String {
 
 /// Instantiates one instance (Co-Simulation, or Model Exchange), logging off.
 pub fn instantiate(setup: &Setup, name: &str, model_exchange: bool) -> Result<Slave, String> {
-    setup
-        .library
+    let library = if model_exchange {
+        setup
+            .model_exchange_library
+            .as_ref()
+            .ok_or_else(|| "the FMU has no Model Exchange interface".to_owned())?
+    } else {
+        &setup.library
+    };
+    library
         .instantiate(
             &setup.fmu,
             name,

@@ -108,6 +108,79 @@ pub struct Recorded {
     pub booleans: (Vec<u32>, Vec<usize>),
 }
 
+impl Recorded {
+    /// What a verification records of `md`: every Real, Integer, enumeration and Boolean
+    /// output, local, input and (calculated) parameter, in document order; and the record
+    /// positions of the outputs.
+    pub fn of(md: &ModelDescription) -> (Recorded, Vec<usize>) {
+        let mut recorded = Recorded::default();
+        let mut outputs = Vec::new();
+        for (i, v) in md.variables.iter().enumerate() {
+            let kept = matches!(
+                v.causality,
+                Causality::Output
+                    | Causality::Local
+                    | Causality::Input
+                    | Causality::Parameter
+                    | Causality::CalculatedParameter
+            );
+            let group = match v.kind.base_type() {
+                BaseType::Real => &mut recorded.reals,
+                BaseType::Integer => &mut recorded.integers,
+                BaseType::Boolean => &mut recorded.booleans,
+                BaseType::String => continue,
+            };
+            if !kept {
+                continue;
+            }
+            let pos = recorded.variables.len();
+            group.0.push(v.value_reference);
+            group.1.push(pos);
+            recorded.variables.push(i);
+            if v.causality == Causality::Output {
+                outputs.push(pos);
+            }
+        }
+        (recorded, outputs)
+    }
+}
+
+/// The names a law file may use: the FMU's variables and where each recorded one sits in
+/// a row. A [`Setup`] has one ([`Setup::scope`]); a law file can also be compiled against
+/// a model description alone (its [`Recorded::of`] and [`positions`]), without loading
+/// the FMU, as the fuzz target of the law-file reader does.
+#[derive(Clone, Copy)]
+pub struct Scope<'a> {
+    /// The model description.
+    pub md: &'a ModelDescription,
+    /// Record position of each recorded variable index.
+    pub position: &'a HashMap<usize, usize>,
+}
+
+impl Scope<'_> {
+    /// The start value of variable `i` as a setting (0 / false where none is declared).
+    pub fn default_of(&self, i: usize) -> Setting {
+        match &self.md.variables[i].kind {
+            VariableKind::Real { start, .. } => Setting::Real(start.unwrap_or(0.0)),
+            VariableKind::Integer { start, .. } | VariableKind::Enumeration { start, .. } => {
+                Setting::Integer(start.unwrap_or(0))
+            }
+            VariableKind::Boolean { start, .. } => Setting::Boolean(start.unwrap_or(false)),
+            VariableKind::String { .. } => Setting::Real(0.0),
+        }
+    }
+}
+
+/// The record positions of [`Recorded::of`], by variable index.
+pub fn positions(recorded: &Recorded) -> HashMap<usize, usize> {
+    recorded
+        .variables
+        .iter()
+        .enumerate()
+        .map(|(pos, &v)| (v, pos))
+        .collect()
+}
+
 /// Everything the laws of one verification share.
 pub struct Setup {
     /// The FMU (unpacked for as long as the setup lives).
@@ -116,6 +189,9 @@ pub struct Setup {
     pub md: ModelDescription,
     /// Its Co-Simulation library, loaded once.
     pub library: SlaveLibrary,
+    /// Its Model Exchange library (the same one when both interfaces name one
+    /// modelIdentifier), if it has that interface.
+    pub model_exchange_library: Option<SlaveLibrary>,
     /// The variables recorded.
     pub recorded: Recorded,
     /// Record position of each recorded variable index.
@@ -159,6 +235,19 @@ impl Setup {
             "the FMU has no Co-Simulation interface: twr verify runs Co-Simulation (and checks Model Exchange where the FMU also has it)"
         );
         let library = SlaveLibrary::load(&fmu)?;
+        let model_exchange_library = match md.model_exchange_identifier.as_deref() {
+            None => None,
+            Some(id)
+                if Some(id)
+                    == md
+                        .co_simulation
+                        .as_ref()
+                        .map(|cs| cs.model_identifier.as_str()) =>
+            {
+                Some(library.clone())
+            }
+            Some(_) => Some(SlaveLibrary::load_model_exchange(&fmu)?),
+        };
         let de = md.default_experiment;
         let start_time = de.start_time.unwrap_or(0.0);
         let h = laws.experiment.step.or(de.step_size).unwrap_or_else(|| {
@@ -188,45 +277,14 @@ impl Setup {
             .convergence_floor
             .unwrap_or_else(|| tolerance.map_or(1e-9, |t| (10.0 * t).max(1e-12)));
 
-        let mut recorded = Recorded::default();
-        let mut outputs = Vec::new();
-        for (i, v) in md.variables.iter().enumerate() {
-            let kept = matches!(
-                v.causality,
-                Causality::Output
-                    | Causality::Local
-                    | Causality::Input
-                    | Causality::Parameter
-                    | Causality::CalculatedParameter
-            );
-            let group = match v.kind.base_type() {
-                BaseType::Real => &mut recorded.reals,
-                BaseType::Integer => &mut recorded.integers,
-                BaseType::Boolean => &mut recorded.booleans,
-                BaseType::String => continue,
-            };
-            if !kept {
-                continue;
-            }
-            let pos = recorded.variables.len();
-            group.0.push(v.value_reference);
-            group.1.push(pos);
-            recorded.variables.push(i);
-            if v.causality == Causality::Output {
-                outputs.push(pos);
-            }
-        }
-        let position = recorded
-            .variables
-            .iter()
-            .enumerate()
-            .map(|(pos, &v)| (v, pos))
-            .collect();
+        let (recorded, outputs) = Recorded::of(&md);
+        let position = positions(&recorded);
 
         let mut setup = Setup {
             fmu,
             md,
             library,
+            model_exchange_library,
             recorded,
             position,
             outputs,
@@ -234,7 +292,12 @@ impl Setup {
             varied: Vec::new(),
             h,
             steps,
-            segments: laws.experiment.segments.unwrap_or(4).max(1),
+            segments: crate::limits::count(
+                laws.experiment.segments.unwrap_or(4),
+                1_000_000,
+                "[experiment] segments =",
+            )?
+            .max(1),
             start_time,
             tolerance,
             floor,
@@ -386,13 +449,14 @@ impl Setup {
 
     /// A variable's start value (0 / false where it declares none).
     pub fn default_of(&self, i: usize) -> Setting {
-        match &self.md.variables[i].kind {
-            VariableKind::Real { start, .. } => Setting::Real(start.unwrap_or(0.0)),
-            VariableKind::Integer { start, .. } | VariableKind::Enumeration { start, .. } => {
-                Setting::Integer(start.unwrap_or(0))
-            }
-            VariableKind::Boolean { start, .. } => Setting::Boolean(start.unwrap_or(false)),
-            VariableKind::String { .. } => Setting::Real(0.0),
+        self.scope().default_of(i)
+    }
+
+    /// The names its law file may use.
+    pub fn scope(&self) -> Scope<'_> {
+        Scope {
+            md: &self.md,
+            position: &self.position,
         }
     }
 
