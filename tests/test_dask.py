@@ -97,6 +97,30 @@ def test_a_store_resumes_with_the_chunks_not_done(client, tmp_path):
     with pytest.raises(twr.TwrError, match="resume=True"):
         twr.dask.region(client, SCENARIO, axes, run, chunk_size=6, store=store, resume=False,
                         progress=False, fmu_dir=FMU_DIR)
+    # The same run name and axes in another scenario (the run's robot limited to 1.911 N m):
+    # another study, refused, not served the old verdicts.
+    other = tmp_path / "other.toml"
+    other.write_text(open(SCENARIO).read().replace(
+        'name = "flat-lfbc-table-2-1"\npreset = "table-2-1"\ncontroller = "TwrLfbc"\n',
+        'name = "flat-lfbc-table-2-1"\npreset = "table-2-1"\ncontroller = "TwrLfbc"\n'
+        'plant = { T_max = 1.911 }\n', 1))
+    assert open(other).read() != open(SCENARIO).read()
+    with pytest.raises(twr.TwrError, match="holds another study"):
+        twr.dask.region(client, str(other), axes, run, chunk_size=6, store=store, progress=False,
+                        fmu_dir=FMU_DIR)
+    # A chunk's data lost from a finished store: found by its checksum, read as not
+    # computed, and computed again on resume.
+    lost = next(p for p in (tmp_path / "study.zarr" / "verdict").rglob("*") if p.is_file() and p.name == "2")
+    lost.unlink()
+    with pytest.warns(UserWarning, match="do not match their checksum"):
+        damaged = twr.dask.open_store(store, SCENARIO, run, fmu_dir=FMU_DIR)
+    assert damaged.attrs["damaged_chunks"] == 1
+    assert (damaged["verdict"].values == twr.NOT_COMPUTED).sum() == 6
+    with pytest.warns(UserWarning, match="computed again"):
+        mended = twr.dask.region(client, SCENARIO, axes, run, chunk_size=6, store=store,
+                                 progress=False, fmu_dir=FMU_DIR)
+    assert mended.attrs["chunks_computed"] == 1
+    assert_same(mended, ds)
 
 
 def test_a_worker_killed_mid_run_loses_nothing(tmp_path):

@@ -221,6 +221,12 @@ def test_bad_study_arguments_raise():
         study.evaluate(1, 3)
     with pytest.raises(twr.TwrError, match="cannot read the scenario"):
         twr.Study("/nonexistent.toml", ["theta0:0:1:2"])
+    # A thread pool is sized before any work: bounded, the keyword named.
+    with pytest.raises(twr.TwrError, match="threads=1000000: more than the 1024 worker threads"):
+        study.evaluate(0, 2, threads=10**6)
+    with pytest.raises(twr.TwrError, match="threads=1000000"):
+        twr.region(SCENARIO, x="theta0:0:1:2", y="theta_dot0:0:1:2", fmu_dir=FMU_DIR,
+                   threads=10**6)
 
 
 def long_study():

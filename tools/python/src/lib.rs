@@ -299,7 +299,9 @@ fn region_map<'py>(
             fmu_dir,
             out: None,
             target: PathBuf::new(),
-            threads,
+            threads: threads
+                .map(|t| limits::threads(t, "threads="))
+                .transpose()?,
             yes,
         };
         let file = ScenarioFile::from_file(&o.scenario)?;
@@ -521,6 +523,45 @@ impl StudySpec {
         self.prepared.setup.certificate_note().map(str::to_owned)
     }
 
+    /// Everything the study's results depend on, as text (a store of its results is
+    /// fingerprinted by a hash of it): this version of twr, the run as resolved from the
+    /// scenario (robot parameters, controller, start values of both FMUs, speed
+    /// reference, step), the FMUs' names and guids, every grid value and the criterion.
+    /// Where the scenario file lies and on which line a value was written are not in it.
+    #[getter]
+    fn identity(&self) -> String {
+        let p = &self.prepared;
+        let r = &p.run;
+        let fmu = |f: &OpenedFmu| {
+            let md = &f.model_description;
+            format!("{} FMI {} guid {}", md.model_name, md.fmi_version, md.guid)
+        };
+        format!(
+            "twr {}\nrun {:?} preset {:?} controller {:?} step {:?} stop {:?} distance {:?} \
+             settle {:?} infeasible {:?}\nparams {:?}\nv_ref {:?}\nplant start {:?}\n\
+             controller start {:?}\nplant FMU {}\ncontroller FMU {}\ngrid {:?}\ncriterion {:?}\n\
+             applied {}",
+            env!("CARGO_PKG_VERSION"),
+            r.name,
+            r.preset,
+            r.controller,
+            r.step,
+            r.stop_time,
+            r.distance,
+            r.settle_tolerance,
+            r.infeasible,
+            r.params,
+            r.v_ref,
+            r.plant,
+            r.controller_parameters,
+            fmu(&p.plant),
+            fmu(&p.controller),
+            p.grid,
+            p.criterion,
+            p.setup.criterion(),
+        )
+    }
+
     /// The dimensions as texts (`theta0_deg:-90:90:30`, `robots:1000:0.2:1`).
     #[getter]
     fn dims(&self) -> Vec<String> {
@@ -582,6 +623,10 @@ impl StudySpec {
         threads: Option<usize>,
     ) -> PyResult<(Bound<'py, PyBytes>, Bound<'py, PyBytes>, usize, u64)> {
         let prepared = self.prepared.clone();
+        let threads = threads
+            .map(|t| limits::threads(t, "threads="))
+            .transpose()
+            .map_err(error)?;
         let chunk = interruptible(py, move |cancel| {
             prepared
                 .study()

@@ -22,6 +22,7 @@ import argparse
 import hashlib
 import math
 import time
+import warnings
 from typing import Sequence
 
 import numpy as np
@@ -30,6 +31,10 @@ from . import NOT_COMPUTED, VERDICTS, Study, TwrError
 
 __all__ = ["region", "open_store", "chunk_ranges", "connect", "add_cluster_arguments",
            "check_cluster_arguments", "main"]
+
+
+#: Worker processes of a LocalCluster at most (each is a Python process of its own).
+MAX_WORKERS = 1024
 
 
 def chunk_ranges(points: int, chunk: int) -> list:
@@ -50,6 +55,9 @@ def connect(scheduler: str | None = None, workers: int | None = None):
     from distributed import Client
     if scheduler:
         return Client(scheduler)
+    if workers is not None and not 1 <= workers <= MAX_WORKERS:
+        raise TwrError(f"workers={workers}: a LocalCluster of one machine takes 1 to "
+                       f"{MAX_WORKERS} worker processes")
     client = Client(n_workers=workers, threads_per_worker=1, processes=True,
                     dashboard_address=":0")
     if workers:
@@ -76,6 +84,9 @@ def check_cluster_arguments(parser, args) -> None:
     import sys
     if args.workers < 1:
         parser.error("--workers must be at least 1")
+    if args.workers > MAX_WORKERS:
+        parser.error(f"--workers {args.workers}: more than the {MAX_WORKERS} worker processes "
+                     "a LocalCluster of one machine may start")
     if args.chunk_size is not None and args.chunk_size < 1:
         parser.error("--chunk-size must be at least 1")
     if args.progress is None:
@@ -92,11 +103,28 @@ def _stored_chunk(store):
 
 
 def _fingerprint(study: Study, chunk: int) -> str:
-    """What a store's contents depend on (a resumed study must match it)."""
-    s = study.spec
-    text = "\n".join([s.run, s.controller, s.criterion, " ".join(s.dims), str(chunk),
-                      repr(s.certified_level), repr(s.certificate_note)])
+    """What a store's contents depend on (a resumed study must match it): everything the
+    results depend on (``StudySpec.identity``: the resolved scenario run, the FMUs' guids,
+    every grid value, the criterion) and the chunk size."""
+    text = f"{study.spec.identity}\nchunk {chunk}"
     return hashlib.sha256(text.encode()).hexdigest()
+
+
+def _digest(codes: bytes, t_end: bytes) -> np.ndarray:
+    """A chunk's checksum (32 bytes): its verdicts and end times as written."""
+    return np.frombuffer(hashlib.sha256(bytes(codes) + bytes(t_end)).digest(), dtype=np.uint8)
+
+
+def _damaged_chunks(group, ranges) -> list:
+    """The chunks marked done whose data no longer matches their checksum (a deleted or
+    rewritten chunk file reads back as fill values, which do not match)."""
+    done = group["done"][:]
+    digests = group["digest"][:]
+    verdict = group["verdict"][:].astype(np.uint8)
+    t_end = group["t_end"][:].astype("<f8")
+    return [i for i, (a, b) in enumerate(ranges)
+            if done[i] and not np.array_equal(_digest(verdict[a:b].tobytes(),
+                                                      t_end[a:b].tobytes()), digests[i])]
 
 
 def _open_group(store, study: Study, chunk: int, resume: bool):
@@ -107,10 +135,23 @@ def _open_group(store, study: Study, chunk: int, resume: bool):
     group = zarr.open_group(store, mode="a")
     if "fingerprint" in group.attrs:
         if group.attrs["fingerprint"] != fingerprint:
-            raise TwrError(f"the store {store} holds another study (other run, axes, criterion "
-                           "or chunk size): choose a new store")
+            raise TwrError(f"the store {store} holds another study (its scenario run, FMUs, axes, "
+                           "criterion or chunk size differ): choose a new store")
         if not resume:
             raise TwrError(f"the store {store} exists: pass resume=True to continue it")
+        missing = [name for name in ("verdict", "t_end", "done", "steps", "digest")
+                   if name not in group]
+        if missing:
+            raise TwrError(f"the store {store} lacks its arrays {', '.join(missing)}: "
+                           "it is damaged; choose a new store")
+        damaged = _damaged_chunks(group, ranges)
+        if damaged:
+            warnings.warn(f"{len(damaged)} chunk(s) of {store} marked done do not match their "
+                          f"checksum (deleted or changed: chunks {damaged[:10]}"
+                          f"{' ...' if len(damaged) > 10 else ''}): they are computed again",
+                          stacklevel=3)
+            for i in damaged:
+                group["done"][i] = 0
         return group
     group.create_array("verdict", shape=(n,), chunks=(chunk,), dtype="u1",
                        fill_value=NOT_COMPUTED, overwrite=True)
@@ -122,6 +163,8 @@ def _open_group(store, study: Study, chunk: int, resume: bool):
                        overwrite=True)
     group.create_array("steps", shape=(len(ranges),), chunks=(1,), dtype="u8", fill_value=0,
                        overwrite=True)
+    group.create_array("digest", shape=(len(ranges), 32), chunks=(1, 32), dtype="u1",
+                       fill_value=0, overwrite=True)
     group.attrs.update({"fingerprint": fingerprint, "chunk": chunk, "points": n,
                         "shape": list(study.shape), "axes": list(study.spec.dims),
                         "verdicts": list(VERDICTS)})
@@ -138,6 +181,7 @@ def _compute_chunk(spec, i: int, start: int, stop: int, store):
     group["verdict"][start:stop] = np.frombuffer(codes, dtype=np.uint8)
     group["t_end"][start:stop] = np.frombuffer(t_end, dtype="<f8")
     group["steps"][i] = steps
+    group["digest"][i] = _digest(codes, t_end)
     # Last: a chunk marked done is completely written.
     group["done"][i] = 1
     return i, None, None, simulated, steps
@@ -204,6 +248,10 @@ def region(client, scenario, axes: Sequence[str], run: str | None = None, *,
         missing = int((group["done"][:] == 0).sum())
         if missing:
             raise TwrError(f"{missing} chunks of {store} are not done after the run")
+        damaged = _damaged_chunks(group, ranges)
+        if damaged:
+            raise TwrError(f"chunks {damaged[:10]} of {store} do not match their checksums "
+                           "after the run: the store is being changed by someone else")
         attrs["store"] = str(store)
     else:
         attrs["simulated"] = simulated
@@ -218,8 +266,22 @@ def open_store(store, scenario, run: str | None = None, **options):
     group = zarr.open_group(store, mode="r")
     study = Study(scenario, group.attrs["axes"], run, **options)
     if group.attrs["fingerprint"] != _fingerprint(study, group.attrs["chunk"]):
-        raise TwrError(f"the store {store} holds another study")
-    return study.dataset(group["verdict"][:], group["t_end"][:], {"store": str(store)})
+        raise TwrError(f"the store {store} holds another study (its scenario run, FMUs, axes, "
+                       "criterion or chunk size differ)")
+    verdict = group["verdict"][:]
+    t_end = group["t_end"][:]
+    ranges = chunk_ranges(study.points, group.attrs["chunk"])
+    done = group["done"][:]
+    damaged = _damaged_chunks(group, ranges)
+    for i, (a, b) in enumerate(ranges):
+        if i in damaged or not done[i]:
+            verdict[a:b] = NOT_COMPUTED
+            t_end[a:b] = math.nan
+    if damaged:
+        warnings.warn(f"{len(damaged)} chunk(s) of {store} do not match their checksum: "
+                      "their points are read as not computed (resume the study to compute them)",
+                      stacklevel=2)
+    return study.dataset(verdict, t_end, {"store": str(store), "damaged_chunks": len(damaged)})
 
 
 def main(argv=None):
