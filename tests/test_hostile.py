@@ -1,5 +1,8 @@
 """Hostile input for the twr command line: crafted FMU archives, hostile FMU binaries,
-absurd sizes, hostile scenario files and signals.
+absurd sizes, hostile scenario files and signals; second round: library names of every
+interface, counts that size work, results judged from non-finite numbers, SSP semantics and
+nested archives, reports (JUnit, printed command lines), FMUs that hang, and the Model
+Exchange and FMI 3.0 doors of `twr linearize`.
 
 Everything is made here at test time from a packed FMU (zipfile) and two C files compiled
 with cc (tests/hostile/): no binary blob is checked in. Each case runs twr in its own
@@ -24,7 +27,7 @@ from pathlib import Path
 
 import pytest
 
-from twr_support import ROOT, fmu, twr_binary
+from twr_support import FMU_DIR, ROOT, fmu, fmu3, twr_binary
 
 TWR = str(twr_binary().resolve())
 HOSTILE = ROOT / "tests" / "hostile"
@@ -431,3 +434,257 @@ def test_the_directory_of_a_killed_run_is_removed_by_the_next(box):
     for partial in box.out.glob(".twr-partial*"):
         partial.unlink()  # SIGKILL leaves the partial CSV too (not under the final name)
     simulate(box, fmu("TwrPd"), expect=0)
+
+
+# ================================================================== second round
+
+# ------------------------------------------------------------------ every library name
+
+def with_entry(source: Path, name: str, edit) -> dict:
+    with zipfile.ZipFile(source) as z:
+        files = {i.filename: z.read(i) for i in z.infolist()}
+    files[name] = edit(files[name].decode()).encode()
+    return files
+
+
+@pytest.mark.parametrize("standard", ["2.0", "3.0"])
+@pytest.mark.parametrize("command", ["linearize", "verify"])
+def test_a_model_exchange_identifier_that_is_a_path_never_loads_a_library(box, standard, command):
+    marker = box.root / "LOADED"
+    evil = str(cc(box, "evil_constructor.c", "evil.so", f'-DMARKER="{marker}"').with_suffix(""))
+    source = fmu("TwrPlant") if standard == "2.0" else fmu3("TwrPlant")
+
+    def edit(md):
+        at = md.index("<ModelExchange")
+        return md[:at] + md[at:].replace('modelIdentifier="TwrPlant"', f'modelIdentifier="{evil}"', 1)
+
+    path = write_fmu(box.work / "x.fmu", with_entry(source, "modelDescription.xml", edit).items())
+    box.run(command, path, words=["is not a plain identifier", "refusing to load"])
+    assert not marker.exists(), "the library named by the Model Exchange identifier was loaded"
+
+
+# ------------------------------------------------------------------ counts that size work
+
+def test_verify_counts_are_bounded_before_any_work(box):
+    p = box.run("verify", fmu("TwrPd"), "--cases", "1000000000",
+                words=["--cases 1000000000: more than the 10000000 allowed"])
+    assert p.seconds < 5
+    for key, value, words in [("cases", 1_000_000_000, "[experiment] cases = 1000000000"),
+                              ("segments", 1_000_000_000, "[experiment] segments = 1000000000")]:
+        laws = box.work / f"{key}.toml"
+        laws.write_text(f"[experiment]\n{key} = {value}\n")
+        p = box.run("verify", fmu("TwrPd"), "--laws", laws, words=[words, "allowed"])
+        assert p.seconds < 5
+
+
+def test_thread_pools_are_bounded_with_the_flag_named(box):
+    p = region(box, "--x", "theta0:-0.1:0.1:2", "--y", "theta_dot0:-0.1:0.1:2", "--threads", "100000",
+               "--out", box.out, words=["--threads 100000: more than the 1024 worker threads allowed"])
+    assert p.seconds < 5
+
+
+# ------------------------------------------------------------------ judged from non-finite numbers
+
+HOSTILE_ME_MD = """<?xml version="1.0" encoding="UTF-8"?>
+<fmiModelDescription fmiVersion="2.0" modelName="hostile" guid="{hostile}" numberOfEventIndicators="0">
+  <ModelExchange modelIdentifier="hostile" providesDirectionalDerivative="true"/>
+  <CoSimulation modelIdentifier="hostile" canHandleVariableCommunicationStepSize="true"/>
+  <DefaultExperiment startTime="0" stopTime="1" stepSize="0.1"/>
+  <ModelVariables>
+    <ScalarVariable name="y" valueReference="0" causality="output" variability="continuous" initial="calculated"><Real/></ScalarVariable>
+    <ScalarVariable name="x" valueReference="1" causality="local" variability="continuous" initial="exact"><Real start="1"/></ScalarVariable>
+    <ScalarVariable name="der(x)" valueReference="2" causality="local" variability="continuous" initial="calculated"><Real derivative="2"/></ScalarVariable>
+  </ModelVariables>
+  <ModelStructure>
+    <Outputs><Unknown index="1" dependencies=""/></Outputs>
+    <Derivatives><Unknown index="3" dependencies="2"/></Derivatives>
+  </ModelStructure>
+</fmiModelDescription>
+"""
+
+
+def hostile_me_fmu(box, mode: int) -> Path:
+    so = cc(box, "hostile_fmu.c", f"hostile{mode}.so", f"-DHOSTILE_MODE={mode}").read_bytes()
+    return write_fmu(box.work / f"hostile{mode}.fmu",
+                     [("modelDescription.xml", HOSTILE_ME_MD.encode()), ("binaries/linux64/hostile.so", so)])
+
+
+@pytest.mark.parametrize("mode,words", [
+    (5, ["der(x) = NaN", "not a finite number"]),
+    (6, ["no equilibrium near the start", "der(x) = 10000000"]),
+])
+@pytest.mark.parametrize("differences", [False, True])
+def test_linearize_never_reports_an_equilibrium_that_is_not_one(box, mode, words, differences):
+    extra = ["--finite-differences"] if differences else []
+    p = box.run("linearize", hostile_me_fmu(box, mode), "--at", "equilibrium", *extra, words=words)
+    assert "linearized" not in p.stdout
+
+
+def test_linearize_warns_when_directional_derivatives_disagree_with_differences(box):
+    p = box.run("linearize", hostile_me_fmu(box, 8), expect=0,
+                words=["twr: warning: the FMU's directional derivative of der(x) along x is -1.000000e1",
+                       "central differences give -1.000000e0"])
+
+
+def test_linearize_takes_fmi3_fmus(box):
+    p = box.run("linearize", fmu3("TwrPlant"), "--at", "equilibrium", "--set", "terrain=incline",
+                "--set", "slope_deg=3", "--set", "preset=chapter-4", expect=0,
+                words=["ModelExchange, fmi3GetDirectionalDerivative"])
+    assert "warning" not in p.stderr
+
+
+# ------------------------------------------------------------------ SSP semantics
+
+def ssp_files(name="TwrPlant-TwrPd") -> dict:
+    with zipfile.ZipFile(FMU_DIR / f"{name}.ssp") as z:
+        return {i.filename: z.read(i) for i in z.infolist()}
+
+
+def cosim_ssp(box, files, *extra, stop="0.02", **kw):
+    path = write_fmu(box.work / "x.ssp", files.items(), zipfile.ZIP_STORED)
+    return box.run("cosim", path, "--stop", stop, "-o", box.out / "r.csv", *extra, **kw)
+
+
+def edit_ssd(files, edit):
+    files = dict(files)
+    files["SystemStructure.ssd"] = edit(files["SystemStructure.ssd"].decode()).encode()
+    return files
+
+
+def test_an_ssp_input_with_two_sources_is_refused(box):
+    def edit(ssd):
+        first = re.search(r'<ssd:Connection startElement="plant" startConnector="(\w+)" endElement="controller" endConnector="(\w+)"/>', ssd)
+        extra = first.group(0).replace(f'startConnector="{first.group(1)}"', 'startConnector="x"')
+        return ssd.replace(first.group(0), first.group(0) + extra)
+    cosim_ssp(box, edit_ssd(ssp_files(), edit), words=["is driven by two connections"])
+
+
+def test_ssp_components_of_one_name_are_refused(box):
+    cosim_ssp(box, edit_ssd(ssp_files(), lambda s: s.replace('name="controller"', 'name="plant"', 1)),
+              words=['two components are named "plant"'])
+
+
+def test_an_ssp_connection_between_different_units_is_refused(box):
+    # The master passes values unconverted: x [m] into T [N.m] is refused, both named.
+    # (An output into its own component's input of the same unit is a warning: the
+    # wiring test of tools/tests/cosim_master.rs.)
+    def edit(ssd):
+        return re.sub(r'startElement="controller" startConnector="T" endElement="plant"',
+                      'startElement="plant" startConnector="x" endElement="plant"', ssd)
+    cosim_ssp(box, edit_ssd(ssp_files(), edit), words=["plant.x -> plant.T", "joins an output in m to an input in N.m"])
+
+
+def ssv_with(files, set_name, parameter, element):
+    files = dict(files)
+    key = f"resources/{set_name}.ssv"
+    text = files[key].decode()
+    text = re.sub(rf'(<ssv:Parameter name="{re.escape(parameter)}">)\s*<ssv:Real [^>]*/>', rf'\g<1>{element}', text)
+    assert element in text, text[:400]
+    files[key] = text.encode()
+    return files
+
+
+def first_set(files) -> str:
+    ssd = files["SystemStructure.ssd"].decode()
+    return re.search(r'ParameterBinding [^>]*source="resources/([^"]+)\.ssv"', ssd).group(1)
+
+
+def test_ssv_values_in_other_units_are_converted_or_refused(box):
+    files = ssp_files()
+    name = first_set(files)
+    rad = ssv_with(files, name, "plant.theta0", '<ssv:Real value="0.17453292519943295" unit="rad"/>')
+    deg = ssv_with(files, name, "plant.theta0", '<ssv:Real value="10" unit="deg"/>')
+    import csv
+
+    def first_theta():
+        with open(box.out / "r.csv", newline="") as f:
+            return float(next(csv.DictReader(f))["plant.theta"])
+
+    cosim_ssp(box, rad, expect=0)
+    in_rad = first_theta()
+    cosim_ssp(box, deg, expect=0)
+    assert abs(first_theta() - in_rad) < 1e-15, (first_theta(), in_rad)
+    furlong = ssv_with(files, name, "plant.theta0", '<ssv:Real value="10" unit="furlong"/>')
+    cosim_ssp(box, furlong, words=['unit "furlong"', "refused, not taken as \"rad\""])
+
+
+def test_the_ssp_start_time_is_honoured(box):
+    def edit(ssd):
+        ssd = re.sub(r"<ssd:DefaultExperiment[^>]*/>", "", ssd)
+        return ssd.replace("</ssd:SystemStructureDescription>",
+                           '<ssd:DefaultExperiment startTime="2" stopTime="2.01"/></ssd:SystemStructureDescription>')
+    box.run("cosim", write_fmu(box.work / "x.ssp", edit_ssd(ssp_files(), edit).items(), zipfile.ZIP_STORED),
+            "-o", box.out / "r.csv", expect=0)
+    rows = (box.out / "r.csv").read_text().splitlines()
+    assert float(rows[1].split(",")[0]) == 2.0 and abs(float(rows[-1].split(",")[0]) - 2.01) < 1e-12
+
+
+def test_an_ssp_naming_one_fmu_many_times_unpacks_it_once_within_the_whole_limits(box):
+    files = ssp_files()
+    ssd = files["SystemStructure.ssd"].decode()
+    component = re.search(r'<ssd:Component name="controller"[^>]*?(/>|>.*?</ssd:Component>)', ssd, re.S).group(0)
+    copies = "".join(component.replace('name="controller"', f'name="extra{i}"') for i in range(200))
+    files["SystemStructure.ssd"] = ssd.replace(component, component + copies).encode()
+    size = sum(len(v) for v in files.values())
+    # Unpacked once per distinct source, the whole stays within 3 times the archive.
+    p = cosim_ssp(box, files, "--max-total-bytes", str(3 * size), "--max-ratio", "3", expect=0)
+    assert p.seconds < 30
+    # The limits hold for the SSP and the FMUs inside it together.
+    cosim_ssp(box, files, "--max-total-bytes", str(int(1.5 * size)),
+              words=["with the archives it is part of", "--max-total-bytes"])
+
+
+# ------------------------------------------------------------------ reports
+
+def test_the_junit_report_is_well_formed_whatever_a_law_says(box):
+    import xml.etree.ElementTree as ET
+    laws = box.work / "laws.toml"
+    laws.write_text('[[law]]\nname = "evil]]></failure><x a=\\"1\\">\\u0001\\u001b"\n'
+                    'description = "]]><!-- </testcase> & \\u0007"\nbound = "T"\nmax = -1e300\ntolerance = 0\n')
+    report = box.out / "junit.xml"
+    box.out.mkdir()
+    p = box.run("verify", fmu("TwrPd"), "--laws", laws, "--cases", "2", "--junit", report,
+                words=["FAIL"])
+    tree = ET.parse(report)
+    failed = [c for c in tree.iter("testcase") if c.find("failure") is not None]
+    assert len(failed) == 1 and failed[0].get("name").startswith("evil]]></failure>")
+    assert "]]><!-- </testcase> &" in failed[0].find("failure").text
+
+
+def test_the_printed_reproduction_is_one_command_that_runs_nothing_else(box):
+    hostile = box.work / "';touch PWNED;'.fmu"
+    shutil.copy(fmu("TwrPd"), hostile)
+    laws = box.work / "laws.toml"
+    laws.write_text('[[law]]\nname = "never"\nbound = "T"\nmax = -1e300\ntolerance = 0\n')
+    p = box.run("verify", hostile, "--laws", laws, "--cases", "2")
+    line = next(l for l in p.stdout.splitlines() if "reproduce:" in l).split("reproduce:", 1)[1].strip()
+    env = dict(os.environ, PATH=f"{Path(TWR).parent}:{os.environ['PATH']}", TMPDIR=str(box.tmp))
+    again = subprocess.run(["sh", "-c", line], cwd=box.work, env=env, capture_output=True, text=True, timeout=60)
+    assert again.returncode == 1 and "FAIL never" in again.stdout, again.stdout + again.stderr
+    assert not (box.work / "PWNED").exists(), "the pasted line ran another command"
+
+
+# ------------------------------------------------------------------ an FMU that hangs
+
+def test_a_step_that_never_returns_is_stopped_with_its_law_case_and_call(box):
+    path = hostile_fmu(box, 7)
+    box.out.mkdir()
+    report = box.out / "junit.xml"
+    p = box.run("verify", path, "--timeout", "1", "--junit", report, timeout=60,
+                words=["fmi2DoStep did not return within", "(law `", ", case ", "raise --timeout"])
+    assert p.seconds < 20
+    import xml.etree.ElementTree as ET
+    error = next(ET.parse(report).iter("error"))
+    assert "fmi2DoStep" in error.get("message")
+
+
+# ------------------------------------------------------------------ the first round's leftovers
+
+def test_a_huge_parameter_is_blamed_on_itself(box):
+    p = simulate(box, fmu("TwrPlant"), "--set", "M=1e300", words=["`M` = 1e300", "do not fit together", "of a size the model can compute with"])
+    assert "`N`" not in p.stderr
+
+
+def test_an_axis_whose_span_overflows_says_so(box):
+    region(box, "--x", "theta0:-1e308:1e308:3", "--y", "theta_dot0:-1:1:2", "--out", box.out,
+           words=["MAX - MIN = inf is not a finite number"])

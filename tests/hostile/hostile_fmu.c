@@ -1,14 +1,20 @@
-/* A hostile FMI 2.0 Co-Simulation FMU, compiled by tests/test_hostile.py at test time.
- * It behaves like a real FMU except where HOSTILE_MODE says:
+/* A hostile FMI 2.0 FMU (Co-Simulation, and Model Exchange with one state x), compiled
+ * by tests/test_hostile.py at test time. It behaves like a real FMU except where
+ * HOSTILE_MODE says:
  *   1: logs format strings with no arguments ("%s %n", "%s%s%s%s %p %x %n") and with a
  *      pointer to unmapped memory as the %s argument;
  *   2: ends the first step with fmi2Discard and reports fmi2LastSuccessfulTime = NaN;
- *   3: the same with +1e300;   4: the same with a time before the step.
- * Not a model: one Real output y = 0. */
+ *   3: the same with +1e300;   4: the same with a time before the step;
+ *   5: Model Exchange: der(x) = NaN;
+ *   6: Model Exchange: x starts at 1e20 and der(x) = 1e7 whatever x is (no equilibrium);
+ *   7: fmi2DoStep never returns;
+ *   8: Model Exchange: der(x) = -x, but the directional derivative says -10.
+ * Otherwise one Real output y = 0 and, for Model Exchange, der(x) = -x from x = 1. */
 #include <math.h>
 #include <stddef.h>
 #include <stdlib.h>
 #include <string.h>
+#include <unistd.h>
 
 #ifndef HOSTILE_MODE
 #define HOSTILE_MODE 1
@@ -40,7 +46,16 @@ typedef struct {
     fmi2CallbackFunctions cb;
     double time;
     int discarded;
+    double x;
 } Instance;
+
+static double derivative(const Instance *i) {
+    switch (HOSTILE_MODE) {
+    case 5: return NAN;
+    case 6: return 1e7;
+    default: return -i->x;
+    }
+}
 
 #define EXPORT __attribute__((visibility("default")))
 
@@ -54,6 +69,7 @@ EXPORT fmi2Component fmi2Instantiate(fmi2String name, fmi2Type type, fmi2String 
     Instance *i = calloc(1, sizeof *i);
     if (!i || !cb) return NULL;
     i->cb = *cb;
+    i->x = HOSTILE_MODE == 6 ? 1e20 : 1.0;
     if (HOSTILE_MODE == 1 && cb->logger) {
         /* Format strings with nothing (or garbage) to format. */
         cb->logger(cb->componentEnvironment, name, fmi2OK, "logAll", "%s %n");
@@ -79,8 +95,8 @@ PLAIN(fmi2Reset)
 PLAIN(fmi2CancelStep)
 
 EXPORT fmi2Status fmi2GetReal(fmi2Component c, const fmi2ValueReference *vr, size_t n, fmi2Real *v) {
-    (void)c; (void)vr;
-    for (size_t k = 0; k < n; k++) v[k] = 0.0;
+    const Instance *i = c;
+    for (size_t k = 0; k < n; k++) v[k] = vr[k] == 1 ? i->x : vr[k] == 2 ? derivative(i) : 0.0;
     return fmi2OK;
 }
 #define GET(name, T) EXPORT fmi2Status name(fmi2Component c, const fmi2ValueReference *vr, size_t n, T *v) { (void)c; (void)vr; for (size_t k = 0; k < n; k++) v[k] = 0; return fmi2OK; }
@@ -103,13 +119,25 @@ EXPORT fmi2Status fmi2FreeFMUstate(fmi2Component c, fmi2FMUstate *s) { (void)c; 
 EXPORT fmi2Status fmi2SerializedFMUstateSize(fmi2Component c, fmi2FMUstate s, size_t *n) { (void)c; (void)s; (void)n; return fmi2Error; }
 EXPORT fmi2Status fmi2SerializeFMUstate(fmi2Component c, fmi2FMUstate s, fmi2Byte *b, size_t n) { (void)c; (void)s; (void)b; (void)n; return fmi2Error; }
 EXPORT fmi2Status fmi2DeSerializeFMUstate(fmi2Component c, const fmi2Byte *b, size_t n, fmi2FMUstate *s) { (void)c; (void)b; (void)n; (void)s; return fmi2Error; }
-EXPORT fmi2Status fmi2GetDirectionalDerivative(fmi2Component c, const fmi2ValueReference *u, size_t nu, const fmi2ValueReference *z, size_t nz, const fmi2Real *dv, fmi2Real *dz) { (void)c; (void)u; (void)nu; (void)z; (void)nz; (void)dv; (void)dz; return fmi2Error; }
+/* d der(x) / d x along dv (value reference 1 is x, 2 is der(x)); mode 8 lies by 10x. */
+EXPORT fmi2Status fmi2GetDirectionalDerivative(fmi2Component c, const fmi2ValueReference *z, size_t nz, const fmi2ValueReference *u, size_t nu, const fmi2Real *dv, fmi2Real *dz) {
+    (void)c;
+    for (size_t k = 0; k < nz; k++) {
+        dz[k] = 0.0;
+        for (size_t j = 0; j < nu; j++)
+            if (z[k] == 2 && u[j] == 1) dz[k] += (HOSTILE_MODE == 8 ? -10.0 : -1.0) * dv[j];
+    }
+    return fmi2OK;
+}
 EXPORT fmi2Status fmi2SetRealInputDerivatives(fmi2Component c, const fmi2ValueReference *vr, size_t n, const fmi2Integer *o, const fmi2Real *v) { (void)c; (void)vr; (void)n; (void)o; (void)v; return fmi2Error; }
 EXPORT fmi2Status fmi2GetRealOutputDerivatives(fmi2Component c, const fmi2ValueReference *vr, size_t n, const fmi2Integer *o, fmi2Real *v) { (void)c; (void)vr; (void)n; (void)o; (void)v; return fmi2Error; }
 
 EXPORT fmi2Status fmi2DoStep(fmi2Component c, fmi2Real t, fmi2Real h, fmi2Boolean no_prior) {
     (void)no_prior;
     Instance *i = c;
+    if (HOSTILE_MODE == 7) {
+        for (;;) pause(); /* never returns */
+    }
     if (HOSTILE_MODE >= 2) {
         i->discarded = 1;
         return fmi2Discard;
@@ -136,3 +164,44 @@ EXPORT fmi2Status fmi2GetBooleanStatus(fmi2Component c, const fmi2StatusKind k, 
     return fmi2OK;
 }
 EXPORT fmi2Status fmi2GetStringStatus(fmi2Component c, const fmi2StatusKind k, fmi2String *v) { (void)c; (void)k; (void)v; return fmi2Error; }
+
+/* Model Exchange: one state x (value reference 1), its derivative (2). */
+PLAIN(fmi2EnterEventMode)
+PLAIN(fmi2EnterContinuousTimeMode)
+typedef struct {
+    fmi2Boolean newDiscreteStatesNeeded, terminateSimulation, nominalsOfContinuousStatesChanged,
+        valuesOfContinuousStatesChanged, nextEventTimeDefined;
+    fmi2Real nextEventTime;
+} fmi2EventInfo;
+EXPORT fmi2Status fmi2NewDiscreteStates(fmi2Component c, fmi2EventInfo *e) {
+    (void)c;
+    memset(e, 0, sizeof *e);
+    return fmi2OK;
+}
+EXPORT fmi2Status fmi2CompletedIntegratorStep(fmi2Component c, fmi2Boolean no_set_prior, fmi2Boolean *enter_event_mode, fmi2Boolean *terminate) {
+    (void)c; (void)no_set_prior;
+    *enter_event_mode = 0;
+    *terminate = 0;
+    return fmi2OK;
+}
+EXPORT fmi2Status fmi2SetTime(fmi2Component c, fmi2Real t) { ((Instance *)c)->time = t; return fmi2OK; }
+EXPORT fmi2Status fmi2SetContinuousStates(fmi2Component c, const fmi2Real *x, size_t n) {
+    if (n == 1) ((Instance *)c)->x = x[0];
+    return n == 1 ? fmi2OK : fmi2Error;
+}
+EXPORT fmi2Status fmi2GetDerivatives(fmi2Component c, fmi2Real *d, size_t n) {
+    if (n != 1) return fmi2Error;
+    d[0] = derivative(c);
+    return fmi2OK;
+}
+EXPORT fmi2Status fmi2GetEventIndicators(fmi2Component c, fmi2Real *z, size_t n) { (void)c; (void)z; return n == 0 ? fmi2OK : fmi2Error; }
+EXPORT fmi2Status fmi2GetContinuousStates(fmi2Component c, fmi2Real *x, size_t n) {
+    if (n != 1) return fmi2Error;
+    x[0] = ((Instance *)c)->x;
+    return fmi2OK;
+}
+EXPORT fmi2Status fmi2GetNominalsOfContinuousStates(fmi2Component c, fmi2Real *x, size_t n) {
+    (void)c;
+    for (size_t k = 0; k < n; k++) x[k] = 1.0;
+    return fmi2OK;
+}

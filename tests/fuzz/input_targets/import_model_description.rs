@@ -20,8 +20,13 @@ fuzz_target!(|data: &[u8]| {
             for v in &md.variables {
                 assert!(md.find(&v.name).is_some(), "{} not found by name", v.name);
             }
+            // Every library name an accepted description holds is a plain identifier:
+            // none can name a path.
             if let Ok(id) = md.model_identifier() {
-                let _ = twr_import::archive::check_identifier(id);
+                twr_import::archive::check_identifier(id).unwrap();
+            }
+            if let Some(id) = &md.model_exchange_identifier {
+                twr_import::archive::check_identifier(id).unwrap();
             }
         }
         Err(_) => counts::outcome(false),
