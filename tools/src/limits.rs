@@ -21,9 +21,10 @@ pub const MAX_THREADS: usize = 1024;
 /// Cases of `twr verify` per law at most (each runs the FMU; 10^7 takes days).
 pub const MAX_CASES: usize = 10_000_000;
 
-/// `what` and the value as the user wrote them: `--threads 8`, `threads=8`.
+/// `what` and the value as the user wrote them: `--threads 8`, `threads=8` (a keyword
+/// argument), `[experiment] cases = 8`.
 fn given(what: &str, value: usize) -> String {
-    if what.ends_with('=') {
+    if what.ends_with('=') && !what.contains(' ') {
         format!("{what}{value}")
     } else {
         format!("{what} {value}")
