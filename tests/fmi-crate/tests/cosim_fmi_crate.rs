@@ -9,6 +9,7 @@
 //!
 //! Packs the built libraries itself (or takes `$TWR_FMU_DIR/{TwrPlant,TwrBaseline}.fmu`);
 //! runs `target/<profile>/twr` of this test's profile (or `$TWR_BIN`).
+#![cfg(feature = "fmi")]
 
 use std::path::{Path, PathBuf};
 use std::process::Command;

@@ -29,6 +29,7 @@
 //! `$TWR_FMU_DIR`.
 //! The FMUs log through the crate's callback into `log`; the messages are printed (with
 //! the test's output) at level info and above, or as `RUST_LOG` says.
+#![cfg(feature = "fmi")]
 
 use std::path::{Path, PathBuf};
 

@@ -6,6 +6,7 @@
 //! sizes they agree bit for bit).
 //!
 //! Packs the built plant library itself (or takes `$TWR_FMU_DIR/TwrPlant.fmu`).
+#![cfg(feature = "fmi")]
 
 use std::path::PathBuf;
 

@@ -1,7 +1,8 @@
 //! TwrPlantMutant: the TwrPlant FMU with one deliberate fault, so that
 //! `tools/tests/verify/mutants.rs` can show that `twr verify` catches what it claims to.
 //!
-//! The model wraps [`twr_plant::Plant`] and delegates everything, with the plant's own
+//! The model wraps [`twr_interface::plant::Plant`] (the library type behind TwrPlant) and
+//! delegates everything, with the plant's own
 //! variable table: TwrPlant's law file applies unchanged. The fault is chosen when an
 //! instance initializes, by the environment variable `TWR_MUTANT` ([`Mutation`]); unset or
 //! `none` gives exactly the plant. A fifth fault, a ModelStructure that hides a
@@ -17,11 +18,11 @@ use twr_fmi2::{
     EventUpdate, Experiment, Key, Model, ModelInfo, ParameterRule, StepOutcome, Values, Variable,
     export_fmi2,
 };
+use twr_interface::plant::Plant;
 use twr_interface::robot::RobotKeys;
 use twr_interface::terrain::TerrainKeys;
 use twr_model::dopri5::{Dopri5, Tolerance};
 use twr_model::{Num, Robot, STATE_DIM, State, TerrainKind, fall_margin};
-use twr_plant::Plant;
 
 /// The environment variable that selects the fault.
 pub const MUTANT_VARIABLE: &str = "TWR_MUTANT";

@@ -7,13 +7,15 @@
 //!   `@preset`, `@terrain`);
 //! - [`controller::ControllerModel`], the one [`twr_fmi2::Model`] of every controller FMU:
 //!   a controller crate supplies its table, how to build its [`twr_control::Controller`]
-//!   and which outputs to write.
+//!   and which outputs to write;
+//! - [`plant::Plant`], TwrPlant's [`twr_fmi2::Model`] (its adapter crate only exports it).
 
 #![warn(missing_docs)]
 
 pub mod controller;
 mod macros;
 pub mod measured;
+pub mod plant;
 pub mod robot;
 pub mod terrain;
 
