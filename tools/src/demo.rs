@@ -4,16 +4,11 @@ use std::path::Path;
 
 use anyhow::Result;
 
-use crate::registry::build_and_pack;
-use crate::report::{FmuCache, run_scenario, summary_markdown};
-use crate::scenario::ScenarioFile;
+use twr_pack::registry::build_and_pack;
+use twr_studies::report::{FmuCache, run_scenario, summary_markdown};
+use twr_studies::scenario::ScenarioFile;
 
-/// The demo suite: every controller on flat ground, on a feasible slope and over the bump.
-pub const SUITE: [(&str, &str); 3] = [
-    ("demo-flat", include_str!("../scenarios/demo-flat.toml")),
-    ("demo-slope", include_str!("../scenarios/demo-slope.toml")),
-    ("demo-bump", include_str!("../scenarios/demo-bump.toml")),
-];
+use twr_studies::scenarios::DEMO as SUITE;
 
 /// [`build_and_pack`] (release) unless `fmu_dir` holds the FMUs already, then runs the
 /// suite into `out` and returns the summary.
@@ -30,6 +25,6 @@ pub fn run(target: &Path, fmu_dir: Option<&Path>, out: &Path) -> Result<String> 
         summary.push_str(&summary_markdown(&file.title, &results));
         summary.push('\n');
     }
-    crate::output::write_text(&out.join("summary.md"), &summary)?;
+    twr_common::output::write_text(&out.join("summary.md"), &summary)?;
     Ok(summary)
 }

@@ -5,14 +5,17 @@ use std::process::ExitCode;
 
 use anyhow::{Context, Result, anyhow};
 use clap::{Parser, Subcommand, ValueEnum};
+use twr_cosim::InputTable;
+use twr_cosim::SimulationOptions;
+use twr_cosim::trajectory::CsvStream;
 use twr_import::ArchiveLimits;
 use twr_import::built::target_dir;
-use twr_tools::platform_binary::ForeignBinary;
-use twr_tools::registry::{
+use twr_pack::platform_binary::ForeignBinary;
+use twr_pack::registry::{
     REGISTRY, Standards, build_and_pack, build_fmus, pack_registered_with, release_first,
 };
-use twr_tools::trajectory::CsvStream;
-use twr_tools::{InputTable, SimulationOptions};
+
+mod demo;
 
 #[derive(Parser)]
 #[command(
@@ -68,12 +71,7 @@ fn watch_calls(seconds: f64) -> Result<()> {
         );
         eprintln!("twr: error: {message}");
         if let Some((path, fmu)) = HANG_JUNIT.get() {
-            match twr_tools::verify::report::write_junit_error(
-                path,
-                fmu,
-                &overrun.context,
-                &message,
-            ) {
+            match twr_verify::report::write_junit_error(path, fmu, &overrun.context, &message) {
                 Ok(()) => eprintln!("twr: wrote {}", path.display()),
                 Err(e) => eprintln!("twr: error: {e:#}"),
             }
@@ -91,11 +89,11 @@ enum SchemeArg {
     Jacobi,
 }
 
-impl From<SchemeArg> for twr_tools::master::Scheme {
+impl From<SchemeArg> for twr_cosim::master::Scheme {
     fn from(s: SchemeArg) -> Self {
         match s {
-            SchemeArg::GaussSeidel => twr_tools::master::Scheme::GaussSeidel,
-            SchemeArg::Jacobi => twr_tools::master::Scheme::Jacobi,
+            SchemeArg::GaussSeidel => twr_cosim::master::Scheme::GaussSeidel,
+            SchemeArg::Jacobi => twr_cosim::master::Scheme::Jacobi,
         }
     }
 }
@@ -533,16 +531,16 @@ enum RegionAction {
 
 fn region_command(a: RegionArgs) -> Result<()> {
     if let Some(RegionAction::Merge { parts, out }) = a.action {
-        return twr_tools::region::merge_command(&parts, &out);
+        return twr_studies::region::merge_command(&parts, &out);
     }
     let missing = |what: &str| anyhow!("twr region: {what} is required");
     let target = target_dir();
-    twr_tools::region::command(&twr_tools::region::RegionOptions {
+    twr_studies::region::command(&twr_studies::region::RegionOptions {
         scenario: a.scenario.ok_or_else(|| missing("SCENARIO"))?,
         run: a.run,
         x: a.x.ok_or_else(|| missing("--x"))?,
         y: a.y.ok_or_else(|| missing("--y"))?,
-        criterion: twr_tools::region::CriterionOptions {
+        criterion: twr_studies::region::CriterionOptions {
             kind: a.criterion.parse()?,
             horizon: a.horizon,
             tol_theta_deg: a.tol_theta_deg,
@@ -558,7 +556,7 @@ fn region_command(a: RegionArgs) -> Result<()> {
         target,
         threads: a
             .threads
-            .map(|t| twr_tools::limits::threads(t, "--threads"))
+            .map(|t| twr_common::limits::threads(t, "--threads"))
             .transpose()?,
         yes: a.yes,
     })
@@ -566,7 +564,7 @@ fn region_command(a: RegionArgs) -> Result<()> {
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
-    twr_tools::verbosity::set(match (cli.quiet, cli.verbose) {
+    twr_common::verbosity::set(match (cli.quiet, cli.verbose) {
         (true, _) => -1,
         (_, true) => 1,
         _ => 0,
@@ -633,7 +631,7 @@ fn add_foreign_binaries(packed: &[PathBuf], binaries: &[ForeignBinary]) -> Resul
             .filter(|b| b.model_identifier().is_ok_and(|m| m == id_of(fmu)))
             .collect();
         if !mine.is_empty() {
-            twr_tools::platform_binary::add_to_archive(fmu, &mine)?;
+            twr_pack::platform_binary::add_to_archive(fmu, &mine)?;
             for b in mine {
                 println!("added {} to {}", b.file.display(), fmu.display());
             }
@@ -645,7 +643,7 @@ fn add_foreign_binaries(packed: &[PathBuf], binaries: &[ForeignBinary]) -> Resul
 fn run(cli: Cli) -> Result<()> {
     match cli.command {
         Command::List { tsv } => {
-            print!("{}", twr_tools::registry::list(tsv));
+            print!("{}", twr_pack::registry::list(tsv));
             Ok(())
         }
         Command::Pack {
@@ -691,7 +689,7 @@ fn run(cli: Cli) -> Result<()> {
                 println!("packed {}", path.display());
             }
             add_foreign_binaries(&report.packed, &add_binary)?;
-            for path in twr_tools::registry::pack_closed_loops(&report.packed, &out)? {
+            for path in twr_pack::registry::pack_closed_loops(&report.packed, &out)? {
                 println!("packed {}", path.display());
             }
             Ok(())
@@ -732,7 +730,7 @@ fn run(cli: Cli) -> Result<()> {
         } => {
             let target = target_dir();
             let out = out.unwrap_or_else(|| target.join("runs"));
-            let summary = twr_tools::report::run_files(
+            let summary = twr_studies::report::run_files(
                 &scenarios,
                 &fmu_dir.unwrap_or_else(|| target.join("fmu")),
                 &out,
@@ -750,7 +748,7 @@ fn run(cli: Cli) -> Result<()> {
         Command::Demo { out, fmu_dir } => {
             let target = target_dir();
             let out = out.unwrap_or_else(|| target.join("demo"));
-            let summary = twr_tools::demo::run(&target, fmu_dir.as_deref(), &out)?;
+            let summary = demo::run(&target, fmu_dir.as_deref(), &out)?;
             println!("{summary}");
             println!(
                 "wrote CSV, figures (PNG, SVG) and summary.md to {}",
@@ -768,12 +766,12 @@ fn run(cli: Cli) -> Result<()> {
             only,
             shrink_budget,
         } => {
-            use twr_tools::verify::{self, VerifyOptions, report};
+            use twr_verify::{self as verify, VerifyOptions, report};
             if let Some(path) = &junit {
                 let _ = HANG_JUNIT.set((path.clone(), fmu.display().to_string()));
             }
             let cases = cases
-                .map(|n| twr_tools::limits::count(n, twr_tools::limits::MAX_CASES, "--cases"))
+                .map(|n| twr_common::limits::count(n, twr_common::limits::MAX_CASES, "--cases"))
                 .transpose()?;
             let options = VerifyOptions {
                 fmu,
@@ -820,7 +818,7 @@ fn run(cli: Cli) -> Result<()> {
             let python = if no_fmpy {
                 None
             } else {
-                let found = python.or_else(|| twr_tools::bench::find_python(&target));
+                let found = python.or_else(|| twr_studies::bench::find_python(&target));
                 if found.is_none() {
                     eprintln!(
                         "note: no Python with fmpy found (tools/test makes target/venv): c is skipped"
@@ -828,7 +826,7 @@ fn run(cli: Cli) -> Result<()> {
                 }
                 found
             };
-            let md = twr_tools::bench::run(&twr_tools::bench::BenchOptions {
+            let md = twr_studies::bench::run(&twr_studies::bench::BenchOptions {
                 fmu_dir,
                 repeats,
                 duration,
@@ -840,7 +838,7 @@ fn run(cli: Cli) -> Result<()> {
             })?;
             println!("\n{md}");
             if let Some(out) = out {
-                twr_tools::output::write_text(&out, &md)?;
+                twr_common::output::write_text(&out, &md)?;
             }
             Ok(())
         }
@@ -862,17 +860,17 @@ fn run(cli: Cli) -> Result<()> {
             let out = out.unwrap_or_else(|| target.join("reproduce"));
             anyhow::ensure!(grid >= 2, "--grid {grid}: at least 2 points per axis");
             let threads = threads
-                .map(|t| twr_tools::limits::threads(t, "--threads"))
+                .map(|t| twr_common::limits::threads(t, "--threads"))
                 .transpose()?;
-            twr_tools::reproduce::run(&twr_tools::reproduce::ReproduceOptions {
+            twr_studies::reproduce::run(&twr_studies::reproduce::ReproduceOptions {
                 out: out.clone(),
                 fmu_dir,
                 grid,
-                criterion: twr_tools::region::Criterion {
+                criterion: twr_studies::region::Criterion {
                     horizon,
                     hold,
                     tol_speed,
-                    ..twr_tools::region::Criterion::default()
+                    ..twr_studies::region::Criterion::default()
                 },
                 headline: criterion.map(|c| c.parse()).transpose()?,
                 threads,
@@ -882,7 +880,7 @@ fn run(cli: Cli) -> Result<()> {
         }
         Command::Crosscheck { fmu_dir, out } => {
             let target = target_dir();
-            twr_tools::crosscheck::command(
+            twr_pack::crosscheck::command(
                 &fmu_dir.unwrap_or_else(|| target.join("fmu")),
                 &out.unwrap_or_else(|| target.join("crosscheck")),
             )
@@ -897,19 +895,19 @@ fn run(cli: Cli) -> Result<()> {
         } => {
             let start_values = set
                 .iter()
-                .map(|s| twr_tools::simulate::start_value_arg(s))
+                .map(|s| twr_cosim::simulate::start_value_arg(s))
                 .collect::<Result<Vec<_>>>()?;
-            let options = twr_tools::linearize::LinearizeOptions {
+            let options = twr_cosim::linearize::LinearizeOptions {
                 start_values,
                 at: at.parse()?,
                 finite_differences,
             };
             let opened = twr_import::open(&fmu)?;
-            let lin = twr_tools::linearize::linearize(&opened, &options)
+            let lin = twr_cosim::linearize::linearize(&opened, &options)
                 .with_context(|| format!("linearizing {}", fmu.display()))?;
             print!("{}", lin.to_text());
             for w in &lin.warnings {
-                twr_tools::warning!("{w}");
+                twr_common::warning!("{w}");
             }
             if let Some(path) = json {
                 std::fs::write(&path, lin.to_json())
@@ -937,7 +935,7 @@ fn run(cli: Cli) -> Result<()> {
         } => {
             let start_values = set
                 .iter()
-                .map(|s| twr_tools::simulate::start_value_arg(s))
+                .map(|s| twr_cosim::simulate::start_value_arg(s))
                 .collect::<Result<Vec<_>>>()?;
             let input = input
                 .map(|path| InputTable::from_csv_file(&path))
@@ -956,7 +954,7 @@ fn run(cli: Cli) -> Result<()> {
             let opened = twr_import::open(&fmu)?;
             let out = out.unwrap_or_else(|| default_out(&fmu));
             let mut csv = CsvStream::create(&out)?;
-            let end = twr_tools::simulate::simulate_to(&opened, &options, &mut csv)
+            let end = twr_cosim::simulate::simulate_to(&opened, &options, &mut csv)
                 .with_context(|| format!("simulating {}", fmu.display()))?;
             let last = csv.last_time();
             let rows = csv.finish()?;
@@ -980,13 +978,13 @@ fn run(cli: Cli) -> Result<()> {
 fn cosim_command(
     system: &CosimSystem,
     set: &[String],
-    (v_ref, scheme, stop, step): (Option<f64>, twr_tools::master::Scheme, Option<f64>, f64),
+    (v_ref, scheme, stop, step): (Option<f64>, twr_cosim::master::Scheme, Option<f64>, f64),
     out: &Path,
     yes: bool,
 ) -> Result<()> {
+    use twr_cosim::cosim::{ComponentSpec, CosimSpec, cosimulate_to};
+    use twr_cosim::ssp::OpenedSsp;
     use twr_import::OpenedFmu;
-    use twr_tools::cosim::{ComponentSpec, CosimSpec, cosimulate_to};
-    use twr_tools::ssp::OpenedSsp;
     // The components (name, FMU), their start values, connections, stop time.
     let pair: Vec<OpenedFmu>;
     let ssp: OpenedSsp;
@@ -1052,14 +1050,14 @@ fn cosim_command(
                 names.join(" or ")
             )
         })?;
-        start[i].push(twr_tools::simulate::start_value_arg(&format!(
+        start[i].push(twr_cosim::simulate::start_value_arg(&format!(
             "{name}={value}"
         ))?);
     }
     // A speed reference signal: given, or 0 for a pair (an SSP's set holds its own).
     let connected = connections.iter().any(|(_, to)| to == "controller.v_ref");
     let v_ref = v_ref.or((by_name && !connected).then_some(0.0));
-    let signals = twr_tools::cosim::speed_reference(&names, &fmus, v_ref);
+    let signals = twr_cosim::cosim::speed_reference(&names, &fmus, v_ref);
     let spec = CosimSpec {
         components: ComponentSpec::recording_all(&names, &fmus, start),
         connections,

@@ -5,13 +5,15 @@
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
+use twr_cosim::EndReason;
+use twr_cosim::InputTable;
+use twr_cosim::SimulationOptions;
 use twr_import::ModelDescription;
 use twr_import::built::default_library_dirs;
-use twr_tools::crosscheck::{
+use twr_pack::crosscheck::{
     Exported, MAX_COLUMNS, MAX_CSV_BYTES, export_dir, input_signal, model_dir, model_version,
 };
-use twr_tools::registry::{REGISTRY, pack_registered};
-use twr_tools::{EndReason, InputTable, SimulationOptions};
+use twr_pack::registry::{REGISTRY, pack_registered};
 
 /// Packs every built FMU into `dir/fmu`; fails naming the build command when none is.
 fn pack_built(dir: &Path) -> PathBuf {
@@ -198,7 +200,7 @@ fn the_reference_is_reproduced_from_the_written_files() {
                 .then(|| InputTable::from_csv_file(&in_csv).unwrap()),
             ..SimulationOptions::default()
         };
-        let run = twr_tools::simulate(&opened, &options).unwrap();
+        let run = twr_cosim::simulate(&opened, &options).unwrap();
         assert_eq!(run.ended, EndReason::StopTime, "{}", e.model_name);
         let (header, rows) = read_csv(&file(e, "_ref.csv"));
         assert_eq!(run.rows.len(), rows.len());

@@ -5,6 +5,7 @@
 //! ([`mutants`]). (Every packed FMU against its law file: tools/test; FMUs written in C:
 //! tests/test_verify_c.py.)
 
+#[path = "../../tests/integration/tests/common/mod.rs"]
 mod common;
 // One test binary for both (each test binary links the whole tools library).
 #[path = "verify/mutants.rs"]
@@ -13,9 +14,9 @@ mod mutants;
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
-use twr_tools::verify::case::Case;
-use twr_tools::verify::laws::{Expr, LawFile, UserLaw};
-use twr_tools::verify::setup::{Setting, Setup};
+use twr_verify::case::Case;
+use twr_verify::laws::{Expr, LawFile, UserLaw};
+use twr_verify::setup::{Setting, Setup};
 
 fn plant() -> PathBuf {
     common::fmu_dir().join("TwrPlant.fmu")

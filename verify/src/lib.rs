@@ -1,168 +1,348 @@
-//! Random robots, terrains and states for the property tests of `tests/`.
-//!
-//! Parameters are a preset scaled by factors in [0.5, 1.5]; terrains are drawn from every
-//! kind (flat, incline, bump, wavy, table) with sizes that a wheel of radius r can mostly
-//! follow, and those it cannot are filtered out by the model's own validation.
+//! `twr verify`: property-based verification of any FMI 2.0 or 3.0 FMU. Generic laws
+//! (determinism, reset, FMU state, step-size convergence, variable steps, bounds,
+//! ModelStructure, directional derivatives; Co-Simulation, and Model Exchange where
+//! present) and the laws of a TOML file, each checked on random cases that are pure
+//! functions of (seed, case number); a failure is shrunk to a minimal case and printed
+//! with a one-line reproduction; a JUnit report for CI.
 
-#![warn(missing_docs)]
+pub mod case;
+pub mod generic;
+pub mod laws;
+pub mod report;
+pub mod run;
+pub mod setup;
 
-use proptest::prelude::*;
-use twr_model::terrain::{Bump, Flat, Incline, Table, Wavy};
-use twr_model::{Params, Preset, Robot, State, TerrainKind};
+use std::path::{Path, PathBuf};
+use std::time::Instant;
 
-/// A preset with each of M, I_p, l, m, I, r and g scaled by a factor in [0.5, 1.5], n_w in
-/// 1..=4, b = 0.
-pub fn params() -> impl Strategy<Value = Params> {
-    (
-        prop::sample::select(Preset::ALL.to_vec()),
-        prop::array::uniform7(0.5f64..1.5),
-        1u32..=4,
-    )
-        .prop_map(|(preset, k, n_w)| {
-            let p = preset.params();
-            Params {
-                M: p.M * k[0],
-                I_p: p.I_p * k[1],
-                l: p.l * k[2],
-                m: p.m * k[3],
-                I: p.I * k[4],
-                r: p.r * k[5],
-                g: p.g * k[6],
-                n_w,
-                b: 0.0,
+use anyhow::{Result, bail};
+
+use case::{Case, Outcome, Shrunk, shrink};
+use generic::Generic;
+use laws::{LawFile, UserLaw};
+use setup::Setup;
+
+/// What to verify and how.
+#[derive(Clone, Debug)]
+pub struct VerifyOptions {
+    /// The FMU (archive or unpacked directory).
+    pub fmu: PathBuf,
+    /// A law file.
+    pub laws: Option<PathBuf>,
+    /// Cases [default: the law file's, else [`DEFAULT_CASES`]].
+    pub cases: Option<usize>,
+    /// Seed of the random cases.
+    pub seed: u64,
+    /// Only the laws of these names (all when empty).
+    pub only: Vec<String>,
+    /// Candidate cases tried while shrinking one failure, at most.
+    pub shrink_budget: usize,
+}
+
+/// Cases when neither `--cases` nor the law file says.
+pub const DEFAULT_CASES: usize = 32;
+
+/// A law to check: generic or from the law file.
+#[derive(Clone, Debug)]
+pub enum Law {
+    /// Built in.
+    Generic(Generic),
+    /// From the law file.
+    User(UserLaw),
+}
+
+impl Law {
+    /// Its name.
+    pub fn name(&self) -> &str {
+        match self {
+            Law::Generic(g) => g.name(),
+            Law::User(u) => &u.name,
+        }
+    }
+
+    /// What it states.
+    pub fn description(&self) -> &str {
+        match self {
+            Law::Generic(g) => g.description(),
+            Law::User(u) => &u.description,
+        }
+    }
+
+    fn min_steps(&self) -> usize {
+        match self {
+            Law::Generic(g) => g.min_steps(),
+            Law::User(u) => u.min_steps(),
+        }
+    }
+
+    fn check(&self, setup: &Setup, case: &Case) -> Outcome {
+        match self {
+            Law::Generic(g) => g.check(setup, case),
+            Law::User(u) => u.check(setup, case),
+        }
+    }
+
+    /// The case as the law runs it (a user law's `when` applied).
+    pub fn condition(&self, setup: &Setup, case: &Case) -> Case {
+        match self {
+            Law::Generic(_) => case.clone(),
+            Law::User(u) => u.condition(setup, case),
+        }
+    }
+
+    /// Whether it compares bits (its residual is a difference that must be 0).
+    pub fn is_bitwise(&self) -> bool {
+        matches!(
+            self,
+            Law::Generic(
+                Generic::Determinism
+                    | Generic::Reset
+                    | Generic::FmuState
+                    | Generic::SerializedState
+                    | Generic::Dependencies
+                    | Generic::MeDeterminism
+                    | Generic::MeReset
+                    | Generic::MeFmuState
+                    | Generic::MeDependencies
+            )
+        )
+    }
+
+    /// Whether its cases run on the Co-Simulation interface (`twr simulate` reproduces them).
+    pub fn is_co_simulation(&self) -> bool {
+        !self.name().starts_with("me/")
+    }
+}
+
+/// How one law came out.
+#[derive(Clone, Debug)]
+pub enum Verdict {
+    /// Held on every accepted case.
+    Pass {
+        /// The largest residual seen.
+        worst: f64,
+        /// The case where it was seen.
+        worst_case: usize,
+        /// A remark (e.g. the observed order of convergence).
+        note: Option<String>,
+    },
+    /// Failed: the first failing case and its shrunk form.
+    Fail {
+        /// The case number that failed first.
+        case: usize,
+        /// The shrunk case (conditioned as the law runs it).
+        shrunk: Shrunk,
+    },
+    /// Does not apply to this FMU.
+    Skip(String),
+    /// The FMU refused every case: nothing was verified.
+    NoCase(String),
+}
+
+/// One law's result.
+#[derive(Clone, Debug)]
+pub struct LawResult {
+    /// The law.
+    pub law: Law,
+    /// Its verdict.
+    pub verdict: Verdict,
+    /// Cases it was checked on (accepted by the FMU).
+    pub checked: usize,
+    /// Cases the FMU refused (impossible parameter combinations), and the first reason.
+    pub rejected: (usize, Option<String>),
+    /// Time spent (s).
+    pub seconds: f64,
+}
+
+/// The result of a verification.
+pub struct Report {
+    /// The setup (FMU, grid, variables).
+    pub setup: Setup,
+    /// The options.
+    pub options: VerifyOptions,
+    /// Cases per law.
+    pub cases: usize,
+    /// Each law's result, in order.
+    pub results: Vec<LawResult>,
+    /// Total time (s).
+    pub seconds: f64,
+}
+
+impl Report {
+    /// Whether every law held (skipped ones aside).
+    pub fn passed(&self) -> bool {
+        self.results
+            .iter()
+            .all(|r| matches!(r.verdict, Verdict::Pass { .. } | Verdict::Skip(_)))
+    }
+}
+
+/// The laws to check: the generic ones, then the law file's, filtered by `only`.
+pub fn laws_of(setup: &Setup, file: &LawFile, only: &[String]) -> Result<Vec<Law>> {
+    let mut laws: Vec<Law> = Generic::ALL.iter().map(|&g| Law::Generic(g)).collect();
+    for spec in &file.laws {
+        let law = UserLaw::compile(spec, setup.scope())?;
+        if laws.iter().any(|l| l.name() == law.name) {
+            bail!(
+                "law `{}` is defined twice (or shadows a generic law)",
+                law.name
+            );
+        }
+        laws.push(Law::User(law));
+    }
+    for name in only {
+        if !laws.iter().any(|l| l.name() == name) {
+            let known: Vec<&str> = laws.iter().map(Law::name).collect();
+            bail!("--only {name}: no such law (known: {})", known.join(", "));
+        }
+    }
+    if !only.is_empty() {
+        laws.retain(|l| only.iter().any(|n| n == l.name()));
+    }
+    Ok(laws)
+}
+
+/// Opens the FMU and verifies it; `progress` hears of each law as it finishes.
+pub fn verify(
+    options: &VerifyOptions,
+    mut progress: impl FnMut(&Setup, usize, &LawResult),
+) -> Result<Report> {
+    let started = Instant::now();
+    let file = match &options.laws {
+        Some(path) => LawFile::read(path)?,
+        None => LawFile::default(),
+    };
+    let fmu = twr_import::open(&options.fmu)?;
+    twr_import::watchdog::set_context("loading the FMU and reading its defaults");
+    let setup = Setup::new(fmu, &file, options.seed)?;
+    let laws = laws_of(&setup, &file, &options.only)?;
+    let cases = match options.cases {
+        Some(n) => twr_common::limits::count(n, twr_common::limits::MAX_CASES, "--cases")?,
+        None => match file.experiment.cases {
+            Some(n) => {
+                twr_common::limits::count(n, twr_common::limits::MAX_CASES, "[experiment] cases =")?
             }
-        })
-}
-
-/// As [`params`], with body-wheel friction b in [0.01, 0.5] N m s/rad.
-pub fn params_with_friction() -> impl Strategy<Value = Params> {
-    (params(), 0.01f64..0.5).prop_map(|(p, b)| Params { b, ..p })
-}
-
-/// A terrain of any kind (not yet validated against a wheel).
-pub fn terrain() -> impl Strategy<Value = TerrainKind> {
-    prop_oneof![
-        Just(TerrainKind::Flat(Flat)),
-        (-0.5f64..0.5).prop_map(|s| TerrainKind::Incline(Incline::new(s).unwrap())),
-        (-0.1f64..0.25, -1.0f64..3.0, 0.8f64..2.0)
-            .prop_map(|(h, c, w)| TerrainKind::Bump(Bump::new(h, c, w).unwrap())),
-        (0.0f64..0.08, 1.0f64..4.0).prop_map(|(h, l)| TerrainKind::Wavy(Wavy::new(h, l).unwrap())),
-        table().prop_map(TerrainKind::Table),
-    ]
-}
-
-/// A smoothed table of 2 to 7 points 0.4 to 1.5 m apart, heights within ±0.1 m.
-pub fn table() -> impl Strategy<Value = Table> {
-    (
-        prop::collection::vec((0.4f64..1.5, -0.1f64..0.1), 2..=7),
-        0.15f64..0.4,
-    )
-        .prop_map(|(steps, w)| {
-            let mut x = -1.0;
-            let points: Vec<(f64, f64)> = steps
-                .into_iter()
-                .map(|(dx, z)| {
-                    x += dx;
-                    (x, z)
-                })
-                .collect();
-            Table::new(&points, w).unwrap()
-        })
-}
-
-/// A robot (parameters from `params`) on a random terrain its wheels can follow.
-pub fn robot_with(
-    params: impl Strategy<Value = Params>,
-) -> impl Strategy<Value = Robot<TerrainKind>> {
-    (params, terrain()).prop_filter_map("hollow tighter than the wheel", |(p, t)| {
-        Robot::new(p, t).ok()
+            None => DEFAULT_CASES,
+        },
+    }
+    .max(1);
+    let mut results = Vec::new();
+    for law in laws {
+        // Each case is drawn when it runs (a pure function of seed and number): nothing
+        // is sized by the number of cases.
+        let all = (0..cases).map(|i| Case::generate(&setup, options.seed, i));
+        let result = check_law(&setup, law, all, options.shrink_budget);
+        progress(&setup, cases, &result);
+        results.push(result);
+    }
+    Ok(Report {
+        setup,
+        options: options.clone(),
+        cases,
+        results,
+        seconds: started.elapsed().as_secs_f64(),
     })
 }
 
-/// A robot with random parameters (b = 0) on a random valid terrain.
-pub fn robot() -> impl Strategy<Value = Robot<TerrainKind>> {
-    robot_with(params())
-}
-
-/// A state with x in [−1, 4] m, |ẋ| ≤ 2 m/s, |θ| ≤ 1.2 rad, |θ̇| ≤ 3 rad/s, |φ| ≤ 3 rad.
-pub fn state() -> impl Strategy<Value = State> {
-    (
-        -1.0f64..4.0,
-        -2.0f64..2.0,
-        -1.2f64..1.2,
-        -3.0f64..3.0,
-        -3.0f64..3.0,
-    )
-        .prop_map(|(x, x_dot, theta, theta_dot, phi)| State {
-            x,
-            x_dot,
-            theta,
-            theta_dot,
-            phi,
-        })
-}
-
-/// A smooth torque signal T(t) = Σ a_k sin(ω_k t + p_k) [N m], three terms with
-/// |a_k| ≤ 4 N m and ω_k in [0.5, 12] rad/s.
-#[derive(Clone, Copy, Debug)]
-pub struct TorqueSignal {
-    terms: [(f64, f64, f64); 3],
-}
-
-impl TorqueSignal {
-    /// T(t) [N m].
-    pub fn at(&self, t: f64) -> f64 {
-        self.terms
-            .iter()
-            .map(|&(a, w, p)| a * (w * t + p).sin())
-            .sum()
+/// One law on every case: the first failure is shrunk.
+pub fn check_law(
+    setup: &Setup,
+    law: Law,
+    cases: impl IntoIterator<Item = Case>,
+    budget: usize,
+) -> LawResult {
+    let started = Instant::now();
+    let mut result = LawResult {
+        verdict: Verdict::Skip(String::new()),
+        checked: 0,
+        rejected: (0, None),
+        seconds: 0.0,
+        law,
+    };
+    if let Law::Generic(g) = &result.law
+        && let Some(reason) = g.skip_reason(setup)
+    {
+        result.verdict = Verdict::Skip(reason);
+        return result;
     }
-}
-
-/// A random [`TorqueSignal`].
-pub fn torque_signal() -> impl Strategy<Value = TorqueSignal> {
-    prop::array::uniform3((-4.0f64..4.0, 0.5f64..12.0, 0.0f64..std::f64::consts::TAU))
-        .prop_map(|terms| TorqueSignal { terms })
-}
-
-/// Fourth-order central finite difference of `f` at `x` with step `h`.
-pub fn central_difference(f: impl Fn(f64) -> f64, x: f64, h: f64) -> f64 {
-    (8.0 * (f(x + h) - f(x - h)) - (f(x + 2.0 * h) - f(x - 2.0 * h))) / (12.0 * h)
-}
-
-/// Runs a property over `cases` random inputs and reports the worst value of the measured
-/// quantity (a drift, a residual, a relative error), failing (with proptest's shrinking)
-/// as soon as one case exceeds `bound`. The report, `name: worst … (bound …) over N cases`,
-/// shows with `cargo test -- --nocapture`; it is how the team quotes what was measured.
-pub fn check_property<S: Strategy>(
-    name: &str,
-    cases: u32,
-    strategy: S,
-    bound: f64,
-    measure: impl Fn(S::Value) -> Result<f64, TestCaseError>,
-) -> f64 {
-    use proptest::test_runner::{Config, TestRunner};
-    let mut runner = TestRunner::new(Config {
-        cases,
-        failure_persistence: None,
-        ..Config::default()
-    });
-    let worst = std::cell::Cell::new(f64::NEG_INFINITY);
-    let outcome = runner.run(&strategy, |input| {
-        let value = measure(input)?;
-        prop_assert!(
-            value <= bound,
-            "{name}: measured {value:e} exceeds the bound {bound:e}"
-        );
-        worst.set(worst.get().max(value));
-        Ok(())
-    });
-    if let Err(e) = outcome {
-        panic!("property `{name}` failed: {e}");
+    let law = &result.law;
+    let (mut worst, mut worst_case) = (0.0f64, 0);
+    let mut orders = Vec::new();
+    let mut verdict = None;
+    for case in cases {
+        let case = &case.with_steps(case.steps.max(law.min_steps()));
+        twr_import::watchdog::set_context(format!("law `{}`, case {}", law.name(), case.index));
+        match law.check(setup, case) {
+            Outcome::Pass(r) => {
+                result.checked += 1;
+                if r > worst || result.checked == 1 {
+                    (worst, worst_case) = (r.max(worst), case.index);
+                }
+                if matches!(law, Law::Generic(Generic::StepConvergence))
+                    && let Some(p) = generic::observed_order(setup, case)
+                {
+                    orders.push(p);
+                }
+            }
+            Outcome::Reject(why) => {
+                result.rejected.0 += 1;
+                result.rejected.1.get_or_insert(why);
+            }
+            Outcome::Fail(residual, message) => {
+                result.checked += 1;
+                twr_import::watchdog::set_context(format!(
+                    "law `{}`, shrinking the failure of case {}",
+                    law.name(),
+                    case.index
+                ));
+                let mut shrunk = shrink(
+                    setup,
+                    case.clone(),
+                    residual,
+                    message,
+                    law.min_steps(),
+                    budget,
+                    |c| law.check(setup, c),
+                );
+                shrunk.case = law.condition(setup, &shrunk.case);
+                verdict = Some(Verdict::Fail {
+                    case: case.index,
+                    shrunk,
+                });
+                break;
+            }
+        }
     }
-    println!(
-        "{name}: worst {:.3e} (bound {bound:.0e}) over {cases} cases",
-        worst.get()
-    );
-    worst.get()
+    result.verdict = verdict.unwrap_or_else(|| {
+        if result.checked == 0 {
+            Verdict::NoCase(result.rejected.1.clone().unwrap_or_default())
+        } else {
+            orders.sort_by(f64::total_cmp);
+            Verdict::Pass {
+                worst,
+                worst_case,
+                note: if !orders.is_empty() {
+                    Some(format!(
+                        "observed order {:.2} (median of {} cases above the floor)",
+                        orders[orders.len() / 2],
+                        orders.len()
+                    ))
+                } else if matches!(law, Law::Generic(Generic::StepConvergence)) {
+                    Some(format!(
+                        "every difference below the floor {:e}: converged, no order to measure",
+                        setup.floor
+                    ))
+                } else {
+                    None
+                },
+            }
+        }
+    });
+    result.seconds = started.elapsed().as_secs_f64();
+    result
+}
+
+/// The path as the user wrote it, as one shell word (quoted where needed).
+pub fn shown(path: &Path) -> String {
+    twr_common::quote::shell(&path.display().to_string()).into_owned()
 }

@@ -1,11 +1,13 @@
 //! Contact forces: Newton's law for the whole robot, checked against the rate of change
 //! of its momentum and against the wheels' spin balance.
 
+mod strategies;
+
 use proptest::prelude::*;
-use twr_model::{State, Terrain};
-use twr_verify::{
+use strategies::{
     central_difference, check_property, params_with_friction, robot, robot_with, state,
 };
+use twr_model::{State, Terrain};
 
 /// N n + F_t t − M_t g ẑ = dp/dt, with dp/dt the directional derivative of the momentum
 /// along the motion (finite differences of p(y + ε ẏ)).

@@ -5,10 +5,12 @@
 //! - no slip: the wheel angle advances by Δs/r − Δα (arc length rolled, minus the turn of
 //!   the contact normal).
 
+mod strategies;
+
 use proptest::prelude::*;
+use strategies::{check_property, params_with_friction, robot, robot_with, state, torque_signal};
 use twr_model::dopri5::{Dopri5, Tolerance};
 use twr_model::{Robot, STATE_DIM, State, Terrain, TerrainKind};
-use twr_verify::{check_property, params_with_friction, robot, robot_with, state, torque_signal};
 
 const HORIZON: f64 = 5.0;
 

@@ -1,10 +1,12 @@
 //! Equilibrium on a slope, (2.19) corrected: sin θ_e = (M + n_w m) r sin α / (M l),
 //! T_e = (M + n_w m) g r sin α, and no equilibrium beyond |α| = asin(M l / ((M + n_w m) r)).
 
+mod strategies;
+
 use proptest::prelude::*;
+use strategies::{check_property, params};
 use twr_model::terrain::Incline;
 use twr_model::{NoEquilibrium, Params, Robot, State, equilibrium, slope_limit};
-use twr_verify::{check_property, params};
 
 /// The existence limit written out from MODEL.md §5, independent of the model code.
 fn limit_of(p: &Params) -> f64 {

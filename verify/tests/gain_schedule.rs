@@ -2,10 +2,12 @@
 //! linearized closed loop Hurwitz between grid points; grid points without equilibrium
 //! are excluded, not extrapolated.
 
+mod strategies;
+
 use nalgebra::{Matrix4, Vector4};
+use strategies::check_property;
 use twr_control::{GainSchedule, Weights, design};
 use twr_model::{Params, linearize, slope_limit};
-use twr_verify::check_property;
 
 const DEG: f64 = std::f64::consts::PI / 180.0;
 

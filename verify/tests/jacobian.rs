@@ -2,11 +2,13 @@
 //! against finite differences, at any state on any terrain, and the f64 evaluation of
 //! the generic code against the model's own functions.
 
+mod strategies;
+
 use proptest::prelude::*;
+use strategies::{check_property, params_with_friction, robot_with, state};
 use twr_model::NanMax;
 use twr_model::dual::Dual;
 use twr_model::{Observables, Robot, STATE_DIM, Terrain, TerrainKind};
-use twr_verify::{check_property, params_with_friction, robot_with, state};
 
 /// The quantities of [`Observables`] as a list, in a fixed order.
 fn listed<S: Copy>(o: &Observables<S>) -> [S; 13] {

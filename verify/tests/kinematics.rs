@@ -2,9 +2,11 @@
 //! centre moves at r |φ̇|. Checked against the geometry itself (finite differences of the
 //! contact point, the contact angle and the wheel-centre position), not the σ formula.
 
+mod strategies;
+
 use proptest::prelude::*;
+use strategies::{central_difference, check_property, robot, state};
 use twr_model::Terrain;
-use twr_verify::{central_difference, check_property, robot, state};
 
 const H: f64 = 1e-4;
 

@@ -2,12 +2,14 @@
 //! from random initial states in the guaranteed region, V1 never increases (beyond
 //! round-off) while the state is in the law's domain; and the region is invariant.
 
+mod strategies;
+
 use proptest::prelude::*;
+use strategies::check_property;
 use twr_control::{LfbcGains, LfbcLaw, Measurement};
 use twr_model::dopri5::{Dopri5, Tolerance};
 use twr_model::terrain::Incline;
 use twr_model::{Params, Robot, STATE_DIM, State};
-use twr_verify::check_property;
 
 fn measurement(y: &[f64; STATE_DIM], alpha: f64) -> Measurement {
     Measurement {

@@ -1,12 +1,14 @@
 //! The analytic linearization (MODEL.md §6) against finite differences of the nonlinear
 //! model, and the corrected closed form (2.21).
 
+mod strategies;
+
 use nalgebra::{Matrix4, Vector4};
 use proptest::prelude::*;
+use strategies::{central_difference, check_property, params, params_with_friction};
 use twr_model::NanMax;
 use twr_model::terrain::Incline;
 use twr_model::{Params, Robot, State, horizontal_closed_form, linearize, slope_limit};
-use twr_verify::{central_difference, check_property, params, params_with_friction};
 
 /// A and B by finite differences of [ẋ, ẍ, θ̇, θ̈] in (ẋ, θ, θ̇) and T.
 #[allow(non_snake_case)]

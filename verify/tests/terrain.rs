@@ -1,10 +1,12 @@
 //! Terrain derivatives against finite differences, and the bump facts of MODEL.md §7.
 
+mod strategies;
+
 use proptest::prelude::*;
+use strategies::{central_difference, check_property, terrain};
 use twr_model::NanMax;
 use twr_model::terrain::{Bump, Profile, maximize_over_extent, tightest_hollow, validate_terrain};
 use twr_model::{Params, Terrain, TerrainKind};
-use twr_verify::{central_difference, check_property, terrain};
 
 /// A finite-difference step a thousand times finer than the terrain's features.
 fn step_for(t: &TerrainKind) -> f64 {

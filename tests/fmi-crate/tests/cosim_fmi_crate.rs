@@ -53,7 +53,7 @@ fn fmus() -> (PathBuf, PathBuf, Option<PathBuf>) {
             .unwrap()
             .artifacts(id)
             .expect("built with twr-fmi2");
-        twr_tools::pack(&artifacts, &library, &dir).unwrap()
+        twr_pack::pack(&artifacts, &library, &dir).unwrap()
     };
     (
         pack("twr_plant", "TwrPlant"),

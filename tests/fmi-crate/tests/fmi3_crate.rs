@@ -49,9 +49,9 @@ use fmi::schema::MajorVersion;
 use fmi::schema::traits::{FmiInterfaceType, FmiModelDescription};
 use fmi::traits::FmiImport;
 use twr_import::{Fmi2Library, built_library};
-use twr_tools::fmu_archive::{self, FmiVersion};
-use twr_tools::fmu_docs::Documentation;
-use twr_tools::registry::{REGISTRY, RegistryEntry};
+use twr_pack::fmu_archive::{self, FmiVersion};
+use twr_pack::fmu_docs::Documentation;
+use twr_pack::registry::{REGISTRY, RegistryEntry};
 
 /// `TerrainKind.bump` in the model description.
 const BUMP: i64 = 3;
@@ -135,7 +135,7 @@ fn archives(entries: &[&RegistryEntry], test: &str) -> (Vec<(PathBuf, PathBuf)>,
                 files: Vec::new(),
             };
             let debug = work.join(format!("{id}.so.debug"));
-            let stripped = twr_tools::portable::strip(&library, &work, &debug).unwrap();
+            let stripped = twr_pack::portable::strip(&library, &work, &debug).unwrap();
             let binary = stripped.as_deref().unwrap_or(&library);
             let fmi2 = fmu_archive::pack_as(FmiVersion::V2, id, &md2, binary, &docs, &dir).unwrap();
             let fmi3 =

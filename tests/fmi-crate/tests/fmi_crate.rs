@@ -1,7 +1,7 @@
 //! TwrPlant.fmu through the `fmi` crate (an importer we did not write) against
-//! `twr_tools::simulate` (our libloading importer): the bump run, 2 s at h = 0.01 s,
+//! `twr_cosim::simulate` (our libloading importer): the bump run, 2 s at h = 0.01 s,
 //! T = 0, compared at every step to 1e-12 (scaled). The steps here are a constant h, as a
-//! typical master takes them, while twr_tools takes fmpy's `(n+1)·h − n·h`: the two step
+//! typical master takes them, while twr_cosim takes fmpy's `(n+1)·h − n·h`: the two step
 //! sizes differ in the last bit, which moves the results by ~1e-14 (with the same step
 //! sizes they agree bit for bit).
 //!
@@ -14,8 +14,8 @@ use fmi::fmi2::Fmi2Error;
 use fmi::fmi2::import::Fmi2Import;
 use fmi::fmi2::instance::{CoSimulation, Common};
 use fmi::traits::FmiImport;
+use twr_cosim::{EndReason, SimulationOptions};
 use twr_import::{Fmi2Library, built_library};
-use twr_tools::{EndReason, SimulationOptions};
 
 const H: f64 = 0.01;
 const STEPS: usize = 200;
@@ -36,7 +36,7 @@ fn fmu_path() -> PathBuf {
         .artifacts("TwrPlant")
         .expect("built with twr-fmi2");
     let dir = std::env::temp_dir().join(format!("twr-fmi-crate-check-{}", std::process::id()));
-    twr_tools::pack(&artifacts, &library, &dir).unwrap()
+    twr_pack::pack(&artifacts, &library, &dir).unwrap()
 }
 
 /// `[t, x, theta, E]` after initialization and after every step, through the `fmi` crate.
@@ -56,7 +56,7 @@ fn run_with_the_fmi_crate() -> Vec<[f64; 4]> {
     );
 
     let mut inst = import.instantiate_cs("fmi-crate", false, false).unwrap();
-    // The order of fmpy and twr_tools::simulate: setup, start values, initialization.
+    // The order of fmpy and twr_cosim::simulate: setup, start values, initialization.
     Common::setup_experiment(&mut inst, tolerance, 0.0, Some(STEPS as f64 * H)).unwrap();
     Common::set_integer(&mut inst, &[terrain], &[BUMP]).unwrap();
     Common::set_real(&mut inst, &[x0, x_dot0, theta0], &[0.5, 1.0, 0.05]).unwrap();
@@ -115,7 +115,7 @@ fn the_fmi_crate_and_our_loader_agree_on_the_bump_run() {
         .to_vec(),
         ..SimulationOptions::default()
     };
-    let ours = twr_tools::simulate(&opened, &options).unwrap();
+    let ours = twr_cosim::simulate(&opened, &options).unwrap();
     assert_eq!(ours.ended, EndReason::StopTime);
     assert_eq!(ours.rows.len(), reference.len());
 
@@ -128,7 +128,7 @@ fn the_fmi_crate_and_our_loader_agree_on_the_bump_run() {
             worst = worst.max(error);
             assert!(
                 error <= 1e-12,
-                "row {i}, {}: twr_tools {a} vs fmi crate {b}",
+                "row {i}, {}: twr_cosim {a} vs fmi crate {b}",
                 ["time", "x", "theta", "E"][c]
             );
         }

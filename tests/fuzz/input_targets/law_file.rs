@@ -1,4 +1,4 @@
-//! Fuzzes the law-file reader of `twr verify` (twr_tools::verify::laws): any text is read
+//! Fuzzes the law-file reader of `twr verify` (twr_verify::laws): any text is read
 //! or refused with an error, never a panic; every law of an accepted file is compiled
 //! against TwrPlant's variables (as `twr verify` does, without loading the FMU) or
 //! refused, and a compiled law's expressions evaluate on any row (to a number or NaN).
@@ -11,8 +11,8 @@ use std::sync::OnceLock;
 
 use libfuzzer_sys::fuzz_target;
 use twr_import::ModelDescription;
-use twr_tools::verify::laws::{LawFile, UserLaw};
-use twr_tools::verify::setup::{Recorded, Scope, positions};
+use twr_verify::laws::{LawFile, UserLaw};
+use twr_verify::setup::{Recorded, Scope, positions};
 
 struct Plant {
     md: ModelDescription,

@@ -1,4 +1,4 @@
-//! Fuzzes the SSP readers (twr_tools::ssp): the first byte chooses the document, the
+//! Fuzzes the SSP readers (twr_cosim::ssp): the first byte chooses the document, the
 //! rest is its text: 0 a SystemStructure.ssd, 1 a parameter set (.ssv), 2 a parameter
 //! mapping (.ssm). Any text is read or refused with an error, never a panic. What is
 //! accepted keeps the promises the master relies on: unique component names, one source
@@ -14,7 +14,7 @@ use std::sync::OnceLock;
 
 use libfuzzer_sys::fuzz_target;
 use twr_import::ModelDescription;
-use twr_tools::ssp::{
+use twr_cosim::ssp::{
     ParameterValue, apply_mapping, convert_unit, read_parameter_mapping, read_parameter_values,
     read_system_structure,
 };
@@ -91,7 +91,7 @@ fuzz_target!(|data: &[u8]| {
                     }
                 }
                 // Applied to a set of every type, it renames or refuses, never panics.
-                let set = twr_tools::ssp::ParameterSet {
+                let set = twr_cosim::ssp::ParameterSet {
                     name: "fuzz".into(),
                     parameters: entries
                         .iter()

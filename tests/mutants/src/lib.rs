@@ -9,7 +9,7 @@
 //! dependency, is no code at all: the test edits the packed modelDescription.xml.
 //!
 //! Test-only: the crate is not under `fmu/adapters/` and not in the registry of
-//! `tools/src/registry.rs`, so `twr pack`, `twr list` and the release never see it.
+//! `tools/registry/src/lib.rs`, so `twr pack`, `twr list` and the release never see it.
 
 use std::sync::atomic::{AtomicU64, Ordering};
 

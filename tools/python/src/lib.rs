@@ -18,16 +18,17 @@ use std::time::Duration;
 use anyhow::{Context, Result, anyhow, bail};
 use pyo3::prelude::*;
 use pyo3::types::{PyBytes, PyDict, PyTuple};
+use twr_common::limits;
+use twr_cosim::InputTable;
+use twr_cosim::cosim::{ComponentSpec, CosimSpec, Scheme, cosimulate_to};
+use twr_cosim::simulate::{SimulationOptions, simulate_to, start_value_arg};
+use twr_cosim::trajectory::RowSink;
 use twr_import::OpenedFmu;
-use twr_tools::cosim::{ComponentSpec, CosimSpec, Scheme, cosimulate_to};
-use twr_tools::region::{
+use twr_studies::region::{
     self, Criterion, CriterionOptions, Dimension, Grid, Kind, RegionOptions, Study, StudySetup,
     Verdict, grid::SAMPLED_PARAMETERS,
 };
-use twr_tools::scenario::{Run, ScenarioFile};
-use twr_tools::simulate::{SimulationOptions, simulate_to, start_value_arg};
-use twr_tools::trajectory::RowSink;
-use twr_tools::{InputTable, limits};
+use twr_studies::scenario::{Run, ScenarioFile};
 
 pyo3::create_exception!(
     _twr,
@@ -200,7 +201,7 @@ fn cosim<'py>(
         ];
         let refs: Vec<&OpenedFmu> = fmus.iter().collect();
         // As `twr cosim` for a pair: v_ref 0 unless given.
-        let signals = twr_tools::cosim::speed_reference(&names, &refs, Some(v_ref.unwrap_or(0.0)));
+        let signals = twr_cosim::cosim::speed_reference(&names, &refs, Some(v_ref.unwrap_or(0.0)));
         let spec = CosimSpec {
             components: ComponentSpec::recording_all(&names, &refs, starts),
             connections,

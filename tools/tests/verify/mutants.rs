@@ -44,13 +44,13 @@ fn packed() -> &'static Packed {
             .artifacts("TwrPlantMutant")
             .expect("libtwr_mutants.so exports twrModelDescription");
         let dir = tempfile::tempdir().unwrap();
-        let fmu = twr_tools::pack(&artifacts, &library, dir.path()).unwrap();
+        let fmu = twr_pack::pack(&artifacts, &library, dir.path()).unwrap();
         let edited = FmuArtifacts {
             model_description: hide_dependency(&artifacts.model_description, "P_motor", "T"),
             ..artifacts
         };
         let hidden_dependency =
-            twr_tools::pack(&edited, &library, &dir.path().join("structure")).unwrap();
+            twr_pack::pack(&edited, &library, &dir.path().join("structure")).unwrap();
         Packed {
             _dir: dir,
             fmu,

@@ -1,0 +1,304 @@
+//! Writing SSP documents: the `.ssd` of a plant + controller loop and `.ssv` parameter
+//! sets (see the [module](super) for what a closed loop holds).
+
+use std::io;
+
+use anyhow::{Result, anyhow};
+use quick_xml::Writer;
+use quick_xml::events::{BytesDecl, BytesEnd, BytesStart, Event};
+use twr_import::model_description::{Causality, ModelDescription, VariableKind};
+
+use super::{
+    FMU_TYPE, NS_SSC, NS_SSD, NS_SSV, ParameterSet, ParameterValue, SspConnection, unit_of,
+};
+
+type Out = Writer<Vec<u8>>;
+
+fn start(name: &str, attrs: &[(&str, &str)]) -> BytesStart<'static> {
+    let mut e = BytesStart::new(name.to_owned());
+    e.extend_attributes(attrs.iter().copied());
+    e
+}
+
+fn open(w: &mut Out, name: &str, attrs: &[(&str, &str)]) -> io::Result<()> {
+    w.write_event(Event::Start(start(name, attrs)))
+}
+
+fn close(w: &mut Out, name: &str) -> io::Result<()> {
+    w.write_event(Event::End(BytesEnd::new(name)))
+}
+
+fn empty(w: &mut Out, name: &str, attrs: &[(&str, &str)]) -> io::Result<()> {
+    w.write_event(Event::Empty(start(name, attrs)))
+}
+
+fn document(body: impl FnOnce(&mut Out) -> io::Result<()>) -> String {
+    let mut w = Writer::new_with_indent(Vec::new(), b' ', 2);
+    let written = w
+        .write_event(Event::Decl(BytesDecl::new("1.0", Some("UTF-8"), None)))
+        .and_then(|()| body(&mut w));
+    written.expect("writing to a Vec cannot fail");
+    let mut text = String::from_utf8(w.into_inner()).expect("the writer writes UTF-8");
+    text.push('\n');
+    text
+}
+
+/// The connections of the closed loop by name: every controller input that is a plant
+/// output of the same type, and every plant input that is a controller output.
+pub fn closed_loop_connections(
+    plant: &ModelDescription,
+    controller: &ModelDescription,
+) -> Vec<SspConnection> {
+    let mut out = Vec::new();
+    let mut wire = |from: (&str, &ModelDescription), to: (&str, &ModelDescription)| {
+        for input in
+            to.1.variables
+                .iter()
+                .filter(|v| v.causality == Causality::Input)
+        {
+            if let Some(output) = from.1.find(&input.name).filter(|v| {
+                v.causality == Causality::Output && v.kind.base_type() == input.kind.base_type()
+            }) {
+                out.push((
+                    (from.0.to_owned(), output.name.clone()),
+                    (to.0.to_owned(), input.name.clone()),
+                ));
+            }
+        }
+    };
+    wire(("plant", plant), ("controller", controller));
+    wire(("controller", controller), ("plant", plant));
+    out
+}
+
+/// `SystemStructure.ssd` of the closed loop of `plant` and `controller`.
+pub fn system_structure(
+    plant: (&ModelDescription, &str),
+    controller: (&ModelDescription, &str),
+    default_set: Option<&str>,
+    stop_time: f64,
+) -> String {
+    let connections = closed_loop_connections(plant.0, controller.0);
+    let name = format!(
+        "{}_{}",
+        plant.0.model_name.replace(' ', "_"),
+        controller.0.model_name.replace(' ', "_")
+    );
+    document(|w| {
+        open(
+            w,
+            "ssd:SystemStructureDescription",
+            &[
+                ("xmlns:ssc", NS_SSC),
+                ("xmlns:ssd", NS_SSD),
+                ("version", "1.0"),
+                ("name", &name),
+                ("generationTool", concat!("twr ", env!("CARGO_PKG_VERSION"))),
+            ],
+        )?;
+        open(
+            w,
+            "ssd:System",
+            &[
+                ("name", "closed_loop"),
+                (
+                    "description",
+                    "The plant and the controller, each controller input fed by the plant output of the same name, the plant's torque T by the controller",
+                ),
+            ],
+        )?;
+        if let Some(set) = default_set {
+            open(w, "ssd:ParameterBindings", &[])?;
+            empty(
+                w,
+                "ssd:ParameterBinding",
+                &[
+                    ("type", "application/x-ssp-parameter-set"),
+                    ("source", &format!("resources/{set}.ssv")),
+                ],
+            )?;
+            close(w, "ssd:ParameterBindings")?;
+        }
+        open(w, "ssd:Elements", &[])?;
+        for (element, (md, source)) in [("plant", plant), ("controller", controller)] {
+            open(
+                w,
+                "ssd:Component",
+                &[("name", element), ("type", FMU_TYPE), ("source", source)],
+            )?;
+            open(w, "ssd:Connectors", &[])?;
+            for v in md.variables.iter().filter(|v| {
+                connections.iter().any(|(f, t)| {
+                    (f.0 == element && f.1 == v.name) || (t.0 == element && t.1 == v.name)
+                })
+            }) {
+                let kind = if v.causality == Causality::Input {
+                    "input"
+                } else {
+                    "output"
+                };
+                open(w, "ssd:Connector", &[("name", &v.name), ("kind", kind)])?;
+                match (&v.kind, unit_of(md, &v.name)) {
+                    (VariableKind::Real { .. }, Some(unit)) => {
+                        empty(w, "ssc:Real", &[("unit", &unit)])?
+                    }
+                    (VariableKind::Real { .. }, None) => empty(w, "ssc:Real", &[])?,
+                    (VariableKind::Integer { .. }, _) => empty(w, "ssc:Integer", &[])?,
+                    (VariableKind::Boolean { .. }, _) => empty(w, "ssc:Boolean", &[])?,
+                    _ => {}
+                }
+                close(w, "ssd:Connector")?;
+            }
+            close(w, "ssd:Connectors")?;
+            close(w, "ssd:Component")?;
+        }
+        close(w, "ssd:Elements")?;
+        open(w, "ssd:Connections", &[])?;
+        for ((fe, fc), (te, tc)) in &connections {
+            empty(
+                w,
+                "ssd:Connection",
+                &[
+                    ("startElement", fe),
+                    ("startConnector", fc),
+                    ("endElement", te),
+                    ("endConnector", tc),
+                ],
+            )?;
+        }
+        close(w, "ssd:Connections")?;
+        close(w, "ssd:System")?;
+        let units: Vec<String> = [("plant", plant.0), ("controller", controller.0)]
+            .into_iter()
+            .flat_map(|(element, md)| {
+                md.variables
+                    .iter()
+                    .filter(|v| {
+                        connections.iter().any(|(f, t)| {
+                            (f.0 == element && f.1 == v.name) || (t.0 == element && t.1 == v.name)
+                        })
+                    })
+                    .filter_map(|v| unit_of(md, &v.name))
+                    .collect::<Vec<_>>()
+            })
+            .collect();
+        units_element(w, "ssd:Units", &units)?;
+        empty(
+            w,
+            "ssd:DefaultExperiment",
+            &[
+                ("startTime", "0.0"),
+                ("stopTime", &format!("{stop_time:?}")),
+            ],
+        )?;
+        close(w, "ssd:SystemStructureDescription")
+    })
+}
+
+/// `<ssd:Units>` or `<ssv:Units>` (`element`) defining `names` (SSP 1.0: a `unit` attribute names a unit of the
+/// document's Units): the SI exponents of twr-fmi's unit table; nothing for no units.
+fn units_element(w: &mut Out, element: &str, names: &[String]) -> io::Result<()> {
+    let mut names: Vec<&String> = names.iter().collect();
+    names.sort_unstable();
+    names.dedup();
+    let known: Vec<_> = names
+        .iter()
+        .filter_map(|n| twr_fmi2::units::unit_named(n))
+        .collect();
+    if known.is_empty() {
+        return Ok(());
+    }
+    open(w, element, &[])?;
+    for unit in known {
+        let b = unit.base;
+        let exponents: Vec<(&str, String)> = [("kg", b.kg), ("m", b.m), ("s", b.s), ("rad", b.rad)]
+            .into_iter()
+            .filter(|(_, e)| *e != 0)
+            .map(|(n, e)| (n, e.to_string()))
+            .collect();
+        let attrs: Vec<(&str, &str)> = exponents.iter().map(|(n, e)| (*n, e.as_str())).collect();
+        open(w, "ssc:Unit", &[("name", unit.name)])?;
+        empty(w, "ssc:BaseUnit", &attrs)?;
+        close(w, "ssc:Unit")?;
+    }
+    close(w, element)
+}
+
+/// A parameter set as an `.ssv` document.
+pub fn parameter_values(set: &ParameterSet) -> String {
+    document(|w| {
+        open(
+            w,
+            "ssv:ParameterSet",
+            &[
+                ("xmlns:ssc", NS_SSC),
+                ("xmlns:ssv", NS_SSV),
+                ("version", "1.0"),
+                ("name", &set.name),
+            ],
+        )?;
+        open(w, "ssv:Parameters", &[])?;
+        for (name, value) in &set.parameters {
+            open(w, "ssv:Parameter", &[("name", name)])?;
+            match value {
+                ParameterValue::Real(x, unit) => {
+                    let x = format!("{x:?}");
+                    let mut attrs = vec![("value", x.as_str())];
+                    if let Some(u) = unit {
+                        attrs.push(("unit", u));
+                    }
+                    empty(w, "ssv:Real", &attrs)?;
+                }
+                ParameterValue::Integer(i) => {
+                    empty(w, "ssv:Integer", &[("value", &i.to_string())])?
+                }
+                ParameterValue::Boolean(b) => {
+                    empty(w, "ssv:Boolean", &[("value", &b.to_string())])?
+                }
+                ParameterValue::String(s) => empty(w, "ssv:String", &[("value", s)])?,
+                ParameterValue::Enumeration(s) => empty(w, "ssv:Enumeration", &[("value", s)])?,
+            }
+            close(w, "ssv:Parameter")?;
+        }
+        close(w, "ssv:Parameters")?;
+        let units: Vec<String> = set
+            .parameters
+            .iter()
+            .filter_map(|(_, v)| match v {
+                ParameterValue::Real(_, Some(u)) => Some(u.clone()),
+                _ => None,
+            })
+            .collect();
+        units_element(w, "ssv:Units", &units)?;
+        close(w, "ssv:ParameterSet")
+    })
+}
+
+/// The value `text` of variable `name` of `md`, typed for a parameter set.
+pub fn typed(md: &ModelDescription, name: &str, text: &str) -> Result<ParameterValue> {
+    let v = md
+        .find(name)
+        .ok_or_else(|| anyhow!("{} has no variable \"{name}\"", md.model_name))?;
+    let bad = || anyhow!("\"{text}\" is not a value of {name}");
+    Ok(match &v.kind {
+        VariableKind::Real { .. } => {
+            ParameterValue::Real(text.trim().parse().map_err(|_| bad())?, unit_of(md, name))
+        }
+        VariableKind::Integer { .. } => {
+            ParameterValue::Integer(text.trim().parse().map_err(|_| bad())?)
+        }
+        VariableKind::Boolean { .. } => ParameterValue::Boolean(
+            twr_import::model_description::parse_xml_bool(&text.trim().to_ascii_lowercase())
+                .ok_or_else(bad)?,
+        ),
+        VariableKind::String { .. } => ParameterValue::String(text.to_owned()),
+        VariableKind::Enumeration { declared_type, .. } => {
+            let items = md.enumeration_items(declared_type).unwrap_or_default();
+            let item = items
+                .iter()
+                .find(|i| i.name == text.trim() || text.trim().parse() == Ok(i.value))
+                .ok_or_else(bad)?;
+            ParameterValue::Enumeration(item.name.clone())
+        }
+    })
+}

@@ -1,0 +1,715 @@
+//! `twr bench`: the closed loop's speed measured side by side in one run, because this
+//! machine is shared and noisy and only ratios mean something.
+//!
+//! For each case (flat ground and the bump, baseline LQR and LFBC):
+//! - a. in process: [`twr_model::stepper::Stepper`] (the plant FMU's own doStep code) and
+//!   the `twr-control` law called directly, no FFI;
+//! - b. the same FMUs through the `twr` co-simulation master ([`crate::cosim`]), recording
+//!   the plant's state and the torque (what a yields);
+//! - c. the same FMUs driven by a Python loop over fmpy's `FMU2Slave`, and fmpy's
+//!   `simulate_fmu` of the plant alone (next to `twr simulate` of the plant alone);
+//! - d. a region sweep (default 100×100, 10 s horizon) on flat ground.
+//!
+//! Each figure is the median of several repetitions with min and max; a and b must end in
+//! the same state (checked), so they did the same work.
+
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+use std::process::Command;
+use std::time::Instant;
+
+use anyhow::{Context, Result, anyhow, bail, ensure};
+use twr_control::{Baseline, BaselineParams, Controller, Lfbc, LfbcParams, Measurement};
+use twr_model::dopri5::Tolerance;
+use twr_model::stepper::{StepEnd, Stepper};
+use twr_model::terrain::{Kind, TerrainSpec};
+use twr_model::{NanMax, Preset, Robot, State, TerrainKind};
+
+use crate::region::{Criterion, SweepSpec, Verdict, select_run, sweep};
+use crate::scenario::ScenarioFile;
+use twr_common::limits;
+use twr_cosim::cosim::{ComponentSpec, CosimSpec, Signal, cosimulate};
+use twr_cosim::simulate::{SimulationOptions, simulate};
+use twr_import::{OpenedFmu, open};
+
+/// The Python side of c (fmpy), run with the venv's interpreter.
+const FMPY_SCRIPT: &str = include_str!("../bench/fmpy_loop.py");
+
+/// Communication step of every case [s].
+pub const STEP: f64 = 1e-3;
+
+/// The plant's torque limit (TwrPlant's start value of `T_max`).
+const PLANT_T_MAX: f64 = 1000.0;
+
+/// One closed loop.
+#[derive(Clone, Copy, Debug)]
+pub struct Case {
+    /// Row label.
+    pub name: &'static str,
+    /// Robot parameters.
+    pub preset: Preset,
+    /// Flat or the bump (the terrain defaults: 0.184 m at 2 m, half-width 1 m).
+    pub terrain: Kind,
+    /// `TwrBaseline` or `TwrLfbc`.
+    pub controller: &'static str,
+    /// Initial pitch [rad].
+    pub theta0: f64,
+    /// Speed reference [m/s].
+    pub v_ref: f64,
+}
+
+/// The four cases of the issue.
+pub const CASES: [Case; 4] = [
+    Case {
+        name: "flat, baseline",
+        preset: Preset::Table2_1,
+        terrain: Kind::Flat,
+        controller: "TwrBaseline",
+        theta0: 5.0 * std::f64::consts::PI / 180.0,
+        v_ref: 0.0,
+    },
+    Case {
+        name: "flat, LFBC",
+        preset: Preset::Table2_1,
+        terrain: Kind::Flat,
+        controller: "TwrLfbc",
+        theta0: 5.0 * std::f64::consts::PI / 180.0,
+        v_ref: 0.0,
+    },
+    Case {
+        name: "bump, baseline",
+        preset: Preset::Chapter4,
+        terrain: Kind::Bump,
+        controller: "TwrBaseline",
+        theta0: 0.0,
+        v_ref: 0.5,
+    },
+    Case {
+        name: "bump, LFBC",
+        preset: Preset::Chapter4,
+        terrain: Kind::Bump,
+        controller: "TwrLfbc",
+        theta0: 0.0,
+        v_ref: 0.5,
+    },
+];
+
+/// Options of `twr bench`.
+#[derive(Clone, Debug)]
+pub struct BenchOptions {
+    /// Directory of the packed FMUs.
+    pub fmu_dir: PathBuf,
+    /// Repetitions of a, b and c (the median is reported).
+    pub repeats: usize,
+    /// Simulated time of each closed-loop run [s].
+    pub duration: f64,
+    /// Grid points per axis of the sweep (0: no sweep).
+    pub grid: usize,
+    /// Repetitions of the sweep.
+    pub sweep_repeats: usize,
+    /// Python with fmpy (None: c is skipped).
+    pub python: Option<PathBuf>,
+    /// TwrPlant's law file, for the speed of `twr verify` (None: skipped).
+    pub plant_laws: Option<PathBuf>,
+    /// Cases of that verification.
+    pub verify_cases: usize,
+}
+
+/// Median, min and max of samples.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Stat {
+    /// Median.
+    pub median: f64,
+    /// Smallest.
+    pub min: f64,
+    /// Largest.
+    pub max: f64,
+}
+
+impl Stat {
+    /// Of non-empty samples.
+    pub fn of(samples: &[f64]) -> Stat {
+        let mut s = samples.to_vec();
+        s.sort_by(f64::total_cmp);
+        let n = s.len();
+        let median = if n % 2 == 1 {
+            s[n / 2]
+        } else {
+            0.5 * (s[n / 2 - 1] + s[n / 2])
+        };
+        Stat {
+            median,
+            min: s[0],
+            max: s[n - 1],
+        }
+    }
+
+    fn show(&self, unit_scale: f64) -> String {
+        format!(
+            "{:.3} ({:.3}-{:.3})",
+            self.median / unit_scale,
+            self.min / unit_scale,
+            self.max / unit_scale
+        )
+    }
+}
+
+/// a: `steps` communication steps in process; returns the final state.
+pub fn in_process(case: &Case, steps: u64) -> Result<[f64; 5]> {
+    let robot = robot_of(case)?;
+    let tol = Tolerance {
+        rtol: 1e-8,
+        atol: 1e-11,
+    };
+    run_in_process(case, robot, tol, steps, |_, _| {})
+}
+
+/// The case's robot on its terrain, as TwrPlant builds it from its start values.
+fn robot_of(case: &Case) -> Result<Robot<TerrainKind>> {
+    let terrain = TerrainSpec::of(case.terrain)
+        .build()
+        .map_err(|e| anyhow!("{e}"))?;
+    Robot::new(case.preset.params(), terrain).map_err(|e| anyhow!("{e}"))
+}
+
+/// The case's controller with its FMU's defaults, in process.
+fn run_in_process(
+    case: &Case,
+    robot: Robot<TerrainKind>,
+    tol: Tolerance,
+    steps: u64,
+    observe: impl FnMut(u64, &[f64; 5]),
+) -> Result<[f64; 5]> {
+    let params = *robot.params();
+    match case.controller {
+        "TwrBaseline" => {
+            let baseline = Baseline::new(&BaselineParams {
+                robot: params,
+                ..BaselineParams::DEFAULT
+            })?;
+            closed_loop(case, baseline, robot, tol, steps, observe)
+        }
+        "TwrLfbc" => {
+            let lfbc = Lfbc::new(&LfbcParams {
+                robot: params,
+                ..LfbcParams::DEFAULT
+            })?;
+            closed_loop(case, lfbc, robot, tol, steps, observe)
+        }
+        other => bail!("no in-process controller for {other}"),
+    }
+}
+
+/// The master's loop without FMI: the controller reads the plant's state, its torque is
+/// held over the step, then both advance.
+fn closed_loop<C: Controller>(
+    case: &Case,
+    mut controller: C,
+    robot: Robot<TerrainKind>,
+    tol: Tolerance,
+    steps: u64,
+    mut observe: impl FnMut(u64, &[f64; 5]),
+) -> Result<[f64; 5]> {
+    let start = State {
+        x: 0.0,
+        x_dot: 0.0,
+        theta: case.theta0,
+        theta_dot: 0.0,
+        phi: 0.0,
+    };
+    let mut plant = Stepper::new(robot, tol, start).map_err(|e| anyhow!("{e}"))?;
+    for k in 0..steps {
+        let t = k as f64 * STEP;
+        let y = *plant.y();
+        observe(k, &y);
+        let m = Measurement {
+            x_dot: y[1],
+            theta: y[2],
+            theta_dot: y[3],
+            alpha: plant.alpha(),
+            phi: y[4],
+            v_ref: case.v_ref,
+        };
+        let torque = controller.torque(&m).clamp(-PLANT_T_MAX, PLANT_T_MAX);
+        let end = plant
+            .step(torque, t, STEP, true)
+            .map_err(|e| anyhow!("{e}"))?;
+        controller.advance(&m, STEP);
+        if let StepEnd::Fell { .. } = end {
+            break;
+        }
+    }
+    observe(steps, plant.y());
+    Ok(*plant.y())
+}
+
+fn plant_start_values(case: &Case) -> Vec<(String, String)> {
+    vec![
+        ("preset".into(), case.preset.name().into()),
+        ("theta0".into(), format!("{:?}", case.theta0)),
+        ("terrain".into(), case.terrain.name().into()),
+    ]
+}
+
+/// b: the FMUs through the `twr` master; returns the final plant state.
+pub fn through_fmus(
+    case: &Case,
+    plant: &OpenedFmu,
+    controller: &OpenedFmu,
+    duration: f64,
+) -> Result<[f64; 5]> {
+    let spec = CosimSpec {
+        components: vec![
+            ComponentSpec {
+                name: "plant".into(),
+                fmu: plant,
+                start_values: plant_start_values(case),
+                // What the in-process run yields: the state; the torque below.
+                record: Some(
+                    ["x", "x_dot", "theta", "theta_dot", "phi"]
+                        .map(String::from)
+                        .to_vec(),
+                ),
+            },
+            ComponentSpec {
+                name: "controller".into(),
+                fmu: controller,
+                start_values: vec![("preset".into(), case.preset.name().into())],
+                record: Some(vec!["T".into()]),
+            },
+        ],
+        connections: Vec::new(),
+        signals: vec![("controller.v_ref".into(), Signal::Constant(case.v_ref))],
+        start_time: 0.0,
+        stop_time: duration,
+        step: STEP,
+        yes: false,
+        scheme: Default::default(),
+        wire_by_name: true,
+    };
+    let trajectory = cosimulate(&spec)?;
+    let last = |name: &str| -> Result<f64> {
+        trajectory
+            .column(name)
+            .and_then(|c| c.last().copied())
+            .ok_or_else(|| anyhow!("no {name}"))
+    };
+    Ok([
+        last("plant.x")?,
+        last("plant.x_dot")?,
+        last("plant.theta")?,
+        last("plant.theta_dot")?,
+        last("plant.phi")?,
+    ])
+}
+
+fn timed<T>(f: impl FnOnce() -> Result<T>) -> Result<(f64, T)> {
+    let start = Instant::now();
+    let out = f()?;
+    Ok((start.elapsed().as_secs_f64(), out))
+}
+
+/// c: fmpy's numbers for a case: (scripted co-simulation steps/s, simulate_fmu steps/s),
+/// one sample per repetition.
+fn fmpy(
+    python: &Path,
+    case: &Case,
+    plant: &Path,
+    controller: &Path,
+    o: &BenchOptions,
+) -> Result<(Vec<f64>, Vec<f64>)> {
+    let dir = tempfile::tempdir()?;
+    let script = dir.path().join("fmpy_loop.py");
+    std::fs::write(&script, FMPY_SCRIPT)?;
+    let starts: Vec<String> = plant_start_values(case)
+        .into_iter()
+        .map(|(n, v)| format!("{n}={v}"))
+        .collect();
+    let output = Command::new(python)
+        .arg(&script)
+        .args(["--plant".as_ref(), plant.as_os_str()])
+        .args(["--controller".as_ref(), controller.as_os_str()])
+        .args(["--preset", case.preset.name()])
+        .args(["--v-ref", &case.v_ref.to_string()])
+        .args(["--duration", &o.duration.to_string()])
+        .args(["--step", &STEP.to_string()])
+        .args(["--repeats", &o.repeats.to_string()])
+        .args(["--plant-start", &starts.join(",")])
+        .output()
+        .with_context(|| format!("running {}", python.display()))?;
+    ensure!(
+        output.status.success(),
+        "fmpy benchmark failed: {}",
+        String::from_utf8_lossy(&output.stderr)
+    );
+    let text = String::from_utf8_lossy(&output.stdout);
+    let parse = |key: &str| -> Result<Vec<f64>> {
+        let line = text
+            .lines()
+            .find_map(|l| l.strip_prefix(key))
+            .ok_or_else(|| anyhow!("fmpy benchmark printed no {key}: {text}"))?;
+        line.split_whitespace()
+            .map(|t| t.parse().map_err(|_| anyhow!("bad number {t} in {line}")))
+            .collect()
+    };
+    Ok((parse("cosim ")?, parse("simulate_fmu ")?))
+}
+
+/// The first Python that has fmpy: `TWR_PYTHON`, the test venv, `python3`.
+pub fn find_python(target: &Path) -> Option<PathBuf> {
+    let candidates = std::env::var_os("TWR_PYTHON")
+        .map(PathBuf::from)
+        .into_iter()
+        .chain([target.join("venv/bin/python"), PathBuf::from("python3")]);
+    candidates.into_iter().find(|p| {
+        Command::new(p)
+            .args(["-c", "import fmpy"])
+            .output()
+            .is_ok_and(|o| o.status.success())
+    })
+}
+
+/// The plant at its default tolerance against an ultra-tight run, closed loop over the
+/// bump with the LFBC: the largest difference of x [m] and θ [rad] at any step.
+pub fn tolerance_check(duration: f64) -> Result<(f64, f64)> {
+    let case = &CASES[3];
+    let steps = (duration / STEP).round() as u64;
+    let run = |rtol: f64| -> Result<Vec<[f64; 5]>> {
+        let robot = robot_of(case)?;
+        let mut states = Vec::with_capacity(steps as usize + 1);
+        run_in_process(
+            case,
+            robot,
+            Tolerance {
+                rtol,
+                atol: rtol * 1e-3,
+            },
+            steps,
+            |_, y| states.push(*y),
+        )?;
+        Ok(states)
+    };
+    let (default, tight) = (run(1e-8)?, run(1e-13)?);
+    let mut worst = (0.0f64, 0.0f64);
+    for (a, b) in default.iter().zip(&tight) {
+        worst.0 = worst.0.max((a[0] - b[0]).abs());
+        worst.1 = worst.1.max((a[2] - b[2]).abs());
+    }
+    Ok(worst)
+}
+
+const SWEEP_RUNS: &str = r#"
+title = "twr bench sweep: Table 2-1, flat"
+preset = "table-2-1"
+stop_time = 10.0
+[[run]]
+name = "baseline"
+controller = "TwrBaseline"
+[[run]]
+name = "lfbc"
+controller = "TwrLfbc"
+"#;
+
+/// `twr bench`: prints the tables and returns them as markdown.
+pub fn run(o: &BenchOptions) -> Result<String> {
+    ensure!(o.repeats >= 1, "--repeats must be >= 1");
+    ensure!(
+        o.duration.is_finite() && o.duration > STEP,
+        "--duration must be > {STEP} s"
+    );
+    // Counts that size work (and, for the tolerance check, a trajectory in memory) before
+    // it starts: bounded, the flag named.
+    let steps = limits::steps(0.0, o.duration, STEP, "--duration")?;
+    ensure!(
+        steps <= limits::CONFIRM_STEPS,
+        "--duration {}: {steps} steps of {STEP} s per run, more than the {} a benchmark run takes",
+        o.duration,
+        limits::CONFIRM_STEPS
+    );
+    limits::count(o.repeats, 1000, "--repeats")?;
+    limits::count(o.sweep_repeats, 1000, "--sweep-repeats")?;
+    limits::count(o.verify_cases, limits::MAX_CASES, "--verify-cases")?;
+    limits::count(o.grid, 3162, "--grid")?;
+    let fmu = |id: &str| {
+        let path = o.fmu_dir.join(format!("{id}.fmu"));
+        open(&path).with_context(|| format!("opening {} (run twr pack)", path.display()))
+    };
+    let plant = fmu("TwrPlant")?;
+    let steps = (o.duration / STEP).round() as u64;
+    let mut md = format!(
+        "# twr bench\n\n{} s closed loops at {} ms steps ({steps} steps), median (min-max) of {} \
+         repetitions, in steps per second × 10⁶ (M/s). a: in process (no FFI); b: FMUs through \
+         the twr master (recording the state and T); c: the FMUs in an fmpy Python loop; a/b and b/c are ratios of speeds.\n\n\
+         | case | a in process [M/s] | b twr master [M/s] | c fmpy loop [M/s] | a/b | b/c | a, b end states |\n\
+         |---|---|---|---|---|---|---|\n",
+        o.duration,
+        STEP * 1e3,
+        o.repeats
+    );
+    // Progress on stderr; the table goes to stdout once, at the end (main prints it).
+    twr_common::progress!("{}", md.lines().next().unwrap_or(""));
+    let mut ratios = Vec::new();
+    for case in &CASES {
+        let controller = fmu(case.controller)?;
+        let (mut a, mut b) = (Vec::new(), Vec::new());
+        let (mut end_a, mut end_b) = ([0.0; 5], [0.0; 5]);
+        for _ in 0..o.repeats {
+            let (ta, ya) = timed(|| in_process(case, steps))?;
+            let (tb, yb) = timed(|| through_fmus(case, &plant, &controller, o.duration))?;
+            a.push(steps as f64 / ta);
+            b.push(steps as f64 / tb);
+            (end_a, end_b) = (ya, yb);
+        }
+        let same = end_a
+            .iter()
+            .zip(&end_b)
+            .map(|(p, q)| (p - q).abs())
+            .nan_max();
+        let c = match &o.python {
+            Some(py) => Some(fmpy(
+                py,
+                case,
+                &o.fmu_dir.join("TwrPlant.fmu"),
+                &o.fmu_dir.join(format!("{}.fmu", case.controller)),
+                o,
+            )?),
+            None => None,
+        };
+        let (a, b) = (Stat::of(&a), Stat::of(&b));
+        let c_cosim = c.as_ref().map(|(cs, _)| Stat::of(cs));
+        let row = format!(
+            "| {} | {} | {} | {} | {:.2} | {} | {} |",
+            case.name,
+            a.show(1e6),
+            b.show(1e6),
+            c_cosim.map_or("skipped (no fmpy)".into(), |c| c.show(1e6)),
+            a.median / b.median,
+            c_cosim.map_or("–".into(), |c| format!("{:.0}", b.median / c.median)),
+            if same == 0.0 {
+                "identical".to_owned()
+            } else {
+                format!("differ by {same:.1e}")
+            }
+        );
+        twr_common::progress!("{row}");
+        md.push_str(&row);
+        md.push('\n');
+        ratios.push((
+            a.median / b.median,
+            c_cosim.map(|c| b.median / c.median),
+            c.map(|(_, s)| Stat::of(&s)),
+        ));
+    }
+
+    // The plant alone: twr simulate against fmpy's simulate_fmu (T = 0: it falls and
+    // stops early, so steps are counted from the rows).
+    let mut alone = Vec::new();
+    for _ in 0..o.repeats {
+        let (t, trajectory) = timed(|| {
+            simulate(
+                &plant,
+                &SimulationOptions {
+                    stop_time: Some(o.duration),
+                    step_size: Some(STEP),
+                    start_values: plant_start_values(&CASES[0]),
+                    ..SimulationOptions::default()
+                },
+            )
+        })?;
+        alone.push(trajectory.steps() as f64 / t);
+    }
+    let alone = Stat::of(&alone);
+    let _ = write!(
+        md,
+        "\nThe plant alone ({}, T = 0, until it falls), steps per second × 10⁶: \
+         twr simulate {}",
+        CASES[0].name,
+        alone.show(1e6)
+    );
+    if let Some((_, _, Some(s))) = ratios.first() {
+        let _ = write!(
+            md,
+            ", fmpy simulate_fmu {} (ratio {:.0})",
+            s.show(1e6),
+            alone.median / s.median
+        );
+    }
+    md.push_str(".\n");
+
+    if let Some(laws) = &o.plant_laws {
+        md.push_str(&verify_speed(
+            &o.fmu_dir.join("TwrPlant.fmu"),
+            laws,
+            o.verify_cases,
+            o.repeats,
+        )?);
+    }
+
+    let (dx, dtheta) = tolerance_check(o.duration)?;
+    let _ = writeln!(
+        md,
+        "\nAccuracy: the plant at its default rtol = 1e-8 against rtol = 1e-13, closed loop \
+         over the bump with the LFBC for {} s: max |Δx| = {dx:.2e} m, max |Δθ| = {dtheta:.2e} rad \
+         (target 1e-6: {}).",
+        o.duration,
+        if dx.max(dtheta) <= 1e-6 {
+            "met"
+        } else {
+            "missed"
+        }
+    );
+
+    if o.grid > 0 {
+        let file = ScenarioFile::parse(SWEEP_RUNS)?;
+        let _ = writeln!(
+            md,
+            "\n| sweep {g}×{g}, 10 s horizon, flat, Table 2-1, θ0 ∈ ±90°, θ̇0 ∈ ±5 rad/s | stop | wall [s] | steps | µs per step per core |\n|---|---|---|---|---|",
+            g = o.grid
+        );
+        let mut differences = Vec::new();
+        for name in ["baseline", "lfbc"] {
+            let run = select_run(&file, Some(name))?;
+            let controller = fmu(&run.controller)?;
+            let mut maps = Vec::new();
+            for certified_stop in [false, true] {
+                let mut walls = Vec::new();
+                let (mut steps_done, mut threads, mut map) = (0, 1, None);
+                for _ in 0..o.sweep_repeats.max(1) {
+                    let r = sweep(&SweepSpec {
+                        scenario: "bench".into(),
+                        run: run.clone(),
+                        plant: &plant,
+                        controller: &controller,
+                        x: format!("theta0_deg:-90:90:{}", o.grid).parse()?,
+                        y: format!("theta_dot0:-5:5:{}", o.grid).parse()?,
+                        criterion: Criterion {
+                            certified_stop,
+                            ..Criterion::default()
+                        },
+                        shard: (0, 1),
+                        threads: None,
+                        progress: false,
+                        yes: false,
+                        cancel: None,
+                    })?;
+                    walls.push(r.stats.wall.as_secs_f64());
+                    steps_done = r.stats.steps;
+                    threads = r.stats.threads;
+                    map = Some(r.csv);
+                }
+                let w = Stat::of(&walls);
+                let row = format!(
+                    "| {} | {} | {} | {steps_done} | {:.3} |",
+                    run.controller,
+                    if certified_stop {
+                        "certified set"
+                    } else {
+                        "full horizon"
+                    },
+                    w.show(1.0),
+                    w.median * threads as f64 / steps_done.max(1) as f64 * 1e6
+                );
+                twr_common::progress!("{row}");
+                md.push_str(&row);
+                md.push('\n');
+                maps.extend(map);
+            }
+            if let [plain, fast] = &maps[..] {
+                let (mut certified, mut changed) = (0, Vec::new());
+                for (a, b) in plain.points.iter().zip(&fast.points) {
+                    if b.verdict == Verdict::Certified {
+                        certified += 1;
+                        if !a.verdict.is_converged() {
+                            changed.push(format!(
+                                "({:.1}°, {:.2} rad/s) {} → certified",
+                                a.x,
+                                a.y,
+                                a.verdict.as_str()
+                            ));
+                        }
+                    } else if a.verdict != b.verdict {
+                        changed.push(format!(
+                            "({:.1}°, {:.2} rad/s) {} → {}",
+                            a.x,
+                            a.y,
+                            a.verdict.as_str(),
+                            b.verdict.as_str()
+                        ));
+                    }
+                }
+                differences.push(format!(
+                    "{}: {certified} points certified; verdicts that differ from the full-horizon run: {}",
+                    run.controller,
+                    if changed.is_empty() {
+                        "none".to_owned()
+                    } else {
+                        changed.join(", ")
+                    }
+                ));
+            }
+        }
+        for d in differences {
+            twr_common::progress!("{d}");
+            let _ = writeln!(md, "\n{d}.");
+        }
+    }
+
+    md.push_str("\nTargets (benchmarks, not tests): b at least 50 × c; a/b ≤ 1.5; the sweep under 2 s on 2 cores; the plant within 1e-6 of the tight run.\n");
+    Ok(md)
+}
+
+/// `twr verify` of TwrPlant with its law file: cases per second (every law on every
+/// case), and what one case costs in plain runs of its horizon (`twr simulate` of the
+/// default case, side by side in the same process).
+fn verify_speed(fmu: &Path, laws: &Path, cases: usize, repeats: usize) -> Result<String> {
+    use twr_verify::{self as verify, VerifyOptions};
+    let options = VerifyOptions {
+        fmu: fmu.to_owned(),
+        laws: Some(laws.to_owned()),
+        cases: Some(cases),
+        seed: 1,
+        only: Vec::new(),
+        shrink_budget: 200,
+    };
+    let (mut rates, mut plain) = (Vec::new(), Vec::new());
+    let mut last = None;
+    for _ in 0..repeats.max(1) {
+        let report = verify::verify(&options, |_, _, _| {})?;
+        ensure!(
+            report.passed(),
+            "TwrPlant fails its law file:\n{}",
+            verify::report::text(&report)
+        );
+        rates.push(cases as f64 / report.seconds);
+        let (setup, horizon) = (&report.setup, report.setup.steps as f64 * report.setup.h);
+        let (t, _) = timed(|| {
+            simulate(
+                &setup.fmu,
+                &SimulationOptions {
+                    stop_time: Some(setup.start_time + horizon),
+                    step_size: Some(setup.h),
+                    ..SimulationOptions::default()
+                },
+            )
+        })?;
+        plain.push(t);
+        last = Some((
+            report.results.len(),
+            report
+                .results
+                .iter()
+                .filter(|r| matches!(r.verdict, verify::Verdict::Pass { .. }))
+                .count(),
+        ));
+    }
+    let (rate, run) = (Stat::of(&rates), Stat::of(&plain));
+    let (laws_n, checked) = last.unwrap_or_default();
+    Ok(format!(
+        "\n`twr verify` TwrPlant with {} ({cases} cases, {checked} of {laws_n} laws apply): {} cases per second \
+         ({:.0} plain runs of the same horizon per case: one run {:.2} ms).\n",
+        laws.display(),
+        rate.show(1.0),
+        run.median.recip() / rate.median,
+        run.median * 1e3
+    ))
+}

@@ -1,0 +1,26 @@
+//! Studies of the two-wheeled robot's closed loops, over the co-simulation engine
+//! (`twr-cosim`) and the FMUs of the registry: scenario files ([`scenario`], the thesis'
+//! own embedded in [`scenarios`]), runs with the thesis' metrics ([`report`],
+//! [`metrics`]), stability regions over any grid with certified early stops
+//! ([`region`]), the reproduction of the thesis' figures and claims ([`reproduce`]),
+//! figures ([`plot`]) and the benchmark ([`bench`]).
+//!
+//! ```no_run
+//! use twr_studies::scenario::ScenarioFile;
+//! let file = ScenarioFile::parse(twr_studies::scenarios::named("ch4-lfbc").unwrap())?;
+//! for run in file.runs()? {
+//!     println!("{}: {} on {}", run.name, run.controller, run.preset.name());
+//! }
+//! # anyhow::Ok(())
+//! ```
+
+#![warn(missing_docs)]
+
+pub mod bench;
+pub mod metrics;
+pub mod plot;
+pub mod region;
+pub mod report;
+pub mod reproduce;
+pub mod scenario;
+pub mod scenarios;
