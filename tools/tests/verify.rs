@@ -15,8 +15,10 @@ use std::path::{Path, PathBuf};
 use std::process::Command;
 
 use twr_verify::case::Case;
-use twr_verify::laws::{Expr, LawFile, UserLaw};
-use twr_verify::setup::{Setting, Setup};
+use twr_verify::law_file::LawFile;
+use twr_verify::laws::{Expr, UserLaw};
+use twr_verify::random::Setting;
+use twr_verify::setup::Setup;
 
 fn plant() -> PathBuf {
     common::fmu_dir().join("TwrPlant.fmu")
@@ -36,14 +38,14 @@ fn setup_with(laws: &str) -> Setup {
 #[test]
 fn cases_are_pure_functions_of_seed_and_number() {
     let setup = setup_with("[experiment]\nvary = \"all\"\n");
-    let a: Vec<Case> = (0..6).map(|i| Case::generate(&setup, 7, i)).collect();
-    let b: Vec<Case> = (0..6).rev().map(|i| Case::generate(&setup, 7, i)).collect();
+    let a: Vec<Case> = (0..6).map(|i| setup.case(7, i)).collect();
+    let b: Vec<Case> = (0..6).rev().map(|i| setup.case(7, i)).collect();
     assert_eq!(a, b.into_iter().rev().collect::<Vec<_>>());
     // Case 0 is the FMU's defaults; the others change something.
     assert!(a[0].params.is_empty());
     assert!(a[0].inputs.iter().all(|s| s.pieces.len() == 1));
     assert!(a[1..].iter().any(|c| !c.params.is_empty()));
-    let other = Case::generate(&setup, 8, 3);
+    let other = setup.case(8, 3);
     assert_ne!(other, a[3], "another seed, other cases");
     // Every changed parameter is one that varies, inside its range.
     for case in &a {

@@ -6,9 +6,10 @@ use std::collections::HashMap;
 
 use twr_import::model_description::{BaseType, Causality, Initial, Unknown};
 
-use crate::case::{Case, Outcome, Rng};
+use crate::case::{Case, Outcome};
+use crate::random::{Rng, Setting};
 use crate::run::{MeSim, Sim, Trace, me_points, read, set, text};
-use crate::setup::{Setting, Setup};
+use crate::setup::Setup;
 
 /// A generic law.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]

@@ -7,20 +7,25 @@
 
 pub mod case;
 pub mod generic;
+pub mod law_file;
 pub mod laws;
+pub mod random;
 pub mod report;
 pub mod run;
 pub mod setup;
+pub mod shrink;
 
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 use anyhow::{Result, bail};
 
-use case::{Case, Outcome, Shrunk, shrink};
+use case::{Case, Outcome, Shrunk};
 use generic::Generic;
-use laws::{LawFile, UserLaw};
+use law_file::LawFile;
+use laws::UserLaw;
 use setup::Setup;
+use shrink::shrink;
 
 /// What to verify and how.
 #[derive(Clone, Debug)]
@@ -230,7 +235,7 @@ pub fn verify(
     for law in laws {
         // Each case is drawn when it runs (a pure function of seed and number): nothing
         // is sized by the number of cases.
-        let all = (0..cases).map(|i| Case::generate(&setup, options.seed, i));
+        let all = (0..cases).map(|i| setup.case(options.seed, i));
         let result = check_law(&setup, law, all, options.shrink_budget);
         progress(&setup, cases, &result);
         results.push(result);

@@ -1,14 +1,14 @@
 //! The report of `twr verify`: one line per law, a block per failure (its shrunk case
 //! and the commands that reproduce it), and the same as JUnit XML for CI systems.
 
-use std::fmt::Write as _;
+use std::fmt::{self, Write as _};
 use std::path::Path;
 
 use anyhow::{Context, Result};
 use quick_xml::Writer;
 use quick_xml::events::{BytesEnd, BytesStart, BytesText, Event};
 
-use crate::case::{Case, Described};
+use crate::case::Case;
 use crate::setup::Setup;
 use crate::{Law, LawResult, Report, Verdict, VerifyOptions};
 
@@ -347,6 +347,87 @@ pub fn write_junit_error(path: &Path, fmu: &str, what: &str, message: &str) -> R
     j.end("testsuite")?;
     j.end("testsuites")?;
     j.write(path)
+}
+
+/// A case in words, for a report: the parameters changed, the inputs, the horizon.
+pub struct Described<'a> {
+    /// The setup it belongs to.
+    pub setup: &'a Setup,
+    /// The case.
+    pub case: &'a Case,
+}
+
+impl fmt::Display for Described<'_> {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        let (setup, case) = (self.setup, self.case);
+        let md = &setup.md;
+        let params: Vec<String> = case
+            .params
+            .iter()
+            .map(|&(v, value)| {
+                let default = setup.default_of(v);
+                format!(
+                    "{} = {} (default {})",
+                    md.variables[v].name,
+                    setup.show(v, value),
+                    setup.show(v, default)
+                )
+            })
+            .collect();
+        writeln!(
+            f,
+            "parameters: {}",
+            if params.is_empty() {
+                "all at their defaults".to_owned()
+            } else {
+                params.join(", ")
+            }
+        )?;
+        let inputs: Vec<String> = setup
+            .inputs
+            .iter()
+            .zip(&case.inputs)
+            .map(|(input, signal)| {
+                let name = &md.variables[input.variable].name;
+                if signal.pieces.len() == 1 {
+                    format!(
+                        "{name} = {} (constant)",
+                        setup.show(input.variable, signal.pieces[0].1)
+                    )
+                } else {
+                    let pieces: Vec<String> = signal
+                        .pieces
+                        .iter()
+                        .map(|&(start, v)| {
+                            format!(
+                                "{} from {} s",
+                                setup.show(input.variable, v),
+                                setup.time_of(start) - setup.start_time
+                            )
+                        })
+                        .collect();
+                    format!("{name} = {}", pieces.join(", "))
+                }
+            })
+            .collect();
+        writeln!(
+            f,
+            "inputs: {}",
+            if inputs.is_empty() {
+                "none".to_owned()
+            } else {
+                inputs.join("; ")
+            }
+        )?;
+        write!(
+            f,
+            "horizon: {} s ({} step{} of {} s)",
+            case.steps as f64 * setup.h,
+            case.steps,
+            if case.steps == 1 { "" } else { "s" },
+            setup.h
+        )
+    }
 }
 
 #[cfg(test)]

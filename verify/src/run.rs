@@ -5,8 +5,9 @@ use std::cell::Cell;
 
 use twr_import::{InstantiateOptions, Slave, StepEnd};
 
-use crate::case::{Case, Rng};
-use crate::setup::{Setting, Setup};
+use crate::case::Case;
+use crate::random::{Rng, Setting};
+use crate::setup::Setup;
 
 /// What a run recorded at its communication points.
 #[derive(Clone, Debug, Default, PartialEq)]

@@ -11,69 +11,9 @@ use twr_import::model_description::{
 };
 use twr_import::{OpenedFmu, SlaveLibrary};
 
-use crate::case::{Case, Rng};
-use crate::laws::LawFile;
-
-/// A value set into the FMU.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub enum Setting {
-    /// Real / Float64.
-    Real(f64),
-    /// Integer or enumeration.
-    Integer(i32),
-    /// Boolean.
-    Boolean(bool),
-}
-
-impl Setting {
-    /// As a number (booleans 0/1).
-    pub fn as_f64(self) -> f64 {
-        match self {
-            Setting::Real(v) => v,
-            Setting::Integer(v) => f64::from(v),
-            Setting::Boolean(b) => f64::from(u8::from(b)),
-        }
-    }
-
-    /// The value of the same type as `self` nearest to `v`.
-    pub fn like(self, v: f64) -> Setting {
-        match self {
-            Setting::Real(_) => Setting::Real(v),
-            Setting::Integer(_) => {
-                Setting::Integer(v.round().clamp(i32::MIN as f64, i32::MAX as f64) as i32)
-            }
-            Setting::Boolean(_) => Setting::Boolean(v != 0.0),
-        }
-    }
-}
-
-/// Where random values of a parameter or input come from.
-#[derive(Clone, Debug, PartialEq)]
-pub enum Range {
-    /// Uniform in [lo, hi].
-    Real(f64, f64),
-    /// Uniform integers in lo..=hi.
-    Integer(i32, i32),
-    /// One of these (enumeration items).
-    Items(Vec<i32>),
-    /// true or false.
-    Boolean,
-}
-
-impl Range {
-    /// A random value.
-    pub fn draw(&self, rng: &mut Rng) -> Setting {
-        match self {
-            Range::Real(lo, hi) => Setting::Real(rng.uniform(*lo, *hi)),
-            Range::Integer(lo, hi) => {
-                let span = (i64::from(*hi) - i64::from(*lo) + 1).max(1) as usize;
-                Setting::Integer((i64::from(*lo) + rng.below(span) as i64) as i32)
-            }
-            Range::Items(items) => Setting::Integer(items[rng.below(items.len())]),
-            Range::Boolean => Setting::Boolean(rng.chance(0.5)),
-        }
-    }
-}
+use crate::case::{Case, Signal};
+use crate::law_file::LawFile;
+use crate::random::{Range, Rng, Setting};
 
 /// A parameter that varies from case to case.
 #[derive(Clone, Debug)]
@@ -226,6 +166,48 @@ pub struct Setup {
 pub const DEFAULT_STEPS: usize = 50;
 
 impl Setup {
+    /// Case `index` of `seed`: case 0 is the FMU's defaults; the others change each
+    /// varied parameter with probability 1/2 and draw each input's pieces.
+    pub fn case(&self, seed: u64, index: usize) -> Case {
+        let setup = self;
+        let mut case = Case {
+            index,
+            params: Vec::new(),
+            inputs: setup
+                .inputs
+                .iter()
+                .map(|i| Signal::constant(i.start))
+                .collect(),
+            steps: setup.steps,
+        };
+        if index == 0 {
+            return case;
+        }
+        let mut rng = Rng::for_case(seed, index);
+        for p in &setup.varied {
+            if rng.chance(0.5) {
+                case.params.push((p.variable, p.range.draw(&mut rng)));
+            }
+        }
+        let steps = setup.steps;
+        for (signal, input) in case.inputs.iter_mut().zip(&setup.inputs) {
+            if rng.chance(0.25) {
+                continue; // held at its start value
+            }
+            let pieces = 1 + rng.below(setup.segments.min(steps).max(1));
+            let mut starts: Vec<usize> = (1..pieces)
+                .map(|_| 1 + rng.below(steps.max(2) - 1))
+                .collect();
+            starts.sort_unstable();
+            starts.dedup();
+            signal.pieces = std::iter::once(0)
+                .chain(starts)
+                .map(|start| (start, input.range.draw(&mut rng)))
+                .collect();
+        }
+        case
+    }
+
     /// The setup of an opened FMU under a law file's `[experiment]`, `[parameters]` and
     /// `[inputs]` (all optional).
     pub fn new(fmu: OpenedFmu, laws: &LawFile, seed: u64) -> Result<Setup> {

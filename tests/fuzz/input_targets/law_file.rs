@@ -11,7 +11,8 @@ use std::sync::OnceLock;
 
 use libfuzzer_sys::fuzz_target;
 use twr_import::ModelDescription;
-use twr_verify::laws::{LawFile, UserLaw};
+use twr_verify::law_file::LawFile;
+use twr_verify::laws::UserLaw;
 use twr_verify::setup::{Recorded, Scope, positions};
 
 struct Plant {

@@ -11,7 +11,7 @@ fn in_process_and_fmu_runs_end_in_the_same_state() {
     let dir = common::fmu_dir();
     let plant = twr_import::open(&dir.join("TwrPlant.fmu")).unwrap();
     for case in &CASES {
-        let controller = twr_import::open(&dir.join(format!("{}.fmu", case.controller))).unwrap();
+        let controller = twr_import::open(&dir.join(format!("{}.fmu", case.controller()))).unwrap();
         let a = in_process(case, 1500).unwrap();
         let b = through_fmus(case, &plant, &controller, 1.5).unwrap();
         for (i, (p, q)) in a.iter().zip(&b).enumerate() {

@@ -232,7 +232,7 @@ fn fmpy_example(
         .iter()
         .find(|m| m.variables.iter().any(|v| v.name == "theta0"))
         .and_then(|m| m.model_identifier().ok())
-        .unwrap_or("TwrPlant");
+        .unwrap_or(twr_registry::RegistryEntry::plant().model_identifier);
     let unfed: Vec<String> = md
         .variables
         .iter()

@@ -31,6 +31,7 @@ use twr_common::limits;
 use twr_cosim::cosim::{ComponentSpec, CosimSpec, Signal, cosimulate};
 use twr_cosim::simulate::{SimulationOptions, simulate};
 use twr_import::{OpenedFmu, open};
+use twr_registry::{ControlLaw, RegistryEntry};
 
 /// The Python side of c (fmpy), run with the venv's interpreter.
 const FMPY_SCRIPT: &str = include_str!("../bench/fmpy_loop.py");
@@ -50,12 +51,19 @@ pub struct Case {
     pub preset: Preset,
     /// Flat or the bump (the terrain defaults: 0.184 m at 2 m, half-width 1 m).
     pub terrain: Kind,
-    /// `TwrBaseline` or `TwrLfbc`.
-    pub controller: &'static str,
+    /// The controller's law (baseline or LFBC): its FMU comes from the registry.
+    pub law: ControlLaw,
     /// Initial pitch [rad].
     pub theta0: f64,
     /// Speed reference [m/s].
     pub v_ref: f64,
+}
+
+impl Case {
+    /// The modelIdentifier of the case's controller FMU.
+    pub fn controller(&self) -> &'static str {
+        RegistryEntry::of_law(self.law).model_identifier
+    }
 }
 
 /// The four cases of the issue.
@@ -64,7 +72,7 @@ pub const CASES: [Case; 4] = [
         name: "flat, baseline",
         preset: Preset::Table2_1,
         terrain: Kind::Flat,
-        controller: "TwrBaseline",
+        law: ControlLaw::Baseline,
         theta0: 5.0 * std::f64::consts::PI / 180.0,
         v_ref: 0.0,
     },
@@ -72,7 +80,7 @@ pub const CASES: [Case; 4] = [
         name: "flat, LFBC",
         preset: Preset::Table2_1,
         terrain: Kind::Flat,
-        controller: "TwrLfbc",
+        law: ControlLaw::Lfbc,
         theta0: 5.0 * std::f64::consts::PI / 180.0,
         v_ref: 0.0,
     },
@@ -80,7 +88,7 @@ pub const CASES: [Case; 4] = [
         name: "bump, baseline",
         preset: Preset::Chapter4,
         terrain: Kind::Bump,
-        controller: "TwrBaseline",
+        law: ControlLaw::Baseline,
         theta0: 0.0,
         v_ref: 0.5,
     },
@@ -88,7 +96,7 @@ pub const CASES: [Case; 4] = [
         name: "bump, LFBC",
         preset: Preset::Chapter4,
         terrain: Kind::Bump,
-        controller: "TwrLfbc",
+        law: ControlLaw::Lfbc,
         theta0: 0.0,
         v_ref: 0.5,
     },
@@ -181,22 +189,22 @@ fn run_in_process(
     observe: impl FnMut(u64, &[f64; 5]),
 ) -> Result<[f64; 5]> {
     let params = *robot.params();
-    match case.controller {
-        "TwrBaseline" => {
+    match case.law {
+        ControlLaw::Baseline => {
             let baseline = Baseline::new(&BaselineParams {
                 robot: params,
                 ..BaselineParams::DEFAULT
             })?;
             closed_loop(case, baseline, robot, tol, steps, observe)
         }
-        "TwrLfbc" => {
+        ControlLaw::Lfbc => {
             let lfbc = Lfbc::new(&LfbcParams {
                 robot: params,
                 ..LfbcParams::DEFAULT
             })?;
             closed_loop(case, lfbc, robot, tol, steps, observe)
         }
-        other => bail!("no in-process controller for {other}"),
+        other => bail!("no in-process loop of the benchmark for the {other:?} law"),
     }
 }
 
@@ -398,17 +406,15 @@ pub fn tolerance_check(duration: f64) -> Result<(f64, f64)> {
     Ok(worst)
 }
 
-const SWEEP_RUNS: &str = r#"
-title = "twr bench sweep: Table 2-1, flat"
-preset = "table-2-1"
-stop_time = 10.0
-[[run]]
-name = "baseline"
-controller = "TwrBaseline"
-[[run]]
-name = "lfbc"
-controller = "TwrLfbc"
-"#;
+/// The sweep's scenario: the baseline and the LFBC on flat ground, Table 2-1.
+fn sweep_runs() -> String {
+    format!(
+        "title = \"twr bench sweep: Table 2-1, flat\"\npreset = \"table-2-1\"\nstop_time = 10.0\n\
+         [[run]]\nname = \"baseline\"\ncontroller = \"{}\"\n[[run]]\nname = \"lfbc\"\ncontroller = \"{}\"\n",
+        RegistryEntry::of_law(ControlLaw::Baseline).model_identifier,
+        RegistryEntry::of_law(ControlLaw::Lfbc).model_identifier
+    )
+}
 
 /// `twr bench`: prints the tables and returns them as markdown.
 pub fn run(o: &BenchOptions) -> Result<String> {
@@ -434,7 +440,7 @@ pub fn run(o: &BenchOptions) -> Result<String> {
         let path = o.fmu_dir.join(format!("{id}.fmu"));
         open(&path).with_context(|| format!("opening {} (run twr pack)", path.display()))
     };
-    let plant = fmu("TwrPlant")?;
+    let plant = fmu(RegistryEntry::plant().model_identifier)?;
     let steps = (o.duration / STEP).round() as u64;
     let mut md = format!(
         "# twr bench\n\n{} s closed loops at {} ms steps ({steps} steps), median (min-max) of {} \
@@ -450,7 +456,7 @@ pub fn run(o: &BenchOptions) -> Result<String> {
     twr_common::progress!("{}", md.lines().next().unwrap_or(""));
     let mut ratios = Vec::new();
     for case in &CASES {
-        let controller = fmu(case.controller)?;
+        let controller = fmu(case.controller())?;
         let (mut a, mut b) = (Vec::new(), Vec::new());
         let (mut end_a, mut end_b) = ([0.0; 5], [0.0; 5]);
         for _ in 0..o.repeats {
@@ -470,7 +476,7 @@ pub fn run(o: &BenchOptions) -> Result<String> {
                 py,
                 case,
                 &o.fmu_dir.join("TwrPlant.fmu"),
-                &o.fmu_dir.join(format!("{}.fmu", case.controller)),
+                &o.fmu_dir.join(format!("{}.fmu", case.controller())),
                 o,
             )?),
             None => None,
@@ -560,7 +566,7 @@ pub fn run(o: &BenchOptions) -> Result<String> {
     );
 
     if o.grid > 0 {
-        let file = ScenarioFile::parse(SWEEP_RUNS)?;
+        let file = ScenarioFile::parse(&sweep_runs())?;
         let _ = writeln!(
             md,
             "\n| sweep {g}×{g}, 10 s horizon, flat, Table 2-1, θ0 ∈ ±90°, θ̇0 ∈ ±5 rad/s | stop | wall [s] | steps | µs per step per core |\n|---|---|---|---|---|",

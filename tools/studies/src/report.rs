@@ -4,6 +4,7 @@
 use std::collections::HashMap;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
+use twr_registry::RegistryEntry;
 
 use anyhow::{Context, Result, anyhow};
 
@@ -222,9 +223,12 @@ fn simulate_run(
     csv: &Path,
     yes: bool,
 ) -> Result<(Trajectory, Metrics)> {
-    fmus.load("TwrPlant")?;
+    fmus.load(RegistryEntry::plant().model_identifier)?;
     fmus.load(&run.controller)?;
-    let (plant, controller) = (fmus.opened("TwrPlant")?, fmus.opened(&run.controller)?);
+    let (plant, controller) = (
+        fmus.opened(RegistryEntry::plant().model_identifier)?,
+        fmus.opened(&run.controller)?,
+    );
     run.check(&plant.model_description, &controller.model_description)?;
     let spec = CosimSpec {
         components: vec![

@@ -9,7 +9,7 @@ use anyhow::{Context, Result, anyhow, bail};
 use quick_xml::events::{BytesStart, Event};
 use twr_import::model_description::{BaseUnit, ModelDescription, Unit};
 
-use super::{
+use super::types::{
     FMU_TYPE, MappingEntry, ParameterSet, ParameterValue, SspBinding, SspComponent, SspSystem,
     unit_of,
 };
@@ -696,7 +696,8 @@ impl OpenedSsp {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::ssp::{NS_SSD, parameter_values};
+    use crate::ssp::types::NS_SSD;
+    use crate::ssp::write::parameter_values;
 
     #[test]
     fn a_parameter_set_reads_back_as_written() {

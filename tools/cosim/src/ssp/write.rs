@@ -8,7 +8,7 @@ use quick_xml::Writer;
 use quick_xml::events::{BytesDecl, BytesEnd, BytesStart, Event};
 use twr_import::model_description::{Causality, ModelDescription, VariableKind};
 
-use super::{
+use super::types::{
     FMU_TYPE, NS_SSC, NS_SSD, NS_SSV, ParameterSet, ParameterValue, SspConnection, unit_of,
 };
 

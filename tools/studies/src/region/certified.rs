@@ -11,6 +11,7 @@ use twr_control::{
     Sampling, Weights,
 };
 use twr_model::dopri5::Tolerance;
+use twr_registry::{ControlLaw, RegistryEntry};
 
 use super::axis::Var;
 use super::grid::Dimension;
@@ -108,7 +109,10 @@ impl CertifiedSet {
         let mut run = run.clone();
         run.plant.push(("terrain".to_owned(), "incline".to_owned()));
         run.plant.push(("slope".to_owned(), format!("{slope:?}")));
-        if matches!(run.controller.as_str(), "TwrBaseline" | "TwrLfbc") {
+        if matches!(
+            RegistryEntry::law_of(&run.controller),
+            Some(ControlLaw::Baseline | ControlLaw::Lfbc)
+        ) {
             run.controller_parameters
                 .push(("design_slope".to_owned(), format!("{slope:?}")));
         }
@@ -189,8 +193,8 @@ impl CertifiedSet {
                 h,
             })
         };
-        match run.controller.as_str() {
-            "TwrBaseline" => {
+        match RegistryEntry::law_of(&run.controller) {
+            Some(ControlLaw::Baseline) => {
                 known(&["design_slope", "Q1", "Q2", "Q3", "Q4", "R", "T_max"])?;
                 let d = BaselineParams::DEFAULT;
                 let b = Baseline::new(&BaselineParams {
@@ -202,7 +206,7 @@ impl CertifiedSet {
                 .map_err(fail)?;
                 certify(Law::Baseline(b))
             }
-            "TwrGainScheduled" => {
+            Some(ControlLaw::GainScheduled) => {
                 known(&[
                     "alpha_min",
                     "alpha_max",
@@ -227,7 +231,7 @@ impl CertifiedSet {
                 .map_err(fail)?;
                 certify(Law::GainScheduled(g))
             }
-            "TwrLfbc" => {
+            Some(ControlLaw::Lfbc) => {
                 known(&["design_slope", "k1", "kd", "kz", "guard", "T_max"])?;
                 let d = LfbcParams::DEFAULT;
                 let l = Lfbc::new(&LfbcParams {
@@ -244,8 +248,9 @@ impl CertifiedSet {
                 .map_err(fail)?;
                 certify(Law::Lfbc(Box::new(l)))
             }
-            other => Err(format!(
-                "{other} has no certified set (a law without integral action or one the toolkit does not know)"
+            Some(ControlLaw::Pd) | None => Err(format!(
+                "{} has no certified set (a law without integral action or one the toolkit does not know)",
+                run.controller
             )),
         }
     }

@@ -3,6 +3,7 @@
 
 use std::path::Path;
 use std::str::FromStr;
+use twr_registry::{ControlLaw, RegistryEntry};
 
 use anyhow::{Context, Result, anyhow, ensure};
 use nalgebra::DMatrix;
@@ -143,7 +144,7 @@ impl RegionHeader {
     }
 
     pub(super) fn is_lfbc_plane(controller: &str, x: &Axis, y: &Axis) -> bool {
-        controller == "TwrLfbc"
+        RegistryEntry::law_of(controller) == Some(ControlLaw::Lfbc)
             && matches!(
                 (x.var, y.var),
                 (Var::Theta0, Var::ThetaDot0) | (Var::ThetaDot0, Var::Theta0)

@@ -24,6 +24,7 @@ pub use sweep::{Study, StudyChunk, StudySetup, SweepResult, SweepSpec, SweepStat
 
 use std::path::{Path, PathBuf};
 use std::sync::atomic::AtomicBool;
+use twr_registry::RegistryEntry;
 
 use anyhow::{Context, Result, anyhow, ensure};
 
@@ -121,7 +122,10 @@ pub fn open_fmus(run: &Run, fmu_dir: &Path) -> Result<(OpenedFmu, OpenedFmu)> {
             )
         })
     };
-    Ok((open("TwrPlant")?, open(&run.controller)?))
+    Ok((
+        open(RegistryEntry::plant().model_identifier)?,
+        open(&run.controller)?,
+    ))
 }
 
 /// The sweep of `o` over `run` with FMUs opened from `o.fmu_dir`; `cancel`, set from

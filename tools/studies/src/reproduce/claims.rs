@@ -11,7 +11,8 @@ use super::evidence::{
     Evidence, MOTOR_LIMIT, converged_per_column, converged_share, converged_x_range, first_x_where,
     guaranteed_points_converged, percent, pitch_acceleration_at_rest, settled,
 };
-use super::{ClaimRow, Finding, Variant};
+use super::figures::Variant;
+use super::rows::{ClaimRow, Finding};
 use crate::metrics::Verdict as RunVerdict;
 use crate::region::Kind;
 use crate::report::RunResult;

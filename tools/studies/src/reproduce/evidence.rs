@@ -6,7 +6,7 @@ use std::collections::HashMap;
 use anyhow::{Result, anyhow};
 use twr_model::Params;
 
-use super::RegionFigure;
+use super::figures::RegionFigure;
 use crate::region::{RegionCsv, Var, Verdict as PointVerdict};
 use crate::report::RunResult;
 

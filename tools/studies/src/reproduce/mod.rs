@@ -7,13 +7,18 @@
 
 mod claims;
 mod evidence;
+mod figures;
+mod rows;
 
 pub use claims::{CLAIMS, Claim, VariantEvidence};
+pub use figures::{REGION_FIGURES, RegionFigure, Variant};
+pub use rows::{ClaimRow, Finding};
 
 use std::collections::HashMap;
-use std::fmt::{self, Write as _};
+use std::fmt::Write as _;
 use std::path::PathBuf;
 use std::time::Instant;
+use twr_registry::RegistryEntry;
 
 use anyhow::{Context, Result};
 
@@ -26,124 +31,6 @@ use crate::scenario::ScenarioFile;
 use evidence::{Evidence, MOTOR_LIMIT, Map};
 
 pub use crate::scenarios::{REGION_RUNS, TRANSIENTS};
-
-/// One region map of the figure set.
-#[derive(Clone, Copy, Debug)]
-pub struct RegionFigure {
-    /// File stem and key, e.g. `fig-3-5a`.
-    pub id: &'static str,
-    /// The thesis figure it stands for.
-    pub figure: &'static str,
-    /// What is mapped (our reading of the figure).
-    pub title: &'static str,
-    /// The run of `thesis-regions.toml`.
-    pub run: &'static str,
-    /// x axis `VAR:MIN:MAX` (the grid size is appended).
-    pub x: &'static str,
-    /// y axis `VAR:MIN:MAX`.
-    pub y: &'static str,
-}
-
-/// The region maps. Axis pairs are our reading of the thesis' state-pair maps: the
-/// remaining states start at zero (the pitch rate, the speed) or at the run's value.
-pub const REGION_FIGURES: [RegionFigure; 12] = [
-    RegionFigure {
-        id: "fig-3-5a",
-        figure: "Fig. 3-5",
-        title: "baseline LQR, Table 2-1, flat: initial pitch × pitch rate",
-        run: "flat-baseline-table-2-1",
-        x: "theta0_deg:-90:90",
-        y: "theta_dot0:-5:5",
-    },
-    RegionFigure {
-        id: "fig-3-5b",
-        figure: "Fig. 3-5",
-        title: "LFBC, Table 2-1, flat: initial pitch × pitch rate, guaranteed set outlined",
-        run: "flat-lfbc-table-2-1",
-        x: "theta0_deg:-90:90",
-        y: "theta_dot0:-5:5",
-    },
-    RegionFigure {
-        id: "fig-3-5c",
-        figure: "Fig. 3-5",
-        title: "baseline LQR, Table 2-1 with its motors (|T| ≤ 1.911 N m), flat",
-        run: "flat-baseline-table-2-1-motors",
-        x: "theta0_deg:-90:90",
-        y: "theta_dot0:-5:5",
-    },
-    RegionFigure {
-        id: "fig-3-5d",
-        figure: "Fig. 3-5",
-        title: "LFBC, Table 2-1 with its motors (|T| ≤ 1.911 N m), flat",
-        run: "flat-lfbc-table-2-1-motors",
-        x: "theta0_deg:-90:90",
-        y: "theta_dot0:-5:5",
-    },
-    RegionFigure {
-        id: "fig-5-4",
-        figure: "Fig. 5-4",
-        title: "baseline LQR, chapter-4 body, 10° incline: initial pitch × pitch rate",
-        run: "incline-baseline-chapter-4-10deg",
-        x: "theta0_deg:-100:80",
-        y: "theta_dot0:-5:5",
-    },
-    RegionFigure {
-        id: "fig-5-5",
-        figure: "Fig. 5-5",
-        title: "baseline LQR, chapter-4 body, 10° incline: initial pitch × speed",
-        run: "incline-baseline-chapter-4-10deg",
-        x: "theta0_deg:-100:80",
-        y: "x_dot0:-3:3",
-    },
-    RegionFigure {
-        id: "fig-5-6",
-        figure: "Fig. 5-6",
-        title: "baseline LQR, chapter-4 body, 10° incline: initial speed × pitch rate",
-        run: "incline-baseline-chapter-4-10deg",
-        x: "x_dot0:-3:3",
-        y: "theta_dot0:-5:5",
-    },
-    RegionFigure {
-        id: "fig-5-7",
-        figure: "Fig. 5-7",
-        title: "baseline LQR (designed on each slope), chapter-4 body: slope × initial pitch",
-        run: "incline-baseline-chapter-4-10deg",
-        x: "slope_deg:-30:30",
-        y: "theta0_deg:-90:90",
-    },
-    RegionFigure {
-        id: "fig-5-10",
-        figure: "Fig. 5-10",
-        title: "gain-scheduled LQR, chapter-4 body: slope × initial pitch",
-        run: "incline-gs-chapter-4-10deg",
-        x: "slope_deg:-30:30",
-        y: "theta0_deg:-90:90",
-    },
-    RegionFigure {
-        id: "fig-5-14",
-        figure: "Fig. 5-14",
-        title: "LFBC, chapter-4 body, 10° incline: initial pitch × pitch rate, guaranteed set outlined",
-        run: "incline-lfbc-chapter-4-10deg",
-        x: "theta0_deg:-100:80",
-        y: "theta_dot0:-5:5",
-    },
-    RegionFigure {
-        id: "fig-6-bump-gs",
-        figure: "Ch. 6",
-        title: "gain-scheduled LQR, chapter-4 body, at rest anywhere on the bump: initial position × pitch",
-        run: "bump-gs-chapter-4",
-        x: "x0:0:4",
-        y: "theta0_deg:-60:60",
-    },
-    RegionFigure {
-        id: "fig-6-bump-lfbc",
-        figure: "Ch. 6",
-        title: "LFBC, chapter-4 body, at rest anywhere on the bump: initial position × pitch",
-        run: "bump-lfbc-chapter-4",
-        x: "x0:0:4",
-        y: "theta0_deg:-60:60",
-    },
-];
 
 /// Options of `twr reproduce`.
 #[derive(Clone, Debug)]
@@ -166,57 +53,6 @@ pub struct ReproduceOptions {
 /// The thesis' own horizon: "stabilized within 5 s with zero steady-state error", judged
 /// at the end of it.
 pub const THESIS_HORIZON: f64 = 5.0;
-
-/// How a set of region maps was swept: every region claim is read at two resolutions,
-/// two horizons and each criterion.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Variant {
-    /// Points per axis.
-    pub grid: usize,
-    /// Horizon [s].
-    pub horizon: f64,
-    /// Hold [s] (0: at the end of the horizon).
-    pub hold: f64,
-    /// Criterion.
-    pub kind: Kind,
-    /// Whether entering the certified set counts (it proves convergence, Definition 2's
-    /// reading); off when the verdict is judged at the end of the horizon (the thesis'
-    /// "stabilized within 5 s": the tolerance box at that instant is the test).
-    pub certified_stop: bool,
-}
-
-impl Variant {
-    /// e.g. "full, 61×61, 10 s held 1 s or certified".
-    pub fn label(&self) -> String {
-        let when = if self.hold > 0.0 {
-            format!("{} s held {} s", self.horizon, self.hold)
-        } else {
-            format!("at {} s", self.horizon)
-        };
-        let when = if self.certified_stop {
-            format!("{when} or certified")
-        } else {
-            format!("{when}, box only")
-        };
-        format!("{}, {g}×{g}, {when}", self.kind.as_str(), g = self.grid)
-    }
-
-    /// Its folder under `regions/variants/`.
-    pub fn slug(&self) -> String {
-        format!(
-            "{}-{}-h{}-hold{}{}",
-            self.kind.as_str(),
-            self.grid,
-            self.horizon,
-            self.hold,
-            if self.certified_stop {
-                "-certified"
-            } else {
-                ""
-            }
-        )
-    }
-}
 
 /// The variants of `o`: the headline grid and half of it (both odd), the headline horizon
 /// and the thesis' 5 s judged at its end, pitch and full (and the asked-for criterion).
@@ -253,43 +89,6 @@ pub fn variants(o: &ReproduceOptions) -> Vec<Variant> {
         }
     }
     out
-}
-
-/// Whether our numbers agree with a claim.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum Finding {
-    /// Our number under the same conditions supports the claim.
-    Agrees,
-    /// Our number contradicts it.
-    Refuted,
-}
-
-impl fmt::Display for Finding {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        f.write_str(match self {
-            Finding::Agrees => "agrees",
-            Finding::Refuted => "refuted",
-        })
-    }
-}
-
-/// One row of the claims table.
-#[derive(Clone, Debug)]
-pub struct ClaimRow {
-    /// The thesis' claim, paraphrased.
-    pub claim: &'static str,
-    /// Chapter, equation or figure.
-    pub source: &'static str,
-    /// Our number under the same conditions.
-    pub ours: String,
-    /// The criterion of the headline verdict and why the sentence implies it.
-    pub criterion: String,
-    /// Agrees or refuted.
-    pub finding: Finding,
-    /// Whether every variant agrees, or what the finding depends on.
-    pub robust: String,
-    /// Why (and the rule applied).
-    pub reason: String,
 }
 
 fn markdown_claims(rows: &[ClaimRow]) -> String {
@@ -367,11 +166,11 @@ pub fn run(o: &ReproduceOptions) -> Result<Reproduction> {
         };
         for fig in REGION_FIGURES {
             let run = select_run(&region_file, Some(fig.run))?;
-            fmus.load("TwrPlant")?;
+            fmus.load(RegistryEntry::plant().model_identifier)?;
             fmus.load(&run.controller)?;
             let spec = SweepSpec {
                 scenario: "thesis-regions.toml".into(),
-                plant: fmus.opened("TwrPlant")?,
+                plant: fmus.opened(RegistryEntry::plant().model_identifier)?,
                 controller: fmus.opened(&run.controller)?,
                 run,
                 x: format!("{}:{}", fig.x, variant.grid).parse()?,

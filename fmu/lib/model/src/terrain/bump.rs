@@ -1,6 +1,6 @@
 //! A smooth compact bump: (6.1), corrected (MODEL.md §7).
 
-use super::{Extent, Profile, Terrain};
+use super::profile::{Extent, Profile, Terrain, resolvable};
 use crate::ParamError;
 use std::f64::consts::E;
 
@@ -32,7 +32,7 @@ impl Bump {
                 requirement: "finite",
             });
         }
-        if !super::resolvable(half_width, center) {
+        if !resolvable(half_width, center) {
             return Err(ParamError {
                 name: "bump_half_width",
                 value: half_width,

@@ -1,6 +1,6 @@
 //! Horizontal ground.
 
-use super::{Extent, Profile, Terrain};
+use super::profile::{Extent, Profile, Terrain};
 
 /// Horizontal ground z = 0.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]

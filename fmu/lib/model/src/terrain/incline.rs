@@ -1,6 +1,6 @@
 //! A plane of constant slope.
 
-use super::{Extent, Profile, Terrain};
+use super::profile::{Extent, Profile, Terrain};
 use crate::ParamError;
 use std::f64::consts::FRAC_PI_2;
 

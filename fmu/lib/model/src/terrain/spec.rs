@@ -1,6 +1,11 @@
 //! A terrain described by its kind and parameters, as FMU parameters give it.
 
-use super::{Bump, Flat, Incline, Kind, Table, TerrainKind, Wavy};
+use super::bump::Bump;
+use super::flat::Flat;
+use super::incline::Incline;
+use super::kind::{Kind, TerrainKind};
+use super::table::Table;
+use super::wavy::Wavy;
 
 /// The parameters of every terrain kind; `kind` chooses which are used.
 #[derive(Clone, Copy, Debug, PartialEq)]

@@ -1,6 +1,6 @@
 //! A user terrain given as points, smoothed into a C^∞ profile.
 
-use super::{Extent, Profile, Terrain};
+use super::profile::{Extent, Profile, Terrain, resolvable};
 use crate::ParamError;
 use std::f64::consts::{FRAC_1_SQRT_2, PI};
 
@@ -74,7 +74,7 @@ impl Table {
             }
         }
         let farthest = points.iter().fold(0.0f64, |m, p| m.max(p.0.abs()));
-        if !super::resolvable(smoothing, farthest) {
+        if !resolvable(smoothing, farthest) {
             return Err(ParamError {
                 name: "table_smoothing",
                 value: smoothing,

@@ -1,6 +1,6 @@
 //! A periodic footpath.
 
-use super::{Extent, Profile, Terrain};
+use super::profile::{Extent, Profile, Terrain, resolvable};
 use crate::ParamError;
 use std::f64::consts::TAU;
 
@@ -24,7 +24,7 @@ impl Wavy {
                 requirement: "finite",
             });
         }
-        if !super::resolvable(wavelength, 0.0) {
+        if !resolvable(wavelength, 0.0) {
             return Err(ParamError {
                 name: "wavelength",
                 value: wavelength,
