@@ -548,7 +548,7 @@ fn every_fmi3_archive_opens_and_runs_like_its_fmi2_twin() {
         let (md2, md3) = (import2.model_description(), import3.model_description());
         assert_eq!(md3.fmi_version, "3.0", "{id}");
         assert_eq!(md3.model_name, id);
-        // Both `{8-4-4-4-12}` (one hash of each description, `twr_fmi2::uuid_of`).
+        // Both `{8-4-4-4-12}` (one hash of each description, `twr_fmi_core::uuid_of`).
         for token in [&md3.instantiation_token, &md2.guid] {
             let groups: Vec<usize> = token
                 .trim_start_matches('{')

@@ -32,7 +32,7 @@ use std::ffi::{CStr, CString, c_char, c_int, c_void};
 use std::ptr::{null, null_mut};
 use std::sync::OnceLock;
 use std::sync::atomic::{AtomicU64, Ordering};
-use twr_fmi2::bytes::{FNV_OFFSET, fnv1a};
+use twr_fmi_core::bytes::{FNV_OFFSET, fnv1a};
 use twr_fmi3::state_machine::ValueType;
 
 use super::{CATEGORIES, SAMPLE_STRINGS, SPECIAL_INTS, SPECIAL_REALS, atexit, attr};

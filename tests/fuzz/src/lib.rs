@@ -36,7 +36,7 @@ use libfuzzer_sys::arbitrary::Unstructured;
 use std::ffi::{CStr, CString, c_char, c_int, c_void};
 use std::sync::OnceLock;
 use std::sync::atomic::{AtomicU64, Ordering};
-use twr_fmi2::bytes::{FNV_OFFSET, fnv1a};
+use twr_fmi_core::bytes::{FNV_OFFSET, fnv1a};
 use twr_fmi2::types::*;
 
 /// A fuzz target for the FMU crate `$fmu` (its lib name): links it and runs [`run`].

@@ -3,7 +3,7 @@
 use std::io::Read;
 use std::os::unix::fs::PermissionsExt;
 
-use twr_fmi2::FmuArtifacts;
+use twr_fmi_core::FmuArtifacts;
 use twr_import::file_uri;
 use zip::{CompressionMethod, ZipArchive};
 

@@ -19,7 +19,7 @@ fn plant() -> (Arc<Fmi2Library>, ModelDescription) {
     (library, md)
 }
 
-fn plant_artifacts(library: &Fmi2Library) -> twr_fmi2::FmuArtifacts {
+fn plant_artifacts(library: &Fmi2Library) -> twr_fmi_core::FmuArtifacts {
     library.artifacts("TwrPlant").expect("built with twr-fmi2")
 }
 

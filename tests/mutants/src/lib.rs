@@ -13,11 +13,11 @@
 
 use std::sync::atomic::{AtomicU64, Ordering};
 
-use twr_fmi2::bytes::{ByteReader, ByteWriter};
-use twr_fmi2::{
+use twr_fmi_core::bytes::{ByteReader, ByteWriter};
+use twr_fmi_core::{
     EventUpdate, Experiment, Key, Model, ModelInfo, ParameterRule, StepOutcome, Values, Variable,
-    export_fmi2,
 };
+use twr_fmi2::export_fmi2;
 use twr_interface::plant::Plant;
 use twr_interface::robot::RobotKeys;
 use twr_interface::terrain::TerrainKeys;
@@ -97,7 +97,7 @@ pub const COUNTER_SHIFT: f64 = 1e-12;
 pub const DERIVATIVE_FACTOR: f64 = 1.5;
 
 /// The key of the plant's variable `name`.
-fn key<T: twr_fmi2::ValueType>(name: &str) -> Key<T> {
+fn key<T: twr_fmi_core::ValueType>(name: &str) -> Key<T> {
     Key::named(Plant::variables(), name)
 }
 

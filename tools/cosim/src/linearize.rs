@@ -627,7 +627,7 @@ impl Linearization {
             .zip(&self.x)
             .chain(self.inputs.iter().zip(&self.u))
         {
-            let _ = writeln!(out, "  {name} = {}", twr_fmi2::errors::Short(*v));
+            let _ = writeln!(out, "  {name} = {}", twr_fmi_core::errors::Short(*v));
         }
         let blocks = [
             ("A = d(der)/dx", &self.A, &self.states, &self.states),

@@ -6,7 +6,7 @@ use std::io::{self, Write};
 use std::path::{Path, PathBuf};
 
 use anyhow::{Context, Result};
-use twr_fmi2::FmuArtifacts;
+use twr_fmi_core::FmuArtifacts;
 use zip::write::SimpleFileOptions;
 use zip::{CompressionMethod, ZipWriter};
 

@@ -6,7 +6,7 @@ use std::path::{Path, PathBuf};
 use std::process::Command;
 
 use anyhow::{Context, Result, bail, ensure};
-use twr_fmi2::FmuArtifacts;
+use twr_fmi_core::FmuArtifacts;
 
 use crate::fmu_archive;
 pub use twr_registry::{ControlLaw, FmuKind, REGISTRY, RegistryEntry, list};
@@ -303,7 +303,7 @@ pub fn build_and_pack(target: &Path, profile: &str) -> Result<PathBuf> {
 pub fn fuzz_crate_files() -> Vec<(String, String)> {
     let mut manifest = String::from(FUZZ_MANIFEST_HEAD);
     manifest.push_str(
-        "\n[dependencies]\nlibfuzzer-sys = \"0.4\"\ntwr-fmi2 = { path = \"../../fmu/lib/fmi2\" }\n\
+        "\n[dependencies]\nlibfuzzer-sys = \"0.4\"\ntwr-fmi-core = { path = \"../../fmu/lib/fmi-core\" }\ntwr-fmi2 = { path = \"../../fmu/lib/fmi2\" }\n\
          twr-fmi3 = { path = \"../../fmu/lib/fmi3\" }\n\
          # The input targets: the importer, the SSP, scenario and law-file readers.\n\
          twr-import = { path = \"../../fmu/lib/import\" }\n\

@@ -12,7 +12,7 @@ use std::path::{Path, PathBuf};
 use std::process::Command;
 use std::sync::OnceLock;
 
-use twr_fmi2::FmuArtifacts;
+use twr_fmi_core::FmuArtifacts;
 use twr_import::{Fmi2Library, built_library};
 
 /// TwrPlant's law file: the mutant has the plant's variables.

@@ -2,7 +2,8 @@
 //! the speed error, as an FMI 2.0 Co-Simulation FMU.
 
 use twr_control::{Baseline, BaselineParams, ControlError, Measurement, Weights};
-use twr_fmi2::{Key, ModelInfo, ParameterRule, Values, Variable, export_fmi2};
+use twr_fmi_core::{Key, ModelInfo, ParameterRule, Values, Variable};
+use twr_fmi2::export_fmi2;
 use twr_interface::controller::{
     CLOSED_LOOP_EXPERIMENT, ControllerFmu, ControllerModel, DESIGN_SLOPE_RULES, T_MAX,
     TORQUE_LIMIT_RULES,
@@ -108,7 +109,8 @@ mod tests {
     #[test]
     fn declared_bounds_agree_with_the_rules() {
         let checked =
-            twr_fmi2::conformance::declared_bounds_agree::<ControllerModel<TwrBaseline>>().unwrap();
+            twr_fmi_core::conformance::declared_bounds_agree::<ControllerModel<TwrBaseline>>()
+                .unwrap();
         assert!(checked > 0);
     }
 }

@@ -7,8 +7,9 @@ use twr_control::{
     AlphaSource, ControlError, GainScheduled, GainScheduledParams, Measurement, ScheduledOutput,
     Weights,
 };
-use twr_fmi2::variable::Enumeration;
-use twr_fmi2::{Key, ModelInfo, ParameterRule, Values, Variable, export_fmi2};
+use twr_fmi_core::variable::Enumeration;
+use twr_fmi_core::{Key, ModelInfo, ParameterRule, Values, Variable};
+use twr_fmi2::export_fmi2;
 use twr_interface::controller::{
     CLOSED_LOOP_EXPERIMENT, ControllerFmu, ControllerModel, T_MAX, TORQUE_LIMIT_RULES,
 };
@@ -176,7 +177,7 @@ mod tests {
     #[test]
     fn declared_bounds_agree_with_the_rules() {
         let checked =
-            twr_fmi2::conformance::declared_bounds_agree::<ControllerModel<TwrGainScheduled>>()
+            twr_fmi_core::conformance::declared_bounds_agree::<ControllerModel<TwrGainScheduled>>()
                 .unwrap();
         assert!(checked > 0);
     }

@@ -2,7 +2,8 @@
 //! (MODEL.md §8), as an FMI 2.0 Co-Simulation FMU.
 
 use twr_control::{ControlError, Lfbc, LfbcGains, LfbcOutput, LfbcParams, Measurement};
-use twr_fmi2::{Key, ModelInfo, ParameterRule, Values, Variable, export_fmi2};
+use twr_fmi_core::{Key, ModelInfo, ParameterRule, Values, Variable};
+use twr_fmi2::export_fmi2;
 use twr_interface::controller::{
     CLOSED_LOOP_EXPERIMENT, ControllerFmu, ControllerModel, DESIGN_SLOPE_RULES, T_MAX,
     TORQUE_LIMIT_RULES,
@@ -124,7 +125,7 @@ mod tests {
     #[test]
     fn declared_bounds_agree_with_the_rules() {
         let checked =
-            twr_fmi2::conformance::declared_bounds_agree::<ControllerModel<TwrLfbc>>().unwrap();
+            twr_fmi_core::conformance::declared_bounds_agree::<ControllerModel<TwrLfbc>>().unwrap();
         assert!(checked > 0);
     }
 }

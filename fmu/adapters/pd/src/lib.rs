@@ -3,7 +3,8 @@
 //! FMU.
 
 use twr_control::{ControlError, Measurement, Pd, PdParams};
-use twr_fmi2::{DefaultExperiment, Key, ModelInfo, ParameterRule, Values, Variable, export_fmi2};
+use twr_fmi_core::{DefaultExperiment, Key, ModelInfo, ParameterRule, Values, Variable};
+use twr_fmi2::export_fmi2;
 use twr_interface::controller::{
     ControllerFmu, ControllerModel, DESIGN_SLOPE_RULES, T_MAX, TORQUE_LIMIT_RULES,
 };
@@ -90,7 +91,7 @@ mod tests {
     #[test]
     fn declared_bounds_agree_with_the_rules() {
         let checked =
-            twr_fmi2::conformance::declared_bounds_agree::<ControllerModel<TwrPd>>().unwrap();
+            twr_fmi_core::conformance::declared_bounds_agree::<ControllerModel<TwrPd>>().unwrap();
         assert!(checked > 0);
     }
 }

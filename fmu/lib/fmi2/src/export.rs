@@ -4,27 +4,28 @@
 /// `twrModelDescription` and `twrDocumentation` (the FMU's own `modelDescription.xml` and
 /// `documentation/index.html`, so that `twr pack` takes them from the very binary it packs).
 /// `export_fmi2!(Model, model_exchange)` also exports the ten Model Exchange functions
-/// (the model must set [`Model::MODEL_EXCHANGE`](crate::Model::MODEL_EXCHANGE)).
+/// (the model must set `Model::MODEL_EXCHANGE`).
 /// Use it once per cdylib.
 #[macro_export]
 macro_rules! export_fmi2 {
     ($model:ty, model_exchange) => {
         $crate::export_fmi2!($model);
         const _: () = assert!(
-            <$model as $crate::Model>::MODEL_EXCHANGE,
+            <$model as $crate::core::Model>::MODEL_EXCHANGE,
             "export_fmi2!(.., model_exchange) for a model without MODEL_EXCHANGE"
         );
         mod __fmi2_model_exchange_exports {
             #![allow(non_snake_case, clippy::missing_safety_doc)]
             use super::*;
             use $crate::ffi;
+            use $crate::state_machine::Function;
             use $crate::types::*;
             type M = $model;
 
             #[unsafe(no_mangle)]
             pub unsafe extern "C" fn fmi2EnterEventMode(c: Fmi2Component) -> Fmi2Status {
                 // SAFETY: the importer's arguments, forwarded; the ffi function checks them.
-                unsafe { ffi::enter_event_mode::<M>(c) }
+                unsafe { ffi::transition::<M>(c, Function::EnterEventMode) }
             }
             #[unsafe(no_mangle)]
             pub unsafe extern "C" fn fmi2NewDiscreteStates(
@@ -37,7 +38,7 @@ macro_rules! export_fmi2 {
             #[unsafe(no_mangle)]
             pub unsafe extern "C" fn fmi2EnterContinuousTimeMode(c: Fmi2Component) -> Fmi2Status {
                 // SAFETY: the importer's arguments, forwarded; the ffi function checks them.
-                unsafe { ffi::enter_continuous_time_mode::<M>(c) }
+                unsafe { ffi::transition::<M>(c, Function::EnterContinuousTimeMode) }
             }
             #[unsafe(no_mangle)]
             pub unsafe extern "C" fn fmi2CompletedIntegratorStep(
@@ -77,7 +78,7 @@ macro_rules! export_fmi2 {
                 nx: usize,
             ) -> Fmi2Status {
                 // SAFETY: the importer's arguments, forwarded; the ffi function checks them.
-                unsafe { ffi::get_derivatives::<M>(c, derivatives, nx) }
+                unsafe { ffi::get_vector::<M>(c, Function::GetDerivatives, derivatives, nx) }
             }
             #[unsafe(no_mangle)]
             pub unsafe extern "C" fn fmi2GetEventIndicators(
@@ -86,7 +87,7 @@ macro_rules! export_fmi2 {
                 ni: usize,
             ) -> Fmi2Status {
                 // SAFETY: the importer's arguments, forwarded; the ffi function checks them.
-                unsafe { ffi::get_event_indicators::<M>(c, indicators, ni) }
+                unsafe { ffi::get_vector::<M>(c, Function::GetEventIndicators, indicators, ni) }
             }
             #[unsafe(no_mangle)]
             pub unsafe extern "C" fn fmi2GetContinuousStates(
@@ -95,7 +96,7 @@ macro_rules! export_fmi2 {
                 nx: usize,
             ) -> Fmi2Status {
                 // SAFETY: the importer's arguments, forwarded; the ffi function checks them.
-                unsafe { ffi::get_continuous_states::<M>(c, x, nx) }
+                unsafe { ffi::get_vector::<M>(c, Function::GetContinuousStates, x, nx) }
             }
             #[unsafe(no_mangle)]
             pub unsafe extern "C" fn fmi2GetNominalsOfContinuousStates(
@@ -104,7 +105,9 @@ macro_rules! export_fmi2 {
                 nx: usize,
             ) -> Fmi2Status {
                 // SAFETY: the importer's arguments, forwarded; the ffi function checks them.
-                unsafe { ffi::get_nominals_of_continuous_states::<M>(c, x_nominal, nx) }
+                unsafe {
+                    ffi::get_vector::<M>(c, Function::GetNominalsOfContinuousStates, x_nominal, nx)
+                }
             }
         }
     };
@@ -122,25 +125,15 @@ macro_rules! export_fmi2 {
             pub extern "C" fn twrModelDescription() -> Fmi2String {
                 static XML: std::sync::OnceLock<Option<std::ffi::CString>> =
                     std::sync::OnceLock::new();
-                XML.get_or_init(|| {
-                    std::panic::catch_unwind($crate::model_description::<M>)
-                        .ok()
-                        .and_then(|x| std::ffi::CString::new(x).ok())
-                })
-                .as_ref()
-                .map_or(std::ptr::null(), |s| s.as_ptr())
+                $crate::core::component::cached_text(&XML, $crate::model_description::<M>)
             }
             #[unsafe(no_mangle)]
             pub extern "C" fn twrDocumentation() -> Fmi2String {
                 static HTML: std::sync::OnceLock<Option<std::ffi::CString>> =
                     std::sync::OnceLock::new();
-                HTML.get_or_init(|| {
-                    std::panic::catch_unwind($crate::documentation_html::<M>)
-                        .ok()
-                        .and_then(|x| std::ffi::CString::new(x).ok())
+                $crate::core::component::cached_text(&HTML, || {
+                    $crate::core::documentation_html::<M>(&$crate::guid::<M>())
                 })
-                .as_ref()
-                .map_or(std::ptr::null(), |s| s.as_ptr())
             }
 
             #[unsafe(no_mangle)]
@@ -198,22 +191,22 @@ macro_rules! export_fmi2 {
             #[unsafe(no_mangle)]
             pub unsafe extern "C" fn fmi2EnterInitializationMode(c: Fmi2Component) -> Fmi2Status {
                 // SAFETY: the importer's arguments, forwarded; the ffi function checks them.
-                unsafe { ffi::enter_initialization_mode::<M>(c) }
+                unsafe { ffi::transition::<M>(c, Function::EnterInitializationMode) }
             }
             #[unsafe(no_mangle)]
             pub unsafe extern "C" fn fmi2ExitInitializationMode(c: Fmi2Component) -> Fmi2Status {
                 // SAFETY: the importer's arguments, forwarded; the ffi function checks them.
-                unsafe { ffi::exit_initialization_mode::<M>(c) }
+                unsafe { ffi::transition::<M>(c, Function::ExitInitializationMode) }
             }
             #[unsafe(no_mangle)]
             pub unsafe extern "C" fn fmi2Terminate(c: Fmi2Component) -> Fmi2Status {
                 // SAFETY: the importer's arguments, forwarded; the ffi function checks them.
-                unsafe { ffi::terminate::<M>(c) }
+                unsafe { ffi::transition::<M>(c, Function::Terminate) }
             }
             #[unsafe(no_mangle)]
             pub unsafe extern "C" fn fmi2Reset(c: Fmi2Component) -> Fmi2Status {
                 // SAFETY: the importer's arguments, forwarded; the ffi function checks them.
-                unsafe { ffi::reset::<M>(c) }
+                unsafe { ffi::transition::<M>(c, Function::Reset) }
             }
             #[unsafe(no_mangle)]
             pub unsafe extern "C" fn fmi2GetReal(
@@ -378,7 +371,7 @@ macro_rules! export_fmi2 {
                     ffi::unsupported::<M>(
                         c,
                         Function::SetRealInputDerivatives,
-                        $crate::errors::NO_INPUT_DERIVATIVES,
+                        $crate::core::errors::NO_INPUT_DERIVATIVES,
                     )
                 }
             }
@@ -395,7 +388,7 @@ macro_rules! export_fmi2 {
                     ffi::unsupported::<M>(
                         c,
                         Function::GetRealOutputDerivatives,
-                        $crate::errors::NO_OUTPUT_DERIVATIVES,
+                        $crate::core::errors::NO_OUTPUT_DERIVATIVES,
                     )
                 }
             }
@@ -416,7 +409,7 @@ macro_rules! export_fmi2 {
                     ffi::unsupported::<M>(
                         c,
                         Function::CancelStep,
-                        $crate::errors::NO_STEP_TO_CANCEL,
+                        $crate::core::errors::NO_STEP_TO_CANCEL,
                     )
                 }
             }
@@ -449,7 +442,7 @@ macro_rules! export_fmi2 {
                     ffi::unsupported::<M>(
                         c,
                         Function::GetIntegerStatus,
-                        $crate::errors::NO_INTEGER_STATUS,
+                        $crate::core::errors::NO_INTEGER_STATUS,
                     )
                 }
             }
@@ -473,7 +466,7 @@ macro_rules! export_fmi2 {
                     ffi::unsupported::<M>(
                         c,
                         Function::GetStringStatus,
-                        $crate::errors::NO_STRING_STATUS,
+                        $crate::core::errors::NO_STRING_STATUS,
                     )
                 }
             }

@@ -51,6 +51,19 @@ pub enum Fmi2Status {
     Pending = 5,
 }
 
+impl From<twr_fmi_core::Status> for Fmi2Status {
+    fn from(s: twr_fmi_core::Status) -> Self {
+        use twr_fmi_core::Status as S;
+        match s {
+            S::Ok => Fmi2Status::Ok,
+            S::Warning => Fmi2Status::Warning,
+            S::Discard => Fmi2Status::Discard,
+            S::Error => Fmi2Status::Error,
+            S::Fatal => Fmi2Status::Fatal,
+        }
+    }
+}
+
 impl Fmi2Status {
     /// The status from its C value, or `None` for a value outside the enum.
     pub fn from_raw(value: c_int) -> Option<Self> {

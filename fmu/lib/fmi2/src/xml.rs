@@ -1,171 +1,14 @@
-//! `modelDescription.xml`, generated from the variable table with quick-xml.
+//! The FMI 2.0 `modelDescription.xml`, generated from the variable table (the helpers
+//! both standards share are the core's [`twr_fmi_core::xml`]).
 
-use crate::categories::CATEGORIES;
-use crate::model::Model;
-use crate::units::unit_named;
-use crate::variable::{Causality, Enumeration, Initial, Start, VarType, Variable};
-use quick_xml::Writer;
-use quick_xml::events::{BytesDecl, BytesEnd, BytesStart, Event};
-
-/// The Co-Simulation capability flags of `M`, true exactly for what `twr-fmi2` and the
-/// model implement and test.
-pub fn co_simulation_capabilities<M: Model>() -> [(&'static str, &'static str); 10] {
-    [
-        ("needsExecutionTool", "false"),
-        ("canHandleVariableCommunicationStepSize", "true"),
-        ("canInterpolateInputs", "false"),
-        ("maxOutputDerivativeOrder", "0"),
-        ("canRunAsynchronuously", "false"),
-        ("canBeInstantiatedOnlyOncePerProcess", "false"),
-        ("canNotUseMemoryManagementFunctions", "true"),
-        ("canGetAndSetFMUstate", "true"),
-        ("canSerializeFMUstate", "true"),
-        (
-            "providesDirectionalDerivative",
-            flag(M::PROVIDES_DIRECTIONAL_DERIVATIVE),
-        ),
-    ]
-}
-
-/// The Model Exchange capability flags of `M` (when it provides Model Exchange).
-pub fn model_exchange_capabilities<M: Model>() -> [(&'static str, &'static str); 7] {
-    [
-        ("needsExecutionTool", "false"),
-        // fmi2CompletedIntegratorStep never asks for an event: it may be skipped.
-        ("completedIntegratorStepNotNeeded", "true"),
-        ("canBeInstantiatedOnlyOncePerProcess", "false"),
-        ("canNotUseMemoryManagementFunctions", "true"),
-        ("canGetAndSetFMUstate", "true"),
-        ("canSerializeFMUstate", "true"),
-        (
-            "providesDirectionalDerivative",
-            flag(M::PROVIDES_DIRECTIONAL_DERIVATIVE),
-        ),
-    ]
-}
-
-const fn flag(b: bool) -> &'static str {
-    if b { "true" } else { "false" }
-}
-
-/// `author` of every FMU.
-pub const AUTHOR: &str = "the twr-fmi developers";
-/// `copyright` of every FMU.
-pub const COPYRIGHT: &str = "Copyright (c) 2026 the twr-fmi developers";
-
-/// Shortest text that reads back to the same f64.
-pub fn real(x: f64) -> String {
-    format!("{x:?}")
-}
-
-/// The writer every model description is written with.
-pub type Out = Writer<Vec<u8>>;
-
-/// `<name attrs/>`.
-pub fn empty(w: &mut Out, name: &str, attrs: &[(&str, &str)]) {
-    let mut e = BytesStart::new(name);
-    e.extend_attributes(attrs.iter().copied());
-    w.write_event(Event::Empty(e))
-        .expect("writing to a Vec cannot fail");
-}
-
-/// `<name attrs>`.
-pub fn open(w: &mut Out, name: &str, attrs: &[(&str, &str)]) {
-    let mut e = BytesStart::new(name);
-    e.extend_attributes(attrs.iter().copied());
-    w.write_event(Event::Start(e))
-        .expect("writing to a Vec cannot fail");
-}
-
-/// `</name>`.
-pub fn close(w: &mut Out, name: &str) {
-    w.write_event(Event::End(BytesEnd::new(name)))
-        .expect("writing to a Vec cannot fail");
-}
-
-/// The distinct enumeration types of a table, in order of first use.
-pub fn enumerations(variables: &[Variable]) -> Vec<&'static Enumeration> {
-    let mut out: Vec<&'static Enumeration> = Vec::new();
-    for v in variables {
-        if let VarType::Enumeration(e) = v.ty
-            && !out.iter().any(|o| o.name == e.name)
-        {
-            out.push(e);
-        }
-    }
-    out
-}
-
-/// The distinct units of a table, sorted.
-pub fn units(variables: &[Variable]) -> Vec<&'static str> {
-    let mut out: Vec<&'static str> = variables
-        .iter()
-        .filter_map(|v| match v.ty {
-            VarType::Real { unit, .. } if !unit.is_empty() => Some(unit),
-            _ => None,
-        })
-        .collect();
-    out.sort_unstable();
-    out.dedup();
-    out
-}
-
-/// `<UnitDefinitions>` of `names` (units of [`crate::units`]; FMI 2.0 and 3.0 write them
-/// alike): base-unit exponents and the display unit.
-pub fn unit_definitions(w: &mut Out, names: &[&str]) {
-    open(w, "UnitDefinitions", &[]);
-    for &unit in names {
-        let known = unit_named(unit).unwrap_or_else(|| panic!("unknown unit `{unit}`"));
-        let base = known.base;
-        open(w, "Unit", &[("name", unit)]);
-        let exps = [
-            ("kg", base.kg),
-            ("m", base.m),
-            ("s", base.s),
-            ("rad", base.rad),
-        ];
-        let texts: Vec<(&str, String)> = exps
-            .iter()
-            .filter(|(_, e)| *e != 0)
-            .map(|(n, e)| (*n, e.to_string()))
-            .collect();
-        let attrs: Vec<(&str, &str)> = texts.iter().map(|(n, e)| (*n, e.as_str())).collect();
-        empty(w, "BaseUnit", &attrs);
-        if let Some((name, factor)) = known.display {
-            empty(
-                w,
-                "DisplayUnit",
-                &[("name", name), ("factor", &real(factor))],
-            );
-        }
-        close(w, "Unit");
-    }
-    close(w, "UnitDefinitions");
-}
-
-/// `<LogCategories>` and `<DefaultExperiment>` (the same in FMI 2.0 and 3.0).
-pub fn log_categories_and_default_experiment(w: &mut Out, info: &crate::ModelInfo) {
-    open(w, "LogCategories", &[]);
-    for (name, description) in CATEGORIES {
-        empty(
-            w,
-            "Category",
-            &[("name", name), ("description", description)],
-        );
-    }
-    close(w, "LogCategories");
-    let de = info.default_experiment;
-    empty(
-        w,
-        "DefaultExperiment",
-        &[
-            ("startTime", &real(de.start_time)),
-            ("stopTime", &real(de.stop_time)),
-            ("tolerance", &real(de.tolerance)),
-            ("stepSize", &real(de.step_size)),
-        ],
-    );
-}
+use twr_fmi_core::model::Model;
+use twr_fmi_core::units::unit_named;
+use twr_fmi_core::variable::{Causality, Initial, Start, VarType, Variable};
+use twr_fmi_core::xml::{
+    Out, close, co_simulation_capabilities, document, empty, enumerations,
+    log_categories_and_default_experiment, model_exchange_capabilities, open, real,
+    root_attributes, unit_definitions, units,
+};
 
 /// The complete `modelDescription.xml` of model `M`. Panics on a table that cannot be
 /// described (an unknown unit, a value reference out of order): a bug in the FMU crate,
@@ -184,29 +27,18 @@ fn write<M: Model>(guid: &str) -> String {
             v.name
         );
     }
-    let mut w = Writer::new_with_indent(Vec::new(), b' ', 2);
-    w.write_event(Event::Decl(BytesDecl::new("1.0", Some("UTF-8"), None)))
-        .expect("writing to a Vec cannot fail");
-    open(
-        &mut w,
-        "fmiModelDescription",
-        &[
-            ("fmiVersion", "2.0"),
-            ("modelName", info.model_identifier),
-            ("guid", guid),
-            ("description", info.description),
-            ("version", info.version),
-            (
-                "generationTool",
-                concat!("twr-fmi2 ", env!("CARGO_PKG_VERSION")),
-            ),
-            ("author", AUTHOR),
-            ("copyright", COPYRIGHT),
-            ("license", env!("CARGO_PKG_LICENSE")),
-            ("variableNamingConvention", "flat"),
-            ("numberOfEventIndicators", &M::EVENT_INDICATORS.to_string()),
-        ],
-    );
+    let mut w = document();
+    let tool = concat!("twr-fmi2 ", env!("CARGO_PKG_VERSION"));
+    let indicators = M::EVENT_INDICATORS.to_string();
+    let common = root_attributes::<M>(tool);
+    let mut root = vec![
+        ("fmiVersion", "2.0"),
+        ("modelName", info.model_identifier),
+        ("guid", guid),
+    ];
+    root.extend(common.iter().map(|(k, v)| (*k, v.as_str())));
+    root.push(("numberOfEventIndicators", &indicators));
+    open(&mut w, "fmiModelDescription", &root);
 
     if M::MODEL_EXCHANGE {
         let mut me = vec![("modelIdentifier", info.model_identifier)];

@@ -5,12 +5,13 @@
 
 use std::ffi::{CStr, c_char, c_int, c_void};
 use std::sync::Mutex;
-use twr_fmi2::bytes::{ByteReader, ByteWriter};
-use twr_fmi2::types::*;
-use twr_fmi2::{
+use twr_fmi_core::bytes::{ByteReader, ByteWriter};
+use twr_fmi_core::{
     DefaultExperiment, Experiment, Model, ModelInfo, StepOutcome, Values, Variable,
-    declare_variables, ffi,
+    declare_variables,
 };
+use twr_fmi2::types::*;
+use twr_fmi2::{ffi, state_machine::Function};
 
 mod toy {
     use super::*;
@@ -107,8 +108,14 @@ fn a_panicking_model_returns_error_and_recovers_after_reset() {
         );
         assert!(!c.is_null());
         let init = |c| {
-            assert_eq!(ffi::enter_initialization_mode::<Toy>(c), Fmi2Status::Ok);
-            assert_eq!(ffi::exit_initialization_mode::<Toy>(c), Fmi2Status::Ok);
+            assert_eq!(
+                ffi::transition::<Toy>(c, Function::EnterInitializationMode),
+                Fmi2Status::Ok
+            );
+            assert_eq!(
+                ffi::transition::<Toy>(c, Function::ExitInitializationMode),
+                Fmi2Status::Ok
+            );
         };
         init(c);
         assert_eq!(ffi::do_step::<Toy>(c, 0.0, 0.1, 1), Fmi2Status::Ok);
@@ -132,7 +139,7 @@ fn a_panicking_model_returns_error_and_recovers_after_reset() {
             Fmi2Status::Ok
         );
         assert_eq!(y, [1.0]);
-        assert_eq!(ffi::reset::<Toy>(c), Fmi2Status::Ok);
+        assert_eq!(ffi::transition::<Toy>(c, Function::Reset), Fmi2Status::Ok);
         init(c);
         assert_eq!(ffi::do_step::<Toy>(c, 0.0, 0.1, 1), Fmi2Status::Ok);
         // Debug logging off for every category: errors are no longer logged.

@@ -21,13 +21,7 @@ macro_rules! export_fmi3 {
             pub extern "C" fn twrModelDescription3() -> *const std::ffi::c_char {
                 static XML: std::sync::OnceLock<Option<std::ffi::CString>> =
                     std::sync::OnceLock::new();
-                XML.get_or_init(|| {
-                    std::panic::catch_unwind($crate::model_description::<M>)
-                        .ok()
-                        .and_then(|x| std::ffi::CString::new(x).ok())
-                })
-                .as_ref()
-                .map_or(std::ptr::null(), |s| s.as_ptr())
+                $crate::core::component::cached_text(&XML, $crate::model_description::<M>)
             }
 
             #[unsafe(no_mangle)]

@@ -1,52 +1,87 @@
 //! The FMI 3.0 C ABI, generic over the model: every fmi3 function of Co-Simulation and
 //! Model Exchange. [`crate::export_fmi3!`] instantiates them as `#[no_mangle]` symbols.
 //!
-//! The instance behind an `fmi3Instance` is the one the FMI 2.0 layer uses
-//! (`twr_fmi2::instance::Instance`, in the same busy-flagged component), so both
+//! The instance behind an `fmi3Instance` is the core's ([`twr_fmi_core::instance::Instance`],
+//! in the core's busy-flagged component), as behind an `fmi2Component`, so both
 //! standards compute the same numbers from the same code. What this layer adds is FMI
 //! 3.0's: its calling-sequence table ([`crate::state_machine`]), its C types (arrays of
 //! values with `nValues`, `bool` flags, out-parameters of fmi3DoStep), `time` and the
 //! event indicators as variables, and enumerations read through fmi3GetInt64.
 //!
 //! Every entry checks its pointers before touching them, runs inside `catch_unwind`
-//! (in `twr_fmi2::ffi::guarded_call`), checks the calling sequence, and logs the reason of
+//! (in the core's `guarded_call`), checks the calling sequence, and logs the reason of
 //! every fmi3Error as `<function>: <variable or argument>: <reason>`.
 
 use crate::state_machine::{Function, ValueType, state_name};
 use crate::types::*;
-use std::ffi::c_char;
-use twr_fmi2::Model;
-use twr_fmi2::errors::{self, CallError};
-use twr_fmi2::ffi::{
-    Inner, c_str, free_component, get_strings, guarded_call, hand_out, new_component_of, release,
-    saved, set_categories, slice, slice_mut, strings_in,
+use std::ffi::{CStr, c_char};
+use twr_fmi_core::component::{
+    Inner, Instantiation, c_str, display_name, free_component, get_strings, guarded_call,
+    instantiate as instantiate_checked, out, set_categories, slice, slice_mut, strings_in,
 };
-use twr_fmi2::instance::{Instance, StepEnd};
-use twr_fmi2::logger::Logger;
-use twr_fmi2::state_machine::Interface;
-use twr_fmi2::types::Fmi2Status;
-use twr_fmi2::variable::{VarType, Variable};
+use twr_fmi_core::errors::{self, CallError};
+use twr_fmi_core::instance::{Instance, StepEnd};
+use twr_fmi_core::logger::{LogSink, Logger};
+use twr_fmi_core::state::Interface;
+use twr_fmi_core::variable::{VarType, Variable};
+use twr_fmi_core::{Model, Status};
 
-/// Runs `body` on the instance behind `c` if FMI 3.0's calling sequence allows `function`.
+/// FMI 3.0's message callback (environment, status, category, message): the message is
+/// passed as it is, there is no format string; no instance name either (the importer's
+/// environment pointer tells its instances apart).
+#[derive(Debug)]
+struct Fmi3Sink {
+    environment: Fmi3InstanceEnvironment,
+    log: Fmi3LogMessageCallback,
+}
+
+impl LogSink for Fmi3Sink {
+    fn log(&self, status: Status, _instance_name: &CStr, category: &CStr, message: &CStr) {
+        let Some(log) = self.log else {
+            return;
+        };
+        // SAFETY: the importer's fmi3LogMessageCallback, with NUL-terminated strings that
+        // outlive the call.
+        unsafe {
+            log(
+                self.environment,
+                status as i32,
+                category.as_ptr(),
+                message.as_ptr(),
+            )
+        }
+    }
+}
+
+fn boolean(b: bool) -> Fmi3Boolean {
+    if b { FMI3_TRUE } else { FMI3_FALSE }
+}
+
+/// Runs `body` on the instance behind `c` if FMI 3.0's calling sequence allows `function`:
+/// fmi3OK, or fmi3Error with the message logged.
 unsafe fn call<M: Model>(
     c: Fmi3Instance,
     function: Function,
-    body: impl FnOnce(&mut Inner<M>) -> Result<Fmi2Status, CallError>,
+    body: impl FnOnce(&mut Inner<M>) -> Result<(), CallError>,
 ) -> Fmi3Status {
     let check = |instance: &Instance<M>| {
         let (interface, state) = (instance.interface(), instance.state());
         if function.allowed_in(interface, state) {
             Ok(())
         } else {
-            Err(format!(
-                "not allowed in state {} (FMI 3.0 {} calling sequence)",
+            Err(errors::not_allowed_by(
+                "FMI 3.0",
                 state_name(state),
-                interface.name()
+                interface,
             ))
         }
     };
     // The shared instance words some reasons in FMI 2.0's terms: given in FMI 3.0's.
-    let body = |comp: &mut Inner<M>| body(comp).map_err(|e| in_fmi3_words(&e));
+    let body = |comp: &mut Inner<M>| {
+        body(comp)
+            .map(|()| Status::Ok)
+            .map_err(|e| in_fmi3_words(&e))
+    };
     // SAFETY: this function's contract: `c` is NULL or an instance we returned.
     unsafe { guarded_call::<M>(c, function.name(), check, body) }.into()
 }
@@ -117,68 +152,41 @@ fn instantiate_common<M: Model>(
     environment: Fmi3InstanceEnvironment,
     log: Fmi3LogMessageCallback,
     interface: Interface,
-    extra_check: impl FnOnce() -> Result<(), String>,
+    refused: Option<(&'static str, String)>,
 ) -> Fmi3Instance {
     let outcome = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
         // SAFETY: NUL-terminated if non-null (FMI 3.0).
         let name = unsafe { c_str(instance_name) };
-        let display = name
-            .map(|n| n.to_owned())
-            .unwrap_or_else(|| c"?".to_owned());
-        let logger = Logger::fmi3(environment, log, display, logging_on != FMI3_FALSE);
-        let function = match interface {
-            Interface::CoSimulation => "fmi3InstantiateCoSimulation",
-            Interface::ModelExchange => "fmi3InstantiateModelExchange",
-        };
-        let fail = |argument: &str, why: &str| {
-            logger.error(&format!(
-                "{function}: {}",
-                errors::instantiate_refused(argument, why)
-            ));
-            std::ptr::null_mut()
-        };
-        match name {
-            None => return fail("instanceName", "is NULL"),
-            Some(n) if n.is_empty() => return fail("instanceName", "is empty"),
-            _ => {}
-        }
-        if interface == Interface::ModelExchange && !M::MODEL_EXCHANGE {
-            logger.error(&format!(
-                "{function}: {} is a Co-Simulation FMU only (its modelDescription has no <ModelExchange>): use fmi3InstantiateCoSimulation",
-                M::INFO.model_identifier
-            ));
-            return std::ptr::null_mut();
-        }
-        let expected = crate::cached_instantiation_token::<M>();
-        // SAFETY: NUL-terminated if non-null.
-        match unsafe { c_str(token) } {
-            None => return fail("instantiationToken", "is NULL"),
-            Some(g) if g.to_bytes() != expected.as_bytes() => {
-                return fail(
-                    "instantiationToken",
-                    &format!(
-                        "{} does not match this binary's {expected}: the modelDescription.xml belongs to another build",
-                        g.to_string_lossy()
-                    ),
-                );
+        let logger = Logger::new(
+            Fmi3Sink { environment, log },
+            display_name(name),
+            logging_on != FMI3_FALSE,
+        );
+        let (function, interface) = match interface {
+            Interface::CoSimulation => ("fmi3InstantiateCoSimulation", Ok(interface)),
+            Interface::ModelExchange if M::MODEL_EXCHANGE => {
+                ("fmi3InstantiateModelExchange", Ok(interface))
             }
-            _ => {}
-        }
-        if let Err((argument, why)) = extra_check().map_err(|w| split_argument(&w)) {
-            return fail(&argument, &why);
-        }
-        let mut instance = Instance::<M>::new(logger, interface);
-        instance.set_state_names(state_name);
-        new_component_of(instance)
+            Interface::ModelExchange => (
+                "fmi3InstantiateModelExchange",
+                Err(errors::model_exchange_not_provided::<M>()),
+            ),
+        };
+        let expected = crate::cached_instantiation_token::<M>();
+        let request = Instantiation {
+            function,
+            instance_name: name,
+            interface,
+            token_argument: "instantiationToken",
+            // SAFETY: NUL-terminated if non-null.
+            token: unsafe { c_str(token) },
+            expected_token: &expected,
+            refused,
+            state_names: Some(state_name),
+        };
+        instantiate_checked::<M>(logger, request)
     }));
     outcome.unwrap_or(std::ptr::null_mut())
-}
-
-fn split_argument(s: &str) -> (String, String) {
-    match s.split_once(": ") {
-        Some((a, w)) => (a.to_owned(), w.to_owned()),
-        None => (String::new(), s.to_owned()),
-    }
 }
 
 /// fmi3InstantiateCoSimulation. NULL (after logging why, when a logger is given) for a
@@ -210,16 +218,8 @@ pub unsafe fn instantiate_co_simulation<M: Model>(
         environment,
         log,
         Interface::CoSimulation,
-        || {
-            if event_mode_used != FMI3_FALSE {
-                Err(format!(
-                    "eventModeUsed: is true, but {}",
-                    why::NO_EVENT_MODE
-                ))
-            } else {
-                Ok(())
-            }
-        },
+        (event_mode_used != FMI3_FALSE)
+            .then(|| ("eventModeUsed", errors::flag_refused(why::NO_EVENT_MODE))),
     )
 }
 
@@ -244,7 +244,7 @@ pub unsafe fn instantiate_model_exchange<M: Model>(
         environment,
         log,
         Interface::ModelExchange,
-        || Ok(()),
+        None,
     )
 }
 
@@ -262,7 +262,7 @@ pub unsafe fn instantiate_scheduled_execution<M: Model>(
         let name = unsafe { c_str(instance_name) }
             .map(|n| n.to_owned())
             .unwrap_or_else(|| c"?".to_owned());
-        Logger::fmi3(environment, log, name, false).error(&format!(
+        Logger::new(Fmi3Sink { environment, log }, name, false).error(&format!(
             "fmi3InstantiateScheduledExecution: {}",
             errors::unsupported(why::NO_SCHEDULED_EXECUTION)
         ));
@@ -293,7 +293,7 @@ pub unsafe fn set_debug_logging<M: Model>(
     unsafe {
         call::<M>(c, Function::SetDebugLogging, |comp| {
             set_categories(comp, logging_on != FMI3_FALSE, categories, n_categories)?;
-            Ok(Fmi2Status::Ok)
+            Ok(())
         })
     }
 }
@@ -320,7 +320,7 @@ pub unsafe fn enter_initialization_mode<M: Model>(
                 (stop_time_defined != FMI3_FALSE).then_some(stop_time),
             )?;
             comp.instance.enter_initialization_mode();
-            Ok(Fmi2Status::Ok)
+            Ok(())
         })
     }
 }
@@ -335,7 +335,7 @@ pub unsafe fn exit_initialization_mode<M: Model>(c: Fmi3Instance) -> Fmi3Status 
     unsafe {
         call::<M>(c, Function::ExitInitializationMode, |comp| {
             comp.instance.exit_initialization_mode()?;
-            Ok(Fmi2Status::Ok)
+            Ok(())
         })
     }
 }
@@ -356,7 +356,7 @@ pub unsafe fn transition<M: Model>(c: Fmi3Instance, function: Function) -> Fmi3S
                 Function::EnterContinuousTimeMode => i.enter_continuous_time_mode(),
                 other => unreachable!("{} is not a transition", other.name()),
             }
-            Ok(Fmi2Status::Ok)
+            Ok(())
         })
     }
 }
@@ -437,20 +437,17 @@ fn typed<M: Model>(vrs: &[u32], n_values: usize, ty: ValueType) -> Result<bool, 
                 }
                 _ => "",
             };
-            return Err(format!(
-                "variable `{}` (vr {vr}): is {} {}, not {}{hint}",
-                name_of::<M>(&t),
-                if matches!(actual, ValueType::Int64) {
-                    "an"
-                } else {
-                    "a"
-                },
-                if matches!(actual, ValueType::Int64) {
-                    "Enumeration (Int64)"
-                } else {
-                    actual.name()
-                },
-                ty.name()
+            let actual = if matches!(actual, ValueType::Int64) {
+                "an Enumeration (Int64)".to_owned()
+            } else {
+                ["a ", actual.name()].concat()
+            };
+            return Err(errors::wrong_value_type(
+                &name_of::<M>(&t),
+                vr,
+                &actual,
+                ty.name(),
+                hint,
             ));
         }
         extra |= !matches!(t, Target::Table(_));
@@ -477,7 +474,7 @@ pub unsafe fn get_float64<M: Model>(
             let out = slice_mut(values, nvr, "values")?;
             if !extra {
                 comp.instance.get_real(vrs, out)?;
-                return Ok(Fmi2Status::Ok);
+                return Ok(());
             }
             let mut indicators = vec![0.0; M::EVENT_INDICATORS];
             let mut indicators_read = false;
@@ -494,7 +491,7 @@ pub unsafe fn get_float64<M: Model>(
                     }
                 }
             }
-            Ok(Fmi2Status::Ok)
+            Ok(())
         })
     }
 }
@@ -505,15 +502,10 @@ fn settable_targets<M: Model>(vrs: &[u32]) -> Result<(), CallError> {
         match target::<M>(vr)? {
             Target::Table(_) => {}
             Target::Time => {
-                return Err(format!(
-                    "variable `time` (vr {vr}): is the independent variable: it advances with fmi3DoStep, or is set with fmi3SetTime (Model Exchange)"
-                ));
+                return Err(errors::time_not_settable(vr));
             }
             t @ Target::Indicator(_) => {
-                return Err(format!(
-                    "variable `{}` (vr {vr}): is an event indicator, calculated by the FMU: it cannot be set",
-                    name_of::<M>(&t)
-                ));
+                return Err(errors::indicator_not_settable(&name_of::<M>(&t), vr));
             }
         }
     }
@@ -539,7 +531,7 @@ pub unsafe fn set_float64<M: Model>(
             typed::<M>(vrs, n_values, ValueType::Float64)?;
             settable_targets::<M>(vrs)?;
             comp.instance.set_real(vrs, slice(values, nvr, "values")?)?;
-            Ok(Fmi2Status::Ok)
+            Ok(())
         })
     }
 }
@@ -568,7 +560,7 @@ pub unsafe fn get_integers<M: Model, T: From<i32>>(
                     .get_integer(&[vr], std::slice::from_mut(&mut x))?;
                 *o = T::from(x);
             }
-            Ok(Fmi2Status::Ok)
+            Ok(())
         })
     }
 }
@@ -603,7 +595,7 @@ pub unsafe fn set_integers<M: Model, T: Copy + Into<i64>>(
                 })?);
             }
             comp.instance.set_integer(vrs, &narrowed)?;
-            Ok(Fmi2Status::Ok)
+            Ok(())
         })
     }
 }
@@ -625,9 +617,8 @@ pub unsafe fn get_boolean<M: Model>(
             let vrs = slice(vr, nvr, "valueReferences")?;
             typed::<M>(vrs, n_values, ValueType::Boolean)?;
             let out = slice_mut(values, nvr, "values")?;
-            comp.instance
-                .get_boolean_as(vrs, out, |b| if b { FMI3_TRUE } else { FMI3_FALSE })?;
-            Ok(Fmi2Status::Ok)
+            comp.instance.get_boolean_as(vrs, out, boolean)?;
+            Ok(())
         })
     }
 }
@@ -653,7 +644,7 @@ pub unsafe fn set_boolean<M: Model>(
                 .map(|&b| b != FMI3_FALSE)
                 .collect();
             comp.instance.set_boolean(vrs, &flags)?;
-            Ok(Fmi2Status::Ok)
+            Ok(())
         })
     }
 }
@@ -675,7 +666,7 @@ pub unsafe fn get_string<M: Model>(
             let vrs = slice(vr, nvr, "valueReferences")?;
             typed::<M>(vrs, n_values, ValueType::String)?;
             get_strings(comp, vrs, slice_mut(values, nvr, "values")?)?;
-            Ok(Fmi2Status::Ok)
+            Ok(())
         })
     }
 }
@@ -698,7 +689,7 @@ pub unsafe fn set_string<M: Model>(
             typed::<M>(vrs, n_values, ValueType::String)?;
             let strings = strings_in(slice(values, nvr, "values")?);
             comp.instance.set_string(vrs, &strings)?;
-            Ok(Fmi2Status::Ok)
+            Ok(())
         })
     }
 }
@@ -723,7 +714,7 @@ pub unsafe fn absent_type<M: Model>(
         call::<M>(c, function, |_| {
             let vrs = slice(vr, nvr, "valueReferences")?;
             typed::<M>(vrs, n_values.unwrap_or(vrs.len()), ty)?;
-            Ok(Fmi2Status::Ok)
+            Ok(())
         })
     }
 }
@@ -735,14 +726,8 @@ pub unsafe fn absent_type<M: Model>(
 /// # Safety
 /// FMI 3.0 pointer rules.
 pub unsafe fn get_fmu_state<M: Model>(c: Fmi3Instance, state: *mut Fmi3FmuState) -> Fmi3Status {
-    // SAFETY: `call` checks the component, `hand_out` the slot.
-    unsafe {
-        call::<M>(c, Function::GetFmuState, |comp| {
-            let snapshot = comp.instance.snapshot();
-            hand_out(comp, state, snapshot)?;
-            Ok(Fmi2Status::Ok)
-        })
-    }
+    // SAFETY: `call` checks the component, the core the slot.
+    unsafe { call::<M>(c, Function::GetFmuState, |comp| comp.get_fmu_state(state)) }
 }
 
 /// fmi3SetFMUState: only a state of this instance's interface, in a state FMI 3.0 has
@@ -755,19 +740,18 @@ pub unsafe fn set_fmu_state<M: Model>(c: Fmi3Instance, state: Fmi3FmuState) -> F
     // SAFETY: `call` checks the component; `saved` admits only our own states.
     unsafe {
         call::<M>(c, Function::SetFmuState, |comp| {
-            let snapshot = saved(comp, state)?;
             let before = comp.instance.snapshot();
-            comp.instance.restore(snapshot)?;
+            comp.set_fmu_state(state)?;
             let (interface, restored) = (comp.instance.interface(), comp.instance.state());
             if !crate::state_machine::states(interface).contains(&restored) {
                 comp.instance.restore(&before)?;
-                return Err(format!(
-                    "argument `FMUState`: saved in state {}, which an FMI 3.0 {} instance is never in: not restored",
+                return Err(errors::state_never_in(
+                    "FMI 3.0",
                     state_name(restored),
-                    interface.name()
+                    interface,
                 ));
             }
-            Ok(Fmi2Status::Ok)
+            Ok(())
         })
     }
 }
@@ -778,12 +762,7 @@ pub unsafe fn set_fmu_state<M: Model>(c: Fmi3Instance, state: Fmi3FmuState) -> F
 /// FMI 3.0 pointer rules.
 pub unsafe fn free_fmu_state<M: Model>(c: Fmi3Instance, state: *mut Fmi3FmuState) -> Fmi3Status {
     // SAFETY: `call` checks the component, `release` the pointer.
-    unsafe {
-        call::<M>(c, Function::FreeFmuState, |comp| {
-            release(comp, state)?;
-            Ok(Fmi2Status::Ok)
-        })
-    }
+    unsafe { call::<M>(c, Function::FreeFmuState, |comp| comp.free_fmu_state(state)) }
 }
 
 /// fmi3SerializedFMUStateSize.
@@ -798,9 +777,7 @@ pub unsafe fn serialized_fmu_state_size<M: Model>(
     // SAFETY: `call` checks the component, `slice_mut` the pointer.
     unsafe {
         call::<M>(c, Function::SerializedFmuStateSize, |comp| {
-            let bytes = Instance::<M>::serialize(saved(comp, state)?);
-            slice_mut(size, 1, "size")?[0] = bytes.len();
-            Ok(Fmi2Status::Ok)
+            comp.serialized_fmu_state_size(state, size)
         })
     }
 }
@@ -820,12 +797,7 @@ pub unsafe fn serialize_fmu_state<M: Model>(
     // SAFETY: `call` checks the component, `slice_mut` the buffer.
     unsafe {
         call::<M>(c, Function::SerializeFmuState, |comp| {
-            let bytes = Instance::<M>::serialize(saved(comp, state)?);
-            if size < bytes.len() {
-                return Err(errors::buffer_too_small(size, bytes.len()));
-            }
-            slice_mut(serialized, bytes.len(), "serializedState")?.copy_from_slice(&bytes);
-            Ok(Fmi2Status::Ok)
+            comp.serialize_fmu_state(state, serialized, size)
         })
     }
 }
@@ -840,13 +812,10 @@ pub unsafe fn deserialize_fmu_state<M: Model>(
     size: usize,
     state: *mut Fmi3FmuState,
 ) -> Fmi3Status {
-    // SAFETY: `call` checks the component, `slice` the bytes, `hand_out` the slot.
+    // SAFETY: `call` checks the component, the core the bytes and the slot.
     unsafe {
         call::<M>(c, Function::DeserializeFmuState, |comp| {
-            let bytes = slice(serialized, size, "serializedState")?;
-            let snapshot = Instance::<M>::deserialize(bytes)?;
-            hand_out(comp, state, snapshot)?;
-            Ok(Fmi2Status::Ok)
+            comp.deserialize_fmu_state(serialized, size, state)
         })
     }
 }
@@ -874,17 +843,17 @@ pub unsafe fn do_step<M: Model>(
     // SAFETY: `call` checks the component, `slice_mut` each out-pointer before the step.
     unsafe {
         call::<M>(c, Function::DoStep, |comp| {
-            let event = slice_mut(event_handling_needed, 1, "eventHandlingNeeded")?;
-            let terminate = slice_mut(terminate_simulation, 1, "terminateSimulation")?;
-            let early = slice_mut(early_return, 1, "earlyReturn")?;
-            let last = slice_mut(last_successful_time, 1, "lastSuccessfulTime")?;
+            let event = out(event_handling_needed, "eventHandlingNeeded")?;
+            let terminate = out(terminate_simulation, "terminateSimulation")?;
+            let early = out(early_return, "earlyReturn")?;
+            let last = out(last_successful_time, "lastSuccessfulTime")?;
             let end = comp
                 .instance
                 .step(current_communication_point, communication_step_size)?;
-            event[0] = FMI3_FALSE;
-            early[0] = FMI3_FALSE;
-            last[0] = comp.instance.time();
-            terminate[0] = match end {
+            *event = FMI3_FALSE;
+            *early = FMI3_FALSE;
+            *last = comp.instance.time();
+            *terminate = match end {
                 StepEnd::Complete => FMI3_FALSE,
                 StepEnd::Ended { time, reason } => {
                     comp.instance.logger.event(&format!(
@@ -893,31 +862,12 @@ pub unsafe fn do_step<M: Model>(
                     FMI3_TRUE
                 }
             };
-            Ok(Fmi2Status::Ok)
+            Ok(())
         })
     }
 }
 
 // ------------------------------------------------------------------ Model Exchange
-
-/// Runs `body` with the importer's (pointer, n) as a mutable slice.
-unsafe fn with_out<M: Model>(
-    c: Fmi3Instance,
-    function: Function,
-    out: *mut f64,
-    n: usize,
-    argument: &'static str,
-    body: impl FnOnce(&mut Instance<M>, &mut [f64]) -> Result<(), CallError>,
-) -> Fmi3Status {
-    // SAFETY: this function's contract; `slice_mut` checks the pointer.
-    unsafe {
-        call::<M>(c, function, |comp| {
-            let out = slice_mut(out, n, argument)?;
-            body(&mut comp.instance, out)?;
-            Ok(Fmi2Status::Ok)
-        })
-    }
-}
 
 /// fmi3GetContinuousStateDerivatives, fmi3GetEventIndicators, fmi3GetContinuousStates,
 /// fmi3GetNominalsOfContinuousStates: `n` must be the model's count.
@@ -927,7 +877,7 @@ unsafe fn with_out<M: Model>(
 pub unsafe fn get_vector<M: Model>(
     c: Fmi3Instance,
     function: Function,
-    out: *mut f64,
+    values: *mut f64,
     n: usize,
 ) -> Fmi3Status {
     let argument = match function {
@@ -936,13 +886,17 @@ pub unsafe fn get_vector<M: Model>(
         Function::GetContinuousStates => "continuousStates",
         _ => "nominals",
     };
-    // SAFETY: forwarded; checked by `with_out`.
+    // SAFETY: `call` checks the component, `slice_mut` the pointer.
     unsafe {
-        with_out::<M>(c, function, out, n, argument, |i, out| match function {
-            Function::GetContinuousStateDerivatives => i.get_derivatives(out),
-            Function::GetEventIndicators => i.get_event_indicators(out),
-            Function::GetContinuousStates => i.get_continuous_states(out),
-            _ => i.get_nominals(out),
+        call::<M>(c, function, |comp| {
+            let out = slice_mut(values, n, argument)?;
+            let i = &mut comp.instance;
+            match function {
+                Function::GetContinuousStateDerivatives => i.get_derivatives(out),
+                Function::GetEventIndicators => i.get_event_indicators(out),
+                Function::GetContinuousStates => i.get_continuous_states(out),
+                _ => i.get_nominals(out),
+            }
         })
     }
 }
@@ -959,12 +913,12 @@ pub unsafe fn get_count<M: Model>(
     // SAFETY: `call` checks the component, `slice_mut` the pointer.
     unsafe {
         call::<M>(c, function, |comp| {
-            let out = slice_mut(n, 1, "n")?;
-            out[0] = match function {
+            let out = out(n, "n")?;
+            *out = match function {
                 Function::GetNumberOfEventIndicators => M::EVENT_INDICATORS,
                 _ => comp.instance.continuous_state_count(),
             };
-            Ok(Fmi2Status::Ok)
+            Ok(())
         })
     }
 }
@@ -975,12 +929,7 @@ pub unsafe fn get_count<M: Model>(
 /// FMI 3.0 pointer rules.
 pub unsafe fn set_time<M: Model>(c: Fmi3Instance, time: f64) -> Fmi3Status {
     // SAFETY: `call` checks the component.
-    unsafe {
-        call::<M>(c, Function::SetTime, |comp| {
-            comp.instance.set_time(time)?;
-            Ok(Fmi2Status::Ok)
-        })
-    }
+    unsafe { call::<M>(c, Function::SetTime, |comp| comp.instance.set_time(time)) }
 }
 
 /// fmi3SetContinuousStates.
@@ -995,9 +944,7 @@ pub unsafe fn set_continuous_states<M: Model>(
     // SAFETY: `call` checks the component, `slice` the pointer.
     unsafe {
         call::<M>(c, Function::SetContinuousStates, |comp| {
-            comp.instance
-                .set_continuous_states(slice(x, nx, "continuousStates")?)?;
-            Ok(Fmi2Status::Ok)
+            (comp.instance).set_continuous_states(slice(x, nx, "continuousStates")?)
         })
     }
 }
@@ -1015,12 +962,7 @@ pub unsafe fn completed_integrator_step<M: Model>(
     // SAFETY: `call` checks the component, `slice_mut` the pointers.
     unsafe {
         call::<M>(c, Function::CompletedIntegratorStep, |comp| {
-            let enter = slice_mut(enter_event_mode, 1, "enterEventMode")?;
-            let terminate = slice_mut(terminate_simulation, 1, "terminateSimulation")?;
-            let (e, t) = comp.instance.completed_integrator_step();
-            enter[0] = if e { FMI3_TRUE } else { FMI3_FALSE };
-            terminate[0] = if t { FMI3_TRUE } else { FMI3_FALSE };
-            Ok(Fmi2Status::Ok)
+            comp.completed_integrator_step(enter_event_mode, terminate_simulation, boolean)
         })
     }
 }
@@ -1043,21 +985,20 @@ pub unsafe fn update_discrete_states<M: Model>(
     // SAFETY: `call` checks the component, `slice_mut` each pointer before the update.
     unsafe {
         call::<M>(c, Function::UpdateDiscreteStates, |comp| {
-            let again = slice_mut(discrete_states_need_update, 1, "discreteStatesNeedUpdate")?;
-            let terminate = slice_mut(terminate_simulation, 1, "terminateSimulation")?;
-            let nominals = slice_mut(nominals_changed, 1, "nominalsOfContinuousStatesChanged")?;
-            let values = slice_mut(values_changed, 1, "valuesOfContinuousStatesChanged")?;
-            let defined = slice_mut(next_event_time_defined, 1, "nextEventTimeDefined")?;
-            let next = slice_mut(next_event_time, 1, "nextEventTime")?;
+            let again = out(discrete_states_need_update, "discreteStatesNeedUpdate")?;
+            let terminate = out(terminate_simulation, "terminateSimulation")?;
+            let nominals = out(nominals_changed, "nominalsOfContinuousStatesChanged")?;
+            let values = out(values_changed, "valuesOfContinuousStatesChanged")?;
+            let defined = out(next_event_time_defined, "nextEventTimeDefined")?;
+            let next = out(next_event_time, "nextEventTime")?;
             let event = comp.instance.new_discrete_states()?;
-            let flag = |b: bool| if b { FMI3_TRUE } else { FMI3_FALSE };
-            again[0] = FMI3_FALSE;
-            terminate[0] = flag(event.terminate);
-            nominals[0] = FMI3_FALSE;
-            values[0] = flag(event.states_changed);
-            defined[0] = FMI3_FALSE;
-            next[0] = 0.0;
-            Ok(Fmi2Status::Ok)
+            *again = FMI3_FALSE;
+            *terminate = boolean(event.terminate);
+            *nominals = FMI3_FALSE;
+            *values = boolean(event.states_changed);
+            *defined = FMI3_FALSE;
+            *next = 0.0;
+            Ok(())
         })
     }
 }
@@ -1099,16 +1040,14 @@ pub unsafe fn get_directional_derivative<M: Model>(
             let known = slice(knowns, n_knowns, "knowns")?;
             for &vr in unknown.iter().chain(known) {
                 if !matches!(target::<M>(vr)?, Target::Table(_)) {
-                    return Err(format!(
-                        "vr {vr}: time and the event indicators have no directional derivatives"
-                    ));
+                    return Err(errors::no_derivative_of(vr));
                 }
             }
             let seed = slice(seed, n_knowns, "seed")?;
             let out = slice_mut(sensitivity, n_unknowns, "sensitivity")?;
             comp.instance
                 .directional_derivative(unknown, known, seed, out)?;
-            Ok(Fmi2Status::Ok)
+            Ok(())
         })
     }
 }

@@ -1,8 +1,9 @@
-//! FMI 3.0 export glue for the twr-fmi FMUs, from the same variable tables and
-//! [`twr_fmi2::Model`] implementations as their FMI 2.0 export. It knows nothing about
+//! The FMI 3.0 skin of the twr-fmi export core, for the same variable tables and
+//! [`twr_fmi_core::Model`] implementations as the FMI 2.0 skin. It knows nothing about
 //! robots: [`xml`] writes the FMI 3.0 `modelDescription.xml`, [`ffi`] implements every
-//! fmi3 function over the instance the FMI 2.0 layer uses, [`state_machine`] holds FMI
-//! 3.0's calling sequences as tables, and [`export_fmi3!`] exports the symbols.
+//! fmi3 function over the core's instance (the one behind an FMI 2.0 instance too),
+//! [`state_machine`] holds FMI 3.0's calling sequences as tables, and [`export_fmi3!`]
+//! exports the symbols.
 //!
 //! Supported: Co-Simulation without event mode (a run that ends inside a step reports
 //! `terminateSimulation`), Model Exchange for models that provide it, FMU states with
@@ -14,6 +15,8 @@
 
 mod export;
 pub mod ffi;
+/// The core, for [`export_fmi3!`].
+pub use twr_fmi_core as core;
 pub mod state_machine;
 pub mod types;
 pub mod xml;
@@ -22,6 +25,28 @@ pub use xml::{event_indicator_vr, instantiation_token, model_description, time_v
 
 /// [`instantiation_token`], computed once per model (it renders the description) and then
 /// read from a cache: every fmi3Instantiate* compares it.
-pub fn cached_instantiation_token<M: twr_fmi2::Model>() -> String {
-    twr_fmi2::cached_uuid::<M>(1, instantiation_token::<M>)
+pub fn cached_instantiation_token<M: twr_fmi_core::Model>() -> String {
+    twr_fmi_core::cached_uuid::<M>(1, instantiation_token::<M>)
+}
+
+#[cfg(test)]
+mod tests {
+    /// The skin makes no error message itself: every message comes from the core's
+    /// errors module, which the documentation lists.
+    #[test]
+    fn every_error_message_is_made_in_the_core() {
+        let sources = [
+            ("ffi.rs", include_str!("ffi.rs")),
+            ("export.rs", include_str!("export.rs")),
+            ("state_machine.rs", include_str!("state_machine.rs")),
+            ("xml.rs", include_str!("xml.rs")),
+        ];
+        for (name, text) in sources {
+            assert_eq!(
+                twr_fmi_core::errors::message_made_outside(text),
+                None,
+                "{name} makes an error message itself: add it to twr_fmi_core::errors"
+            );
+        }
+    }
 }

@@ -8,7 +8,7 @@
 //! are admitted in every live state so that the call is answered with the reason it is
 //! not provided, not with a calling-sequence error.
 
-use twr_fmi2::state_machine::{Interface, MachineState, mask};
+use twr_fmi_core::state::{Interface, MachineState, mask};
 
 /// The value types of FMI 3.0's get and set functions.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]

@@ -54,21 +54,22 @@ pub enum Fmi3Status {
     Fatal = 4,
 }
 
-impl From<twr_fmi2::types::Fmi2Status> for Fmi3Status {
-    fn from(s: twr_fmi2::types::Fmi2Status) -> Self {
-        use twr_fmi2::types::Fmi2Status as S2;
+impl From<twr_fmi_core::Status> for Fmi3Status {
+    fn from(s: twr_fmi_core::Status) -> Self {
+        use twr_fmi_core::Status as S;
         match s {
-            S2::Ok => Fmi3Status::Ok,
-            S2::Warning => Fmi3Status::Warning,
-            S2::Discard => Fmi3Status::Discard,
-            S2::Error | S2::Pending => Fmi3Status::Error,
-            S2::Fatal => Fmi3Status::Fatal,
+            S::Ok => Fmi3Status::Ok,
+            S::Warning => Fmi3Status::Warning,
+            S::Discard => Fmi3Status::Discard,
+            S::Error => Fmi3Status::Error,
+            S::Fatal => Fmi3Status::Fatal,
         }
     }
 }
 
 /// `fmi3LogMessageCallback`.
-pub type Fmi3LogMessageCallback = Option<twr_fmi2::logger::Fmi3LogMessage>;
+pub type Fmi3LogMessageCallback =
+    Option<unsafe extern "C" fn(Fmi3InstanceEnvironment, c_int, *const c_char, *const c_char)>;
 
 /// `fmi3IntermediateUpdateCallback` (never called: the FMUs provide no intermediate
 /// update).

@@ -1,5 +1,6 @@
 //! The FMI 3.0 `modelDescription.xml` of a model, from the same variable table as its
-//! FMI 2.0 description (`twr_fmi2::model_description`). What differs is the standard's,
+//! FMI 2.0 description (`twr_fmi2::model_description`; the parts both share are the core's
+//! `twr_fmi_core::xml`). What differs is the standard's,
 //! not the model's:
 //!
 //! - types are `Float64`, `Int32`, `Boolean`, `String` (its start a `<Start>` element) and
@@ -11,15 +12,13 @@
 //!   value reference;
 //! - the `instantiationToken` is a hash of this description, as the 2.0 guid is of that one.
 
-use quick_xml::Writer;
-use quick_xml::events::{BytesDecl, Event};
-use twr_fmi2::table::{
-    Out, close, empty, enumerations, log_categories_and_default_experiment, open, real,
-    unit_definitions, units,
+use twr_fmi_core::Model;
+use twr_fmi_core::units::unit_named;
+use twr_fmi_core::variable::{Causality, Initial, Start, VarType, Variable};
+use twr_fmi_core::xml::{
+    Out, close, document, empty, enumerations, log_categories_and_default_experiment, open, real,
+    root_attributes, unit_definitions, units,
 };
-use twr_fmi2::units::unit_named;
-use twr_fmi2::variable::{Causality, Initial, Start, VarType, Variable};
-use twr_fmi2::{AUTHOR, COPYRIGHT, Model};
 
 /// The value reference of the independent variable `time`: the first after the table.
 pub fn time_vr<M: Model>() -> u32 {
@@ -76,7 +75,7 @@ const fn flag(b: bool) -> &'static str {
 /// The instantiation token of `M` (FMI 3.0): a hash of its 3.0 interface (this
 /// description with the token left out), formatted as a UUID in braces.
 pub fn instantiation_token<M: Model>() -> String {
-    twr_fmi2::uuid_of(&write::<M>("{00000000-0000-0000-0000-000000000000}"))
+    twr_fmi_core::uuid_of(&write::<M>("{00000000-0000-0000-0000-000000000000}"))
 }
 
 /// The complete FMI 3.0 `modelDescription.xml` of `M`. Panics on a table that cannot be
@@ -106,28 +105,16 @@ fn write<M: Model>(token: &str) -> String {
             .vr
             .to_string()
     };
-    let mut w = Writer::new_with_indent(Vec::new(), b' ', 2);
-    w.write_event(Event::Decl(BytesDecl::new("1.0", Some("UTF-8"), None)))
-        .expect("writing to a Vec cannot fail");
-    open(
-        &mut w,
-        "fmiModelDescription",
-        &[
-            ("fmiVersion", "3.0"),
-            ("modelName", info.model_identifier),
-            ("instantiationToken", token),
-            ("description", info.description),
-            ("version", info.version),
-            (
-                "generationTool",
-                concat!("twr-fmi3 ", env!("CARGO_PKG_VERSION")),
-            ),
-            ("author", AUTHOR),
-            ("copyright", COPYRIGHT),
-            ("license", env!("CARGO_PKG_LICENSE")),
-            ("variableNamingConvention", "flat"),
-        ],
-    );
+    let mut w = document();
+    let tool = concat!("twr-fmi3 ", env!("CARGO_PKG_VERSION"));
+    let common = root_attributes::<M>(tool);
+    let mut root = vec![
+        ("fmiVersion", "3.0"),
+        ("modelName", info.model_identifier),
+        ("instantiationToken", token),
+    ];
+    root.extend(common.iter().map(|(k, v)| (*k, v.as_str())));
+    open(&mut w, "fmiModelDescription", &root);
     if M::MODEL_EXCHANGE {
         let mut me = vec![("modelIdentifier", info.model_identifier)];
         me.extend(model_exchange_capabilities::<M>());

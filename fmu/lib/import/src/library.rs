@@ -492,7 +492,7 @@ impl Fmi2Library {
     /// The FMU's own `modelDescription.xml` and documentation, read from the
     /// `twrModelDescription` / `twrDocumentation` symbols that [`crate::export_fmi2!`]
     /// exports; `None` for an FMU not built with twr-fmi2.
-    pub fn artifacts(&self, model_identifier: &str) -> Option<twr_fmi2::FmuArtifacts> {
+    pub fn artifacts(&self, model_identifier: &str) -> Option<twr_fmi_core::FmuArtifacts> {
         type Text = unsafe extern "C" fn() -> *const c_char;
         let read = |symbol: &[u8]| -> Option<String> {
             // SAFETY: the symbol, when present, has the signature of `Text` (see export.rs).
@@ -500,7 +500,7 @@ impl Fmi2Library {
             // SAFETY: returns a static NUL-terminated string or NULL (checked).
             unsafe { c_string(f(), "twrModelDescription") }.ok()
         };
-        Some(twr_fmi2::FmuArtifacts {
+        Some(twr_fmi_core::FmuArtifacts {
             model_identifier: model_identifier.to_owned(),
             model_description: read(b"twrModelDescription")?,
             documentation_html: read(b"twrDocumentation")?,

@@ -5,9 +5,9 @@
 use std::marker::PhantomData;
 
 use twr_control::{ControlError, Controller, DEFAULT_TORQUE_LIMIT, Measurement};
-use twr_fmi2::bytes::{ByteReader, ByteWriter};
-use twr_fmi2::variable::Variable;
-use twr_fmi2::{
+use twr_fmi_core::bytes::{ByteReader, ByteWriter};
+use twr_fmi_core::variable::Variable;
+use twr_fmi_core::{
     DefaultExperiment, Experiment, Key, Model, ModelInfo, ParameterRule, StepOutcome, Values,
 };
 use twr_model::dual::Dual;

@@ -5,10 +5,10 @@
 //!   ([`measured`] → [`twr_control::Measurement`]);
 //! - [`variables!`], which declares an FMU's table with groups spliced in (`@robot`,
 //!   `@preset`, `@terrain`);
-//! - [`controller::ControllerModel`], the one [`twr_fmi2::Model`] of every controller FMU:
+//! - [`controller::ControllerModel`], the one [`twr_fmi_core::Model`] of every controller FMU:
 //!   a controller crate supplies its table, how to build its [`twr_control::Controller`]
 //!   and which outputs to write;
-//! - [`plant::Plant`], TwrPlant's [`twr_fmi2::Model`] (its adapter crate only exports it).
+//! - [`plant::Plant`], TwrPlant's [`twr_fmi_core::Model`] (its adapter crate only exports it).
 
 #![warn(missing_docs)]
 
@@ -20,4 +20,4 @@ pub mod robot;
 pub mod terrain;
 
 #[doc(hidden)]
-pub use twr_fmi2 as __fmi2;
+pub use twr_fmi_core as __core;

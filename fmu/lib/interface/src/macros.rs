@@ -1,7 +1,7 @@
 //! [`variables!`](crate::variables): an FMU's variable table with the shared groups
 //! spliced in.
 
-/// Declares an FMU's variables as [`twr_fmi2::declare_variables!`] does, where an entry
+/// Declares an FMU's variables as [`twr_fmi_core::declare_variables!`] does, where an entry
 /// may also be a group: `@robot` (M, I_p, l, m, I, r, n_w, g, b), `@preset` (the robot
 /// preset) or `@terrain` (terrain and its parameters). A group's variables take their
 /// place in the table (their value references follow in order), with the declarations,
@@ -9,7 +9,7 @@
 ///
 /// ```
 /// mod fmu {
-///     use twr_fmi2::variable::Variable;
+///     use twr_fmi_core::variable::Variable;
 ///     twr_interface::variables! {
 ///         T: f64 => Variable::real_input(0.0, "N.m", "Torque"),
 ///         @robot,
@@ -34,7 +34,7 @@ macro_rules! variables {
 #[macro_export]
 macro_rules! __splice_groups {
     ([$($done:tt)*]) => {
-        $crate::__fmi2::declare_variables! { $($done)* }
+        $crate::__core::declare_variables! { $($done)* }
     };
     ([$($done:tt)*] @robot $(, $($rest:tt)*)?) => {
         $crate::__robot_variables!([$($done)*] $($($rest)*)?);

@@ -2,8 +2,8 @@
 //! read into a [`Measurement`].
 
 use twr_control::Measurement;
-use twr_fmi2::variable::Variable;
-use twr_fmi2::{Key, Values};
+use twr_fmi_core::variable::Variable;
+use twr_fmi_core::{Key, Values};
 use twr_model::dual::Dual;
 
 /// `x_dot` [m/s].

@@ -6,8 +6,8 @@
 
 use crate::robot::{self, RobotKeys};
 use crate::terrain::{self, TerrainKeys};
-use twr_fmi2::bytes::{ByteReader, ByteWriter};
-use twr_fmi2::{
+use twr_fmi_core::bytes::{ByteReader, ByteWriter};
+use twr_fmi_core::{
     DefaultExperiment, EventUpdate, Experiment, Interface, Model, ModelInfo, ParameterRule,
     StepOutcome, Values, Variable,
 };
@@ -467,10 +467,10 @@ impl Model for Plant {
 }
 
 /// The continuous states, in the order of the state derivatives.
-const STATES: [twr_fmi2::Key<f64>; STATE_DIM] =
+const STATES: [twr_fmi_core::Key<f64>; STATE_DIM] =
     [vr::x, vr::x_dot, vr::theta, vr::theta_dot, vr::phi];
 /// The state derivatives.
-const DERIVATIVES: [twr_fmi2::Key<f64>; STATE_DIM] = [
+const DERIVATIVES: [twr_fmi_core::Key<f64>; STATE_DIM] = [
     vr::der_x,
     vr::der_x_dot,
     vr::der_theta,
@@ -485,7 +485,7 @@ mod tests {
     /// The modelDescription's min/max are the bounds initialize enforces.
     #[test]
     fn declared_bounds_agree_with_the_rules() {
-        let checked = twr_fmi2::conformance::declared_bounds_agree::<Plant>().unwrap();
+        let checked = twr_fmi_core::conformance::declared_bounds_agree::<Plant>().unwrap();
         assert!(checked > 0);
     }
 }

@@ -1,8 +1,8 @@
 //! The robot group: `preset` and the parameters M, I_p, l, m, I, r, n_w, g, b, with the
 //! rules of [`Params::validate`], read into [`Params`].
 
-use twr_fmi2::variable::{Enumeration, Variable};
-use twr_fmi2::{Key, ParameterRule, Values};
+use twr_fmi_core::variable::{Enumeration, Variable};
+use twr_fmi_core::{Key, ParameterRule, Values};
 use twr_model::params::Requirement;
 use twr_model::{ParamError, Params, Preset};
 

@@ -1,8 +1,8 @@
 //! The terrain group: `terrain` (an enumeration of the kinds of [`Kind::ALL`]) and every
 //! kind's parameters, with their rules, read into a [`TerrainKind`].
 
-use twr_fmi2::variable::{Enumeration, Variable};
-use twr_fmi2::{Key, ParameterRule, Values};
+use twr_fmi_core::variable::{Enumeration, Variable};
+use twr_fmi_core::{Key, ParameterRule, Values};
 use twr_model::TerrainKind;
 use twr_model::terrain::{Kind, MAX_SLOPE, MIN_FEATURE, TerrainSpec};
 

@@ -681,7 +681,7 @@ pub fn payload_start(bytes: &[u8]) -> usize {
 pub fn reseal(bytes: &mut [u8]) {
     let start = payload_start(bytes);
     let end = bytes.len() - 8;
-    let sum = twr_fmi2::bytes::fnv1a(twr_fmi2::bytes::FNV_OFFSET, &bytes[start..end]);
+    let sum = twr_fmi_core::bytes::fnv1a(twr_fmi_core::bytes::FNV_OFFSET, &bytes[start..end]);
     bytes[end..].copy_from_slice(&sum.to_le_bytes());
 }
 

@@ -437,7 +437,7 @@ pub fn convert_unit(
                 .or_else(|| fmu_unit(name))
                 .and_then(|u| u.base_unit)
                 .or_else(|| {
-                    twr_fmi2::units::unit_named(name).map(|u| BaseUnit {
+                    twr_fmi_core::units::unit_named(name).map(|u| BaseUnit {
                         exponents: [u.base.kg, u.base.m, u.base.s, 0, 0, 0, 0, u.base.rad]
                             .map(i32::from),
                         factor: 1.0,

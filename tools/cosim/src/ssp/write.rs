@@ -203,7 +203,7 @@ fn units_element(w: &mut Out, element: &str, names: &[String]) -> io::Result<()>
     names.dedup();
     let known: Vec<_> = names
         .iter()
-        .filter_map(|n| twr_fmi2::units::unit_named(n))
+        .filter_map(|n| twr_fmi_core::units::unit_named(n))
         .collect();
     if known.is_empty() {
         return Ok(());

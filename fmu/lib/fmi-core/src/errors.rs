@@ -12,7 +12,7 @@ use std::fmt::{self, Display};
 
 use crate::categories;
 use crate::model::Model;
-use crate::state_machine::{Interface, MachineState};
+use crate::state::{Interface, MachineState};
 use crate::variable::{BaseType, Causality, Enumeration, VarType, Variable};
 
 /// The reason of a refused call (the function is added by the entry point).
@@ -39,13 +39,56 @@ fn var(v: &Variable) -> String {
     format!("variable `{}` (vr {})", v.name, v.vr)
 }
 
-/// The call is not allowed in the instance's state.
+/// The call is not allowed in the instance's state (FMI 2.0's names of the states).
 pub fn not_allowed(state: MachineState, interface: Interface) -> CallError {
+    not_allowed_by("FMI 2.0", state.name(), interface)
+}
+
+/// [`not_allowed`] for a `standard` ("FMI 3.0") with the state as it names it.
+pub fn not_allowed_by(standard: &str, state: &str, interface: Interface) -> CallError {
     format!(
-        "not allowed in state {} (FMI 2.0 {} calling sequence)",
-        state.name(),
+        "not allowed in state {state} ({standard} {} calling sequence)",
         interface.name()
     )
+}
+
+/// An FMU state saved in a state the instance's calling sequence never has (FMI 3.0
+/// has no Event Mode in Co-Simulation here): it is not restored.
+pub fn state_never_in(standard: &str, state: &str, interface: Interface) -> CallError {
+    format!(
+        "argument `FMUState`: saved in state {state}, which an {standard} {} instance is never in: not restored",
+        interface.name()
+    )
+}
+
+/// A value reference of a type the function does not read or write (FMI 3.0: the
+/// function names its type, `actual` is the variable's, with its article).
+pub fn wrong_value_type(name: &str, vr: u32, actual: &str, asked: &str, hint: &str) -> CallError {
+    format!("variable `{name}` (vr {vr}): is {actual}, not {asked}{hint}")
+}
+
+/// `time` given to a setter: it is the independent variable.
+pub fn time_not_settable(vr: u32) -> CallError {
+    format!(
+        "variable `time` (vr {vr}): is the independent variable: it advances with fmi3DoStep, or is set with fmi3SetTime (Model Exchange)"
+    )
+}
+
+/// An event indicator given to a setter.
+pub fn indicator_not_settable(name: &str, vr: u32) -> CallError {
+    format!(
+        "variable `{name}` (vr {vr}): is an event indicator, calculated by the FMU: it cannot be set"
+    )
+}
+
+/// `time` or an event indicator given to the directional derivative.
+pub fn no_derivative_of(vr: u32) -> CallError {
+    format!("vr {vr}: time and the event indicators have no directional derivatives")
+}
+
+/// A flag set to true that asks for what the FMU does not provide (`why`).
+pub fn flag_refused(why: &str) -> CallError {
+    format!("is true, but {why}")
 }
 
 /// A state or indicator vector of the wrong length.
@@ -369,6 +412,21 @@ pub fn unknown_fmu_type(fmu_type: i32) -> String {
     format!("{fmu_type}: is neither fmi2ModelExchange (0) nor fmi2CoSimulation (1)")
 }
 
+/// An instantiate function given the identity of another build.
+pub fn foreign_token(given: &str, ours: &str) -> String {
+    format!(
+        "{given} does not match this binary's {ours}: the modelDescription.xml belongs to another build"
+    )
+}
+
+/// fmi3InstantiateModelExchange of a Co-Simulation-only model.
+pub fn model_exchange_not_provided<M: Model>() -> CallError {
+    format!(
+        "{} is a Co-Simulation FMU only (its modelDescription has no <ModelExchange>): use fmi3InstantiateCoSimulation",
+        M::INFO.model_identifier
+    )
+}
+
 /// fmi2Instantiate: why no instance was created.
 pub fn instantiate_refused(argument: &str, why: &str) -> CallError {
     format!("argument `{argument}`: {why}")
@@ -628,6 +686,27 @@ pub fn catalog<M: Model>() -> Vec<ErrorDoc> {
     docs
 }
 
+/// Source patterns that build an error message outside this module. Every crate of the
+/// export layer (this one and its FMI skins) checks its sources against them, so every
+/// message the FMUs send is made here, where the documentation lists it.
+#[doc(hidden)]
+pub const MESSAGE_PATTERNS: [&str; 5] = [
+    "Err(format!",
+    "Err(\"",
+    ".into())",
+    "map_err(|_| \"",
+    "ok_or(\"",
+];
+
+/// The first pattern of [`MESSAGE_PATTERNS`] in the non-test part of a source file.
+#[doc(hidden)]
+pub fn message_made_outside(source: &str) -> Option<&'static str> {
+    let code = source.split("#[cfg(test)]").next().unwrap_or(source);
+    MESSAGE_PATTERNS
+        .into_iter()
+        .find(|pattern| code.contains(pattern))
+}
+
 #[cfg(test)]
 mod tests {
     /// No other source file of the crate formats an error message: they all come from
@@ -635,26 +714,27 @@ mod tests {
     #[test]
     fn every_error_message_is_made_in_this_module() {
         let sources = [
-            ("ffi.rs", include_str!("ffi.rs")),
+            ("component.rs", include_str!("component.rs")),
             ("instance.rs", include_str!("instance.rs")),
             ("logger.rs", include_str!("logger.rs")),
             ("values.rs", include_str!("values.rs")),
-            ("export.rs", include_str!("export.rs")),
+            ("state.rs", include_str!("state.rs")),
         ];
         for (name, text) in sources {
-            let code = text.split("#[cfg(test)]").next().unwrap_or(text);
-            for pattern in [
-                "Err(format!",
-                "Err(\"",
-                ".into())",
-                "map_err(|_| \"",
-                "ok_or(\"",
-            ] {
-                assert!(
-                    !code.contains(pattern),
-                    "{name} makes an error message itself (`{pattern}`): add it to errors.rs"
-                );
-            }
+            assert_eq!(
+                super::message_made_outside(text),
+                None,
+                "{name} makes an error message itself: add it to errors.rs"
+            );
         }
+    }
+
+    /// The check sees a message built in place.
+    #[test]
+    fn a_message_made_in_place_is_seen() {
+        assert_eq!(
+            super::message_made_outside("fn f() -> Result<(), String> { Err(format!(\"x\")) }"),
+            Some("Err(format!")
+        );
     }
 }

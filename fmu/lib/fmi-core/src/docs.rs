@@ -3,7 +3,9 @@
 use crate::categories::CATEGORIES;
 use crate::model::Model;
 use crate::variable::{Start, VarType};
-use crate::xml::{co_simulation_capabilities, enumerations, model_exchange_capabilities};
+use crate::xml::{
+    COPYRIGHT, co_simulation_capabilities, enumerations, model_exchange_capabilities,
+};
 
 /// A breach of `rule` and the message [`Model::initialize`] gives for it: values of the
 /// rule's parameters (within their min/max) tried from the start values, under each item
@@ -73,8 +75,9 @@ fn escape(s: &str) -> String {
 }
 
 /// The FMU's documentation page: summary, variables, enumerations, default experiment,
-/// capabilities and log categories.
-pub fn documentation_html<M: Model>() -> String {
+/// capabilities and log categories; `guid` is the one its FMI 2.0 modelDescription
+/// carries.
+pub fn documentation_html<M: Model>(guid: &str) -> String {
     let info = M::INFO;
     let mut h = String::new();
     let id = escape(info.model_identifier);
@@ -90,8 +93,8 @@ pub fn documentation_html<M: Model>() -> String {
             "Co-Simulation"
         },
         escape(info.version),
-        escape(&crate::guid::<M>()),
-        escape(crate::xml::COPYRIGHT),
+        escape(guid),
+        escape(COPYRIGHT),
         escape(env!("CARGO_PKG_LICENSE"))
     ));
     for paragraph in info.documentation.split("\n\n") {

@@ -8,8 +8,8 @@
 use crate::bytes::{ByteReader, ByteWriter, FNV_OFFSET, fnv1a};
 use crate::logger::Logger;
 use crate::model::{Experiment, Model, StepOutcome};
-use crate::state_machine::{Function, Interface, MachineState};
-use crate::types::{Fmi2Status, Fmi2StatusKind};
+use crate::state::{Interface, MachineState};
+use crate::status::Status;
 use crate::values::{Value, Values};
 use crate::variable::{BaseType, Causality, VarType, Variability, Variable};
 
@@ -170,16 +170,10 @@ impl<M: Model> Instance<M> {
         self.state
     }
 
-    /// Rejects `function` if the current state does not allow it.
-    pub fn check_state(&self, function: Function) -> Result<(), CallError> {
-        let ending_a_failed_start = function == Function::Terminate
-            && self.state == MachineState::InitializationMode
-            && self.exit_refused;
-        if function.allowed_in(self.interface(), self.state) || ending_a_failed_start {
-            Ok(())
-        } else {
-            Err(errors::not_allowed(self.state, self.interface()))
-        }
+    /// fmi2ExitInitializationMode refused the start (the parameters can still be
+    /// corrected): the standards then allow Terminate in Initialization Mode.
+    pub fn exit_refused(&self) -> bool {
+        self.exit_refused
     }
 
     /// Marks the instance as failed inside the model.
@@ -573,16 +567,16 @@ impl<M: Model> Instance<M> {
 
     /// fmi2DoStep from `t` to `t + h`: fmi2Discard (logged with the reason) when the run
     /// ends inside the step.
-    pub fn do_step(&mut self, t: f64, h: f64) -> Result<Fmi2Status, CallError> {
+    pub fn do_step(&mut self, t: f64, h: f64) -> Result<Status, CallError> {
         match self.step(t, h)? {
-            StepEnd::Complete => Ok(Fmi2Status::Ok),
+            StepEnd::Complete => Ok(Status::Ok),
             StepEnd::Ended { time, reason } => {
                 self.logger.log(
-                    Fmi2Status::Discard,
+                    Status::Discard,
                     "logStatusDiscard",
                     &format!("fmi2DoStep: run ended at t = {time} s: {reason}"),
                 );
-                Ok(Fmi2Status::Discard)
+                Ok(Status::Discard)
             }
         }
     }
@@ -858,20 +852,14 @@ impl<M: Model> Instance<M> {
         Ok(())
     }
 
-    /// fmi2GetRealStatus.
-    pub fn real_status(&self, kind: Fmi2StatusKind) -> Result<f64, CallError> {
-        match kind {
-            Fmi2StatusKind::LastSuccessfulTime => Ok(self.last_successful_time),
-            other => Err(errors::wrong_status_kind(other.name(), "Real")),
-        }
+    /// The time the last step reached (fmi2LastSuccessfulTime) [s].
+    pub fn last_successful_time(&self) -> f64 {
+        self.last_successful_time
     }
 
-    /// fmi2GetBooleanStatus.
-    pub fn boolean_status(&self, kind: Fmi2StatusKind) -> Result<bool, CallError> {
-        match kind {
-            Fmi2StatusKind::Terminated => Ok(self.terminated),
-            other => Err(errors::wrong_status_kind(other.name(), "Boolean")),
-        }
+    /// The run ended (fmi2Terminated).
+    pub fn terminated(&self) -> bool {
+        self.terminated
     }
 
     /// fmi2GetFMUstate.
@@ -966,7 +954,7 @@ impl<M: Model> Instance<M> {
             out.u8(b);
         }
         out.u32(STATE_FORMAT);
-        out.str(&crate::guid::<M>());
+        out.str(&crate::identity::identity::<M>());
         out.bytes(&payload);
         out.u64(fnv1a(FNV_OFFSET, &payload));
         out.into_bytes()
@@ -991,8 +979,8 @@ impl<M: Model> Instance<M> {
             return Err(errors::state_version(format, STATE_FORMAT));
         }
         let guid = r.str().map_err(truncated)?;
-        if guid != crate::guid::<M>() {
-            return Err(errors::state_guid(guid, &crate::guid::<M>()));
+        if guid != crate::identity::identity::<M>() {
+            return Err(errors::state_guid(guid, &crate::identity::identity::<M>()));
         }
         let payload = r.bytes().map_err(truncated)?;
         let checksum = r.u64().map_err(truncated)?;
@@ -1015,7 +1003,7 @@ impl<M: Model> Instance<M> {
         };
         // Only a state fmi2GetFMUstate can be called in can have been saved (not Fatal).
         let state = MachineState::from_index(r.u8()?)
-            .filter(|s| Function::GetFmuState.allowed_in(interface, *s))
+            .filter(|s| interface.can_save_in(*s))
             .ok_or(Truncated)?;
         let experiment = Experiment {
             start_time: r.f64()?,

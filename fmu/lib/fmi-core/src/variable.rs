@@ -472,8 +472,8 @@ impl Variable {
 ///
 /// ```
 /// mod pendulum {
-///     use twr_fmi2::declare_variables;
-///     use twr_fmi2::variable::Variable;
+///     use twr_fmi_core::declare_variables;
+///     use twr_fmi_core::variable::Variable;
 ///     declare_variables! {
 ///         u: f64 => Variable::real_input(0.0, "N.m", "Torque"),
 ///         y: f64 => Variable::real_output("rad", "Angle"),
@@ -482,7 +482,7 @@ impl Variable {
 /// use pendulum::Vars;
 /// assert_eq!(pendulum::vr::y.vr(), 1);
 /// assert_eq!(pendulum::VARIABLES[1].name, "y");
-/// let mut values = twr_fmi2::Values::start(&pendulum::VARIABLES);
+/// let mut values = twr_fmi_core::Values::start(&pendulum::VARIABLES);
 /// values.set(pendulum::vr::y, 0.5);
 /// assert_eq!(values.y(), 0.5);
 /// ```
@@ -490,8 +490,8 @@ impl Variable {
 /// A variable declared with the wrong Rust type does not compile:
 /// ```compile_fail
 /// mod pendulum {
-///     use twr_fmi2::declare_variables;
-///     use twr_fmi2::variable::Variable;
+///     use twr_fmi_core::declare_variables;
+///     use twr_fmi_core::variable::Variable;
 ///     declare_variables! {
 ///         u: bool => Variable::real_input(0.0, "N.m", "Torque"),
 ///     }

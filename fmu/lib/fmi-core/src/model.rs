@@ -1,7 +1,7 @@
 //! What an FMU crate implements: its description and its behaviour over a [`Values`] store.
 
 use crate::bytes::{ByteReader, ByteWriter};
-use crate::state_machine::Interface;
+use crate::state::Interface;
 use crate::values::Values;
 use crate::variable::Variable;
 

@@ -1,0 +1,196 @@
+//! What both standards' `modelDescription.xml` writers share: the writer and its
+//! element helpers, the capability flags, the enumeration types and units of a table,
+//! `<UnitDefinitions>`, `<LogCategories>` and `<DefaultExperiment>`, and the attributes
+//! of the root element that do not depend on the standard.
+
+use crate::categories::CATEGORIES;
+use crate::model::Model;
+use crate::units::unit_named;
+use crate::variable::{Enumeration, VarType, Variable};
+use quick_xml::Writer;
+use quick_xml::events::{BytesDecl, BytesEnd, BytesStart, Event};
+
+/// The Co-Simulation capability flags of `M` (FMI 2.0's attribute names; FMI 3.0 renames
+/// a few), true exactly for what the core and the model implement and test.
+pub fn co_simulation_capabilities<M: Model>() -> [(&'static str, &'static str); 10] {
+    [
+        ("needsExecutionTool", "false"),
+        ("canHandleVariableCommunicationStepSize", "true"),
+        ("canInterpolateInputs", "false"),
+        ("maxOutputDerivativeOrder", "0"),
+        ("canRunAsynchronuously", "false"),
+        ("canBeInstantiatedOnlyOncePerProcess", "false"),
+        ("canNotUseMemoryManagementFunctions", "true"),
+        ("canGetAndSetFMUstate", "true"),
+        ("canSerializeFMUstate", "true"),
+        (
+            "providesDirectionalDerivative",
+            flag(M::PROVIDES_DIRECTIONAL_DERIVATIVE),
+        ),
+    ]
+}
+
+/// The Model Exchange capability flags of `M` (when it provides Model Exchange).
+pub fn model_exchange_capabilities<M: Model>() -> [(&'static str, &'static str); 7] {
+    [
+        ("needsExecutionTool", "false"),
+        // fmi2CompletedIntegratorStep never asks for an event: it may be skipped.
+        ("completedIntegratorStepNotNeeded", "true"),
+        ("canBeInstantiatedOnlyOncePerProcess", "false"),
+        ("canNotUseMemoryManagementFunctions", "true"),
+        ("canGetAndSetFMUstate", "true"),
+        ("canSerializeFMUstate", "true"),
+        (
+            "providesDirectionalDerivative",
+            flag(M::PROVIDES_DIRECTIONAL_DERIVATIVE),
+        ),
+    ]
+}
+
+const fn flag(b: bool) -> &'static str {
+    if b { "true" } else { "false" }
+}
+
+/// `author` of every FMU.
+pub const AUTHOR: &str = "the twr-fmi developers";
+/// `copyright` of every FMU.
+pub const COPYRIGHT: &str = "Copyright (c) 2026 the twr-fmi developers";
+
+/// Shortest text that reads back to the same f64.
+pub fn real(x: f64) -> String {
+    format!("{x:?}")
+}
+
+/// The writer every model description is written with.
+pub type Out = Writer<Vec<u8>>;
+
+/// `<name attrs/>`.
+pub fn empty(w: &mut Out, name: &str, attrs: &[(&str, &str)]) {
+    let mut e = BytesStart::new(name);
+    e.extend_attributes(attrs.iter().copied());
+    w.write_event(Event::Empty(e))
+        .expect("writing to a Vec cannot fail");
+}
+
+/// `<name attrs>`.
+pub fn open(w: &mut Out, name: &str, attrs: &[(&str, &str)]) {
+    let mut e = BytesStart::new(name);
+    e.extend_attributes(attrs.iter().copied());
+    w.write_event(Event::Start(e))
+        .expect("writing to a Vec cannot fail");
+}
+
+/// `</name>`.
+pub fn close(w: &mut Out, name: &str) {
+    w.write_event(Event::End(BytesEnd::new(name)))
+        .expect("writing to a Vec cannot fail");
+}
+
+/// The distinct enumeration types of a table, in order of first use.
+pub fn enumerations(variables: &[Variable]) -> Vec<&'static Enumeration> {
+    let mut out: Vec<&'static Enumeration> = Vec::new();
+    for v in variables {
+        if let VarType::Enumeration(e) = v.ty
+            && !out.iter().any(|o| o.name == e.name)
+        {
+            out.push(e);
+        }
+    }
+    out
+}
+
+/// The distinct units of a table, sorted.
+pub fn units(variables: &[Variable]) -> Vec<&'static str> {
+    let mut out: Vec<&'static str> = variables
+        .iter()
+        .filter_map(|v| match v.ty {
+            VarType::Real { unit, .. } if !unit.is_empty() => Some(unit),
+            _ => None,
+        })
+        .collect();
+    out.sort_unstable();
+    out.dedup();
+    out
+}
+
+/// `<UnitDefinitions>` of `names` (units of [`crate::units`]; FMI 2.0 and 3.0 write them
+/// alike): base-unit exponents and the display unit.
+pub fn unit_definitions(w: &mut Out, names: &[&str]) {
+    open(w, "UnitDefinitions", &[]);
+    for &unit in names {
+        let known = unit_named(unit).unwrap_or_else(|| panic!("unknown unit `{unit}`"));
+        let base = known.base;
+        open(w, "Unit", &[("name", unit)]);
+        let exps = [
+            ("kg", base.kg),
+            ("m", base.m),
+            ("s", base.s),
+            ("rad", base.rad),
+        ];
+        let texts: Vec<(&str, String)> = exps
+            .iter()
+            .filter(|(_, e)| *e != 0)
+            .map(|(n, e)| (*n, e.to_string()))
+            .collect();
+        let attrs: Vec<(&str, &str)> = texts.iter().map(|(n, e)| (*n, e.as_str())).collect();
+        empty(w, "BaseUnit", &attrs);
+        if let Some((name, factor)) = known.display {
+            empty(
+                w,
+                "DisplayUnit",
+                &[("name", name), ("factor", &real(factor))],
+            );
+        }
+        close(w, "Unit");
+    }
+    close(w, "UnitDefinitions");
+}
+
+/// `<LogCategories>` and `<DefaultExperiment>` (the same in FMI 2.0 and 3.0).
+pub fn log_categories_and_default_experiment(w: &mut Out, info: &crate::model::ModelInfo) {
+    open(w, "LogCategories", &[]);
+    for (name, description) in CATEGORIES {
+        empty(
+            w,
+            "Category",
+            &[("name", name), ("description", description)],
+        );
+    }
+    close(w, "LogCategories");
+    let de = info.default_experiment;
+    empty(
+        w,
+        "DefaultExperiment",
+        &[
+            ("startTime", &real(de.start_time)),
+            ("stopTime", &real(de.stop_time)),
+            ("tolerance", &real(de.tolerance)),
+            ("stepSize", &real(de.step_size)),
+        ],
+    );
+}
+
+/// A writer with the XML declaration written.
+pub fn document() -> Out {
+    let mut w = Writer::new_with_indent(Vec::new(), b' ', 2);
+    w.write_event(Event::Decl(BytesDecl::new("1.0", Some("UTF-8"), None)))
+        .expect("writing to a Vec cannot fail");
+    w
+}
+
+/// The attributes of `<fmiModelDescription>` after `fmiVersion`, `modelName` and the
+/// identity (`guid`, `instantiationToken`), the same in both standards: description,
+/// version, generation tool (`tool`, e.g. `twr-fmi2 0.1.0`), author, copyright,
+/// licence, naming convention.
+pub fn root_attributes<M: Model>(tool: &str) -> Vec<(&'static str, String)> {
+    let info = M::INFO;
+    vec![
+        ("description", info.description.to_owned()),
+        ("version", info.version.to_owned()),
+        ("generationTool", tool.to_owned()),
+        ("author", AUTHOR.to_owned()),
+        ("copyright", COPYRIGHT.to_owned()),
+        ("license", env!("CARGO_PKG_LICENSE").to_owned()),
+        ("variableNamingConvention", "flat".to_owned()),
+    ]
+}
