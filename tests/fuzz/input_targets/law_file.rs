@@ -24,8 +24,8 @@ struct Plant {
 fn plant() -> &'static Plant {
     static PLANT: OnceLock<Plant> = OnceLock::new();
     PLANT.get_or_init(|| {
-        let md =
-            ModelDescription::parse(include_str!("../../../modelDescription/TwrPlant.xml")).unwrap();
+        let md = ModelDescription::parse(include_str!("../../../modelDescription/TwrPlant.xml"))
+            .unwrap();
         let (recorded, _) = Recorded::of(&md);
         Plant {
             width: recorded.variables.len(),

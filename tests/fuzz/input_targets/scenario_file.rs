@@ -25,7 +25,11 @@ fuzz_target!(|data: &[u8]| {
     let mut names = std::collections::HashSet::new();
     for run in &runs {
         twr_common::output::plain_name(&run.name).unwrap();
-        assert!(names.insert(run.name.clone()), "two runs named {}", run.name);
+        assert!(
+            names.insert(run.name.clone()),
+            "two runs named {}",
+            run.name
+        );
         assert!(run.stop_time.is_finite() && run.stop_time > 0.0);
         twr_common::limits::steps(0.0, run.stop_time, run.step, "fuzz").unwrap();
         assert!(run.settle_tolerance.is_finite() && run.settle_tolerance > 0.0);

@@ -13,11 +13,11 @@ mod counts;
 use std::sync::OnceLock;
 
 use libfuzzer_sys::fuzz_target;
-use twr_import::ModelDescription;
 use twr_cosim::ssp::{
     ParameterValue, apply_mapping, convert_unit, read_parameter_mapping, read_parameter_values,
     read_system_structure,
 };
+use twr_import::ModelDescription;
 
 fn plant() -> &'static ModelDescription {
     static MD: OnceLock<ModelDescription> = OnceLock::new();
@@ -85,7 +85,11 @@ fuzz_target!(|data: &[u8]| {
             Ok(entries) => {
                 counts::outcome(true);
                 for (i, m) in entries.iter().enumerate() {
-                    assert!(entries[..i].iter().all(|e| e.source != m.source && e.target != m.target));
+                    assert!(
+                        entries[..i]
+                            .iter()
+                            .all(|e| e.source != m.source && e.target != m.target)
+                    );
                     if let Some((f, o)) = m.linear {
                         assert!(f.is_finite() && o.is_finite());
                     }

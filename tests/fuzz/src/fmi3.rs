@@ -27,15 +27,15 @@
 //! stale and foreign FMU-state pointers are passed (the FMU only dereferences its own).
 //! At exit it prints `twr-fuzz: N fmi3 calls in M inputs (...)`.
 
-use libfuzzer_sys::arbitrary::Unstructured;
+pub use crate::choose::SLOTS;
+use crate::choose::{Blobs, Choices, Ops, States, Stats, drive};
 use std::ffi::{CStr, CString, c_char, c_int, c_void};
 use std::ptr::{null, null_mut};
 use std::sync::OnceLock;
-use std::sync::atomic::{AtomicU64, Ordering};
-use twr_fmi_core::bytes::{FNV_OFFSET, fnv1a};
+use std::sync::atomic::Ordering;
 use twr_fmi3::state_machine::ValueType;
 
-use super::{CATEGORIES, SAMPLE_STRINGS, SPECIAL_INTS, SPECIAL_REALS, atexit, attr};
+use super::{CATEGORIES, atexit, attr};
 
 /// A fuzz target for the FMU crate `$fmu` (its lib name): links it and runs [`run`] on
 /// its fmi3 symbols. `fuzz_fmu3!(crate, model_exchange)`: the FMU also instantiates for
@@ -300,36 +300,10 @@ mod abi {
     );
 }
 
-/// Instances alive at once.
-pub const SLOTS: usize = 3;
-/// Calls decoded from one input at most.
-const MAX_OPS: usize = 400;
-/// FMU states remembered (live, freed or foreign: all may be passed back).
-const MAX_STATES: usize = 16;
-/// Serialized states remembered.
-const MAX_BLOBS: usize = 8;
-
-static CALLS: AtomicU64 = AtomicU64::new(0);
-static INPUTS: AtomicU64 = AtomicU64::new(0);
-static LOG_MESSAGES: AtomicU64 = AtomicU64::new(0);
-static STATUS_COUNTS: [AtomicU64; 5] = [const { AtomicU64::new(0) }; 5];
+static STATS: Stats = Stats::new();
 
 extern "C" fn print_counts() {
-    let s: Vec<u64> = STATUS_COUNTS
-        .iter()
-        .map(|c| c.load(Ordering::Relaxed))
-        .collect();
-    eprintln!(
-        "twr-fuzz: {} fmi3 calls in {} inputs ({} log messages; statuses ok {} warning {} discard {} error {} fatal {})",
-        CALLS.load(Ordering::Relaxed),
-        INPUTS.load(Ordering::Relaxed),
-        LOG_MESSAGES.load(Ordering::Relaxed),
-        s[0],
-        s[1],
-        s[2],
-        s[3],
-        s[4]
-    );
+    STATS.print("fmi3");
 }
 
 /// What the driver knows of the FMU, from its FMI 3.0 modelDescription.
@@ -406,7 +380,7 @@ unsafe extern "C" fn logger(
     category: *const c_char,
     message: *const c_char,
 ) {
-    LOG_MESSAGES.fetch_add(1, Ordering::Relaxed);
+    STATS.log_messages.fetch_add(1, Ordering::Relaxed);
     assert!(!env.is_null(), "logMessage: NULL instance environment");
     // SAFETY: the FMU must pass back the environment we gave it (checked by the magic).
     assert_eq!(
@@ -451,14 +425,14 @@ fn check(function: &str, raw: c_int) -> c_int {
         (0..=4).contains(&raw),
         "{function} returned {raw}, not an fmi3Status"
     );
-    STATUS_COUNTS[raw as usize].fetch_add(1, Ordering::Relaxed);
+    STATS.statuses[raw as usize].fetch_add(1, Ordering::Relaxed);
     raw
 }
 
 /// Calls an fmi3 function: counts it and checks the status it returns.
 macro_rules! fmi {
     ($f:ident($($arg:expr),* $(,)?)) => {{
-        CALLS.fetch_add(1, Ordering::Relaxed);
+        STATS.call(1);
         // SAFETY: every pointer argument is NULL or valid for the length passed with it;
         // the instance is NULL or live.
         let raw = unsafe { abi::$f($($arg),*) };
@@ -476,75 +450,32 @@ struct Instance {
 }
 
 struct Driver<'a> {
-    u: Unstructured<'a>,
+    u: Choices<'a>,
     fmu: &'static Fmu,
     me: bool,
     slots: [Option<Instance>; SLOTS],
-    states: Vec<*mut c_void>,
-    blobs: Vec<Vec<u8>>,
+    states: States,
+    blobs: Blobs,
 }
 
 const SPECIAL_INT64S: [i64; 10] = [0, 1, 2, 3, 4, -1, 99, 1 << 40, i64::MAX, i64::MIN];
 
-impl Driver<'_> {
-    fn byte(&mut self) -> u8 {
-        self.u.arbitrary().unwrap_or(0)
-    }
-
-    fn below(&mut self, n: usize) -> usize {
-        if n <= 1 {
-            return 0;
-        }
-        self.u.int_in_range(0..=n - 1).unwrap_or(0)
-    }
-
-    fn chance(&mut self, percent: u8) -> bool {
-        (self.byte() % 100) < percent
-    }
-
-    fn real(&mut self) -> f64 {
-        match self.byte() % 8 {
-            0..=2 => SPECIAL_REALS[self.below(SPECIAL_REALS.len())],
-            3 => f64::from_bits(self.u.arbitrary().unwrap_or(0)),
-            4 => f64::from(self.u.arbitrary::<i8>().unwrap_or(0)),
-            _ => f64::from(self.u.arbitrary::<i16>().unwrap_or(0)) / 1000.0,
-        }
-    }
-
-    fn int32(&mut self) -> i32 {
-        if self.chance(70) {
-            SPECIAL_INTS[self.below(SPECIAL_INTS.len())]
-        } else {
-            self.u.arbitrary().unwrap_or(0)
-        }
-    }
-
+impl<'a> Driver<'a> {
     fn int64(&mut self) -> i64 {
-        if self.chance(80) {
-            SPECIAL_INT64S[self.below(SPECIAL_INT64S.len())]
+        if self.u.chance(80) {
+            SPECIAL_INT64S[self.u.below(SPECIAL_INT64S.len())]
         } else {
-            self.u.arbitrary().unwrap_or(0)
+            self.u.any()
         }
     }
 
     /// A C bool as it may cross the ABI: mostly 0 or 1, now and then any byte.
     fn boolean(&mut self) -> u8 {
-        match self.byte() % 8 {
+        match self.u.byte() % 8 {
             0..=3 => 0,
             4..=6 => 1,
-            _ => self.byte(),
+            _ => self.u.byte(),
         }
-    }
-
-    /// A C string (no NUL): samples or random bytes (often invalid UTF-8).
-    fn string(&mut self) -> CString {
-        let bytes: Vec<u8> = if self.chance(50) {
-            SAMPLE_STRINGS[self.below(SAMPLE_STRINGS.len())].to_vec()
-        } else {
-            let n = self.below(40);
-            (0..n).map(|_| self.byte()).collect()
-        };
-        CString::new(bytes.into_iter().filter(|&b| b != 0).collect::<Vec<u8>>()).unwrap()
     }
 
     /// A value type: mostly one the FMU has variables of.
@@ -556,56 +487,45 @@ impl Driver<'_> {
             ValueType::Boolean,
             ValueType::String,
         ];
-        if self.chance(75) {
-            PRESENT[self.below(PRESENT.len())]
+        if self.u.chance(75) {
+            PRESENT[self.u.below(PRESENT.len())]
         } else {
-            ValueType::ALL[self.below(ValueType::ALL.len())]
+            ValueType::ALL[self.u.below(ValueType::ALL.len())]
         }
     }
 
     fn vr_of(&mut self, ty: ValueType) -> u32 {
         let fmu = self.fmu;
-        match self.byte() % 16 {
-            0 => fmu.max_vr + 1 + self.below(4) as u32,
-            1 => u32::MAX - self.below(2) as u32,
-            2 => self.u.arbitrary().unwrap_or(0),
-            3 => self.below(fmu.max_vr as usize + 1) as u32,
-            4 => fmu.time_vr + self.below(fmu.indicators + 1) as u32,
-            _ if fmu.by_type[ty as usize].is_empty() => self.below(fmu.max_vr as usize + 1) as u32,
-            _ => fmu.by_type[ty as usize][self.below(fmu.by_type[ty as usize].len())],
+        match self.u.byte() % 16 {
+            0 => fmu.max_vr + 1 + self.u.below(4) as u32,
+            1 => u32::MAX - self.u.below(2) as u32,
+            2 => self.u.any(),
+            3 => self.u.below(fmu.max_vr as usize + 1) as u32,
+            4 => fmu.time_vr + self.u.below(fmu.indicators + 1) as u32,
+            _ if fmu.by_type[ty as usize].is_empty() => {
+                self.u.below(fmu.max_vr as usize + 1) as u32
+            }
+            _ => fmu.by_type[ty as usize][self.u.below(fmu.by_type[ty as usize].len())],
         }
     }
 
     /// A value-reference array of `n` (or NULL).
     fn vrs(&mut self, ty: ValueType, n: usize) -> Option<Box<[u32]>> {
-        if self.chance(4) {
+        if self.u.chance(4) {
             return None;
         }
         Some((0..n).map(|_| self.vr_of(ty)).collect())
     }
 
-    /// How many value references a get/set call passes.
-    fn count(&mut self) -> usize {
-        match self.byte() % 8 {
-            0 => 0,
-            1..=5 => 1 + self.below(3),
-            _ => self.below(12),
-        }
-    }
-
     /// `nValues` for `n` value references: mostly `n`.
     fn n_values(&mut self, n: usize) -> usize {
-        if self.chance(90) { n } else { self.count() }
-    }
-
-    fn slot(&mut self) -> usize {
-        self.below(SLOTS)
+        if self.u.chance(90) { n } else { self.u.count() }
     }
 
     /// The instance of a slot: NULL now and then, or when the slot is empty.
     fn instance(&mut self) -> (usize, abi::I) {
-        let i = self.slot();
-        let null = self.chance(2);
+        let i = self.u.slot();
+        let null = self.u.chance(2);
         let c = match &self.slots[i] {
             Some(inst) if !null => inst.c,
             _ => null_mut(),
@@ -613,63 +533,40 @@ impl Driver<'_> {
         (i, c)
     }
 
-    fn remember_state(&mut self, s: *mut c_void) {
-        if s.is_null() || self.states.contains(&s) {
-            return;
-        }
-        if self.states.len() >= MAX_STATES {
-            self.states.remove(0);
-        }
-        self.states.push(s);
-    }
-
-    /// A state pointer to pass: a remembered one (maybe freed or foreign), NULL, or junk.
-    fn state(&mut self) -> *mut c_void {
-        match self.byte() % 16 {
-            0 => null_mut(),
-            1 => 0x10 as *mut c_void,
-            _ if self.states.is_empty() => null_mut(),
-            _ => {
-                let k = self.below(self.states.len());
-                self.states[k]
-            }
-        }
-    }
-
     fn instantiate(&mut self) {
         let Some(i) = (0..SLOTS).find(|&i| self.slots[i].is_none()) else {
             return;
         };
-        let name = match self.byte() % 8 {
+        let name = match self.u.byte() % 8 {
             0 => None,
-            1 | 2 => Some(self.string()),
+            1 | 2 => Some(self.u.string()),
             _ => Some(CString::new(format!("inst{i}")).unwrap()),
         };
-        let token = match self.byte() % 16 {
+        let token = match self.u.byte() % 16 {
             0 => None,
-            1 => Some(self.string()),
+            1 => Some(self.u.string()),
             2 => {
                 let mut g = self.fmu.token.as_bytes().to_vec();
-                let k = self.below(g.len());
+                let k = self.u.below(g.len());
                 g[k] = g[k].wrapping_add(1).max(1);
                 Some(CString::new(g).unwrap())
             }
             _ => Some(self.fmu.token.clone()),
         };
-        let resources = match self.byte() % 4 {
+        let resources = match self.u.byte() % 4 {
             0 => None,
-            1 => Some(self.string()),
+            1 => Some(self.u.string()),
             _ => Some(c"/tmp/resources/".to_owned()),
         };
         let env = Box::new(Env { magic: ENV_MAGIC });
         let env_ptr = &*env as *const Env as *mut c_void;
-        let log: Option<abi::Log> = if self.chance(5) { None } else { Some(logger) };
+        let log: Option<abi::Log> = if self.u.chance(5) { None } else { Some(logger) };
         let ptr = |s: &Option<CString>| s.as_ref().map_or(null(), |s| s.as_ptr());
         let (visible, logging_on) = (self.boolean(), self.boolean());
         let names_ok =
             name.as_ref().is_some_and(|n| !n.is_empty()) && token.as_ref() == Some(&self.fmu.token);
-        CALLS.fetch_add(1, Ordering::Relaxed);
-        let (c, valid) = match self.byte() % 16 {
+        STATS.call(1);
+        let (c, valid) = match self.u.byte() % 16 {
             0 => {
                 // SAFETY: NULL or valid strings; NULL callbacks.
                 let c = unsafe {
@@ -688,7 +585,7 @@ impl Driver<'_> {
                 };
                 (c, false)
             }
-            1..=5 if self.me || self.chance(20) => {
+            1..=5 if self.me || self.u.chance(20) => {
                 // SAFETY: NULL or valid strings; the environment outlives the instance.
                 let c = unsafe {
                     abi::fmi3InstantiateModelExchange(
@@ -704,9 +601,13 @@ impl Driver<'_> {
                 (c, names_ok && self.me)
             }
             _ => {
-                let event_mode_used = if self.chance(10) { self.boolean() } else { 0 };
+                let event_mode_used = if self.u.chance(10) { self.boolean() } else { 0 };
                 let required = [self.vr_of(ValueType::Float64); 2];
-                let n_required = if self.chance(10) { self.below(3) } else { 0 };
+                let n_required = if self.u.chance(10) {
+                    self.u.below(3)
+                } else {
+                    0
+                };
                 // SAFETY: NULL or valid strings, an array of `n_required` <= 2; the
                 // environment outlives the instance.
                 let c = unsafe {
@@ -718,7 +619,7 @@ impl Driver<'_> {
                         logging_on,
                         event_mode_used,
                         self.boolean(),
-                        if self.chance(5) {
+                        if self.u.chance(5) {
                             null()
                         } else {
                             required.as_ptr()
@@ -748,7 +649,7 @@ impl Driver<'_> {
 
     fn free(&mut self, i: usize) {
         if let Some(inst) = self.slots[i].take() {
-            CALLS.fetch_add(1, Ordering::Relaxed);
+            STATS.call(1);
             // SAFETY: a live instance, freed once.
             unsafe { abi::fmi3FreeInstance(inst.c) };
         }
@@ -756,21 +657,21 @@ impl Driver<'_> {
 
     fn set_debug_logging(&mut self) {
         let (_, c) = self.instance();
-        let n = self.below(6);
+        let n = self.u.below(6);
         let names: Vec<CString> = (0..n)
             .map(|_| {
-                if self.chance(70) {
-                    CString::new(CATEGORIES[self.below(CATEGORIES.len())]).unwrap()
+                if self.u.chance(70) {
+                    CString::new(CATEGORIES[self.u.below(CATEGORIES.len())]).unwrap()
                 } else {
-                    self.string()
+                    self.u.string()
                 }
             })
             .collect();
         let mut ptrs: Box<[*const c_char]> = names.iter().map(|s| s.as_ptr()).collect();
-        if n > 0 && self.chance(5) {
-            ptrs[self.below(n)] = null();
+        if n > 0 && self.u.chance(5) {
+            ptrs[self.u.below(n)] = null();
         }
-        let p = if self.chance(5) {
+        let p = if self.u.chance(5) {
             null()
         } else {
             ptrs.as_ptr()
@@ -780,21 +681,25 @@ impl Driver<'_> {
 
     fn enter_initialization_mode(&mut self, i: usize, c: abi::I, good: bool) {
         let (tol_defined, tol, start, stop_defined, stop) = if good {
-            let start = if self.chance(80) { 0.0 } else { self.real() };
+            let start = if self.u.chance(80) {
+                0.0
+            } else {
+                self.u.real()
+            };
             (
                 self.boolean(),
                 1e-6,
                 start,
                 self.boolean(),
-                start + 1.0 + self.below(100) as f64,
+                start + 1.0 + self.u.below(100) as f64,
             )
         } else {
             (
                 self.boolean(),
-                self.real(),
-                self.real(),
+                self.u.real(),
+                self.u.real(),
                 self.boolean(),
-                self.real(),
+                self.u.real(),
             )
         };
         let s = fmi!(fmi3EnterInitializationMode(
@@ -815,21 +720,21 @@ impl Driver<'_> {
     fn do_step(&mut self, i: usize, c: abi::I) {
         let current = self.slots[i].as_ref().map_or(0.0, |s| s.t);
         // A zero byte (also what an exhausted input gives) picks the common case.
-        let t = match self.byte() % 10 {
-            9 => self.real(),
+        let t = match self.u.byte() % 10 {
+            9 => self.u.real(),
             8 => current + 1e-9,
             _ => current,
         };
-        let h = match self.byte() % 10 {
-            9 => self.real(),
-            8 => f64::from(self.byte()) * 1e-3 + 1e-4,
+        let h = match self.u.byte() % 10 {
+            9 => self.u.real(),
+            8 => f64::from(self.u.byte()) * 1e-3 + 1e-4,
             7 => 0.001,
             5 | 6 => 0.02,
             _ => 0.01,
         };
         let (mut event, mut terminate, mut early, mut last) = (7u8, 7u8, 7u8, f64::NAN);
-        let nulls = if self.chance(5) {
-            1 << self.below(4)
+        let nulls = if self.u.chance(5) {
+            1 << self.u.below(4)
         } else {
             0
         };
@@ -870,14 +775,14 @@ impl Driver<'_> {
     fn get_values(&mut self) {
         let (_, c) = self.instance();
         let ty = self.value_type();
-        let n = self.count();
+        let n = self.u.count();
         let n_values = self.n_values(n);
         let vrs = self.vrs(ty, n);
         let vr = vrs.as_ref().map_or(null(), |v| v.as_ptr());
         let cap = n.max(n_values).max(1);
         let mut buffer = vec![0u64; cap].into_boxed_slice();
         let mut sizes = vec![0usize; cap].into_boxed_slice();
-        let null_out = self.chance(4);
+        let null_out = self.u.chance(4);
         let out = if null_out {
             null_mut()
         } else {
@@ -894,7 +799,7 @@ impl Driver<'_> {
             }
             ValueType::Clock => fmi!(fmi3GetClock(c, vr, n, out.cast())),
             _ => {
-                CALLS.fetch_add(1, Ordering::Relaxed);
+                STATS.call(1);
                 // SAFETY: arrays of `n` references and `cap` >= nValues values (or NULL).
                 check(ty.name(), unsafe {
                     abi::GET[ty as usize](c, vr, n, out, n_values)
@@ -943,36 +848,36 @@ impl Driver<'_> {
     fn set_values(&mut self) {
         let (_, c) = self.instance();
         let ty = self.value_type();
-        let n = self.count();
+        let n = self.u.count();
         let n_values = self.n_values(n);
         let vrs = self.vrs(ty, n);
         let vr = vrs.as_ref().map_or(null(), |v| v.as_ptr());
         let cap = n.max(n_values).max(1);
         let strings: Vec<Option<CString>> = if ty == ValueType::String {
             (0..cap)
-                .map(|_| (!self.chance(5)).then(|| self.string()))
+                .map(|_| (!self.u.chance(5)).then(|| self.u.string()))
                 .collect()
         } else {
             Vec::new()
         };
         let blobs: Vec<Vec<u8>> = if ty == ValueType::Binary {
             (0..cap)
-                .map(|_| (0..self.below(8)).map(|_| self.byte()).collect())
+                .map(|_| (0..self.u.below(8)).map(|_| self.u.byte()).collect())
                 .collect()
         } else {
             Vec::new()
         };
         let values: Box<[u64]> = (0..cap)
             .map(|k| match ty {
-                ValueType::Float64 => self.real().to_bits(),
-                ValueType::Int32 => self.int32() as u32 as u64,
+                ValueType::Float64 => self.u.real().to_bits(),
+                ValueType::Int32 => self.u.int32() as u32 as u64,
                 ValueType::Int64 => self.int64() as u64,
                 ValueType::Boolean => u64::from(self.boolean()),
                 ValueType::String => strings[k]
                     .as_ref()
                     .map_or(0, |s| s.as_ptr() as usize as u64),
                 ValueType::Binary => blobs[k].as_ptr() as usize as u64,
-                _ => self.u.arbitrary().unwrap_or(0),
+                _ => self.u.any(),
             })
             .collect();
         let sizes: Box<[usize]> = (0..cap).map(|k| blobs.get(k).map_or(0, Vec::len)).collect();
@@ -986,7 +891,7 @@ impl Driver<'_> {
                 .collect(),
             _ => Vec::new(),
         };
-        let null_in = self.chance(4);
+        let null_in = self.u.chance(4);
         let p: *const c_void = match ty {
             _ if null_in => null(),
             ValueType::Boolean | ValueType::Int32 => packed.as_ptr().cast(),
@@ -999,7 +904,7 @@ impl Driver<'_> {
             }
             ValueType::Clock => fmi!(fmi3SetClock(c, vr, n, p.cast())),
             _ => {
-                CALLS.fetch_add(1, Ordering::Relaxed);
+                STATS.call(1);
                 // SAFETY: arrays of `n` references and `cap` >= nValues values (or NULL).
                 check(ty.name(), unsafe {
                     abi::SET[ty as usize](c, vr, n, p, n_values)
@@ -1017,26 +922,26 @@ impl Driver<'_> {
 
     fn get_fmu_state(&mut self) {
         let (_, c) = self.instance();
-        let mut slot = if self.chance(30) {
-            self.state()
+        let mut slot = if self.u.chance(30) {
+            self.states.pick(&mut self.u)
         } else {
             null_mut()
         };
-        let p = if self.chance(3) {
+        let p = if self.u.chance(3) {
             null_mut()
         } else {
             &mut slot as *mut *mut c_void
         };
         if fmi!(fmi3GetFMUState(c, p)) == 0 {
             assert!(!slot.is_null(), "fmi3GetFMUState: OK but no state");
-            self.remember_state(slot);
+            self.states.remember(slot);
         }
     }
 
     fn free_fmu_state(&mut self) {
         let (_, c) = self.instance();
-        let mut slot = self.state();
-        let p = if self.chance(5) {
+        let mut slot = self.states.pick(&mut self.u);
+        let p = if self.u.chance(5) {
             null_mut()
         } else {
             &mut slot as *mut *mut c_void
@@ -1052,9 +957,9 @@ impl Driver<'_> {
     /// Serializes a state into a buffer of the announced, a smaller or a larger size.
     fn serialize(&mut self) {
         let (_, c) = self.instance();
-        let state = self.state();
+        let state = self.states.pick(&mut self.u);
         let mut size = 0usize;
-        let size_ptr = if self.chance(4) {
+        let size_ptr = if self.u.chance(4) {
             null_mut()
         } else {
             &mut size as *mut usize
@@ -1063,20 +968,20 @@ impl Driver<'_> {
         if s == 0 {
             assert!(size > 0, "fmi3SerializedFMUStateSize: OK with size 0");
         }
-        let announced = if s == 0 { size } else { self.below(300) };
-        let len = match self.byte() % 8 {
-            0 => announced.saturating_sub(1 + self.below(16)),
-            1 => announced + self.below(16),
-            2 => self.below(64),
+        let announced = if s == 0 { size } else { self.u.below(300) };
+        let len = match self.u.byte() % 8 {
+            0 => announced.saturating_sub(1 + self.u.below(16)),
+            1 => announced + self.u.below(16),
+            2 => self.u.below(64),
             _ => announced,
         };
         let mut buf = vec![0u8; len].into_boxed_slice();
-        let pass = if len > 0 && self.chance(30) {
-            self.below(len + 1)
+        let pass = if len > 0 && self.u.chance(30) {
+            self.u.below(len + 1)
         } else {
             len
         };
-        let p = if self.chance(4) {
+        let p = if self.u.chance(4) {
             null_mut()
         } else {
             buf.as_mut_ptr()
@@ -1085,10 +990,7 @@ impl Driver<'_> {
         if s2 == 0 && !p.is_null() && s == 0 && pass >= size {
             let bytes = buf[..size].to_vec();
             self.roundtrip(c, &bytes);
-            if self.blobs.len() >= MAX_BLOBS {
-                self.blobs.remove(0);
-            }
-            self.blobs.push(bytes);
+            self.blobs.remember(bytes);
         }
     }
 
@@ -1108,116 +1010,40 @@ impl Driver<'_> {
         let mut again = vec![0u8; size];
         fmi!(fmi3SerializeFMUState(c, state, again.as_mut_ptr(), size));
         assert_eq!(again, bytes, "serialize . deserialize is not the identity");
-        if self.chance(50) {
+        if self.u.chance(50) {
             fmi!(fmi3FreeFMUState(c, &mut state));
         } else {
-            self.remember_state(state);
+            self.states.remember(state);
         }
-    }
-
-    /// Bytes to deserialize: a remembered blob, mutated, truncated, its payload mutated and
-    /// sealed again with a valid checksum (to get past the envelope), or random bytes.
-    fn blob(&mut self) -> Vec<u8> {
-        let base = if self.blobs.is_empty() || self.chance(10) {
-            let n = self.below(200);
-            (0..n).map(|_| self.byte()).collect()
-        } else {
-            let k = self.below(self.blobs.len());
-            self.blobs[k].clone()
-        };
-        match self.byte() % 6 {
-            0 => base,
-            1 => {
-                let mut b = base;
-                for _ in 0..=self.below(4) {
-                    if !b.is_empty() {
-                        let k = self.below(b.len());
-                        b[k] ^= 1 << (self.byte() % 8);
-                    }
-                }
-                b
-            }
-            2 => {
-                let mut b = base;
-                b.truncate(self.below(b.len() + 1));
-                b
-            }
-            _ => self.reseal(base),
-        }
-    }
-
-    /// Mutates the payload of serialized state bytes (magic 8, format u32, guid string,
-    /// payload bytes, checksum u64) and writes a valid envelope around it.
-    fn reseal(&mut self, b: Vec<u8>) -> Vec<u8> {
-        let le = |s: &[u8]| u64::from_le_bytes(s.try_into().unwrap()) as usize;
-        let head = 8 + 4;
-        if b.len() < head + 8 {
-            return b;
-        }
-        let pstart = head + 8 + le(&b[head..head + 8]).min(b.len());
-        if b.len() < pstart + 8 {
-            return b;
-        }
-        let plen = le(&b[pstart..pstart + 8]).min(b.len() - pstart - 8);
-        let (prefix, mut payload) = (
-            b[..pstart].to_vec(),
-            b[pstart + 8..pstart + 8 + plen].to_vec(),
-        );
-        for _ in 0..=self.below(4) {
-            match self.byte() % 5 {
-                0 if !payload.is_empty() => {
-                    let k = self.below(payload.len());
-                    payload[k] = self.byte();
-                }
-                1 => payload.truncate(self.below(payload.len() + 1)),
-                2 => {
-                    let k = self.below(payload.len() + 1);
-                    payload.insert(k, self.byte());
-                }
-                3 if payload.len() >= 8 => {
-                    let k = self.below(payload.len() - 7);
-                    let x = SPECIAL_REALS[self.below(SPECIAL_REALS.len())];
-                    payload[k..k + 8].copy_from_slice(&x.to_le_bytes());
-                }
-                // The calling-sequence state byte (after the interface byte).
-                4 if payload.len() >= 2 => payload[1] = self.below(12) as u8,
-                _ => {}
-            }
-        }
-        let mut out = prefix;
-        out.extend_from_slice(&(payload.len() as u64).to_le_bytes());
-        out.extend_from_slice(&payload);
-        out.extend_from_slice(&fnv1a(FNV_OFFSET, &payload).to_le_bytes());
-        out
     }
 
     fn deserialize(&mut self) {
         let (_, c) = self.instance();
-        let bytes = self.blob().into_boxed_slice();
-        let pass = if self.chance(90) {
+        let bytes = self.blobs.pick(&mut self.u).into_boxed_slice();
+        let pass = if self.u.chance(90) {
             bytes.len()
         } else {
-            self.below(bytes.len() + 1)
+            self.u.below(bytes.len() + 1)
         };
-        let p = if self.chance(3) {
+        let p = if self.u.chance(3) {
             null()
         } else {
             bytes.as_ptr()
         };
-        let mut state = if self.chance(20) {
-            self.state()
+        let mut state = if self.u.chance(20) {
+            self.states.pick(&mut self.u)
         } else {
             null_mut()
         };
-        let sp = if self.chance(3) {
+        let sp = if self.u.chance(3) {
             null_mut()
         } else {
             &mut state as *mut *mut c_void
         };
         if fmi!(fmi3DeserializeFMUState(c, p, pass, sp)) == 0 && !sp.is_null() {
             assert!(!state.is_null(), "fmi3DeserializeFMUState: OK but no state");
-            self.remember_state(state);
-            if self.chance(50) {
+            self.states.remember(state);
+            if self.u.chance(50) {
                 fmi!(fmi3SetFMUState(c, state));
             }
         }
@@ -1225,12 +1051,20 @@ impl Driver<'_> {
 
     fn directional_derivative(&mut self) {
         let (_, c) = self.instance();
-        let (nu, nk) = (self.count(), self.count());
+        let (nu, nk) = (self.u.count(), self.u.count());
         let unknowns = self.vrs(ValueType::Float64, nu);
         let knowns = self.vrs(ValueType::Float64, nk);
-        let ns = if self.chance(90) { nk } else { self.count() };
-        let nsens = if self.chance(90) { nu } else { self.count() };
-        let seed: Box<[f64]> = (0..ns.max(nk)).map(|_| self.real()).collect();
+        let ns = if self.u.chance(90) {
+            nk
+        } else {
+            self.u.count()
+        };
+        let nsens = if self.u.chance(90) {
+            nu
+        } else {
+            self.u.count()
+        };
+        let seed: Box<[f64]> = (0..ns.max(nk)).map(|_| self.u.real()).collect();
         let mut out = vec![f64::NAN; nsens.max(nu)].into_boxed_slice();
         let ptr = |v: &Option<Box<[u32]>>| v.as_ref().map_or(null(), |v| v.as_ptr());
         fmi!(fmi3GetDirectionalDerivative(
@@ -1250,10 +1084,10 @@ impl Driver<'_> {
     fn unsupported(&mut self) {
         let (_, c) = self.instance();
         let vr = [self.vr_of(ValueType::Float64)];
-        let n = self.below(2);
+        let n = self.u.below(2);
         let (mut x, mut k, mut r, mut q, mut count) =
             ([0.0f64; 2], [0u64; 2], [0u64; 2], [0 as c_int; 2], 0usize);
-        let which = self.byte() % 18;
+        let which = self.u.byte() % 18;
         let s = match which {
             0 => fmi!(fmi3GetAdjointDerivative(
                 c,
@@ -1327,7 +1161,7 @@ impl Driver<'_> {
                     c, vr[0], &mut e, &mut i, &mut ei, &mut kind, n
                 ))
             }
-            _ => fmi!(fmi3ActivateModelPartition(c, vr[0], self.real())),
+            _ => fmi!(fmi3ActivateModelPartition(c, vr[0], self.u.real())),
         };
         assert_eq!(
             s, 3,
@@ -1344,13 +1178,13 @@ impl Driver<'_> {
         } else {
             self.fmu.states
         };
-        let n = match self.byte() % 8 {
+        let n = match self.u.byte() % 8 {
             0 => 0,
-            1 => right + 1 + self.below(3),
+            1 => right + 1 + self.u.below(3),
             2 => right.saturating_sub(1),
             _ => right,
         };
-        let null_array = self.chance(3);
+        let null_array = self.u.chance(3);
         let mut buffer = vec![f64::NAN; n.max(1)];
         let out = if null_array {
             null_mut()
@@ -1369,7 +1203,7 @@ impl Driver<'_> {
             1 => {
                 let mut flags = [7u8; 5];
                 let mut next = f64::NAN;
-                let k = if null_array { self.below(6) } else { 6 };
+                let k = if null_array { self.u.below(6) } else { 6 };
                 let p: Vec<*mut u8> = flags
                     .iter_mut()
                     .enumerate()
@@ -1435,13 +1269,13 @@ impl Driver<'_> {
                 }
             }
             _ => {
-                if self.chance(50) {
-                    fmi!(fmi3SetTime(c, self.real()));
+                if self.u.chance(50) {
+                    fmi!(fmi3SetTime(c, self.u.real()));
                 } else {
                     fmi!(fmi3GetContinuousStates(c, buffer.as_mut_ptr(), n));
                     for x in buffer.iter_mut() {
-                        if x.is_nan() || self.chance(30) {
-                            *x = self.real();
+                        if x.is_nan() || self.u.chance(30) {
+                            *x = self.u.real();
                         }
                     }
                     let p = if null_array { null() } else { buffer.as_ptr() };
@@ -1458,11 +1292,11 @@ impl Driver<'_> {
             return;
         }
         self.enter_initialization_mode(i, c, true);
-        for _ in 0..self.below(3) {
+        for _ in 0..self.u.below(3) {
             self.set_values();
         }
         fmi!(fmi3ExitInitializationMode(c));
-        for _ in 0..self.below(20) {
+        for _ in 0..self.u.below(20) {
             self.set_values();
             self.do_step(i, c);
             self.get_values();
@@ -1483,13 +1317,13 @@ impl Driver<'_> {
         let (n, ni) = (self.fmu.states, self.fmu.indicators);
         let (mut x, mut dx, mut z) = (vec![0.0; n], vec![0.0; n], vec![0.0; ni.max(1)]);
         let mut t = self.slots[i].as_ref().map_or(0.0, |s| s.t);
-        let h = 1e-3 * (1 + self.below(20)) as f64;
+        let h = 1e-3 * (1 + self.u.below(20)) as f64;
         let mut flags = [0u8; 5];
         let mut next = 0.0;
         let [a, b, c2, d, e] = flags.each_mut().map(|f| f as *mut u8);
         fmi!(fmi3UpdateDiscreteStates(c, a, b, c2, d, e, &mut next));
         fmi!(fmi3EnterContinuousTimeMode(c));
-        for _ in 0..self.below(30) {
+        for _ in 0..self.u.below(30) {
             let s = fmi!(fmi3GetContinuousStates(c, x.as_mut_ptr(), n));
             if s == 0 {
                 assert!(
@@ -1522,13 +1356,13 @@ impl Driver<'_> {
                 &mut enter,
                 &mut terminate
             ));
-            if self.chance(20) {
+            if self.u.chance(20) {
                 self.directional_derivative();
             }
-            if self.chance(20) {
+            if self.u.chance(20) {
                 self.get_values();
             }
-            if self.chance(10) {
+            if self.u.chance(10) {
                 fmi!(fmi3EnterEventMode(c));
                 let [a, b, c2, d, e] = flags.each_mut().map(|f| f as *mut u8);
                 fmi!(fmi3UpdateDiscreteStates(c, a, b, c2, d, e, &mut next));
@@ -1541,16 +1375,16 @@ impl Driver<'_> {
     }
 
     fn op(&mut self) {
-        match self.byte() % 48 {
+        match self.u.byte() % 48 {
             0 | 1 => self.instantiate(),
             2 => {
-                let i = self.slot();
+                let i = self.u.slot();
                 self.free(i);
             }
             3 => self.set_debug_logging(),
             4 => {
                 let (i, c) = self.instance();
-                let good = self.chance(60);
+                let good = self.u.chance(60);
                 self.enter_initialization_mode(i, c, good);
             }
             5 => {
@@ -1574,7 +1408,7 @@ impl Driver<'_> {
             20 => self.get_fmu_state(),
             21 => {
                 let (_, c) = self.instance();
-                let s = self.state();
+                let s = self.states.pick(&mut self.u);
                 fmi!(fmi3SetFMUState(c, s));
             }
             22 => self.free_fmu_state(),
@@ -1589,7 +1423,7 @@ impl Driver<'_> {
             41 => self.good_model_exchange_run(),
             42 => self.unsupported(),
             43 => {
-                CALLS.fetch_add(1, Ordering::Relaxed);
+                STATS.call(1);
                 // SAFETY: no arguments; a static string.
                 let v = unsafe { abi::fmi3GetVersion() };
                 assert!(!v.is_null());
@@ -1601,6 +1435,21 @@ impl Driver<'_> {
     }
 }
 
+impl<'a> Ops<'a> for Driver<'a> {
+    fn choices(&mut self) -> &mut Choices<'a> {
+        &mut self.u
+    }
+    fn instantiate(&mut self) {
+        Driver::instantiate(self);
+    }
+    fn op(&mut self) {
+        Driver::op(self);
+    }
+    fn free(&mut self, i: usize) {
+        Driver::free(self, i);
+    }
+}
+
 /// Runs one fuzz input; `model_exchange`: the FMU accepts Model Exchange instances.
 pub fn run(data: &[u8], model_exchange: bool) {
     let fmu = fmu();
@@ -1608,26 +1457,14 @@ pub fn run(data: &[u8], model_exchange: bool) {
         fmu.model_exchange, model_exchange,
         "the target's Model Exchange flag and the modelDescription disagree"
     );
-    INPUTS.fetch_add(1, Ordering::Relaxed);
+    STATS.inputs.fetch_add(1, Ordering::Relaxed);
     let mut d = Driver {
-        u: Unstructured::new(data),
+        u: Choices::new(data),
         fmu,
         me: model_exchange,
         slots: [const { None }; SLOTS],
-        states: Vec::new(),
-        blobs: Vec::new(),
+        states: States::default(),
+        blobs: Blobs::default(),
     };
-    // Most inputs start with a working instance.
-    if d.chance(80) {
-        d.instantiate();
-    }
-    for _ in 0..MAX_OPS {
-        if d.u.is_empty() {
-            break;
-        }
-        d.op();
-    }
-    for i in 0..SLOTS {
-        d.free(i);
-    }
+    drive(&mut d);
 }

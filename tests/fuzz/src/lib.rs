@@ -25,18 +25,19 @@
 //!
 //! A target is one line, `twr_fuzz::fuzz_fmu!(<lib name>);`, generated with the crate's
 //! manifest from the FMU registry. The FMI 3.0 driver is [`fmi3`] (targets
-//! `twr_fuzz::fuzz_fmu3!(<lib name>);`, generated beside these); it shares the value
-//! samples below.
+//! `twr_fuzz::fuzz_fmu3!(<lib name>);`, generated beside these); both draw their choices, values, FMU
+//! states and statistics from [`choose`].
 #![feature(c_variadic)]
 #![allow(clippy::missing_safety_doc)]
 
+pub mod choose;
 pub mod fmi3;
 
-use libfuzzer_sys::arbitrary::Unstructured;
+pub use choose::SLOTS;
+use choose::{Blobs, Choices, Ops, States, Stats, drive};
 use std::ffi::{CStr, CString, c_char, c_int, c_void};
 use std::sync::OnceLock;
-use std::sync::atomic::{AtomicU64, Ordering};
-use twr_fmi_core::bytes::{FNV_OFFSET, fnv1a};
+use std::sync::atomic::Ordering;
 use twr_fmi2::types::*;
 
 /// A fuzz target for the FMU crate `$fmu` (its lib name): links it and runs [`run`].
@@ -57,7 +58,10 @@ macro_rules! fuzz_fmu {
             use ::twr_fmi2::types::*;
             unsafe extern "C" {
                 pub fn fmi2EnterEventMode(c: Fmi2Component) -> Fmi2StatusRaw;
-                pub fn fmi2NewDiscreteStates(c: Fmi2Component, i: *mut Fmi2EventInfo) -> Fmi2StatusRaw;
+                pub fn fmi2NewDiscreteStates(
+                    c: Fmi2Component,
+                    i: *mut Fmi2EventInfo,
+                ) -> Fmi2StatusRaw;
                 pub fn fmi2EnterContinuousTimeMode(c: Fmi2Component) -> Fmi2StatusRaw;
                 pub fn fmi2CompletedIntegratorStep(
                     c: Fmi2Component,
@@ -66,10 +70,26 @@ macro_rules! fuzz_fmu {
                     terminate: *mut Fmi2Boolean,
                 ) -> Fmi2StatusRaw;
                 pub fn fmi2SetTime(c: Fmi2Component, t: Fmi2Real) -> Fmi2StatusRaw;
-                pub fn fmi2SetContinuousStates(c: Fmi2Component, x: *const Fmi2Real, n: usize) -> Fmi2StatusRaw;
-                pub fn fmi2GetDerivatives(c: Fmi2Component, x: *mut Fmi2Real, n: usize) -> Fmi2StatusRaw;
-                pub fn fmi2GetEventIndicators(c: Fmi2Component, x: *mut Fmi2Real, n: usize) -> Fmi2StatusRaw;
-                pub fn fmi2GetContinuousStates(c: Fmi2Component, x: *mut Fmi2Real, n: usize) -> Fmi2StatusRaw;
+                pub fn fmi2SetContinuousStates(
+                    c: Fmi2Component,
+                    x: *const Fmi2Real,
+                    n: usize,
+                ) -> Fmi2StatusRaw;
+                pub fn fmi2GetDerivatives(
+                    c: Fmi2Component,
+                    x: *mut Fmi2Real,
+                    n: usize,
+                ) -> Fmi2StatusRaw;
+                pub fn fmi2GetEventIndicators(
+                    c: Fmi2Component,
+                    x: *mut Fmi2Real,
+                    n: usize,
+                ) -> Fmi2StatusRaw;
+                pub fn fmi2GetContinuousStates(
+                    c: Fmi2Component,
+                    x: *mut Fmi2Real,
+                    n: usize,
+                ) -> Fmi2StatusRaw;
                 pub fn fmi2GetNominalsOfContinuousStates(
                     c: Fmi2Component,
                     x: *mut Fmi2Real,
@@ -90,7 +110,10 @@ macro_rules! fuzz_fmu {
             };
         }
 
-        ::libfuzzer_sys::fuzz_target!(|data: &[u8]| $crate::run_with(data, Some(&model_exchange::FUNCTIONS)));
+        ::libfuzzer_sys::fuzz_target!(|data: &[u8]| $crate::run_with(
+            data,
+            Some(&model_exchange::FUNCTIONS)
+        ));
     };
 }
 
@@ -101,7 +124,8 @@ pub struct MeFunctions {
     /// fmi2EnterEventMode.
     pub enter_event_mode: unsafe extern "C" fn(Fmi2Component) -> Fmi2StatusRaw,
     /// fmi2NewDiscreteStates.
-    pub new_discrete_states: unsafe extern "C" fn(Fmi2Component, *mut Fmi2EventInfo) -> Fmi2StatusRaw,
+    pub new_discrete_states:
+        unsafe extern "C" fn(Fmi2Component, *mut Fmi2EventInfo) -> Fmi2StatusRaw,
     /// fmi2EnterContinuousTimeMode.
     pub enter_continuous_time_mode: unsafe extern "C" fn(Fmi2Component) -> Fmi2StatusRaw,
     /// fmi2CompletedIntegratorStep.
@@ -114,7 +138,8 @@ pub struct MeFunctions {
     /// fmi2SetTime.
     pub set_time: unsafe extern "C" fn(Fmi2Component, Fmi2Real) -> Fmi2StatusRaw,
     /// fmi2SetContinuousStates.
-    pub set_continuous_states: unsafe extern "C" fn(Fmi2Component, *const Fmi2Real, usize) -> Fmi2StatusRaw,
+    pub set_continuous_states:
+        unsafe extern "C" fn(Fmi2Component, *const Fmi2Real, usize) -> Fmi2StatusRaw,
     /// fmi2GetDerivatives.
     pub get_derivatives: Vector,
     /// fmi2GetEventIndicators.
@@ -287,41 +312,15 @@ mod abi {
     }
 }
 
-/// Instances alive at once.
-pub const SLOTS: usize = 3;
-/// Calls decoded from one input at most.
-const MAX_OPS: usize = 400;
-/// FMU states remembered (live, freed or foreign: all may be passed back).
-const MAX_STATES: usize = 16;
-/// Serialized states remembered.
-const MAX_BLOBS: usize = 8;
-
-static CALLS: AtomicU64 = AtomicU64::new(0);
-static INPUTS: AtomicU64 = AtomicU64::new(0);
-static LOG_MESSAGES: AtomicU64 = AtomicU64::new(0);
-static STATUS_COUNTS: [AtomicU64; 5] = [const { AtomicU64::new(0) }; 5];
+static STATS: Stats = Stats::new();
 
 /// fmi2 calls made so far in this process.
 pub fn calls() -> u64 {
-    CALLS.load(Ordering::Relaxed)
+    STATS.calls.load(Ordering::Relaxed)
 }
 
 extern "C" fn print_counts() {
-    let s: Vec<u64> = STATUS_COUNTS
-        .iter()
-        .map(|c| c.load(Ordering::Relaxed))
-        .collect();
-    eprintln!(
-        "twr-fuzz: {} fmi2 calls in {} inputs ({} log messages; statuses ok {} warning {} discard {} error {} fatal {})",
-        calls(),
-        INPUTS.load(Ordering::Relaxed),
-        LOG_MESSAGES.load(Ordering::Relaxed),
-        s[0],
-        s[1],
-        s[2],
-        s[3],
-        s[4]
-    );
+    STATS.print("fmi2");
 }
 
 unsafe extern "C" {
@@ -417,7 +416,7 @@ unsafe extern "C" fn logger(
     message: Fmi2String,
     mut args: ...
 ) {
-    LOG_MESSAGES.fetch_add(1, Ordering::Relaxed);
+    STATS.log_messages.fetch_add(1, Ordering::Relaxed);
     assert!(!env.is_null(), "logger: NULL component environment");
     // SAFETY: the FMU must pass back the environment we gave it (checked by the magic).
     assert_eq!(
@@ -473,7 +472,7 @@ fn check(function: &str, raw: Fmi2StatusRaw) -> Fmi2StatusRaw {
     match Fmi2Status::from_raw(raw) {
         Some(Fmi2Status::Pending) => panic!("{function} returned fmi2Pending"),
         Some(s) => {
-            STATUS_COUNTS[s as usize].fetch_add(1, Ordering::Relaxed);
+            STATS.statuses[s as usize].fetch_add(1, Ordering::Relaxed);
             raw
         }
         None => panic!("{function} returned {raw}, not an fmi2Status"),
@@ -483,7 +482,7 @@ fn check(function: &str, raw: Fmi2StatusRaw) -> Fmi2StatusRaw {
 /// Calls an fmi2 function: counts it and checks the status it returns.
 macro_rules! fmi {
     ($f:ident($($arg:expr),* $(,)?)) => {{
-        CALLS.fetch_add(1, Ordering::Relaxed);
+        STATS.call(1);
         // SAFETY: every pointer argument is NULL or valid for the length passed with it.
         let raw = unsafe { abi::$f($($arg),*) };
         check(stringify!($f), raw)
@@ -500,148 +499,46 @@ struct Instance {
 }
 
 struct Driver<'a> {
-    u: Unstructured<'a>,
+    u: Choices<'a>,
     fmu: &'static Fmu,
     me: Option<&'static MeFunctions>,
     slots: [Option<Instance>; SLOTS],
-    states: Vec<Fmi2FmuState>,
-    blobs: Vec<Vec<u8>>,
+    states: States,
+    blobs: Blobs,
 }
 
-const SPECIAL_REALS: [f64; 22] = [
-    0.0,
-    -0.0,
-    1.0,
-    -1.0,
-    0.5,
-    1e-3,
-    1e-2,
-    0.1,
-    10.0,
-    1e3,
-    1e300,
-    -1e300,
-    f64::MAX,
-    f64::MIN,
-    f64::MIN_POSITIVE,
-    5e-324,
-    f64::EPSILON,
-    f64::NAN,
-    f64::INFINITY,
-    f64::NEG_INFINITY,
-    std::f64::consts::FRAC_PI_2,
-    -std::f64::consts::PI,
-];
-
-const SPECIAL_INTS: [i32; 10] = [0, 1, -1, 2, 3, 4, 5, 6, i32::MAX, i32::MIN];
-
-const SAMPLE_STRINGS: [&[u8]; 12] = [
-    b"",
-    b"0 0; 1 0; 1.5 0.05; 2.5 0.05; 3 0",
-    b"0 0; 1 0.5",
-    b"0 0",
-    b"1 0; 0 0",
-    b"0 0; 1 nan; 2 inf",
-    b"0 0;; ;1",
-    b"%s%n%d%%",
-    b"logEvents",
-    b"logStatusError",
-    b"\xff\xfe\xc3(",
-    b"\xe2\x82",
-];
-
 impl<'a> Driver<'a> {
-    fn byte(&mut self) -> u8 {
-        self.u.arbitrary().unwrap_or(0)
-    }
-
-    fn below(&mut self, n: usize) -> usize {
-        if n <= 1 {
-            return 0;
-        }
-        self.u.int_in_range(0..=n - 1).unwrap_or(0)
-    }
-
-    fn chance(&mut self, percent: u8) -> bool {
-        (self.byte() % 100) < percent
-    }
-
-    fn real(&mut self) -> f64 {
-        match self.byte() % 8 {
-            0..=2 => SPECIAL_REALS[self.below(SPECIAL_REALS.len())],
-            3 => f64::from_bits(self.u.arbitrary().unwrap_or(0)),
-            4 => f64::from(self.u.arbitrary::<i8>().unwrap_or(0)),
-            _ => {
-                let x: i16 = self.u.arbitrary().unwrap_or(0);
-                f64::from(x) / 1000.0
-            }
-        }
-    }
-
-    fn integer(&mut self) -> i32 {
-        if self.chance(70) {
-            SPECIAL_INTS[self.below(SPECIAL_INTS.len())]
-        } else {
-            self.u.arbitrary().unwrap_or(0)
-        }
-    }
-
     fn boolean(&mut self) -> Fmi2Boolean {
-        match self.byte() % 8 {
+        match self.u.byte() % 8 {
             0..=3 => FMI2_FALSE,
             4..=6 => FMI2_TRUE,
-            _ => self.u.arbitrary().unwrap_or(2),
+            _ => self.u.any(),
         }
-    }
-
-    /// Bytes of a C string (no NUL): samples, random bytes (often invalid UTF-8).
-    fn string(&mut self) -> CString {
-        let bytes: Vec<u8> = if self.chance(50) {
-            SAMPLE_STRINGS[self.below(SAMPLE_STRINGS.len())].to_vec()
-        } else {
-            let n = self.below(40);
-            (0..n).map(|_| self.byte()).collect()
-        };
-        let bytes: Vec<u8> = bytes.into_iter().filter(|&b| b != 0).collect();
-        CString::new(bytes).unwrap()
     }
 
     fn vr_of(&mut self, known: &[u32]) -> u32 {
-        match self.byte() % 16 {
-            0 => self.fmu.max_vr + 1 + self.below(4) as u32,
-            1 => u32::MAX - self.below(2) as u32,
-            2 => self.u.arbitrary().unwrap_or(0),
-            3 => self.below(self.fmu.max_vr as usize + 1) as u32,
-            _ if known.is_empty() => self.below(self.fmu.max_vr as usize + 1) as u32,
-            _ => known[self.below(known.len())],
+        match self.u.byte() % 16 {
+            0 => self.fmu.max_vr + 1 + self.u.below(4) as u32,
+            1 => u32::MAX - self.u.below(2) as u32,
+            2 => self.u.any(),
+            3 => self.u.below(self.fmu.max_vr as usize + 1) as u32,
+            _ if known.is_empty() => self.u.below(self.fmu.max_vr as usize + 1) as u32,
+            _ => known[self.u.below(known.len())],
         }
     }
 
     /// A value-reference array (exactly `n` long) or None for NULL.
     fn vrs(&mut self, known: &[u32], n: usize) -> Option<Box<[u32]>> {
-        if self.chance(4) {
+        if self.u.chance(4) {
             return None;
         }
         Some((0..n).map(|_| self.vr_of(known)).collect())
     }
 
-    /// How many values a get/set call announces.
-    fn count(&mut self) -> usize {
-        match self.byte() % 8 {
-            0 => 0,
-            1..=5 => 1 + self.below(3),
-            _ => self.below(12),
-        }
-    }
-
-    fn slot(&mut self) -> usize {
-        self.below(SLOTS)
-    }
-
     /// The component of a slot: NULL now and then, or when the slot is empty.
     fn component(&mut self) -> (usize, Fmi2Component) {
-        let i = self.slot();
-        let null = self.chance(2);
+        let i = self.u.slot();
+        let null = self.u.chance(2);
         let c = match &self.slots[i] {
             Some(inst) if !null => inst.c,
             _ => std::ptr::null_mut(),
@@ -649,64 +546,34 @@ impl<'a> Driver<'a> {
         (i, c)
     }
 
-    fn remember_state(&mut self, s: Fmi2FmuState) {
-        if s.is_null() || self.states.contains(&s) {
-            return;
-        }
-        if self.states.len() >= MAX_STATES {
-            self.states.remove(0);
-        }
-        self.states.push(s);
-    }
-
-    /// A state pointer to pass: a remembered one (maybe freed or foreign), NULL, or junk.
-    fn state(&mut self) -> Fmi2FmuState {
-        match self.byte() % 16 {
-            0 => std::ptr::null_mut(),
-            1 => 0x10 as Fmi2FmuState,
-            _ if self.states.is_empty() => std::ptr::null_mut(),
-            _ => {
-                let k = self.below(self.states.len());
-                self.states[k]
-            }
-        }
-    }
-
-    fn remember_blob(&mut self, b: Vec<u8>) {
-        if self.blobs.len() >= MAX_BLOBS {
-            self.blobs.remove(0);
-        }
-        self.blobs.push(b);
-    }
-
     fn instantiate(&mut self) {
         let Some(i) = (0..SLOTS).find(|&i| self.slots[i].is_none()) else {
             return;
         };
-        let name = match self.byte() % 8 {
+        let name = match self.u.byte() % 8 {
             0 => None,
-            1 | 2 => Some(self.string()),
+            1 | 2 => Some(self.u.string()),
             _ => Some(CString::new(format!("inst{i}")).unwrap()),
         };
-        let ty = match self.byte() % 10 {
-            0 => self.integer(),
+        let ty = match self.u.byte() % 10 {
+            0 => self.u.int32(),
             1..=4 if self.me.is_some() => 0,
             _ => 1,
         };
-        let guid = match self.byte() % 16 {
+        let guid = match self.u.byte() % 16 {
             0 => None,
-            1 => Some(self.string()),
+            1 => Some(self.u.string()),
             2 => {
                 let mut g = self.fmu.guid.as_bytes().to_vec();
-                let k = self.below(g.len());
+                let k = self.u.below(g.len());
                 g[k] = g[k].wrapping_add(1).max(1);
                 Some(CString::new(g).unwrap())
             }
             _ => Some(self.fmu.guid.clone()),
         };
-        let resources = match self.byte() % 4 {
+        let resources = match self.u.byte() % 4 {
             0 => None,
-            1 => Some(self.string()),
+            1 => Some(self.u.string()),
             _ => Some(c"file:///tmp/resources".to_owned()),
         };
         let env = Box::new(Env { magic: ENV_MAGIC });
@@ -717,7 +584,7 @@ impl<'a> Driver<'a> {
             step_finished: None,
             component_environment: &*env as *const Env as *mut c_void,
         };
-        let which = self.byte() % 32;
+        let which = self.u.byte() % 32;
         if which == 0 {
             callbacks.logger = None;
         }
@@ -729,7 +596,7 @@ impl<'a> Driver<'a> {
         };
         let visible = self.boolean();
         let logging_on = self.boolean();
-        CALLS.fetch_add(1, Ordering::Relaxed);
+        STATS.call(1);
         // SAFETY: NULL or valid strings and callbacks; the environment outlives the instance.
         let c = unsafe {
             abi::fmi2Instantiate(
@@ -762,7 +629,7 @@ impl<'a> Driver<'a> {
 
     fn free(&mut self, i: usize) {
         if let Some(inst) = self.slots[i].take() {
-            CALLS.fetch_add(1, Ordering::Relaxed);
+            STATS.call(1);
             // SAFETY: a live component, freed once.
             unsafe { abi::fmi2FreeInstance(inst.c) };
         }
@@ -770,21 +637,25 @@ impl<'a> Driver<'a> {
 
     fn setup(&mut self, i: usize, c: Fmi2Component, good: bool) {
         let (tol_defined, tol, start, stop_defined, stop) = if good {
-            let start = if self.chance(80) { 0.0 } else { self.real() };
+            let start = if self.u.chance(80) {
+                0.0
+            } else {
+                self.u.real()
+            };
             (
                 self.boolean(),
                 1e-6,
                 start,
                 self.boolean(),
-                start + 1.0 + self.below(100) as f64,
+                start + 1.0 + self.u.below(100) as f64,
             )
         } else {
             (
                 self.boolean(),
-                self.real(),
-                self.real(),
+                self.u.real(),
+                self.u.real(),
                 self.boolean(),
-                self.real(),
+                self.u.real(),
             )
         };
         let s = fmi!(fmi2SetupExperiment(
@@ -805,14 +676,14 @@ impl<'a> Driver<'a> {
     fn do_step(&mut self, i: usize, c: Fmi2Component) {
         let current = self.slots[i].as_ref().map_or(0.0, |s| s.t);
         // A zero byte (also what an exhausted input gives) picks the common case.
-        let t = match self.byte() % 10 {
-            9 => self.real(),
+        let t = match self.u.byte() % 10 {
+            9 => self.u.real(),
             8 => current + 1e-9,
             _ => current,
         };
-        let h = match self.byte() % 10 {
-            9 => self.real(),
-            8 => f64::from(self.byte()) * 1e-3 + 1e-4,
+        let h = match self.u.byte() % 10 {
+            9 => self.u.real(),
+            8 => f64::from(self.u.byte()) * 1e-3 + 1e-4,
             7 => 0.001,
             5 | 6 => 0.02,
             _ => 0.01,
@@ -827,7 +698,7 @@ impl<'a> Driver<'a> {
 
     fn get_values(&mut self, kind: u8) {
         let (_, c) = self.component();
-        let n = self.count();
+        let n = self.u.count();
         let fmu = self.fmu;
         let known: &[u32] = match kind {
             0 => &fmu.real,
@@ -837,7 +708,7 @@ impl<'a> Driver<'a> {
         };
         let vrs = self.vrs(known, n);
         let vr_ptr = vrs.as_ref().map_or(std::ptr::null(), |v| v.as_ptr());
-        let null_out = self.chance(4);
+        let null_out = self.u.chance(4);
         match kind {
             0 => {
                 let mut out = vec![0.0f64; n].into_boxed_slice();
@@ -893,7 +764,7 @@ impl<'a> Driver<'a> {
 
     fn set_values(&mut self, kind: u8) {
         let (_, c) = self.component();
-        let n = self.count();
+        let n = self.u.count();
         let fmu = self.fmu;
         let known: &[u32] = match kind {
             0 => &fmu.real,
@@ -903,10 +774,10 @@ impl<'a> Driver<'a> {
         };
         let vrs = self.vrs(known, n);
         let vr_ptr = vrs.as_ref().map_or(std::ptr::null(), |v| v.as_ptr());
-        let null_in = self.chance(4);
+        let null_in = self.u.chance(4);
         match kind {
             0 => {
-                let v: Box<[f64]> = (0..n).map(|_| self.real()).collect();
+                let v: Box<[f64]> = (0..n).map(|_| self.u.real()).collect();
                 let p = if null_in {
                     std::ptr::null()
                 } else {
@@ -915,7 +786,7 @@ impl<'a> Driver<'a> {
                 fmi!(fmi2SetReal(c, vr_ptr, n, p));
             }
             1 => {
-                let v: Box<[i32]> = (0..n).map(|_| self.integer()).collect();
+                let v: Box<[i32]> = (0..n).map(|_| self.u.int32()).collect();
                 let p = if null_in {
                     std::ptr::null()
                 } else {
@@ -934,7 +805,7 @@ impl<'a> Driver<'a> {
             }
             _ => {
                 let strings: Vec<Option<CString>> = (0..n)
-                    .map(|_| (!self.chance(5)).then(|| self.string()))
+                    .map(|_| (!self.u.chance(5)).then(|| self.u.string()))
                     .collect();
                 let v: Box<[Fmi2String]> = strings
                     .iter()
@@ -952,21 +823,21 @@ impl<'a> Driver<'a> {
 
     fn set_debug_logging(&mut self) {
         let (_, c) = self.component();
-        let n = self.below(6);
+        let n = self.u.below(6);
         let names: Vec<CString> = (0..n)
             .map(|_| {
-                if self.chance(70) {
-                    CString::new(CATEGORIES[self.below(4)]).unwrap()
+                if self.u.chance(70) {
+                    CString::new(CATEGORIES[self.u.below(4)]).unwrap()
                 } else {
-                    self.string()
+                    self.u.string()
                 }
             })
             .collect();
         let mut ptrs: Box<[Fmi2String]> = names.iter().map(|s| s.as_ptr()).collect();
-        if n > 0 && self.chance(5) {
-            ptrs[self.below(n)] = std::ptr::null();
+        if n > 0 && self.u.chance(5) {
+            ptrs[self.u.below(n)] = std::ptr::null();
         }
-        let p = if self.chance(5) {
+        let p = if self.u.chance(5) {
             std::ptr::null()
         } else {
             ptrs.as_ptr()
@@ -976,12 +847,12 @@ impl<'a> Driver<'a> {
 
     fn get_fmu_state(&mut self) {
         let (_, c) = self.component();
-        let mut slot: Fmi2FmuState = if self.chance(30) {
-            self.state()
+        let mut slot: Fmi2FmuState = if self.u.chance(30) {
+            self.states.pick(&mut self.u)
         } else {
             std::ptr::null_mut()
         };
-        let p = if self.chance(3) {
+        let p = if self.u.chance(3) {
             std::ptr::null_mut()
         } else {
             &mut slot as *mut Fmi2FmuState
@@ -989,14 +860,14 @@ impl<'a> Driver<'a> {
         let s = fmi!(fmi2GetFMUstate(c, p));
         if s == 0 {
             assert!(!slot.is_null(), "fmi2GetFMUstate: OK but no state");
-            self.remember_state(slot);
+            self.states.remember(slot);
         }
     }
 
     fn free_fmu_state(&mut self) {
         let (_, c) = self.component();
-        let mut slot = self.state();
-        let p = if self.chance(5) {
+        let mut slot = self.states.pick(&mut self.u);
+        let p = if self.u.chance(5) {
             std::ptr::null_mut()
         } else {
             &mut slot as *mut Fmi2FmuState
@@ -1013,9 +884,9 @@ impl<'a> Driver<'a> {
     /// Serializes a state into a buffer of the announced, a smaller or a larger size.
     fn serialize(&mut self) {
         let (_, c) = self.component();
-        let state = self.state();
+        let state = self.states.pick(&mut self.u);
         let mut size = 0usize;
-        let size_ptr = if self.chance(4) {
+        let size_ptr = if self.u.chance(4) {
             std::ptr::null_mut()
         } else {
             &mut size as *mut usize
@@ -1024,17 +895,17 @@ impl<'a> Driver<'a> {
         if s == 0 {
             assert!(size > 0, "fmi2SerializedFMUstateSize: OK with size 0");
         }
-        let announced = if s == 0 { size } else { self.below(300) };
-        let len = match self.byte() % 8 {
-            0 => announced.saturating_sub(1 + self.below(16)),
-            1 => announced + self.below(16),
-            2 => self.below(64),
+        let announced = if s == 0 { size } else { self.u.below(300) };
+        let len = match self.u.byte() % 8 {
+            0 => announced.saturating_sub(1 + self.u.below(16)),
+            1 => announced + self.u.below(16),
+            2 => self.u.below(64),
             _ => announced,
         };
         let mut buf = vec![0u8; len].into_boxed_slice();
-        let pass = if len > 0 { self.below(len + 1) } else { 0 };
-        let pass = if self.chance(70) { len } else { pass };
-        let p = if self.chance(4) {
+        let pass = if len > 0 { self.u.below(len + 1) } else { 0 };
+        let pass = if self.u.chance(70) { len } else { pass };
+        let p = if self.u.chance(4) {
             std::ptr::null_mut()
         } else {
             buf.as_mut_ptr().cast::<Fmi2Byte>()
@@ -1043,7 +914,7 @@ impl<'a> Driver<'a> {
         if s2 == 0 && !p.is_null() && s == 0 && pass >= size {
             let bytes = buf[..size].to_vec();
             self.roundtrip(c, &bytes);
-            self.remember_blob(bytes);
+            self.blobs.remember(bytes);
         }
     }
 
@@ -1068,119 +939,32 @@ impl<'a> Driver<'a> {
             size
         ));
         assert_eq!(again, bytes, "serialize . deserialize is not the identity");
-        if self.chance(50) {
+        if self.u.chance(50) {
             fmi!(fmi2FreeFMUstate(c, &mut state));
         } else {
-            self.remember_state(state);
+            self.states.remember(state);
         }
-    }
-
-    /// Bytes to deserialize: a remembered blob mutated, its payload mutated and sealed
-    /// again with a valid checksum (to get past the envelope), or random bytes.
-    fn blob(&mut self) -> Vec<u8> {
-        let base = if self.blobs.is_empty() || self.chance(10) {
-            let n = self.below(200);
-            (0..n).map(|_| self.byte()).collect()
-        } else {
-            let k = self.below(self.blobs.len());
-            self.blobs[k].clone()
-        };
-        match self.byte() % 6 {
-            0 => base,
-            1 => {
-                let mut b = base;
-                for _ in 0..=self.below(4) {
-                    if !b.is_empty() {
-                        let k = self.below(b.len());
-                        b[k] ^= 1 << (self.byte() % 8);
-                    }
-                }
-                b
-            }
-            2 => {
-                let mut b = base;
-                b.truncate(self.below(b.len() + 1));
-                b
-            }
-            _ => self.reseal(base),
-        }
-    }
-
-    /// Splits a serialized state (magic 8, format u32, guid str, payload bytes, checksum
-    /// u64), mutates the payload and writes a valid envelope around it.
-    fn reseal(&mut self, b: Vec<u8>) -> Vec<u8> {
-        let le = |s: &[u8]| u64::from_le_bytes(s.try_into().unwrap()) as usize;
-        let head = 8 + 4;
-        let (prefix, mut payload) = if b.len() >= head + 8 {
-            let glen = le(&b[head..head + 8]);
-            let pstart = head + 8 + glen.min(b.len());
-            if b.len() >= pstart + 8 {
-                let plen = le(&b[pstart..pstart + 8]).min(b.len() - pstart - 8);
-                (
-                    b[..pstart].to_vec(),
-                    b[pstart + 8..pstart + 8 + plen].to_vec(),
-                )
-            } else {
-                (b.clone(), Vec::new())
-            }
-        } else {
-            (b.clone(), Vec::new())
-        };
-        for _ in 0..=self.below(4) {
-            match self.byte() % 6 {
-                0 if !payload.is_empty() => {
-                    let k = self.below(payload.len());
-                    payload[k] = self.byte();
-                }
-                1 => payload.truncate(self.below(payload.len() + 1)),
-                2 => {
-                    let k = self.below(payload.len() + 1);
-                    payload.insert(k, self.byte());
-                }
-                3 if payload.len() >= 8 => {
-                    // A huge count or length.
-                    let k = self.below(payload.len() - 7);
-                    let v: u64 = if self.chance(50) {
-                        u64::MAX - self.below(4) as u64
-                    } else {
-                        1 << (20 + self.below(40))
-                    };
-                    payload[k..k + 8].copy_from_slice(&v.to_le_bytes());
-                }
-                4 if payload.len() >= 8 => {
-                    let k = self.below(payload.len() - 7);
-                    let x = SPECIAL_REALS[self.below(SPECIAL_REALS.len())];
-                    payload[k..k + 8].copy_from_slice(&x.to_le_bytes());
-                }
-                _ => {}
-            }
-        }
-        let mut out = prefix;
-        out.extend_from_slice(&(payload.len() as u64).to_le_bytes());
-        out.extend_from_slice(&payload);
-        out.extend_from_slice(&fnv1a(FNV_OFFSET, &payload).to_le_bytes());
-        out
     }
 
     fn deserialize(&mut self) {
         let (_, c) = self.component();
-        let bytes = self.blob().into_boxed_slice();
-        let pass = if self.chance(90) {
+        let bytes = self.blobs.pick(&mut self.u).into_boxed_slice();
+        let pass = if self.u.chance(90) {
             bytes.len()
         } else {
-            self.below(bytes.len() + 1)
+            self.u.below(bytes.len() + 1)
         };
-        let p = if self.chance(3) {
+        let p = if self.u.chance(3) {
             std::ptr::null()
         } else {
             bytes.as_ptr().cast::<Fmi2Byte>()
         };
-        let mut state: Fmi2FmuState = if self.chance(20) {
-            self.state()
+        let mut state: Fmi2FmuState = if self.u.chance(20) {
+            self.states.pick(&mut self.u)
         } else {
             std::ptr::null_mut()
         };
-        let sp = if self.chance(3) {
+        let sp = if self.u.chance(3) {
             std::ptr::null_mut()
         } else {
             &mut state as *mut Fmi2FmuState
@@ -1188,25 +972,25 @@ impl<'a> Driver<'a> {
         let s = fmi!(fmi2DeSerializeFMUstate(c, p, pass, sp));
         if s == 0 && !sp.is_null() {
             assert!(!state.is_null(), "fmi2DeSerializeFMUstate: OK but no state");
-            self.remember_state(state);
-            if self.chance(50) {
+            self.states.remember(state);
+            if self.u.chance(50) {
                 fmi!(fmi2SetFMUstate(c, state));
             }
         }
     }
 
     fn status_kind(&mut self) -> Fmi2StatusKindRaw {
-        if self.chance(90) {
-            self.below(4) as c_int
+        if self.u.chance(90) {
+            self.u.below(4) as c_int
         } else {
-            self.integer()
+            self.u.int32()
         }
     }
 
     fn get_status(&mut self, which: u8) {
         let (i, c) = self.component();
         let kind = self.status_kind();
-        let null = self.chance(5);
+        let null = self.u.chance(5);
         match which {
             0 => {
                 let mut v: Fmi2StatusRaw = -1;
@@ -1224,7 +1008,7 @@ impl<'a> Driver<'a> {
                 if s == 0
                     && !null
                     && v.is_finite()
-                    && self.chance(50)
+                    && self.u.chance(50)
                     && let Some(inst) = &mut self.slots[i]
                 {
                     inst.t = v;
@@ -1258,14 +1042,14 @@ impl<'a> Driver<'a> {
 
     fn derivatives(&mut self, which: u8) {
         let (_, c) = self.component();
-        let n = self.count();
+        let n = self.u.count();
         let vrs = self.vrs(&self.fmu.real, n);
         let vr = vrs.as_ref().map_or(std::ptr::null(), |v| v.as_ptr());
         let mut values = vec![1.0f64; n].into_boxed_slice();
-        let order: Box<[i32]> = (0..n).map(|_| self.integer()).collect();
+        let order: Box<[i32]> = (0..n).map(|_| self.u.int32()).collect();
         match which {
             0 => {
-                let m = self.count();
+                let m = self.u.count();
                 let known = self.vrs(&self.fmu.real, m);
                 let known_ptr = known.as_ref().map_or(std::ptr::null(), |v| v.as_ptr());
                 let dv_known = vec![1.0f64; m].into_boxed_slice();
@@ -1308,11 +1092,11 @@ impl<'a> Driver<'a> {
         }
         self.setup(i, c, true);
         fmi!(fmi2EnterInitializationMode(c));
-        for _ in 0..self.below(3) {
+        for _ in 0..self.u.below(3) {
             self.set_values(0);
         }
         fmi!(fmi2ExitInitializationMode(c));
-        for _ in 0..self.below(20) {
+        for _ in 0..self.u.below(20) {
             self.set_values(0);
             self.do_step(i, c);
             self.get_values(0);
@@ -1326,30 +1110,46 @@ impl<'a> Driver<'a> {
             return self.good_run();
         };
         let (_, c) = self.component();
-        let right = if which == 4 { self.fmu.indicators } else { self.fmu.states };
-        let n = match self.byte() % 8 {
+        let right = if which == 4 {
+            self.fmu.indicators
+        } else {
+            self.fmu.states
+        };
+        let n = match self.u.byte() % 8 {
             0 => 0,
-            1 => right + 1 + self.below(3),
+            1 => right + 1 + self.u.below(3),
             2 => right.saturating_sub(1),
             _ => right,
         };
-        let null = self.chance(3);
+        let null = self.u.chance(3);
         let mut buffer = vec![0.0f64; n.max(1)];
-        let out = if null { std::ptr::null_mut() } else { buffer.as_mut_ptr() };
-        CALLS.fetch_add(1, Ordering::Relaxed);
+        let out = if null {
+            std::ptr::null_mut()
+        } else {
+            buffer.as_mut_ptr()
+        };
+        STATS.call(1);
         // SAFETY: NULL or a buffer of at least n values; the component is NULL or live.
         let raw = unsafe {
             match which {
                 0 => (me.enter_event_mode)(c),
                 1 => {
                     let mut info = Fmi2EventInfo::default();
-                    let p = if null { std::ptr::null_mut() } else { &mut info as *mut _ };
+                    let p = if null {
+                        std::ptr::null_mut()
+                    } else {
+                        &mut info as *mut _
+                    };
                     (me.new_discrete_states)(c, p)
                 }
                 2 => (me.enter_continuous_time_mode)(c),
                 3 => {
                     let (mut e, mut t) = (0, 0);
-                    let pe = if null { std::ptr::null_mut() } else { &mut e as *mut _ };
+                    let pe = if null {
+                        std::ptr::null_mut()
+                    } else {
+                        &mut e as *mut _
+                    };
                     (me.completed_integrator_step)(c, self.boolean(), pe, &mut t)
                 }
                 4 => (me.get_event_indicators)(c, out, n),
@@ -1357,21 +1157,25 @@ impl<'a> Driver<'a> {
                 6 => {
                     let s = (me.get_continuous_states)(c, out, n);
                     let _ = (me.get_nominals)(c, out, n);
-                    CALLS.fetch_add(1, Ordering::Relaxed);
+                    STATS.call(1);
                     s
                 }
                 _ => {
-                    if self.chance(50) {
-                        (me.set_time)(c, self.real())
+                    if self.u.chance(50) {
+                        (me.set_time)(c, self.u.real())
                     } else {
                         let _ = (me.get_continuous_states)(c, buffer.as_mut_ptr(), n);
                         for x in buffer.iter_mut() {
-                            if self.chance(30) {
-                                *x = self.real();
+                            if self.u.chance(30) {
+                                *x = self.u.real();
                             }
                         }
-                        let p = if null { std::ptr::null() } else { buffer.as_ptr() };
-                        CALLS.fetch_add(1, Ordering::Relaxed);
+                        let p = if null {
+                            std::ptr::null()
+                        } else {
+                            buffer.as_ptr()
+                        };
+                        STATS.call(1);
                         (me.set_continuous_states)(c, p, n)
                     }
                 }
@@ -1400,53 +1204,80 @@ impl<'a> Driver<'a> {
         let mut z = vec![0.0; self.fmu.indicators.max(1)];
         let mut t = self.slots[i].as_ref().map_or(0.0, |s| s.t);
         let mut info = Fmi2EventInfo::default();
-        let h = 1e-3 * (1 + self.below(20)) as f64;
+        let h = 1e-3 * (1 + self.u.below(20)) as f64;
         // SAFETY: buffers of the announced lengths; a live component.
         unsafe {
-            check("fmi2NewDiscreteStates", (me.new_discrete_states)(c, &mut info));
-            check("fmi2EnterContinuousTimeMode", (me.enter_continuous_time_mode)(c));
-            for _ in 0..self.below(30) {
-                check("fmi2GetContinuousStates", (me.get_continuous_states)(c, x.as_mut_ptr(), n));
-                check("fmi2GetDerivatives", (me.get_derivatives)(c, dx.as_mut_ptr(), n));
+            check(
+                "fmi2NewDiscreteStates",
+                (me.new_discrete_states)(c, &mut info),
+            );
+            check(
+                "fmi2EnterContinuousTimeMode",
+                (me.enter_continuous_time_mode)(c),
+            );
+            for _ in 0..self.u.below(30) {
+                check(
+                    "fmi2GetContinuousStates",
+                    (me.get_continuous_states)(c, x.as_mut_ptr(), n),
+                );
+                check(
+                    "fmi2GetDerivatives",
+                    (me.get_derivatives)(c, dx.as_mut_ptr(), n),
+                );
                 for (xi, di) in x.iter_mut().zip(&dx) {
                     *xi += h * di;
                 }
                 t += h;
                 check("fmi2SetTime", (me.set_time)(c, t));
-                check("fmi2SetContinuousStates", (me.set_continuous_states)(c, x.as_ptr(), n));
-                check("fmi2GetEventIndicators", (me.get_event_indicators)(c, z.as_mut_ptr(), self.fmu.indicators));
+                check(
+                    "fmi2SetContinuousStates",
+                    (me.set_continuous_states)(c, x.as_ptr(), n),
+                );
+                check(
+                    "fmi2GetEventIndicators",
+                    (me.get_event_indicators)(c, z.as_mut_ptr(), self.fmu.indicators),
+                );
                 let (mut e, mut term) = (0, 0);
-                check("fmi2CompletedIntegratorStep", (me.completed_integrator_step)(c, 1, &mut e, &mut term));
-                CALLS.fetch_add(6, Ordering::Relaxed);
-                if self.chance(20) {
+                check(
+                    "fmi2CompletedIntegratorStep",
+                    (me.completed_integrator_step)(c, 1, &mut e, &mut term),
+                );
+                STATS.call(6);
+                if self.u.chance(20) {
                     self.derivatives(0);
                 }
-                if self.chance(10) {
+                if self.u.chance(10) {
                     check("fmi2EnterEventMode", (me.enter_event_mode)(c));
-                    check("fmi2NewDiscreteStates", (me.new_discrete_states)(c, &mut info));
+                    check(
+                        "fmi2NewDiscreteStates",
+                        (me.new_discrete_states)(c, &mut info),
+                    );
                     if info.terminate_simulation != 0 {
                         break;
                     }
-                    check("fmi2EnterContinuousTimeMode", (me.enter_continuous_time_mode)(c));
-                    CALLS.fetch_add(3, Ordering::Relaxed);
+                    check(
+                        "fmi2EnterContinuousTimeMode",
+                        (me.enter_continuous_time_mode)(c),
+                    );
+                    STATS.call(3);
                 }
             }
         }
     }
 
     fn op(&mut self) {
-        match self.byte() % 50 {
+        match self.u.byte() % 50 {
             k @ 40..=47 => self.model_exchange(k - 40),
             48 => self.good_model_exchange_run(),
             0 | 1 => self.instantiate(),
             2 => {
-                let i = self.slot();
+                let i = self.u.slot();
                 self.free(i);
             }
             3 => self.set_debug_logging(),
             4 => {
                 let (i, c) = self.component();
-                let good = self.chance(60);
+                let good = self.u.chance(60);
                 self.setup(i, c, good);
             }
             5 => {
@@ -1474,7 +1305,7 @@ impl<'a> Driver<'a> {
             17 => self.get_fmu_state(),
             18 => {
                 let (_, c) = self.component();
-                let s = self.state();
+                let s = self.states.pick(&mut self.u);
                 fmi!(fmi2SetFMUstate(c, s));
             }
             19 => self.free_fmu_state(),
@@ -1491,7 +1322,7 @@ impl<'a> Driver<'a> {
             }
             k @ 32..=36 => self.get_status(k - 32),
             37 => {
-                CALLS.fetch_add(2, Ordering::Relaxed);
+                STATS.call(2);
                 // SAFETY: no arguments; static strings.
                 let (p, v) = unsafe { (abi::fmi2GetTypesPlatform(), abi::fmi2GetVersion()) };
                 // SAFETY: non-NULL static strings (asserted first).
@@ -1504,6 +1335,21 @@ impl<'a> Driver<'a> {
     }
 }
 
+impl<'a> Ops<'a> for Driver<'a> {
+    fn choices(&mut self) -> &mut Choices<'a> {
+        &mut self.u
+    }
+    fn instantiate(&mut self) {
+        Driver::instantiate(self);
+    }
+    fn op(&mut self) {
+        Driver::op(self);
+    }
+    fn free(&mut self, i: usize) {
+        Driver::free(self, i);
+    }
+}
+
 /// Runs one fuzz input (a Co-Simulation-only FMU).
 pub fn run(data: &[u8]) {
     run_with(data, None)
@@ -1512,26 +1358,14 @@ pub fn run(data: &[u8]) {
 /// Runs one fuzz input, with the FMU's Model Exchange functions if it has them.
 pub fn run_with(data: &[u8], me: Option<&'static MeFunctions>) {
     let fmu = fmu();
-    INPUTS.fetch_add(1, Ordering::Relaxed);
+    STATS.inputs.fetch_add(1, Ordering::Relaxed);
     let mut d = Driver {
-        u: Unstructured::new(data),
+        u: Choices::new(data),
         fmu,
         me,
         slots: [const { None }; SLOTS],
-        states: Vec::new(),
-        blobs: Vec::new(),
+        states: States::default(),
+        blobs: Blobs::default(),
     };
-    // Most inputs start with a working instance.
-    if d.chance(80) {
-        d.instantiate();
-    }
-    for _ in 0..MAX_OPS {
-        if d.u.is_empty() {
-            break;
-        }
-        d.op();
-    }
-    for i in 0..SLOTS {
-        d.free(i);
-    }
+    drive(&mut d);
 }

@@ -707,26 +707,32 @@ pub fn message_made_outside(source: &str) -> Option<&'static str> {
         .find(|pattern| code.contains(pattern))
 }
 
+/// Panics naming the first of `sources` (name, text) that makes an error message itself:
+/// the check each crate of the export layer runs on its own files.
+#[doc(hidden)]
+pub fn assert_messages_made_here(sources: &[(&str, &str)]) {
+    for (name, text) in sources {
+        if let Some(pattern) = message_made_outside(text) {
+            panic!(
+                "{name} makes an error message itself (`{pattern}`): add it to twr_fmi_core::errors"
+            );
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     /// No other source file of the crate formats an error message: they all come from
     /// this module, which the documentation lists.
     #[test]
     fn every_error_message_is_made_in_this_module() {
-        let sources = [
+        super::assert_messages_made_here(&[
             ("component.rs", include_str!("component.rs")),
             ("instance.rs", include_str!("instance.rs")),
             ("logger.rs", include_str!("logger.rs")),
             ("values.rs", include_str!("values.rs")),
             ("state.rs", include_str!("state.rs")),
-        ];
-        for (name, text) in sources {
-            assert_eq!(
-                super::message_made_outside(text),
-                None,
-                "{name} makes an error message itself: add it to errors.rs"
-            );
-        }
+        ]);
     }
 
     /// The check sees a message built in place.

@@ -6,7 +6,7 @@
 use crate::categories::CATEGORIES;
 use crate::model::Model;
 use crate::units::unit_named;
-use crate::variable::{Enumeration, VarType, Variable};
+use crate::variable::{Causality, Enumeration, Start, VarType, Variable};
 use quick_xml::Writer;
 use quick_xml::events::{BytesDecl, BytesEnd, BytesStart, Event};
 
@@ -193,4 +193,110 @@ pub fn root_attributes<M: Model>(tool: &str) -> Vec<(&'static str, String)> {
         ("license", env!("CARGO_PKG_LICENSE").to_owned()),
         ("variableNamingConvention", "flat".to_owned()),
     ]
+}
+
+/// The attributes both standards give a variable's own element (`<ScalarVariable>` in
+/// FMI 2.0, the typed element in FMI 3.0): name, value reference, description, causality,
+/// variability and, whenever the standard allows it, `initial` (so readers need no
+/// defaults).
+pub fn variable_attributes(v: &Variable) -> Vec<(&'static str, String)> {
+    let mut attrs = vec![
+        ("name", v.name.to_owned()),
+        ("valueReference", v.vr.to_string()),
+        ("description", v.description.to_owned()),
+        ("causality", v.causality.as_str().to_owned()),
+        ("variability", v.variability.as_str().to_owned()),
+    ];
+    if !matches!(v.causality, Causality::Input) {
+        attrs.push(("initial", v.initial.as_str().to_owned()));
+    }
+    attrs
+}
+
+/// The type attributes of a variable (quantity, unit, displayUnit, min, max, derivative,
+/// declaredType), appended to `attrs`, and its type's element name under `names` (FMI
+/// 2.0 Real/Integer, FMI 3.0 Float64/Int32). `derivative` names a state as the standard
+/// refers to it (its index, its value reference).
+pub fn type_attributes(
+    v: &Variable,
+    names: TypeNames,
+    derivative: &dyn Fn(&str) -> String,
+    attrs: &mut Vec<(&'static str, String)>,
+) -> &'static str {
+    match v.ty {
+        VarType::Real { unit, min, max } => {
+            if !unit.is_empty() {
+                let known = unit_named(unit).unwrap_or_else(|| panic!("unknown unit `{unit}`"));
+                if let Some(q) = known.quantity {
+                    attrs.push(("quantity", q.to_owned()));
+                }
+                attrs.push(("unit", unit.to_owned()));
+                if let Some((display, _)) = known.display {
+                    attrs.push(("displayUnit", display.to_owned()));
+                }
+            }
+            if let Some(m) = min {
+                attrs.push(("min", real(m)));
+            }
+            if let Some(m) = max {
+                attrs.push(("max", real(m)));
+            }
+            if let Some(state) = v.derivative_of {
+                attrs.push(("derivative", derivative(state)));
+            }
+            names.real
+        }
+        VarType::Integer { min, max } => {
+            if let Some(m) = min {
+                attrs.push(("min", m.to_string()));
+            }
+            if let Some(m) = max {
+                attrs.push(("max", m.to_string()));
+            }
+            names.integer
+        }
+        VarType::Boolean => "Boolean",
+        VarType::String => "String",
+        VarType::Enumeration(e) => {
+            attrs.push(("declaredType", e.name.to_owned()));
+            "Enumeration"
+        }
+    }
+}
+
+/// A standard's element names of the Real and Integer types.
+#[derive(Clone, Copy, Debug)]
+pub struct TypeNames {
+    /// "Real" (FMI 2.0), "Float64" (FMI 3.0).
+    pub real: &'static str,
+    /// "Integer" (FMI 2.0), "Int32" (FMI 3.0).
+    pub integer: &'static str,
+}
+
+/// A variable's start value as the XML writes it.
+pub fn start_text(v: &Variable) -> Option<String> {
+    v.start.map(|s| match s {
+        Start::Real(x) => real(x),
+        Start::Integer(i) => i.to_string(),
+        Start::Boolean(b) => b.to_string(),
+        Start::String(s) => s.to_owned(),
+    })
+}
+
+/// `attrs` as the writer takes them.
+pub fn borrowed<'a>(attrs: &'a [(&'static str, String)]) -> Vec<(&'static str, &'a str)> {
+    attrs.iter().map(|(k, v)| (*k, v.as_str())).collect()
+}
+
+/// The `<Item>`s of an enumeration type (values from 1, in order).
+pub fn enumeration_items(w: &mut Out, e: &Enumeration) {
+    for (i, (name, description)) in e.items.iter().enumerate() {
+        let value = (i + 1).to_string();
+        let attrs = [
+            ("name", *name),
+            ("value", value.as_str()),
+            ("description", *description),
+        ];
+        empty(w, "Item", &attrs);
+    }
 }

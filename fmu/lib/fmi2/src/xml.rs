@@ -2,12 +2,12 @@
 //! both standards share are the core's [`twr_fmi_core::xml`]).
 
 use twr_fmi_core::model::Model;
-use twr_fmi_core::units::unit_named;
-use twr_fmi_core::variable::{Causality, Initial, Start, VarType, Variable};
+use twr_fmi_core::variable::{Causality, Initial, Variable};
 use twr_fmi_core::xml::{
-    Out, close, co_simulation_capabilities, document, empty, enumerations,
-    log_categories_and_default_experiment, model_exchange_capabilities, open, real,
-    root_attributes, unit_definitions, units,
+    Out, TypeNames, borrowed, close, co_simulation_capabilities, document, empty,
+    enumeration_items, enumerations, log_categories_and_default_experiment,
+    model_exchange_capabilities, open, root_attributes, start_text, type_attributes,
+    unit_definitions, units, variable_attributes,
 };
 
 /// The complete `modelDescription.xml` of model `M`. Panics on a table that cannot be
@@ -60,18 +60,7 @@ fn write<M: Model>(guid: &str) -> String {
         for e in enums {
             open(&mut w, "SimpleType", &[("name", e.name)]);
             open(&mut w, "Enumeration", &[]);
-            for (i, (name, description)) in e.items.iter().enumerate() {
-                let value = (i + 1).to_string();
-                empty(
-                    &mut w,
-                    "Item",
-                    &[
-                        ("name", name),
-                        ("value", &value),
-                        ("description", description),
-                    ],
-                );
-            }
+            enumeration_items(&mut w, e);
             close(&mut w, "Enumeration");
             close(&mut w, "SimpleType");
         }
@@ -90,71 +79,20 @@ fn write<M: Model>(guid: &str) -> String {
     };
     open(&mut w, "ModelVariables", &[]);
     for v in variables {
-        let vr = v.vr.to_string();
-        let mut attrs = vec![
-            ("name", v.name),
-            ("valueReference", vr.as_str()),
-            ("description", v.description),
-            ("causality", v.causality.as_str()),
-            ("variability", v.variability.as_str()),
-        ];
-        // `initial` is given whenever the standard allows it, so readers need no defaults.
-        if !matches!(v.causality, Causality::Input) {
-            attrs.push(("initial", v.initial.as_str()));
-        }
-        open(&mut w, "ScalarVariable", &attrs);
-        let start = v.start.map(|s| match s {
-            Start::Real(x) => real(x),
-            Start::Integer(i) => i.to_string(),
-            Start::Boolean(b) => b.to_string(),
-            Start::String(s) => s.to_owned(),
-        });
-        let mut type_attrs: Vec<(&str, String)> = Vec::new();
-        let element = match v.ty {
-            VarType::Real { unit, min, max } => {
-                if !unit.is_empty() {
-                    let known = unit_named(unit).unwrap_or_else(|| panic!("unknown unit `{unit}`"));
-                    if let Some(q) = known.quantity {
-                        type_attrs.push(("quantity", q.to_owned()));
-                    }
-                    type_attrs.push(("unit", unit.to_owned()));
-                    if let Some((display, _)) = known.display {
-                        type_attrs.push(("displayUnit", display.to_owned()));
-                    }
-                }
-                if let Some(m) = min {
-                    type_attrs.push(("min", real(m)));
-                }
-                if let Some(m) = max {
-                    type_attrs.push(("max", real(m)));
-                }
-                if let Some(state) = v.derivative_of {
-                    type_attrs.push(("derivative", index_of(state).to_string()));
-                }
-                "Real"
-            }
-            VarType::Integer { min, max } => {
-                if let Some(m) = min {
-                    type_attrs.push(("min", m.to_string()));
-                }
-                if let Some(m) = max {
-                    type_attrs.push(("max", m.to_string()));
-                }
-                "Integer"
-            }
-            VarType::Boolean => "Boolean",
-            VarType::String => "String",
-            VarType::Enumeration(e) => {
-                type_attrs.push(("declaredType", e.name.to_owned()));
-                "Enumeration"
-            }
+        let attrs = variable_attributes(v);
+        open(&mut w, "ScalarVariable", &borrowed(&attrs));
+        let mut type_attrs = Vec::new();
+        let names = TypeNames {
+            real: "Real",
+            integer: "Integer",
         };
-        if let Some(s) = start {
+        let index = |state: &str| index_of(state).to_string();
+        let element = type_attributes(v, names, &index, &mut type_attrs);
+        if let Some(s) = start_text(v) {
             debug_assert_eq!(v.initial, Initial::Exact);
             type_attrs.push(("start", s));
         }
-        let attrs: Vec<(&str, &str)> = type_attrs.iter().map(|(k, v)| (*k, v.as_str())).collect();
-        empty(&mut w, element, &attrs);
+        empty(&mut w, element, &borrowed(&type_attrs));
         close(&mut w, "ScalarVariable");
     }
     close(&mut w, "ModelVariables");

@@ -35,18 +35,11 @@ mod tests {
     /// errors module, which the documentation lists.
     #[test]
     fn every_error_message_is_made_in_the_core() {
-        let sources = [
+        twr_fmi_core::errors::assert_messages_made_here(&[
             ("ffi.rs", include_str!("ffi.rs")),
             ("export.rs", include_str!("export.rs")),
             ("state_machine.rs", include_str!("state_machine.rs")),
             ("xml.rs", include_str!("xml.rs")),
-        ];
-        for (name, text) in sources {
-            assert_eq!(
-                twr_fmi_core::errors::message_made_outside(text),
-                None,
-                "{name} makes an error message itself: add it to twr_fmi_core::errors"
-            );
-        }
+        ]);
     }
 }

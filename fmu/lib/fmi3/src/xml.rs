@@ -13,11 +13,11 @@
 //! - the `instantiationToken` is a hash of this description, as the 2.0 guid is of that one.
 
 use twr_fmi_core::Model;
-use twr_fmi_core::units::unit_named;
-use twr_fmi_core::variable::{Causality, Initial, Start, VarType, Variable};
+use twr_fmi_core::variable::{Causality, Initial, Variable};
 use twr_fmi_core::xml::{
-    Out, close, document, empty, enumerations, log_categories_and_default_experiment, open, real,
-    root_attributes, unit_definitions, units,
+    Out, TypeNames, borrowed, close, document, empty, enumeration_items, enumerations,
+    log_categories_and_default_experiment, open, root_attributes, start_text, type_attributes,
+    unit_definitions, units, variable_attributes,
 };
 
 /// The value reference of the independent variable `time`: the first after the table.
@@ -136,18 +136,7 @@ fn write<M: Model>(token: &str) -> String {
         open(&mut w, "TypeDefinitions", &[]);
         for e in enums {
             open(&mut w, "EnumerationType", &[("name", e.name)]);
-            for (i, (name, description)) in e.items.iter().enumerate() {
-                let value = (i + 1).to_string();
-                empty(
-                    &mut w,
-                    "Item",
-                    &[
-                        ("name", name),
-                        ("value", &value),
-                        ("description", description),
-                    ],
-                );
-            }
+            enumeration_items(&mut w, e);
             close(&mut w, "EnumerationType");
         }
         close(&mut w, "TypeDefinitions");
@@ -240,65 +229,15 @@ fn write<M: Model>(token: &str) -> String {
 
 /// One `<Float64>`, `<Int32>`, `<Boolean>`, `<String>` or `<Enumeration>` of the table.
 fn variable(w: &mut Out, v: &Variable, vr_of: &dyn Fn(&str) -> String) {
-    let vr = v.vr.to_string();
-    let mut attrs: Vec<(&str, String)> = vec![
-        ("name", v.name.to_owned()),
-        ("valueReference", vr),
-        ("description", v.description.to_owned()),
-        ("causality", v.causality.as_str().to_owned()),
-        ("variability", v.variability.as_str().to_owned()),
-    ];
-    // `initial` is given whenever the standard allows it, so readers need no defaults.
-    if !matches!(v.causality, Causality::Input) {
-        attrs.push(("initial", v.initial.as_str().to_owned()));
-    }
-    let start = v.start.map(|s| match s {
-        Start::Real(x) => real(x),
-        Start::Integer(i) => i.to_string(),
-        Start::Boolean(b) => b.to_string(),
-        Start::String(s) => s.to_owned(),
-    });
-    let element = match v.ty {
-        VarType::Real { unit, min, max } => {
-            if !unit.is_empty() {
-                let known = unit_named(unit).unwrap_or_else(|| panic!("unknown unit `{unit}`"));
-                if let Some(q) = known.quantity {
-                    attrs.push(("quantity", q.to_owned()));
-                }
-                attrs.push(("unit", unit.to_owned()));
-                if let Some((display, _)) = known.display {
-                    attrs.push(("displayUnit", display.to_owned()));
-                }
-            }
-            if let Some(m) = min {
-                attrs.push(("min", real(m)));
-            }
-            if let Some(m) = max {
-                attrs.push(("max", real(m)));
-            }
-            if let Some(state) = v.derivative_of {
-                attrs.push(("derivative", vr_of(state)));
-            }
-            "Float64"
-        }
-        VarType::Integer { min, max } => {
-            if let Some(m) = min {
-                attrs.push(("min", m.to_string()));
-            }
-            if let Some(m) = max {
-                attrs.push(("max", m.to_string()));
-            }
-            "Int32"
-        }
-        VarType::Boolean => "Boolean",
-        VarType::String => "String",
-        VarType::Enumeration(e) => {
-            attrs.push(("declaredType", e.name.to_owned()));
-            "Enumeration"
-        }
+    let mut attrs = variable_attributes(v);
+    let start = start_text(v);
+    let names = TypeNames {
+        real: "Float64",
+        integer: "Int32",
     };
+    let element = type_attributes(v, names, vr_of, &mut attrs);
     if element == "String" {
-        let attrs: Vec<(&str, &str)> = attrs.iter().map(|(k, v)| (*k, v.as_str())).collect();
+        let attrs = borrowed(&attrs);
         match start {
             Some(s) => {
                 open(w, element, &attrs);
@@ -312,6 +251,5 @@ fn variable(w: &mut Out, v: &Variable, vr_of: &dyn Fn(&str) -> String) {
     if let Some(s) = start {
         attrs.push(("start", s));
     }
-    let attrs: Vec<(&str, &str)> = attrs.iter().map(|(k, v)| (*k, v.as_str())).collect();
-    empty(w, element, &attrs);
+    empty(w, element, &borrowed(&attrs));
 }
