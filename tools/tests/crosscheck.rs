@@ -203,7 +203,7 @@ fn the_reference_is_reproduced_from_the_written_files() {
         let run = twr_cosim::simulate(&opened, &options).unwrap();
         assert_eq!(run.ended, EndReason::StopTime, "{}", e.model_name);
         let (header, rows) = read_csv(&file(e, "_ref.csv"));
-        assert_eq!(run.rows.len(), rows.len());
+        assert_eq!(run.len(), rows.len());
         for (c, name) in header.iter().enumerate() {
             let column = run.column(name).unwrap();
             for (i, row) in rows.iter().enumerate() {

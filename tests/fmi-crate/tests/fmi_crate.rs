@@ -117,7 +117,7 @@ fn the_fmi_crate_and_our_loader_agree_on_the_bump_run() {
     };
     let ours = twr_cosim::simulate(&opened, &options).unwrap();
     assert_eq!(ours.ended, EndReason::StopTime);
-    assert_eq!(ours.rows.len(), reference.len());
+    assert_eq!(ours.len(), reference.len());
 
     let columns = ["time", "x", "theta", "E"].map(|name| ours.column(name).unwrap());
     let mut worst = 0.0f64;

@@ -32,8 +32,8 @@ fn open(id: &str, version: u8) -> OpenedFmu {
 fn assert_bit_identical(a: &Trajectory, b: &Trajectory, what: &str) {
     assert_eq!(a.names, b.names, "{what}");
     assert_eq!(a.ended, b.ended, "{what}");
-    assert_eq!(a.rows.len(), b.rows.len(), "{what}");
-    for (k, (ra, rb)) in a.rows.iter().zip(&b.rows).enumerate() {
+    assert_eq!(a.len(), b.len(), "{what}");
+    for (k, (ra, rb)) in a.rows().zip(b.rows()).enumerate() {
         for ((x, y), name) in ra.iter().zip(rb).zip(&a.names) {
             assert_eq!(
                 x.to_bits(),
@@ -68,7 +68,7 @@ fn every_fmu_alone_gives_the_same_trajectory_through_both_standards() {
             );
         }
         assert_bit_identical(&two, &three, id);
-        eprintln!("{id}: {} rows, {:?}: identical", two.rows.len(), two.ended);
+        eprintln!("{id}: {} rows, {:?}: identical", two.len(), two.ended);
     }
 }
 

@@ -53,8 +53,8 @@ fn the_default_experiment_holds_the_upright_equilibrium() {
     assert_eq!(trajectory.ended, EndReason::StopTime);
     // DefaultExperiment: 5 s at 1 ms, doubled (as fmpy) to at most 1000 steps: 8 ms.
     assert_eq!(trajectory.steps(), 625);
-    assert_eq!(trajectory.rows.last().unwrap()[0], 5.0);
-    assert_eq!(trajectory.rows[1][0], 0.008);
+    assert_eq!(trajectory.last_row().unwrap()[0], 5.0);
+    assert_eq!(trajectory.row(1)[0], 0.008);
     let names: Vec<&str> = trajectory.names.iter().map(String::as_str).collect();
     assert_eq!(
         names,
@@ -107,10 +107,10 @@ fn a_fall_ends_with_a_row_at_the_last_successful_time() {
         panic!("ended {:?}", trajectory.ended);
     };
     assert!(time > 0.5 && time < 5.0, "{time}");
-    let last = trajectory.rows.last().unwrap();
+    let last = trajectory.last_row().unwrap();
     assert_eq!(last[0], time);
     assert_eq!(trajectory.column("fallen").unwrap().last(), Some(&1.0));
-    let before = &trajectory.rows[trajectory.rows.len() - 2];
+    let before = &trajectory.row(trajectory.len() - 2);
     assert!(before[0] < time && time - before[0] <= 0.008);
 }
 
@@ -208,7 +208,7 @@ fn the_bump_run_with_an_input_table_matches_a_hand_driven_loop() {
     assert_eq!(trajectory.ended, EndReason::StopTime);
     assert!(trajectory.warnings.is_empty(), "{:?}", trajectory.warnings);
     let expected = hand_driven_bump(&library, &md);
-    assert_eq!(trajectory.rows.len(), expected.len());
+    assert_eq!(trajectory.len(), expected.len());
     let columns = ["time", "x", "theta", "E"].map(|n| trajectory.column(n).unwrap());
     for (i, row) in expected.iter().enumerate() {
         for (c, column) in columns.iter().enumerate() {

@@ -136,12 +136,20 @@ pub fn cosimulate_to(spec: &CosimSpec, sink: &mut dyn RowSink) -> Result<EndReas
         names.extend(r.names[1..].iter().map(|n| format!("{}.{n}", c.name)));
     }
     sink.columns(&names)?;
+    // The recorders read through the master: one fmi2GetReal per component and step
+    // serves the connections and the row.
+    let plans: Vec<_> = recorders
+        .iter()
+        .enumerate()
+        .map(|(i, r)| master.plan_reals(i, r.real_vrs()))
+        .collect();
     let mut row = Vec::with_capacity(width);
-    let mut record = |master: &Master, recorders: &mut [Recorder], t: f64| -> Result<()> {
+    let mut record = |master: &mut Master, recorders: &mut [Recorder], t: f64| -> Result<()> {
         row.clear();
         row.push(t);
         for (i, r) in recorders.iter_mut().enumerate() {
-            r.read_into(master.instance(i), &mut row)?;
+            r.read_reals_with(|_, out| master.read_reals(i, &plans[i], out), &mut row)?;
+            r.read_others(master.instance(i), &mut row)?;
         }
         sink.row(&row)
     };
@@ -151,12 +159,12 @@ pub fn cosimulate_to(spec: &CosimSpec, sink: &mut dyn RowSink) -> Result<EndReas
     for k in 0..=steps {
         let t = spec.start_time + k as f64 * spec.step;
         master.propagate(t)?;
-        record(&master, &mut recorders, t)?;
+        record(&mut master, &mut recorders, t)?;
         if k == steps {
             break;
         }
         if let Some(end) = master.step(t, spec.step)? {
-            record(&master, &mut recorders, end.time)?;
+            record(&mut master, &mut recorders, end.time)?;
             ended = if end.terminated {
                 EndReason::Terminated { time: end.time }
             } else {

@@ -30,12 +30,13 @@
 //!     scheme: Scheme::GaussSeidel,
 //!     wire_by_name: true,
 //! })?;
-//! println!("{} rows, pitch at the end {:?}", run.rows.len(), run.column("plant.theta"));
+//! println!("{} rows, pitch at the end {:?}", run.len(), run.column("plant.theta"));
 //! # anyhow::Ok(())
 //! ```
 
 #![warn(missing_docs)]
 
+pub mod cache;
 pub mod cosim;
 pub mod input;
 pub mod linearize;

@@ -26,6 +26,7 @@ use anyhow::{Context, Result, anyhow, bail};
 use twr_import::model_description::{BaseType, Causality, ModelDescription};
 use twr_import::{InstantiateOptions, OpenedFmu, Slave, StepEnd};
 
+use crate::cache::{Invalidation, ReadPlan, RealCache};
 use crate::signal::Signal;
 use crate::simulate::{
     StartValue, apply_start_values, settable_in_initialization_mode, settable_in_instantiated,
@@ -99,6 +100,8 @@ struct Batch {
     from: BatchSource,
     /// The target's input value references.
     vrs: Vec<u32>,
+    /// What setting them makes stale in the target's cache.
+    invalidates: Invalidation,
 }
 
 enum BatchSource {
@@ -107,6 +110,8 @@ enum BatchSource {
         component: usize,
         vrs: Vec<u32>,
         buffer: Vec<f64>,
+        /// Where they sit in the source's cache.
+        plan: ReadPlan,
     },
     /// One wire of another type.
     Other {
@@ -170,6 +175,7 @@ fn batches(wires: Vec<Wire>) -> Result<(Vec<Batch>, Vec<SignalSlot>)> {
                         component,
                         vrs,
                         buffer,
+                        ..
                     },
                     Source::Output {
                         component: c,
@@ -200,6 +206,7 @@ fn batches(wires: Vec<Wire>) -> Result<(Vec<Batch>, Vec<SignalSlot>)> {
                         component,
                         vrs: vec![vr],
                         buffer: vec![0.0],
+                        plan: ReadPlan::default(),
                     },
                     Source::Output {
                         component,
@@ -216,6 +223,7 @@ fn batches(wires: Vec<Wire>) -> Result<(Vec<Batch>, Vec<SignalSlot>)> {
                     target: w.component,
                     from,
                     vrs: vec![w.vr],
+                    invalidates: Invalidation::default(),
                 });
             }
         }
@@ -336,6 +344,8 @@ pub struct Component<'a> {
     pub fmu: &'a OpenedFmu,
     /// The live instance.
     pub instance: Slave,
+    /// What the master has read of its Real variables since they last changed.
+    reals: RealCache,
 }
 
 /// How a step of the master ended early: a component returned fmi2Discard.
@@ -562,9 +572,10 @@ impl<'a> Master<'a> {
                 name: name.clone(),
                 fmu,
                 instance,
+                reals: RealCache::new(&fmu.model_description),
             });
         }
-        Ok(Master {
+        let mut master = Master {
             components: live,
             batches,
             signal_slots,
@@ -572,7 +583,20 @@ impl<'a> Master<'a> {
             used: false,
             scheme: Scheme::GaussSeidel,
             stepped: false,
-        })
+        };
+        for batch in &mut master.batches {
+            if let BatchSource::Reals {
+                component,
+                vrs,
+                plan,
+                ..
+            } = &mut batch.from
+            {
+                *plan = master.components[*component].reals.plan(vrs);
+            }
+        }
+        master.plan_invalidations();
+        Ok(master)
     }
 
     /// What the wiring does that a user should know: each algebraic loop (a cycle of
@@ -592,9 +616,46 @@ impl<'a> Master<'a> {
         &self.components
     }
 
-    /// The instance of component `i`.
+    /// The instance of component `i`. A caller that sets its inputs or state directly
+    /// calls [`Master::invalidate`] after.
     pub fn instance(&self, i: usize) -> &Slave {
         &self.components[i].instance
+    }
+
+    /// Where the Real variables `vrs` of component `i` are kept, for
+    /// [`Master::read_reals`]: a reader (the recorder) plans what it reads once, before
+    /// the run, and each communication step then reads every planned value of a
+    /// component with one fmi2GetReal.
+    pub fn plan_reals(&mut self, i: usize, vrs: &[u32]) -> ReadPlan {
+        let plan = self.components[i].reals.plan(vrs);
+        self.plan_invalidations();
+        plan
+    }
+
+    /// The values of `plan` (from [`Master::plan_reals`]) of component `i` now: what the
+    /// FMU returns, read again only where an input set or a step since made them stale.
+    pub fn read_reals(&mut self, i: usize, plan: &ReadPlan, out: &mut [f64]) -> Result<()> {
+        let c = &mut self.components[i];
+        c.reals.read(&c.instance, plan, out)
+    }
+
+    /// Forgets what was read of component `i` (its inputs or state were changed through
+    /// [`Master::instance`]).
+    pub fn invalidate(&mut self, i: usize) {
+        self.components[i].reals.clear();
+    }
+
+    /// What each batch's set makes stale, over every entry planned so far.
+    fn plan_invalidations(&mut self) {
+        for batch in &mut self.batches {
+            batch.invalidates = self.components[batch.target].reals.invalidation(&batch.vrs);
+        }
+    }
+
+    fn invalidate_all(&mut self) {
+        for c in &mut self.components {
+            c.reals.clear();
+        }
     }
 
     /// Where the value of the Real output `vr` of component `source` is kept after each
@@ -661,6 +722,7 @@ impl<'a> Master<'a> {
     ) -> Result<()> {
         let reset = std::mem::replace(&mut self.used, true);
         self.stepped = false;
+        self.invalidate_all();
         for batch in &mut self.batches {
             if let BatchSource::Signals { last, .. } = &mut batch.from {
                 *last = None;
@@ -684,7 +746,9 @@ impl<'a> Master<'a> {
 
     /// The last part of [`Master::initialize`]: fmi2ExitInitializationMode of every
     /// component (an error here is the model's: it refuses its parameters).
-    pub fn exit_initialization(&self) -> Result<()> {
+    pub fn exit_initialization(&mut self) -> Result<()> {
+        // The models are built from their parameters now: what was read before is stale.
+        self.invalidate_all();
         for c in &self.components {
             c.instance
                 .exit_initialization_mode()
@@ -696,7 +760,7 @@ impl<'a> Master<'a> {
     /// Sets every connected input from its source at time `t`: in propagation order
     /// (Gauss-Seidel), or all outputs read first and none before the first step (Jacobi).
     pub fn propagate(&mut self, t: f64) -> Result<()> {
-        let live = &self.components;
+        let live = &mut self.components;
         let jacobi = self.scheme == Scheme::Jacobi;
         if jacobi {
             // Phase 1: every output as the last step left it.
@@ -704,9 +768,13 @@ impl<'a> Master<'a> {
                 match &mut batch.from {
                     BatchSource::Reals {
                         component,
-                        vrs,
                         buffer,
-                    } => live[*component].instance.get_real(vrs, buffer)?,
+                        plan,
+                        ..
+                    } => {
+                        let c = &mut live[*component];
+                        c.reals.read(&c.instance, plan, buffer)?;
+                    }
                     BatchSource::Other {
                         component,
                         vr,
@@ -718,7 +786,6 @@ impl<'a> Master<'a> {
             }
         }
         for batch in &mut self.batches {
-            let target = &live[batch.target].instance;
             match &mut batch.from {
                 BatchSource::Signals {
                     signals,
@@ -735,25 +802,28 @@ impl<'a> Master<'a> {
                             .zip(buffer.iter())
                             .all(|(a, b)| a.to_bits() == b.to_bits())
                     });
-                    if !same {
-                        target.set_real(&batch.vrs, buffer)?;
-                        match last {
-                            Some(l) => l.copy_from_slice(buffer),
-                            None => *last = Some(buffer.clone()),
-                        }
+                    if same {
+                        continue;
+                    }
+                    live[batch.target].instance.set_real(&batch.vrs, buffer)?;
+                    match last {
+                        Some(l) => l.copy_from_slice(buffer),
+                        None => *last = Some(buffer.clone()),
                     }
                 }
                 // Jacobi: the inputs keep their start values until the first step.
-                _ if jacobi && !self.stepped => {}
+                _ if jacobi && !self.stepped => continue,
                 BatchSource::Reals {
                     component,
-                    vrs,
                     buffer,
+                    plan,
+                    ..
                 } => {
                     if !jacobi {
-                        live[*component].instance.get_real(vrs, buffer)?;
+                        let c = &mut live[*component];
+                        c.reals.read(&c.instance, plan, buffer)?;
                     }
-                    target.set_real(&batch.vrs, buffer)?;
+                    live[batch.target].instance.set_real(&batch.vrs, buffer)?;
                 }
                 BatchSource::Other {
                     component,
@@ -764,12 +834,14 @@ impl<'a> Master<'a> {
                     if !jacobi {
                         *held = read_other(&live[*component].instance, *vr, *base)?;
                     }
+                    let target = &live[batch.target].instance;
                     match base {
                         BaseType::Boolean => target.set_boolean(&batch.vrs, &[*held != 0])?,
                         _ => target.set_integer(&batch.vrs, &[*held])?,
                     }
                 }
             }
+            live[batch.target].reals.inputs_set(&batch.invalidates);
         }
         Ok(())
     }
@@ -778,7 +850,8 @@ impl<'a> Master<'a> {
     /// fmi2Discard (the others after it are not stepped): the run ends there.
     pub fn step(&mut self, t: f64, h: f64) -> Result<Option<Ended>> {
         self.stepped = true;
-        for (i, c) in self.components.iter().enumerate() {
+        for (i, c) in self.components.iter_mut().enumerate() {
+            c.reals.clear();
             let end = c
                 .instance
                 .do_step(t, h)

@@ -371,15 +371,40 @@ impl Recorder {
     /// Appends the current outputs (without time) to `row`, one batched get per type and
     /// no allocation beyond `row`'s growth.
     pub fn read_into(&mut self, instance: &Slave, row: &mut Vec<f64>) -> Result<()> {
+        self.read_reals_with(|vrs, out| Ok(instance.get_real(vrs, out)?), row)?;
+        self.read_others(instance, row)
+    }
+
+    /// The Real outputs this recorder reads, in the order [`Recorder::read_reals_with`]
+    /// asks for them.
+    pub fn real_vrs(&self) -> &[u32] {
+        &self.real.0
+    }
+
+    /// The first half of [`Recorder::read_into`]: appends this recorder's columns to
+    /// `row` with the Real values from `reals` (vrs, out), e.g. a master that has read
+    /// them this step already; [`Recorder::read_others`] fills the rest.
+    pub fn read_reals_with(
+        &mut self,
+        reals: impl FnOnce(&[u32], &mut [f64]) -> Result<()>,
+        row: &mut Vec<f64>,
+    ) -> Result<()> {
         let base = row.len() - 1;
         row.resize(base + self.names.len(), 0.0);
         let (vrs, columns, values) = &mut self.real;
         if !vrs.is_empty() {
-            instance.get_real(vrs, values)?;
+            reals(vrs, values)?;
             for (&c, &v) in columns.iter().zip(values.iter()) {
                 row[base + c] = v;
             }
         }
+        Ok(())
+    }
+
+    /// The second half of [`Recorder::read_into`]: the Integer and Boolean outputs into
+    /// the columns [`Recorder::read_reals_with`] appended.
+    pub fn read_others(&mut self, instance: &Slave, row: &mut [f64]) -> Result<()> {
+        let base = row.len() - self.names.len();
         let (vrs, columns, values) = &mut self.integer;
         if !vrs.is_empty() {
             instance.get_integer(vrs, values)?;

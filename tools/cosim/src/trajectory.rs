@@ -24,7 +24,7 @@ impl RowSink for Trajectory {
         Ok(())
     }
     fn row(&mut self, row: &[f64]) -> Result<()> {
-        self.rows.push(row.to_vec());
+        self.push_row(row);
         Ok(())
     }
 }
@@ -34,7 +34,7 @@ impl Trajectory {
     pub fn empty() -> Self {
         Trajectory {
             names: Vec::new(),
-            rows: Vec::new(),
+            values: Vec::new(),
             ended: EndReason::StopTime,
             warnings: Vec::new(),
         }
@@ -168,13 +168,14 @@ impl fmt::Display for EndReason {
 }
 
 /// Rows of recorded values: column 0 is time (s), then the outputs in model-description
-/// order (Booleans as 0/1, Integers and Enumerations as their value).
+/// order (Booleans as 0/1, Integers and Enumerations as their value). The rows are kept
+/// in one buffer (row after row), so recording a row allocates nothing.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Trajectory {
     /// Column names: `time`, then the variable names exactly as in the model description.
     pub names: Vec<String>,
-    /// One row per communication point, as long as `names`.
-    pub rows: Vec<Vec<f64>>,
+    /// The rows one after the other, each as long as `names`.
+    values: Vec<f64>,
     /// Why the run ended.
     pub ended: EndReason,
     /// Non-fatal remarks (e.g. an input without a column), as fmpy prints them.
@@ -182,15 +183,70 @@ pub struct Trajectory {
 }
 
 impl Trajectory {
+    /// A trajectory of `rows` (each as long as `names`).
+    pub fn from_rows(
+        names: Vec<String>,
+        rows: &[Vec<f64>],
+        ended: EndReason,
+        warnings: Vec<String>,
+    ) -> Self {
+        let mut t = Trajectory {
+            names,
+            values: Vec::new(),
+            ended,
+            warnings,
+        };
+        for row in rows {
+            t.push_row(row);
+        }
+        t
+    }
+
+    /// Appends a row (as long as `names`).
+    pub fn push_row(&mut self, row: &[f64]) {
+        assert_eq!(
+            row.len(),
+            self.names.len(),
+            "a row has one value per column"
+        );
+        self.values.extend_from_slice(row);
+    }
+
+    /// The rows, in order.
+    pub fn rows(&self) -> std::slice::ChunksExact<'_, f64> {
+        self.values.chunks_exact(self.names.len().max(1))
+    }
+
+    /// The number of rows.
+    pub fn len(&self) -> usize {
+        self.values.len() / self.names.len().max(1)
+    }
+
+    /// No row was recorded.
+    pub fn is_empty(&self) -> bool {
+        self.values.is_empty()
+    }
+
+    /// Row `k` (panics beyond [`Trajectory::len`]).
+    pub fn row(&self, k: usize) -> &[f64] {
+        let w = self.names.len();
+        &self.values[k * w..(k + 1) * w]
+    }
+
+    /// The last row, if any.
+    pub fn last_row(&self) -> Option<&[f64]> {
+        self.rows().next_back()
+    }
+
     /// The values of column `name` over all rows.
     pub fn column(&self, name: &str) -> Option<Vec<f64>> {
         let i = self.names.iter().position(|n| n == name)?;
-        Some(self.rows.iter().map(|row| row[i]).collect())
+        Some(self.rows().map(|row| row[i]).collect())
     }
 
     /// Number of completed communication steps (rows after the initial one).
     pub fn steps(&self) -> usize {
-        self.rows.len().saturating_sub(1)
+        self.len().saturating_sub(1)
     }
 
     /// Writes the CSV: a header of quoted names, then one line per row, every number in
@@ -198,7 +254,7 @@ impl Trajectory {
     pub fn write_csv(&self, mut out: impl Write) -> std::io::Result<()> {
         write_header(&mut out, &self.names)?;
         let mut line = String::new();
-        for row in &self.rows {
+        for row in self.rows() {
             write_row(&mut out, &mut line, row)?;
         }
         Ok(())

@@ -5,15 +5,15 @@ use twr_cosim::EndReason;
 use twr_cosim::Trajectory;
 
 fn sample() -> Trajectory {
-    Trajectory {
-        names: ["time", "x", "der(x)", "fallen"].map(String::from).to_vec(),
-        rows: vec![
+    Trajectory::from_rows(
+        ["time", "x", "der(x)", "fallen"].map(String::from).to_vec(),
+        &[
             vec![0.0, 0.1, 1.0 / 3.0, 0.0],
             vec![0.01, -1e-300, 6.02214076e23, 1.0],
         ],
-        ended: EndReason::Terminated { time: 0.01 },
-        warnings: Vec::new(),
-    }
+        EndReason::Terminated { time: 0.01 },
+        Vec::new(),
+    )
 }
 
 #[test]
@@ -36,7 +36,7 @@ fn csv_reads_back_bit_for_bit() {
     let mut reader = csv::Reader::from_reader(out.as_slice());
     let header: Vec<String> = reader.headers().unwrap().iter().map(String::from).collect();
     assert_eq!(header, trajectory.names);
-    for (record, row) in reader.records().zip(&trajectory.rows) {
+    for (record, row) in reader.records().zip(trajectory.rows()) {
         let values: Vec<f64> = record.unwrap().iter().map(|f| f.parse().unwrap()).collect();
         let bits: Vec<u64> = values.iter().map(|v| v.to_bits()).collect();
         let expected: Vec<u64> = row.iter().map(|v| v.to_bits()).collect();

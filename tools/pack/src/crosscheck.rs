@@ -352,7 +352,7 @@ pub fn export_fmu(fmu_path: &Path, out: &Path) -> Result<Exported> {
             trajectory.ended
         );
     }
-    let last = trajectory.rows.last().map_or(f64::NAN, |r| r[0]);
+    let last = trajectory.last_row().map_or(f64::NAN, |r| r[0]);
     ensure!(
         isclose(last, options.stop_time),
         "{model}: the reference ends at {last} s, not at the stop time {} s",
@@ -370,19 +370,19 @@ pub fn export_fmu(fmu_path: &Path, out: &Path) -> Result<Exported> {
             .filter(|(_, n)| outputs.contains(n))
             .map(|(i, _)| i),
     );
-    let reference = Trajectory {
-        names: indices
+    let rows: Vec<Vec<f64>> = trajectory
+        .rows()
+        .map(|row| indices.iter().map(|&i| row[i]).collect())
+        .collect();
+    let reference = Trajectory::from_rows(
+        indices
             .iter()
             .map(|&i| trajectory.names[i].clone())
             .collect(),
-        rows: trajectory
-            .rows
-            .iter()
-            .map(|row| indices.iter().map(|&i| row[i]).collect())
-            .collect(),
-        ended: trajectory.ended,
-        warnings: Vec::new(),
-    };
+        &rows,
+        trajectory.ended,
+        Vec::new(),
+    );
 
     let dir = model_dir(out, &path_component(&version), &path_component(&model));
     fs::create_dir_all(&dir).with_context(|| format!("cannot create {}", dir.display()))?;
@@ -413,9 +413,9 @@ pub fn export_fmu(fmu_path: &Path, out: &Path) -> Result<Exported> {
         version,
         dir,
         options,
+        rows: reference.len(),
         columns: reference.names,
         inputs,
-        rows: reference.rows.len(),
         shortened,
     };
     write_file(

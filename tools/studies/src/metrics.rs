@@ -108,7 +108,7 @@ pub fn metrics(
     distance: Option<f64>,
     settle_tolerance: f64,
 ) -> Metrics {
-    let col = |name: &str| tr.column(name).unwrap_or_else(|| vec![0.0; tr.rows.len()]);
+    let col = |name: &str| tr.column(name).unwrap_or_else(|| vec![0.0; tr.len()]);
     let (t, x, theta, alpha) = (
         col("time"),
         col("plant.x"),

@@ -117,7 +117,7 @@ fn synthetic(ended: EndReason) -> Trajectory {
         "plant.lifted",
         "plant.slipping",
     ];
-    let rows = (0..=200)
+    let rows: Vec<Vec<f64>> = (0..=200)
         .map(|k| {
             let t = k as f64 * 0.01;
             vec![
@@ -133,12 +133,12 @@ fn synthetic(ended: EndReason) -> Trajectory {
             ]
         })
         .collect();
-    Trajectory {
-        names: names.iter().map(|s| s.to_string()).collect(),
-        rows,
+    Trajectory::from_rows(
+        names.iter().map(|s| s.to_string()).collect(),
+        &rows,
         ended,
-        warnings: vec![],
-    }
+        vec![],
+    )
 }
 
 #[test]

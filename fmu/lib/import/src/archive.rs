@@ -89,10 +89,25 @@ pub struct OpenedFmu {
     /// The absolute `…/resources/` path (with the trailing separator) for FMI 3.0's
     /// instantiate functions.
     pub resource_path: String,
+    /// The Co-Simulation library once loaded: every instance made through
+    /// [`crate::Slave::instantiate`] shares it, so a master that runs the FMU again and
+    /// again (a bench, a sweep) loads and relocates it once, as an importer that keeps
+    /// one instance does.
+    library: std::sync::OnceLock<crate::slave::SlaveLibrary>,
     _tempdir: Option<TempDir>,
 }
 
 impl OpenedFmu {
+    /// The loaded Co-Simulation library, loaded on the first call and kept while this
+    /// `OpenedFmu` lives (a failed load is not kept: the next call tries again).
+    pub fn co_simulation_library(&self) -> Result<crate::slave::SlaveLibrary, crate::ImportError> {
+        if let Some(library) = self.library.get() {
+            return Ok(library.clone());
+        }
+        let library = crate::slave::SlaveLibrary::load(self)?;
+        Ok(self.library.get_or_init(|| library).clone())
+    }
+
     /// The shared library of the Model Exchange interface
     /// (`binaries/<platform>/<ME modelIdentifier>.so`), checked as the Co-Simulation one is
     /// (a regular file, an ELF file that fits its headers) before anyone loads it; an error
@@ -200,6 +215,7 @@ pub fn open_counted(
         library_path,
         resource_uri,
         resource_path,
+        library: std::sync::OnceLock::new(),
         _tempdir: tempdir,
     })
 }

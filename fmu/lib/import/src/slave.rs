@@ -154,14 +154,16 @@ impl Slave {
         })
     }
 
-    /// Loads the FMU's library and instantiates it for Co-Simulation, by the standard its
-    /// model description names.
+    /// Instantiates the FMU for Co-Simulation, by the standard its model description
+    /// names, from its library (loaded on the first instantiation and kept while `fmu`
+    /// lives: [`OpenedFmu::co_simulation_library`]).
     pub fn instantiate(
         fmu: &OpenedFmu,
         instance_name: &str,
         options: InstantiateOptions,
     ) -> Result<Slave, ImportError> {
-        SlaveLibrary::load(fmu)?.instantiate(fmu, instance_name, options)
+        fmu.co_simulation_library()?
+            .instantiate(fmu, instance_name, options)
     }
 
     /// "2.0" or "3.0".
