@@ -58,9 +58,12 @@ pub struct Instance<M: Model> {
     /// fmi2ExitInitializationMode would build the same one again (for some models, e.g.
     /// a controller tabulating its design, that is the most expensive call of a run).
     init_model: Option<M>,
-    /// The Real outputs and calculated parameters: checked finite whenever computed, so
-    /// that a NaN or an infinity is never handed out with fmi2OK.
+    /// The Real outputs and calculated parameters without direct feedthrough: checked
+    /// finite whenever computed, so that a NaN or an infinity is never handed out with
+    /// fmi2OK.
     computed_reals: Vec<u32>,
+    /// Those with direct feedthrough, checked as they are computed.
+    computed_feedthrough_reals: Vec<u32>,
     /// The last fmi2ExitInitializationMode was refused: fmi2Terminate is then accepted in
     /// Initialization Mode (importers such as FMIL call it to end the failed run).
     exit_refused: bool,
@@ -131,11 +134,8 @@ impl<M: Model> Instance<M> {
             outputs_stale: true,
             feedthrough_stale: false,
             init_model: None,
-            computed_reals: M::variables()
-                .iter()
-                .filter(|v| v.ty.base() == BaseType::Real && v.is_computed())
-                .map(|v| v.vr)
-                .collect(),
+            computed_reals: computed_reals::<M>(false),
+            computed_feedthrough_reals: computed_reals::<M>(true),
             exit_refused: false,
             states: continuous_states::<M>(),
             feedthrough: feedthrough_flags(M::variables()),
@@ -156,7 +156,13 @@ impl<M: Model> Instance<M> {
 
     /// The first computed Real that is NaN or infinite, as the error naming it.
     fn non_finite_output(&self) -> Result<(), CallError> {
-        for &vr in &self.computed_reals {
+        self.non_finite_in(&self.computed_reals)?;
+        self.non_finite_in(&self.computed_feedthrough_reals)
+    }
+
+    /// [`Self::non_finite_output`] over `vrs` only.
+    fn non_finite_in(&self, vrs: &[u32]) -> Result<(), CallError> {
+        for &vr in vrs {
             let x = self.values.read::<f64>(vr).unwrap_or_default();
             if !x.is_finite() {
                 return Err(errors::non_finite_output(&M::variables()[vr as usize], x));
@@ -313,7 +319,8 @@ impl<M: Model> Instance<M> {
                 }
                 None => return Ok(()),
             }
-            self.checked_finite()?;
+            // A model that splits its outputs has written the others only.
+            self.checked_finite(!M::SPLIT_FEEDTHROUGH, true)?;
             self.outputs_stale = false;
             // A model that splits its outputs has not written the feedthrough ones yet.
             self.feedthrough_stale = M::SPLIT_FEEDTHROUGH;
@@ -322,16 +329,26 @@ impl<M: Model> Instance<M> {
             let model = self.model.as_ref().or(self.init_model.as_ref());
             if let Some(model) = model {
                 model.update_feedthrough_outputs(&mut self.values);
-                self.checked_finite()?;
+                self.checked_finite(true, false)?;
                 self.feedthrough_stale = false;
             }
         }
         Ok(())
     }
 
-    /// [`Self::non_finite_output`], marking the outputs stale when one is found.
-    fn checked_finite(&mut self) -> Result<(), CallError> {
-        self.non_finite_output().inspect_err(|_| {
+    /// [`Self::non_finite_output`] over the feedthrough outputs, the others or both,
+    /// marking the outputs stale when one is found.
+    fn checked_finite(&mut self, feedthrough: bool, others: bool) -> Result<(), CallError> {
+        let found = if others {
+            self.non_finite_in(&self.computed_reals)
+        } else {
+            Ok(())
+        };
+        let found = match found {
+            Ok(()) if feedthrough => self.non_finite_in(&self.computed_feedthrough_reals),
+            other => other,
+        };
+        found.inspect_err(|_| {
             self.outputs_stale = true;
             self.init_model = None;
         })
@@ -1065,6 +1082,18 @@ fn read_option(r: &mut ByteReader) -> Result<Option<f64>, crate::bytes::Truncate
 }
 
 /// Per variable: computed, with an input among its dependencies.
+/// The computed Real variables of `M` with (or without) direct feedthrough, whose values
+/// are checked finite after each refresh of that part.
+fn computed_reals<M: Model>(feedthrough: bool) -> Vec<u32> {
+    let flags = feedthrough_flags(M::variables());
+    M::variables()
+        .iter()
+        .filter(|v| v.ty.base() == BaseType::Real && v.is_computed())
+        .filter(|v| flags[v.vr as usize] == feedthrough)
+        .map(|v| v.vr)
+        .collect()
+}
+
 fn feedthrough_flags(variables: &[Variable]) -> Vec<bool> {
     let is_input = |name: &str| {
         variables

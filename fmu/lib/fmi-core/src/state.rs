@@ -23,6 +23,10 @@ impl Interface {
 
     /// The states an instance of this interface can be in.
     pub fn states(self) -> &'static [MachineState] {
+        self.states_const()
+    }
+
+    const fn states_const(self) -> &'static [MachineState] {
         use MachineState as S;
         match self {
             Interface::CoSimulation => &[
@@ -128,6 +132,16 @@ pub const fn mask(states: &[MachineState]) -> u16 {
 }
 
 impl Interface {
+    /// [`Interface::states`] as a bit mask (computed once, at compile time).
+    pub fn state_mask(self) -> u16 {
+        const CS: u16 = mask(Interface::CoSimulation.states_const());
+        const ME: u16 = mask(Interface::ModelExchange.states_const());
+        match self {
+            Interface::CoSimulation => CS,
+            Interface::ModelExchange => ME,
+        }
+    }
+
     /// Whether an instance of this interface can be in `state` and have its FMU state
     /// saved there (every state of the interface but Fatal): the states a serialized FMU
     /// state may hold.

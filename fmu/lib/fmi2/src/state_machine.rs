@@ -137,10 +137,9 @@ impl Function {
     /// state so that no instance can leak.
     pub fn allowed_mask(self, interface: Interface) -> u16 {
         // The shared masks (ANY_LIVE, READABLE) name both interfaces' states.
-        let own = |states: &[MachineState]| states.iter().fold(0, |m, s| m | s.bit());
         match interface {
-            Interface::CoSimulation => self.co_simulation_mask() & own(interface.states()),
-            Interface::ModelExchange => self.model_exchange_mask() & own(interface.states()),
+            Interface::CoSimulation => self.co_simulation_mask() & interface.state_mask(),
+            Interface::ModelExchange => self.model_exchange_mask() & interface.state_mask(),
         }
     }
 

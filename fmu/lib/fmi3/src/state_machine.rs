@@ -142,7 +142,7 @@ const STATE_VECTOR_READABLE: u16 = mask(&[
 ]);
 
 /// The states an instance of `interface` can be in under FMI 3.0.
-pub fn states(interface: Interface) -> &'static [MachineState] {
+pub const fn states(interface: Interface) -> &'static [MachineState] {
     match interface {
         Interface::CoSimulation => &[
             S::Instantiated,
@@ -350,12 +350,12 @@ impl Function {
     /// The states this function may be called in, by `interface`, as a mask of
     /// [`MachineState::bit`]s.
     pub fn allowed_mask(self, interface: Interface) -> u16 {
-        let own = states(interface).iter().fold(0, |m, s| m | s.bit());
-        let table = match interface {
-            Interface::CoSimulation => self.co_simulation_mask(),
-            Interface::ModelExchange => self.model_exchange_mask(),
-        };
-        table & own
+        const CS: u16 = mask(states(Interface::CoSimulation));
+        const ME: u16 = mask(states(Interface::ModelExchange));
+        match interface {
+            Interface::CoSimulation => self.co_simulation_mask() & CS,
+            Interface::ModelExchange => self.model_exchange_mask() & ME,
+        }
     }
 
     /// Whether the function may be called in `state` of an `interface` instance.
