@@ -148,7 +148,7 @@ enum Command {
     /// builds are portable (glibc 2.17 via cargo-zigbuild when installed) and stripped,
     /// with the debug information in <out>/<id>.so.debug.
     #[command(
-        after_help = "Examples:\n  twr pack --build\n  twr pack --fmi 3 -o build/fmi3-only\n  twr pack --add-binary win64=build/TwrPlant.dll \\\n      --add-binary darwin64=build/TwrPlant.dylib"
+        after_help = "Examples:\n  twr pack --build\n  twr pack --fmi 3 -o build/fmi3-only\n  twr pack --library target/release/libtwr_example_van_der_pol.so\n  twr pack --add-binary win64=build/TwrPlant.dll \\\n      --add-binary darwin64=build/TwrPlant.dylib"
     )]
     Pack {
         /// Build them first (cargo build of every registered FMU, in the chosen profile;
@@ -174,6 +174,11 @@ enum Command {
         /// SSP archives need FMI 2.0.
         #[arg(long, value_enum)]
         fmi: Vec<Fmi>,
+        /// Pack the FMU of this library instead of the registered ones (repeatable): a
+        /// model of one's own exported with twr-fmi2 (and twr-fmi3), such as the
+        /// example fmu/examples/van-der-pol; FMI 3.0 goes into <out>/fmi3.
+        #[arg(long, value_name = "FILE", conflicts_with_all = ["build", "add_binary"])]
+        library: Vec<PathBuf>,
     },
     /// Write the FMI cross-check files (rules v4.1) of every .fmu in a directory.
     #[command(after_help = "Example:\n  twr crosscheck -o target/crosscheck")]
@@ -653,6 +658,7 @@ fn run(cli: Cli) -> Result<()> {
             target_dir: target,
             add_binary,
             fmi,
+            library,
         } => {
             let standards = if fmi.is_empty() {
                 Standards::BOTH
@@ -666,6 +672,16 @@ fn run(cli: Cli) -> Result<()> {
                 anyhow::bail!("--add-binary adds to the FMI 2.0 archives: pack them too (--fmi 2)");
             }
             let target = target.unwrap_or_else(target_dir);
+            if !library.is_empty() {
+                let out = out.unwrap_or_else(|| target.join("fmu").join("examples"));
+                for lib in &library {
+                    let report = twr_pack::registry::pack_library(lib, &out, standards)?;
+                    for path in report.packed.iter().chain(&report.packed_fmi3) {
+                        println!("packed {}", path.display());
+                    }
+                }
+                return Ok(());
+            }
             let names: &[&str] = match profile {
                 Some(Profile::Release) => &["release"],
                 Some(Profile::Debug) => &["debug"],

@@ -157,44 +157,15 @@ pub fn pack_registered_with(
         let file = entry.library_file();
         match found.zip(artifacts) {
             Some((library, artifacts)) => {
-                let md = twr_import::ModelDescription::parse(&artifacts.model_description)?;
-                let docs =
-                    crate::fmu_docs::documentation(&artifacts.documentation_html, &md, &family);
-                let work = tempfile::tempdir().context("a temporary directory for packing")?;
-                let release = library.components().any(|c| c.as_os_str() == "release");
-                let packed = if strip && release {
-                    std::fs::create_dir_all(out_dir)
-                        .with_context(|| format!("cannot create {}", out_dir.display()))?;
-                    let debug = out_dir.join(format!("{}.so.debug", entry.model_identifier));
-                    crate::portable::strip(&library, work.path(), &debug)?
-                } else {
-                    None
-                };
-                let stripped = packed.as_deref().unwrap_or(&library);
-                if standards.fmi2 {
-                    report.packed.push(fmu_archive::pack_documented(
-                        &artifacts, stripped, &docs, out_dir,
-                    )?);
-                }
-                if standards.fmi3 {
-                    let fmi3 = twr_import::Fmi2Library::load(&library)?
-                        .model_description_3()
-                        .with_context(|| {
-                            format!(
-                                "{} does not export twrModelDescription3: not built with twr-fmi3",
-                                library.display()
-                            )
-                        })?;
-                    let md3 = twr_import::ModelDescription::parse(&fmi3)?;
-                    report.packed_fmi3.push(fmu_archive::pack_as(
-                        fmu_archive::FmiVersion::V3,
-                        entry.model_identifier,
-                        &fmi3,
-                        stripped,
-                        &crate::fmu_docs::for_fmi3(&docs, &md3),
-                        &fmi3_dir(out_dir),
-                    )?);
-                }
+                pack_one(
+                    &library,
+                    &artifacts,
+                    &family,
+                    out_dir,
+                    strip,
+                    standards,
+                    &mut report,
+                )?;
             }
             None => {
                 let searched: Vec<String> = profile_dirs
@@ -220,6 +191,92 @@ pub fn pack_registered_with(
             packages.join(" ")
         );
     }
+    Ok(report)
+}
+
+/// Packs one built library's FMU (FMI 2.0 and, if it exports one, FMI 3.0) into
+/// `out_dir`, its documentation wired to the FMUs of `family`.
+fn pack_one(
+    library: &Path,
+    artifacts: &FmuArtifacts,
+    family: &[&twr_import::ModelDescription],
+    out_dir: &Path,
+    strip: bool,
+    standards: Standards,
+    report: &mut PackReport,
+) -> Result<()> {
+    let id = &artifacts.model_identifier;
+    let md = twr_import::ModelDescription::parse(&artifacts.model_description)?;
+    let docs = crate::fmu_docs::documentation(&artifacts.documentation_html, &md, family);
+    let work = tempfile::tempdir().context("a temporary directory for packing")?;
+    let release = library.components().any(|c| c.as_os_str() == "release");
+    let packed = if strip && release {
+        std::fs::create_dir_all(out_dir)
+            .with_context(|| format!("cannot create {}", out_dir.display()))?;
+        let debug = out_dir.join(format!("{id}.so.debug"));
+        crate::portable::strip(library, work.path(), &debug)?
+    } else {
+        None
+    };
+    let stripped = packed.as_deref().unwrap_or(library);
+    if standards.fmi2 {
+        report.packed.push(fmu_archive::pack_documented(
+            artifacts, stripped, &docs, out_dir,
+        )?);
+    }
+    if standards.fmi3 {
+        let fmi3 = twr_import::Fmi2Library::load(library)?
+            .model_description_3()
+            .with_context(|| {
+                format!(
+                    "{} does not export twrModelDescription3: not built with twr-fmi3",
+                    library.display()
+                )
+            })?;
+        let md3 = twr_import::ModelDescription::parse(&fmi3)?;
+        report.packed_fmi3.push(fmu_archive::pack_as(
+            fmu_archive::FmiVersion::V3,
+            id,
+            &fmi3,
+            stripped,
+            &crate::fmu_docs::for_fmi3(&docs, &md3),
+            &fmi3_dir(out_dir),
+        )?);
+    }
+    Ok(())
+}
+
+/// Packs the FMU of a library built with the export layers (`twr-fmi2`'s `export_fmi2!`,
+/// and `twr-fmi3`'s for FMI 3.0), whatever its model: a model of one's own, such as the
+/// repository's example `VanDerPol`, packed as the registered ones are. Its
+/// modelIdentifier comes from the description the library exports.
+pub fn pack_library(library: &Path, out_dir: &Path, standards: Standards) -> Result<PackReport> {
+    let lib = twr_import::Fmi2Library::load(library)?;
+    let read = |id: &str| {
+        lib.artifacts(id).with_context(|| {
+            format!(
+                "{} does not export twrModelDescription: not an FMU built with twr-fmi2",
+                library.display()
+            )
+        })
+    };
+    let md = twr_import::ModelDescription::parse(&read("")?.model_description)?;
+    let id = md
+        .co_simulation
+        .as_ref()
+        .map(|cs| cs.model_identifier.clone())
+        .context("the exported modelDescription has no <CoSimulation>")?;
+    let artifacts = read(&id)?;
+    let mut report = PackReport::default();
+    pack_one(
+        library,
+        &artifacts,
+        &[&md],
+        out_dir,
+        false,
+        standards,
+        &mut report,
+    )?;
     Ok(report)
 }
 

@@ -2,6 +2,7 @@
 
 use crate::bytes::{ByteReader, ByteWriter};
 use crate::state::Interface;
+use crate::units::Unit;
 use crate::values::Values;
 use crate::variable::Variable;
 
@@ -100,6 +101,10 @@ pub trait Model: Sized + 'static {
 
     /// The variable table (from [`crate::declare_variables!`]).
     fn variables() -> &'static [Variable];
+
+    /// Units the table uses beyond [`crate::units::UNITS`] (a model of one's own brings
+    /// its own, with their SI base units), looked up first.
+    const UNITS: &'static [Unit] = &[];
 
     /// The rules `initialize` enforces beyond the variables' min/max, in groups (e.g. the
     /// robot's, shared by every FMU that has the robot parameters, then the FMU's own),

@@ -93,6 +93,39 @@ pub fn unit_named(name: &str) -> Option<&'static Unit> {
     UNITS.iter().find(|u| u.name == name)
 }
 
+/// The unit called `name` for model `M`: its own [`crate::Model::UNITS`] first, then
+/// the known ones.
+pub fn unit_of<M: crate::Model>(name: &str) -> Option<&'static Unit> {
+    M::UNITS
+        .iter()
+        .find(|u| u.name == name)
+        .or_else(|| unit_named(name))
+}
+
+/// A unit with its base-unit exponents (kg, m, s, rad), the quantity it measures and a
+/// display unit (name, factor): for [`crate::Model::UNITS`].
+pub const fn define(
+    name: &'static str,
+    exponents: (i8, i8, i8, i8),
+    quantity: Option<&'static str>,
+    display: Option<(&'static str, f64)>,
+) -> Unit {
+    unit(name, exponents, quantity, display)
+}
+
+/// The first unit of `M`'s table that neither `M::UNITS` nor [`UNITS`] defines (the
+/// modelDescription could not declare it): for an FMU crate's tests.
+pub fn unknown_unit<M: crate::Model>() -> Option<&'static str> {
+    M::variables().iter().find_map(|v| match v.ty {
+        crate::variable::VarType::Real { unit, .. }
+            if !unit.is_empty() && unit_of::<M>(unit).is_none() =>
+        {
+            Some(unit)
+        }
+        _ => None,
+    })
+}
+
 /// The base units of `name`, if it is a known unit.
 pub fn base_unit(name: &str) -> Option<BaseUnit> {
     unit_named(name).map(|u| u.base)

@@ -5,7 +5,7 @@
 
 use crate::categories::CATEGORIES;
 use crate::model::Model;
-use crate::units::unit_named;
+use crate::units::unit_of;
 use crate::variable::{Causality, Enumeration, Start, VarType, Variable};
 use quick_xml::Writer;
 use quick_xml::events::{BytesDecl, BytesEnd, BytesStart, Event};
@@ -115,10 +115,11 @@ pub fn units(variables: &[Variable]) -> Vec<&'static str> {
 
 /// `<UnitDefinitions>` of `names` (units of [`crate::units`]; FMI 2.0 and 3.0 write them
 /// alike): base-unit exponents and the display unit.
-pub fn unit_definitions(w: &mut Out, names: &[&str]) {
+pub fn unit_definitions<M: Model>(w: &mut Out, names: &[&str]) {
     open(w, "UnitDefinitions", &[]);
     for &unit in names {
-        let known = unit_named(unit).unwrap_or_else(|| panic!("unknown unit `{unit}`"));
+        let known = unit_of::<M>(unit)
+            .unwrap_or_else(|| panic!("unknown unit `{unit}`: add it to Model::UNITS"));
         let base = known.base;
         open(w, "Unit", &[("name", unit)]);
         let exps = [
@@ -217,7 +218,7 @@ pub fn variable_attributes(v: &Variable) -> Vec<(&'static str, String)> {
 /// declaredType), appended to `attrs`, and its type's element name under `names` (FMI
 /// 2.0 Real/Integer, FMI 3.0 Float64/Int32). `derivative` names a state as the standard
 /// refers to it (its index, its value reference).
-pub fn type_attributes(
+pub fn type_attributes<M: Model>(
     v: &Variable,
     names: TypeNames,
     derivative: &dyn Fn(&str) -> String,
@@ -226,7 +227,8 @@ pub fn type_attributes(
     match v.ty {
         VarType::Real { unit, min, max } => {
             if !unit.is_empty() {
-                let known = unit_named(unit).unwrap_or_else(|| panic!("unknown unit `{unit}`"));
+                let known = unit_of::<M>(unit)
+                    .unwrap_or_else(|| panic!("unknown unit `{unit}`: add it to Model::UNITS"));
                 if let Some(q) = known.quantity {
                     attrs.push(("quantity", q.to_owned()));
                 }

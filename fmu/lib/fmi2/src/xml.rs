@@ -51,7 +51,7 @@ fn write<M: Model>(guid: &str) -> String {
 
     let units = units(variables);
     if !units.is_empty() {
-        unit_definitions(&mut w, &units);
+        unit_definitions::<M>(&mut w, &units);
     }
 
     let enums = enumerations(variables);
@@ -87,7 +87,7 @@ fn write<M: Model>(guid: &str) -> String {
             integer: "Integer",
         };
         let index = |state: &str| index_of(state).to_string();
-        let element = type_attributes(v, names, &index, &mut type_attrs);
+        let element = type_attributes::<M>(v, names, &index, &mut type_attrs);
         if let Some(s) = start_text(v) {
             debug_assert_eq!(v.initial, Initial::Exact);
             type_attrs.push(("start", s));

@@ -129,7 +129,7 @@ fn write<M: Model>(token: &str) -> String {
         unit_names.push("s"); // time's
         unit_names.sort_unstable();
     }
-    unit_definitions(&mut w, &unit_names);
+    unit_definitions::<M>(&mut w, &unit_names);
 
     let enums = enumerations(variables);
     if !enums.is_empty() {
@@ -146,7 +146,7 @@ fn write<M: Model>(token: &str) -> String {
 
     open(&mut w, "ModelVariables", &[]);
     for v in variables {
-        variable(&mut w, v, &vr_of);
+        variable::<M>(&mut w, v, &vr_of);
     }
     let time = time_vr::<M>().to_string();
     empty(
@@ -228,14 +228,14 @@ fn write<M: Model>(token: &str) -> String {
 }
 
 /// One `<Float64>`, `<Int32>`, `<Boolean>`, `<String>` or `<Enumeration>` of the table.
-fn variable(w: &mut Out, v: &Variable, vr_of: &dyn Fn(&str) -> String) {
+fn variable<M: Model>(w: &mut Out, v: &Variable, vr_of: &dyn Fn(&str) -> String) {
     let mut attrs = variable_attributes(v);
     let start = start_text(v);
     let names = TypeNames {
         real: "Float64",
         integer: "Int32",
     };
-    let element = type_attributes(v, names, vr_of, &mut attrs);
+    let element = type_attributes::<M>(v, names, vr_of, &mut attrs);
     if element == "String" {
         let attrs = borrowed(&attrs);
         match start {
