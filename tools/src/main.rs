@@ -1,4 +1,7 @@
 //! `twr`: the command line of twr-fmi.
+// The doc comments of the command-line types are clap's help text ([s] is a unit there,
+// [experiment] a TOML table, <out> a placeholder), not rustdoc.
+#![allow(rustdoc::broken_intra_doc_links, rustdoc::invalid_html_tags)]
 
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;

@@ -1,6 +1,6 @@
 //! A case of `twr verify`: parameters changed from their defaults, piecewise-constant
 //! inputs and a horizon (drawn by [`crate::setup::Setup::case`], a pure function of (seed,
-//! case number), and made smaller by [`crate::shrink`]); what a check found.
+//! case number), and made smaller by [`mod@crate::shrink`]); what a check found.
 
 use crate::random::Setting;
 

@@ -4,6 +4,21 @@
 //! present) and the laws of a TOML file, each checked on random cases that are pure
 //! functions of (seed, case number); a failure is shrunk to a minimal case and printed
 //! with a one-line reproduction; a JUnit report for CI.
+//!
+//! ```no_run
+//! use twr_verify::{VerifyOptions, verify};
+//! let options = VerifyOptions {
+//!     fmu: "target/fmu/TwrPlant.fmu".into(),
+//!     laws: Some("modelDescription/laws/TwrPlant.toml".into()),
+//!     cases: Some(16),
+//!     seed: 1,
+//!     only: Vec::new(),
+//!     shrink_budget: 200,
+//! };
+//! let report = verify(&options, |_, _, r| println!("{}: {:?}", r.law.name(), r.verdict))?;
+//! assert!(report.passed());
+//! # anyhow::Ok(())
+//! ```
 
 pub mod case;
 pub mod generic;
@@ -351,3 +366,8 @@ pub fn check_law(
 pub fn shown(path: &Path) -> String {
     twr_common::quote::shell(&path.display().to_string()).into_owned()
 }
+
+/// The README's example, compiled and run as a doctest.
+#[cfg(doctest)]
+#[doc = include_str!("../README.md")]
+struct ReadmeDoctests;

@@ -90,7 +90,7 @@ impl Mutation {
 /// Initializations so far of `counter` instances, in this process.
 static INITIALIZED: AtomicU64 = AtomicU64::new(0);
 
-/// The shift of θ0 per earlier initialization with the `counter` fault [rad].
+/// The shift of θ0 per earlier initialization with the `counter` fault \[rad\].
 pub const COUNTER_SHIFT: f64 = 1e-12;
 
 /// The factor on ∂N of the `derivative` fault.

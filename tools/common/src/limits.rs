@@ -91,7 +91,7 @@ fn bytes(b: f64) -> String {
     }
 }
 
-/// The number of communication steps from `start` to `stop` [s] with `step` [s]: every
+/// The number of communication steps from `start` to `stop` \[s\] with `step` \[s\]: every
 /// value finite, the step positive and large enough to advance the time, at most
 /// [`MAX_STEPS`]. `what` names the source of the values in errors (e.g. "--stop/--step").
 pub fn steps(start: f64, stop: f64, step: f64, what: &str) -> Result<u64> {
@@ -182,7 +182,7 @@ pub fn grid_points(
     Ok(points)
 }
 
-/// An FMU's fmi2LastSuccessfulTime after a discarded step from `t` over `h` [s]: finite
+/// An FMU's fmi2LastSuccessfulTime after a discarded step from `t` over `h` \[s\]: finite
 /// and inside the step.
 pub fn last_successful_time(component: &str, last: f64, t: f64, h: f64) -> Result<f64> {
     let slack = 1e-9 * h.max(1e-300) + 16.0 * f64::EPSILON * t.abs();

@@ -37,11 +37,11 @@ pub struct CosimSpec<'a> {
     pub connections: Vec<(String, String)>,
     /// External signals for inputs `"component.input"`.
     pub signals: Vec<(String, Signal)>,
-    /// Start time [s].
+    /// Start time \[s\].
     pub start_time: f64,
-    /// Stop time [s].
+    /// Stop time \[s\].
     pub stop_time: f64,
-    /// Communication step [s] (default 1 ms in the CLI).
+    /// Communication step \[s\] (default 1 ms in the CLI).
     pub step: f64,
     /// Run even when the run is very long (see [`twr_common::limits::confirm_run`]).
     pub yes: bool,

@@ -49,3 +49,8 @@ pub mod trajectory;
 pub use input::InputTable;
 pub use simulate::{SimulationOptions, simulate};
 pub use trajectory::{EndReason, Trajectory};
+
+/// The README's example, compiled and run as a doctest.
+#[cfg(doctest)]
+#[doc = include_str!("../README.md")]
+struct ReadmeDoctests;

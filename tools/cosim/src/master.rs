@@ -353,7 +353,7 @@ pub struct Component<'a> {
 pub struct Ended {
     /// Index of the component.
     pub component: usize,
-    /// Its fmi2LastSuccessfulTime [s].
+    /// Its fmi2LastSuccessfulTime \[s\].
     pub time: f64,
     /// Its fmi2Terminated.
     pub terminated: bool,

@@ -9,9 +9,9 @@ pub enum Signal {
     Steps(Vec<(f64, f64)>),
     /// v0 until t0, linear to v1 at t1, v1 after.
     Ramp {
-        /// Ramp start [s].
+        /// Ramp start \[s\].
         t0: f64,
-        /// Ramp end [s].
+        /// Ramp end \[s\].
         t1: f64,
         /// Value before t0.
         v0: f64,
@@ -21,7 +21,7 @@ pub enum Signal {
 }
 
 impl Signal {
-    /// The value at time `t` [s].
+    /// The value at time `t` \[s\].
     pub fn at(&self, t: f64) -> f64 {
         match self {
             Signal::Constant(v) => *v,

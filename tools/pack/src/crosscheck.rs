@@ -2,7 +2,7 @@
 //! `<out>/fmus/2.0/cs/linux64/twr-fmi/<version>/<Model>/`: the FMU, a reference result
 //! (`_ref.csv`), its options (`_ref.opt`), the input signals (`_in.csv`) and a `ReadMe.md`.
 //!
-//! The reference is a [`crate::simulate()`] run (fmpy's `simulate_fmu` semantics, bit for
+//! The reference is a `twr_cosim::simulate()` run (fmpy's `simulate_fmu` semantics, bit for
 //! bit) with the FMU's default start values and the input table written to `_in.csv`:
 //!
 //! - start and stop time from the DefaultExperiment (else 0 and 10 s); the communication

@@ -30,3 +30,8 @@ pub mod portable;
 pub mod registry;
 
 pub use fmu_archive::pack;
+
+/// The README's example, compiled and run as a doctest.
+#[cfg(doctest)]
+#[doc = include_str!("../README.md")]
+struct ReadmeDoctests;

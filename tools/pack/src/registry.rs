@@ -82,7 +82,7 @@ pub fn scenario_suites() -> Vec<(&'static str, &'static str)> {
 }
 
 /// Writes one `.ssp` per plant + controller pair among `packed` (the `.fmu` archives
-/// [`pack_registered_with`] wrote) into `out_dir` (see [`crate::ssp`]); returns them.
+/// [`pack_registered_with`] wrote) into `out_dir` (see `twr_cosim::ssp`); returns them.
 pub fn pack_closed_loops(packed: &[PathBuf], out_dir: &Path) -> Result<Vec<PathBuf>> {
     let archive = |entry: &RegistryEntry| {
         packed

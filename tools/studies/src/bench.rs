@@ -4,7 +4,7 @@
 //! For each case (flat ground and the bump, baseline LQR and LFBC):
 //! - a. in process: [`twr_model::stepper::Stepper`] (the plant FMU's own doStep code) and
 //!   the `twr-control` law called directly, no FFI;
-//! - b. the same FMUs through the `twr` co-simulation master ([`crate::cosim`]), recording
+//! - b. the same FMUs through the `twr` co-simulation master ([`twr_cosim::cosim`]), recording
 //!   the plant's state and the torque (what a yields);
 //! - c. the same FMUs driven by a Python loop over fmpy's `FMU2Slave`, and fmpy's
 //!   `simulate_fmu` of the plant alone (next to `twr simulate` of the plant alone);
@@ -36,7 +36,7 @@ use twr_registry::{ControlLaw, RegistryEntry};
 /// The Python side of c (fmpy), run with the venv's interpreter.
 const FMPY_SCRIPT: &str = include_str!("../bench/fmpy_loop.py");
 
-/// Communication step of every case [s].
+/// Communication step of every case \[s\].
 pub const STEP: f64 = 1e-3;
 
 /// The plant's torque limit (TwrPlant's start value of `T_max`).
@@ -53,7 +53,7 @@ pub struct Case {
     pub terrain: Kind,
     /// The controller's law (baseline or LFBC): its FMU comes from the registry.
     pub law: ControlLaw,
-    /// Initial pitch [rad].
+    /// Initial pitch \[rad\].
     pub theta0: f64,
     /// Speed reference [m/s].
     pub v_ref: f64,
@@ -109,7 +109,7 @@ pub struct BenchOptions {
     pub fmu_dir: PathBuf,
     /// Repetitions of a, b and c (the median is reported).
     pub repeats: usize,
-    /// Simulated time of each closed-loop run [s].
+    /// Simulated time of each closed-loop run \[s\].
     pub duration: f64,
     /// Grid points per axis of the sweep (0: no sweep).
     pub grid: usize,
@@ -378,7 +378,7 @@ pub fn find_python(target: &Path) -> Option<PathBuf> {
 }
 
 /// The plant at its default tolerance against an ultra-tight run, closed loop over the
-/// bump with the LFBC: the largest difference of x [m] and θ [rad] at any step.
+/// bump with the LFBC: the largest difference of x \[m\] and θ \[rad\] at any step.
 pub fn tolerance_check(duration: f64) -> Result<(f64, f64)> {
     let case = &CASES[3];
     let steps = (duration / STEP).round() as u64;

@@ -3,7 +3,7 @@
 //! own embedded in [`scenarios`]), runs with the thesis' metrics ([`report`],
 //! [`metrics`]), stability regions over any grid with certified early stops
 //! ([`region`]), the reproduction of the thesis' figures and claims ([`reproduce`]),
-//! figures ([`plot`]) and the benchmark ([`bench`]).
+//! figures ([`plot`]) and the benchmark ([`mod@bench`]).
 //!
 //! ```no_run
 //! use twr_studies::scenario::ScenarioFile;
@@ -24,3 +24,8 @@ pub mod report;
 pub mod reproduce;
 pub mod scenario;
 pub mod scenarios;
+
+/// The README's example, compiled and run as a doctest.
+#[cfg(doctest)]
+#[doc = include_str!("../README.md")]
+struct ReadmeDoctests;

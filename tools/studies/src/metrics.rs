@@ -12,29 +12,29 @@ use twr_model::NanMax;
 pub enum Verdict {
     /// Balanced to the end, wheels on the ground, no slip.
     Balanced,
-    /// The body reached the ground at (x [m], t [s]).
+    /// The body reached the ground at (x \[m\], t \[s\]).
     Fell {
-        /// Contact point [m].
+        /// Contact point \[m\].
         x: f64,
-        /// Time [s].
+        /// Time \[s\].
         t: f64,
     },
     /// Balanced to the end, but did not cover the distance asked for: it stayed put or
     /// crept (on the bump, a controller that holds the robot at its foot).
     Stalled {
-        /// Largest distance from the start reached [m].
+        /// Largest distance from the start reached \[m\].
         travelled: f64,
-        /// The distance asked for [m].
+        /// The distance asked for \[m\].
         distance: f64,
     },
-    /// The wheels lifted off (N ≤ 0) first at t [s].
+    /// The wheels lifted off (N ≤ 0) first at t \[s\].
     LiftedOff {
-        /// Time [s].
+        /// Time \[s\].
         t: f64,
     },
-    /// Friction could not hold (|F_t| > μN) first at t [s].
+    /// Friction could not hold (|F_t| > μN) first at t \[s\].
     Slipped {
-        /// Time [s].
+        /// Time \[s\].
         t: f64,
     },
     /// Not simulated: the reason (e.g. a slope without equilibrium, with the limit).
@@ -68,16 +68,16 @@ impl fmt::Display for Verdict {
 pub struct Metrics {
     /// ISE = ∫(θ − θ_e(α))² dt [rad² s] (3.30).
     pub ise: f64,
-    /// Time for the wheel centre to travel the given distance [s] (3.31), if reached
+    /// Time for the wheel centre to travel the given distance \[s\] (3.31), if reached
     /// without falling.
     pub travel_time: Option<f64>,
-    /// ∫ T ω dt with ω = φ̇ − θ̇ [J] (3.32).
+    /// ∫ T ω dt with ω = φ̇ − θ̇ \[J\] (3.32).
     pub energy: f64,
-    /// ∫ |T ω| dt [J].
+    /// ∫ |T ω| dt \[J\].
     pub energy_abs: f64,
     /// max |T| [N m].
     pub peak_torque: f64,
-    /// Time from which |θ − θ_e(α)| stays within the tolerance [s], if it does.
+    /// Time from which |θ − θ_e(α)| stays within the tolerance \[s\], if it does.
     pub settling_time: Option<f64>,
     /// The verdict.
     pub verdict: Verdict,

@@ -24,7 +24,7 @@ use twr_common::output::AtomicPath;
 pub struct RunSeries<'a> {
     /// Name of the run, shown in the legend.
     pub label: &'a str,
-    /// Sample times [s], non-decreasing.
+    /// Sample times \[s\], non-decreasing.
     pub time: &'a [f64],
     /// `(signal name, values)`; each `values` has `time.len()` entries.
     pub signals: Vec<(&'a str, &'a [f64])>,
@@ -41,7 +41,7 @@ impl<'a> RunSeries<'a> {
 }
 
 /// One panel: which signal, its axis label (with the unit drawn), and the factor from the
-/// signal's SI unit to it, e.g. ("plant.theta", "pitch θ [deg]", 180/π).
+/// signal's SI unit to it, e.g. ("plant.theta", "pitch θ \[deg\]", 180/π).
 #[derive(Debug, Clone, Copy)]
 pub struct Panel<'a> {
     /// Signal name looked up in every run's `signals`.
@@ -55,9 +55,9 @@ pub struct Panel<'a> {
 /// [`Panel::scale`] from rad (rad/s) to deg (deg/s).
 pub const DEGREES: f64 = 180.0 / std::f64::consts::PI;
 
-/// Figure width [px].
+/// Figure width \[px\].
 pub const WIDTH: u32 = 1200;
-/// Height of one panel [px] (the bottom one is taller by the time axis labels).
+/// Height of one panel \[px\] (the bottom one is taller by the time axis labels).
 pub const PANEL_HEIGHT: u32 = 300;
 /// Most points drawn per line; longer runs are reduced to per-bucket min/max.
 pub const MAX_POINTS_PER_LINE: usize = 4000;

@@ -147,13 +147,13 @@ pub struct Run {
     pub params: Params,
     /// Controller model identifier.
     pub controller: String,
-    /// Stop time [s].
+    /// Stop time \[s\].
     pub stop_time: f64,
-    /// Communication step [s].
+    /// Communication step \[s\].
     pub step: f64,
-    /// Travel-time distance [m].
+    /// Travel-time distance \[m\].
     pub distance: Option<f64>,
-    /// Settling tolerance [rad].
+    /// Settling tolerance \[rad\].
     pub settle_tolerance: f64,
     /// Speed reference.
     pub v_ref: Signal,
@@ -182,7 +182,7 @@ impl Run {
             .and_then(|(_, v)| v.trim().parse().ok())
     }
 
-    /// The plant's incline [rad] (0 unless its terrain is an incline).
+    /// The plant's incline \[rad\] (0 unless its terrain is an incline).
     pub fn slope(&self) -> f64 {
         let incline = self
             .plant

@@ -10,7 +10,7 @@
 //! dx2/dt = mu (1 - x1^2) x2 - x1 + u
 //! ```
 //!
-//! States x1 [1] and x2 [1/s] start at `x1_0`, `x2_0`; `mu` [1] >= 0 is the damping
+//! States x1 \[1\] and x2 [1/s] start at `x1_0`, `x2_0`; `mu` \[1\] >= 0 is the damping
 //! parameter (0: the harmonic oscillator). Time in seconds. Co-Simulation integrates
 //! each communication step with classical Runge-Kutta (RK4) in equal substeps of at most
 //! `max_substep`; under Model Exchange the importer integrates. The directional

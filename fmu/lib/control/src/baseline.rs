@@ -15,7 +15,7 @@ use twr_model::dual::Scalar;
 pub struct BaselineParams {
     /// The robot the LQR is designed for.
     pub robot: Params,
-    /// The slope of the design's equilibrium [rad], > 0 uphill (default 0).
+    /// The slope of the design's equilibrium \[rad\], > 0 uphill (default 0).
     pub design_slope: f64,
     /// Q = diag(q), R (default Q = I, R = 1).
     pub weights: Weights,
@@ -39,7 +39,7 @@ impl Default for BaselineParams {
     }
 }
 
-/// The baseline controller: its design and the integral of the speed error [m].
+/// The baseline controller: its design and the integral of the speed error \[m\].
 #[derive(Clone, Debug, PartialEq)]
 pub struct Baseline {
     design: LqrDesign,
@@ -66,7 +66,7 @@ impl Baseline {
         &self.design
     }
 
-    /// The integral of ẋ − v_ref since construction [m] (the controller's state).
+    /// The integral of ẋ − v_ref since construction \[m\] (the controller's state).
     pub fn integral(&self) -> f64 {
         self.integral
     }

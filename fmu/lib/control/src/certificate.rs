@@ -171,14 +171,14 @@ pub struct Certificate {
     pub evaluations: usize,
     /// Spectral radius of A_d.
     pub spectral_radius: f64,
-    /// The time step h [s].
+    /// The time step h \[s\].
     pub h: f64,
 }
 
 impl<C: LoopController> SampledLoop<C> {
     /// The loop of `controller` (its state is taken as the starting state) with the plant
-    /// `params` on the plane of slope `alpha` [rad], friction coefficient `mu`, the
-    /// controller's torque limit `t_max` [N m], reference `v_ref` [m/s], step `h` [s] and
+    /// `params` on the plane of slope `alpha` \[rad\], friction coefficient `mu`, the
+    /// controller's torque limit `t_max` [N m], reference `v_ref` [m/s], step `h` \[s\] and
     /// the plant's integrator tolerance `tol`.
     #[allow(clippy::too_many_arguments)]
     pub fn new(

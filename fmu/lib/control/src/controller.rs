@@ -33,7 +33,7 @@ pub trait Controller {
         self.output(m).torque()
     }
 
-    /// Advances the dynamic state over `h` [s] with `m` held (the inputs of a
+    /// Advances the dynamic state over `h` \[s\] with `m` held (the inputs of a
     /// communication step).
     fn advance(&mut self, m: &Measurement, h: f64);
 

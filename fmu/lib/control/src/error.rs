@@ -24,9 +24,9 @@ pub enum ControlError {
     },
     /// The gain-schedule grid bounds are not an interval.
     GridBounds {
-        /// The smallest grid slope [rad].
+        /// The smallest grid slope \[rad\].
         alpha_min: f64,
-        /// The largest grid slope [rad].
+        /// The largest grid slope \[rad\].
         alpha_max: f64,
     },
     /// The slope parameter `parameter` (e.g. `design_slope`) has no equilibrium.

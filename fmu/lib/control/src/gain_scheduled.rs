@@ -19,14 +19,14 @@ pub enum AlphaSource {
     /// The measured contact angle ([`Measurement::alpha`]).
     Input,
     /// The known `terrain` at the contact point tracked from the wheel angle
-    /// ([`Measurement::phi`]), starting at contact point `x0` [m] with wheel angle `phi0`
-    /// [rad].
+    /// ([`Measurement::phi`]), starting at contact point `x0` \[m\] with wheel angle `phi0`
+    /// \[rad\].
     WheelAngle {
         /// The terrain the robot drives on.
         terrain: TerrainKind,
-        /// Contact point at construction [m].
+        /// Contact point at construction \[m\].
         x0: f64,
-        /// Wheel angle at construction [rad].
+        /// Wheel angle at construction \[rad\].
         phi0: f64,
     },
 }
@@ -36,11 +36,11 @@ pub enum AlphaSource {
 pub struct GainScheduledParams {
     /// The robot.
     pub robot: Params,
-    /// Smallest grid slope [rad] (default −30°).
+    /// Smallest grid slope \[rad\] (default −30°).
     pub alpha_min: f64,
-    /// Largest grid slope [rad] (default 30°).
+    /// Largest grid slope \[rad\] (default 30°).
     pub alpha_max: f64,
-    /// Grid step [rad] (default 5°).
+    /// Grid step \[rad\] (default 5°).
     pub alpha_step: f64,
     /// LQR weights of every design (default Q = I, R = 1).
     pub weights: Weights,
@@ -76,11 +76,11 @@ impl Default for GainScheduledParams {
 pub struct ScheduledOutput<S = f64> {
     /// Motor torque T = T_e(α) − K(α) X [N m], saturated.
     pub torque: S,
-    /// The scheduling angle used [rad].
+    /// The scheduling angle used \[rad\].
     pub alpha: S,
     /// The interpolated gains K1..K4.
     pub k: [S; 4],
-    /// The interpolated equilibrium pitch [rad].
+    /// The interpolated equilibrium pitch \[rad\].
     pub theta_e: S,
     /// The interpolated holding torque [N m].
     pub torque_e: S,
@@ -129,7 +129,7 @@ impl GainScheduled {
         &self.schedule
     }
 
-    /// The integral of ẋ − v_ref since construction [m].
+    /// The integral of ẋ − v_ref since construction \[m\].
     pub fn integral(&self) -> f64 {
         self.integral
     }

@@ -73,15 +73,15 @@ impl Default for LfbcGains {
 /// dual numbers: with its derivative along the slope).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct LfbcDesign<S = f64> {
-    /// Slope α [rad].
+    /// Slope α \[rad\].
     pub alpha: S,
-    /// Equilibrium pitch θ_e [rad].
+    /// Equilibrium pitch θ_e \[rad\].
     pub theta_e: S,
     /// Holding torque T_e [N m].
     pub torque_e: S,
     /// Time scale ω = √A'(θ_e) [1/s].
     pub omega: S,
-    /// Length scale H_0 = H(θ_e) [m].
+    /// Length scale H_0 = H(θ_e) \[m\].
     pub h0: S,
     /// σ = 1/cos α: wheel-centre path speed per unit ẋ [-].
     pub sigma: S,
@@ -144,9 +144,9 @@ impl ControlOutput for LfbcOutput {
 /// trajectory starting inside leaves it.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct LfbcRegion {
-    /// Lower pitch bound [rad]: where k1 b_n² = 1 or the body lies on the ground.
+    /// Lower pitch bound \[rad\]: where k1 b_n² = 1 or the body lies on the ground.
     pub theta_min: f64,
-    /// Upper pitch bound [rad].
+    /// Upper pitch bound \[rad\].
     pub theta_max: f64,
     /// The level: k_d · min(Φ(theta_min), Φ(theta_max)), Φ = ∫ a_n.
     pub level: f64,
@@ -369,7 +369,7 @@ impl LfbcLaw {
             .filter(|t| t.alpha.to_bits() == alpha.to_bits())
     }
 
-    /// The construction at slope `alpha` [rad].
+    /// The construction at slope `alpha` \[rad\].
     pub fn design(&self, alpha: f64) -> Result<LfbcDesign, NoEquilibrium> {
         self.design_of(alpha)
     }
@@ -637,7 +637,7 @@ pub struct LfbcParams {
     /// Smallest k1 b_n² − 1 used in the law: the fallback near the singular set (default
     /// 0.05).
     pub guard: f64,
-    /// The slope whose design values and guaranteed region are reported [rad]; the law is
+    /// The slope whose design values and guaranteed region are reported \[rad\]; the law is
     /// tabulated there (default 0).
     pub design_slope: f64,
     /// Torque limit [N m] (default [`DEFAULT_TORQUE_LIMIT`]).

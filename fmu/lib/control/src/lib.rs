@@ -6,6 +6,16 @@
 //! control-Lyapunov-function controller ([`Lfbc`], MODEL.md §8) and a PD on pitch
 //! ([`Pd`]); below them the CARE/LQR design and the wheel odometry. Torques in N m, SI
 //! units.
+//!
+//! ```
+//! use twr_control::{Baseline, BaselineParams, Controller, Measurement};
+//! // The baseline LQR of the thesis' robot, designed from its default parameters.
+//! let lqr = Baseline::new(&BaselineParams::DEFAULT)?;
+//! let leaning = Measurement { x_dot: 0.0, theta: 0.1, theta_dot: 0.0, alpha: 0.0, phi: 0.0, v_ref: 0.0 };
+//! // Leaning forward, it drives the wheels forward to bring them under the body.
+//! assert!(lqr.torque(&leaning) > 0.0);
+//! # Ok::<(), twr_control::ControlError>(())
+//! ```
 
 #![warn(missing_docs)]
 
@@ -36,3 +46,8 @@ pub use lqr::{DesignError, GainSchedule, LqrDesign, Weights, design, state_feedb
 pub use measurement::{Measurement, saturate};
 pub use odometry::WheelOdometry;
 pub use pd::{Pd, PdParams};
+
+/// The README's example, compiled and run as a doctest.
+#[cfg(doctest)]
+#[doc = include_str!("../README.md")]
+struct ReadmeDoctests;

@@ -13,9 +13,9 @@ use twr_model::{NoEquilibrium, Num, Params, linearize};
 /// X = [∫(ẋ − v_ref) dt, ẋ − v_ref, θ − θ_e, θ̇] and u = T − T_e.
 #[derive(Clone, Debug, PartialEq)]
 pub struct LqrDesign {
-    /// Design slope α [rad].
+    /// Design slope α \[rad\].
     pub alpha: f64,
-    /// Equilibrium pitch θ_e [rad].
+    /// Equilibrium pitch θ_e \[rad\].
     pub theta_e: f64,
     /// Holding torque T_e [N m].
     pub torque_e: f64,
@@ -169,7 +169,7 @@ fn check_linearization(a: &DMatrix<f64>, b: &DMatrix<f64>, alpha: f64) -> Result
     Ok(())
 }
 
-/// The LQR design about the equilibrium on slope `alpha` [rad] (at rest, v_ref = 0).
+/// The LQR design about the equilibrium on slope `alpha` \[rad\] (at rest, v_ref = 0).
 pub fn design(params: &Params, alpha: f64, weights: &Weights) -> Result<LqrDesign, DesignError> {
     const Q: [&str; 4] = ["Q1", "Q2", "Q3", "Q4"];
     for (name, &q) in Q.into_iter().zip(&weights.q) {
@@ -205,7 +205,7 @@ pub fn design(params: &Params, alpha: f64, weights: &Weights) -> Result<LqrDesig
 }
 
 /// T = T_e − K X for gains `k`, equilibrium (θ_e, T_e), the integral of the speed error
-/// `integral` [m] and measurement `m`, saturated at ±`t_max`.
+/// `integral` \[m\] and measurement `m`, saturated at ±`t_max`.
 pub fn state_feedback(
     k: &[f64; 4],
     theta_e: f64,
@@ -250,7 +250,7 @@ pub struct GainSchedule {
 }
 
 impl GainSchedule {
-    /// Designs at α = `alpha_min`, `alpha_min + step`, … ≤ `alpha_max` [rad]. Grid points
+    /// Designs at α = `alpha_min`, `alpha_min + step`, … ≤ `alpha_max` \[rad\]. Grid points
     /// without an equilibrium (or whose design fails) are excluded and reported; at least
     /// one must remain.
     pub fn new(

@@ -9,13 +9,13 @@ use twr_model::dual::Scalar;
 pub struct Measurement<S = f64> {
     /// Horizontal speed of the contact point ẋ [m/s].
     pub x_dot: S,
-    /// Body pitch θ [rad], > 0 leaning forward.
+    /// Body pitch θ \[rad\], > 0 leaning forward.
     pub theta: S,
     /// Pitch rate θ̇ [rad/s].
     pub theta_dot: S,
-    /// Contact angle α [rad], > 0 uphill (0 on flat ground).
+    /// Contact angle α \[rad\], > 0 uphill (0 on flat ground).
     pub alpha: S,
-    /// Wheel angle φ [rad], > 0 rolling forward (the encoder; the gain schedule's
+    /// Wheel angle φ \[rad\], > 0 rolling forward (the encoder; the gain schedule's
     /// odometry reads it).
     pub phi: S,
     /// Speed reference v_ref [m/s].

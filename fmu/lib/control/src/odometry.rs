@@ -19,7 +19,7 @@ pub struct WheelOdometry<T: Terrain> {
 const MAX_SUBSTEP: f64 = 0.02;
 
 impl<T: Terrain> WheelOdometry<T> {
-    /// Starts at contact point `x0` [m] with wheel angle `phi0` [rad], wheel radius `r` [m].
+    /// Starts at contact point `x0` \[m\] with wheel angle `phi0` \[rad\], wheel radius `r` \[m\].
     pub fn new(terrain: T, r: f64, x0: f64, phi0: f64) -> Self {
         WheelOdometry {
             terrain,
@@ -34,7 +34,7 @@ impl<T: Terrain> WheelOdometry<T> {
         S::constant(self.r) / g.sigma
     }
 
-    /// The contact point at wheel angle `phi` [rad] from the last update (RK4 in φ),
+    /// The contact point at wheel angle `phi` \[rad\] from the last update (RK4 in φ),
     /// without moving the estimate.
     pub fn x_at(&self, phi: f64) -> f64 {
         self.x_at_of(phi)
@@ -57,14 +57,14 @@ impl<T: Terrain> WheelOdometry<T> {
         x
     }
 
-    /// Moves the estimate to wheel angle `phi` [rad] and returns the contact point x [m].
+    /// Moves the estimate to wheel angle `phi` \[rad\] and returns the contact point x \[m\].
     pub fn update(&mut self, phi: f64) -> f64 {
         self.x = self.x_at(phi);
         self.phi = phi;
         self.x
     }
 
-    /// The contact angle [rad] at wheel angle `phi` [rad].
+    /// The contact angle \[rad\] at wheel angle `phi` \[rad\].
     pub fn alpha_at(&self, phi: f64) -> f64 {
         self.alpha_at_of(phi)
     }
@@ -76,7 +76,7 @@ impl<T: Terrain> WheelOdometry<T> {
         x.lift(p.alpha(), p.d2f / (1.0 + p.df * p.df))
     }
 
-    /// The estimate (x [m], φ [rad]), for saving.
+    /// The estimate (x \[m\], φ \[rad\]), for saving.
     pub fn estimate(&self) -> (f64, f64) {
         (self.x, self.phi)
     }
@@ -87,12 +87,12 @@ impl<T: Terrain> WheelOdometry<T> {
         self.phi = phi;
     }
 
-    /// The contact point x [m].
+    /// The contact point x \[m\].
     pub fn x(&self) -> f64 {
         self.x
     }
 
-    /// The contact angle α at x [rad].
+    /// The contact angle α at x \[rad\].
     pub fn alpha(&self) -> f64 {
         self.terrain.profile(self.x).alpha()
     }

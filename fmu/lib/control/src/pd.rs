@@ -19,7 +19,7 @@ pub struct PdParams {
     pub kp: f64,
     /// Derivative gain on θ̇ [N m s/rad] (default 5).
     pub kd: f64,
-    /// The slope whose equilibrium is held [rad] (default 0).
+    /// The slope whose equilibrium is held \[rad\] (default 0).
     pub design_slope: f64,
     /// Torque limit [N m] (default [`DEFAULT_TORQUE_LIMIT`]).
     pub t_max: f64,
@@ -71,7 +71,7 @@ impl Pd {
         })
     }
 
-    /// The equilibrium pitch held [rad].
+    /// The equilibrium pitch held \[rad\].
     pub fn theta_e(&self) -> f64 {
         self.theta_e
     }

@@ -244,7 +244,7 @@ pub unsafe fn slice<'a, T>(ptr: *const T, n: usize, what: &str) -> Result<&'a [T
     Ok(unsafe { std::slice::from_raw_parts(ptr, n) })
 }
 
-/// [`slice`], writable.
+/// [`slice()`], writable.
 ///
 /// # Safety
 /// A non-null `ptr` must point to `n` writable values.

@@ -5,7 +5,7 @@
 //! front, so a logged line reads `<function>: <subject>: <reason>`.
 //!
 //! The models' own messages (impossible parameters in fmi2ExitInitializationMode) follow
-//! the same shape: `parameter `<name>` = <value>: <reason>`; each FMU lists its rules in
+//! the same shape: `parameter `&lt;name&gt;` = <value>: <reason>`; each FMU lists its rules in
 //! [`crate::Model::PARAMETER_RULES`].
 
 use std::fmt::{self, Display};

@@ -1,5 +1,5 @@
 //! One FMU instance: the calling sequence, value access and FMU states, in safe Rust.
-//! The C layer ([`crate::ffi`]) converts pointers to slices and `Err` to fmi2Error.
+//! The C layer (the skins' `ffi`) converts pointers to slices and `Err` to fmi2Error.
 //!
 //! A rejected call changes nothing: arguments are checked before anything is written, and
 //! the instance stays in its state (so a bad value can be corrected and the call retried).
@@ -82,7 +82,7 @@ pub enum StepEnd {
     Complete,
     /// Inside the step: the run is over (the robot fell, lifted off or slipped).
     Ended {
-        /// When [s].
+        /// When \[s\].
         time: f64,
         /// Why, in words.
         reason: String,
@@ -598,7 +598,7 @@ impl<M: Model> Instance<M> {
         }
     }
 
-    /// The current time [s]: the end of the last step, or the time set last (Model
+    /// The current time \[s\]: the end of the last step, or the time set last (Model
     /// Exchange).
     pub fn time(&self) -> f64 {
         self.time
@@ -869,7 +869,7 @@ impl<M: Model> Instance<M> {
         Ok(())
     }
 
-    /// The time the last step reached (fmi2LastSuccessfulTime) [s].
+    /// The time the last step reached (fmi2LastSuccessfulTime) \[s\].
     pub fn last_successful_time(&self) -> f64 {
         self.last_successful_time
     }

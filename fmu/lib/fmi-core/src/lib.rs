@@ -13,7 +13,7 @@
 //!   calling-sequence check, the message), slices from (pointer, length), the FMU states
 //!   handed out;
 //! - [`docs`] and the shared parts of `modelDescription.xml` ([`xml`]), the identities
-//!   ([`identity`]).
+//!   ([`mod@identity`]).
 //!
 //! A skin (`twr-fmi2`, `twr-fmi3`) adds its C signatures and types, its calling-sequence
 //! table and its XML; an FMU crate adds one `export_fmi2!`/`export_fmi3!` line.
@@ -125,3 +125,8 @@ pub use state::Interface;
 pub use status::Status;
 pub use values::{Key, ValueType, Values};
 pub use variable::{Enumeration, Variable};
+
+/// The README's example, compiled and run as a doctest.
+#[cfg(doctest)]
+#[doc = include_str!("../README.md")]
+struct ReadmeDoctests;

@@ -9,13 +9,13 @@ use crate::variable::Variable;
 /// `<DefaultExperiment>`.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct DefaultExperiment {
-    /// startTime [s].
+    /// startTime \[s\].
     pub start_time: f64,
-    /// stopTime [s].
+    /// stopTime \[s\].
     pub stop_time: f64,
     /// Relative tolerance.
     pub tolerance: f64,
-    /// Communication step size [s].
+    /// Communication step size \[s\].
     pub step_size: f64,
 }
 
@@ -37,9 +37,9 @@ pub struct ModelInfo {
 /// The experiment set up by the importer (fmi2SetupExperiment).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Experiment {
-    /// Start time [s].
+    /// Start time \[s\].
     pub start_time: f64,
-    /// Stop time [s], if defined.
+    /// Stop time \[s\], if defined.
     pub stop_time: Option<f64>,
     /// Relative tolerance, if defined.
     pub tolerance: Option<f64>,
@@ -76,7 +76,7 @@ pub enum StepOutcome {
     /// The model ended the run at `time` (inside the step): doStep returns fmi2Discard,
     /// fmi2Terminated becomes true and fmi2LastSuccessfulTime is `time`.
     Ended {
-        /// When the run ended [s].
+        /// When the run ended \[s\].
         time: f64,
         /// Why, for the log.
         reason: String,
@@ -84,7 +84,7 @@ pub enum StepOutcome {
 }
 
 /// A documented reason for fmi2ExitInitializationMode to refuse the parameters: the
-/// message is `parameter `<name>` = <value>: <rule>` (or names the parameters together).
+/// message is `parameter `&lt;name&gt;` = <value>: <rule>` (or names the parameters together).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct ParameterRule {
     /// The parameters the rule is about (variable names).
@@ -129,7 +129,7 @@ pub trait Model: Sized + 'static {
     /// With [`Model::SPLIT_FEEDTHROUGH`]: writes the outputs with direct feedthrough.
     fn update_feedthrough_outputs(&self, _values: &mut Values) {}
 
-    /// Advances from `t` to `t + h` [s] with the inputs in `values`.
+    /// Advances from `t` to `t + h` \[s\] with the inputs in `values`.
     fn do_step(&mut self, values: &Values, t: f64, h: f64) -> Result<StepOutcome, String>;
 
     /// Appends the model's dynamic state (what `initialize` does not rebuild).

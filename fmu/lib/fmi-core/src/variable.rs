@@ -1,4 +1,4 @@
-//! The variable table: each FMU declares its variables once, with [`declare_variables!`];
+//! The variable table: each FMU declares its variables once, with [`crate::declare_variables!`];
 //! the value references, the value store, the XML and the documentation come from it.
 
 /// `causality` of a variable.
@@ -454,7 +454,7 @@ impl Variable {
         self
     }
 
-    /// The variable with its name and value reference (used by [`declare_variables!`]).
+    /// The variable with its name and value reference (used by [`crate::declare_variables!`]).
     pub const fn named(mut self, name: &'static str, vr: u32) -> Self {
         self.name = name;
         self.vr = vr;

@@ -5,6 +5,16 @@
 //! model, its instance, values, errors, FMU-state format and documentation are the core's
 //! ([`twr_fmi_core`]); this crate knows nothing about robots. (Loading FMUs is the job of
 //! `twr-import`.)
+//!
+//! ```
+//! use twr_example_van_der_pol::VanDerPol;
+//! // A model of the core (here the repository's example) has an FMI 2.0 description whose
+//! // guid is a hash of its interface; its crate exports the fmi2 functions with one line,
+//! // `twr_fmi2::export_fmi2!(VanDerPol, model_exchange);`.
+//! let xml = twr_fmi2::model_description::<VanDerPol>();
+//! assert!(xml.contains(r#"fmiVersion="2.0""#) && xml.contains("<ModelExchange"));
+//! assert!(xml.contains(&twr_fmi2::guid::<VanDerPol>()));
+//! ```
 
 #![warn(missing_docs, clippy::undocumented_unsafe_blocks)]
 
@@ -52,3 +62,8 @@ mod tests {
         ]);
     }
 }
+
+/// The README's example, compiled and run as a doctest.
+#[cfg(doctest)]
+#[doc = include_str!("../README.md")]
+struct ReadmeDoctests;

@@ -184,6 +184,6 @@ pub struct Fmi2EventInfo {
     pub values_of_continuous_states_changed: Fmi2Boolean,
     /// A time event is scheduled at `next_event_time`.
     pub next_event_time_defined: Fmi2Boolean,
-    /// The next time event [s], if defined.
+    /// The next time event \[s\], if defined.
     pub next_event_time: Fmi2Real,
 }

@@ -10,6 +10,15 @@
 //! the same serialized format as FMI 2.0, directional derivatives where the model
 //! provides them. Not provided (fmi3Error with the reason): clocks, Scheduled
 //! Execution, configuration mode, adjoint and output derivatives, intermediate update.
+//!
+//! ```
+//! use twr_example_van_der_pol::VanDerPol;
+//! // The same model's FMI 3.0 description, from the same variable table; its crate adds
+//! // `twr_fmi3::export_fmi3!(VanDerPol);`.
+//! let xml = twr_fmi3::model_description::<VanDerPol>();
+//! assert!(xml.contains(r#"fmiVersion="3.0""#) && xml.contains("<Float64"));
+//! assert!(xml.contains(&twr_fmi3::instantiation_token::<VanDerPol>()));
+//! ```
 
 #![warn(missing_docs, clippy::undocumented_unsafe_blocks)]
 
@@ -43,3 +52,8 @@ mod tests {
         ]);
     }
 }
+
+/// The README's example, compiled and run as a doctest.
+#[cfg(doctest)]
+#[doc = include_str!("../README.md")]
+struct ReadmeDoctests;

@@ -69,7 +69,7 @@ pub struct Unpacked {
     pub entries: usize,
     /// Bytes written so far.
     pub bytes: u64,
-    /// The size of the outermost archive's file [bytes] (the whole's expansion ratio is
+    /// The size of the outermost archive's file \[bytes\] (the whole's expansion ratio is
     /// `bytes` over it).
     pub outer_bytes: u64,
 }

@@ -309,7 +309,7 @@ pub struct StepOutcome {
     pub early_return: bool,
     /// It asks for event handling (eventHandlingNeeded).
     pub event_handling_needed: bool,
-    /// The time it reached [s] (lastSuccessfulTime).
+    /// The time it reached \[s\] (lastSuccessfulTime).
     pub last_successful_time: f64,
 }
 

@@ -227,7 +227,7 @@ pub struct EventInfo {
     pub nominals_changed: bool,
     /// valuesOfContinuousStatesChanged.
     pub states_changed: bool,
-    /// nextEventTime, if defined [s].
+    /// nextEventTime, if defined \[s\].
     pub next_event_time: Option<f64>,
 }
 
@@ -364,7 +364,7 @@ impl Fmi2Instance {
         &self.library
     }
 
-    /// The raw `fmi2Component`, for calling [`Fmi2Functions`] directly.
+    /// The raw `fmi2Component`, for calling [`crate::Fmi2Functions`] directly.
     pub fn component(&self) -> Fmi2Component {
         self.component
     }
@@ -621,7 +621,7 @@ impl Fmi2Instance {
         Ok((enter != 0, terminate != 0))
     }
 
-    /// `fmi2SetTime` [s].
+    /// `fmi2SetTime` \[s\].
     pub fn set_time(&self, time: f64) -> Result<(), ImportError> {
         let f = self.me()?.set_time;
         let start = self.log_len();

@@ -3,6 +3,22 @@
 //! shared library's functions ([`Fmi2Library`]) and wraps an instance in safe Rust
 //! ([`Fmi2Instance`]; FMI 3.0: [`Fmi3Library`], [`Fmi3Instance`]; either behind one
 //! interface for masters: [`Slave`]). It knows nothing about robots; the C types are `twr_fmi2::types`.
+//!
+//! ```no_run
+//! use twr_import::{InstantiateOptions, Slave};
+//! let fmu = twr_import::open("target/fmu/TwrPlant.fmu".as_ref())?;
+//! let plant = Slave::instantiate(&fmu, "plant", InstantiateOptions::default())?;
+//! plant.setup_experiment(None, 0.0, None)?;
+//! plant.enter_initialization_mode()?;
+//! plant.exit_initialization_mode()?;
+//! for k in 0..1000 {
+//!     plant.do_step(k as f64 * 1e-3, 1e-3)?;
+//! }
+//! let theta = fmu.model_description.find("theta").unwrap().value_reference;
+//! let mut pitch = [0.0];
+//! plant.get_real(&[theta], &mut pitch)?;
+//! # anyhow::Ok(())
+//! ```
 
 #![warn(missing_docs, clippy::undocumented_unsafe_blocks)]
 
@@ -29,3 +45,8 @@ pub use instance::{
 pub use library::{Fmi2Functions, Fmi2Library, Fmi2MeFunctions, ImportError};
 pub use model_description::ModelDescription;
 pub use slave::{Slave, SlaveLibrary, StepEnd};
+
+/// The README's example, compiled and run as a doctest.
+#[cfg(doctest)]
+#[doc = include_str!("../README.md")]
+struct ReadmeDoctests;

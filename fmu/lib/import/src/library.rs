@@ -490,7 +490,7 @@ impl Fmi2Library {
     }
 
     /// The FMU's own `modelDescription.xml` and documentation, read from the
-    /// `twrModelDescription` / `twrDocumentation` symbols that [`crate::export_fmi2!`]
+    /// `twrModelDescription` / `twrDocumentation` symbols that `twr_fmi2::export_fmi2!`
     /// exports; `None` for an FMU not built with twr-fmi2.
     pub fn artifacts(&self, model_identifier: &str) -> Option<twr_fmi_core::FmuArtifacts> {
         type Text = unsafe extern "C" fn() -> *const c_char;

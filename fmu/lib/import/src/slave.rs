@@ -25,7 +25,7 @@ pub enum StepEnd {
     Complete,
     /// The FMU ended the run inside the step (fmi2Discard, or fmi3's terminateSimulation).
     Ended {
-        /// Its last successful time [s].
+        /// Its last successful time \[s\].
         time: f64,
         /// It asked to end the simulation (fmi2Terminated; always true in FMI 3.0).
         terminated: bool,

@@ -51,7 +51,7 @@ thread_local! {
 pub struct Overrun {
     /// The FMI function (`fmi2DoStep`, `fmi3DoStep`, ...).
     pub function: &'static str,
-    /// How long it has been running at least [s].
+    /// How long it has been running at least \[s\].
     pub seconds: f64,
     /// What the calling thread said it was doing ([`set_context`]), or "".
     pub context: String,

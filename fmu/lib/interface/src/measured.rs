@@ -9,15 +9,15 @@ use twr_model::dual::Dual;
 /// `x_dot` [m/s].
 pub const X_DOT: Variable =
     Variable::real_input(0.0, "m/s", "Measured horizontal speed (plant output x_dot)");
-/// `theta` [rad].
+/// `theta` \[rad\].
 pub const THETA: Variable = Variable::real_input(0.0, "rad", "Measured pitch (plant output theta)");
 /// `theta_dot` [rad/s].
 pub const THETA_DOT: Variable =
     Variable::real_input(0.0, "rad/s", "Measured pitch rate (plant output theta_dot)");
-/// `alpha` [rad].
+/// `alpha` \[rad\].
 pub const ALPHA: Variable =
     Variable::real_input(0.0, "rad", "Measured contact angle (plant output alpha)");
-/// `phi` [rad].
+/// `phi` \[rad\].
 pub const PHI: Variable = Variable::real_input(0.0, "rad", "Wheel angle (plant output phi)");
 /// `v_ref` [m/s].
 pub const V_REF: Variable = Variable::real_input(0.0, "m/s", "Speed reference");

@@ -37,7 +37,7 @@ pub const PRESET_VARIABLE: Variable = Variable::enumeration_parameter(
     1,
     "Robot parameters: custom (the values below) or a named preset",
 );
-/// `M` [kg].
+/// `M` \[kg\].
 pub const M: Variable =
     Variable::real_parameter(T21.M, "kg", "Body mass").with_min(Params::requirement_of("M").min());
 /// `I_p` [kg m²].
@@ -47,17 +47,17 @@ pub const I_P: Variable = Variable::real_parameter(
     "Body pitch inertia about its centre of mass",
 )
 .with_min(Params::requirement_of("I_p").min());
-/// `l` [m].
+/// `l` \[m\].
 pub const L: Variable = Variable::real_parameter(T21.l, "m", "Axle to body centre of mass")
     .with_min(Params::requirement_of("l").min());
-/// `m` [kg], per wheel.
+/// `m` \[kg\], per wheel.
 pub const WHEEL_MASS: Variable = Variable::real_parameter(T21.m, "kg", "Mass of one wheel")
     .with_min(Params::requirement_of("m").min());
 /// `I` [kg m²], per wheel.
 pub const WHEEL_INERTIA: Variable =
     Variable::real_parameter(T21.I, "kg.m2", "Spin inertia of one wheel")
         .with_min(Params::requirement_of("I").min());
-/// `r` [m].
+/// `r` \[m\].
 pub const R: Variable = Variable::real_parameter(T21.r, "m", "Wheel radius")
     .with_min(Params::requirement_of("r").min());
 /// `n_w`.

@@ -40,37 +40,37 @@ const D: TerrainSpec<'static> = TerrainSpec::DEFAULT;
 /// `terrain`.
 pub const KIND: Variable =
     Variable::enumeration_parameter(&TERRAIN, item_of(D.kind), "Terrain kind");
-/// `slope` [rad].
+/// `slope` \[rad\].
 pub const SLOPE: Variable =
     Variable::real_parameter(D.slope, "rad", "Slope of the incline, > 0 uphill toward +x")
         .with_min(-MAX_SLOPE)
         .with_max(MAX_SLOPE);
-/// `bump_height` [m].
+/// `bump_height` \[m\].
 pub const BUMP_HEIGHT: Variable =
     Variable::real_parameter(D.bump_height, "m", "Crest height of the bump");
-/// `bump_center` [m].
+/// `bump_center` \[m\].
 pub const BUMP_CENTER: Variable =
     Variable::real_parameter(D.bump_center, "m", "Centre of the bump");
-/// `bump_half_width` [m].
+/// `bump_half_width` \[m\].
 pub const BUMP_HALF_WIDTH: Variable =
     Variable::real_parameter(D.bump_half_width, "m", "Half-width of the bump")
         .with_min(MIN_FEATURE);
-/// `wave_height` [m].
+/// `wave_height` \[m\].
 pub const WAVE_HEIGHT: Variable = Variable::real_parameter(
     D.wave_height,
     "m",
     "Crest-to-trough height of the wavy footpath",
 );
-/// `wavelength` [m].
+/// `wavelength` \[m\].
 pub const WAVELENGTH: Variable =
     Variable::real_parameter(D.wavelength, "m", "Wavelength of the wavy footpath")
         .with_min(MIN_FEATURE);
-/// `table_points` [m].
+/// `table_points` \[m\].
 pub const TABLE_POINTS: Variable = Variable::string_parameter(
     D.table_points,
     "Terrain points 'x z; x z; ...' [m], x increasing, flat outside",
 );
-/// `table_smoothing` [m].
+/// `table_smoothing` \[m\].
 pub const TABLE_SMOOTHING: Variable = Variable::real_parameter(
     D.table_smoothing,
     "m",

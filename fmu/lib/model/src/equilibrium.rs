@@ -6,9 +6,9 @@ use std::fmt;
 /// The robot at rest on a plane of slope α.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Equilibrium {
-    /// The slope α [rad] (> 0 uphill toward +x).
+    /// The slope α \[rad\] (> 0 uphill toward +x).
     pub alpha: f64,
-    /// Equilibrium pitch θ_e [rad], the upright branch (|θ_e| < π/2):
+    /// Equilibrium pitch θ_e \[rad\], the upright branch (|θ_e| < π/2):
     /// sin θ_e = M_t r sin α / (M l).
     pub theta_e: f64,
     /// Holding torque T_e = M_t g r sin α [N m].
@@ -19,9 +19,9 @@ pub struct Equilibrium {
 /// to balance the holding torque.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct NoEquilibrium {
-    /// The requested slope α [rad].
+    /// The requested slope α \[rad\].
     pub alpha: f64,
-    /// The largest |α| with an equilibrium, asin(M l / (M_t r)) [rad].
+    /// The largest |α| with an equilibrium, asin(M l / (M_t r)) \[rad\].
     pub limit: f64,
 }
 
@@ -38,13 +38,13 @@ impl fmt::Display for NoEquilibrium {
 
 impl std::error::Error for NoEquilibrium {}
 
-/// The steepest slope |α| [rad] on which the robot has an equilibrium,
+/// The steepest slope |α| \[rad\] on which the robot has an equilibrium,
 /// asin(M l / (M_t r)), or π/2 if M l ≥ M_t r.
 pub fn slope_limit(p: &Params) -> f64 {
     (p.M * p.l / (p.M_t() * p.r)).min(1.0).asin()
 }
 
-/// Equilibrium pitch and holding torque at rest on a plane of slope `alpha` [rad].
+/// Equilibrium pitch and holding torque at rest on a plane of slope `alpha` \[rad\].
 /// (The thesis' (2.19) uses M + m for M + n_w m, and α_thesis = −α.)
 pub fn equilibrium(p: &Params, alpha: f64) -> Result<Equilibrium, NoEquilibrium> {
     let limit = slope_limit(p);

@@ -8,7 +8,7 @@ use crate::terrain::Profile;
 /// [`Dual`](crate::dual::Dual) numbers it carries the derivatives along x as well.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct ContactGeometry<S = f64> {
-    /// Terrain height f(x) [m].
+    /// Terrain height f(x) \[m\].
     pub z: S,
     /// cos α, with α = atan f'(x) the contact angle [-].
     pub cos_alpha: S,
@@ -26,7 +26,7 @@ pub struct ContactGeometry<S = f64> {
 }
 
 impl ContactGeometry {
-    /// The geometry of `profile` for a wheel of radius `r` [m].
+    /// The geometry of `profile` for a wheel of radius `r` \[m\].
     #[inline]
     pub fn new(profile: &Profile, r: f64) -> Self {
         let Profile {
@@ -35,7 +35,7 @@ impl ContactGeometry {
         Self::of_derivatives(f, df, d2f, d3f, r)
     }
 
-    /// The contact angle α [rad].
+    /// The contact angle α \[rad\].
     pub fn alpha(&self) -> f64 {
         self.sin_alpha.atan2(self.cos_alpha)
     }
@@ -89,7 +89,7 @@ impl<S: Scalar> ContactGeometry<S> {
         }
     }
 
-    /// The contact angle α [rad].
+    /// The contact angle α \[rad\].
     #[inline]
     pub fn alpha_of(&self) -> S {
         self.sin_alpha.atan2(self.cos_alpha)

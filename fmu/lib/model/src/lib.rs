@@ -65,3 +65,8 @@ pub use robot::{Accelerations, ContactForces, Energy, Kinematics, ModelError, Ob
 pub use state::{STATE_DIM, State};
 pub use stepper::fall_margin;
 pub use terrain::{Terrain, TerrainKind};
+
+/// The README's example, compiled and run as a doctest.
+#[cfg(doctest)]
+#[doc = include_str!("../README.md")]
+struct ReadmeDoctests;

@@ -8,11 +8,11 @@ use nalgebra::{Matrix4, Vector4};
 /// θ = θ_e and θ̇ = 0.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct OperatingPoint {
-    /// Slope α [rad].
+    /// Slope α \[rad\].
     pub alpha: f64,
     /// Speed ẋ = v_ref [m/s] (horizontal rate of the contact point).
     pub v_ref: f64,
-    /// Equilibrium pitch θ_e [rad] (independent of speed).
+    /// Equilibrium pitch θ_e \[rad\] (independent of speed).
     pub theta_e: f64,
     /// Motor torque that holds the roll, T_e = M_t g r sin α + b σ v_ref / r [N m].
     pub torque_e: f64,
@@ -31,7 +31,7 @@ pub struct Linearization {
 }
 
 /// Linearizes the nonlinear model of MODEL.md §4 about a steady roll at `v_ref` [m/s] on
-/// a plane of slope `alpha` [rad], analytically: at the operating point R1 = R2 = 0, so
+/// a plane of slope `alpha` \[rad\], analytically: at the operating point R1 = R2 = 0, so
 /// only the derivatives of R1, R2 survive.
 #[allow(non_snake_case)]
 pub fn linearize(p: &Params, alpha: f64, v_ref: f64) -> Result<Linearization, NoEquilibrium> {

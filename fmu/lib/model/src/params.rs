@@ -9,17 +9,17 @@ use std::str::FromStr;
 #[allow(non_snake_case)]
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Params {
-    /// Body mass M [kg].
+    /// Body mass M \[kg\].
     pub M: f64,
     /// Body pitch inertia about its centre of mass I_p [kg m²].
     pub I_p: f64,
-    /// Distance from the wheel axle to the body centre of mass l [m].
+    /// Distance from the wheel axle to the body centre of mass l \[m\].
     pub l: f64,
-    /// Mass of one wheel m [kg].
+    /// Mass of one wheel m \[kg\].
     pub m: f64,
     /// Spin inertia of one wheel about its axle I [kg m²].
     pub I: f64,
-    /// Wheel radius r [m].
+    /// Wheel radius r \[m\].
     pub r: f64,
     /// Number of coaxial wheels n_w [-] (2 for the thesis' robot).
     pub n_w: u32,
@@ -345,12 +345,12 @@ impl Params {
         f64::from(self.n_w)
     }
 
-    /// M_t = M + n_w m: the mass the wheels carry [kg].
+    /// M_t = M + n_w m: the mass the wheels carry \[kg\].
     pub fn M_t(&self) -> f64 {
         self.M + self.wheels() * self.m
     }
 
-    /// m_eff = M_t + n_w I / r²: the effective rolling mass [kg].
+    /// m_eff = M_t + n_w I / r²: the effective rolling mass \[kg\].
     pub fn m_eff(&self) -> f64 {
         self.M_t() + self.wheels() * self.I / (self.r * self.r)
     }

@@ -54,14 +54,14 @@ pub struct Accelerations<S = f64> {
 /// Mechanical energy (MODEL.md §3); potential energy counts heights from z = 0.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Energy<S = f64> {
-    /// Kinetic energy K [J].
+    /// Kinetic energy K \[J\].
     pub kinetic: S,
-    /// Potential energy V [J].
+    /// Potential energy V \[J\].
     pub potential: S,
 }
 
 impl<S: Scalar> Energy<S> {
-    /// E = K + V [J].
+    /// E = K + V \[J\].
     pub fn total(&self) -> S {
         self.kinetic + self.potential
     }
@@ -70,9 +70,9 @@ impl<S: Scalar> Energy<S> {
 /// The force the terrain exerts on the robot at the contact point, summed over wheels.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct ContactForces<S = f64> {
-    /// Normal force N [N] along n = (−sin α, cos α); ≤ 0 means the wheels lift off.
+    /// Normal force N \[N\] along n = (−sin α, cos α); ≤ 0 means the wheels lift off.
     pub normal: S,
-    /// Tangential (friction) force F_t [N] along t = (cos α, sin α), > 0 pushing forward.
+    /// Tangential (friction) force F_t \[N\] along t = (cos α, sin α), > 0 pushing forward.
     pub tangential: S,
 }
 
@@ -94,9 +94,9 @@ impl ContactForces {
 /// state gives the same numbers as computing it in each.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Kinematics {
-    /// Contact point x [m] the geometry belongs to.
+    /// Contact point x \[m\] the geometry belongs to.
     pub x: f64,
-    /// Pitch θ [rad] the trigonometry belongs to.
+    /// Pitch θ \[rad\] the trigonometry belongs to.
     pub theta: f64,
     /// The contact geometry at x.
     pub geometry: ContactGeometry,
@@ -162,7 +162,7 @@ impl<T: Terrain> Robot<T> {
         &self.terrain
     }
 
-    /// The contact geometry at x [m].
+    /// The contact geometry at x \[m\].
     #[inline]
     pub fn geometry(&self, x: f64) -> ContactGeometry {
         match &self.plane {
@@ -188,7 +188,7 @@ impl<T: Terrain> Robot<T> {
         g.sigma * s.x_dot / self.params.r
     }
 
-    /// Contact angle α at the state's contact point [rad].
+    /// Contact angle α at the state's contact point \[rad\].
     pub fn alpha(&self, s: &State) -> f64 {
         self.geometry(s.x).alpha()
     }
@@ -204,7 +204,7 @@ impl<T: Terrain> Robot<T> {
         g.dalpha_dx * s.x_dot
     }
 
-    /// The geometry at `x` [m] and the sine and cosine of `theta` [rad].
+    /// The geometry at `x` \[m\] and the sine and cosine of `theta` \[rad\].
     #[inline]
     pub fn kinematics(&self, x: f64, theta: f64) -> Kinematics {
         let (sin_theta, cos_theta) = theta.sin_cos();
@@ -217,7 +217,7 @@ impl<T: Terrain> Robot<T> {
         }
     }
 
-    /// Motor power P = T (φ̇ − θ̇) [W]: the motor turns the wheels relative to the body.
+    /// Motor power P = T (φ̇ − θ̇) \[W\]: the motor turns the wheels relative to the body.
     pub fn motor_power(&self, s: &State, torque: f64) -> f64 {
         self.motor_power_on(&self.geometry(s.x), s, torque)
     }
@@ -228,7 +228,7 @@ impl<T: Terrain> Robot<T> {
         torque * (self.wheel_rate_on(g, s) - s.theta_dot)
     }
 
-    /// Power lost in the body-wheel viscous friction b (φ̇ − θ̇)² [W].
+    /// Power lost in the body-wheel viscous friction b (φ̇ − θ̇)² \[W\].
     pub fn friction_power(&self, s: &State) -> f64 {
         let w = self.wheel_rate(s) - s.theta_dot;
         self.params.b * w * w
@@ -345,18 +345,18 @@ impl<T: Terrain> Robot<T> {
         }
     }
 
-    /// Wheel-centre position W = C + r n [m] (x, z).
+    /// Wheel-centre position W = C + r n \[m\] (x, z).
     pub fn wheel_centre(&self, x: f64) -> [f64; 2] {
         self.wheel_centre_of(x, &self.geometry(x))
     }
 
-    /// Wheel-centre position W = C + r n [m] (x, z) from the geometry `g` at `x`.
+    /// Wheel-centre position W = C + r n \[m\] (x, z) from the geometry `g` at `x`.
     pub fn wheel_centre_of<S: Scalar>(&self, x: S, g: &ContactGeometry<S>) -> [S; 2] {
         let r = self.params.r;
         [x - g.sin_alpha * r, g.z + g.cos_alpha * r]
     }
 
-    /// Body centre-of-mass position P = W + l (sin θ, cos θ) [m] (x, z).
+    /// Body centre-of-mass position P = W + l (sin θ, cos θ) \[m\] (x, z).
     pub fn body_centre(&self, s: &State) -> [f64; 2] {
         let w = self.wheel_centre(s.x);
         let (sin_t, cos_t) = s.theta.sin_cos();
@@ -461,22 +461,22 @@ pub struct Observables<S = f64> {
     pub derivative: [S; STATE_DIM],
     /// φ̇ = σ ẋ / r [rad/s].
     pub wheel_rate: S,
-    /// α [rad].
+    /// α \[rad\].
     pub alpha: S,
     /// α̇ [rad/s].
     pub alpha_dot: S,
-    /// f(x) [m].
+    /// f(x) \[m\].
     pub z: S,
-    /// Wheel centre W = C + r n [m] (x, z).
+    /// Wheel centre W = C + r n \[m\] (x, z).
     pub wheel_centre: [S; 2],
     /// Speed of the wheel centre along its path, ẇ = σ ẋ [m/s] (signed, > 0 forward).
     pub wheel_speed: S,
-    /// E = K + V [J].
+    /// E = K + V \[J\].
     pub energy: S,
-    /// T (φ̇ − θ̇) [W].
+    /// T (φ̇ − θ̇) \[W\].
     pub motor_power: S,
-    /// N [N].
+    /// N \[N\].
     pub normal: S,
-    /// F_t [N].
+    /// F_t \[N\].
     pub tangential: S,
 }

@@ -7,15 +7,15 @@ pub const STATE_DIM: usize = 5;
 /// carried along because encoders (and the thesis' gain schedule) measure it.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct State {
-    /// Horizontal position of the wheel-terrain contact point x [m].
+    /// Horizontal position of the wheel-terrain contact point x \[m\].
     pub x: f64,
     /// Its rate ẋ [m/s].
     pub x_dot: f64,
-    /// Body pitch from vertical θ [rad], > 0 with the body's centre of mass ahead of the axle.
+    /// Body pitch from vertical θ \[rad\], > 0 with the body's centre of mass ahead of the axle.
     pub theta: f64,
     /// Pitch rate θ̇ [rad/s].
     pub theta_dot: f64,
-    /// Wheel rotation angle φ [rad] relative to the world, > 0 rolling forward.
+    /// Wheel rotation angle φ \[rad\] relative to the world, > 0 rolling forward.
     pub phi: f64,
 }
 

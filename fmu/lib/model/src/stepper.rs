@@ -18,7 +18,7 @@ pub enum StepEnd {
     /// The body reached the ground at `time` inside the step (with `stop_on_fall`): the
     /// state is the one at that instant.
     Fell {
-        /// The instant of the contact [s], located to about 1e-15 s on the dense output.
+        /// The instant of the contact \[s\], located to about 1e-15 s on the dense output.
         time: f64,
     },
 }
@@ -52,7 +52,7 @@ fn kinematics_at<T: Terrain>(
 }
 
 /// |θ + α| − π/2: negative while the body is above the local ground (pitch θ, contact
-/// angle α [rad]), zero when it lies on it. The one definition of "fallen": the plant's
+/// angle α \[rad\]), zero when it lies on it. The one definition of "fallen": the plant's
 /// flag, its start check and the region sweeps' pre-check use it.
 #[inline]
 pub fn fall_margin(theta: f64, alpha: f64) -> f64 {
@@ -99,7 +99,7 @@ impl<T: Terrain> Stepper<T> {
         })
     }
 
-    /// Advances from `t` to `t + h` [s] with `torque` [N m] held. With `stop_on_fall` (and
+    /// Advances from `t` to `t + h` \[s\] with `torque` [N m] held. With `stop_on_fall` (and
     /// not yet fallen) the step ends at the instant |θ + α| reaches π/2.
     pub fn step(
         &mut self,
@@ -170,7 +170,7 @@ impl<T: Terrain> Stepper<T> {
         &self.kin
     }
 
-    /// α at the current state [rad].
+    /// α at the current state \[rad\].
     pub fn alpha(&self) -> f64 {
         self.plane_alpha
             .unwrap_or_else(|| self.kin.geometry.alpha())
@@ -198,7 +198,7 @@ impl<T: Terrain> Stepper<T> {
             .contact_forces_with(&self.kin, &self.state(), torque)
     }
 
-    /// Motor power T (φ̇ − θ̇) at the current state with `torque` [N m] [W].
+    /// Motor power T (φ̇ − θ̇) at the current state with `torque` [N m] \[W\].
     pub fn motor_power(&self, torque: f64) -> f64 {
         self.robot
             .motor_power_on(&self.kin.geometry, &self.state(), torque)

@@ -1,7 +1,7 @@
 //! SSP 1.0 (System Structure and Parameterization): the documents of a closed loop as
 //! types ([`SspSystem`], [`ParameterSet`], [`MappingEntry`]), read ([`read`]: `.ssd`,
 //! `.ssv`, `.ssm`, and an `.ssp` archive opened for a run, [`OpenedSsp`]) and written
-//! ([`write`]: the `.ssd` of a plant + controller loop and `.ssv` parameter sets; the
+//! ([`mod@write`]: the `.ssd` of a plant + controller loop and `.ssv` parameter sets; the
 //! archives themselves are packed by `twr-pack`).
 //!
 //! The closed loops `twr pack` writes: `SystemStructure.ssd` (the system `closed_loop`

@@ -93,7 +93,7 @@ pub struct SspSystem {
     pub connections: Vec<SspConnection>,
     /// The parameter sets bound to the system, in order (later ones win).
     pub bound: Vec<SspBinding>,
-    /// `DefaultExperiment` start and stop time [s], if given.
+    /// `DefaultExperiment` start and stop time \[s\], if given.
     pub start_time: Option<f64>,
     /// See `start_time`.
     pub stop_time: Option<f64>,

@@ -8,18 +8,18 @@ use anyhow::{Result, anyhow, bail, ensure};
 /// A swept variable.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Var {
-    /// Plant start value `theta0` [rad].
+    /// Plant start value `theta0` \[rad\].
     Theta0,
     /// Plant start value `theta_dot0` [rad/s].
     ThetaDot0,
     /// Plant start value `x_dot0` [m/s].
     XDot0,
-    /// Plant start value `x0`: the initial contact point [m] (and the controller's `x0`,
+    /// Plant start value `x0`: the initial contact point \[m\] (and the controller's `x0`,
     /// its odometry's start, if it has one).
     X0,
     /// Constant speed reference `v_ref` [m/s].
     VRef,
-    /// The plant's incline `slope` and the controller's `design_slope` (if it has one) [rad].
+    /// The plant's incline `slope` and the controller's `design_slope` (if it has one) \[rad\].
     Slope,
 }
 

@@ -38,9 +38,9 @@ pub struct CertifiedSet {
     pub law: Law,
     /// The constant speed reference [m/s].
     pub v_ref: f64,
-    /// The plane's slope [rad].
+    /// The plane's slope \[rad\].
     pub alpha: f64,
-    /// The communication step [s].
+    /// The communication step \[s\].
     pub h: f64,
 }
 
@@ -103,7 +103,7 @@ impl CertifiedSet {
         Self::of_plane_run(run)
     }
 
-    /// The certified set of `run` moved onto the incline `slope` [rad] (and designed there,
+    /// The certified set of `run` moved onto the incline `slope` \[rad\] (and designed there,
     /// for a controller with `design_slope`), as a slope sweep's point is.
     pub fn of_run_on_slope(run: &Run, slope: f64) -> Result<Self, String> {
         let mut run = run.clone();

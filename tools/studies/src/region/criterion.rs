@@ -52,15 +52,15 @@ impl FromStr for Kind {
 pub struct Criterion {
     /// What counts as success.
     pub kind: Kind,
-    /// Simulated time at most [s].
+    /// Simulated time at most \[s\].
     pub horizon: f64,
-    /// Pitch-error tolerance |θ − θ_e(α)| [rad].
+    /// Pitch-error tolerance |θ − θ_e(α)| \[rad\].
     pub tol_theta: f64,
     /// Pitch-rate tolerance |θ̇| [rad/s].
     pub tol_rate: f64,
     /// Speed tolerance |ẋ − v_ref| [m/s] (criterion `full`).
     pub tol_speed: f64,
-    /// How long the tolerances must hold without a break [s]; 0: checked once, at the end
+    /// How long the tolerances must hold without a break \[s\]; 0: checked once, at the end
     /// of the horizon.
     pub hold: f64,
     /// A point whose trajectory enters the certified set stops there as "certified".
@@ -72,15 +72,15 @@ pub struct Criterion {
 pub struct CriterionOptions {
     /// What counts as success.
     pub kind: Kind,
-    /// Horizon [s].
+    /// Horizon \[s\].
     pub horizon: f64,
-    /// Pitch tolerance [deg].
+    /// Pitch tolerance \[deg\].
     pub tol_theta_deg: f64,
     /// Pitch-rate tolerance [rad/s].
     pub tol_rate: f64,
     /// Speed tolerance [m/s] (criterion full).
     pub tol_speed: f64,
-    /// Hold time [s]; 0 = checked at the end of the horizon.
+    /// Hold time \[s\]; 0 = checked at the end of the horizon.
     pub hold: f64,
     /// The certified early stop.
     pub certified_stop: bool,

@@ -25,7 +25,7 @@ pub struct Point {
     pub y: f64,
     /// The verdict.
     pub verdict: Verdict,
-    /// Simulated time at which the point ended [s] (0 when infeasible).
+    /// Simulated time at which the point ended \[s\] (0 when infeasible).
     pub t_end: f64,
 }
 
@@ -46,7 +46,7 @@ pub struct RegionHeader {
     pub y: Axis,
     /// The success criterion.
     pub criterion: Criterion,
-    /// Communication step [s].
+    /// Communication step \[s\].
     pub step: f64,
     /// For the LFBC guaranteed set: the run's operating point and gains.
     pub lfbc: Option<LfbcSetup>,
@@ -64,7 +64,7 @@ pub struct RegionHeader {
 pub struct CertifiedSlice {
     /// The certificate.
     pub certificate: Certificate,
-    /// ẋ0 [m/s], θ0 [rad], θ̇0 [rad/s] of the run.
+    /// ẋ0 [m/s], θ0 \[rad\], θ̇0 [rad/s] of the run.
     pub start: [f64; 3],
 }
 
@@ -82,7 +82,7 @@ pub struct RegionCsv {
 pub struct LfbcSetup {
     /// Initial speed ẋ0 [m/s].
     pub x_dot: f64,
-    /// Slope α [rad].
+    /// Slope α \[rad\].
     pub alpha: f64,
     /// Speed reference [m/s].
     pub v_ref: f64,

@@ -3,7 +3,7 @@
 //! falls or reaches the horizon; the verdicts as CSV and as a colored map.
 //!
 //! The parts: [`axis`] (the swept variables), [`criterion`] (when a point converged, its
-//! verdicts), [`sweep`] (the engine, over [`twr_cosim::master::Master`]), [`csv`] (the file
+//! verdicts), [`mod@sweep`] (the engine, over [`twr_cosim::master::Master`]), [`csv`] (the file
 //! format, shards and their merge) and [`map`] (the figure); this module is the command.
 
 pub mod axis;
@@ -66,7 +66,7 @@ pub struct RegionOptions {
     pub criterion: CriterionOptions,
     /// Shard `I/N`.
     pub shard: Option<String>,
-    /// Communication step override [s] (default: the run's).
+    /// Communication step override \[s\] (default: the run's).
     pub step: Option<f64>,
     /// FMU directory.
     pub fmu_dir: PathBuf,

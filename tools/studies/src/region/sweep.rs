@@ -805,7 +805,7 @@ pub struct StudyChunk {
     pub start: u64,
     /// Each point's verdict.
     pub verdicts: Vec<Verdict>,
-    /// Each point's end time [s] (its verdict's instant).
+    /// Each point's end time \[s\] (its verdict's instant).
     pub t_end: Vec<f64>,
     /// Points simulated (not infeasible, not on the ground).
     pub simulated: usize,

@@ -126,9 +126,9 @@ pub const REGION_FIGURES: [RegionFigure; 12] = [
 pub struct Variant {
     /// Points per axis.
     pub grid: usize,
-    /// Horizon [s].
+    /// Horizon \[s\].
     pub horizon: f64,
-    /// Hold [s] (0: at the end of the horizon).
+    /// Hold \[s\] (0: at the end of the horizon).
     pub hold: f64,
     /// Criterion.
     pub kind: Kind,

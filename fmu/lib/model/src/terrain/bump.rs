@@ -15,8 +15,8 @@ pub struct Bump {
 }
 
 impl Bump {
-    /// A bump of crest `height` [m] centred at `center` [m], zero outside
-    /// `center ± half_width` [m].
+    /// A bump of crest `height` \[m\] centred at `center` \[m\], zero outside
+    /// `center ± half_width` \[m\].
     pub fn new(height: f64, center: f64, half_width: f64) -> Result<Self, ParamError> {
         if !height.is_finite() {
             return Err(ParamError {
@@ -58,17 +58,17 @@ impl Bump {
         Self::THESIS
     }
 
-    /// Crest height [m].
+    /// Crest height \[m\].
     pub const fn height(&self) -> f64 {
         self.height
     }
 
-    /// Centre [m].
+    /// Centre \[m\].
     pub const fn center(&self) -> f64 {
         self.center
     }
 
-    /// Half-width [m].
+    /// Half-width \[m\].
     pub const fn half_width(&self) -> f64 {
         self.half_width
     }

@@ -4,7 +4,7 @@ use super::profile::{Extent, Profile, Terrain};
 use crate::ParamError;
 use std::f64::consts::FRAC_PI_2;
 
-/// The steepest slope accepted [rad]: the largest double below π/2.
+/// The steepest slope accepted \[rad\]: the largest double below π/2.
 pub const MAX_SLOPE: f64 = FRAC_PI_2.next_down();
 
 /// A plane z = tan(β) x through the origin; β > 0 rises toward +x (uphill).
@@ -15,7 +15,7 @@ pub struct Incline {
 }
 
 impl Incline {
-    /// A plane of slope `slope` = β [rad], |β| < π/2.
+    /// A plane of slope `slope` = β \[rad\], |β| < π/2.
     pub fn new(slope: f64) -> Result<Self, ParamError> {
         if !(slope.is_finite() && slope.abs() <= MAX_SLOPE) {
             return Err(ParamError {
@@ -30,7 +30,7 @@ impl Incline {
         })
     }
 
-    /// The slope β [rad].
+    /// The slope β \[rad\].
     pub fn slope(&self) -> f64 {
         self.slope
     }

@@ -4,7 +4,7 @@
 
 use std::fmt;
 
-/// The shortest terrain feature [m] (a bump's half-width, a wavelength, a table's
+/// The shortest terrain feature \[m\] (a bump's half-width, a wavelength, a table's
 /// smoothing width). Below it, or below 1e-9 of the feature's distance from x = 0 (where
 /// the spacing of f64 positions would blur it), neither the validation's sampling nor
 /// the third derivative resolves the feature: a bump of half-width 1e-150 would
@@ -20,7 +20,7 @@ pub(crate) fn resolvable(length: f64, at: f64) -> bool {
 /// exact Jacobian of the equations of motion needs: they contain f''').
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct Profile {
-    /// Height f(x) [m].
+    /// Height f(x) \[m\].
     pub f: f64,
     /// Slope f'(x) [-].
     pub df: f64,
@@ -33,7 +33,7 @@ pub struct Profile {
 }
 
 impl Profile {
-    /// Contact angle α = atan f' [rad], > 0 uphill toward +x.
+    /// Contact angle α = atan f' \[rad\], > 0 uphill toward +x.
     pub fn alpha(&self) -> f64 {
         self.df.atan()
     }
@@ -49,18 +49,18 @@ impl Profile {
 /// period), and the sampling step that resolves its features.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Extent {
-    /// First x of the interval [m].
+    /// First x of the interval \[m\].
     pub start: f64,
-    /// Last x of the interval [m].
+    /// Last x of the interval \[m\].
     pub end: f64,
-    /// Sampling step small enough to see every feature [m].
+    /// Sampling step small enough to see every feature \[m\].
     pub resolution: f64,
 }
 
 /// A terrain z = f(x), at least C⁴. Implementations must be cheap and allocation-free:
 /// the equations of motion evaluate `profile` several times per integrator step.
 pub trait Terrain {
-    /// f, f', f'', f''', f'''' at `x` [m].
+    /// f, f', f'', f''', f'''' at `x` \[m\].
     fn profile(&self, x: f64) -> Profile;
 
     /// Where the terrain is curved; `None` if its curvature is zero everywhere.
@@ -103,11 +103,11 @@ impl<T: Terrain + ?Sized> Terrain for &T {
 /// tighter than the wheel (σ ≤ 0, MODEL.md §2).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct HollowTooTight {
-    /// Where the hollow is tightest [m].
+    /// Where the hollow is tightest \[m\].
     pub x: f64,
-    /// Its curvature radius [m].
+    /// Its curvature radius \[m\].
     pub radius: f64,
-    /// The wheel radius it must exceed [m].
+    /// The wheel radius it must exceed \[m\].
     pub wheel_radius: f64,
 }
 

@@ -12,21 +12,21 @@ use super::wavy::Wavy;
 pub struct TerrainSpec<'a> {
     /// Which terrain.
     pub kind: Kind,
-    /// Incline slope [rad].
+    /// Incline slope \[rad\].
     pub slope: f64,
-    /// Bump crest height [m].
+    /// Bump crest height \[m\].
     pub bump_height: f64,
-    /// Bump centre [m].
+    /// Bump centre \[m\].
     pub bump_center: f64,
-    /// Bump half-width [m].
+    /// Bump half-width \[m\].
     pub bump_half_width: f64,
-    /// Wavy crest-to-trough height [m].
+    /// Wavy crest-to-trough height \[m\].
     pub wave_height: f64,
-    /// Wavy wavelength [m].
+    /// Wavy wavelength \[m\].
     pub wavelength: f64,
-    /// Table points `"x z; x z; ..."` [m].
+    /// Table points `"x z; x z; ..."` \[m\].
     pub table_points: &'a str,
-    /// Table smoothing width [m].
+    /// Table smoothing width \[m\].
     pub table_smoothing: f64,
 }
 

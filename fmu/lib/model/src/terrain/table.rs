@@ -40,8 +40,8 @@ pub struct Table {
 }
 
 impl Table {
-    /// A terrain through `points` (x [m], z [m]), x strictly increasing, at least two
-    /// points, smoothed with width `smoothing` [m] > 0.
+    /// A terrain through `points` (x \[m\], z \[m\]), x strictly increasing, at least two
+    /// points, smoothed with width `smoothing` \[m\] > 0.
     pub fn new(points: &[(f64, f64)], smoothing: f64) -> Result<Self, ParamError> {
         if points.len() < 2 {
             return Err(ParamError {
@@ -116,12 +116,12 @@ impl Table {
         })
     }
 
-    /// The smoothing width w [m].
+    /// The smoothing width w \[m\].
     pub fn smoothing(&self) -> f64 {
         self.width
     }
 
-    /// The knot positions x_i [m].
+    /// The knot positions x_i \[m\].
     pub fn knots(&self) -> &[f64] {
         &self.knots
     }

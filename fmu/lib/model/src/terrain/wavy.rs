@@ -15,7 +15,7 @@ pub struct Wavy {
 }
 
 impl Wavy {
-    /// A footpath of crest-to-trough `height` H [m] and `wavelength` λ [m] > 0.
+    /// A footpath of crest-to-trough `height` H \[m\] and `wavelength` λ \[m\] > 0.
     pub fn new(height: f64, wavelength: f64) -> Result<Self, ParamError> {
         if !height.is_finite() {
             return Err(ParamError {
@@ -38,12 +38,12 @@ impl Wavy {
         })
     }
 
-    /// Crest-to-trough height H [m].
+    /// Crest-to-trough height H \[m\].
     pub fn height(&self) -> f64 {
         self.height
     }
 
-    /// Wavelength λ [m].
+    /// Wavelength λ \[m\].
     pub fn wavelength(&self) -> f64 {
         self.wavelength
     }
