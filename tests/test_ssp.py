@@ -170,3 +170,58 @@ def test_a_parameter_set_equals_the_same_start_values_on_the_command_line(tmp_pa
         "--set", "plant.terrain=bump", "--set", "controller.preset=chapter-4",
         "--v-ref", "0.5", "--stop", "3", "-o", str(b))
     assert a.read_bytes() == b.read_bytes()
+
+
+def test_bindings_on_the_components_equal_the_system_binding(tmp_path):
+    """SSP 1.0 lets a binding sit on the system (hierarchical names, `plant.theta0`) or on
+    each component (the FMU's own names, `theta0`): the same values bound either way give
+    the same run, bit for bit; where both bind a parameter, the system's binding wins."""
+    source = ssp("TwrLfbc")
+    with zipfile.ZipFile(source) as z:
+        members = {n: z.read(n) for n in z.namelist()}
+    ssd = members["SystemStructure.ssd"].decode()
+    start = ssd.index("<ssd:ParameterBindings>")
+    end = ssd.index("</ssd:ParameterBindings>") + len("</ssd:ParameterBindings>")
+    system_binding = ssd[start:end]
+    bound = system_binding.split('source="resources/', 1)[1].split('"', 1)[0]
+    ssv = "{http://ssp-standard.org/SSP1/SystemStructureParameterValues}"
+
+    def component_set(element: str, theta0: str | None = None) -> bytes:
+        """The bound set's parameters of `element`, under the FMU's own names."""
+        tree = etree.fromstring(members[f"resources/{bound}"])
+        for p in list(tree.iter(f"{ssv}Parameter")):
+            owner, name = p.get("name").split(".", 1)
+            if owner != element:
+                p.getparent().remove(p)
+                continue
+            p.set("name", name)
+            if name == "theta0" and theta0 is not None:
+                p.find(f"{ssv}Real").set("value", theta0)
+        return etree.tostring(tree, xml_declaration=True, encoding="UTF-8")
+
+    def on_components(text: str) -> str:
+        for element in ("plant", "controller"):
+            head, tail = text.split(f'<ssd:Component name="{element}"', 1)
+            body, rest = tail.split("</ssd:Component>", 1)
+            text = (f'{head}<ssd:Component name="{element}"{body}<ssd:ParameterBindings>'
+                    f'<ssd:ParameterBinding source="resources/{element}.ssv"/></ssd:ParameterBindings>'
+                    f'</ssd:Component>{rest}')
+        return text
+
+    def run(name: str, text: str, sets: dict) -> bytes:
+        path = tmp_path / f"{name}.ssp"
+        with zipfile.ZipFile(path, "w") as z:
+            for n, data in {**members, **sets, "SystemStructure.ssd": text.encode()}.items():
+                z.writestr(n, data)
+        out = tmp_path / f"{name}.csv"
+        twr("cosim", str(path), "--stop", "1", "-o", str(out))
+        return out.read_bytes()
+
+    assert b'name="plant.theta0"' in members[f"resources/{bound}"]
+    reference = run("system", ssd, {})
+    split = {f"resources/{e}.ssv": component_set(e) for e in ("plant", "controller")}
+    assert run("components", on_components(ssd.replace(system_binding, "")), split) == reference
+    # Both levels, the component's theta0 different: the system's value is the one used.
+    disagreeing = {**split, "resources/plant.ssv": component_set("plant", theta0="0.5")}
+    assert run("both", on_components(ssd), disagreeing) == reference
+    assert run("component-only", on_components(ssd.replace(system_binding, "")), disagreeing) != reference

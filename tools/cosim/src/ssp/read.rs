@@ -49,8 +49,8 @@ fn seconds(e: &BytesStart, name: &str) -> Result<Option<f64>> {
 }
 
 /// Reads `SystemStructure.ssd`: the top-level system's components (FMUs), connections,
-/// system-level parameter bindings (sources inside the archive, with an optional `.ssm`
-/// mapping) and default experiment. What would change the experiment's meaning is
+/// parameter bindings of the system and of its components (sources inside the archive,
+/// with an optional `.ssm` mapping) and default experiment. What would change the experiment's meaning is
 /// refused by name: nested systems, signal dictionaries, inline mappings, two elements
 /// of one name, an input driven by two connections, a stop time not after the start.
 pub fn read_system_structure(xml: &str) -> Result<SspSystem> {
@@ -125,12 +125,17 @@ pub fn read_system_structure(xml: &str) -> Result<SspSystem> {
                 ));
             }
             (Some("ParameterBindings"), "ParameterBinding") => {
-                let owner = path.iter().rev().nth(1).map(String::as_str);
-                if owner != Some("System") {
-                    bail!(
-                        "parameter bindings of components are not supported (bind them to the system)"
-                    );
-                }
+                let component = match path.iter().rev().nth(1).map(String::as_str) {
+                    Some("System") => None,
+                    Some("Component") => Some(
+                        system
+                            .components
+                            .last()
+                            .map(|c| c.name.clone())
+                            .ok_or_else(|| anyhow!("a parameter binding outside a component"))?,
+                    ),
+                    _ => bail!("a parameter binding outside the system and its components"),
+                };
                 if attr(e, "prefix")?.is_some_and(|p| !p.is_empty()) {
                     bail!("parameter bindings with a prefix are not supported");
                 }
@@ -138,6 +143,7 @@ pub fn read_system_structure(xml: &str) -> Result<SspSystem> {
                     Some(source) => system.bound.push(SspBinding {
                         source,
                         mapping: None,
+                        component,
                     }),
                     None => bail!("inline parameter values are not supported (use a .ssv file)"),
                 }
@@ -149,7 +155,7 @@ pub fn read_system_structure(xml: &str) -> Result<SspSystem> {
                 let binding = system
                     .bound
                     .last_mut()
-                    .ok_or_else(|| anyhow!("a parameter mapping outside a system binding"))?;
+                    .ok_or_else(|| anyhow!("a parameter mapping outside a parameter binding"))?;
                 if binding.mapping.replace(source).is_some() {
                     bail!("a parameter binding with two mappings");
                 }
@@ -167,6 +173,9 @@ pub fn read_system_structure(xml: &str) -> Result<SspSystem> {
     if !seen_root {
         bail!("SystemStructure.ssd is empty");
     }
+    // The system's bindings take precedence over its components' (applied last); a
+    // stable sort keeps each level's document order.
+    system.bound.sort_by_key(|b| b.component.is_none());
     if system.components.is_empty() {
         bail!("the system has no FMU component");
     }
@@ -616,7 +625,9 @@ impl OpenedSsp {
         read_parameter_values(&text).with_context(|| format!("in {}", path.display()))
     }
 
-    /// The sets bound to the system, in order, each seen through its mapping.
+    /// The bound sets in the order they apply (the components', then the system's), each
+    /// seen through its mapping, with hierarchical names: a component's set's names get
+    /// the component's name in front (`theta0` bound to `plant` is `plant.theta0`).
     pub fn bound_sets(&self) -> Result<Vec<ParameterSet>> {
         self.system
             .bound
@@ -628,8 +639,8 @@ impl OpenedSsp {
                     format!("the bound parameter set {source} is not in the archive")
                 })?;
                 let set = read_parameter_values(&text).with_context(|| format!("in {source}"))?;
-                match &binding.mapping {
-                    None => Ok(set),
+                let mut set = match &binding.mapping {
+                    None => set,
                     Some(mapping) => {
                         let path = self.root.join(inside(mapping)?);
                         let text = read_text(&path).with_context(|| {
@@ -637,9 +648,15 @@ impl OpenedSsp {
                         })?;
                         let entries = read_parameter_mapping(&text)
                             .with_context(|| format!("in {mapping}"))?;
-                        apply_mapping(&set, &entries).with_context(|| format!("in {mapping}"))
+                        apply_mapping(&set, &entries).with_context(|| format!("in {mapping}"))?
+                    }
+                };
+                if let Some(component) = &binding.component {
+                    for (name, _) in &mut set.parameters {
+                        *name = format!("{component}.{name}");
                     }
                 }
+                Ok(set)
             })
             .collect()
     }
@@ -827,6 +844,44 @@ mod tests {
     }
 
     #[test]
+    fn component_bindings_apply_first_and_the_system_s_take_precedence() {
+        // SSP 1.0 (ssd:ParameterBinding): a component's set names the FMU's variables;
+        // a binding at a higher level of the hierarchy wins over a lower one.
+        let binding = |source: &str| {
+            format!(
+                r#"<ssd:ParameterBindings><ssd:ParameterBinding source="{source}"/></ssd:ParameterBindings>"#
+            )
+        };
+        let ssd = format!(
+            r#"<ssd:SystemStructureDescription xmlns:ssd="{NS_SSD}" version="1.0" name="n"><ssd:System name="s">{}<ssd:Elements><ssd:Component name="p" source="resources/P.fmu"><ssd:Connectors/>{}</ssd:Component><ssd:Component name="c" source="resources/C.fmu">{}</ssd:Component></ssd:Elements></ssd:System></ssd:SystemStructureDescription>"#,
+            binding("resources/system.ssv"),
+            binding("resources/p.ssv"),
+            binding("resources/c.ssv"),
+        );
+        let s = read_system_structure(&ssd).unwrap();
+        let order: Vec<_> = s
+            .bound
+            .iter()
+            .map(|b| (b.source.as_str(), b.component.as_deref()))
+            .collect();
+        assert_eq!(
+            order,
+            [
+                ("resources/p.ssv", Some("p")),
+                ("resources/c.ssv", Some("c")),
+                ("resources/system.ssv", None)
+            ]
+        );
+        // A binding with a prefix is still refused (its meaning differs between readers).
+        let prefixed = ssd.replace(
+            r#"source="resources/p.ssv""#,
+            r#"source="resources/p.ssv" prefix="p.""#,
+        );
+        let e = read_system_structure(&prefixed).unwrap_err().to_string();
+        assert!(e.contains("prefix"), "{e}");
+    }
+
+    #[test]
     fn a_parameter_mapping_renames_and_transforms() {
         let ssd = system(
             r#"<ssd:ParameterBindings><ssd:ParameterBinding source="resources/a.ssv"><ssd:ParameterMapping source="resources/a.ssm"/></ssd:ParameterBinding></ssd:ParameterBindings>"#,
@@ -837,7 +892,8 @@ mod tests {
             s.bound,
             vec![SspBinding {
                 source: "resources/a.ssv".into(),
-                mapping: Some("resources/a.ssm".into())
+                mapping: Some("resources/a.ssm".into()),
+                component: None,
             }]
         );
         let ssm = r#"<ssm:ParameterMapping xmlns:ssm="x" xmlns:ssc="y" version="1.0"><ssm:MappingEntry source="angle" target="p.theta0"><ssc:LinearTransformation factor="0.5" offset="1"/></ssm:MappingEntry><ssm:MappingEntry source="n" target="p.n_w"/></ssm:ParameterMapping>"#;

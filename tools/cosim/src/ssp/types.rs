@@ -50,14 +50,18 @@ pub struct ParameterSet {
     pub units: Vec<Unit>,
 }
 
-/// A parameter binding of the system: a set and, optionally, the mapping (`.ssm`) that
-/// renames (and linearly transforms) its parameters on the way.
+/// A parameter binding: a set and, optionally, the mapping (`.ssm`) that renames (and
+/// linearly transforms) its parameters on the way. Bound to the system, its names are
+/// hierarchical (`plant.theta0`); bound to a component, they are the FMU's own
+/// (`theta0`), as SSP 1.0 defines for `ssd:ParameterBinding`.
 #[derive(Clone, Debug, PartialEq)]
 pub struct SspBinding {
     /// The `.ssv` inside the archive.
     pub source: String,
     /// The `.ssm` inside the archive, if any.
     pub mapping: Option<String>,
+    /// The component it is bound to, or `None` for the system.
+    pub component: Option<String>,
 }
 
 /// One entry of a parameter mapping (`.ssm`): the set's `source` name is bound to
@@ -91,7 +95,9 @@ pub struct SspSystem {
     pub components: Vec<SspComponent>,
     /// The connections.
     pub connections: Vec<SspConnection>,
-    /// The parameter sets bound to the system, in order (later ones win).
+    /// The parameter bindings in the order they apply (later ones win): the components'
+    /// in document order, then the system's (SSP 1.0: a binding at a higher level of the
+    /// hierarchy takes precedence).
     pub bound: Vec<SspBinding>,
     /// `DefaultExperiment` start and stop time \[s\], if given.
     pub start_time: Option<f64>,
