@@ -2,7 +2,8 @@
 //! rest is its text: 0 a SystemStructure.ssd, 1 a parameter set (.ssv), 2 a parameter
 //! mapping (.ssm). Any text is read or refused with an error, never a panic. What is
 //! accepted keeps the promises the master relies on: unique component names, one source
-//! per input, a stop time after the start; unique parameter names and units, finite unit
+//! per input, a stop time after the start, component bindings on components that exist
+//! and before the system's; unique parameter names and units, finite unit
 //! factors; a mapping's names unique and its transformations finite. A set's values,
 //! converted to TwrPlant's units or refused, are finite.
 #![no_main]
@@ -55,6 +56,20 @@ fuzz_target!(|data: &[u8]| {
                 if let (Some(a), Some(b)) = (system.start_time, system.stop_time) {
                     assert!(a.is_finite() && b.is_finite() && b > a);
                 }
+                // A component's binding names one of the system's components, and the
+                // system's own bindings apply last (they take precedence).
+                for b in &system.bound {
+                    if let Some(c) = &b.component {
+                        assert!(system.components.iter().any(|d| &d.name == c), "{c}");
+                    }
+                }
+                assert!(
+                    system
+                        .bound
+                        .windows(2)
+                        .all(|w| w[0].component.is_some() || w[1].component.is_none()),
+                    "a component's binding after the system's"
+                );
             }
             Err(_) => counts::outcome(false),
         },

@@ -125,9 +125,12 @@ pub fn read_system_structure(xml: &str) -> Result<SspSystem> {
                 ));
             }
             (Some("ParameterBindings"), "ParameterBinding") => {
-                let component = match path.iter().rev().nth(1).map(String::as_str) {
-                    Some("System") => None,
-                    Some("Component") => Some(
+                let mut owners = path.iter().rev().skip(1).map(String::as_str);
+                let component = match (owners.next(), owners.next()) {
+                    (Some("System"), _) => None,
+                    // The component element open now (components are read under
+                    // Elements only, so it is the last one read).
+                    (Some("Component"), Some("Elements")) => Some(
                         system
                             .components
                             .last()
@@ -872,6 +875,17 @@ mod tests {
                 ("resources/system.ssv", None)
             ]
         );
+        // A binding in a component element outside Elements (which is not read as a
+        // component) is not given to the component read before it.
+        let stray = ssd.replace(
+            "</ssd:Elements>",
+            &format!(
+                r#"</ssd:Elements><ssd:Connectors><ssd:Component name="x">{}</ssd:Component></ssd:Connectors>"#,
+                binding("resources/x.ssv")
+            ),
+        );
+        let e = read_system_structure(&stray).unwrap_err().to_string();
+        assert!(e.contains("outside the system and its components"), "{e}");
         // A binding with a prefix is still refused (its meaning differs between readers).
         let prefixed = ssd.replace(
             r#"source="resources/p.ssv""#,
