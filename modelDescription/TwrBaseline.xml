@@ -1,5 +1,5 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="2.0" modelName="TwrBaseline" guid="{ae65cc4f-7778-56d3-c743-87a825d8f62e}" description="Baseline LQR with integral of the speed error for the two-wheeled robot" version="0.1.0" generationTool="twr-fmi2 0.1.0" author="the twr-fmi developers" copyright="Copyright (c) 2026 the twr-fmi developers" license="MIT OR Apache-2.0" variableNamingConvention="flat" numberOfEventIndicators="0">
+<fmiModelDescription fmiVersion="2.0" modelName="TwrBaseline" guid="{7733fae4-630a-fd62-f11c-f7f81ca8e64c}" description="Baseline LQR with integral of the speed error for the two-wheeled robot" version="0.1.0" generationTool="twr-fmi2 0.1.0" author="the twr-fmi developers" copyright="Copyright (c) 2026 the twr-fmi developers" license="MIT OR Apache-2.0" variableNamingConvention="flat" numberOfEventIndicators="0">
   <CoSimulation modelIdentifier="TwrBaseline" needsExecutionTool="false" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false" maxOutputDerivativeOrder="0" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="true"/>
   <UnitDefinitions>
     <Unit name="1">
@@ -147,6 +147,9 @@
     </ScalarVariable>
     <ScalarVariable name="b" valueReference="28" description="Viscous friction between body and wheels (total); the Table 2-1 motors have 0.0584" causality="parameter" variability="fixed" initial="exact">
       <Real quantity="RotationalDampingConstant" unit="N.m.s/rad" min="0.0" start="0.0"/>
+    </ScalarVariable>
+    <ScalarVariable name="preset_item" valueReference="29" description="Robot parameters as an Integer (Integer twin of `preset`, for importers without Enumerations; 0: as `preset`; 1: custom; 2: table-2-1; 3: chapter-4)" causality="parameter" variability="fixed" initial="exact">
+      <Integer min="0" max="3" start="0"/>
     </ScalarVariable>
   </ModelVariables>
   <ModelStructure>

@@ -1,5 +1,5 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="2.0" modelName="TwrGainScheduled" guid="{cc040462-dba2-fa21-c28b-f307a23c228e}" description="Gain-scheduled LQR over the wheel-terrain contact angle for the two-wheeled robot" version="0.1.0" generationTool="twr-fmi2 0.1.0" author="the twr-fmi developers" copyright="Copyright (c) 2026 the twr-fmi developers" license="MIT OR Apache-2.0" variableNamingConvention="flat" numberOfEventIndicators="0">
+<fmiModelDescription fmiVersion="2.0" modelName="TwrGainScheduled" guid="{78b30a34-3da8-d692-eaaf-5fcc07b368dc}" description="Gain-scheduled LQR over the wheel-terrain contact angle for the two-wheeled robot" version="0.1.0" generationTool="twr-fmi2 0.1.0" author="the twr-fmi developers" copyright="Copyright (c) 2026 the twr-fmi developers" license="MIT OR Apache-2.0" variableNamingConvention="flat" numberOfEventIndicators="0">
   <CoSimulation modelIdentifier="TwrGainScheduled" needsExecutionTool="false" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false" maxOutputDerivativeOrder="0" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="true"/>
   <UnitDefinitions>
     <Unit name="1">
@@ -216,6 +216,15 @@
     </ScalarVariable>
     <ScalarVariable name="b" valueReference="46" description="Viscous friction between body and wheels (total); the Table 2-1 motors have 0.0584" causality="parameter" variability="fixed" initial="exact">
       <Real quantity="RotationalDampingConstant" unit="N.m.s/rad" min="0.0" start="0.0"/>
+    </ScalarVariable>
+    <ScalarVariable name="alpha_source_item" valueReference="47" description="Source of the scheduling angle as an Integer (Integer twin of `alpha_source`, for importers without Enumerations; 0: as `alpha_source`; 1: input; 2: wheel_angle)" causality="parameter" variability="fixed" initial="exact">
+      <Integer min="0" max="2" start="0"/>
+    </ScalarVariable>
+    <ScalarVariable name="terrain_item" valueReference="48" description="Terrain kind as an Integer (Integer twin of `terrain`, for importers without Enumerations; 0: as `terrain`; 1: flat; 2: incline; 3: bump; 4: wavy; 5: table)" causality="parameter" variability="fixed" initial="exact">
+      <Integer min="0" max="5" start="0"/>
+    </ScalarVariable>
+    <ScalarVariable name="preset_item" valueReference="49" description="Robot parameters as an Integer (Integer twin of `preset`, for importers without Enumerations; 0: as `preset`; 1: custom; 2: table-2-1; 3: chapter-4)" causality="parameter" variability="fixed" initial="exact">
+      <Integer min="0" max="3" start="0"/>
     </ScalarVariable>
   </ModelVariables>
   <ModelStructure>

@@ -1,5 +1,5 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="2.0" modelName="TwrLfbc" guid="{d2d325bd-e51c-2b75-43ce-abb7e05369aa}" description="Corrected control-Lyapunov-function controller (LFBC) for the two-wheeled robot" version="0.1.0" generationTool="twr-fmi2 0.1.0" author="the twr-fmi developers" copyright="Copyright (c) 2026 the twr-fmi developers" license="MIT OR Apache-2.0" variableNamingConvention="flat" numberOfEventIndicators="0">
+<fmiModelDescription fmiVersion="2.0" modelName="TwrLfbc" guid="{c557e25b-2d5e-127a-0e5f-326c012e7538}" description="Corrected control-Lyapunov-function controller (LFBC) for the two-wheeled robot" version="0.1.0" generationTool="twr-fmi2 0.1.0" author="the twr-fmi developers" copyright="Copyright (c) 2026 the twr-fmi developers" license="MIT OR Apache-2.0" variableNamingConvention="flat" numberOfEventIndicators="0">
   <CoSimulation modelIdentifier="TwrLfbc" needsExecutionTool="false" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false" maxOutputDerivativeOrder="0" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="true"/>
   <UnitDefinitions>
     <Unit name="1">
@@ -150,6 +150,9 @@
     </ScalarVariable>
     <ScalarVariable name="b" valueReference="31" description="Viscous friction between body and wheels (total); the Table 2-1 motors have 0.0584" causality="parameter" variability="fixed" initial="exact">
       <Real quantity="RotationalDampingConstant" unit="N.m.s/rad" min="0.0" start="0.0"/>
+    </ScalarVariable>
+    <ScalarVariable name="preset_item" valueReference="32" description="Robot parameters as an Integer (Integer twin of `preset`, for importers without Enumerations; 0: as `preset`; 1: custom; 2: table-2-1; 3: chapter-4)" causality="parameter" variability="fixed" initial="exact">
+      <Integer min="0" max="3" start="0"/>
     </ScalarVariable>
   </ModelVariables>
   <ModelStructure>

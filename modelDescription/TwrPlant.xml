@@ -1,5 +1,5 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="2.0" modelName="TwrPlant" guid="{fb8cba18-079d-4dfe-ec06-794838685754}" description="Two-wheeled robot (pendulum body on wheels, no slip) on flat, inclined or uneven terrain" version="0.1.0" generationTool="twr-fmi2 0.1.0" author="the twr-fmi developers" copyright="Copyright (c) 2026 the twr-fmi developers" license="MIT OR Apache-2.0" variableNamingConvention="flat" numberOfEventIndicators="3">
+<fmiModelDescription fmiVersion="2.0" modelName="TwrPlant" guid="{cdcf4b84-c598-f5f5-cbed-5c12290d2380}" description="Two-wheeled robot (pendulum body on wheels, no slip) on flat, inclined or uneven terrain" version="0.1.0" generationTool="twr-fmi2 0.1.0" author="the twr-fmi developers" copyright="Copyright (c) 2026 the twr-fmi developers" license="MIT OR Apache-2.0" variableNamingConvention="flat" numberOfEventIndicators="3">
   <ModelExchange modelIdentifier="TwrPlant" needsExecutionTool="false" completedIntegratorStepNotNeeded="true" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="true"/>
   <CoSimulation modelIdentifier="TwrPlant" needsExecutionTool="false" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false" maxOutputDerivativeOrder="0" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="true"/>
   <UnitDefinitions>
@@ -233,6 +233,12 @@
     </ScalarVariable>
     <ScalarVariable name="der_phi" valueReference="52" description="Time derivative of phi: sigma x_dot / r" causality="local" variability="continuous" initial="calculated">
       <Real quantity="AngularVelocity" unit="rad/s" displayUnit="deg/s" derivative="6"/>
+    </ScalarVariable>
+    <ScalarVariable name="terrain_item" valueReference="53" description="Terrain kind as an Integer (Integer twin of `terrain`, for importers without Enumerations; 0: as `terrain`; 1: flat; 2: incline; 3: bump; 4: wavy; 5: table)" causality="parameter" variability="fixed" initial="exact">
+      <Integer min="0" max="5" start="0"/>
+    </ScalarVariable>
+    <ScalarVariable name="preset_item" valueReference="54" description="Robot parameters as an Integer (Integer twin of `preset`, for importers without Enumerations; 0: as `preset`; 1: custom; 2: table-2-1; 3: chapter-4)" causality="parameter" variability="fixed" initial="exact">
+      <Integer min="0" max="3" start="0"/>
     </ScalarVariable>
   </ModelVariables>
   <ModelStructure>

@@ -1,5 +1,5 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="3.0" modelName="TwrGainScheduled" instantiationToken="{048e2bc4-5e6d-d5c3-48f2-4e27ff272a28}" description="Gain-scheduled LQR over the wheel-terrain contact angle for the two-wheeled robot" version="0.1.0" generationTool="twr-fmi3 0.1.0" author="the twr-fmi developers" copyright="Copyright (c) 2026 the twr-fmi developers" license="MIT OR Apache-2.0" variableNamingConvention="flat">
+<fmiModelDescription fmiVersion="3.0" modelName="TwrGainScheduled" instantiationToken="{250646ff-44af-7b91-7af2-5149815d1bae}" description="Gain-scheduled LQR over the wheel-terrain contact angle for the two-wheeled robot" version="0.1.0" generationTool="twr-fmi3 0.1.0" author="the twr-fmi developers" copyright="Copyright (c) 2026 the twr-fmi developers" license="MIT OR Apache-2.0" variableNamingConvention="flat">
   <CoSimulation modelIdentifier="TwrGainScheduled" needsExecutionTool="false" canBeInstantiatedOnlyOncePerProcess="false" canGetAndSetFMUState="true" canSerializeFMUState="true" providesDirectionalDerivatives="true" providesAdjointDerivatives="false" canHandleVariableCommunicationStepSize="true" maxOutputDerivativeOrder="0" providesIntermediateUpdate="false" mightReturnEarlyFromDoStep="false" hasEventMode="false"/>
   <UnitDefinitions>
     <Unit name="1">
@@ -122,7 +122,10 @@
     <Int32 name="n_w" valueReference="44" description="Number of wheels" causality="parameter" variability="fixed" initial="exact" min="1" start="2"/>
     <Float64 name="g" valueReference="45" description="Gravitational acceleration" causality="parameter" variability="fixed" initial="exact" quantity="Acceleration" unit="m/s2" min="5e-324" start="9.81"/>
     <Float64 name="b" valueReference="46" description="Viscous friction between body and wheels (total); the Table 2-1 motors have 0.0584" causality="parameter" variability="fixed" initial="exact" quantity="RotationalDampingConstant" unit="N.m.s/rad" min="0.0" start="0.0"/>
-    <Float64 name="time" valueReference="47" description="Simulation time" causality="independent" variability="continuous" quantity="Time" unit="s"/>
+    <Int32 name="alpha_source_item" valueReference="47" description="Source of the scheduling angle as an Integer (Integer twin of `alpha_source`, for importers without Enumerations; 0: as `alpha_source`; 1: input; 2: wheel_angle)" causality="parameter" variability="fixed" initial="exact" min="0" max="2" start="0"/>
+    <Int32 name="terrain_item" valueReference="48" description="Terrain kind as an Integer (Integer twin of `terrain`, for importers without Enumerations; 0: as `terrain`; 1: flat; 2: incline; 3: bump; 4: wavy; 5: table)" causality="parameter" variability="fixed" initial="exact" min="0" max="5" start="0"/>
+    <Int32 name="preset_item" valueReference="49" description="Robot parameters as an Integer (Integer twin of `preset`, for importers without Enumerations; 0: as `preset`; 1: custom; 2: table-2-1; 3: chapter-4)" causality="parameter" variability="fixed" initial="exact" min="0" max="3" start="0"/>
+    <Float64 name="time" valueReference="50" description="Simulation time" causality="independent" variability="continuous" quantity="Time" unit="s"/>
   </ModelVariables>
   <ModelStructure>
     <Output valueReference="6" dependencies="0 1 2 3 4 5" dependenciesKind="dependent dependent dependent dependent dependent dependent"/>

@@ -1,5 +1,5 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="3.0" modelName="TwrPd" instantiationToken="{7f172673-206a-74f0-a9a3-b16d49e10f30}" description="PD control of the pitch of the two-wheeled robot (model validation)" version="0.1.0" generationTool="twr-fmi3 0.1.0" author="the twr-fmi developers" copyright="Copyright (c) 2026 the twr-fmi developers" license="MIT OR Apache-2.0" variableNamingConvention="flat">
+<fmiModelDescription fmiVersion="3.0" modelName="TwrPd" instantiationToken="{90b094fe-c437-240f-be30-347afd3dd24c}" description="PD control of the pitch of the two-wheeled robot (model validation)" version="0.1.0" generationTool="twr-fmi3 0.1.0" author="the twr-fmi developers" copyright="Copyright (c) 2026 the twr-fmi developers" license="MIT OR Apache-2.0" variableNamingConvention="flat">
   <CoSimulation modelIdentifier="TwrPd" needsExecutionTool="false" canBeInstantiatedOnlyOncePerProcess="false" canGetAndSetFMUState="true" canSerializeFMUState="true" providesDirectionalDerivatives="true" providesAdjointDerivatives="false" canHandleVariableCommunicationStepSize="true" maxOutputDerivativeOrder="0" providesIntermediateUpdate="false" mightReturnEarlyFromDoStep="false" hasEventMode="false"/>
   <UnitDefinitions>
     <Unit name="N.m">
@@ -74,7 +74,8 @@
     <Int32 name="n_w" valueReference="18" description="Number of wheels" causality="parameter" variability="fixed" initial="exact" min="1" start="2"/>
     <Float64 name="g" valueReference="19" description="Gravitational acceleration" causality="parameter" variability="fixed" initial="exact" quantity="Acceleration" unit="m/s2" min="5e-324" start="9.81"/>
     <Float64 name="b" valueReference="20" description="Viscous friction between body and wheels (total); the Table 2-1 motors have 0.0584" causality="parameter" variability="fixed" initial="exact" quantity="RotationalDampingConstant" unit="N.m.s/rad" min="0.0" start="0.0"/>
-    <Float64 name="time" valueReference="21" description="Simulation time" causality="independent" variability="continuous" quantity="Time" unit="s"/>
+    <Int32 name="preset_item" valueReference="21" description="Robot parameters as an Integer (Integer twin of `preset`, for importers without Enumerations; 0: as `preset`; 1: custom; 2: table-2-1; 3: chapter-4)" causality="parameter" variability="fixed" initial="exact" min="0" max="3" start="0"/>
+    <Float64 name="time" valueReference="22" description="Simulation time" causality="independent" variability="continuous" quantity="Time" unit="s"/>
   </ModelVariables>
   <ModelStructure>
     <Output valueReference="4" dependencies="1 2" dependenciesKind="dependent dependent"/>

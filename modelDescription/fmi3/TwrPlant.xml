@@ -1,5 +1,5 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="3.0" modelName="TwrPlant" instantiationToken="{07936fa8-188f-6380-2d79-b41f36989430}" description="Two-wheeled robot (pendulum body on wheels, no slip) on flat, inclined or uneven terrain" version="0.1.0" generationTool="twr-fmi3 0.1.0" author="the twr-fmi developers" copyright="Copyright (c) 2026 the twr-fmi developers" license="MIT OR Apache-2.0" variableNamingConvention="flat">
+<fmiModelDescription fmiVersion="3.0" modelName="TwrPlant" instantiationToken="{49a68250-f809-640f-d670-130ec11eaf2a}" description="Two-wheeled robot (pendulum body on wheels, no slip) on flat, inclined or uneven terrain" version="0.1.0" generationTool="twr-fmi3 0.1.0" author="the twr-fmi developers" copyright="Copyright (c) 2026 the twr-fmi developers" license="MIT OR Apache-2.0" variableNamingConvention="flat">
   <ModelExchange modelIdentifier="TwrPlant" needsExecutionTool="false" canBeInstantiatedOnlyOncePerProcess="false" canGetAndSetFMUState="true" canSerializeFMUState="true" providesDirectionalDerivatives="true" providesAdjointDerivatives="false" needsCompletedIntegratorStep="false"/>
   <CoSimulation modelIdentifier="TwrPlant" needsExecutionTool="false" canBeInstantiatedOnlyOncePerProcess="false" canGetAndSetFMUState="true" canSerializeFMUState="true" providesDirectionalDerivatives="true" providesAdjointDerivatives="false" canHandleVariableCommunicationStepSize="true" maxOutputDerivativeOrder="0" providesIntermediateUpdate="false" mightReturnEarlyFromDoStep="false" hasEventMode="false"/>
   <UnitDefinitions>
@@ -129,10 +129,12 @@
     <Float64 name="der_theta" valueReference="50" description="Time derivative of theta: theta_dot" causality="local" variability="continuous" initial="calculated" quantity="AngularVelocity" unit="rad/s" displayUnit="deg/s" derivative="3"/>
     <Float64 name="der_theta_dot" valueReference="51" description="Time derivative of theta_dot: the pitch acceleration" causality="local" variability="continuous" initial="calculated" quantity="AngularAcceleration" unit="rad/s2" displayUnit="deg/s2" derivative="4"/>
     <Float64 name="der_phi" valueReference="52" description="Time derivative of phi: sigma x_dot / r" causality="local" variability="continuous" initial="calculated" quantity="AngularVelocity" unit="rad/s" displayUnit="deg/s" derivative="5"/>
-    <Float64 name="time" valueReference="53" description="Simulation time" causality="independent" variability="continuous" quantity="Time" unit="s"/>
-    <Float64 name="indicator_body_above_ground" valueReference="54" description="pi/2 - |theta + alpha| [rad]: positive while the body is above the ground" causality="local" variability="continuous" initial="calculated"/>
-    <Float64 name="indicator_wheels_on_ground" valueReference="55" description="normal force N [N]: positive while the wheels press on the ground" causality="local" variability="continuous" initial="calculated"/>
-    <Float64 name="indicator_friction_holds" valueReference="56" description="mu N - |F_t| [N]: positive while friction holds the wheels (no slip)" causality="local" variability="continuous" initial="calculated"/>
+    <Int32 name="terrain_item" valueReference="53" description="Terrain kind as an Integer (Integer twin of `terrain`, for importers without Enumerations; 0: as `terrain`; 1: flat; 2: incline; 3: bump; 4: wavy; 5: table)" causality="parameter" variability="fixed" initial="exact" min="0" max="5" start="0"/>
+    <Int32 name="preset_item" valueReference="54" description="Robot parameters as an Integer (Integer twin of `preset`, for importers without Enumerations; 0: as `preset`; 1: custom; 2: table-2-1; 3: chapter-4)" causality="parameter" variability="fixed" initial="exact" min="0" max="3" start="0"/>
+    <Float64 name="time" valueReference="55" description="Simulation time" causality="independent" variability="continuous" quantity="Time" unit="s"/>
+    <Float64 name="indicator_body_above_ground" valueReference="56" description="pi/2 - |theta + alpha| [rad]: positive while the body is above the ground" causality="local" variability="continuous" initial="calculated"/>
+    <Float64 name="indicator_wheels_on_ground" valueReference="57" description="normal force N [N]: positive while the wheels press on the ground" causality="local" variability="continuous" initial="calculated"/>
+    <Float64 name="indicator_friction_holds" valueReference="58" description="mu N - |F_t| [N]: positive while friction holds the wheels (no slip)" causality="local" variability="continuous" initial="calculated"/>
   </ModelVariables>
   <ModelStructure>
     <Output valueReference="1" dependencies="1" dependenciesKind="dependent"/>
@@ -184,8 +186,8 @@
     <InitialUnknown valueReference="50"/>
     <InitialUnknown valueReference="51"/>
     <InitialUnknown valueReference="52"/>
-    <EventIndicator valueReference="54"/>
-    <EventIndicator valueReference="55"/>
     <EventIndicator valueReference="56"/>
+    <EventIndicator valueReference="57"/>
+    <EventIndicator valueReference="58"/>
   </ModelStructure>
 </fmiModelDescription>

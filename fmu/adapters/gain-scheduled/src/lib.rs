@@ -69,6 +69,10 @@ twr_interface::variables! {
     T_max: f64 => T_MAX,
     @preset,
     @robot,
+    // Last, so that the value references before them stay as they were.
+    alpha_source_item: i32 => Variable::enumeration_twin("alpha_source", &ALPHA_SOURCE, "Source of the scheduling angle as an Integer"),
+    terrain_item: i32 => twr_interface::terrain::KIND_ITEM,
+    preset_item: i32 => twr_interface::robot::PRESET_ITEM,
 }
 
 /// The FMU.
@@ -180,5 +184,21 @@ mod tests {
             twr_fmi_core::conformance::declared_bounds_agree::<ControllerModel<TwrGainScheduled>>()
                 .unwrap();
         assert!(checked > 0);
+    }
+
+    /// Every Enumeration parameter has an Integer twin that means the same (for libcosim
+    /// and fmpy's SSP parameter sets, which cannot set an Enumeration).
+    #[test]
+    fn enumeration_twins_mean_the_same_items() {
+        let compared = twr_fmi_core::conformance::enumeration_twins_agree::<
+            ControllerModel<TwrGainScheduled>,
+        >()
+        .unwrap();
+        assert_eq!(
+            compared,
+            ALPHA_SOURCE.items.len()
+                + twr_interface::terrain::TERRAIN.items.len()
+                + twr_interface::robot::PRESET.items.len()
+        );
     }
 }

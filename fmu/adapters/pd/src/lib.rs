@@ -29,6 +29,8 @@ twr_interface::variables! {
     T_max: f64 => T_MAX,
     @preset,
     @robot,
+    // Last, so that the value references before them stay as they were.
+    preset_item: i32 => twr_interface::robot::PRESET_ITEM,
 }
 
 /// The FMU.
@@ -93,5 +95,14 @@ mod tests {
         let checked =
             twr_fmi_core::conformance::declared_bounds_agree::<ControllerModel<TwrPd>>().unwrap();
         assert!(checked > 0);
+    }
+
+    /// Every Enumeration parameter has an Integer twin that means the same (for libcosim
+    /// and fmpy's SSP parameter sets, which cannot set an Enumeration).
+    #[test]
+    fn enumeration_twins_mean_the_same_items() {
+        let compared =
+            twr_fmi_core::conformance::enumeration_twins_agree::<ControllerModel<TwrPd>>().unwrap();
+        assert_eq!(compared, twr_interface::robot::PRESET.items.len());
     }
 }

@@ -4,7 +4,7 @@
 
 use crate::model::{Experiment, Model};
 use crate::values::{Value, Values};
-use crate::variable::{Causality, VarType, Variable};
+use crate::variable::{Causality, Start, Twin, VarType, Variable};
 
 /// Every parameter's declared `min`/`max` against `initialize`: the bound itself is never
 /// refused by that parameter's own rule, and the next value beyond it (the adjacent
@@ -43,7 +43,7 @@ pub fn declared_bounds_agree<M: Model>() -> Result<usize, String> {
                 let run = |value: &Value| {
                     let mut values = context.clone();
                     *values.slot_mut(v.vr) = value.clone();
-                    M::initialize(&values, &Experiment::default()).err()
+                    crate::model::initialize::<M>(&values, &Experiment::default()).err()
                 };
                 if let Some(message) = run(&bound).filter(|m| m.contains(&named)) {
                     return Err(format!(
@@ -88,4 +88,128 @@ fn bounds_of(v: &Variable) -> Vec<(Value, Value, &'static str)> {
         _ => {}
     }
     out
+}
+
+/// Every Enumeration parameter has its Integer twin and they mean the same (so a tool
+/// without Enumerations reaches every setting, and the two cannot drift apart):
+/// - each Enumeration parameter `e` has exactly one twin (an Integer parameter of the
+///   same variability, start 0, min 0, max the number of items) and each twin names an
+///   Enumeration parameter of the table with its type;
+/// - for every item k, the model built with `e = k` and the one built with the twin = k
+///   (`e` at its start) compute the same outputs and calculated parameters, or are
+///   refused with the same message;
+/// - the twin and `e` set to two different items are refused, naming both.
+///
+/// Returns the number of (Enumeration, item) pairs compared, or what disagrees.
+pub fn enumeration_twins_agree<M: Model>() -> Result<usize, String> {
+    let table = M::variables();
+    for twin in table {
+        let Some(Twin { of, ty }) = twin.twin_of else {
+            continue;
+        };
+        match table.iter().find(|v| v.name == of) {
+            Some(e) if e.causality == Causality::Parameter && e.ty == VarType::Enumeration(ty) => {}
+            _ => {
+                return Err(format!(
+                    "{}: twin of `{of}`, which is no Enumeration parameter of type {}",
+                    twin.name, ty.name
+                ));
+            }
+        }
+    }
+    let mut compared = 0;
+    for e in table.iter().filter(|v| v.causality == Causality::Parameter) {
+        let VarType::Enumeration(ty) = e.ty else {
+            continue;
+        };
+        let twins: Vec<&Variable> = table
+            .iter()
+            .filter(|t| t.twin_of.is_some_and(|t| t.of == e.name))
+            .collect();
+        let [twin] = twins[..] else {
+            return Err(format!(
+                "`{}`: {} Integer twins, not one",
+                e.name,
+                twins.len()
+            ));
+        };
+        let items = ty.items.len() as i32;
+        let declared = (twin.ty, twin.causality, twin.variability, twin.start);
+        let expected = (
+            VarType::Integer {
+                min: Some(0),
+                max: Some(items),
+            },
+            Causality::Parameter,
+            e.variability,
+            Some(Start::Integer(0)),
+        );
+        if declared != expected {
+            return Err(format!(
+                "{}: declared {declared:?}, a twin of `{}` must be {expected:?}",
+                twin.name, e.name
+            ));
+        }
+        let start = Values::start(table);
+        let built = |vr: u32, item: i32| {
+            let mut values = start.clone();
+            *values.slot_mut(vr) = Value::Integer(item);
+            crate::model::initialize::<M>(&values, &Experiment::default()).map(|model| {
+                model.update_outputs(&mut values);
+                computed(table, &values)
+            })
+        };
+        for item in 1..=items {
+            let (by_enumeration, by_twin) = (built(e.vr, item), built(twin.vr, item));
+            if by_enumeration != by_twin {
+                return Err(format!(
+                    "`{}` = {item} and `{}` = {item} differ: {by_enumeration:?} against {by_twin:?}",
+                    e.name, twin.name
+                ));
+            }
+            compared += 1;
+        }
+        if items >= 2 {
+            let first = match e.start {
+                Some(Start::Integer(s)) => s % items + 1,
+                _ => 1,
+            };
+            let other = first % items + 1;
+            let mut values = start.clone();
+            *values.slot_mut(e.vr) = Value::Integer(first);
+            *values.slot_mut(twin.vr) = Value::Integer(other);
+            match crate::model::initialize::<M>(&values, &Experiment::default()) {
+                Err(m)
+                    if m.contains(&format!("`{}`", e.name))
+                        && m.contains(&format!("`{}`", twin.name)) => {}
+                Err(m) => {
+                    return Err(format!(
+                        "`{}` = {first} with `{}` = {other}: refused without naming both: {m}",
+                        e.name, twin.name
+                    ));
+                }
+                Ok(_) => {
+                    return Err(format!(
+                        "`{}` = {first} with `{}` = {other}: accepted",
+                        e.name, twin.name
+                    ));
+                }
+            }
+        }
+    }
+    Ok(compared)
+}
+
+/// The outputs and calculated parameters of `values`, as text (so that NaN equals NaN).
+fn computed(table: &[Variable], values: &Values) -> Vec<String> {
+    table
+        .iter()
+        .filter(|v| {
+            matches!(
+                v.causality,
+                Causality::Output | Causality::CalculatedParameter | Causality::Local
+            )
+        })
+        .map(|v| format!("{}={:?}", v.name, values.as_slice()[v.vr as usize]))
+        .collect()
 }

@@ -56,7 +56,8 @@ fn rule_example<M: Model>(rule: &crate::ParameterRule) -> Option<(String, String
             for (text, value) in &candidates {
                 let mut values = values.clone();
                 *values.slot_mut(v.vr) = value.clone();
-                if let Err(message) = M::initialize(&values, &crate::Experiment::default())
+                if let Err(message) =
+                    crate::model::initialize::<M>(&values, &crate::Experiment::default())
                     && message.contains(&format!("`{name}`"))
                 {
                     return Some((format!("{context}{name} = {text}"), message));
@@ -152,7 +153,7 @@ pub fn documentation_html<M: Model>(guid: &str) -> String {
             escape(&unit),
             min.unwrap_or_default(),
             max.unwrap_or_default(),
-            escape(v.description)
+            escape(&v.full_description())
         ));
     }
     h.push_str("</table>\n");

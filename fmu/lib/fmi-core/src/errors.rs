@@ -18,6 +18,23 @@ use crate::variable::{BaseType, Causality, Enumeration, VarType, Variable};
 /// The reason of a refused call (the function is added by the entry point).
 pub type CallError = String;
 
+/// An Integer twin set to a number that is not 0 or an item of its Enumeration (the
+/// declared min/max refuse it at fmi2SetInteger; this is the rule behind them).
+pub fn twin_not_an_item(twin: &Variable, of: &str, value: i32, items: usize) -> String {
+    format!(
+        "parameter `{}` = {value}: must be 0 (as `{of}`) or an item number of `{of}`, 1 to {items}",
+        twin.name
+    )
+}
+
+/// An Integer twin and its Enumeration both set, to different items.
+pub fn twin_disagrees(twin: &Variable, value: i32, of: &str, item: i32) -> String {
+    format!(
+        "parameters `{}` = {value} and `{of}` = {item} disagree: set one of them (`{}` = 0 leaves `{of}` in charge)",
+        twin.name, twin.name
+    )
+}
+
 /// A number in a message: the shortest text that reads back to exactly it, in exponent
 /// form outside 1e-4 <= |x| < 1e6 (1e300 reads "1e300", not 301 digits). The same rule as
 /// `twr_model::Num`; this crate does not depend on the model.
@@ -602,6 +619,14 @@ pub fn catalog<M: Model>() -> Vec<ErrorDoc> {
             functions: "fmi2ExitInitializationMode",
             when: "impossible parameters (see the parameter rules below)",
             example: "parameter `<name>` = <value>: <rule>".to_owned(),
+        },
+        ErrorDoc {
+            functions: "fmi2ExitInitializationMode",
+            when: "an Integer twin of an Enumeration parameter set to another item than the Enumeration itself (both set, and they disagree)",
+            example: vars
+                .iter()
+                .find_map(|v| v.twin_of.map(|t| twin_disagrees(v, 2, t.of, 3)))
+                .unwrap_or_else(|| "parameters `<name>_item` = 2 and `<name>` = 3 disagree: set one of them".to_owned()),
         },
         ErrorDoc {
             functions: "fmi2GetStatus, fmi2Get*Status",

@@ -246,9 +246,11 @@ impl<M: Model> Instance<M> {
         let model = match self.init_model.take() {
             // Built from the same parameters and experiment: nothing was set since.
             Some(model) => model,
-            None => M::initialize(&self.values, &self.experiment).inspect_err(|_| {
-                self.exit_refused = true;
-            })?,
+            None => {
+                crate::model::initialize::<M>(&self.values, &self.experiment).inspect_err(|_| {
+                    self.exit_refused = true;
+                })?
+            }
         };
         update_all(&model, &mut self.values);
         if let Err(e) = self.non_finite_output() {
@@ -313,7 +315,7 @@ impl<M: Model> Instance<M> {
             match &self.model {
                 Some(model) => model.update_outputs(&mut self.values),
                 None if self.state == MachineState::InitializationMode => {
-                    let model = M::initialize(&self.values, &self.experiment)?;
+                    let model = crate::model::initialize::<M>(&self.values, &self.experiment)?;
                     model.update_outputs(&mut self.values);
                     self.init_model = Some(model);
                 }
@@ -495,8 +497,8 @@ impl<M: Model> Instance<M> {
         let mut saved = ByteWriter::new();
         current.save(&mut saved);
         let saved = saved.into_bytes();
-        let mut model =
-            M::initialize(values, &self.experiment).map_err(|e| errors::retune_refused(&e))?;
+        let mut model = crate::model::initialize::<M>(values, &self.experiment)
+            .map_err(|e| errors::retune_refused(&e))?;
         model
             .restore(&mut ByteReader::new(&saved))
             .map_err(|e| errors::retune_refused(&e))?;
@@ -684,7 +686,10 @@ impl<M: Model> Instance<M> {
             if self.state != MachineState::InitializationMode {
                 return Err(errors::not_allowed(self.state, self.interface()));
             }
-            self.init_model = Some(M::initialize(&self.values, &self.experiment)?);
+            self.init_model = Some(crate::model::initialize::<M>(
+                &self.values,
+                &self.experiment,
+            )?);
         }
         Ok(self
             .model
@@ -908,8 +913,9 @@ impl<M: Model> Instance<M> {
         }
         let model = match &snapshot.model {
             Some(bytes) => {
-                let mut model = M::initialize(&snapshot.values, &snapshot.experiment)
-                    .map_err(|e| errors::state_parameters(&e))?;
+                let mut model =
+                    crate::model::initialize::<M>(&snapshot.values, &snapshot.experiment)
+                        .map_err(|e| errors::state_parameters(&e))?;
                 let mut reader = ByteReader::new(bytes);
                 model
                     .restore(&mut reader)

@@ -1,10 +1,11 @@
 //! What an FMU crate implements: its description and its behaviour over a [`Values`] store.
 
 use crate::bytes::{ByteReader, ByteWriter};
+use crate::errors;
 use crate::state::Interface;
 use crate::units::Unit;
-use crate::values::Values;
-use crate::variable::Variable;
+use crate::values::{Value, Values};
+use crate::variable::{Start, Twin, Variable};
 
 /// `<DefaultExperiment>`.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -189,4 +190,50 @@ pub trait Model: Sized + 'static {
         _out: &mut [f64],
     ) {
     }
+}
+
+/// Builds the model from `values` as every caller must: the Integer twins of the
+/// Enumeration parameters resolved first (a twin k > 0 selects item k of its
+/// Enumeration, which must then be at its start value or already k), then
+/// [`Model::initialize`]. The values as set are kept; the model sees the resolved ones.
+pub fn initialize<M: Model>(values: &Values, experiment: &Experiment) -> Result<M, String> {
+    match resolve_twins(M::variables(), values)? {
+        Some(resolved) => M::initialize(&resolved, experiment),
+        None => M::initialize(values, experiment),
+    }
+}
+
+/// `values` with every twin other than 0 written into its Enumeration, or `None` when
+/// no twin is set (nothing to copy).
+fn resolve_twins(table: &[Variable], values: &Values) -> Result<Option<Values>, String> {
+    let mut resolved: Option<Values> = None;
+    for twin in table {
+        let Some(Twin { of, ty }) = twin.twin_of else {
+            continue;
+        };
+        let value = values.read::<i32>(twin.vr).unwrap_or_default();
+        if value == 0 {
+            continue;
+        }
+        if ty.item(value).is_none() {
+            return Err(errors::twin_not_an_item(twin, of, value, ty.items.len()));
+        }
+        let target = table
+            .iter()
+            .find(|v| v.name == of)
+            .expect("a twin names a variable of its table (checked by the conformance test)");
+        let item = values.read::<i32>(target.vr).unwrap_or_default();
+        let start = match target.start {
+            Some(Start::Integer(s)) => s,
+            _ => item,
+        };
+        if item != start && item != value {
+            return Err(errors::twin_disagrees(twin, value, of, item));
+        }
+        resolved
+            .get_or_insert_with(|| values.clone())
+            .slot_mut(target.vr)
+            .clone_from(&Value::Integer(value));
+    }
+    Ok(resolved)
 }

@@ -204,6 +204,22 @@ pub struct Variable {
     /// State derivatives only: the name of the continuous state this is the derivative of
     /// (Model Exchange; the `derivative` attribute).
     pub derivative_of: Option<&'static str>,
+    /// Integer twins only: the Enumeration parameter this Integer stands in for.
+    pub twin_of: Option<Twin>,
+}
+
+/// What an Integer twin stands in for: an Enumeration parameter (by name) and its type.
+///
+/// Some importers cannot set an FMI 2.0 Enumeration (libcosim skips every Enumeration
+/// variable; fmpy's SSP parameter sets int() an Enumeration's item name), so every
+/// Enumeration parameter has an Integer twin with the same items: 0 leaves the
+/// Enumeration in charge, k > 0 selects item k (see [`crate::model::initialize`]).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Twin {
+    /// The Enumeration parameter's name.
+    pub of: &'static str,
+    /// Its type (the items the twin numbers).
+    pub ty: &'static Enumeration,
 }
 
 impl Variable {
@@ -230,6 +246,7 @@ impl Variable {
             description,
             depends_on: &[],
             derivative_of: None,
+            twin_of: None,
         }
     }
 
@@ -369,6 +386,50 @@ impl Variable {
             Some(Start::Integer(start)),
             description,
         )
+    }
+
+    /// The Integer twin of the fixed Enumeration parameter `of` of type `ty`: start 0
+    /// (the Enumeration decides), min 0, max the number of items; `description` says
+    /// what is chosen, the item list is added by [`Variable::full_description`].
+    pub const fn enumeration_twin(
+        of: &'static str,
+        ty: &'static Enumeration,
+        description: &'static str,
+    ) -> Self {
+        let mut v = Self::new(
+            VarType::Integer {
+                min: Some(0),
+                max: Some(ty.items.len() as i32),
+            },
+            Causality::Parameter,
+            Variability::Fixed,
+            Some(Start::Integer(0)),
+            description,
+        );
+        v.twin_of = Some(Twin { of, ty });
+        v
+    }
+
+    /// The description as the modelDescription and the documentation give it: a twin's
+    /// with the meaning of its values ("0: as `terrain`; 1: flat; 2: incline; ...").
+    pub fn full_description(&self) -> std::borrow::Cow<'static, str> {
+        match self.twin_of {
+            None => self.description.into(),
+            Some(Twin { of, ty }) => {
+                let items: Vec<String> = ty
+                    .items
+                    .iter()
+                    .enumerate()
+                    .map(|(i, (name, _))| format!("{}: {name}", i + 1))
+                    .collect();
+                format!(
+                    "{} (Integer twin of `{of}`, for importers without Enumerations; 0: as `{of}`; {})",
+                    self.description,
+                    items.join("; ")
+                )
+                .into()
+            }
+        }
     }
 
     /// A Real computed from the parameters during initialization.

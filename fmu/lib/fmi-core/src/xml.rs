@@ -204,7 +204,7 @@ pub fn variable_attributes(v: &Variable) -> Vec<(&'static str, String)> {
     let mut attrs = vec![
         ("name", v.name.to_owned()),
         ("valueReference", v.vr.to_string()),
-        ("description", v.description.to_owned()),
+        ("description", v.full_description().into_owned()),
         ("causality", v.causality.as_str().to_owned()),
         ("variability", v.variability.as_str().to_owned()),
     ];

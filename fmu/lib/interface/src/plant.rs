@@ -67,6 +67,9 @@ crate::variables! {
     der_theta: f64 => Variable::real_derivative("theta", "rad/s", "Time derivative of theta: theta_dot").dependencies(STATE_THETA_DOT),
     der_theta_dot: f64 => Variable::real_derivative("theta_dot", "rad/s2", "Time derivative of theta_dot: the pitch acceleration").dependencies(ON_DYNAMICS),
     der_phi: f64 => Variable::real_derivative("phi", "rad/s", "Time derivative of phi: sigma x_dot / r").dependencies(ON_PATH),
+    // Last, so that the value references before them stay as they were.
+    terrain_item: i32 => crate::terrain::KIND_ITEM,
+    preset_item: i32 => crate::robot::PRESET_ITEM,
 }
 
 /// The event indicators: the body above the ground, the wheels on it, friction holding.
@@ -487,5 +490,16 @@ mod tests {
     fn declared_bounds_agree_with_the_rules() {
         let checked = twr_fmi_core::conformance::declared_bounds_agree::<Plant>().unwrap();
         assert!(checked > 0);
+    }
+
+    /// Every Enumeration parameter has an Integer twin that means the same (for libcosim
+    /// and fmpy's SSP parameter sets, which cannot set an Enumeration).
+    #[test]
+    fn enumeration_twins_mean_the_same_items() {
+        let compared = twr_fmi_core::conformance::enumeration_twins_agree::<Plant>().unwrap();
+        assert_eq!(
+            compared,
+            crate::terrain::TERRAIN.items.len() + crate::robot::PRESET.items.len()
+        );
     }
 }

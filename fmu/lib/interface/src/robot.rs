@@ -37,6 +37,9 @@ pub const PRESET_VARIABLE: Variable = Variable::enumeration_parameter(
     1,
     "Robot parameters: custom (the values below) or a named preset",
 );
+/// `preset_item`: `preset` as an Integer, for importers without Enumerations (libcosim).
+pub const PRESET_ITEM: Variable =
+    Variable::enumeration_twin("preset", &PRESET, "Robot parameters as an Integer");
 /// `M` \[kg\].
 pub const M: Variable =
     Variable::real_parameter(T21.M, "kg", "Body mass").with_min(Params::requirement_of("M").min());

@@ -40,6 +40,9 @@ const D: TerrainSpec<'static> = TerrainSpec::DEFAULT;
 /// `terrain`.
 pub const KIND: Variable =
     Variable::enumeration_parameter(&TERRAIN, item_of(D.kind), "Terrain kind");
+/// `terrain_item`: `terrain` as an Integer, for importers without Enumerations (libcosim).
+pub const KIND_ITEM: Variable =
+    Variable::enumeration_twin("terrain", &TERRAIN, "Terrain kind as an Integer");
 /// `slope` \[rad\].
 pub const SLOPE: Variable =
     Variable::real_parameter(D.slope, "rad", "Slope of the incline, > 0 uphill toward +x")
