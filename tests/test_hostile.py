@@ -591,9 +591,11 @@ def first_set(files) -> str:
 
 def test_ssv_values_in_other_units_are_converted_or_refused(box):
     files = ssp_files()
+    # The plant's part of the bound set (the FMU's own names).
     name = first_set(files)
-    rad = ssv_with(files, name, "plant.theta0", '<ssv:Real value="0.17453292519943295" unit="rad"/>')
-    deg = ssv_with(files, name, "plant.theta0", '<ssv:Real value="10" unit="deg"/>')
+    assert name.startswith("plant/"), name
+    rad = ssv_with(files, name, "theta0", '<ssv:Real value="0.17453292519943295" unit="rad"/>')
+    deg = ssv_with(files, name, "theta0", '<ssv:Real value="10" unit="deg"/>')
     import csv
 
     def first_theta():
@@ -604,13 +606,14 @@ def test_ssv_values_in_other_units_are_converted_or_refused(box):
     in_rad = first_theta()
     cosim_ssp(box, deg, expect=0)
     assert abs(first_theta() - in_rad) < 1e-15, (first_theta(), in_rad)
-    furlong = ssv_with(files, name, "plant.theta0", '<ssv:Real value="10" unit="furlong"/>')
+    furlong = ssv_with(files, name, "theta0", '<ssv:Real value="10" unit="furlong"/>')
     cosim_ssp(box, furlong, words=['unit "furlong"', "refused, not taken as \"rad\""])
 
 
 def test_the_ssp_start_time_is_honoured(box):
     def edit(ssd):
-        ssd = re.sub(r"<ssd:DefaultExperiment[^>]*/>", "", ssd)
+        ssd, n = re.subn(r"<ssd:DefaultExperiment[^>]*?(/>|>.*?</ssd:DefaultExperiment>)", "", ssd, flags=re.S)
+        assert n == 1, ssd
         return ssd.replace("</ssd:SystemStructureDescription>",
                            '<ssd:DefaultExperiment startTime="2" stopTime="2.01"/></ssd:SystemStructureDescription>')
     box.run("cosim", write_fmu(box.work / "x.ssp", edit_ssd(ssp_files(), edit).items(), zipfile.ZIP_STORED),

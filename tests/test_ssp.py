@@ -12,9 +12,10 @@ fmpy's SSP master `fmpy.ssp.simulation.simulate_ssp`:
 
 fmpy quirks the comparison accounts for (fmpy 0.3.32): its time accumulates (t += h), so
 the step is 2^-10 s, exact in binary, for both; its row k holds the values after the
-step from t_k, which are our row k + 1; it sets an Enumeration with int(value), so the
-set's item names are given to it as numbers; it does not apply the .ssd's parameter
-bindings, so the set is passed as `parameter_set`.
+step from t_k, which are our row k + 1; it sets an Enumeration with int(value), so our
+sets hold the Integer twins (`terrain_item`, `preset_item`) instead and fmpy reads them
+unchanged; it applies none of the .ssd's parameter bindings, so the set is passed as
+`parameter_set=read_ssv(ssp, resource="resources/<set>.ssv")`.
 """
 
 import os
@@ -100,27 +101,12 @@ def controller_run(controller: str) -> str:
 
 
 def fmpy_parameter_set(path: Path, name: str):
-    """The set as fmpy reads it, with Enumeration item names turned into the numbers
-    fmpy's set_value needs (it calls int(value))."""
+    """The set as fmpy reads it, unchanged: our sets hold no Enumeration (fmpy's
+    set_value int()s one: "invalid literal for int()"), only the Integer twins, and no
+    Boolean (fmpy 0.3.32 sets every Boolean string to True)."""
     parameter_set = read_ssv(str(path), resource=f"resources/{name}.ssv")
-    with zipfile.ZipFile(path) as z, tempfile.TemporaryDirectory() as tmp:
-        mds = {}
-        for member in z.namelist():
-            if member.endswith(".fmu"):
-                target = Path(tmp) / Path(member).name
-                target.write_bytes(z.read(member))
-                md = read_model_description(str(target))
-                mds[md.coSimulation.modelIdentifier] = md
-    plant = mds.pop("TwrPlant")
-    (controller,) = mds.values()
-    by_element = {"plant": plant, "controller": controller}
     for p in parameter_set.parameters:
-        element, variable = p.name.split(".", 1)
-        v = next(v for v in by_element[element].modelVariables if v.name == variable)
-        if p.type == "Enumeration":
-            items = v.declaredType.items
-            p.value = str(next(i.value for i in items if i.name == p.value))
-        assert p.type != "Boolean", "fmpy 0.3.32 sets every Boolean string to True"
+        assert p.type not in ("Enumeration", "Boolean"), (p.name, p.type)
     return parameter_set
 
 
@@ -172,56 +158,48 @@ def test_a_parameter_set_equals_the_same_start_values_on_the_command_line(tmp_pa
     assert a.read_bytes() == b.read_bytes()
 
 
-def test_bindings_on_the_components_equal_the_system_binding(tmp_path):
-    """SSP 1.0 lets a binding sit on the system (hierarchical names, `plant.theta0`) or on
-    each component (the FMU's own names, `theta0`): the same values bound either way give
-    the same run, bit for bit; where both bind a parameter, the system's binding wins."""
+def test_the_component_bindings_equal_the_whole_set_and_a_system_binding_wins(tmp_path):
+    """The packed loop binds its default set on the components (the FMU's own names,
+    `theta0`, in resources/<element>/<set>.ssv), where libcosim reads it; the run equals
+    `--parameter-set <set>` (the whole set, hierarchical names `plant.theta0`) bit for
+    bit. SSP 1.0: a binding at a higher level takes precedence, so a system-level binding
+    added with another theta0 wins over the components'."""
     source = ssp("TwrLfbc")
     with zipfile.ZipFile(source) as z:
         members = {n: z.read(n) for n in z.namelist()}
     ssd = members["SystemStructure.ssd"].decode()
-    start = ssd.index("<ssd:ParameterBindings>")
-    end = ssd.index("</ssd:ParameterBindings>") + len("</ssd:ParameterBindings>")
-    system_binding = ssd[start:end]
-    bound = system_binding.split('source="resources/', 1)[1].split('"', 1)[0]
+    assert ssd.index("<ssd:ParameterBindings>") > ssd.index("<ssd:Elements>"), "bound at system level"
     ssv = "{http://ssp-standard.org/SSP1/SystemStructureParameterValues}"
+    name = "flat-lfbc"
 
-    def component_set(element: str, theta0: str | None = None) -> bytes:
-        """The bound set's parameters of `element`, under the FMU's own names."""
-        tree = etree.fromstring(members[f"resources/{bound}"])
-        for p in list(tree.iter(f"{ssv}Parameter")):
-            owner, name = p.get("name").split(".", 1)
-            if owner != element:
-                p.getparent().remove(p)
-                continue
-            p.set("name", name)
-            if name == "theta0" and theta0 is not None:
-                p.find(f"{ssv}Real").set("value", theta0)
-        return etree.tostring(tree, xml_declaration=True, encoding="UTF-8")
+    def names(text: bytes, prefix: str = "") -> dict:
+        return {prefix + p.get("name"): etree.tostring(p[0]) for p in etree.fromstring(text).iter(f"{ssv}Parameter")}
 
-    def on_components(text: str) -> str:
-        for element in ("plant", "controller"):
-            head, tail = text.split(f'<ssd:Component name="{element}"', 1)
-            body, rest = tail.split("</ssd:Component>", 1)
-            text = (f'{head}<ssd:Component name="{element}"{body}<ssd:ParameterBindings>'
-                    f'<ssd:ParameterBinding source="resources/{element}.ssv"/></ssd:ParameterBindings>'
-                    f'</ssd:Component>{rest}')
-        return text
+    whole = names(members[f"resources/{name}.ssv"])
+    parts = {**names(members[f"resources/plant/{name}.ssv"], "plant."),
+             **names(members[f"resources/controller/{name}.ssv"], "controller.")}
+    assert parts == whole
 
-    def run(name: str, text: str, sets: dict) -> bytes:
-        path = tmp_path / f"{name}.ssp"
+    def run(label: str, *args: str, extra: dict | None = None, text: str = ssd) -> bytes:
+        path = tmp_path / f"{label}.ssp"
         with zipfile.ZipFile(path, "w") as z:
-            for n, data in {**members, **sets, "SystemStructure.ssd": text.encode()}.items():
+            for n, data in {**members, **(extra or {}), "SystemStructure.ssd": text.encode()}.items():
                 z.writestr(n, data)
-        out = tmp_path / f"{name}.csv"
-        twr("cosim", str(path), "--stop", "1", "-o", str(out))
+        out = tmp_path / f"{label}.csv"
+        twr("cosim", str(path), *args, "--stop", "1", "-o", str(out))
         return out.read_bytes()
 
-    assert b'name="plant.theta0"' in members[f"resources/{bound}"]
-    reference = run("system", ssd, {})
-    split = {f"resources/{e}.ssv": component_set(e) for e in ("plant", "controller")}
-    assert run("components", on_components(ssd.replace(system_binding, "")), split) == reference
-    # Both levels, the component's theta0 different: the system's value is the one used.
-    disagreeing = {**split, "resources/plant.ssv": component_set("plant", theta0="0.5")}
-    assert run("both", on_components(ssd), disagreeing) == reference
-    assert run("component-only", on_components(ssd.replace(system_binding, "")), disagreeing) != reference
+    reference = run("components")
+    assert run("whole", "--parameter-set", name) == reference
+    tree = etree.fromstring(members[f"resources/{name}.ssv"])
+    for p in tree.iter(f"{ssv}Parameter"):
+        if p.get("name") == "plant.theta0":
+            p.find(f"{ssv}Real").set("value", "0.5")
+    system_set = etree.tostring(tree, xml_declaration=True, encoding="UTF-8")
+    head, tail = ssd.split("<ssd:Elements>", 1)
+    with_system = (f'{head}<ssd:ParameterBindings><ssd:ParameterBinding source="resources/system.ssv"/>'
+                   f'</ssd:ParameterBindings><ssd:Elements>{tail}')
+    both = run("both", extra={"resources/system.ssv": system_set}, text=with_system)
+    (tmp_path / "system.ssv").write_bytes(system_set)
+    assert both == run("system-only", "--parameter-set", str(tmp_path / "system.ssv"))
+    assert both != reference

@@ -9,7 +9,10 @@ use std::path::{Path, PathBuf};
 
 use anyhow::{Context, Result};
 use twr_cosim::signal::Signal;
-use twr_cosim::ssp::{ParameterSet, ParameterValue, parameter_values, system_structure, typed};
+use twr_cosim::ssp::{
+    ParameterSet, ParameterValue, component_part, component_set_source, parameter_values, portable,
+    system_structure, typed,
+};
 use twr_import::model_description::ModelDescription;
 use zip::CompressionMethod;
 use zip::write::SimpleFileOptions;
@@ -41,11 +44,14 @@ pub fn parameter_sets(
                 continue;
             };
             let mut parameters = Vec::new();
+            // Enumerations as their Integer twins: readable by every SSP reader.
             for (n, t) in &run.plant {
-                parameters.push((format!("plant.{n}"), typed(plant, n, t)?));
+                let (n, value) = portable(plant, n, typed(plant, n, t)?);
+                parameters.push((format!("plant.{n}"), value));
             }
             for (n, t) in &run.controller_parameters {
-                parameters.push((format!("controller.{n}"), typed(controller, n, t)?));
+                let (n, value) = portable(controller, n, typed(controller, n, t)?);
+                parameters.push((format!("controller.{n}"), value));
             }
             if controller.find("v_ref").is_some() {
                 parameters.push((
@@ -89,13 +95,14 @@ pub fn pack_closed_loop(
     let (controller, controller_id) = read_md(controller_fmu)?;
     let sets = parameter_sets(&plant, &controller, suites)?;
     let stop_time = controller.default_experiment.stop_time.unwrap_or(10.0);
+    let step = controller.default_experiment.step_size.unwrap_or(1e-3);
     let plant_source = format!("resources/{plant_id}.fmu");
     let controller_source = format!("resources/{controller_id}.fmu");
     let ssd = system_structure(
         (&plant, &plant_source),
         (&controller, &controller_source),
-        sets.first().map(|s| s.name.as_str()),
-        stop_time,
+        sets.first(),
+        (stop_time, step),
     );
     fs::create_dir_all(out_dir).with_context(|| format!("cannot create {}", out_dir.display()))?;
     let name = format!("{plant_id}-{controller_id}.ssp");
@@ -119,6 +126,16 @@ pub fn pack_closed_loop(
         for set in &sets {
             zip.start_file(format!("resources/{}.ssv", set.name), deflated)?;
             zip.write_all(parameter_values(set).as_bytes())?;
+        }
+        // Every set once more, split by component under the FMU's own names: the
+        // first is bound on the components; the others are there for readers that take
+        // only component bindings (libcosim: point the two bindings at another set).
+        for set in &sets {
+            for element in ["plant", "controller"] {
+                // Written even when empty, so that each set has both parts.
+                zip.start_file(component_set_source(&set.name, element), deflated)?;
+                zip.write_all(parameter_values(&component_part(set, element)).as_bytes())?;
+            }
         }
         Ok(())
     })?;

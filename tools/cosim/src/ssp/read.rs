@@ -65,6 +65,7 @@ pub fn read_system_structure(xml: &str) -> Result<SspSystem> {
     // The open elements (local names), to know where a binding or a connector sits.
     let mut path: Vec<String> = Vec::new();
     let mut seen_root = false;
+    let mut seen_experiment = false;
     loop {
         let event = reader
             .read_event()
@@ -164,6 +165,10 @@ pub fn read_system_structure(xml: &str) -> Result<SspSystem> {
                 }
             }
             (Some("SystemStructureDescription"), "DefaultExperiment") => {
+                // Two would be two experiments (the XSD allows one).
+                if std::mem::replace(&mut seen_experiment, true) {
+                    bail!("two DefaultExperiment elements");
+                }
                 system.start_time = seconds(e, "startTime")?;
                 system.stop_time = seconds(e, "stopTime")?;
             }
@@ -841,6 +846,12 @@ mod tests {
         let e = format!("{:#}", read_system_structure(&backwards).unwrap_err());
         assert!(e.contains("stopTime 1 s is not after startTime 2 s"), "{e}");
         // A start time is read (and honoured by the runner).
+        let twice = system(
+            "",
+            r#"<ssd:DefaultExperiment startTime="0" stopTime="1"/><ssd:DefaultExperiment startTime="2" stopTime="3"/>"#,
+        );
+        let e = format!("{:#}", read_system_structure(&twice).unwrap_err());
+        assert!(e.contains("two DefaultExperiment"), "{e}");
         let later = system("", r#"<ssd:DefaultExperiment startTime="2" stopTime="3"/>"#);
         let s = read_system_structure(&later).unwrap();
         assert_eq!((s.start_time, s.stop_time), (Some(2.0), Some(3.0)));

@@ -9,6 +9,10 @@ pub const NS_SSD: &str = "http://ssp-standard.org/SSP1/SystemStructureDescriptio
 pub const NS_SSC: &str = "http://ssp-standard.org/SSP1/SystemStructureCommon";
 /// The namespace of `.ssv` parameter sets.
 pub const NS_SSV: &str = "http://ssp-standard.org/SSP1/SystemStructureParameterValues";
+/// The annotation type of the Open Simulation Platform (libcosim) in SSP documents.
+pub const OSP_ANNOTATION_TYPE: &str = "com.opensimulationplatform";
+/// The namespace of the OSP annotations (`osp:Algorithm`, ...).
+pub const NS_OSP: &str = "http://opensimulationplatform.com/SSP/OSPAnnotations";
 /// The MIME type of an FMU component (SSP 1.0, 5.3.2).
 pub const FMU_TYPE: &str = "application/x-fmu-sharedlibrary";
 

@@ -9,7 +9,8 @@ use quick_xml::events::{BytesDecl, BytesEnd, BytesStart, Event};
 use twr_import::model_description::{Causality, ModelDescription, VariableKind};
 
 use super::types::{
-    FMU_TYPE, NS_SSC, NS_SSD, NS_SSV, ParameterSet, ParameterValue, SspConnection, unit_of,
+    FMU_TYPE, NS_OSP, NS_SSC, NS_SSD, NS_SSV, OSP_ANNOTATION_TYPE, ParameterSet, ParameterValue,
+    SspConnection, unit_of,
 };
 
 type Out = Writer<Vec<u8>>;
@@ -71,12 +72,68 @@ pub fn closed_loop_connections(
     out
 }
 
-/// `SystemStructure.ssd` of the closed loop of `plant` and `controller`.
+/// Where a component's part of the default parameter set `set` is written and bound:
+/// `resources/<element>/<set>.ssv`, with the FMU's own names (a folder of its own, so
+/// that `resources/*.ssv` stay the whole sets, hierarchical names, one per scenario).
+pub fn component_set_source(set: &str, element: &str) -> String {
+    format!("resources/{element}/{set}.ssv")
+}
+
+/// The part of `set` (hierarchical names, `plant.theta0`) that belongs to `element`,
+/// under the FMU's own names (`theta0`), as a component-level binding wants it (SSP 1.0,
+/// ParameterBinding: names relative to the element the binding is on).
+pub fn component_part(set: &ParameterSet, element: &str) -> ParameterSet {
+    let prefix = format!("{element}.");
+    ParameterSet {
+        name: set.name.clone(),
+        parameters: set
+            .parameters
+            .iter()
+            .filter_map(|(n, v)| Some((n.strip_prefix(&prefix)?.to_owned(), v.clone())))
+            .collect(),
+        units: Vec::new(),
+    }
+}
+
+/// `(name, value)` as every SSP reader can apply it: an Enumeration value becomes the
+/// item number of the FMU's Integer twin `<name>_item` when the FMU has one (libcosim
+/// skips FMI 2.0 Enumerations and aborts on an `ssv:Enumeration` in a component binding;
+/// fmpy's parameter sets int() the value); other values stay as they are.
+pub fn portable(
+    md: &ModelDescription,
+    name: &str,
+    value: ParameterValue,
+) -> (String, ParameterValue) {
+    let ParameterValue::Enumeration(item) = &value else {
+        return (name.to_owned(), value);
+    };
+    let Some(VariableKind::Enumeration { declared_type, .. }) = md.find(name).map(|v| &v.kind)
+    else {
+        return (name.to_owned(), value);
+    };
+    let twin = format!("{name}_item");
+    let number = md
+        .enumeration_items(declared_type)
+        .unwrap_or_default()
+        .iter()
+        .find(|i| &i.name == item)
+        .map(|i| i.value);
+    match (md.find(&twin).map(|v| &v.kind), number) {
+        (Some(VariableKind::Integer { .. }), Some(number)) => {
+            (twin, ParameterValue::Integer(number))
+        }
+        _ => (name.to_owned(), value),
+    }
+}
+
+/// `SystemStructure.ssd` of the closed loop of `plant` and `controller`, with the
+/// default parameter set `default_set` (hierarchical names) bound on the components,
+/// each its part ([`component_part`], at [`component_set_source`], possibly empty).
 pub fn system_structure(
     plant: (&ModelDescription, &str),
     controller: (&ModelDescription, &str),
-    default_set: Option<&str>,
-    stop_time: f64,
+    default_set: Option<&ParameterSet>,
+    (stop_time, step): (f64, f64),
 ) -> String {
     let connections = closed_loop_connections(plant.0, controller.0);
     let name = format!(
@@ -107,18 +164,6 @@ pub fn system_structure(
                 ),
             ],
         )?;
-        if let Some(set) = default_set {
-            open(w, "ssd:ParameterBindings", &[])?;
-            empty(
-                w,
-                "ssd:ParameterBinding",
-                &[
-                    ("type", "application/x-ssp-parameter-set"),
-                    ("source", &format!("resources/{set}.ssv")),
-                ],
-            )?;
-            close(w, "ssd:ParameterBindings")?;
-        }
         open(w, "ssd:Elements", &[])?;
         for (element, (md, source)) in [("plant", plant), ("controller", controller)] {
             open(
@@ -150,6 +195,22 @@ pub fn system_structure(
                 close(w, "ssd:Connector")?;
             }
             close(w, "ssd:Connectors")?;
+            // On the component, not the system: libcosim applies only these, and the
+            // standard defines both (a system-level one would win where both apply).
+            if let Some(set) =
+                default_set.filter(|s| !component_part(s, element).parameters.is_empty())
+            {
+                open(w, "ssd:ParameterBindings", &[])?;
+                empty(
+                    w,
+                    "ssd:ParameterBinding",
+                    &[
+                        ("type", "application/x-ssp-parameter-set"),
+                        ("source", &component_set_source(&set.name, element)),
+                    ],
+                )?;
+                close(w, "ssd:ParameterBindings")?;
+            }
             close(w, "ssd:Component")?;
         }
         close(w, "ssd:Elements")?;
@@ -183,7 +244,7 @@ pub fn system_structure(
             })
             .collect();
         units_element(w, "ssd:Units", &units)?;
-        empty(
+        open(
             w,
             "ssd:DefaultExperiment",
             &[
@@ -191,6 +252,26 @@ pub fn system_structure(
                 ("stopTime", &format!("{stop_time:?}")),
             ],
         )?;
+        // SSP 1.0 has no communication step; libcosim (and the OSP tools on it) read
+        // theirs from this annotation, so that `cosim run` needs no step argument.
+        open(w, "ssd:Annotations", &[])?;
+        // The namespace on the annotation: libcosim takes every child of osp:Algorithm,
+        // attributes included, for an algorithm ("Unknown algorithm: <xmlattr>").
+        open(
+            w,
+            "ssc:Annotation",
+            &[("xmlns:osp", NS_OSP), ("type", OSP_ANNOTATION_TYPE)],
+        )?;
+        open(w, "osp:Algorithm", &[])?;
+        empty(
+            w,
+            "osp:FixedStepAlgorithm",
+            &[("baseStepSize", &format!("{step:?}"))],
+        )?;
+        close(w, "osp:Algorithm")?;
+        close(w, "ssc:Annotation")?;
+        close(w, "ssd:Annotations")?;
+        close(w, "ssd:DefaultExperiment")?;
         close(w, "ssd:SystemStructureDescription")
     })
 }
@@ -301,4 +382,68 @@ pub fn typed(md: &ModelDescription, name: &str, text: &str) -> Result<ParameterV
             ParameterValue::Enumeration(item.name.clone())
         }
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn model() -> ModelDescription {
+        ModelDescription::parse(
+            r#"<fmiModelDescription fmiVersion="2.0" modelName="m" guid="{g}">
+  <CoSimulation modelIdentifier="m"/>
+  <TypeDefinitions><SimpleType name="Kind"><Enumeration><Item name="flat" value="1"/><Item name="bump" value="2"/></Enumeration></SimpleType></TypeDefinitions>
+  <ModelVariables>
+    <ScalarVariable name="terrain" valueReference="0" causality="parameter" variability="fixed" initial="exact"><Enumeration declaredType="Kind" start="1"/></ScalarVariable>
+    <ScalarVariable name="terrain_item" valueReference="1" causality="parameter" variability="fixed" initial="exact"><Integer min="0" max="2" start="0"/></ScalarVariable>
+    <ScalarVariable name="mode" valueReference="2" causality="parameter" variability="fixed" initial="exact"><Enumeration declaredType="Kind" start="1"/></ScalarVariable>
+  </ModelVariables>
+  <ModelStructure/>
+</fmiModelDescription>"#,
+        )
+        .unwrap()
+    }
+
+    /// What libcosim and fmpy cannot set becomes the Integer twin, item by number; an
+    /// Enumeration without a twin and every other value stay as they are.
+    #[test]
+    fn an_enumeration_value_becomes_its_integer_twin_where_there_is_one() {
+        let md = model();
+        let bump = typed(&md, "terrain", "bump").unwrap();
+        assert_eq!(
+            portable(&md, "terrain", bump),
+            ("terrain_item".to_owned(), ParameterValue::Integer(2))
+        );
+        let mode = typed(&md, "mode", "bump").unwrap();
+        assert_eq!(
+            portable(&md, "mode", mode.clone()),
+            ("mode".to_owned(), mode)
+        );
+        let number = ParameterValue::Integer(1);
+        assert_eq!(
+            portable(&md, "terrain_item", number.clone()),
+            ("terrain_item".to_owned(), number)
+        );
+    }
+
+    /// A component's part of a set: its parameters only, without the element's name.
+    #[test]
+    fn a_component_part_keeps_that_component_s_parameters_under_their_own_names() {
+        let set = ParameterSet {
+            name: "s".into(),
+            parameters: vec![
+                ("plant.theta0".into(), ParameterValue::Real(0.1, None)),
+                ("controller.v_ref".into(), ParameterValue::Real(0.5, None)),
+                ("plantx.y".into(), ParameterValue::Integer(1)),
+            ],
+            units: Vec::new(),
+        };
+        let part = component_part(&set, "plant");
+        assert_eq!(
+            part.parameters,
+            vec![("theta0".to_owned(), ParameterValue::Real(0.1, None))]
+        );
+        assert_eq!(part.name, "s");
+        assert_eq!(component_set_source("s", "plant"), "resources/plant/s.ssv");
+    }
 }
