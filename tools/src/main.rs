@@ -90,6 +90,8 @@ fn watch_calls(seconds: f64) -> Result<()> {
 enum SchemeArg {
     GaussSeidel,
     Jacobi,
+    Libcosim,
+    Fmucontainer,
 }
 
 impl From<SchemeArg> for twr_cosim::master::Scheme {
@@ -97,6 +99,8 @@ impl From<SchemeArg> for twr_cosim::master::Scheme {
         match s {
             SchemeArg::GaussSeidel => twr_cosim::master::Scheme::GaussSeidel,
             SchemeArg::Jacobi => twr_cosim::master::Scheme::Jacobi,
+            SchemeArg::Libcosim => twr_cosim::master::Scheme::Libcosim,
+            SchemeArg::Fmucontainer => twr_cosim::master::Scheme::FmuContainer,
         }
     }
 }
@@ -199,7 +203,8 @@ enum Command {
     /// Inputs are wired to outputs of the same name (plus --connect), across FMI 2.0 and
     /// 3.0 FMUs alike; fixed communication step. Per step (Gauss-Seidel): controller inputs from the plant, the controller's T
     /// to the plant, record, then step the plant and the controller; --scheme jacobi steps
-    /// both first and exchanges after (fmpy's SSP master). An .ssp (`twr pack` writes one
+    /// both first and exchanges after (fmpy's SSP master); --scheme libcosim and
+    /// fmucontainer are those masters' orders. An .ssp (`twr pack` writes one
     /// per controller) brings its FMUs, connections and parameter sets.
     #[command(
         after_help = "Examples:\n  twr cosim --plant target/fmu/TwrPlant.fmu --controller target/fmu/TwrLfbc.fmu \\\n      --set plant.theta0_deg=10 --stop 5 -o target/lfbc.csv\n  twr cosim --plant target/fmu/fmi3/TwrPlant.fmu --controller target/fmu/TwrLfbc.fmu --stop 5\n  twr cosim target/fmu/TwrPlant-TwrLfbc.ssp --parameter-set bump-lfbc -o target/bump.csv"
@@ -233,7 +238,10 @@ enum Command {
         /// How outputs reach inputs at a communication point: gauss-seidel (the
         /// controller's torque from this step's measurement) or jacobi (every output of
         /// the last step at once; inputs at their start values before the first step, as
-        /// fmpy's SSP master).
+        /// fmpy's SSP master), libcosim (libcosim's order: one gauss-seidel exchange
+        /// before the first step, jacobi after, on its grid of whole nanoseconds) or
+        /// fmucontainer (the same order on the grid t0 + k h, as a container FMU of
+        /// fmu-manipulation-toolbox).
         #[arg(long, value_enum, default_value_t = SchemeArg::GaussSeidel)]
         scheme: SchemeArg,
         /// Stop time [s] [default: 10 s after the start; with an SSP: its

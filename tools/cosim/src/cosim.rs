@@ -111,6 +111,7 @@ pub fn cosimulate_to(spec: &CosimSpec, sink: &mut dyn RowSink) -> Result<EndReas
         &spec.signals,
         spec.wire_by_name,
     )?;
+    spec.scheme.check_grid(spec.start_time, spec.step)?;
     master.set_scheme(spec.scheme);
     for w in master.warnings() {
         twr_common::warning!("{w}");
@@ -157,13 +158,15 @@ pub fn cosimulate_to(spec: &CosimSpec, sink: &mut dyn RowSink) -> Result<EndReas
     let mut ended = EndReason::StopTime;
     twr_import::watchdog::set_context("the co-simulation run");
     for k in 0..=steps {
-        let t = spec.start_time + k as f64 * spec.step;
+        let (t, h) = spec
+            .scheme
+            .communication_point(spec.start_time, spec.step, k);
         master.propagate(t)?;
         record(&mut master, &mut recorders, t)?;
         if k == steps {
             break;
         }
-        if let Some(end) = master.step(t, spec.step)? {
+        if let Some(end) = master.step(t, h)? {
             record(&mut master, &mut recorders, end.time)?;
             ended = if end.terminated {
                 EndReason::Terminated { time: end.time }

@@ -18,7 +18,13 @@
 //! step, all read before any is set (no input sees a value set in the same exchange), and
 //! before the first step the inputs keep their start values: the scheme of fmpy's SSP
 //! master (`fmpy.ssp.simulation.simulate_ssp`), whose connectors start at 0.0, the start
-//! value of every connected input of our FMUs.
+//! value of every connected input of our FMUs. [`Scheme::Libcosim`] is the order of
+//! libcosim's fixed-step algorithm: one exchange in propagation order after
+//! initialization (every input sees the initial outputs, a feedthrough output computed
+//! from inputs set just before), then Jacobi, with libcosim's time points (whole
+//! nanoseconds); [`Scheme::FmuContainer`] the same order on the grid t_0 + k h, as a
+//! container FMU of fmu-manipulation-toolbox steps its FMUs. Each was measured
+//! bit-identical to its peer on the packed closed loops (tests/test_peers.py).
 
 use std::collections::{HashMap, HashSet};
 
@@ -43,6 +49,12 @@ pub enum Scheme {
     GaussSeidel,
     /// All outputs read, then all inputs set; none before the first step.
     Jacobi,
+    /// libcosim's order: the first exchange (before the first step) Gauss-Seidel, every
+    /// later one Jacobi; on libcosim's time grid of whole nanoseconds.
+    Libcosim,
+    /// The order of an fmu-manipulation-toolbox container FMU (`fmucontainer`), the
+    /// same as libcosim's, on the grid t_0 + k h.
+    FmuContainer,
 }
 
 impl Scheme {
@@ -51,6 +63,45 @@ impl Scheme {
         match self {
             Scheme::GaussSeidel => "gauss-seidel",
             Scheme::Jacobi => "jacobi",
+            Scheme::Libcosim => "libcosim",
+            Scheme::FmuContainer => "fmucontainer",
+        }
+    }
+
+    /// Refuses a start or step that the scheme's time grid cannot hold: libcosim's time
+    /// points are whole nanoseconds, so a step such as 2^-10 s would silently become
+    /// another one.
+    pub fn check_grid(self, start: f64, step: f64) -> Result<()> {
+        if self != Scheme::Libcosim {
+            return Ok(());
+        }
+        for (what, x) in [("start time", start), ("step", step)] {
+            let ns = x * 1e9;
+            if (ns - ns.round()).abs() > 1e-6 || ns.abs() > 9e15 {
+                bail!(
+                    "--scheme libcosim: the {what} {x} s is not a whole number of nanoseconds (libcosim's time points are integers), e.g. 0.001 is"
+                );
+            }
+        }
+        Ok(())
+    }
+
+    /// The communication point t_k and the step to it from `start` by `step`: t_0 + k h
+    /// (computed, not accumulated), or with [`Scheme::Libcosim`] on libcosim's grid of
+    /// whole nanoseconds (its time points are integers, converted to seconds as
+    /// `ns / 1e9` when an FMU is called, the step as the difference of two such points),
+    /// so that every doStep gets the same doubles as under libcosim.
+    pub fn communication_point(self, start: f64, step: f64, k: u64) -> (f64, f64) {
+        match self {
+            Scheme::Libcosim => {
+                let (t0, h) = ((start * 1e9).round() as i64, (step * 1e9).round() as i64);
+                let t = t0 + k as i64 * h;
+                // The step as libcosim passes it: the difference of the two points in
+                // seconds (measured: bit-identical runs; h_ns / 1e9 is not).
+                let seconds = |ns: i64| ns as f64 / 1e9;
+                (seconds(t), seconds(t + h) - seconds(t))
+            }
+            _ => (start + k as f64 * step, step),
         }
     }
 }
@@ -761,7 +812,12 @@ impl<'a> Master<'a> {
     /// (Gauss-Seidel), or all outputs read first and none before the first step (Jacobi).
     pub fn propagate(&mut self, t: f64) -> Result<()> {
         let live = &mut self.components;
-        let jacobi = self.scheme == Scheme::Jacobi;
+        let jacobi = match self.scheme {
+            Scheme::GaussSeidel => false,
+            Scheme::Jacobi => true,
+            // Gauss-Seidel once, at the initial communication point.
+            Scheme::Libcosim | Scheme::FmuContainer => self.stepped,
+        };
         if jacobi {
             // Phase 1: every output as the last step left it.
             for batch in self.batches.iter_mut().filter(|_| self.stepped) {
@@ -911,4 +967,45 @@ pub fn parse_start_values(
             Ok((name.clone(), StartValue::parse(md, v, text)?))
         })
         .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// libcosim's time points are whole nanoseconds and its step the difference of two
+    /// of them in seconds; the other schemes use t_0 + k h and h itself.
+    #[test]
+    fn each_scheme_calls_do_step_with_its_master_s_doubles() {
+        for k in [0u64, 1, 131, 1999, 1_000_000] {
+            let (t, h) = Scheme::Libcosim.communication_point(0.5, 1e-3, k);
+            let ns = 500_000_000 + k as i64 * 1_000_000;
+            assert_eq!(t, ns as f64 / 1e9);
+            assert_eq!(h, (ns + 1_000_000) as f64 / 1e9 - ns as f64 / 1e9);
+            for scheme in [Scheme::GaussSeidel, Scheme::Jacobi, Scheme::FmuContainer] {
+                assert_eq!(
+                    scheme.communication_point(0.5, 1e-3, k),
+                    (0.5 + k as f64 * 1e-3, 1e-3)
+                );
+            }
+        }
+        // The two grids differ (that was the last 1e-15 to libcosim's run).
+        let differs = (0..2000).any(|k| {
+            Scheme::Libcosim.communication_point(0.0, 1e-3, k)
+                != Scheme::Jacobi.communication_point(0.0, 1e-3, k)
+        });
+        assert!(differs);
+    }
+
+    #[test]
+    fn libcosim_s_grid_refuses_a_step_that_is_no_whole_number_of_nanoseconds() {
+        let e = Scheme::Libcosim
+            .check_grid(0.0, 2f64.powi(-10))
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("not a whole number of nanoseconds"), "{e}");
+        assert!(Scheme::Libcosim.check_grid(0.0, 1e-3).is_ok());
+        assert!(Scheme::Libcosim.check_grid(1e-10, 1e-3).is_err());
+        assert!(Scheme::Jacobi.check_grid(0.0, 2f64.powi(-10)).is_ok());
+    }
 }

@@ -186,9 +186,11 @@ fn cosim<'py>(
     let scheme = match scheme {
         "gauss-seidel" => Scheme::GaussSeidel,
         "jacobi" => Scheme::Jacobi,
+        "libcosim" => Scheme::Libcosim,
+        "fmucontainer" => Scheme::FmuContainer,
         other => {
             return Err(TwrError::new_err(format!(
-                "unknown scheme \"{other}\": choose gauss-seidel or jacobi"
+                "unknown scheme \"{other}\": choose gauss-seidel, jacobi, libcosim or fmucontainer"
             )));
         }
     };

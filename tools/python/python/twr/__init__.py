@@ -147,6 +147,9 @@ def cosim(plant: PathLike = "TwrPlant", controller: PathLike = "TwrLfbc", *,
     outputs of the same name (plus ``connections``, ``{"plant.theta": "controller.theta"}``),
     the controller's ``v_ref`` held at ``v_ref`` (0); fields ``time``, ``plant.*``,
     ``controller.*``. ``plant``/``controller``: a path, or a bundled FMU's name.
+    ``scheme``: ``gauss-seidel``, ``jacobi`` (fmpy's SSP master), ``libcosim`` or
+    ``fmucontainer`` (those masters' order: one exchange before the first step, then
+    Jacobi; libcosim's on whole nanoseconds).
     """
     conn = connections.items() if isinstance(connections, Mapping) else (connections or [])
     return _trajectory(_twr.cosim(
