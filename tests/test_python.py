@@ -100,6 +100,7 @@ def test_simulate_with_an_input_equals_twr_simulate(tmp_path):
 
 @pytest.mark.parametrize("controller,plant_fmi,scheme", [
     ("TwrLfbc", 2, "gauss-seidel"), ("TwrBaseline", 3, "jacobi"), ("TwrGainScheduled", 2, "gauss-seidel"),
+    ("TwrLfbc", 2, "libcosim"), ("TwrPd", 2, "fmucontainer"),
 ])
 def test_cosim_equals_twr_cosim(tmp_path, controller, plant_fmi, scheme):
     plant = fmu("TwrPlant") if plant_fmi == 2 else fmu3("TwrPlant")

@@ -1,10 +1,15 @@
 """The fmpy side of `twr bench` (c): the plant and a controller FMU in a Python loop over
 fmpy's FMU2Slave, in the twr master's order (controller inputs from the plant outputs,
 the controller's T to the plant, then doStep of both), with batched getReal/setReal; and
-fmpy.simulate_fmu of the plant alone. Prints steps per second, one number per repetition:
+fmpy.simulate_fmu of the plant alone; and the same loop in libcosim (libcosimpy, when
+installed): the FMUs added through its API, the start values as initial values (the
+Enumerations as their Integer twins, which libcosim can set), the plant's state and T
+observed as the twr master records them. Prints steps per second, one number per
+repetition ("libcosim -" without libcosimpy):
 
     cosim <r1> <r2> ...
     simulate_fmu <r1> <r2> ...
+    libcosim <r1> <r2> ...
 """
 
 import argparse
@@ -118,6 +123,55 @@ def simulate_alone(args, plant_starts):
     return (len(result) - 1) / (time.perf_counter() - start)
 
 
+def libcosim(args, plant_starts):
+    """Steps per second of libcosim's own run of the loop (ex.step over the whole
+    duration; instantiation and initialization not counted, as in cosim above)."""
+    from libcosimpy.CosimEnums import CosimVariableType
+    from libcosimpy.CosimExecution import CosimExecution
+    from libcosimpy.CosimObserver import CosimObserver
+    from libcosimpy.CosimSlave import CosimLocalSlave
+
+    step_ns = round(args.step * 1e9)
+    steps = int(round(args.duration / args.step))
+    ex = CosimExecution.from_step_size(step_size=step_ns)
+    mds = {"plant": fmpy.read_model_description(args.plant),
+           "controller": fmpy.read_model_description(args.controller)}
+    index = {name: ex.add_local_slave(CosimLocalSlave(fmu_path=path, instance_name=name))
+             for name, path in (("plant", args.plant), ("controller", args.controller))}
+    variables = {name: {v.name: v for v in md.modelVariables} for name, md in mds.items()}
+
+    def initial(element, name, text):
+        v = variables[element][name]
+        if v.type == "Enumeration":
+            v, text = variables[element][name + "_item"], str(typed(v, text))
+        value = typed(v, text)
+        setter = {"Real": ex.real_initial_value, "Integer": ex.integer_initial_value,
+                  "Boolean": ex.boolean_initial_value}[v.type]
+        assert setter(index[element], v.valueReference, value), (element, name)
+
+    for n, text in plant_starts.items():
+        initial("plant", n, text)
+    initial("controller", "preset", args.preset)
+    initial("controller", "v_ref", repr(args.v_ref))
+    plant, ctrl = variables["plant"], variables["controller"]
+    for n, v in ctrl.items():
+        if v.causality == "input" and n in plant and plant[n].causality == "output":
+            assert ex.connect_real_variables(index["plant"], plant[n].valueReference,
+                                             index["controller"], v.valueReference) == 0
+    assert ex.connect_real_variables(index["controller"], ctrl["T"].valueReference,
+                                     index["plant"], plant["T"].valueReference) == 0
+    observer = CosimObserver.create_time_series(buffer_size=steps + 10)
+    ex.add_observer(observer)
+    for element, names in (("plant", ["x", "x_dot", "theta", "theta_dot", "phi"]), ("controller", ["T"])):
+        for n in names:
+            observer.start_time_series(index[element], value_reference=variables[element][n].valueReference,
+                                       variable_type=CosimVariableType.REAL)
+    ex.step(1)  # initialization (libcosim initializes at the first step)
+    start = time.perf_counter()
+    assert ex.step(steps - 1)
+    return (steps - 1) / (time.perf_counter() - start)
+
+
 def main():
     p = argparse.ArgumentParser()
     p.add_argument("--plant", required=True)
@@ -132,6 +186,12 @@ def main():
     starts = parse_starts(args.plant_start)
     print("cosim " + " ".join(f"{cosim(args, starts):.6g}" for _ in range(args.repeats)))
     print("simulate_fmu " + " ".join(f"{simulate_alone(args, starts):.6g}" for _ in range(args.repeats)))
+    try:
+        import libcosimpy  # noqa: F401
+    except ImportError:
+        print("libcosim -")
+        return
+    print("libcosim " + " ".join(f"{libcosim(args, starts):.6g}" for _ in range(args.repeats)))
 
 
 if __name__ == "__main__":

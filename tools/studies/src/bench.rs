@@ -317,15 +317,24 @@ fn timed<T>(f: impl FnOnce() -> Result<T>) -> Result<(f64, T)> {
     Ok((start.elapsed().as_secs_f64(), out))
 }
 
-/// c: fmpy's numbers for a case: (scripted co-simulation steps/s, simulate_fmu steps/s),
-/// one sample per repetition.
+/// What the Python side measured for a case, one sample per repetition (steps/s).
+struct PythonRates {
+    /// c: the loop over fmpy's FMU2Slave.
+    cosim: Vec<f64>,
+    /// fmpy's simulate_fmu of the plant alone.
+    simulate: Vec<f64>,
+    /// d: the loop in libcosim (None without libcosimpy).
+    libcosim: Option<Vec<f64>>,
+}
+
+/// c and d: fmpy's and libcosim's numbers for a case.
 fn fmpy(
     python: &Path,
     case: &Case,
     plant: &Path,
     controller: &Path,
     o: &BenchOptions,
-) -> Result<(Vec<f64>, Vec<f64>)> {
+) -> Result<PythonRates> {
     let dir = tempfile::tempdir()?;
     let script = dir.path().join("fmpy_loop.py");
     std::fs::write(&script, FMPY_SCRIPT)?;
@@ -360,7 +369,16 @@ fn fmpy(
             .map(|t| t.parse().map_err(|_| anyhow!("bad number {t} in {line}")))
             .collect()
     };
-    Ok((parse("cosim ")?, parse("simulate_fmu ")?))
+    let libcosim = if text.lines().any(|l| l == "libcosim -") {
+        None
+    } else {
+        Some(parse("libcosim ")?)
+    };
+    Ok(PythonRates {
+        cosim: parse("cosim ")?,
+        simulate: parse("simulate_fmu ")?,
+        libcosim,
+    })
 }
 
 /// The first Python that has fmpy: `TWR_PYTHON`, the test venv, `python3`.
@@ -445,9 +463,10 @@ pub fn run(o: &BenchOptions) -> Result<String> {
     let mut md = format!(
         "# twr bench\n\n{} s closed loops at {} ms steps ({steps} steps), median (min-max) of {} \
          repetitions, in steps per second × 10⁶ (M/s). a: in process (no FFI); b: FMUs through \
-         the twr master (recording the state and T); c: the FMUs in an fmpy Python loop; a/b and b/c are ratios of speeds.\n\n\
-         | case | a in process [M/s] | b twr master [M/s] | c fmpy loop [M/s] | a/b | b/c | a, b end states |\n\
-         |---|---|---|---|---|---|---|\n",
+         the twr master (recording the state and T); c: the FMUs in an fmpy Python loop; d: the same loop in libcosim \
+         (libcosimpy: its own stepping, the state and T observed); a/b, b/c and b/d are ratios of speeds.\n\n\
+         | case | a in process [M/s] | b twr master [M/s] | c fmpy loop [M/s] | d libcosim [M/s] | a/b | b/c | b/d | a, b end states |\n\
+         |---|---|---|---|---|---|---|---|---|\n",
         o.duration,
         STEP * 1e3,
         o.repeats
@@ -482,15 +501,18 @@ pub fn run(o: &BenchOptions) -> Result<String> {
             None => None,
         };
         let (a, b) = (Stat::of(&a), Stat::of(&b));
-        let c_cosim = c.as_ref().map(|(cs, _)| Stat::of(cs));
+        let c_cosim = c.as_ref().map(|r| Stat::of(&r.cosim));
+        let d = c.as_ref().and_then(|r| r.libcosim.as_deref()).map(Stat::of);
         let row = format!(
-            "| {} | {} | {} | {} | {:.2} | {} | {} |",
+            "| {} | {} | {} | {} | {} | {:.2} | {} | {} | {} |",
             case.name,
             a.show(1e6),
             b.show(1e6),
             c_cosim.map_or("skipped (no fmpy)".into(), |c| c.show(1e6)),
+            d.map_or("skipped (no libcosimpy)".into(), |d| d.show(1e6)),
             a.median / b.median,
             c_cosim.map_or("–".into(), |c| format!("{:.0}", b.median / c.median)),
+            d.map_or("–".into(), |d| format!("{:.0}", b.median / d.median)),
             if same == 0.0 {
                 "identical".to_owned()
             } else {
@@ -503,7 +525,7 @@ pub fn run(o: &BenchOptions) -> Result<String> {
         ratios.push((
             a.median / b.median,
             c_cosim.map(|c| b.median / c.median),
-            c.map(|(_, s)| Stat::of(&s)),
+            c.map(|r| Stat::of(&r.simulate)),
         ));
     }
 
