@@ -20,10 +20,21 @@
 //! coefficient conditions on one function), so the pitch reads θ'' = a_n + Δ_n − b_n v_n.
 //! With Γ = k1 b_n' θ'² + k1 b_n a_n − (k1 b_n² − 1) v_n,
 //! dV1/ds = z (Γ + k1 b_n Δ_n) − k_d θ' Δ_n (+ ∂V1/∂α α̇). Where α' = 0 and α'' ≠ 0 (the
-//! bump's steepest points) α̇ = 0 and Δ_n = G' α'' ẋ² /(H ω²) does not depend on the
-//! torque, so at z = 0 V̇1 = −k_d θ' Δ_n whatever the torque: positive when θ' Δ_n < 0.
-//! V1 is not a control-Lyapunov function on such terrain; V̇1 ≤ 0 there needs another
-//! Lyapunov function, not more terms in this law.
+//! bump's steepest points) α̇ = 0 and Δ_n = r α'' ẋ² / (ω² H): the law's ξ̇ takes the
+//! wheel centre's speed as on the tangent plane, ẋ / cos α, while on a curve it is σ(x) ẋ
+//! (σ = r φ̇ / ẋ, the plant's v_w / x_dot), whose rate σ' ẋ² brings r α'' ẋ² where α' = 0.
+//! Δ_n does not depend on the torque, so at z = 0 dV1/dt = −k_d θ̇ Δ_n whatever the
+//! torque: positive where θ̇ α'' < 0 (at the bump's steepest point, α'' = −13.36 1/m²:
+//! +0.0201 1/s at ẋ = 0.2 m/s, −0.322 1/s at 0.8 m/s, checked against the true dynamics
+//! by the test `on_the_bump_v1_is_not_a_control_lyapunov_function`). V1 is not a
+//! control-Lyapunov function on such terrain.
+//!
+//! A simpler argument holds for every law, not only this one: V1 = 0 only at the local
+//! plane's equilibrium (θ = θ_e(α), θ̇ = 0, ẋ = v_ref). Moving at v_ref ≠ 0 over a
+//! changing slope, θ_e(α(x)) changes, so θ̇ = θ_e' α' ẋ ≠ 0 and the state leaves the zero
+//! set: V1 cannot stay at 0, and no law keeps it non-increasing across the bump. What
+//! does hold is per frozen slope (dV1/ds = −k_z z² on each plane), or practical stability
+//! with the terrain terms bounded; a crossing has to be certified as a crossing.
 //!
 //! [`LfbcLaw`] is the law at any slope; [`Lfbc`] is the controller the FMU wraps (the law
 //! tabulated on its design slope, with the design values and the guaranteed region

@@ -68,14 +68,17 @@ fn recovers_from_large_pitch() {
 
 /// Why the tangent-plane V1 cannot be kept non-increasing on curved ground by any law
 /// (lfbc.rs): at the bump's steepest point (α' = 0, α'' ≠ 0) with z = 0, dV1/dt along the
-/// true bump dynamics does not depend on the torque, and it is positive on one side.
+/// true bump dynamics does not depend on the torque, and it is −k_d θ̇ Δ_n with
+/// Δ_n = r α'' ẋ² / (ω² H): the rate measured by finite differences along the plant's own
+/// equations (twr-model, independent of the law's algebra) against that value.
 #[test]
 fn on_the_bump_v1_is_not_a_control_lyapunov_function() {
     use twr_model::Terrain;
     use twr_model::terrain::Bump;
     let params = Params::chapter_4();
     let bump = Bump::thesis();
-    let law = LfbcLaw::new(params, LfbcGains::default(), 1e9, 0.05).unwrap();
+    let gains = LfbcGains::default();
+    let law = LfbcLaw::new(params, gains, 1e9, 0.05).unwrap();
     // The steepest point on the way up: f'' = 0 between 1.0 and 1.5 m.
     let (mut lo, mut hi) = (1.0, 1.5);
     for _ in 0..60 {
@@ -87,7 +90,11 @@ fn on_the_bump_v1_is_not_a_control_lyapunov_function() {
         }
     }
     let x = 0.5 * (lo + hi);
-    let alpha = bump.profile(x).alpha();
+    let profile = bump.profile(x);
+    let alpha = profile.alpha();
+    // α = atan f': α' = f''/(1 + f'²), zero here, and α'' = f'''/(1 + f'²) [1/m²].
+    let alpha2 = profile.d3f / (1.0 + profile.df * profile.df);
+    assert!((alpha.to_degrees() - 21.77).abs() < 0.01 && (alpha2 + 13.358).abs() < 0.001);
     let design = law.design(alpha).unwrap();
     let robot = Robot::new(params, bump).unwrap();
     let v_ref = 0.5;
@@ -104,7 +111,15 @@ fn on_the_bump_v1_is_not_a_control_lyapunov_function() {
         let m = measure(y);
         law.terms(&law.design(m.alpha).unwrap(), &m).v1
     };
-    let mut positive = 0;
+    // H(θ) = (J + M l r cos(θ+α))/D − G', D = r m_eff + M l cos(θ+α), G' = r ln(D/D_max).
+    let p = params;
+    let h_of = |theta: f64| {
+        let c = (theta + alpha).cos();
+        let d = p.r * p.m_eff() + p.M * p.l * c;
+        let g1 = p.r * (d / (p.r * p.m_eff() + p.M * p.l)).ln();
+        (p.J() + p.M * p.l * p.r * c) / d - g1
+    };
+    let mut measured = Vec::new();
     // Speeds below and above the reference: z = 0 then asks for pitch rates of both signs.
     for x_dot in [0.2, 0.8] {
         let theta = design.theta_e + 0.05;
@@ -132,10 +147,50 @@ fn on_the_bump_v1_is_not_a_control_lyapunov_function() {
                 "torque moves dV1/dt at z = 0: {rates:?}"
             );
         }
-        positive += usize::from(rates[1] > 1e-6);
+        let w = design.omega;
+        let delta_n = p.r * alpha2 * x_dot * x_dot / (w * w * h_of(theta));
+        let predicted = -gains.kd * theta_dot * delta_n;
+        assert!(
+            (rates[1] - predicted).abs() < 1e-6 * predicted.abs(),
+            "x_dot = {x_dot}: dV1/dt = {} against -k_d theta_dot Delta_n = {predicted}",
+            rates[1]
+        );
+        measured.push(rates[1]);
     }
-    assert_eq!(
-        positive, 1,
-        "dV1/dt at z = 0 should be positive on exactly one side"
-    );
+    // The values of lfbc.rs's text: it rises at the lower speed, falls at the higher.
+    assert!((measured[0] - 0.0201).abs() < 1e-4, "{measured:?}");
+    assert!((measured[1] + 0.3223).abs() < 1e-4, "{measured:?}");
+}
+
+/// The zero-set argument of lfbc.rs, for any law: V1 vanishes only at the local plane's
+/// equilibrium, which moves with the slope, so a robot crossing the bump at v_ref ≠ 0
+/// cannot stay on V1 = 0: the equilibrium of one point of the bump has V1 > 0 under the
+/// construction of another.
+#[test]
+fn v1_s_zero_set_moves_with_the_slope() {
+    use twr_model::Terrain;
+    use twr_model::terrain::Bump;
+    let params = Params::chapter_4();
+    let bump = Bump::thesis();
+    let law = LfbcLaw::new(params, LfbcGains::default(), 1e9, 0.05).unwrap();
+    let v_ref = 0.5;
+    let design_at = |x: f64| law.design(bump.profile(x).alpha()).unwrap();
+    let v1 = |design, theta| {
+        let m = Measurement {
+            x_dot: v_ref,
+            theta,
+            theta_dot: 0.0,
+            alpha: 0.0,
+            phi: 0.0,
+            v_ref,
+        };
+        law.terms(&design, &m).v1
+    };
+    for (x1, x2) in [(0.5, 1.24), (1.24, 2.0), (2.0, 2.76)] {
+        let (d1, d2) = (design_at(x1), design_at(x2));
+        let (theta1, theta2) = (d1.theta_e, d2.theta_e);
+        assert!(v1(d1, theta1).abs() < 1e-12 && v1(d2, theta2).abs() < 1e-12);
+        assert!((theta1 - theta2).abs() > 0.01, "{theta1} {theta2}");
+        assert!(v1(d2, theta1) > 1e-4 && v1(d1, theta2) > 1e-4);
+    }
 }
