@@ -47,6 +47,7 @@ pub mod dopri5;
 pub mod dual;
 pub mod equilibrium;
 pub mod geometry;
+pub mod interval;
 pub mod linearize;
 pub mod num;
 pub mod params;
