@@ -300,6 +300,56 @@ impl Scalar for Interval {
     }
 }
 
+/// A validated enclosure of one step of the flow of ẏ = f(y) from the box `y0` over
+/// [0, h]: `Some((during, end))` with every solution from `y0` inside `during` for all of
+/// [0, h] and inside `end` at h, or `None` if no enclosure was found (the step too long
+/// for the box, or f unbounded on it).
+///
+/// The a-priori enclosure of the Picard-Lindelöf argument: a box B with
+/// y0 + [0, h] f(B) ⊆ B holds every solution over the step (it cannot leave B without
+/// first leaving y0 + [0, t] f(B) ⊆ B). B is searched by inflating the first guess
+/// y0 + [0, h] f(y0). At h, each component satisfies y_i(h) = y0_i + h f_i(y(τ_i)) for
+/// some τ_i in [0, h] (the mean value theorem), so `end` = y0 + h f(during), intersected
+/// with `during`.
+pub fn picard_step<const N: usize>(
+    f: impl Fn(&[Interval; N]) -> [Interval; N],
+    y0: &[Interval; N],
+    h: f64,
+) -> Option<([Interval; N], [Interval; N])> {
+    let span = Interval { lo: 0.0, hi: h };
+    let image = |b: &[Interval; N]| {
+        let d = f(b);
+        std::array::from_fn(|i| y0[i] + span * d[i])
+    };
+    let mut guess = image(y0);
+    for _ in 0..12 {
+        // Inflate: 10 % of the width and a little more, so that a fixed point is inside.
+        let inflated: [Interval; N] = std::array::from_fn(|i| {
+            let g = guess[i];
+            let pad = 0.1 * g.width() + 1e-12 * g.lo.abs().max(g.hi.abs()).max(1e-6);
+            Interval::outward(g.lo - pad, g.hi + pad, 1)
+        });
+        let next = image(&inflated);
+        if next.iter().any(|i| !(i.lo.is_finite() && i.hi.is_finite())) {
+            return None;
+        }
+        if (0..N).all(|i| inflated[i].encloses(next[i])) {
+            let during = next;
+            let d = f(&during);
+            let end = std::array::from_fn(|i| {
+                let e = y0[i] + d[i] * h;
+                Interval {
+                    lo: e.lo.max(during[i].lo),
+                    hi: e.hi.min(during[i].hi),
+                }
+            });
+            return Some((during, end));
+        }
+        guess = std::array::from_fn(|i| inflated[i].hull(next[i]));
+    }
+    None
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

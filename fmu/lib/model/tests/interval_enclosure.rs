@@ -117,3 +117,59 @@ proptest! {
         }
     }
 }
+
+/// The state derivative of `robot` (a plane) with the torque held at `torque`, on intervals.
+fn field(
+    robot: &Robot<Incline>,
+    torque: Interval,
+) -> impl Fn(&[Interval; 5]) -> [Interval; 5] + '_ {
+    let g = robot.geometry(0.0).lifted::<Interval>();
+    let r = robot.params().r;
+    move |y: &[Interval; 5]| {
+        let (s, c) = y[2].sin_cos();
+        let a = robot.accelerations_of(&g, s, c, y[1], y[3], torque);
+        [y[1], a.x_ddot, y[3], a.theta_ddot, g.sigma * y[1] / r]
+    }
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(64))]
+
+    /// One communication step (1 ms, the torque held): the Picard enclosure holds the
+    /// accurately integrated solution from random points of the start box at a third, two
+    /// thirds and the end of the step, and the end box is no vacuous bound.
+    #[test]
+    fn a_validated_step_encloses_the_flow(
+        slope in -0.1f64..0.1,
+        centre in (-1.0f64..1.0, -2.0f64..2.0, -2.0f64..2.0, -20.0f64..20.0),
+        log_half in -7.0f64..-3.0,
+        t in (0.0f64..=1.0, 0.0f64..=1.0, 0.0f64..=1.0),
+    ) {
+        use twr_model::dopri5::{Dopri5, Tolerance};
+        use twr_model::interval::picard_step;
+        let robot = Robot::new(Params::table_2_1(), Incline::new(slope).unwrap()).unwrap();
+        let half = 10f64.powf(log_half);
+        let around = |c: f64| Interval::new(c - half, c + half).unwrap();
+        let y0 = [around(0.0), around(centre.1), around(centre.0), around(centre.2), around(0.0)];
+        let h = 1e-3;
+        let torque = centre.3;
+        let (during, end) = picard_step(field(&robot, Interval::point(torque)), &y0, h)
+            .expect("a 1 ms step from a small box has an enclosure");
+        let at = |i: Interval, s: f64| i.lo() + s * (i.hi() - i.lo());
+        let start = [at(y0[0], t.0), at(y0[1], t.1), at(y0[2], t.2), at(y0[3], t.0), at(y0[4], t.1)];
+        let mut f = |_t: f64, y: &[f64; 5]| robot.derivative(y, torque);
+        let mut solver = Dopri5::new(Tolerance { rtol: 1e-13, atol: 1e-15 }).unwrap();
+        for fraction in [1.0 / 3.0, 2.0 / 3.0, 1.0] {
+            let y = solver.integrate(&mut f, 0.0, &start, fraction * h).unwrap();
+            for i in 0..5 {
+                prop_assert!(during[i].contains(y[i]), "component {i} at {fraction} h: {:?} ∌ {}", during[i], y[i]);
+            }
+            if fraction == 1.0 {
+                for i in 0..5 {
+                    prop_assert!(end[i].contains(y[i]), "component {i} at h: {:?} ∌ {}", end[i], y[i]);
+                    prop_assert!(end[i].width() < 2.0 * y0[i].width() + 0.05 * h, "{i}: {:?} from {:?}", end[i], y0[i]);
+                }
+            }
+        }
+    }
+}
