@@ -57,7 +57,12 @@ fn reproduce_writes_every_figure_and_the_claims_table() {
     }
     let rows: Vec<&str> = report
         .lines()
-        .filter(|l| l.starts_with("| ") && (l.contains("**agrees**") || l.contains("**refuted**")))
+        .filter(|l| {
+            l.starts_with("| ")
+                && (l.contains("**agrees**")
+                    || l.contains("**refuted**")
+                    || l.contains("**not provable as stated**"))
+        })
         .collect();
     // Every table row has its columns: no unescaped `|` inside a cell.
     for line in report.lines().filter(|l| l.starts_with("| ")) {
@@ -83,6 +88,11 @@ fn reproduce_writes_every_figure_and_the_claims_table() {
     assert_eq!(finding("A[3,2]"), Finding::Refuted);
     assert_eq!(finding("printed gains"), Finding::Agrees);
     assert_eq!(finding("recovers from 57°"), Finding::Agrees);
+    // The guarantee on uneven terrain is false read strictly: marked so, with what holds.
+    assert_eq!(
+        finding("guarantees stability on uneven terrain"),
+        Finding::NotProvable
+    );
     // Region claims state their criterion and whether every variant agrees.
     let row = claims
         .iter()

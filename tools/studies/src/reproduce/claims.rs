@@ -186,6 +186,13 @@ pub const CLAIMS: &[Claim] = &[
         )),
         check: lfbc_on_uneven_terrain,
     },
+    Claim {
+        claim: "The LFBC guarantees stability on uneven terrain: V1 is non-increasing along the motion and the robot converges (LaSalle)",
+        source: "Ch. 6",
+        rule: "a guarantee stands only with a proof; one that is false read strictly is marked not provable as stated, with what holds instead",
+        criterion: None,
+        check: guaranteed_stability_on_uneven_terrain,
+    },
 ];
 
 /// One variant's evidence: the grid, horizon and criterion its maps were swept with.
@@ -638,6 +645,18 @@ fn gain_schedule_over_the_bump(ev: &Evidence) -> Result<Found> {
             .all(|r| r.verdict == RunVerdict::Balanced && travel(r).is_some()),
         "the Table 2-1 robot has no equilibrium on most of the bump (21.8° against 6.23°)",
     )
+}
+
+/// The thesis' guarantee on uneven terrain, judged by what twr-control's tests show of
+/// V1 there (`lfbc_closed_loop.rs`: the rate at z = 0 against the true dynamics, the
+/// moving zero set; `verify/tests/lfbc.rs`: V1 non-increasing on flat ground and on a
+/// 10° slope).
+fn guaranteed_stability_on_uneven_terrain(_ev: &Evidence) -> Result<Found> {
+    Ok(Found {
+        ours: "at the bump's steepest point (α = 21.77°, α'' = −13.36 1/m²) with z = 0, dV1/dt = −k_d θ̇ r α'' ẋ²/(ω² H), the same for every torque: +0.020 1/s at ẋ = 0.2 m/s, −0.322 1/s at 0.8 m/s; V1 = 0 only at the local plane's equilibrium θ_e(α), which moves as α changes".to_owned(),
+        finding: Finding::NotProvable,
+        why: "on a slope θ = 0 is no equilibrium, and while the robot crosses the bump there is none at all: V1's zero set moves with α, so no law keeps V1 non-increasing from V1 = 0 at v_ref ≠ 0, and where α' = 0 the torque cannot change dV1/dt at z = 0 (it is positive on one side), so V1 is not a control-Lyapunov function on curved ground and LaSalle's argument has no invariant set to use. What holds: per frozen slope, dV1/ds = −k_z z² on each plane (V1 never increases on flat ground and on a 10° slope, property-tested); a crossing has to be certified as a crossing (issue 31's crossing certificate, not yet built)".to_owned(),
+    })
 }
 
 fn lfbc_on_uneven_terrain(ev: &Evidence) -> Result<Found> {

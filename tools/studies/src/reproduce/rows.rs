@@ -9,6 +9,9 @@ pub enum Finding {
     Agrees,
     /// Our number contradicts it.
     Refuted,
+    /// A guarantee the thesis states that cannot be proven as stated (it is false read
+    /// strictly); the row gives the reason and the weaker statement that holds.
+    NotProvable,
 }
 
 impl fmt::Display for Finding {
@@ -16,6 +19,7 @@ impl fmt::Display for Finding {
         f.write_str(match self {
             Finding::Agrees => "agrees",
             Finding::Refuted => "refuted",
+            Finding::NotProvable => "not provable as stated",
         })
     }
 }
