@@ -27,6 +27,15 @@ pub fn twin_not_an_item(twin: &Variable, of: &str, value: i32, items: usize) -> 
     )
 }
 
+/// A twin whose Enumeration is not in the table (a table's defect, which
+/// `conformance::enumeration_twins_agree` reports first).
+pub fn twin_of_nothing(twin: &Variable, of: &str) -> String {
+    format!(
+        "parameter `{}`: the Integer twin of `{of}`, which this FMU does not have",
+        twin.name
+    )
+}
+
 /// An Integer twin and its Enumeration both set, to different items.
 pub fn twin_disagrees(twin: &Variable, value: i32, of: &str, item: i32) -> String {
     format!(

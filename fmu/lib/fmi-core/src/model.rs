@@ -218,10 +218,12 @@ fn resolve_twins(table: &[Variable], values: &Values) -> Result<Option<Values>, 
         if ty.item(value).is_none() {
             return Err(errors::twin_not_an_item(twin, of, value, ty.items.len()));
         }
+        // A table whose twin names nothing (the conformance test catches it) is refused,
+        // not a panic inside an importer's call.
         let target = table
             .iter()
             .find(|v| v.name == of)
-            .expect("a twin names a variable of its table (checked by the conformance test)");
+            .ok_or_else(|| errors::twin_of_nothing(twin, of))?;
         let item = values.read::<i32>(target.vr).unwrap_or_default();
         let start = match target.start {
             Some(Start::Integer(s)) => s,
@@ -236,4 +238,52 @@ fn resolve_twins(table: &[Variable], values: &Values) -> Result<Option<Values>, 
             .clone_from(&Value::Integer(value));
     }
     Ok(resolved)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::variable::Enumeration;
+
+    static KIND: Enumeration = Enumeration {
+        name: "Kind",
+        items: &[("a", ""), ("b", ""), ("c", "")],
+    };
+
+    crate::declare_variables! {
+        kind: i32 => Variable::enumeration_parameter(&KIND, 1, "Kind"),
+        kind_item: i32 => Variable::enumeration_twin("kind", &KIND, "Kind as an Integer"),
+        lost_item: i32 => Variable::enumeration_twin("lost", &KIND, "A twin of nothing"),
+    }
+
+    fn with(kind: i32, twin: i32) -> Values {
+        let mut values = Values::start(&VARIABLES);
+        values.set(vr::kind, kind);
+        values.set(vr::kind_item, twin);
+        values
+    }
+
+    #[test]
+    fn a_twin_selects_its_item_or_is_refused_by_name() {
+        let table = &VARIABLES[..2];
+        let kind_of = |v: &Values| v.get(vr::kind);
+        assert_eq!(resolve_twins(table, &with(1, 0)).unwrap(), None);
+        // The twin decides while the Enumeration is at its start, or agrees with it.
+        for kind in [1, 2] {
+            let resolved = resolve_twins(table, &with(kind, 2)).unwrap().unwrap();
+            assert_eq!(kind_of(&resolved), 2);
+        }
+        let e = resolve_twins(table, &with(3, 2)).unwrap_err();
+        assert!(
+            e.contains("`kind_item` = 2") && e.contains("`kind` = 3"),
+            "{e}"
+        );
+        let e = resolve_twins(table, &with(1, 4)).unwrap_err();
+        assert!(e.contains("1 to 3"), "{e}");
+        // A twin of a variable the table lacks: an error, not a panic.
+        let mut values = with(1, 0);
+        values.set(vr::lost_item, 1);
+        let e = resolve_twins(&VARIABLES, &values).unwrap_err();
+        assert!(e.contains("does not have"), "{e}");
+    }
 }
