@@ -19,7 +19,6 @@ a component binding, which our archives no longer hold) it aborts the whole proc
 """
 
 import json
-import os
 import shutil
 import subprocess
 import sys
@@ -32,7 +31,7 @@ import pytest
 from fmpy import simulate_fmu
 from fmpy.util import read_csv
 
-from twr_support import FMU_DIR, FMU_IDS, fmu, fmu3, twr_binary
+from twr_support import FMU_IDS, fmu, fmu3, ssp, twr
 
 STEP = 1e-3
 STOP = 2.0
@@ -83,18 +82,6 @@ for name in config["record"]:
     series["time"] = np.array(times) / 1e9
 np.savez(out, **series)
 """
-
-
-def twr(*args: str) -> None:
-    run = subprocess.run([str(twr_binary()), *args], capture_output=True, text=True, timeout=300)
-    assert run.returncode == 0, run.stderr
-
-
-def ssp(controller: str) -> Path:
-    path = FMU_DIR / f"TwrPlant-{controller}.ssp"
-    if not path.is_file():
-        pytest.fail(f"{path} not found; build and pack first")
-    return path
 
 
 def libcosim(mode: str, config: dict, tmp_path: Path, stop: float = STOP) -> dict:

@@ -18,8 +18,6 @@ unchanged; it applies none of the .ssd's parameter bindings, so the set is passe
 `parameter_set=read_ssv(ssp, resource="resources/<set>.ssv")`.
 """
 
-import os
-import subprocess
 import tempfile
 import zipfile
 from pathlib import Path
@@ -34,24 +32,12 @@ from lxml import etree
 
 import fmpy.ssp.ssd as fmpy_ssd
 
-from twr_support import FMU_DIR, BUILD_HINT, twr_binary, FMU_IDS
+from twr_support import FMU_DIR, FMU_IDS, ssp, twr
 
 SCHEMA = Path(fmpy_ssd.__file__).parent / "schema"
 STEP = 2.0**-10
 STOP = 2.0
 CONTROLLERS = [i for i in FMU_IDS if i != "TwrPlant"]
-
-
-def ssp(controller: str) -> Path:
-    path = FMU_DIR / f"TwrPlant-{controller}.ssp"
-    if not path.is_file():
-        pytest.fail(f"{path} not found; {BUILD_HINT}")
-    return path
-
-
-def twr(*args: str) -> None:
-    run = subprocess.run([str(twr_binary()), *args], capture_output=True, text=True, timeout=300)
-    assert run.returncode == 0, run.stderr
 
 
 def assert_units_defined(root):

@@ -74,3 +74,17 @@ def cargo_example(package: str, example: str, override: str) -> Path:
     if not path.is_file():
         pytest.fail(f"the build succeeded but {path} does not exist")
     return path
+
+
+def twr(*args: str) -> None:
+    """Runs the twr binary; a non-zero exit fails the test with its stderr."""
+    run = subprocess.run([str(twr_binary()), *args], capture_output=True, text=True, timeout=300)
+    assert run.returncode == 0, run.stderr
+
+
+def ssp(controller: str) -> Path:
+    """The packed closed loop of TwrPlant and `controller`; a test fails if it is missing."""
+    path = FMU_DIR / f"TwrPlant-{controller}.ssp"
+    if not path.is_file():
+        pytest.fail(f"{path} not found; {BUILD_HINT}")
+    return path

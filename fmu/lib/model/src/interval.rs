@@ -103,6 +103,17 @@ impl Interval {
         }
     }
 
+    /// The hull of the four corner results of × or ÷, moved out by one ulp; the whole
+    /// line if one is NaN (0 × ∞, ∞ / ∞: no bound is known).
+    fn of_corners(c: [f64; 4]) -> Interval {
+        if c.iter().any(|x| x.is_nan()) {
+            return Interval::ENTIRE;
+        }
+        let lo = c.iter().copied().fold(f64::INFINITY, f64::min);
+        let hi = c.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+        Interval::outward(lo, hi, 1)
+    }
+
     /// The range of a function over the interval from its values at the ends and whether
     /// a maximum (+1) or minimum (−1) of the unit-amplitude wave lies inside.
     fn wave(self, f: fn(f64) -> f64, max_at: f64) -> Interval {
@@ -149,19 +160,12 @@ impl Sub for Interval {
 impl Mul for Interval {
     type Output = Interval;
     fn mul(self, o: Interval) -> Interval {
-        let p = [
+        Interval::of_corners([
             self.lo * o.lo,
             self.lo * o.hi,
             self.hi * o.lo,
             self.hi * o.hi,
-        ];
-        // 0 × ∞ is NaN: then no bound is known.
-        if p.iter().any(|x| x.is_nan()) {
-            return Interval::ENTIRE;
-        }
-        let lo = p.iter().copied().fold(f64::INFINITY, f64::min);
-        let hi = p.iter().copied().fold(f64::NEG_INFINITY, f64::max);
-        Interval::outward(lo, hi, 1)
+        ])
     }
 }
 
@@ -171,18 +175,12 @@ impl Div for Interval {
         if o.contains(0.0) {
             return Interval::ENTIRE;
         }
-        let q = [
+        Interval::of_corners([
             self.lo / o.lo,
             self.lo / o.hi,
             self.hi / o.lo,
             self.hi / o.hi,
-        ];
-        if q.iter().any(|x| x.is_nan()) {
-            return Interval::ENTIRE;
-        }
-        let lo = q.iter().copied().fold(f64::INFINITY, f64::min);
-        let hi = q.iter().copied().fold(f64::NEG_INFINITY, f64::max);
-        Interval::outward(lo, hi, 1)
+        ])
     }
 }
 
