@@ -845,13 +845,14 @@ mod tests {
         let backwards = system("", r#"<ssd:DefaultExperiment startTime="2" stopTime="1"/>"#);
         let e = format!("{:#}", read_system_structure(&backwards).unwrap_err());
         assert!(e.contains("stopTime 1 s is not after startTime 2 s"), "{e}");
-        // A start time is read (and honoured by the runner).
+        // Two experiments in one system: refused.
         let twice = system(
             "",
             r#"<ssd:DefaultExperiment startTime="0" stopTime="1"/><ssd:DefaultExperiment startTime="2" stopTime="3"/>"#,
         );
         let e = format!("{:#}", read_system_structure(&twice).unwrap_err());
         assert!(e.contains("two DefaultExperiment"), "{e}");
+        // A start time is read (and honoured by the runner).
         let later = system("", r#"<ssd:DefaultExperiment startTime="2" stopTime="3"/>"#);
         let s = read_system_structure(&later).unwrap();
         assert_eq!((s.start_time, s.stop_time), (Some(2.0), Some(3.0)));
