@@ -66,6 +66,11 @@ impl Baseline {
         &self.design
     }
 
+    /// The torque saturation T_max [N m].
+    pub fn torque_limit(&self) -> f64 {
+        self.t_max
+    }
+
     /// The integral of ẋ − v_ref since construction \[m\] (the controller's state).
     pub fn integral(&self) -> f64 {
         self.integral

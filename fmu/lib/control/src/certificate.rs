@@ -151,9 +151,27 @@ impl Sampling {
     }
 }
 
+/// How the level of a certified set was obtained.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Method {
+    /// Estimated by sampling (the grid bound of this module): a measured bound.
+    Sampled,
+    /// Proven by interval arithmetic ([`crate::proof`]).
+    Proven {
+        /// The sampled estimate the proof started from.
+        sampled_level: f64,
+        /// The contraction factor bounded over the set.
+        contraction: f64,
+        /// Boxes evaluated (the proof is deterministic; its time is not, and is not kept).
+        boxes: usize,
+    },
+}
+
 /// A certified sublevel set {V ≤ level} of V = (X − X_e)ᵀ P (X − X_e).
 #[derive(Clone, Debug, PartialEq)]
 pub struct Certificate {
+    /// How `level` was obtained.
+    pub method: Method,
     /// State dimension n (3 or 4).
     pub dim: usize,
     /// The fixed point X_e.
@@ -219,6 +237,36 @@ impl<C: LoopController> SampledLoop<C> {
     /// The torque the loop must stay under [N m].
     pub fn torque_limit(&self) -> f64 {
         self.t_max
+    }
+
+    /// The plant on the plane.
+    pub fn robot(&self) -> &Robot<Incline> {
+        &self.robot
+    }
+
+    /// The controller (its state is the loop's starting state).
+    pub fn controller(&self) -> &C {
+        &self.controller
+    }
+
+    /// The slope α \[rad\].
+    pub fn slope(&self) -> f64 {
+        self.alpha
+    }
+
+    /// The speed reference v_ref [m/s].
+    pub fn reference(&self) -> f64 {
+        self.v_ref
+    }
+
+    /// The communication step h \[s\].
+    pub fn period(&self) -> f64 {
+        self.h
+    }
+
+    /// The friction coefficient μ.
+    pub fn friction(&self) -> f64 {
+        self.mu
     }
 
     /// n = controller loop state + 3.
@@ -509,6 +557,7 @@ impl<C: LoopController> SampledLoop<C> {
             attempt += 1;
         };
         Ok(Certificate {
+            method: Method::Sampled,
             dim: n,
             equilibrium: xe,
             p,
@@ -602,6 +651,39 @@ impl CubeGrid {
 }
 
 impl Certificate {
+    /// The same set at the level `proof` proved, marked as proven.
+    pub fn proven(&self, proof: &crate::proof::Proof) -> Certificate {
+        let sampled_level = match self.method {
+            Method::Sampled => self.level,
+            Method::Proven { sampled_level, .. } => sampled_level,
+        };
+        Certificate {
+            method: Method::Proven {
+                sampled_level,
+                contraction: proof.contraction,
+                boxes: proof.boxes,
+            },
+            level: proof.level,
+            ..self.clone()
+        }
+    }
+
+    /// How the level was obtained, in words (the maps' and reports' wording).
+    pub fn method_text(&self) -> String {
+        match self.method {
+            Method::Sampled => {
+                "estimated by sampling (twr_control::certificate; not a proof)".to_owned()
+            }
+            Method::Proven {
+                sampled_level,
+                contraction,
+                boxes,
+            } => format!(
+                "proven by interval arithmetic (twr_control::proof: contraction factor {contraction:.9} over the set, {boxes} boxes; the sampled estimate is {sampled_level:.6e})"
+            ),
+        }
+    }
+
     /// V(X) = (X − X_e)ᵀ P (X − X_e).
     /// No allocation: the sweeps evaluate it at every communication step.
     pub fn value(&self, x: &[f64]) -> f64 {

@@ -129,6 +129,11 @@ impl GainScheduled {
         &self.schedule
     }
 
+    /// The torque saturation T_max [N m].
+    pub fn torque_limit(&self) -> f64 {
+        self.t_max
+    }
+
     /// The integral of ẋ − v_ref since construction \[m\].
     pub fn integral(&self) -> f64 {
         self.integral

@@ -320,6 +320,16 @@ impl LfbcLaw {
         Ok(())
     }
 
+    /// The torque saturation T_max [N m].
+    pub fn torque_limit(&self) -> f64 {
+        self.t_max
+    }
+
+    /// The guard on k1 b_n² − 1 (below it, the law's denominator is held).
+    pub fn guard(&self) -> f64 {
+        self.guard
+    }
+
     /// The gains.
     pub fn gains(&self) -> LfbcGains {
         self.gains

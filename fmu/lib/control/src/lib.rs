@@ -30,10 +30,11 @@ pub mod lqr;
 pub mod measurement;
 pub mod odometry;
 pub mod pd;
+pub mod proof;
 
 pub use baseline::{Baseline, BaselineParams};
 pub use certificate::{
-    CONDITIONS, Certificate, CertificateError, LoopController, SampledLoop, Sampling,
+    CONDITIONS, Certificate, CertificateError, LoopController, Method, SampledLoop, Sampling,
 };
 pub use controller::{ControlOutput, Controller, DEFAULT_TORQUE_LIMIT};
 pub use error::ControlError;
@@ -46,6 +47,7 @@ pub use lqr::{DesignError, GainSchedule, LqrDesign, Weights, design, state_feedb
 pub use measurement::{Measurement, saturate};
 pub use odometry::WheelOdometry;
 pub use pd::{Pd, PdParams};
+pub use proof::{Proof, ProofBudget, ProofError, ProvableLaw};
 
 /// The README's example, compiled and run as a doctest.
 #[cfg(doctest)]

@@ -298,6 +298,137 @@ impl Scalar for Interval {
     }
 }
 
+/// An interval value and an interval derivative along one direction: evaluated on a
+/// box, the equations give a box for the value and one for the exact directional
+/// derivative at every point of it (forward-mode differentiation over intervals). What a
+/// validated enclosure of the variational equation, and so of a Jacobian over a box, needs.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct IntervalDual {
+    /// The value.
+    pub v: Interval,
+    /// The derivative along the seed.
+    pub d: Interval,
+}
+
+impl IntervalDual {
+    /// A variable: value box `v`, derivative seed `d`.
+    pub fn new(v: Interval, d: Interval) -> IntervalDual {
+        IntervalDual { v, d }
+    }
+}
+
+impl Add for IntervalDual {
+    type Output = IntervalDual;
+    fn add(self, o: IntervalDual) -> IntervalDual {
+        IntervalDual::new(self.v + o.v, self.d + o.d)
+    }
+}
+
+impl Sub for IntervalDual {
+    type Output = IntervalDual;
+    fn sub(self, o: IntervalDual) -> IntervalDual {
+        IntervalDual::new(self.v - o.v, self.d - o.d)
+    }
+}
+
+impl Mul for IntervalDual {
+    type Output = IntervalDual;
+    fn mul(self, o: IntervalDual) -> IntervalDual {
+        IntervalDual::new(self.v * o.v, self.v * o.d + self.d * o.v)
+    }
+}
+
+impl Div for IntervalDual {
+    type Output = IntervalDual;
+    /// (a/b)' = (a' − (a/b) b') / b: at each point a/b lies in the value box.
+    fn div(self, o: IntervalDual) -> IntervalDual {
+        let v = self.v / o.v;
+        IntervalDual::new(v, (self.d - v * o.d) / o.v)
+    }
+}
+
+impl Neg for IntervalDual {
+    type Output = IntervalDual;
+    fn neg(self) -> IntervalDual {
+        IntervalDual::new(-self.v, -self.d)
+    }
+}
+
+impl Add<f64> for IntervalDual {
+    type Output = IntervalDual;
+    fn add(self, c: f64) -> IntervalDual {
+        IntervalDual::new(self.v + c, self.d)
+    }
+}
+
+impl Sub<f64> for IntervalDual {
+    type Output = IntervalDual;
+    fn sub(self, c: f64) -> IntervalDual {
+        IntervalDual::new(self.v - c, self.d)
+    }
+}
+
+impl Mul<f64> for IntervalDual {
+    type Output = IntervalDual;
+    fn mul(self, c: f64) -> IntervalDual {
+        IntervalDual::new(self.v * c, self.d * c)
+    }
+}
+
+impl Div<f64> for IntervalDual {
+    type Output = IntervalDual;
+    fn div(self, c: f64) -> IntervalDual {
+        IntervalDual::new(self.v / c, self.d / c)
+    }
+}
+
+impl Scalar for IntervalDual {
+    fn constant(c: f64) -> Self {
+        IntervalDual::new(Interval::point(c), Interval::point(0.0))
+    }
+
+    fn value(self) -> f64 {
+        self.v.mid()
+    }
+
+    /// Known by its value and slope at one point: exact for a point value box, the whole
+    /// line otherwise (as [`Interval`]'s).
+    fn lift(self, f: f64, df: f64) -> Self {
+        if self.v.lo == self.v.hi {
+            IntervalDual::new(Interval::point(f), self.d * df)
+        } else {
+            IntervalDual::new(Interval::ENTIRE, Interval::ENTIRE)
+        }
+    }
+
+    fn sqrt(self) -> Self {
+        let v = self.v.sqrt();
+        IntervalDual::new(v, self.d / (v * 2.0))
+    }
+
+    fn sin_cos(self) -> (Self, Self) {
+        let (s, c) = self.v.sin_cos();
+        (
+            IntervalDual::new(s, c * self.d),
+            IntervalDual::new(c, -(s * self.d)),
+        )
+    }
+
+    fn atan2(self, x: Self) -> Self {
+        let v = self.v.atan2(x.v);
+        let d = (x.v * self.d - self.v * x.d) / (x.v * x.v + self.v * self.v);
+        IntervalDual::new(v, d)
+    }
+
+    fn ln(self) -> Self {
+        IntervalDual::new(self.v.ln(), self.d / self.v)
+    }
+
+    fn is_constant(self) -> bool {
+        self.d == Interval::point(0.0)
+    }
+}
+
 /// A validated enclosure of one step of the flow of ẏ = f(y) from the box `y0` over
 /// [0, h]: `Some((during, end))` with every solution from `y0` inside `during` for all of
 /// [0, h] and inside `end` at h, or `None` if no enclosure was found (the step too long
@@ -320,11 +451,13 @@ pub fn picard_step<const N: usize>(
         std::array::from_fn(|i| y0[i] + span * d[i])
     };
     let mut guess = image(y0);
-    for _ in 0..12 {
-        // Inflate: 10 % of the width and a little more, so that a fixed point is inside.
+    for _ in 0..20 {
+        // Inflate: 10 % of the width and a little more (relative, and an absolute floor
+        // for components near 0 that the others' widths feed), so that a fixed point is
+        // inside.
         let inflated: [Interval; N] = std::array::from_fn(|i| {
             let g = guess[i];
-            let pad = 0.1 * g.width() + 1e-12 * g.lo.abs().max(g.hi.abs()).max(1e-6);
+            let pad = 0.1 * g.width() + 1e-12 * g.lo.abs().max(g.hi.abs()) + 1e-14;
             Interval::outward(g.lo - pad, g.hi + pad, 1)
         });
         let next = image(&inflated);

@@ -173,3 +173,44 @@ proptest! {
         }
     }
 }
+
+proptest! {
+    /// Forward mode over intervals encloses forward mode at every point: the equations of
+    /// motion in `IntervalDual` on a box, with a seed box, hold the `Dual` value and
+    /// directional derivative at random points of the box and the seed (what the
+    /// Jacobian enclosures of `twr_control::proof` rest on).
+    #[test]
+    fn interval_derivatives_enclose_the_point_derivatives(
+        centre in (-1.2f64..1.2, -3.0f64..3.0, -2.0f64..2.0, -20.0f64..20.0),
+        seed in (-1.0f64..1.0, -1.0f64..1.0, -1.0f64..1.0, -10.0f64..10.0),
+        log_half in -9.0f64..-1.0,
+        t in (0.0f64..=1.0, 0.0f64..=1.0, 0.0f64..=1.0, 0.0f64..=1.0),
+        slope in -0.2f64..0.2,
+    ) {
+        use twr_model::dual::Dual;
+        use twr_model::interval::IntervalDual;
+        let robot = Robot::new(Params::table_2_1(), Incline::new(slope).unwrap()).unwrap();
+        let half = 10f64.powf(log_half);
+        let around = |c: f64| Interval::new(c - half, c + half).unwrap();
+        let at = |i: Interval, s: f64| i.lo() + s * (i.hi() - i.lo());
+        let boxes = [around(centre.0), around(centre.1), around(centre.2), around(centre.3)];
+        let seeds = [around(seed.0), around(seed.1), around(seed.2), around(seed.3)];
+        let v = |i: usize| IntervalDual::new(boxes[i], seeds[i]);
+        let (theta, theta_dot, x_dot, torque) = (v(0), v(1), v(2), v(3));
+        let g = robot.geometry(0.0);
+        let (s, c) = theta.sin_cos();
+        let enclosure = robot.accelerations_of(&g.lifted(), s, c, x_dot, theta_dot, torque);
+        let ts = [t.0, t.1, t.2, t.3];
+        let p = |i: usize| Dual::new(at(boxes[i], ts[i]), at(seeds[i], ts[(i + 1) % 4]));
+        let (theta, theta_dot, x_dot, torque) = (p(0), p(1), p(2), p(3));
+        let (s, c) = theta.sin_cos();
+        let exact = robot.accelerations_of(&g.lifted(), s, c, x_dot, theta_dot, torque);
+        for (e, x) in [(enclosure.x_ddot, exact.x_ddot), (enclosure.theta_ddot, exact.theta_ddot)] {
+            prop_assert!(e.v.contains(x.v), "{:?} ∌ {}", e.v, x.v);
+            prop_assert!(e.d.contains(x.d), "{:?} ∌ {}", e.d, x.d);
+        }
+        if half < 1e-8 {
+            prop_assert!(enclosure.theta_ddot.d.width() < 1e-4, "{:?}", enclosure.theta_ddot.d);
+        }
+    }
+}
