@@ -138,6 +138,24 @@ def test_region_equals_twr_region(tmp_path):
     assert ds["verdict"].attrs["flag_meanings"].split()[0] == twr.VERDICTS[0].replace("-", "_")
 
 
+def test_region_with_prove_equals_twr_region_prove(tmp_path):
+    """prove=True is `twr region --prove`: the same CSV text, its set proven by interval
+    arithmetic (the motor-limited baseline: proven at the sampled level in 0.1 s)."""
+    scenario = tmp_path / "motors.toml"
+    scenario.write_text('title = "motors"\npreset = "table-2-1"\ncontroller = "TwrBaseline"\n'
+                        'controller_parameters = { T_max = 1.911 }\n[[run]]\nname = "flat"\n')
+    args = dict(x="theta0_deg:-4:4:3", y="theta_dot0:0:0:1")
+    cli_ok("region", scenario, "--x", args["x"], "--y", args["y"], "--prove",
+           "--fmu-dir", FMU_DIR, "-o", tmp_path / "cli")
+    ds = twr.region(scenario, fmu_dir=FMU_DIR, prove=True, **args)
+    assert ds.attrs["csv"] == (tmp_path / "cli" / "region.csv").read_text()
+    assert "certificate_method = proven" in ds.attrs["csv"]
+    assert "proven by interval arithmetic" in ds.attrs["criterion"]
+    sampled = twr.region(scenario, fmu_dir=FMU_DIR, **args)
+    assert "estimated by sampling" in sampled.attrs["criterion"]
+    assert 0 < ds.attrs["certified_level"] <= sampled.attrs["certified_level"]
+
+
 def test_a_shard_leaves_the_other_points_not_computed():
     ds = twr.region(SCENARIO, "theta0_deg:-60:60:4", "theta_dot0:-3:3:3", "flat-lfbc-table-2-1",
                     shard="1/2", fmu_dir=FMU_DIR)

@@ -362,6 +362,26 @@ enum Command {
         after_help = "Examples:\n  twr region tools/scenarios/ch4-baseline.toml --x theta0_deg:-60:60:41 \\\n      --y theta_dot0:-3:3:41 -o target/region\n  twr region tools/scenarios/ch4-baseline.toml --x theta0_deg:-60:60:41 \\\n      --y theta_dot0:-3:3:41 --shard 0/2 -o target/part0"
     )]
     Region(RegionArgs),
+    /// Certified sets of the plane loops: the sampled estimate beside the level proven by
+    /// interval arithmetic, and what each cost.
+    ///
+    /// For the baseline, the gain schedule at its design slopes inside the slope limit
+    /// and the LFBC (Table 2-1 robot, v_ref 0, h 1 ms), without a torque limit and with
+    /// Table 2-1's motors. What is proven: every start in {V <= c} stays there within the
+    /// torque, lift-off, slip and ground limits over every whole step, and converges to
+    /// the flow's equilibrium (the step map contracts the set).
+    #[command(after_help = "Examples:\n  twr prove\n  twr prove --boxes 200000 --substeps 64")]
+    Prove {
+        /// Picard substeps per 1 ms step (the enclosure's width falls as 1/N).
+        #[arg(long, default_value_t = twr_studies::prove::ProofBudget::DEFAULT.substeps)]
+        substeps: usize,
+        /// Boxes per level tried before it is given up.
+        #[arg(long, default_value_t = twr_studies::prove::ProofBudget::DEFAULT.boxes)]
+        boxes: usize,
+        /// Smallest box side as 1/N of the set's radius.
+        #[arg(long, default_value_t = 64)]
+        finest: u32,
+    },
     /// Verify any FMU's behaviour: generic laws and the laws of a TOML file, on random cases.
     ///
     /// Generic laws need no configuration: determinism (two instances), reset, FMU state
@@ -512,6 +532,10 @@ struct RegionArgs {
     /// every point to its tolerance box or the horizon.
     #[arg(long)]
     no_certified_stop: bool,
+    /// Prove the certified set by interval arithmetic (twr_control::proof; seconds per
+    /// set) and stop points only on the proven level, not on the sampled estimate.
+    #[arg(long)]
+    prove: bool,
     /// Only the points with index % N == I.
     #[arg(long, value_name = "I/N")]
     shard: Option<String>,
@@ -564,6 +588,7 @@ fn region_command(a: RegionArgs) -> Result<()> {
             tol_speed: a.tol_speed,
             hold: a.hold,
             certified_stop: !a.no_certified_stop,
+            prove: a.prove,
         },
         shard: a.shard,
         step: a.step,
@@ -784,6 +809,25 @@ fn run(cli: Cli) -> Result<()> {
             Ok(())
         }
         Command::Region(args) => region_command(args),
+        Command::Prove {
+            substeps,
+            boxes,
+            finest,
+        } => {
+            anyhow::ensure!(
+                (1..=4096).contains(&substeps) && boxes >= 1 && (1..=1 << 20).contains(&finest),
+                "twr prove: --substeps 1..4096, --boxes >= 1, --finest 1..1048576"
+            );
+            let budget = twr_studies::prove::ProofBudget {
+                substeps,
+                boxes,
+                smallest: 1.0 / f64::from(finest),
+                ..twr_studies::prove::ProofBudget::DEFAULT
+            };
+            let rows = twr_studies::prove::rows(budget);
+            print!("{}", twr_studies::prove::table(&rows, budget));
+            Ok(())
+        }
         Command::Verify {
             fmu,
             laws,

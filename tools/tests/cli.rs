@@ -203,3 +203,37 @@ fn misspelt_names_get_a_did_you_mean() {
         "{e}"
     );
 }
+
+/// `twr prove` at a tiny budget: one row per loop, each with a sampled and a proven
+/// level or the reason there is none; a budget of nothing is refused.
+#[test]
+fn prove_lists_the_sampled_and_the_proven_level_of_every_loop() {
+    let out = twr()
+        .args(["prove", "--boxes", "300", "--substeps", "32"])
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let text = String::from_utf8_lossy(&out.stdout);
+    let rows: Vec<&str> = text.lines().filter(|l| l.starts_with("| Twr")).collect();
+    assert_eq!(rows.len(), 8, "{text}");
+    for row in &rows {
+        let cells: Vec<&str> = row.split(" | ").collect();
+        assert_eq!(cells.len(), 11, "{row}");
+        if row.contains("beyond T_max") {
+            assert!(row.starts_with("| TwrGainScheduled | 5 | 1.911"), "{row}");
+            continue;
+        }
+        let (sampled, proven): (f64, f64) = (
+            cells[3].split(' ').next().unwrap().parse().unwrap(),
+            cells[5].parse().unwrap(),
+        );
+        assert!(proven > 0.0 && proven <= sampled, "{row}");
+    }
+    let bad = twr().args(["prove", "--substeps", "0"]).output().unwrap();
+    assert!(!bad.status.success());
+    assert!(String::from_utf8_lossy(&bad.stderr).contains("--substeps 1..4096"));
+}

@@ -380,3 +380,59 @@ fn the_certified_criterion_decides_by_proof_only() {
         r.points
     );
 }
+
+/// `prove`: the early stop uses the level proven by interval arithmetic, and the map
+/// says so (header, criterion text, CSV round trip); without it the header names the
+/// sampled estimate. Table 2-1's motors: the torque binds first and the proof reaches
+/// the sampled level in a fraction of a second.
+#[test]
+fn the_proven_stop_names_its_method_and_agrees_with_the_full_run() {
+    let scenario = FLAT.replace(
+        "controller = \"TwrBaseline\"",
+        "controller = \"TwrBaseline\"\ncontroller_parameters = { T_max = 1.911 }",
+    );
+    let (x, y) = ("theta0_deg:-6:6:5", "theta_dot0:-0.2:0.2:3");
+    let proven = Criterion {
+        prove: true,
+        ..Criterion::default()
+    };
+    let fast = sweep_with(&scenario, x, y, proven).unwrap().csv;
+    let sampled = sweep_with(&scenario, x, y, Criterion::default())
+        .unwrap()
+        .csv;
+    let full = Criterion {
+        certified_stop: false,
+        ..Criterion::default()
+    };
+    let plain = sweep_with(&scenario, x, y, full).unwrap().csv;
+    let (p, s) = (
+        &fast.header.certificate.as_ref().unwrap().certificate,
+        &sampled.header.certificate.as_ref().unwrap().certificate,
+    );
+    assert!(
+        matches!(p.method, twr_control::Method::Proven { sampled_level, .. } if sampled_level == s.level)
+    );
+    assert!(p.level > 0.0 && p.level <= s.level);
+    let text = fast.to_csv();
+    assert!(text.contains("certificate_method = proven "), "{text}");
+    assert!(text.contains("proven by interval arithmetic"));
+    assert!(
+        fast.header
+            .criterion
+            .to_string()
+            .contains("proven by interval arithmetic")
+    );
+    assert!(sampled.to_csv().contains("estimated by sampling"));
+    let back: RegionCsv = text.parse().unwrap();
+    assert_eq!(back.header, fast.header);
+    let mut certified = 0;
+    for (a, b) in plain.points.iter().zip(&fast.points) {
+        if b.verdict == Verdict::Certified {
+            certified += 1;
+            assert!(a.verdict.is_converged(), "{a:?} vs {b:?}");
+        } else {
+            assert_eq!(a.verdict, b.verdict, "{a:?} vs {b:?}");
+        }
+    }
+    assert!(certified >= 3, "only {certified} certified");
+}

@@ -248,6 +248,7 @@ struct CriterionArgs {
     tol_speed: f64,
     hold: f64,
     certified_stop: bool,
+    prove: bool,
 }
 
 impl CriterionArgs {
@@ -260,6 +261,7 @@ impl CriterionArgs {
             tol_speed,
             hold,
             certified_stop,
+            prove,
         } = *self;
         Ok(CriterionOptions {
             kind: kind.parse::<Kind>()?,
@@ -269,6 +271,7 @@ impl CriterionArgs {
             tol_speed,
             hold,
             certified_stop,
+            prove,
         })
     }
 }

@@ -2,7 +2,7 @@
 //! (`twr-cosim`) and the FMUs of the registry: scenario files ([`scenario`], the thesis'
 //! own embedded in [`scenarios`]), runs with the thesis' metrics ([`report`],
 //! [`metrics`]), stability regions over any grid with certified early stops
-//! ([`region`]), the reproduction of the thesis' figures and claims ([`reproduce`]),
+//! ([`region`]), the certified sets sampled and proven ([`prove`]), the reproduction of the thesis' figures and claims ([`reproduce`]),
 //! figures ([`plot`]) and the benchmark ([`mod@bench`]).
 //!
 //! ```no_run
@@ -19,6 +19,7 @@
 pub mod bench;
 pub mod metrics;
 pub mod plot;
+pub mod prove;
 pub mod region;
 pub mod report;
 pub mod reproduce;

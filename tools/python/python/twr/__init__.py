@@ -167,28 +167,31 @@ def _verdict_attrs() -> dict:
     }
 
 
-def _criterion(kind, horizon, tol_theta_deg, tol_rate, tol_speed, hold, certified_stop) -> dict:
+def _criterion(kind, horizon, tol_theta_deg, tol_rate, tol_speed, hold, certified_stop,
+               prove=False) -> dict:
     """The criterion options as the Rust side takes them (twr region's names)."""
     return {"kind": str(kind), "horizon": float(horizon), "tol_theta_deg": float(tol_theta_deg),
             "tol_rate": float(tol_rate), "tol_speed": float(tol_speed), "hold": float(hold),
-            "certified_stop": bool(certified_stop)}
+            "certified_stop": bool(certified_stop), "prove": bool(prove)}
 
 
 def region(scenario: PathLike, x: str, y: str, run: str | None = None, *,
            criterion: str = "pitch", horizon: float = 10.0, tol_theta_deg: float = 1.0,
            tol_rate: float = 0.05, tol_speed: float = 0.05, hold: float = 1.0,
-           certified_stop: bool = True, shard: str | None = None, step: float | None = None,
-           threads: int | None = None, fmu_dir: PathLike | None = None, yes: bool = False,
-           as_dataset: bool = True):
+           certified_stop: bool = True, prove: bool = False, shard: str | None = None,
+           step: float | None = None, threads: int | None = None,
+           fmu_dir: PathLike | None = None, yes: bool = False, as_dataset: bool = True):
     """``twr region SCENARIO --x X --y Y``: the map as an ``xarray.Dataset`` with
     ``verdict`` (codes into :data:`VERDICTS`; :data:`NOT_COMPUTED` outside the shard) and
     ``t_end`` [s] over the two axes, the header in ``attrs`` and the CLI's CSV text in
     ``attrs["csv"]``. ``as_dataset=False``: a dict of numpy arrays instead.
+    ``prove=True``: the certified set proven by interval arithmetic (``twr region
+    --prove``), only the proven level stopping points.
     """
     folder = os.fspath(fmu_dir) if fmu_dir is not None else str(globals()["fmu_dir"]())
     r = _twr.region(os.fspath(scenario), x, y, folder,
                     _criterion(criterion, horizon, tol_theta_deg, tol_rate, tol_speed, hold,
-                               certified_stop), run, shard, step, threads, yes)
+                               certified_stop, prove), run, shard, step, threads, yes)
     (xname, xunit, xlabel, xs), (yname, yunit, ylabel, ys) = r["x"], r["y"]
     nx, ny = len(xs), len(ys)
     verdict = np.full(nx * ny, NOT_COMPUTED, dtype=np.uint8)
@@ -231,7 +234,7 @@ class Study:
     def __init__(self, scenario: PathLike, axes: Sequence[str], run: str | None = None, *,
                  criterion: str = "pitch", horizon: float = 10.0, tol_theta_deg: float = 1.0,
                  tol_rate: float = 0.05, tol_speed: float = 0.05, hold: float = 1.0,
-                 certified_stop: bool = True, step: float | None = None,
+                 certified_stop: bool = True, prove: bool = False, step: float | None = None,
                  fmu_dir: PathLike | None = None):
         path = pathlib.Path(scenario)
         try:
@@ -241,7 +244,7 @@ class Study:
         folder = os.fspath(fmu_dir) if fmu_dir is not None else None
         self.spec = StudySpec(text, str(path), [str(a) for a in axes],
                               _criterion(criterion, horizon, tol_theta_deg, tol_rate, tol_speed,
-                                         hold, certified_stop), folder, run, step)
+                                         hold, certified_stop, prove), folder, run, step)
 
     @property
     def points(self) -> int:

@@ -301,6 +301,8 @@ def main(argv=None):
     p.add_argument("--tol-speed", type=float, default=0.05)
     p.add_argument("--hold", type=float, default=1.0)
     p.add_argument("--no-certified-stop", action="store_true")
+    p.add_argument("--prove", action="store_true",
+                   help="stop points on the certified set proven by interval arithmetic")
     p.add_argument("--step", type=float)
     p.add_argument("--chunk-size", type=int)
     p.add_argument("--store", help="zarr store the workers write into (resumable)")
@@ -310,7 +312,7 @@ def main(argv=None):
         ds = region(client, a.scenario, a.axis, a.run, chunk_size=a.chunk_size, store=a.store,
                     criterion=a.criterion, horizon=a.horizon, tol_theta_deg=a.tol_theta_deg,
                     tol_rate=a.tol_rate, tol_speed=a.tol_speed, hold=a.hold,
-                    certified_stop=not a.no_certified_stop, step=a.step)
+                    certified_stop=not a.no_certified_stop, prove=a.prove, step=a.step)
     codes, counts = np.unique(ds["verdict"].values, return_counts=True)
     summary = ", ".join(f"{VERDICTS[c] if c < len(VERDICTS) else 'not computed'} {k}"
                         for c, k in zip(codes, counts))

@@ -1,14 +1,16 @@
 //! The certified set of a sweep: the run's controller as a library type, its sampled loop
 //! with the plant on the run's plane, and the certificate of
-//! [`twr_control::certificate`]. A point whose trajectory enters the set is proven to
-//! converge (verdict "certified"); the sweep checks at every point's first step that the
+//! [`twr_control::certificate`], estimated by sampling or (`--prove`) at the level that
+//! [`twr_control::proof`] proves by interval arithmetic. A point whose trajectory enters
+//! the set converges (verdict "certified": a proof when the level is proven, else as
+//! sure as the sampled estimate); the sweep checks at every point's first step that the
 //! controller FMU computes the torque this library type does, so the certificate is about
 //! the loop that is simulated.
 
 use twr_control::{
     AlphaSource, Baseline, BaselineParams, Certificate, DEFAULT_TORQUE_LIMIT, GainScheduled,
-    GainScheduledParams, Lfbc, LfbcGains, LfbcParams, LoopController, Measurement, SampledLoop,
-    Sampling, Weights,
+    GainScheduledParams, Lfbc, LfbcGains, LfbcParams, Measurement, ProofBudget, ProvableLaw,
+    SampledLoop, Sampling, Weights,
 };
 use twr_model::dopri5::Tolerance;
 use twr_registry::{ControlLaw, RegistryEntry};
@@ -95,17 +97,17 @@ pub fn scope(dims: &[Dimension]) -> Result<Scope, String> {
 
 impl CertifiedSet {
     /// The certified set of `run` swept over `dims` (initial states only), or why there
-    /// is none.
-    pub fn of_run(run: &Run, dims: &[Dimension]) -> Result<Self, String> {
+    /// is none; `prove`: only its level proven by interval arithmetic.
+    pub fn of_run(run: &Run, dims: &[Dimension], prove: bool) -> Result<Self, String> {
         if scope(dims)? == Scope::PerSlope {
             return Err("the slope is swept: each slope has its own set".to_owned());
         }
-        Self::of_plane_run(run)
+        Self::of_plane_run(run, prove)
     }
 
     /// The certified set of `run` moved onto the incline `slope` \[rad\] (and designed there,
     /// for a controller with `design_slope`), as a slope sweep's point is.
-    pub fn of_run_on_slope(run: &Run, slope: f64) -> Result<Self, String> {
+    pub fn of_run_on_slope(run: &Run, slope: f64, prove: bool) -> Result<Self, String> {
         let mut run = run.clone();
         run.plant.push(("terrain".to_owned(), "incline".to_owned()));
         run.plant.push(("slope".to_owned(), format!("{slope:?}")));
@@ -116,10 +118,10 @@ impl CertifiedSet {
             run.controller_parameters
                 .push(("design_slope".to_owned(), format!("{slope:?}")));
         }
-        Self::of_plane_run(&run)
+        Self::of_plane_run(&run, prove)
     }
 
-    fn of_plane_run(run: &Run) -> Result<Self, String> {
+    fn of_plane_run(run: &Run, prove: bool) -> Result<Self, String> {
         let v_ref = match &run.v_ref {
             Signal::Constant(v) => *v,
             _ => return Err("the speed reference changes in time".to_owned()),
@@ -181,9 +183,11 @@ impl CertifiedSet {
         let h = run.step;
         let certify = |law: Law| -> Result<Self, String> {
             let certificate = match &law {
-                Law::Baseline(b) => certify(run, alpha, b.clone(), mu, t_max, v_ref, tol),
-                Law::GainScheduled(g) => certify(run, alpha, g.clone(), mu, t_max, v_ref, tol),
-                Law::Lfbc(l) => certify(run, alpha, (**l).clone(), mu, t_max, v_ref, tol),
+                Law::Baseline(b) => certify(run, alpha, b.clone(), mu, t_max, v_ref, tol, prove),
+                Law::GainScheduled(g) => {
+                    certify(run, alpha, g.clone(), mu, t_max, v_ref, tol, prove)
+                }
+                Law::Lfbc(l) => certify(run, alpha, (**l).clone(), mu, t_max, v_ref, tol, prove),
             }?;
             Ok(CertifiedSet {
                 certificate,
@@ -285,7 +289,9 @@ impl CertifiedSet {
     }
 }
 
-fn certify<C: LoopController>(
+/// The sampled certificate of the loop, or (`prove`) the same set at its proven level.
+#[allow(clippy::too_many_arguments)]
+fn certify<C: ProvableLaw>(
     run: &Run,
     alpha: f64,
     controller: C,
@@ -293,10 +299,20 @@ fn certify<C: LoopController>(
     t_max: f64,
     v_ref: f64,
     tol: Tolerance,
+    prove: bool,
 ) -> Result<Certificate, String> {
-    SampledLoop::new(
+    let sampled = SampledLoop::new(
         run.params, alpha, controller, mu, t_max, v_ref, run.step, tol,
     )
-    .and_then(|l| l.certify(Sampling::for_dim(l.dim())))
-    .map_err(|e| e.to_string())
+    .map_err(|e| e.to_string())?;
+    let certificate = sampled
+        .certify(Sampling::for_dim(sampled.dim()))
+        .map_err(|e| e.to_string())?;
+    if !prove {
+        return Ok(certificate);
+    }
+    let proof = sampled
+        .prove(&certificate, ProofBudget::DEFAULT)
+        .map_err(|e| format!("--prove: {e}"))?;
+    Ok(certificate.proven(&proof))
 }

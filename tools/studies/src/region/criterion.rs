@@ -13,7 +13,7 @@ pub enum Kind {
     Pitch,
     /// The pitch settles and the speed too: also |ẋ − v_ref| < tol_speed.
     Full,
-    /// Only a proof counts: the trajectory enters the certified set.
+    /// Only the certified set counts: the trajectory enters it (a proof with `prove`).
     Certified,
 }
 
@@ -65,6 +65,9 @@ pub struct Criterion {
     pub hold: f64,
     /// A point whose trajectory enters the certified set stops there as "certified".
     pub certified_stop: bool,
+    /// The certified set is proven by interval arithmetic (`twr_control::proof`, seconds
+    /// per set) and only the proven level counts; else the sampled estimate.
+    pub prove: bool,
 }
 
 /// The criterion as `twr region`'s options give it (the pitch tolerance in degrees).
@@ -84,6 +87,8 @@ pub struct CriterionOptions {
     pub hold: f64,
     /// The certified early stop.
     pub certified_stop: bool,
+    /// Prove the certified set (see [`Criterion::prove`]).
+    pub prove: bool,
 }
 
 impl CriterionOptions {
@@ -97,6 +102,7 @@ impl CriterionOptions {
             tol_speed: self.tol_speed,
             hold: self.hold,
             certified_stop: self.certified_stop,
+            prove: self.prove,
         }
     }
 }
@@ -112,6 +118,7 @@ impl Default for Criterion {
             tol_speed: 0.05,
             hold: 1.0,
             certified_stop: true,
+            prove: false,
         }
     }
 }
@@ -140,8 +147,11 @@ impl fmt::Display for Criterion {
         } else {
             format!("at the end of the {} s horizon", self.horizon)
         };
-        let certified =
-            "certified: the trajectory entered the certified set (a proof of convergence)";
+        let certified = if self.prove {
+            "certified: the trajectory entered the certified set proven by interval arithmetic (convergence within the limits is proven)"
+        } else {
+            "certified: the trajectory entered the certified set estimated by sampling (convergence as sure as that estimate; twr region --prove for a proof)"
+        };
         match self.kind {
             Kind::Certified => write!(
                 f,
@@ -174,7 +184,7 @@ impl fmt::Display for Criterion {
 pub enum Verdict {
     /// The criterion held for `hold` seconds.
     Converged,
-    /// The trajectory entered the certified set: convergence proven.
+    /// The trajectory entered the certified set (convergence proven where the set is).
     Certified,
     /// The body reached the ground.
     Fell,

@@ -5,9 +5,9 @@ use std::path::Path;
 use std::str::FromStr;
 use twr_registry::{ControlLaw, RegistryEntry};
 
-use anyhow::{Context, Result, anyhow, ensure};
+use anyhow::{Context, Result, anyhow, bail, ensure};
 use nalgebra::DMatrix;
-use twr_control::{CONDITIONS, Certificate, ControlError, Lfbc, LfbcGains, LfbcParams};
+use twr_control::{CONDITIONS, Certificate, ControlError, Lfbc, LfbcGains, LfbcParams, Method};
 use twr_model::{Params, Preset};
 
 use super::axis::{Axis, Var};
@@ -192,14 +192,23 @@ impl RegionHeader {
             let text: Vec<String> = numbers.iter().map(|v| v.to_string()).collect();
             lines.push(format!("certificate = {}", text.join(" ")));
             lines.push(format!("certificate_binding = {}", c.binding));
+            lines.push(match c.method {
+                Method::Sampled => "certificate_method = sampled".to_owned(),
+                Method::Proven {
+                    sampled_level,
+                    contraction,
+                    boxes,
+                } => format!("certificate_method = proven {sampled_level} {contraction} {boxes}"),
+            });
             lines.push(format!(
-                "certified set: V = (X - X_e)' P (X - X_e) <= {} with X = [{}], proven by sampling (twr_control::certificate)",
+                "certified set: V = (X - X_e)' P (X - X_e) <= {} with X = [{}], {}",
                 c.level,
                 if c.dim == 4 {
                     "integral of (x_dot - v_ref), x_dot, theta, theta_dot"
                 } else {
                     "x_dot, theta, theta_dot"
-                }
+                },
+                c.method_text()
             ));
         }
         if let Some(note) = &self.certificate_note {
@@ -227,7 +236,11 @@ impl RegionHeader {
 
 /// The `certificate` header line: dim, level, h, spectral radius, evaluations, 4 × (L_u,
 /// L_r), X_e, P row by row.
-fn parse_certificate(text: &str, binding: Option<&str>) -> Result<Certificate> {
+fn parse_certificate(
+    text: &str,
+    binding: Option<&str>,
+    method: Option<&str>,
+) -> Result<Certificate> {
     let v: Vec<f64> = text
         .split_whitespace()
         .map(|t| t.parse::<f64>())
@@ -250,7 +263,27 @@ fn parse_certificate(text: &str, binding: Option<&str>) -> Result<Certificate> {
         .find(|c| Some(*c) == binding)
         .unwrap_or("ground");
     let lip = |k: usize| (v[5 + 2 * k], v[6 + 2 * k]);
+    // Maps written before the proofs: sampled.
+    let method = match method.map(str::split_whitespace).map(|mut w| (w.next(), w)) {
+        None | Some((Some("sampled"), _)) => Method::Sampled,
+        Some((Some("proven"), rest)) => {
+            let n: Vec<f64> = rest
+                .map(|t| t.parse::<f64>().ok().filter(|x| x.is_finite() && *x >= 0.0))
+                .collect::<Option<_>>()
+                .filter(|n: &Vec<f64>| n.len() == 3)
+                .ok_or_else(|| {
+                    anyhow!("header \"certificate_method\": expected proven and 3 numbers")
+                })?;
+            Method::Proven {
+                sampled_level: n[0],
+                contraction: n[1],
+                boxes: n[2] as usize,
+            }
+        }
+        Some(_) => bail!("header \"certificate_method\": expected sampled or proven"),
+    };
     Ok(Certificate {
+        method,
         dim: n,
         level: v[1],
         h: v[2],
@@ -346,8 +379,11 @@ impl FromStr for RegionCsv {
         let certificate = match kv.get("certificate") {
             None => None,
             Some(v) => {
-                let certificate =
-                    parse_certificate(v, kv.get("certificate_binding").map(String::as_str))?;
+                let certificate = parse_certificate(
+                    v,
+                    kv.get("certificate_binding").map(String::as_str),
+                    kv.get("certificate_method").map(String::as_str),
+                )?;
                 let start: Vec<f64> = get("certificate_start")?
                     .split_whitespace()
                     .map(|t| t.parse::<f64>().ok().filter(|x| x.is_finite()))
@@ -375,6 +411,10 @@ impl FromStr for RegionCsv {
                 tol_speed,
                 hold: num("hold")?,
                 certified_stop,
+                prove: matches!(
+                    certificate.as_ref().map(|c| c.certificate.method),
+                    Some(Method::Proven { .. })
+                ),
             },
             step: num("step")?,
             lfbc,

@@ -198,7 +198,11 @@ fn draw_map<DB: DrawingBackend>(
     }
     if !certified.is_empty() {
         legend.draw(&PathElement::new(vec![(10, row), (34, row)], proven))?;
-        legend.draw(&Text::new("certified set", (44, row - 9), font.clone()))?;
+        let how = match h.certificate.as_ref().map(|c| c.certificate.method) {
+            Some(twr_control::Method::Proven { .. }) => "certified set (proven)",
+            _ => "certified set (sampled estimate)",
+        };
+        legend.draw(&Text::new(how, (44, row - 9), font.clone()))?;
         row += 30;
     }
     let small = ("sans-serif", 13).into_font();

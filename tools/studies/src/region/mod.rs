@@ -83,8 +83,12 @@ pub struct RegionOptions {
 fn print_summary(csv: &RegionCsv) {
     println!("{}", csv.header.criterion);
     if let Some(CertifiedSlice { certificate: c, .. }) = &csv.header.certificate {
+        let how = match c.method {
+            twr_control::Method::Sampled => "estimated by sampling",
+            twr_control::Method::Proven { .. } => "proven by interval arithmetic",
+        };
         println!(
-            "certified set: V <= {:.4} ({}-D, limited by {}, {} map evaluations)",
+            "certified set: V <= {:.4} ({how}; {}-D, sampled limit {}, {} map evaluations)",
             c.level, c.dim, c.binding, c.evaluations
         );
     }

@@ -459,7 +459,7 @@ impl StudySetup {
         };
         let (certified, certificate_note, slope_sets) = if c.uses_certificate() {
             match scope(&grid.dims) {
-                Ok(Scope::One) => match CertifiedSet::of_run(run, &grid.dims) {
+                Ok(Scope::One) => match CertifiedSet::of_run(run, &grid.dims, c.prove) {
                     Ok(set) => (Some(set), None, false),
                     Err(why) => refuse(why)?,
                 },
@@ -559,7 +559,7 @@ impl<'a> Engine<'a> {
         if let Some(found) = per_slope.lock().ok()?.get(&key) {
             return found.clone();
         }
-        let set = CertifiedSet::of_run_on_slope(self.run, slope)
+        let set = CertifiedSet::of_run_on_slope(self.run, slope, self.setup.criterion.prove)
             .ok()
             .map(Arc::new);
         per_slope.lock().ok()?.insert(key, set.clone());

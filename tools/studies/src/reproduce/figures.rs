@@ -132,8 +132,8 @@ pub struct Variant {
     pub hold: f64,
     /// Criterion.
     pub kind: Kind,
-    /// Whether entering the certified set counts (it proves convergence, Definition 2's
-    /// reading); off when the verdict is judged at the end of the horizon (the thesis'
+    /// Whether entering the certified set counts (convergence, Definition 2's reading;
+    /// the set is the sampled estimate); off when the verdict is judged at the end of the horizon (the thesis'
     /// "stabilized within 5 s": the tolerance box at that instant is the test).
     pub certified_stop: bool,
 }

@@ -298,7 +298,8 @@ fn report_markdown(
     let _ = writeln!(
         s,
         "## Stability regions\n\nThe maps drawn: {}. {criterion}. Colours: dark green certified \
-         (entered the certified set: convergence proven), green converged, red fell, orange \
+         (entered the certified set, here the sampled estimate: see each map's header; \
+         `twr region --prove` stops on the proven set, `twr prove` lists both levels), green converged, red fell, orange \
          lifted off or slipped, grey not converged within the horizon, white infeasible (no \
          equilibrium) or starting on the ground; the yellow outline is the certified set's \
          slice through the map, the blue one the LFBC's V1 guaranteed set. The axis pairs are \
