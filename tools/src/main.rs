@@ -382,6 +382,22 @@ enum Command {
         #[arg(long, default_value_t = 64)]
         finest: u32,
     },
+    /// Certified bump crossings: from which starts the gain-scheduled LQR and the LFBC
+    /// cross the thesis' bump within the limits and end in their flat-ground basin.
+    ///
+    /// The chapter-4 body; starts (theta0, x_dot0) on the flat 1 m before the bump's foot,
+    /// theta_dot0 0; each start simulated with the library laws (1 ms hold, the plant's
+    /// contact angle read by the law) and certified cell by cell with Lipschitz margins
+    /// from the grid: an estimate by sampling, not a proof (docs/certified-sets.md).
+    #[command(after_help = "Examples:\n  twr crossing\n  twr crossing --v-ref 0.5 --coarse")]
+    Crossing {
+        /// Speed references [m/s], comma-separated.
+        #[arg(long, value_delimiter = ',', default_value = "0.2,0.35,0.5,0.7")]
+        v_ref: Vec<f64>,
+        /// The coarse start grid (10° by 0.5 m/s, 153 starts) instead of 5° by 0.25 m/s.
+        #[arg(long)]
+        coarse: bool,
+    },
     /// Verify any FMU's behaviour: generic laws and the laws of a TOML file, on random cases.
     ///
     /// Generic laws need no configuration: determinism (two instances), reset, FMU state
@@ -809,6 +825,20 @@ fn run(cli: Cli) -> Result<()> {
             Ok(())
         }
         Command::Region(args) => region_command(args),
+        Command::Crossing { v_ref, coarse } => {
+            anyhow::ensure!(
+                !v_ref.is_empty() && v_ref.iter().all(|v| v.is_finite() && v.abs() <= 3.0),
+                "twr crossing: --v-ref takes speeds in [-3, 3] m/s"
+            );
+            let grid = if coarse {
+                twr_studies::crossing::StartGrid::COARSE
+            } else {
+                twr_studies::crossing::StartGrid::DEFAULT
+            };
+            let rows = twr_studies::crossing::rows(&v_ref, grid).map_err(|e| anyhow!(e))?;
+            print!("{}", twr_studies::crossing::table(&rows, grid));
+            Ok(())
+        }
         Command::Prove {
             substeps,
             boxes,

@@ -237,3 +237,30 @@ fn prove_lists_the_sampled_and_the_proven_level_of_every_loop() {
     assert!(!bad.status.success());
     assert!(String::from_utf8_lossy(&bad.stderr).contains("--substeps 1..4096"));
 }
+
+/// `twr crossing` on the coarse grid: a row per law with its crossed starts and
+/// certified cells; a speed out of range is refused.
+#[test]
+fn crossing_lists_both_laws_certified_starts() {
+    let out = twr()
+        .args(["crossing", "--v-ref", "0.5", "--coarse"])
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let text = String::from_utf8_lossy(&out.stdout);
+    let rows: Vec<&str> = text.lines().filter(|l| l.starts_with("| Twr")).collect();
+    assert_eq!(rows.len(), 2, "{text}");
+    for (row, id) in rows.iter().zip(["TwrGainScheduled", "TwrLfbc"]) {
+        let cells: Vec<&str> = row.split(" | ").collect();
+        assert_eq!(cells[0], format!("| {id}"));
+        let crossed: usize = cells[2].split(' ').next().unwrap().parse().unwrap();
+        assert!(crossed > 0 && cells[2].ends_with("of 153"), "{row}");
+        assert!(cells[4].ends_with(" deg"), "{row}");
+    }
+    let bad = twr().args(["crossing", "--v-ref", "9"]).output().unwrap();
+    assert!(!bad.status.success());
+}

@@ -2,7 +2,8 @@
 //! (`twr-cosim`) and the FMUs of the registry: scenario files ([`scenario`], the thesis'
 //! own embedded in [`scenarios`]), runs with the thesis' metrics ([`report`],
 //! [`metrics`]), stability regions over any grid with certified early stops
-//! ([`region`]), the certified sets sampled and proven ([`prove`]), the reproduction of the thesis' figures and claims ([`reproduce`]),
+//! ([`region`]), the certified sets sampled and proven ([`prove`]), certified bump crossings
+//! ([`crossing`]), the reproduction of the thesis' figures and claims ([`reproduce`]),
 //! figures ([`plot`]) and the benchmark ([`mod@bench`]).
 //!
 //! ```no_run
@@ -17,6 +18,7 @@
 #![warn(missing_docs)]
 
 pub mod bench;
+pub mod crossing;
 pub mod metrics;
 pub mod plot;
 pub mod prove;

@@ -23,6 +23,7 @@ pub mod baseline;
 pub mod care;
 pub mod certificate;
 pub mod controller;
+pub mod crossing;
 pub mod error;
 pub mod gain_scheduled;
 pub mod lfbc;
@@ -37,6 +38,7 @@ pub use certificate::{
     CONDITIONS, Certificate, CertificateError, LoopController, Method, SampledLoop, Sampling,
 };
 pub use controller::{ControlOutput, Controller, DEFAULT_TORQUE_LIMIT};
+pub use crossing::{Crossing, CrossingRun, CrossingSet};
 pub use error::ControlError;
 pub use gain_scheduled::{AlphaSource, GainScheduled, GainScheduledParams, ScheduledOutput};
 pub use lfbc::{

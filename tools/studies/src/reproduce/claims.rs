@@ -187,6 +187,13 @@ pub const CLAIMS: &[Claim] = &[
         check: lfbc_on_uneven_terrain,
     },
     Claim {
+        claim: "The LFBC augments stability on uneven terrain (judged by the crossing certificate)",
+        source: "Ch. 6",
+        rule: "agrees if the LFBC's certified crossing set (chapter-4 body, 0.5 m/s, starts θ0 × ẋ0 on the flat 1 m before the bump, estimated by sampling: twr crossing) reaches at least the gain-scheduled LQR's θ0 extent at ẋ0 = v_ref and holds at least as many certified cells",
+        criterion: None,
+        check: lfbc_crossing_certificate,
+    },
+    Claim {
         claim: "The LFBC guarantees stability on uneven terrain: V1 is non-increasing along the motion and the robot converges (LaSalle)",
         source: "Ch. 6",
         rule: "a guarantee stands only with a proof; one that is false read strictly is marked not provable as stated, with what holds instead",
@@ -655,8 +662,45 @@ fn guaranteed_stability_on_uneven_terrain(_ev: &Evidence) -> Result<Found> {
     Ok(Found {
         ours: "at the bump's steepest point (α = 21.77°, α'' = −13.36 1/m²) with z = 0, dV1/dt = −k_d θ̇ r α'' ẋ²/(ω² H), the same for every torque: +0.020 1/s at ẋ = 0.2 m/s, −0.322 1/s at 0.8 m/s; V1 = 0 only at the local plane's equilibrium θ_e(α), which moves as α changes".to_owned(),
         finding: Finding::NotProvable,
-        why: "on a slope θ = 0 is no equilibrium, and while the robot crosses the bump there is none at all: V1's zero set moves with α, so no law keeps V1 non-increasing from V1 = 0 at v_ref ≠ 0, and where α' = 0 the torque cannot change dV1/dt at z = 0 (it is positive on one side), so V1 is not a control-Lyapunov function on curved ground and LaSalle's argument has no invariant set to use. What holds: per frozen slope, dV1/ds = −k_z z² on each plane (V1 never increases on flat ground and on a 10° slope, property-tested); a crossing has to be certified as a crossing (issue 31's crossing certificate, not yet built)".to_owned(),
+        why: "on a slope θ = 0 is no equilibrium, and while the robot crosses the bump there is none at all: V1's zero set moves with α, so no law keeps V1 non-increasing from V1 = 0 at v_ref ≠ 0, and where α' = 0 the torque cannot change dV1/dt at z = 0 (it is positive on one side), so V1 is not a control-Lyapunov function on curved ground and LaSalle's argument has no invariant set to use. What holds: per frozen slope, dV1/ds = −k_z z² on each plane (V1 never increases on flat ground and on a 10° slope, property-tested); a crossing has to be certified as a crossing (the crossing certificate of the row above, `twr crossing`)".to_owned(),
     })
+}
+
+/// Claim 16 by the crossing certificate: the two laws' certified start sets at 0.5 m/s.
+fn lfbc_crossing_certificate(_ev: &Evidence) -> Result<Found> {
+    use crate::crossing::{StartGrid, rows};
+    let grid = StartGrid::COARSE;
+    let rows = rows(&[0.5], grid).map_err(|e| anyhow!(e))?;
+    let summary = |id: &str| -> Result<(f64, usize, String)> {
+        let r = rows
+            .iter()
+            .find(|r| r.controller == id)
+            .ok_or_else(|| anyhow!("no crossing row for {id}"))?;
+        let set = r.set.as_ref().map_err(|e| anyhow!("{id}: {e}"))?;
+        let (cells, all) = set.certified_cells();
+        let (crossed, starts) = set.crossed();
+        let width = set.theta_extent(0.0, 0.5).map_or(0.0, |(a, b)| b - a);
+        let (before, on, after) = set.failures_by_place(1.0, 3.0);
+        let text = format!(
+            "{cells} of {all} cells certified, {crossed} of {starts} starts crossed (failed: {before} before the bump, {on} on it, {after} after), θ0 extent {}",
+            set.theta_extent(0.0, 0.5)
+                .map_or("none".to_owned(), |(a, b)| format!(
+                    "[{:.0}°, {:.0}°]",
+                    a.to_degrees(),
+                    b.to_degrees()
+                ))
+        );
+        Ok((width, cells, text))
+    };
+    let (gw, gc, gt) = summary("TwrGainScheduled")?;
+    let (lw, lc, lt) = summary("TwrLfbc")?;
+    found(
+        format!("certified crossings at 0.5 m/s: LFBC {lt}; gain-scheduled {gt}"),
+        lw >= gw && lc >= gc,
+        "a crossing certificate is the statement that can be made on curved ground (no V1 \
+         decreases there); where each start failed is counted above (before the bump: the \
+         recovery from the start's pitch on the flat, not the terrain)",
+    )
 }
 
 fn lfbc_on_uneven_terrain(ev: &Evidence) -> Result<Found> {
