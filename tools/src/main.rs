@@ -467,6 +467,13 @@ enum Command {
         /// Cases of that `twr verify` run.
         #[arg(long, default_value_t = 16)]
         verify_cases: usize,
+        /// Points of the four-dimensional study row (theta0 x theta_dot0 x x_dot0 x slope,
+        /// baseline and LFBC; 0: none; e.g. 1000000).
+        #[arg(long, default_value_t = 0)]
+        study: u64,
+        /// The study's certified stop on the proven sets (twr region --prove).
+        #[arg(long)]
+        study_prove: bool,
         /// Also write the tables to this markdown file.
         #[arg(short = 'o', long)]
         out: Option<PathBuf>,
@@ -909,6 +916,8 @@ fn run(cli: Cli) -> Result<()> {
             fmu_dir,
             plant_laws,
             verify_cases,
+            study,
+            study_prove,
             out,
         } => {
             let target = target_dir();
@@ -936,6 +945,8 @@ fn run(cli: Cli) -> Result<()> {
                 python,
                 plant_laws: Some(plant_laws).filter(|p| p.is_file()),
                 verify_cases,
+                study,
+                study_prove,
             })?;
             println!("\n{md}");
             if let Some(out) = out {

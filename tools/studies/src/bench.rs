@@ -121,6 +121,10 @@ pub struct BenchOptions {
     pub plant_laws: Option<PathBuf>,
     /// Cases of that verification.
     pub verify_cases: usize,
+    /// Points of the four-dimensional study (θ0 × θ̇0 × ẋ0 × slope; 0: no study).
+    pub study: u64,
+    /// The study's certified stop on the proven sets, not the sampled estimates.
+    pub study_prove: bool,
 }
 
 /// Median, min and max of samples.
@@ -454,6 +458,11 @@ pub fn run(o: &BenchOptions) -> Result<String> {
     limits::count(o.sweep_repeats, 1000, "--sweep-repeats")?;
     limits::count(o.verify_cases, limits::MAX_CASES, "--verify-cases")?;
     limits::count(o.grid, 3162, "--grid")?;
+    ensure!(
+        o.study <= 100_000_000,
+        "--study {} points: at most 10^8",
+        o.study
+    );
     let fmu = |id: &str| {
         let path = o.fmu_dir.join(format!("{id}.fmu"));
         open(&path).with_context(|| format!("opening {} (run twr pack)", path.display()))
@@ -682,7 +691,118 @@ pub fn run(o: &BenchOptions) -> Result<String> {
         }
     }
 
+    if o.study > 0 {
+        md.push_str(&study_rows(&plant, o.study, o.study_prove, &fmu)?);
+    }
+
     md.push_str("\nTargets (benchmarks, not tests): b at least 50 × c; a/b ≤ 1.5; the sweep under 2 s on 2 cores; the plant within 1e-6 of the tight run.\n");
+    Ok(md)
+}
+
+/// The four-dimensional study of each controller (θ0 ±60°, θ̇0 ±3 rad/s, ẋ0 ±1 m/s,
+/// slope ±6° (inside Table 2-1's 6.23°); 10 s horizon, 1 ms, the certified stop with one
+/// set per slope, computed once), all points on every core, and a 1 % sample (every
+/// 100th point) run again to the full horizon: `| id | study | points | wall s | steps |
+/// verdicts that differ |`.
+fn study_rows(
+    plant: &OpenedFmu,
+    points: u64,
+    prove: bool,
+    fmu: &dyn Fn(&str) -> Result<OpenedFmu>,
+) -> Result<String> {
+    use crate::region::{Dimension, Grid, Study};
+    let per_axis = ((points as f64).powf(0.25).round() as usize).max(2);
+    let axes = [
+        format!("theta0_deg:-60:60:{per_axis}"),
+        format!("theta_dot0:-3:3:{per_axis}"),
+        format!("x_dot0:-1:1:{per_axis}"),
+        format!("slope_deg:-6:6:{per_axis}"),
+    ];
+    let grid = Grid::new(
+        axes.iter()
+            .map(|a| a.parse().map(Dimension::Range))
+            .collect::<Result<Vec<_>>>()?,
+    )?;
+    let file = ScenarioFile::parse(&sweep_runs())?;
+    let mut md = format!(
+        "\n| study: {} ({per_axis}^4 points), 10 s, 1 ms, certified stop on the {} sets | kind | points | wall [s] | steps | verdicts that differ from the full horizon on a 1 % sample |\n|---|---|---|---|---|---|\n",
+        axes.join(" × "),
+        if prove { "proven" } else { "sampled" }
+    );
+    for name in ["baseline", "lfbc"] {
+        let run = select_run(&file, Some(name))?;
+        let controller = fmu(&run.controller)?;
+        let study = |certified_stop: bool| Study {
+            run: run.clone(),
+            plant,
+            controller: &controller,
+            grid: grid.clone(),
+            criterion: Criterion {
+                certified_stop,
+                prove,
+                ..Criterion::default()
+            },
+        };
+        let fast = study(true);
+        let total = fast.points()?;
+        let started = Instant::now();
+        let setup = fast.setup()?;
+        let chunk = fast.evaluate(&setup, 0..total, None, None)?;
+        let wall = started.elapsed().as_secs_f64();
+        // The sample, one point in 100, to the full horizon.
+        let full = study(false);
+        let full_setup = full.setup()?;
+        // A certified point the horizon was too short for: run again 6 times as long.
+        let long = Study {
+            criterion: Criterion {
+                horizon: 6.0 * Criterion::default().horizon,
+                ..full.criterion
+            },
+            ..full.clone()
+        };
+        let long_setup = long.setup()?;
+        let (mut sampled, mut differ, mut late) = (0, 0, 0);
+        let mut kinds: std::collections::BTreeMap<String, usize> = Default::default();
+        for k in (0..total).step_by(100) {
+            let a = full
+                .evaluate(&full_setup, k..k + 1, Some(1), None)?
+                .verdicts[0];
+            let b = chunk.verdicts[k as usize];
+            sampled += 1;
+            let same = a == b || (b == Verdict::Certified && a.is_converged());
+            if !same && b == Verdict::Certified {
+                let c = long
+                    .evaluate(&long_setup, k..k + 1, Some(1), None)?
+                    .verdicts[0];
+                if c.is_converged() {
+                    late += 1;
+                }
+            }
+            if !same {
+                differ += 1;
+                *kinds
+                    .entry(format!("{} → {}", a.as_str(), b.as_str()))
+                    .or_default() += 1;
+            }
+        }
+        let kinds: Vec<String> = kinds.iter().map(|(k, n)| format!("{n} {k}")).collect();
+        let row = format!(
+            "| {} | study | {total} | {wall:.1} | {} | {differ} of {sampled}{} |",
+            run.controller,
+            chunk.steps,
+            if kinds.is_empty() {
+                String::new()
+            } else {
+                format!(
+                    " ({}; of the certified ones {late} converge within 60 s)",
+                    kinds.join(", ")
+                )
+            }
+        );
+        twr_common::progress!("{row}");
+        md.push_str(&row);
+        md.push('\n');
+    }
     Ok(md)
 }
 
