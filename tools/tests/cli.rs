@@ -204,22 +204,27 @@ fn misspelt_names_get_a_did_you_mean() {
     );
 }
 
-/// `twr prove` at a tiny budget: one row per loop, each with a sampled and a proven
-/// level or the reason there is none; a budget of nothing is refused.
-#[test]
-fn prove_lists_the_sampled_and_the_proven_level_of_every_loop() {
-    let out = twr()
-        .args(["prove", "--boxes", "300", "--substeps", "32"])
-        .output()
-        .unwrap();
+/// The rows of the Markdown table a successful `twr ARGS` prints, one per FMU.
+fn table_rows(args: &[&str]) -> Vec<String> {
+    let out = twr().args(args).output().unwrap();
     assert!(
         out.status.success(),
         "{}",
         String::from_utf8_lossy(&out.stderr)
     );
-    let text = String::from_utf8_lossy(&out.stdout);
-    let rows: Vec<&str> = text.lines().filter(|l| l.starts_with("| Twr")).collect();
-    assert_eq!(rows.len(), 8, "{text}");
+    String::from_utf8_lossy(&out.stdout)
+        .lines()
+        .filter(|l| l.starts_with("| Twr"))
+        .map(str::to_owned)
+        .collect()
+}
+
+/// `twr prove` at a tiny budget: one row per loop, each with a sampled and a proven
+/// level or the reason there is none; a budget of nothing is refused.
+#[test]
+fn prove_lists_the_sampled_and_the_proven_level_of_every_loop() {
+    let rows = table_rows(&["prove", "--boxes", "300", "--substeps", "32"]);
+    assert_eq!(rows.len(), 8, "{rows:?}");
     for row in &rows {
         let cells: Vec<&str> = row.split(" | ").collect();
         assert_eq!(cells.len(), 11, "{row}");
@@ -242,18 +247,8 @@ fn prove_lists_the_sampled_and_the_proven_level_of_every_loop() {
 /// certified cells; a speed out of range is refused.
 #[test]
 fn crossing_lists_both_laws_certified_starts() {
-    let out = twr()
-        .args(["crossing", "--v-ref", "0.5", "--coarse"])
-        .output()
-        .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    let text = String::from_utf8_lossy(&out.stdout);
-    let rows: Vec<&str> = text.lines().filter(|l| l.starts_with("| Twr")).collect();
-    assert_eq!(rows.len(), 2, "{text}");
+    let rows = table_rows(&["crossing", "--v-ref", "0.5", "--coarse"]);
+    assert_eq!(rows.len(), 2, "{rows:?}");
     for (row, id) in rows.iter().zip(["TwrGainScheduled", "TwrLfbc"]) {
         let cells: Vec<&str> = row.split(" | ").collect();
         assert_eq!(cells[0], format!("| {id}"));
