@@ -157,7 +157,7 @@ pub struct Proof {
     /// The condition that failed at the next level up ("none" if the sampled level itself
     /// was proven).
     pub failed_above: &'static str,
-    /// Wall time [s].
+    /// Wall time \[s\].
     pub seconds: f64,
     /// The budget used.
     pub budget: ProofBudget,
