@@ -78,10 +78,7 @@ pub struct CrossingRow {
     pub seconds: f64,
 }
 
-const TOL: Tolerance = Tolerance {
-    rtol: 1e-8,
-    atol: 1e-11,
-};
+const TOL: Tolerance = crate::prove::PLANE_TOLERANCE;
 
 fn row<C: LoopController + Sync>(
     controller: &'static str,

@@ -19,6 +19,13 @@ use twr_control::{
 use twr_model::Params;
 use twr_model::dopri5::Tolerance;
 
+/// The plant's tolerance in these library loops: the studies' default (rtol 1e-8, atol
+/// rtol · 1e-3, as a region run's certified set takes it).
+pub const PLANE_TOLERANCE: Tolerance = Tolerance {
+    rtol: 1e-8,
+    atol: 1e-11,
+};
+
 /// Table 2-1's motors: 0.1911 N m/A × 5 A, two wheels.
 pub const MOTOR_LIMIT: f64 = 1.911;
 
@@ -45,10 +52,7 @@ fn row<C: ProvableLaw>(
     t_max: Option<f64>,
     budget: ProofBudget,
 ) -> ProofRow {
-    let tol = Tolerance {
-        rtol: 1e-8,
-        atol: 1e-11,
-    };
+    let tol = PLANE_TOLERANCE;
     let limit = t_max.unwrap_or(DEFAULT_TORQUE_LIMIT);
     let mut out = ProofRow {
         controller,

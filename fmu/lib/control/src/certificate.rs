@@ -400,14 +400,14 @@ impl<C: LoopController> SampledLoop<C> {
     /// is measured against h d2, which is exactly the linear loop's: −1 near X_e in every
     /// direction, however P is conditioned.
     fn conditions(&self, s: &LoopStep, d2: f64, v_now: f64, v_next: f64) -> [f64; 4] {
-        let weight = self.robot.params().M_t() * self.robot.params().g;
-        let n = s.contact.normal;
-        [
-            (v_next - v_now) / (self.h * d2),
-            s.torque.abs() / self.t_max - 1.0,
-            -n / weight,
-            (s.contact.tangential.abs() - self.mu * n) / weight,
-        ]
+        let [t, n, f] = limit_margins(
+            self.robot.params(),
+            s.torque,
+            self.t_max,
+            &s.contact,
+            self.mu,
+        );
+        [(v_next - v_now) / (self.h * d2), t, n, f]
     }
 
     /// Computes the certificate with the given sampling.
@@ -569,6 +569,24 @@ impl<C: LoopController> SampledLoop<C> {
             h: self.h,
         })
     }
+}
+
+/// The limits of [`CONDITIONS`] after the decrease, normalized (a value ≥ 0 fails):
+/// |T|/T_max − 1, −N/W and (|F_t| − μ N)/W, W = M_t g the robot's weight.
+pub fn limit_margins(
+    params: &Params,
+    torque: f64,
+    t_max: f64,
+    contact: &ContactForces,
+    mu: f64,
+) -> [f64; 3] {
+    let weight = params.M_t() * params.g;
+    let n = contact.normal;
+    [
+        torque.abs() / t_max - 1.0,
+        -n / weight,
+        (contact.tangential.abs() - mu * n) / weight,
+    ]
 }
 
 /// Solves Aᵀ P A − P = −h diag(w) for symmetric P (Kronecker form; n ≤ 4).

@@ -21,7 +21,7 @@ use twr_model::stepper::{StepEnd, Stepper};
 use twr_model::terrain::Bump;
 use twr_model::{Params, Robot, State};
 
-use crate::certificate::{Certificate, LoopController};
+use crate::certificate::{CONDITIONS, Certificate, LoopController, limit_margins};
 
 /// V/c − 1 at which a crossing run stops: half the basin's level.
 const DEEP: f64 = 0.5;
@@ -103,7 +103,6 @@ impl Crossing {
         let Ok(robot) = Robot::new(self.params, self.bump) else {
             return fail("ground", 0.0, start - self.run_up);
         };
-        let weight = self.params.M_t() * self.params.g;
         let s0 = State {
             x: start - self.run_up,
             x_dot: x_dot0,
@@ -153,13 +152,8 @@ impl Crossing {
             };
             let torque = law.torque(&m);
             let f = plant.contact_forces(torque);
-            let g = [
-                torque.abs() / self.t_max - 1.0,
-                -f.normal / weight,
-                (f.tangential.abs() - self.mu * f.normal) / weight,
-            ];
-            let names = ["|T| < T_max", "N > 0", "|F_t| < mu N"];
-            for (gi, name) in g.iter().zip(names) {
+            let g = limit_margins(&self.params, torque, self.t_max, &f, self.mu);
+            for (gi, name) in g.iter().zip(&CONDITIONS[1..]) {
                 if gi.is_nan() || *gi >= 0.0 {
                     return CrossingRun {
                         margin: if gi.is_nan() { 1.0 } else { gi.clamp(0.0, 1.0) },
