@@ -1,5 +1,5 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="2.0" modelName="TwrLfbc" guid="{aacc21c8-5587-496a-be03-f2dcfe79b5e8}" description="Corrected control-Lyapunov-function controller (LFBC) for the two-wheeled robot" version="0.2.0" generationTool="twr-fmi2 0.2.0" author="the twr-fmi developers" copyright="Copyright (c) 2026 the twr-fmi developers" license="MIT OR Apache-2.0" variableNamingConvention="flat" numberOfEventIndicators="0">
+<fmiModelDescription fmiVersion="2.0" modelName="TwrLfbc" guid="{b8df6279-d7fb-440c-9e15-869ca8da4290}" description="Corrected control-Lyapunov-function controller (LFBC) for the two-wheeled robot" version="0.2.0" generationTool="twr-fmi2 0.2.0" author="the twr-fmi developers" copyright="Copyright (c) 2026 the twr-fmi developers" license="MIT OR Apache-2.0" variableNamingConvention="flat" numberOfEventIndicators="0">
   <CoSimulation modelIdentifier="TwrLfbc" needsExecutionTool="false" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false" maxOutputDerivativeOrder="0" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="true"/>
   <UnitDefinitions>
     <Unit name="1">
@@ -37,6 +37,9 @@
       <BaseUnit s="-1" rad="1"/>
       <DisplayUnit name="deg/s" factor="57.29577951308232"/>
     </Unit>
+    <Unit name="s">
+      <BaseUnit s="1"/>
+    </Unit>
   </UnitDefinitions>
   <TypeDefinitions>
     <SimpleType name="RobotPreset">
@@ -44,6 +47,22 @@
         <Item name="custom" value="1" description="The parameters M, I_p, l, m, I, r, n_w, g, b as set"/>
         <Item name="table-2-1" value="2" description="Table 2-1: M = 43 kg, I_p = 0.56 kg m2, l = 0.024 m (b = 0)"/>
         <Item name="chapter-4" value="3" description="Chapter 4 body: M = 45 kg, I_p = 1.3 kg m2, l = 0.19 m, Table 2-1 wheels (b = 0)"/>
+        <Item name="segway-p133" value="4" description="Chapter 7 platform fitted to Table 7-1: M = 45 kg, I_p = 1.3 kg m2, l = 0.2008 m, Table 2-1 wheels (b = 0)"/>
+      </Enumeration>
+    </SimpleType>
+    <SimpleType name="AlphaSource">
+      <Enumeration>
+        <Item name="input" value="1" description="The alpha input (e.g. the plant output alpha)"/>
+        <Item name="wheel_angle" value="2" description="The phi input and the terrain parameters: x from dx/dphi = r/sigma(x), alpha = atan f&apos;(x)"/>
+      </Enumeration>
+    </SimpleType>
+    <SimpleType name="TerrainKind">
+      <Enumeration>
+        <Item name="flat" value="1" description="Horizontal ground z = 0"/>
+        <Item name="incline" value="2" description="Plane of slope `slope` through the origin"/>
+        <Item name="bump" value="3" description="Corrected (6.1) bump: bump_height, bump_center, bump_half_width"/>
+        <Item name="wavy" value="4" description="Footpath z = wave_height/2 (1 - cos(2 pi x / wavelength))"/>
+        <Item name="table" value="5" description="Points `table_points` smoothed by a Gaussian of width table_smoothing"/>
       </Enumeration>
     </SimpleType>
   </TypeDefinitions>
@@ -151,16 +170,68 @@
     <ScalarVariable name="b" valueReference="31" description="Viscous friction between body and wheels (total); the Table 2-1 motors have 0.0584" causality="parameter" variability="fixed" initial="exact">
       <Real quantity="RotationalDampingConstant" unit="N.m.s/rad" min="0.0" start="0.0"/>
     </ScalarVariable>
-    <ScalarVariable name="preset_item" valueReference="32" description="Robot parameters as an Integer (Integer twin of `preset`, for importers without Enumerations; 0: as `preset`; 1: custom; 2: table-2-1; 3: chapter-4)" causality="parameter" variability="fixed" initial="exact">
-      <Integer min="0" max="3" start="0"/>
+    <ScalarVariable name="preset_item" valueReference="32" description="Robot parameters as an Integer (Integer twin of `preset`, for importers without Enumerations; 0: as `preset`; 1: custom; 2: table-2-1; 3: chapter-4; 4: segway-p133)" causality="parameter" variability="fixed" initial="exact">
+      <Integer min="0" max="4" start="0"/>
+    </ScalarVariable>
+    <ScalarVariable name="sample_period" valueReference="33" description="Real-time loop: period of the controller&apos;s samples (0: every communication point); the output holds between samples" causality="parameter" variability="fixed" initial="exact">
+      <Real quantity="Time" unit="s" min="0.0" start="0.0"/>
+    </ScalarVariable>
+    <ScalarVariable name="computation_delay" valueReference="34" description="Real-time loop: time from a sample to its torque on the output, &lt;= sample_period (0: at once)" causality="parameter" variability="fixed" initial="exact">
+      <Real quantity="Time" unit="s" min="0.0" start="0.0"/>
+    </ScalarVariable>
+    <ScalarVariable name="phi" valueReference="35" description="Wheel angle (plant output phi, or an encoder&apos;s), used when alpha_source = wheel_angle" causality="input" variability="continuous">
+      <Real quantity="Angle" unit="rad" displayUnit="deg" start="0.0"/>
+    </ScalarVariable>
+    <ScalarVariable name="alpha_used" valueReference="36" description="The contact angle the law is built on" causality="output" variability="continuous" initial="calculated">
+      <Real quantity="Angle" unit="rad" displayUnit="deg"/>
+    </ScalarVariable>
+    <ScalarVariable name="alpha_source" valueReference="37" description="Where the law&apos;s contact angle comes from" causality="parameter" variability="fixed" initial="exact">
+      <Enumeration declaredType="AlphaSource" start="1"/>
+    </ScalarVariable>
+    <ScalarVariable name="terrain" valueReference="38" description="Terrain kind" causality="parameter" variability="fixed" initial="exact">
+      <Enumeration declaredType="TerrainKind" start="1"/>
+    </ScalarVariable>
+    <ScalarVariable name="slope" valueReference="39" description="Slope of the incline, &gt; 0 uphill toward +x" causality="parameter" variability="fixed" initial="exact">
+      <Real quantity="Angle" unit="rad" displayUnit="deg" min="-1.5707963267948963" max="1.5707963267948963" start="0.0"/>
+    </ScalarVariable>
+    <ScalarVariable name="bump_height" valueReference="40" description="Crest height of the bump" causality="parameter" variability="fixed" initial="exact">
+      <Real quantity="Length" unit="m" start="0.184"/>
+    </ScalarVariable>
+    <ScalarVariable name="bump_center" valueReference="41" description="Centre of the bump" causality="parameter" variability="fixed" initial="exact">
+      <Real quantity="Length" unit="m" start="2.0"/>
+    </ScalarVariable>
+    <ScalarVariable name="bump_half_width" valueReference="42" description="Half-width of the bump" causality="parameter" variability="fixed" initial="exact">
+      <Real quantity="Length" unit="m" min="1e-6" start="1.0"/>
+    </ScalarVariable>
+    <ScalarVariable name="wave_height" valueReference="43" description="Crest-to-trough height of the wavy footpath" causality="parameter" variability="fixed" initial="exact">
+      <Real quantity="Length" unit="m" start="0.05"/>
+    </ScalarVariable>
+    <ScalarVariable name="wavelength" valueReference="44" description="Wavelength of the wavy footpath" causality="parameter" variability="fixed" initial="exact">
+      <Real quantity="Length" unit="m" min="1e-6" start="2.0"/>
+    </ScalarVariable>
+    <ScalarVariable name="table_points" valueReference="45" description="Terrain points &apos;x z; x z; ...&apos; [m], x increasing, flat outside" causality="parameter" variability="fixed" initial="exact">
+      <String start="0 0; 1 0; 1.5 0.05; 2.5 0.05; 3 0"/>
+    </ScalarVariable>
+    <ScalarVariable name="table_smoothing" valueReference="46" description="Gaussian smoothing width of the table terrain" causality="parameter" variability="fixed" initial="exact">
+      <Real quantity="Length" unit="m" min="1e-6" start="0.1"/>
+    </ScalarVariable>
+    <ScalarVariable name="x0" valueReference="47" description="Contact point at initialization (wheel_angle)" causality="parameter" variability="fixed" initial="exact">
+      <Real quantity="Length" unit="m" start="0.0"/>
+    </ScalarVariable>
+    <ScalarVariable name="alpha_source_item" valueReference="48" description="Source of the contact angle as an Integer (Integer twin of `alpha_source`, for importers without Enumerations; 0: as `alpha_source`; 1: input; 2: wheel_angle)" causality="parameter" variability="fixed" initial="exact">
+      <Integer min="0" max="2" start="0"/>
+    </ScalarVariable>
+    <ScalarVariable name="terrain_item" valueReference="49" description="Terrain kind as an Integer (Integer twin of `terrain`, for importers without Enumerations; 0: as `terrain`; 1: flat; 2: incline; 3: bump; 4: wavy; 5: table)" causality="parameter" variability="fixed" initial="exact">
+      <Integer min="0" max="5" start="0"/>
     </ScalarVariable>
   </ModelVariables>
   <ModelStructure>
     <Outputs>
-      <Unknown index="6" dependencies="1 2 3 4 5" dependenciesKind="dependent dependent dependent dependent dependent"/>
-      <Unknown index="7" dependencies="1 2 3 4 5" dependenciesKind="dependent dependent dependent dependent dependent"/>
-      <Unknown index="8" dependencies="1 2 3 4 5" dependenciesKind="dependent dependent dependent dependent dependent"/>
-      <Unknown index="9" dependencies="1 2 3 4 5" dependenciesKind="dependent dependent dependent dependent dependent"/>
+      <Unknown index="6" dependencies="1 2 3 4 5 36" dependenciesKind="dependent dependent dependent dependent dependent dependent"/>
+      <Unknown index="7" dependencies="1 2 3 4 5 36" dependenciesKind="dependent dependent dependent dependent dependent dependent"/>
+      <Unknown index="8" dependencies="1 2 3 4 5 36" dependenciesKind="dependent dependent dependent dependent dependent dependent"/>
+      <Unknown index="9" dependencies="1 2 3 4 5 36" dependenciesKind="dependent dependent dependent dependent dependent dependent"/>
+      <Unknown index="37" dependencies="1 2 3 4 5 36" dependenciesKind="dependent dependent dependent dependent dependent dependent"/>
     </Outputs>
     <InitialUnknowns>
       <Unknown index="6"/>
@@ -174,6 +245,7 @@
       <Unknown index="14"/>
       <Unknown index="15"/>
       <Unknown index="16"/>
+      <Unknown index="37"/>
     </InitialUnknowns>
   </ModelStructure>
 </fmiModelDescription>

@@ -1,5 +1,5 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="2.0" modelName="TwrPlant" guid="{0d92c87b-a3fb-01f5-66fb-e128639abdf0}" description="Two-wheeled robot (pendulum body on wheels, no slip) on flat, inclined or uneven terrain" version="0.2.0" generationTool="twr-fmi2 0.2.0" author="the twr-fmi developers" copyright="Copyright (c) 2026 the twr-fmi developers" license="MIT OR Apache-2.0" variableNamingConvention="flat" numberOfEventIndicators="3">
+<fmiModelDescription fmiVersion="2.0" modelName="TwrPlant" guid="{7b72a2c7-e62e-9572-8b77-da155cec89dc}" description="Two-wheeled robot (pendulum body on wheels, no slip) on flat, inclined or uneven terrain" version="0.2.0" generationTool="twr-fmi2 0.2.0" author="the twr-fmi developers" copyright="Copyright (c) 2026 the twr-fmi developers" license="MIT OR Apache-2.0" variableNamingConvention="flat" numberOfEventIndicators="3">
   <ModelExchange modelIdentifier="TwrPlant" needsExecutionTool="false" completedIntegratorStepNotNeeded="true" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="true"/>
   <CoSimulation modelIdentifier="TwrPlant" needsExecutionTool="false" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false" maxOutputDerivativeOrder="0" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="true"/>
   <UnitDefinitions>
@@ -64,6 +64,7 @@
         <Item name="custom" value="1" description="The parameters M, I_p, l, m, I, r, n_w, g, b as set"/>
         <Item name="table-2-1" value="2" description="Table 2-1: M = 43 kg, I_p = 0.56 kg m2, l = 0.024 m (b = 0)"/>
         <Item name="chapter-4" value="3" description="Chapter 4 body: M = 45 kg, I_p = 1.3 kg m2, l = 0.19 m, Table 2-1 wheels (b = 0)"/>
+        <Item name="segway-p133" value="4" description="Chapter 7 platform fitted to Table 7-1: M = 45 kg, I_p = 1.3 kg m2, l = 0.2008 m, Table 2-1 wheels (b = 0)"/>
       </Enumeration>
     </SimpleType>
   </TypeDefinitions>
@@ -237,8 +238,11 @@
     <ScalarVariable name="terrain_item" valueReference="53" description="Terrain kind as an Integer (Integer twin of `terrain`, for importers without Enumerations; 0: as `terrain`; 1: flat; 2: incline; 3: bump; 4: wavy; 5: table)" causality="parameter" variability="fixed" initial="exact">
       <Integer min="0" max="5" start="0"/>
     </ScalarVariable>
-    <ScalarVariable name="preset_item" valueReference="54" description="Robot parameters as an Integer (Integer twin of `preset`, for importers without Enumerations; 0: as `preset`; 1: custom; 2: table-2-1; 3: chapter-4)" causality="parameter" variability="fixed" initial="exact">
-      <Integer min="0" max="3" start="0"/>
+    <ScalarVariable name="preset_item" valueReference="54" description="Robot parameters as an Integer (Integer twin of `preset`, for importers without Enumerations; 0: as `preset`; 1: custom; 2: table-2-1; 3: chapter-4; 4: segway-p133)" causality="parameter" variability="fixed" initial="exact">
+      <Integer min="0" max="4" start="0"/>
+    </ScalarVariable>
+    <ScalarVariable name="omega_rel" valueReference="55" description="Wheel rate relative to the body phi_dot - theta_dot: what the motors turn (a drive&apos;s wheel speed)" causality="output" variability="continuous" initial="calculated">
+      <Real quantity="AngularVelocity" unit="rad/s" displayUnit="deg/s"/>
     </ScalarVariable>
   </ModelVariables>
   <ModelStructure>
@@ -262,6 +266,7 @@
       <Unknown index="18" dependencies="2 4" dependenciesKind="dependent dependent"/>
       <Unknown index="19" dependencies="1 2 3 4 5" dependenciesKind="dependent dependent dependent dependent dependent"/>
       <Unknown index="20" dependencies="1 2 3 4 5" dependenciesKind="dependent dependent dependent dependent dependent"/>
+      <Unknown index="56" dependencies="2 3 5" dependenciesKind="dependent dependent dependent"/>
     </Outputs>
     <Derivatives>
       <Unknown index="49" dependencies="3" dependenciesKind="dependent"/>
@@ -296,6 +301,7 @@
       <Unknown index="51"/>
       <Unknown index="52"/>
       <Unknown index="53"/>
+      <Unknown index="56"/>
     </InitialUnknowns>
   </ModelStructure>
 </fmiModelDescription>

@@ -1,5 +1,5 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="3.0" modelName="TwrPd" instantiationToken="{1d3dd31e-bdda-1077-5970-fa9a0a2571ac}" description="PD control of the pitch of the two-wheeled robot (model validation)" version="0.2.0" generationTool="twr-fmi3 0.2.0" author="the twr-fmi developers" copyright="Copyright (c) 2026 the twr-fmi developers" license="MIT OR Apache-2.0" variableNamingConvention="flat">
+<fmiModelDescription fmiVersion="3.0" modelName="TwrPd" instantiationToken="{c42f40d1-7c72-ff54-db70-3b2da8bbe7b0}" description="PD control of the pitch of the two-wheeled robot (model validation)" version="0.2.0" generationTool="twr-fmi3 0.2.0" author="the twr-fmi developers" copyright="Copyright (c) 2026 the twr-fmi developers" license="MIT OR Apache-2.0" variableNamingConvention="flat">
   <CoSimulation modelIdentifier="TwrPd" needsExecutionTool="false" canBeInstantiatedOnlyOncePerProcess="false" canGetAndSetFMUState="true" canSerializeFMUState="true" providesDirectionalDerivatives="true" providesAdjointDerivatives="false" canHandleVariableCommunicationStepSize="true" maxOutputDerivativeOrder="0" providesIntermediateUpdate="false" mightReturnEarlyFromDoStep="false" hasEventMode="false"/>
   <UnitDefinitions>
     <Unit name="N.m">
@@ -43,6 +43,7 @@
       <Item name="custom" value="1" description="The parameters M, I_p, l, m, I, r, n_w, g, b as set"/>
       <Item name="table-2-1" value="2" description="Table 2-1: M = 43 kg, I_p = 0.56 kg m2, l = 0.024 m (b = 0)"/>
       <Item name="chapter-4" value="3" description="Chapter 4 body: M = 45 kg, I_p = 1.3 kg m2, l = 0.19 m, Table 2-1 wheels (b = 0)"/>
+      <Item name="segway-p133" value="4" description="Chapter 7 platform fitted to Table 7-1: M = 45 kg, I_p = 1.3 kg m2, l = 0.2008 m, Table 2-1 wheels (b = 0)"/>
     </EnumerationType>
   </TypeDefinitions>
   <LogCategories>
@@ -74,8 +75,10 @@
     <Int32 name="n_w" valueReference="18" description="Number of wheels" causality="parameter" variability="fixed" initial="exact" min="1" start="2"/>
     <Float64 name="g" valueReference="19" description="Gravitational acceleration" causality="parameter" variability="fixed" initial="exact" quantity="Acceleration" unit="m/s2" min="5e-324" start="9.81"/>
     <Float64 name="b" valueReference="20" description="Viscous friction between body and wheels (total); the Table 2-1 motors have 0.0584" causality="parameter" variability="fixed" initial="exact" quantity="RotationalDampingConstant" unit="N.m.s/rad" min="0.0" start="0.0"/>
-    <Int32 name="preset_item" valueReference="21" description="Robot parameters as an Integer (Integer twin of `preset`, for importers without Enumerations; 0: as `preset`; 1: custom; 2: table-2-1; 3: chapter-4)" causality="parameter" variability="fixed" initial="exact" min="0" max="3" start="0"/>
-    <Float64 name="time" valueReference="22" description="Simulation time" causality="independent" variability="continuous" quantity="Time" unit="s"/>
+    <Int32 name="preset_item" valueReference="21" description="Robot parameters as an Integer (Integer twin of `preset`, for importers without Enumerations; 0: as `preset`; 1: custom; 2: table-2-1; 3: chapter-4; 4: segway-p133)" causality="parameter" variability="fixed" initial="exact" min="0" max="4" start="0"/>
+    <Float64 name="sample_period" valueReference="22" description="Real-time loop: period of the controller&apos;s samples (0: every communication point); the output holds between samples" causality="parameter" variability="fixed" initial="exact" quantity="Time" unit="s" min="0.0" start="0.0"/>
+    <Float64 name="computation_delay" valueReference="23" description="Real-time loop: time from a sample to its torque on the output, &lt;= sample_period (0: at once)" causality="parameter" variability="fixed" initial="exact" quantity="Time" unit="s" min="0.0" start="0.0"/>
+    <Float64 name="time" valueReference="24" description="Simulation time" causality="independent" variability="continuous" quantity="Time" unit="s"/>
   </ModelVariables>
   <ModelStructure>
     <Output valueReference="4" dependencies="1 2" dependenciesKind="dependent dependent"/>

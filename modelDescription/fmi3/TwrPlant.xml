@@ -1,5 +1,5 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="3.0" modelName="TwrPlant" instantiationToken="{a4c91c45-e6b7-30e7-ca2a-c3a6b3bb9c2a}" description="Two-wheeled robot (pendulum body on wheels, no slip) on flat, inclined or uneven terrain" version="0.2.0" generationTool="twr-fmi3 0.2.0" author="the twr-fmi developers" copyright="Copyright (c) 2026 the twr-fmi developers" license="MIT OR Apache-2.0" variableNamingConvention="flat">
+<fmiModelDescription fmiVersion="3.0" modelName="TwrPlant" instantiationToken="{038cb0d5-0f14-0658-3be9-075c8ce300b0}" description="Two-wheeled robot (pendulum body on wheels, no slip) on flat, inclined or uneven terrain" version="0.2.0" generationTool="twr-fmi3 0.2.0" author="the twr-fmi developers" copyright="Copyright (c) 2026 the twr-fmi developers" license="MIT OR Apache-2.0" variableNamingConvention="flat">
   <ModelExchange modelIdentifier="TwrPlant" needsExecutionTool="false" canBeInstantiatedOnlyOncePerProcess="false" canGetAndSetFMUState="true" canSerializeFMUState="true" providesDirectionalDerivatives="true" providesAdjointDerivatives="false" needsCompletedIntegratorStep="false"/>
   <CoSimulation modelIdentifier="TwrPlant" needsExecutionTool="false" canBeInstantiatedOnlyOncePerProcess="false" canGetAndSetFMUState="true" canSerializeFMUState="true" providesDirectionalDerivatives="true" providesAdjointDerivatives="false" canHandleVariableCommunicationStepSize="true" maxOutputDerivativeOrder="0" providesIntermediateUpdate="false" mightReturnEarlyFromDoStep="false" hasEventMode="false"/>
   <UnitDefinitions>
@@ -64,6 +64,7 @@
       <Item name="custom" value="1" description="The parameters M, I_p, l, m, I, r, n_w, g, b as set"/>
       <Item name="table-2-1" value="2" description="Table 2-1: M = 43 kg, I_p = 0.56 kg m2, l = 0.024 m (b = 0)"/>
       <Item name="chapter-4" value="3" description="Chapter 4 body: M = 45 kg, I_p = 1.3 kg m2, l = 0.19 m, Table 2-1 wheels (b = 0)"/>
+      <Item name="segway-p133" value="4" description="Chapter 7 platform fitted to Table 7-1: M = 45 kg, I_p = 1.3 kg m2, l = 0.2008 m, Table 2-1 wheels (b = 0)"/>
     </EnumerationType>
   </TypeDefinitions>
   <LogCategories>
@@ -130,11 +131,12 @@
     <Float64 name="der_theta_dot" valueReference="51" description="Time derivative of theta_dot: the pitch acceleration" causality="local" variability="continuous" initial="calculated" quantity="AngularAcceleration" unit="rad/s2" displayUnit="deg/s2" derivative="4"/>
     <Float64 name="der_phi" valueReference="52" description="Time derivative of phi: sigma x_dot / r" causality="local" variability="continuous" initial="calculated" quantity="AngularVelocity" unit="rad/s" displayUnit="deg/s" derivative="5"/>
     <Int32 name="terrain_item" valueReference="53" description="Terrain kind as an Integer (Integer twin of `terrain`, for importers without Enumerations; 0: as `terrain`; 1: flat; 2: incline; 3: bump; 4: wavy; 5: table)" causality="parameter" variability="fixed" initial="exact" min="0" max="5" start="0"/>
-    <Int32 name="preset_item" valueReference="54" description="Robot parameters as an Integer (Integer twin of `preset`, for importers without Enumerations; 0: as `preset`; 1: custom; 2: table-2-1; 3: chapter-4)" causality="parameter" variability="fixed" initial="exact" min="0" max="3" start="0"/>
-    <Float64 name="time" valueReference="55" description="Simulation time" causality="independent" variability="continuous" quantity="Time" unit="s"/>
-    <Float64 name="indicator_body_above_ground" valueReference="56" description="pi/2 - |theta + alpha| [rad]: positive while the body is above the ground" causality="local" variability="continuous" initial="calculated"/>
-    <Float64 name="indicator_wheels_on_ground" valueReference="57" description="normal force N [N]: positive while the wheels press on the ground" causality="local" variability="continuous" initial="calculated"/>
-    <Float64 name="indicator_friction_holds" valueReference="58" description="mu N - |F_t| [N]: positive while friction holds the wheels (no slip)" causality="local" variability="continuous" initial="calculated"/>
+    <Int32 name="preset_item" valueReference="54" description="Robot parameters as an Integer (Integer twin of `preset`, for importers without Enumerations; 0: as `preset`; 1: custom; 2: table-2-1; 3: chapter-4; 4: segway-p133)" causality="parameter" variability="fixed" initial="exact" min="0" max="4" start="0"/>
+    <Float64 name="omega_rel" valueReference="55" description="Wheel rate relative to the body phi_dot - theta_dot: what the motors turn (a drive&apos;s wheel speed)" causality="output" variability="continuous" initial="calculated" quantity="AngularVelocity" unit="rad/s" displayUnit="deg/s"/>
+    <Float64 name="time" valueReference="56" description="Simulation time" causality="independent" variability="continuous" quantity="Time" unit="s"/>
+    <Float64 name="indicator_body_above_ground" valueReference="57" description="pi/2 - |theta + alpha| [rad]: positive while the body is above the ground" causality="local" variability="continuous" initial="calculated"/>
+    <Float64 name="indicator_wheels_on_ground" valueReference="58" description="normal force N [N]: positive while the wheels press on the ground" causality="local" variability="continuous" initial="calculated"/>
+    <Float64 name="indicator_friction_holds" valueReference="59" description="mu N - |F_t| [N]: positive while friction holds the wheels (no slip)" causality="local" variability="continuous" initial="calculated"/>
   </ModelVariables>
   <ModelStructure>
     <Output valueReference="1" dependencies="1" dependenciesKind="dependent"/>
@@ -156,6 +158,7 @@
     <Output valueReference="17" dependencies="1 3" dependenciesKind="dependent dependent"/>
     <Output valueReference="18" dependencies="0 1 2 3 4" dependenciesKind="dependent dependent dependent dependent dependent"/>
     <Output valueReference="19" dependencies="0 1 2 3 4" dependenciesKind="dependent dependent dependent dependent dependent"/>
+    <Output valueReference="55" dependencies="1 2 4" dependenciesKind="dependent dependent dependent"/>
     <ContinuousStateDerivative valueReference="48" dependencies="2" dependenciesKind="dependent"/>
     <ContinuousStateDerivative valueReference="49" dependencies="0 1 2 3 4" dependenciesKind="dependent dependent dependent dependent dependent"/>
     <ContinuousStateDerivative valueReference="50" dependencies="4" dependenciesKind="dependent"/>
@@ -186,8 +189,9 @@
     <InitialUnknown valueReference="50"/>
     <InitialUnknown valueReference="51"/>
     <InitialUnknown valueReference="52"/>
-    <EventIndicator valueReference="56"/>
+    <InitialUnknown valueReference="55"/>
     <EventIndicator valueReference="57"/>
     <EventIndicator valueReference="58"/>
+    <EventIndicator valueReference="59"/>
   </ModelStructure>
 </fmiModelDescription>

@@ -9,6 +9,7 @@ use twr_interface::controller::{
     TORQUE_LIMIT_RULES,
 };
 use twr_interface::measured::{THETA, THETA_DOT, V_REF, X_DOT};
+use twr_interface::real_time::REAL_TIME_RULES;
 use twr_interface::robot::{self, RobotKeys};
 use twr_model::dual::Dual;
 use twr_model::params::Requirement;
@@ -40,6 +41,7 @@ twr_interface::variables! {
     @robot,
     // Last, so that the value references before them stay as they were.
     preset_item: i32 => twr_interface::robot::PRESET_ITEM,
+    @real_time,
 }
 
 /// The FMU.
@@ -60,6 +62,7 @@ impl ControllerFmu for TwrBaseline {
     const PARAMETER_RULES: &'static [&'static [ParameterRule]] = &[
         robot::RULES,
         TORQUE_LIMIT_RULES,
+        REAL_TIME_RULES,
         DESIGN_SLOPE_RULES,
         &[ParameterRule {
             parameters: &["Q1", "Q2", "Q3", "Q4", "R"],

@@ -7,32 +7,19 @@ use twr_control::{
     AlphaSource, ControlError, GainScheduled, GainScheduledParams, Measurement, ScheduledOutput,
     Weights,
 };
-use twr_fmi_core::variable::Enumeration;
 use twr_fmi_core::{Key, ModelInfo, ParameterRule, Values, Variable};
 use twr_fmi2::export_fmi2;
 use twr_interface::controller::{
     CLOSED_LOOP_EXPERIMENT, ControllerFmu, ControllerModel, T_MAX, TORQUE_LIMIT_RULES,
 };
-use twr_interface::measured::{ALPHA, PHI, THETA, THETA_DOT, V_REF, X_DOT};
+use twr_interface::measured::{
+    ALPHA, ALPHA_SOURCE, PHI, THETA, THETA_DOT, V_REF, WHEEL_ANGLE, X_DOT,
+};
+use twr_interface::real_time::REAL_TIME_RULES;
 use twr_interface::robot::{self, RobotKeys};
 use twr_interface::terrain::{self, TerrainKeys};
 use twr_model::dual::Dual;
 use twr_model::params::Requirement;
-
-/// Where the scheduling angle comes from (items in the order of [`AlphaSource`]).
-pub static ALPHA_SOURCE: Enumeration = Enumeration {
-    name: "AlphaSource",
-    items: &[
-        ("input", "The alpha input (e.g. the plant output alpha)"),
-        (
-            "wheel_angle",
-            "The phi input and the terrain parameters: x from dx/dphi = r/sigma(x), alpha = atan f'(x)",
-        ),
-    ],
-};
-
-/// The item number of `wheel_angle` in [`ALPHA_SOURCE`].
-const WHEEL_ANGLE: i32 = 2;
 
 const FEED: &[&str] = &["x_dot", "theta", "theta_dot", "alpha", "phi", "v_ref"];
 const D: GainScheduledParams = GainScheduledParams::DEFAULT;
@@ -73,6 +60,7 @@ twr_interface::variables! {
     alpha_source_item: i32 => Variable::enumeration_twin("alpha_source", &ALPHA_SOURCE, "Source of the scheduling angle as an Integer"),
     terrain_item: i32 => twr_interface::terrain::KIND_ITEM,
     preset_item: i32 => twr_interface::robot::PRESET_ITEM,
+    @real_time,
 }
 
 /// The FMU.
@@ -93,6 +81,7 @@ impl ControllerFmu for TwrGainScheduled {
     const PARAMETER_RULES: &'static [&'static [ParameterRule]] = &[
         robot::RULES,
         TORQUE_LIMIT_RULES,
+        REAL_TIME_RULES,
         &[
             ParameterRule {
                 parameters: &["alpha_min", "alpha_max", "alpha_step"],

@@ -1,19 +1,27 @@
 //! TwrLfbc: [`twr_control::Lfbc`], the corrected control-Lyapunov-function controller
-//! (MODEL.md §8), as an FMI 2.0 Co-Simulation FMU.
+//! (MODEL.md §8), as an FMI 2.0 and 3.0 Co-Simulation FMU. The slope the law is built on
+//! comes from the `alpha` input, or, as in the thesis' experiments, from the wheel angle
+//! on the known terrain ([`twr_control::AlphaFromWheel`]).
 
-use twr_control::{ControlError, Lfbc, LfbcGains, LfbcOutput, LfbcParams, Measurement};
+use twr_control::{
+    AlphaFromWheel, AlphaSource, ControlError, Lfbc, LfbcGains, LfbcOutput, LfbcParams, Measurement,
+};
 use twr_fmi_core::{Key, ModelInfo, ParameterRule, Values, Variable};
 use twr_fmi2::export_fmi2;
 use twr_interface::controller::{
     CLOSED_LOOP_EXPERIMENT, ControllerFmu, ControllerModel, DESIGN_SLOPE_RULES, T_MAX,
     TORQUE_LIMIT_RULES,
 };
-use twr_interface::measured::{ALPHA, THETA, THETA_DOT, V_REF, X_DOT};
+use twr_interface::measured::{
+    ALPHA, ALPHA_SOURCE, PHI, THETA, THETA_DOT, V_REF, WHEEL_ANGLE, X_DOT,
+};
+use twr_interface::real_time::REAL_TIME_RULES;
 use twr_interface::robot::{self, RobotKeys};
+use twr_interface::terrain::{self, TerrainKeys};
 use twr_model::dual::Dual;
 use twr_model::params::Requirement;
 
-const FEED: &[&str] = &["x_dot", "theta", "theta_dot", "alpha", "v_ref"];
+const FEED: &[&str] = &["x_dot", "theta", "theta_dot", "alpha", "v_ref", "phi"];
 const D: LfbcParams = LfbcParams::DEFAULT;
 
 twr_interface::variables! {
@@ -43,19 +51,27 @@ twr_interface::variables! {
     @robot,
     // Last, so that the value references before them stay as they were.
     preset_item: i32 => twr_interface::robot::PRESET_ITEM,
+    @real_time,
+    phi: f64 => PHI.describe("Wheel angle (plant output phi, or an encoder's), used when alpha_source = wheel_angle"),
+    alpha_used: f64 => Variable::real_output("rad", "The contact angle the law is built on").feedthrough(FEED),
+    alpha_source: i32 => Variable::enumeration_parameter(&ALPHA_SOURCE, 1, "Where the law's contact angle comes from"),
+    @terrain,
+    x0: f64 => Variable::real_parameter(0.0, "m", "Contact point at initialization (wheel_angle)"),
+    alpha_source_item: i32 => Variable::enumeration_twin("alpha_source", &ALPHA_SOURCE, "Source of the contact angle as an Integer"),
+    terrain_item: i32 => twr_interface::terrain::KIND_ITEM,
 }
 
 /// The FMU.
 pub struct TwrLfbc;
 
 impl ControllerFmu for TwrLfbc {
-    type Controller = Lfbc;
+    type Controller = AlphaFromWheel<Lfbc>;
     const TABLE: &'static [Variable] = &TABLE;
 
     const INFO: ModelInfo = ModelInfo {
         model_identifier: "TwrLfbc",
         description: "Corrected control-Lyapunov-function controller (LFBC) for the two-wheeled robot",
-        documentation: "The CLF construction of MODEL.md section 8 for the correct model: torque-free coordinate xi = w + G(theta), normalized pitch dynamics theta'' = a_n - b_n v_n, V1 = kd V0 + W^2/2 with dV1/ds = -kz z^2 while k1 b_n^2 > 1; the torque is obtained by inverting xi'' = v exactly. The law is built at the measured contact angle alpha (the tangent plane; alpha-dot terms left out). Near the singular set k1 b_n^2 = 1 the denominator is held at `guard` and the output `guarded` is true.\n\nThe guaranteed region on design_slope (pitch bounds and V1 level) is reported as calculated parameters. k1 <= 1 and non-positive gains are refused by fmi2SetReal (their min); guard >= k1 - 1 or a design slope without equilibrium fail fmi2ExitInitializationMode with the reason.",
+        documentation: "The CLF construction of MODEL.md section 8 for the correct model: torque-free coordinate xi = w + G(theta), normalized pitch dynamics theta'' = a_n - b_n v_n, V1 = kd V0 + W^2/2 with dV1/ds = -kz z^2 while k1 b_n^2 > 1; the torque is obtained by inverting xi'' = v exactly. The law is built at the contact angle alpha (the tangent plane; alpha-dot terms left out): the alpha input, or, with alpha_source = wheel_angle, the contact angle of the known terrain (terrain and its parameters) at the contact point tracked from the wheel angle phi (no-slip rolling: dx/dphi = r/sigma(x)), as the thesis' experiments did. Near the singular set k1 b_n^2 = 1 the denominator is held at `guard` and the output `guarded` is true.\n\nThe guaranteed region on design_slope (pitch bounds and V1 level) is reported as calculated parameters. k1 <= 1 and non-positive gains are refused by fmi2SetReal (their min); guard >= k1 - 1 or a design slope without equilibrium fail fmi2ExitInitializationMode with the reason.",
         version: env!("CARGO_PKG_VERSION"),
         default_experiment: CLOSED_LOOP_EXPERIMENT,
     };
@@ -63,16 +79,25 @@ impl ControllerFmu for TwrLfbc {
     const PARAMETER_RULES: &'static [&'static [ParameterRule]] = &[
         robot::RULES,
         TORQUE_LIMIT_RULES,
+        REAL_TIME_RULES,
         DESIGN_SLOPE_RULES,
-        &[ParameterRule {
-            parameters: &["k1", "kd", "kz", "guard"],
-            rule: "k1 > 1, kd > 0, kz > 0, guard in (0, k1 - 1)",
-        }],
+        &[
+            ParameterRule {
+                parameters: &["k1", "kd", "kz", "guard"],
+                rule: "k1 > 1, kd > 0, kz > 0, guard in (0, k1 - 1)",
+            },
+            ParameterRule {
+                parameters: &["alpha_source"],
+                rule: "wheel_angle: the terrain parameters must describe a valid terrain (the rules below); with input they are not read",
+            },
+        ],
+        terrain::RULES,
     ];
 
-    fn build(v: &Values) -> Result<Lfbc, ControlError> {
-        Lfbc::new(&LfbcParams {
-            robot: ROBOT.read(v)?,
+    fn build(v: &Values) -> Result<AlphaFromWheel<Lfbc>, ControlError> {
+        let robot = ROBOT.read(v)?;
+        let lfbc = Lfbc::new(&LfbcParams {
+            robot,
             gains: LfbcGains {
                 k1: v.k1(),
                 kd: v.kd(),
@@ -81,10 +106,22 @@ impl ControllerFmu for TwrLfbc {
             guard: v.guard(),
             design_slope: v.design_slope(),
             t_max: v.T_max(),
-        })
+        })?;
+        let alpha_source = match v.alpha_source() {
+            WHEEL_ANGLE => AlphaSource::WheelAngle {
+                terrain: TERRAIN.read(v).map_err(ControlError::TerrainParameters)?,
+                x0: v.x0(),
+                phi0: v.phi(),
+            },
+            _ => AlphaSource::Input,
+        };
+        AlphaFromWheel::new(lfbc, &alpha_source, robot.r)
     }
 
-    fn write_outputs(c: &Lfbc, out: &LfbcOutput, values: &mut Values) {
+    fn write_outputs(c: &AlphaFromWheel<Lfbc>, out: &LfbcOutput, values: &mut Values) {
+        let m = MEASURED.read(values);
+        values.set(vr::alpha_used, c.measurement_of(&m).alpha);
+        let c = c.inner();
         values.set(vr::T, out.torque);
         values.set(vr::V1, out.terms.v1);
         values.set(vr::z, out.terms.z);
@@ -105,9 +142,16 @@ impl ControllerFmu for TwrLfbc {
 
     const PROVIDES_DIRECTIONAL_DERIVATIVE: bool = true;
 
-    /// T, V1 and z from the law over dual numbers (the construction moves with alpha).
-    fn output_derivatives(c: &Lfbc, m: &Measurement<Dual>, out: &mut dyn FnMut(Key<f64>, f64)) {
-        let o = c.output_of(m);
+    /// T, V1 and z from the law over dual numbers (the construction moves with alpha;
+    /// with the wheel angle, through the odometry).
+    fn output_derivatives(
+        c: &AlphaFromWheel<Lfbc>,
+        m: &Measurement<Dual>,
+        out: &mut dyn FnMut(Key<f64>, f64),
+    ) {
+        let m = c.measurement_of(m);
+        out(vr::alpha_used, m.alpha.d);
+        let o = c.inner().output_of(&m);
         out(vr::T, o.torque.d);
         out(vr::V1, o.terms.v1.d);
         out(vr::z, o.terms.z.d);
@@ -115,6 +159,9 @@ impl ControllerFmu for TwrLfbc {
 }
 
 const ROBOT: RobotKeys = RobotKeys::of(&TABLE);
+const TERRAIN: TerrainKeys = TerrainKeys::of(&TABLE);
+const MEASURED: twr_interface::measured::MeasurementKeys =
+    twr_interface::measured::MeasurementKeys::of(&TABLE);
 
 export_fmi2!(ControllerModel<TwrLfbc>);
 twr_fmi3::export_fmi3!(ControllerModel<TwrLfbc>);
@@ -138,6 +185,11 @@ mod tests {
         let compared =
             twr_fmi_core::conformance::enumeration_twins_agree::<ControllerModel<TwrLfbc>>()
                 .unwrap();
-        assert_eq!(compared, twr_interface::robot::PRESET.items.len());
+        assert_eq!(
+            compared,
+            ALPHA_SOURCE.items.len()
+                + twr_interface::terrain::TERRAIN.items.len()
+                + twr_interface::robot::PRESET.items.len()
+        );
     }
 }

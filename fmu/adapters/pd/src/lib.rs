@@ -9,6 +9,7 @@ use twr_interface::controller::{
     ControllerFmu, ControllerModel, DESIGN_SLOPE_RULES, T_MAX, TORQUE_LIMIT_RULES,
 };
 use twr_interface::measured::{THETA, THETA_DOT, V_REF, X_DOT};
+use twr_interface::real_time::REAL_TIME_RULES;
 use twr_interface::robot::{self, RobotKeys};
 use twr_model::dual::Dual;
 
@@ -31,6 +32,7 @@ twr_interface::variables! {
     @robot,
     // Last, so that the value references before them stay as they were.
     preset_item: i32 => twr_interface::robot::PRESET_ITEM,
+    @real_time,
 }
 
 /// The FMU.
@@ -53,8 +55,12 @@ impl ControllerFmu for TwrPd {
         },
     };
 
-    const PARAMETER_RULES: &'static [&'static [ParameterRule]] =
-        &[robot::RULES, TORQUE_LIMIT_RULES, DESIGN_SLOPE_RULES];
+    const PARAMETER_RULES: &'static [&'static [ParameterRule]] = &[
+        robot::RULES,
+        TORQUE_LIMIT_RULES,
+        DESIGN_SLOPE_RULES,
+        REAL_TIME_RULES,
+    ];
 
     fn build(v: &Values) -> Result<Pd, ControlError> {
         Pd::new(&PdParams {

@@ -47,7 +47,7 @@ pub use lfbc::{
 };
 pub use lqr::{DesignError, GainSchedule, LqrDesign, Weights, design, state_feedback};
 pub use measurement::{Measurement, saturate};
-pub use odometry::WheelOdometry;
+pub use odometry::{AlphaFromWheel, WheelOdometry};
 pub use pd::{Pd, PdParams};
 pub use proof::{Proof, ProofBudget, ProofError, ProvableLaw};
 

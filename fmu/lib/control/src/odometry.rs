@@ -1,8 +1,13 @@
 //! The contact angle from the wheel encoder and the known terrain (thesis ch. 7.3, 7.6).
 
-use twr_model::ContactGeometry;
 use twr_model::dual::Scalar;
-use twr_model::terrain::Terrain;
+use twr_model::terrain::{Terrain, validate_terrain};
+use twr_model::{ContactGeometry, TerrainKind};
+
+use crate::controller::Controller;
+use crate::error::ControlError;
+use crate::gain_scheduled::AlphaSource;
+use crate::measurement::Measurement;
 
 /// Tracks the contact point x from the wheel angle φ on a known terrain, by integrating
 /// dx/dφ = r/σ(x) (no slip on a curve: φ̇ = σ ẋ / r; the thesis' φ = s/r drops −α), and
@@ -17,6 +22,11 @@ pub struct WheelOdometry<T: Terrain> {
 
 /// Largest wheel-angle increment of one integration substep [rad].
 const MAX_SUBSTEP: f64 = 0.02;
+
+/// Most substeps of one update: 80 rad of wheel angle (16 m on 0.196 m wheels) at
+/// [`MAX_SUBSTEP`], far beyond any one step of a rolling robot; a larger jump (hostile
+/// input) takes longer substeps instead of hanging the caller.
+const MAX_SUBSTEPS: f64 = 4096.0;
 
 impl<T: Terrain> WheelOdometry<T> {
     /// Starts at contact point `x0` \[m\] with wheel angle `phi0` \[rad\], wheel radius `r` \[m\].
@@ -44,7 +54,13 @@ impl<T: Terrain> WheelOdometry<T> {
     /// the very RK4 map it computes (the substep count held).
     pub fn x_at_of<S: Scalar>(&self, phi: S) -> S {
         let span = phi - self.phi;
-        let n = (span.value().abs() / MAX_SUBSTEP).ceil().max(1.0) as usize;
+        let steps = (span.value().abs() / MAX_SUBSTEP).ceil();
+        // A NaN angle takes one substep, which carries the NaN into x.
+        let n = if steps.is_nan() {
+            1
+        } else {
+            steps.clamp(1.0, MAX_SUBSTEPS) as usize
+        };
         let h = span / n as f64;
         let mut x = S::constant(self.x);
         for _ in 0..n {
@@ -95,5 +111,110 @@ impl<T: Terrain> WheelOdometry<T> {
     /// The contact angle α at x \[rad\].
     pub fn alpha(&self) -> f64 {
         self.terrain.profile(self.x).alpha()
+    }
+}
+
+/// A controller that takes the contact angle from the wheel angle on the known terrain
+/// instead of its `alpha` input (as the thesis' experiments did, ch. 7.3 and 7.6), with
+/// [`AlphaSource::WheelAngle`]; with [`AlphaSource::Input`] it is the controller itself.
+/// The odometry's estimate is part of the state (after the controller's own).
+#[derive(Clone, Debug, PartialEq)]
+pub struct AlphaFromWheel<C> {
+    inner: C,
+    odometry: Option<WheelOdometry<TerrainKind>>,
+}
+
+impl<C: Controller> AlphaFromWheel<C> {
+    /// `inner` reading α from `source`, on wheels of radius `r` \[m\]; the error names a
+    /// terrain that cannot be driven.
+    pub fn new(inner: C, source: &AlphaSource, r: f64) -> Result<Self, ControlError> {
+        let odometry = match source {
+            AlphaSource::Input => None,
+            AlphaSource::WheelAngle { terrain, x0, phi0 } => {
+                validate_terrain(terrain, r).map_err(ControlError::Terrain)?;
+                Some(WheelOdometry::new(terrain.clone(), r, *x0, *phi0))
+            }
+        };
+        Ok(AlphaFromWheel { inner, odometry })
+    }
+
+    /// The controller.
+    pub fn inner(&self) -> &C {
+        &self.inner
+    }
+
+    /// `m` with the contact angle the controller uses, over any [`Scalar`] (with dual
+    /// numbers, through the odometry's RK4 map).
+    pub fn measurement_of<S: Scalar>(&self, m: &Measurement<S>) -> Measurement<S> {
+        match &self.odometry {
+            Some(odometry) => Measurement {
+                alpha: odometry.alpha_at_of(m.phi),
+                ..*m
+            },
+            None => *m,
+        }
+    }
+}
+
+impl<C: Controller> Controller for AlphaFromWheel<C> {
+    type Output = C::Output;
+    /// The controller's, then the odometry's contact point and wheel angle (0, 0 without).
+    const STATE_LEN: usize = C::STATE_LEN + 2;
+
+    fn output(&self, m: &Measurement) -> C::Output {
+        self.inner.output(&self.measurement_of(m))
+    }
+
+    fn advance(&mut self, m: &Measurement, h: f64) {
+        let seen = self.measurement_of(m);
+        self.inner.advance(&seen, h);
+        if let Some(odometry) = &mut self.odometry {
+            odometry.update(m.phi);
+        }
+    }
+
+    fn save(&self, out: &mut [f64]) {
+        let (own, estimate) = out.split_at_mut(C::STATE_LEN);
+        self.inner.save(own);
+        let (x, phi) = self.odometry.as_ref().map_or((0.0, 0.0), |o| o.estimate());
+        estimate.copy_from_slice(&[x, phi]);
+    }
+
+    fn restore(&mut self, saved: &[f64]) {
+        let (own, estimate) = saved.split_at(C::STATE_LEN);
+        self.inner.restore(own);
+        if let Some(odometry) = &mut self.odometry {
+            odometry.set_estimate((estimate[0], estimate[1]));
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use twr_model::terrain::Incline;
+
+    /// On a straight slope dx/dφ = r cos α is constant, so every substep size gives the
+    /// exact contact point: a jump past the substep cap (hostile input that would loop
+    /// 5e10 times uncapped) still lands on x0 + r cos α Δφ, and a NaN angle propagates.
+    #[test]
+    fn a_huge_jump_is_capped_and_exact_on_a_slope() {
+        let slope = 0.1;
+        let r = 0.196;
+        let odometry = WheelOdometry::new(
+            TerrainKind::Incline(Incline::new(slope).unwrap()),
+            r,
+            1.0,
+            0.0,
+        );
+        for phi in [0.5, -3.0, 1e9] {
+            let expected = 1.0 + r * slope.cos() * phi;
+            let x = odometry.x_at(phi);
+            assert!(
+                (x - expected).abs() <= 1e-12 * expected.abs(),
+                "{phi}: {x} {expected}"
+            );
+        }
+        assert!(odometry.x_at(f64::NAN).is_nan());
     }
 }

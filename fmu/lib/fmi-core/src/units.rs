@@ -11,8 +11,28 @@ pub struct BaseUnit {
     pub m: i8,
     /// Second exponent.
     pub s: i8,
+    /// Ampere exponent.
+    pub a: i8,
     /// Radian exponent.
     pub rad: i8,
+}
+
+impl BaseUnit {
+    /// The exponents by their `<BaseUnit>` attribute names, in the standard's order.
+    pub fn named_exponents(&self) -> [(&'static str, i8); 5] {
+        [
+            ("kg", self.kg),
+            ("m", self.m),
+            ("s", self.s),
+            ("A", self.a),
+            ("rad", self.rad),
+        ]
+    }
+
+    /// The eight exponents of kg, m, s, A, K, mol, cd, rad.
+    pub fn exponents(&self) -> [i32; 8] {
+        [self.kg, self.m, self.s, self.a, 0, 0, 0, self.rad].map(i32::from)
+    }
 }
 
 /// A known unit.
@@ -20,8 +40,9 @@ pub struct BaseUnit {
 pub struct Unit {
     /// The name, as written in `unit=`.
     pub name: &'static str,
-    /// Its base units.
-    pub base: BaseUnit,
+    /// Its base units; `None` for a unit SI cannot write with whole exponents (a noise
+    /// density per square root of hertz), declared without `<BaseUnit>`.
+    pub base: Option<BaseUnit>,
     /// The quantity a variable of this unit measures, if it names one (gains do not).
     pub quantity: Option<&'static str>,
     /// A display unit: (name, factor) with display value = factor × value.
@@ -37,10 +58,29 @@ const fn unit(
     quantity: Option<&'static str>,
     display: Option<(&'static str, f64)>,
 ) -> Unit {
+    electric(name, (kg, m, s, 0, rad), quantity, display)
+}
+
+const fn electric(
+    name: &'static str,
+    (kg, m, s, a, rad): (i8, i8, i8, i8, i8),
+    quantity: Option<&'static str>,
+    display: Option<(&'static str, f64)>,
+) -> Unit {
     Unit {
         name,
-        base: BaseUnit { kg, m, s, rad },
+        base: Some(BaseUnit { kg, m, s, a, rad }),
         quantity,
+        display,
+    }
+}
+
+/// A unit without whole SI exponents (no `<BaseUnit>`).
+const fn fractional(name: &'static str, display: Option<(&'static str, f64)>) -> Unit {
+    Unit {
+        name,
+        base: None,
+        quantity: None,
         display,
     }
 }
@@ -86,6 +126,17 @@ pub const UNITS: &[Unit] = &[
     unit("J", (1, 2, -2, 0), Some("Energy"), None),
     unit("W", (1, 2, -3, 0), Some("Power"), None),
     unit("1", (0, 0, 0, 0), None, None),
+    // The drive's.
+    electric("A", (0, 0, 0, 1, 0), Some("ElectricCurrent"), None),
+    electric("V", (1, 2, -3, -1, 0), Some("ElectricPotential"), None),
+    electric("Ohm", (1, 2, -3, -2, 0), Some("Resistance"), None),
+    electric("N.m/A", (1, 2, -2, -1, 0), None, None),
+    electric("V.s/rad", (1, 2, -2, -1, -1), None, None),
+    // The IMU's noise and bias-walk densities (square roots of time: no whole exponents).
+    fractional("rad/sqrt(Hz)", Some(("deg/sqrt(Hz)", DEG))),
+    fractional("rad/s/sqrt(Hz)", Some(("deg/s/sqrt(Hz)", DEG))),
+    fractional("rad/sqrt(s)", Some(("deg/sqrt(s)", DEG))),
+    fractional("rad/s/sqrt(s)", Some(("deg/s/sqrt(s)", DEG))),
 ];
 
 /// The unit called `name`, if it is known.
@@ -128,5 +179,5 @@ pub fn unknown_unit<M: crate::Model>() -> Option<&'static str> {
 
 /// The base units of `name`, if it is a known unit.
 pub fn base_unit(name: &str) -> Option<BaseUnit> {
-    unit_named(name).map(|u| u.base)
+    unit_named(name).and_then(|u| u.base)
 }

@@ -508,6 +508,18 @@ impl Variable {
         self
     }
 
+    /// The same output, discrete: the output of a sampled-data system, which changes only
+    /// at communication points (FMI 2.0 Co-Simulation's `discrete`: a sensor's sample,
+    /// held until the next), so that no tool expects it to converge with the step.
+    pub const fn discrete(mut self) -> Self {
+        assert!(
+            matches!(self.causality, Causality::Output),
+            "only outputs are declared discrete here"
+        );
+        self.variability = Variability::Discrete;
+        self
+    }
+
     /// The same variable with another description (a shared declaration reused with
     /// wording of its own).
     pub const fn describe(mut self, description: &'static str) -> Self {

@@ -120,21 +120,17 @@ pub fn unit_definitions<M: Model>(w: &mut Out, names: &[&str]) {
     for &unit in names {
         let known = unit_of::<M>(unit)
             .unwrap_or_else(|| panic!("unknown unit `{unit}`: add it to Model::UNITS"));
-        let base = known.base;
         open(w, "Unit", &[("name", unit)]);
-        let exps = [
-            ("kg", base.kg),
-            ("m", base.m),
-            ("s", base.s),
-            ("rad", base.rad),
-        ];
-        let texts: Vec<(&str, String)> = exps
-            .iter()
-            .filter(|(_, e)| *e != 0)
-            .map(|(n, e)| (*n, e.to_string()))
-            .collect();
-        let attrs: Vec<(&str, &str)> = texts.iter().map(|(n, e)| (*n, e.as_str())).collect();
-        empty(w, "BaseUnit", &attrs);
+        if let Some(base) = known.base {
+            let texts: Vec<(&str, String)> = base
+                .named_exponents()
+                .iter()
+                .filter(|(_, e)| *e != 0)
+                .map(|(n, e)| (*n, e.to_string()))
+                .collect();
+            let attrs: Vec<(&str, &str)> = texts.iter().map(|(n, e)| (*n, e.as_str())).collect();
+            empty(w, "BaseUnit", &attrs);
+        }
         if let Some((name, factor)) = known.display {
             empty(
                 w,

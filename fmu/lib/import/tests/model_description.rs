@@ -240,7 +240,8 @@ fn reads_the_checked_in_twr_plant_description() {
             "F_t",
             "fallen",
             "lifted",
-            "slipping"
+            "slipping",
+            "omega_rel"
         ]
     );
     assert_eq!(md.outputs.len(), outputs.len());

@@ -14,6 +14,7 @@ use twr_model::dual::Dual;
 use twr_model::params::Requirement;
 
 use crate::measured::MeasurementKeys;
+use crate::real_time::{RealTimeKeys, RealTimeLoop};
 
 /// What a controller crate supplies.
 pub trait ControllerFmu: 'static {
@@ -55,14 +56,20 @@ pub trait ControllerFmu: 'static {
 }
 
 /// A controller FMU: the measured inputs read into a [`twr_control::Measurement`], the
-/// controller evaluated and advanced with them, its state saved as numbers.
+/// controller evaluated and advanced with them, its state saved as numbers; with a
+/// `sample_period` (the group `@real_time`), through its [`RealTimeLoop`].
 pub struct ControllerModel<F: ControllerFmu> {
     controller: F::Controller,
+    /// `None`: the continuous law (every communication point a sample, no delay).
+    real_time: Option<RealTimeLoop<F::Controller>>,
+    /// The current communication point \[s\] (outputs are read between steps).
+    now: f64,
     fmu: PhantomData<F>,
 }
 
 impl<F: ControllerFmu> ControllerModel<F> {
     const MEASURED: MeasurementKeys = MeasurementKeys::of(F::TABLE);
+    const REAL_TIME: RealTimeKeys = RealTimeKeys::of(F::TABLE);
 }
 
 impl<F: ControllerFmu> Model for ControllerModel<F> {
@@ -73,28 +80,42 @@ impl<F: ControllerFmu> Model for ControllerModel<F> {
         F::TABLE
     }
 
-    fn initialize(values: &Values, _: &Experiment) -> Result<Self, String> {
+    fn initialize(values: &Values, experiment: &Experiment) -> Result<Self, String> {
+        let real_time = Self::REAL_TIME.read(values, experiment.start_time)?;
         Ok(ControllerModel {
             controller: F::build(values).map_err(|e| e.to_string())?,
+            real_time,
+            now: experiment.start_time,
             fmu: PhantomData,
         })
     }
 
     fn update_outputs(&self, values: &mut Values) {
         let m = Self::MEASURED.read(values);
-        let output = self.controller.output(&m);
+        let output = match &self.real_time {
+            None => self.controller.output(&m),
+            Some(rt) => rt.output(&self.controller, self.now, &m),
+        };
         F::write_outputs(&self.controller, &output, values);
     }
 
-    fn do_step(&mut self, values: &Values, _: f64, h: f64) -> Result<StepOutcome, String> {
+    fn do_step(&mut self, values: &Values, t: f64, h: f64) -> Result<StepOutcome, String> {
         let m = Self::MEASURED.read(values);
-        self.controller.advance(&m, h);
+        match &mut self.real_time {
+            None => self.controller.advance(&m, h),
+            Some(rt) => rt.advance(&mut self.controller, t, &m, h),
+        }
+        self.now = t + h;
         Ok(StepOutcome::Complete)
     }
 
     fn save(&self, out: &mut ByteWriter) {
         let mut state = vec![0.0; F::Controller::STATE_LEN];
         self.controller.save(&mut state);
+        out.f64(self.now);
+        if let Some(rt) = &self.real_time {
+            rt.save(&mut state);
+        }
         for v in state {
             out.f64(v);
         }
@@ -112,6 +133,12 @@ impl<F: ControllerFmu> Model for ControllerModel<F> {
     ) {
         let m = Self::MEASURED.read_seeded(values, known, seed);
         out.fill(0.0);
+        // Between samples, or with a computation delay, the output holds: no input moves it.
+        if let Some(rt) = &self.real_time
+            && !rt.feeds_through(self.now)
+        {
+            return;
+        }
         F::output_derivatives(&self.controller, &m, &mut |key, d| {
             for (u, o) in unknown.iter().zip(out.iter_mut()) {
                 if *u == key.vr() {
@@ -122,13 +149,17 @@ impl<F: ControllerFmu> Model for ControllerModel<F> {
     }
 
     fn restore(&mut self, input: &mut ByteReader) -> Result<(), String> {
+        let truncated = || "truncated controller state".to_owned();
+        self.now = input.f64().map_err(|_| truncated())?;
         let mut state = vec![0.0; F::Controller::STATE_LEN];
         for v in &mut state {
-            *v = input
-                .f64()
-                .map_err(|_| "truncated controller state".to_owned())?;
+            *v = input.f64().map_err(|_| truncated())?;
         }
         self.controller.restore(&state);
+        if let Some(rt) = &mut self.real_time {
+            rt.restore(&mut self.controller, &mut || input.f64().ok())
+                .ok_or_else(truncated)?;
+        }
         Ok(())
     }
 }

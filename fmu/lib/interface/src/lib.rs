@@ -30,9 +30,11 @@
 #![warn(missing_docs)]
 
 pub mod controller;
+pub mod hardware;
 mod macros;
 pub mod measured;
 pub mod plant;
+pub mod real_time;
 pub mod robot;
 pub mod terrain;
 

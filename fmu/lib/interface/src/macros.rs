@@ -3,7 +3,8 @@
 
 /// Declares an FMU's variables as [`twr_fmi_core::declare_variables!`] does, where an entry
 /// may also be a group: `@robot` (M, I_p, l, m, I, r, n_w, g, b), `@preset` (the robot
-/// preset) or `@terrain` (terrain and its parameters). A group's variables take their
+/// preset), `@terrain` (terrain and its parameters) or `@real_time` (a controller's
+/// `sample_period` and `computation_delay`, [`crate::real_time`]). A group's variables take their
 /// place in the table (their value references follow in order), with the declarations,
 /// start values and descriptions of [`crate::robot`] and [`crate::terrain`].
 ///
@@ -41,6 +42,9 @@ macro_rules! __splice_groups {
     };
     ([$($done:tt)*] @preset $(, $($rest:tt)*)?) => {
         $crate::__preset_variable!([$($done)*] $($($rest)*)?);
+    };
+    ([$($done:tt)*] @real_time $(, $($rest:tt)*)?) => {
+        $crate::__real_time_variables!([$($done)*] $($($rest)*)?);
     };
     ([$($done:tt)*] @terrain $(, $($rest:tt)*)?) => {
         $crate::__terrain_variables!([$($done)*] $($($rest)*)?);

@@ -2,7 +2,7 @@
 //! read into a [`Measurement`].
 
 use twr_control::Measurement;
-use twr_fmi_core::variable::Variable;
+use twr_fmi_core::variable::{Enumeration, Variable};
 use twr_fmi_core::{Key, Values};
 use twr_model::dual::Dual;
 
@@ -21,6 +21,22 @@ pub const ALPHA: Variable =
 pub const PHI: Variable = Variable::real_input(0.0, "rad", "Wheel angle (plant output phi)");
 /// `v_ref` [m/s].
 pub const V_REF: Variable = Variable::real_input(0.0, "m/s", "Speed reference");
+
+/// Where a controller's contact angle comes from (items in the order of
+/// [`twr_control::AlphaSource`]): the gain schedule's scheduling angle, the LFBC's slope.
+pub static ALPHA_SOURCE: Enumeration = Enumeration {
+    name: "AlphaSource",
+    items: &[
+        ("input", "The alpha input (e.g. the plant output alpha)"),
+        (
+            "wheel_angle",
+            "The phi input and the terrain parameters: x from dx/dphi = r/sigma(x), alpha = atan f'(x)",
+        ),
+    ],
+};
+
+/// The item number of `wheel_angle` in [`ALPHA_SOURCE`].
+pub const WHEEL_ANGLE: i32 = 2;
 
 /// Which measured inputs an FMU has; the others read as 0.
 #[derive(Clone, Copy, Debug)]

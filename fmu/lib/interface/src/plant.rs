@@ -26,6 +26,7 @@ const STATE_PHI: &[&str] = &["phi"];
 const ON_PATH: &[&str] = &["x", "x_dot"];
 const ON_POSE: &[&str] = &["x", "theta"];
 const ON_MOTION: &[&str] = &["x", "x_dot", "theta", "theta_dot"];
+const ON_RELATIVE: &[&str] = &["x", "x_dot", "theta_dot"];
 const ON_POWER: &[&str] = &["T", "x", "x_dot", "theta_dot"];
 const ON_DYNAMICS: &[&str] = &["T", "x", "x_dot", "theta", "theta_dot"];
 
@@ -70,6 +71,7 @@ crate::variables! {
     // Last, so that the value references before them stay as they were.
     terrain_item: i32 => crate::terrain::KIND_ITEM,
     preset_item: i32 => crate::robot::PRESET_ITEM,
+    omega_rel: f64 => Variable::real_output("rad/s", "Wheel rate relative to the body phi_dot - theta_dot: what the motors turn (a drive's wheel speed)").dependencies(ON_RELATIVE),
 }
 
 /// The event indicators: the body above the ground, the wheels on it, friction holding.
@@ -260,6 +262,7 @@ impl Model for Plant {
             (vr::theta_dot, y[3]),
             (vr::phi, y[4]),
             (vr::phi_dot, s.wheel_rate()),
+            (vr::omega_rel, s.wheel_rate() - y[3]),
             (vr::alpha, s.alpha()),
             (vr::alpha_dot, s.alpha_dot()),
             (vr::z, s.kinematics().geometry.z),
@@ -452,6 +455,7 @@ impl Model for Plant {
             } else {
                 match u {
                     u if u == vr::phi_dot.vr() => o.wheel_rate.d,
+                    u if u == vr::omega_rel.vr() => o.wheel_rate.d - dy[3],
                     u if u == vr::alpha.vr() => o.alpha.d,
                     u if u == vr::alpha_dot.vr() => o.alpha_dot.d,
                     u if u == vr::z.vr() => o.z.d,

@@ -41,17 +41,21 @@ pub enum Preset {
     /// The Chapter 4 LFBC design body (M = 45 kg, I_p = 1.3 kg m², l = 0.19 m) on the
     /// Table 2-1 wheels: tall enough to stand on the thesis' slopes and bump.
     Chapter4,
+    /// The chapter-7 platform as fitted to Table 7-1 (`twr fit`): the chapter-4 body with
+    /// the centre of mass at l = 0.2008 m, on the Table 2-1 wheels.
+    SegwayP133,
 }
 
 impl Preset {
     /// Every preset, in a stable order (the FMUs' `preset` enumeration lists them so).
-    pub const ALL: [Preset; 2] = [Preset::Table2_1, Preset::Chapter4];
+    pub const ALL: [Preset; 3] = [Preset::Table2_1, Preset::Chapter4, Preset::SegwayP133];
 
     /// The preset's name as used in scenario files and FMU parameters.
     pub const fn name(self) -> &'static str {
         match self {
             Preset::Table2_1 => "table-2-1",
             Preset::Chapter4 => "chapter-4",
+            Preset::SegwayP133 => "segway-p133",
         }
     }
 
@@ -62,6 +66,9 @@ impl Preset {
             Preset::Chapter4 => {
                 "Chapter 4 body: M = 45 kg, I_p = 1.3 kg m2, l = 0.19 m, Table 2-1 wheels (b = 0)"
             }
+            Preset::SegwayP133 => {
+                "Chapter 7 platform fitted to Table 7-1: M = 45 kg, I_p = 1.3 kg m2, l = 0.2008 m, Table 2-1 wheels (b = 0)"
+            }
         }
     }
 
@@ -70,6 +77,7 @@ impl Preset {
         match self {
             Preset::Table2_1 => Params::TABLE_2_1,
             Preset::Chapter4 => Params::CHAPTER_4,
+            Preset::SegwayP133 => Params::SEGWAY_P133,
         }
     }
 }
@@ -222,6 +230,14 @@ impl Params {
         I_p: 1.3,
         l: 0.19,
         ..Self::TABLE_2_1
+    };
+
+    /// The chapter-7 platform: the chapter-4 body with the centre-of-mass height that
+    /// Table 7-1's equilibrium tilts give (tilt from the vertical, IMU offset fitted with
+    /// it; `twr fit`, tools/studies/src/fit.rs checks this value against the fit).
+    pub const SEGWAY_P133: Params = Params {
+        l: 0.2008,
+        ..Self::CHAPTER_4
     };
 
     /// What [`Params::validate`] checks, in its order; the FMUs document these rules.

@@ -1,0 +1,4 @@
+//! Fuzzes the fmi3* functions of TwrDrive (generated from the registry: see twr_fuzz::fmi3).
+#![no_main]
+
+twr_fuzz::fuzz_fmu3!(twr_drive);
