@@ -42,6 +42,15 @@ CONSTANT_INPUTS = {"v_ref": 0.0}
 FLOAT_TYPES = ("Real", "Float64")
 
 
+def ordered_outputs(md):
+    """The outputs of `md` as fmpy's recorder (and twr) orders its columns: the Reals,
+    then the integers (Integer, Enumeration), then the Booleans, each in model-description
+    order."""
+    rank = {"Real": 0, "Float64": 0, "Boolean": 2}
+    return sorted((v for v in md.modelVariables if v.causality == "output"),
+                  key=lambda v: rank.get(v.type, 1))
+
+
 class Component:
     """One FMU instance (FMU2Slave or FMU3Slave, by the archive's fmiVersion): its model
     description, outputs and inputs by name."""
@@ -52,12 +61,12 @@ class Component:
         self.fmi3 = self.md.fmiVersion.startswith("3.")
         self.unzipdir = extract(path)
         self.variables = {v.name: v for v in self.md.modelVariables}
-        self.outputs = [v for v in self.md.modelVariables if v.causality == "output"]
+        self.outputs = ordered_outputs(self.md)
         self.inputs = [v for v in self.md.modelVariables if v.causality == "input"]
         unsupported = [v.name for v in self.outputs + self.inputs if v.type == "String"]
         if unsupported:
             raise SystemExit(f"{role}: String inputs/outputs are not supported: {unsupported}")
-        # One get call per type; `columns` puts the values back in model-description order.
+        # One get call per type; `columns` puts the values back in the columns' order.
         self.groups = {}
         for i, v in enumerate(self.outputs):
             kind = "Real" if v.type in FLOAT_TYPES else ("Boolean" if v.type == "Boolean" else v.type)
@@ -131,7 +140,7 @@ class Component:
         shutil.rmtree(self.unzipdir, ignore_errors=True)
 
     def read_outputs(self):
-        """All outputs, in model-description order (Booleans and Integers as float)."""
+        """All outputs, in the columns' order (Booleans and Integers as float)."""
         values = [0.0] * len(self.outputs)
         for kind, (vrs, columns) in self.groups.items():
             if kind == "Real":
@@ -256,8 +265,8 @@ def integral_columns(plant_path, controller_path):
     indices = []
     i = 1
     for path in (plant_path, controller_path):
-        for v in read_model_description(path).modelVariables:
-            if v.causality == "output" and v.type != "String":
+        for v in ordered_outputs(read_model_description(path)):
+            if v.type != "String":
                 if v.type not in FLOAT_TYPES:
                     indices.append(i)
                 i += 1

@@ -15,6 +15,7 @@ import pytest
 from fmpy import read_model_description
 from fmpy.util import read_csv
 
+from cosim_fmpy import ordered_outputs
 from twr_support import fmu, twr_binary
 
 SCRIPT = Path(__file__).resolve().parent / "cosim_fmpy.py"
@@ -53,7 +54,7 @@ def expected_columns() -> list:
     names = ["time"]
     for role, name in (("plant", "TwrPlant"), ("controller", "TwrBaseline")):
         md = read_model_description(str(fmu(name)))
-        names += [f"{role}.{v.name}" for v in md.modelVariables if v.causality == "output"]
+        names += [f"{role}.{v.name}" for v in ordered_outputs(md)]
     return names
 
 

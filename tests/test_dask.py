@@ -71,6 +71,39 @@ def test_four_axes_with_robots_equal_one_machine(client):
     assert same_bits(ds["M"].values, local["M"].values)
 
 
+PLATFORM = """
+title = "baseline on the platform"
+preset = "table-2-1"
+controller = "TwrBaseline"
+[imu]
+pitch_noise_density = 2e-3
+[[run]]
+name = "platform"
+"""
+
+
+def test_noise_seeds_on_dask_equal_one_machine_and_give_rates(client, tmp_path):
+    """A Monte Carlo study over the IMU's seeds (the loop with the robot's hardware) on
+    the cluster: the same bits as on one machine, and per start the success rate with
+    its Wilson interval (1 deg holds on every seed; 40 deg is beyond the drive)."""
+    scenario = tmp_path / "platform.toml"
+    scenario.write_text(PLATFORM)
+    axes = ["theta0_deg:1:40:3", "seeds:6:1"]
+    short = dict(horizon=3.0, certified_stop=False, fmu_dir=FMU_DIR)
+    local = twr.Study(str(scenario), axes, **short).compute(threads=2)
+    ds = twr.dask.region(client, str(scenario), axes, chunk_size=5, progress=False, **short)
+    assert_same(ds, local)
+    assert len(set(ds["imu_seed"].values.tolist())) == 6
+    rates = twr.success_rate(ds)
+    assert rates.attrs["n"] == 6
+    assert rates["rate"].dims == ("theta0_deg",)
+    assert float(rates["rate"][0]) == 1.0 and float(rates["rate"][-1]) == 0.0
+    assert (rates["low"] <= rates["rate"]).all() and (rates["rate"] <= rates["high"]).all()
+    assert 0.5 < float(rates["low"][0]) and float(rates["high"][-1]) < 0.5
+    with pytest.raises(twr.TwrError, match="no dimension"):
+        twr.success_rate(ds, over="robot")
+
+
 def test_a_store_resumes_with_the_chunks_not_done(client, tmp_path):
     axes, run = ["theta0_deg:-60:60:6", "theta_dot0:-3:3:5"], "flat-lfbc-table-2-1"
     store = str(tmp_path / "study.zarr")

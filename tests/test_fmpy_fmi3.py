@@ -29,10 +29,10 @@ from fmpy.fmi1 import FMICallException
 from fmpy.validation import validate_fmu
 
 from cosim_fmpy import Component, cosimulate, real_inputs
-from twr_support import FMU_IDS, fmu, fmu3
+from twr_support import CONTROLLER_IDS, FMU_IDS, fmu, fmu3
 
 PLANT = "TwrPlant"
-CONTROLLERS = [name for name in FMU_IDS if name != PLANT]
+CONTROLLERS = CONTROLLER_IDS
 STATES = ["x", "x_dot", "theta", "theta_dot", "phi"]
 FMI3_ERROR = 3
 

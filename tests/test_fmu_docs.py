@@ -21,7 +21,7 @@ import matplotlib.image
 import numpy as np
 import pytest
 
-from twr_support import FMU_IDS, fmu
+from twr_support import FMU_IDS, HARDWARE_IDS, fmu
 
 # The body's colour in robot.svg (#2ca02c).
 BODY_GREEN = np.array([0x2C, 0xA0, 0x2C]) / 255.0
@@ -110,6 +110,10 @@ def test_the_fmpy_example_runs_as_printed(fmu_id, tmp_path):
     assert run.returncode == 0, run.stderr
     if fmu_id == "TwrPlant":
         assert re.search(r"reached the ground at t = 0\.\d+ s", run.stdout), run.stdout
+    elif fmu_id in HARDWARE_IDS:
+        # The part alone, its inputs held: two finite outputs after 1 s.
+        found = re.search(rf"{fmu_id} after 1 s: \w+ = (-?[\d.]+), \w+ = (-?[\d.]+)", run.stdout)
+        assert found, run.stdout
     else:
         theta = float(re.search(r"theta = (-?[\d.]+) rad after 5 s", run.stdout).group(1))
         assert abs(theta) < 0.01, f"{fmu_id} did not balance from 5 deg: {run.stdout}"

@@ -31,11 +31,11 @@ import pytest
 from fmpy import simulate_fmu
 from fmpy.util import read_csv
 
-from twr_support import FMU_IDS, fmu, fmu3, ssp, twr
+from twr_support import CONTROLLER_IDS, FMU_IDS, fmu, fmu3, ssp, twr
 
 STEP = 1e-3
 STOP = 2.0
-CONTROLLERS = [i for i in FMU_IDS if i != "TwrPlant"]
+CONTROLLERS = CONTROLLER_IDS
 SSD = "{http://ssp-standard.org/SSP1/SystemStructureDescription}"
 SSV = "{http://ssp-standard.org/SSP1/SystemStructureParameterValues}"
 RECORDED = ("theta", "x_dot")
@@ -153,6 +153,19 @@ def test_libcosim_runs_each_packed_loop_as_twr_cosim_scheme_libcosim(controller,
     mine = ours(tmp_path, "libcosim", str(path))
     assert theirs["theta"][0] == pytest.approx(np.radians(5.0), abs=1e-15), "the bound theta0 was applied"
     assert_identical(theirs, mine, controller)
+
+
+def test_libcosim_runs_the_platform_loop_as_twr_cosim_scheme_libcosim(tmp_path):
+    """The loop with the robot's hardware: five FMUs, the hardware at its start values
+    (the IMU's noise from its seed), loaded by libcosim from the .ssp: the same plant
+    trajectory as `twr cosim --scheme libcosim`, bit for bit."""
+    path = ssp("TwrLfbc", platform=True)
+    theirs = libcosim("ssp", {"ssp": str(path)}, tmp_path)
+    mine = ours(tmp_path, "libcosim", str(path))
+    assert theirs["theta"][0] == pytest.approx(np.radians(5.0), abs=1e-15), "the bound theta0 was applied"
+    assert_identical(theirs, mine, "platform loop")
+    two = ours(tmp_path, "libcosim", str(ssp("TwrLfbc")))
+    assert not np.array_equal(mine["plant.theta"], two["plant.theta"]), "the hardware changed nothing"
 
 
 def test_libcosim_selects_terrain_and_robot_through_the_integer_twins(tmp_path):

@@ -32,12 +32,12 @@ from lxml import etree
 
 import fmpy.ssp.ssd as fmpy_ssd
 
-from twr_support import FMU_DIR, FMU_IDS, ssp, twr
+from twr_support import CONTROLLER_IDS, FMU_DIR, FMU_IDS, ssp, twr
 
 SCHEMA = Path(fmpy_ssd.__file__).parent / "schema"
 STEP = 2.0**-10
 STOP = 2.0
-CONTROLLERS = [i for i in FMU_IDS if i != "TwrPlant"]
+CONTROLLERS = CONTROLLER_IDS
 
 
 def assert_units_defined(root):
@@ -189,3 +189,33 @@ def test_the_component_bindings_equal_the_whole_set_and_a_system_binding_wins(tm
     (tmp_path / "system.ssv").write_bytes(system_set)
     assert both == run("system-only", "--parameter-set", str(tmp_path / "system.ssv"))
     assert both != reference
+
+
+def test_fmpy_runs_the_platform_loop_as_twr_cosim_jacobi(tmp_path):
+    """The loop with the robot's hardware (plant, drive, controller, encoder, IMU; the
+    hardware at its FMUs' start values, the IMU's noise from its seed) in fmpy's SSP
+    master equals `twr cosim --scheme jacobi` bit for bit: five FMUs, fan-out
+    connections, a generator in an FMU state, and the same numbers in both masters."""
+    path = ssp("TwrLfbc", platform=True)
+    system = read_ssd(str(path)).system
+    assert [c.name for c in system.elements] == ["plant", "drive", "controller", "encoder", "imu"]
+    name = "flat-lfbc"
+    parameter_set = fmpy_parameter_set(path, name)
+    out = tmp_path / "jacobi.csv"
+    twr("cosim", str(path), "--parameter-set", name, "--scheme", "jacobi",
+        "--stop", repr(STOP), "--step", repr(STEP), "-o", str(out))
+    mine = read_csv(str(out))
+    theirs = simulate_ssp(str(path), stop_time=STOP, step_size=STEP, parameter_set=parameter_set)
+    compared = []
+    # The plant's columns (fmpy records after its steps, before the exchange: the
+    # hardware's direct-feedthrough outputs there still see the old inputs).
+    for column in theirs.dtype.names[1:]:
+        if column not in mine.dtype.names or not column.startswith("plant."):
+            continue
+        a, b = theirs[column], mine[column][1:]
+        assert np.array_equal(a, b), f"{column}: fmpy and twr differ by up to {np.max(np.abs(a - b)):.3e}"
+        compared.append(column)
+    assert {"plant.theta", "plant.x_dot", "plant.omega_rel"} <= set(compared), compared
+    noise = np.max(np.abs(mine["imu.theta_measured"] - mine["plant.theta"]))
+    print(f"platform loop, fmpy = twr --scheme jacobi on {len(compared)} columns; IMU error up to {noise:.2e} rad")
+    assert noise > 0, "the IMU added nothing"

@@ -28,13 +28,16 @@ def twr_binary() -> Path:
     return max(candidates, key=lambda p: p.stat().st_mtime)
 
 
-def registered_ids() -> list:
-    """The modelIdentifiers of `twr list`, in its order."""
+def registered() -> list:
+    """(modelIdentifier, kind) of `twr list`, in its order (kind: plant, controller or
+    hardware)."""
     run = subprocess.run([str(twr_binary()), "list", "--tsv"], capture_output=True, text=True, timeout=60, check=True)
-    return [line.split("\t")[0] for line in run.stdout.splitlines() if line]
+    return [(fields[0], fields[3]) for fields in (line.split("\t") for line in run.stdout.splitlines() if line)]
 
 
-FMU_IDS = registered_ids()
+FMU_IDS = [i for i, _ in registered()]
+CONTROLLER_IDS = [i for i, kind in registered() if kind == "controller"]
+HARDWARE_IDS = [i for i, kind in registered() if kind == "hardware"]
 
 
 def fmu(name: str) -> Path:
@@ -82,9 +85,10 @@ def twr(*args: str) -> None:
     assert run.returncode == 0, run.stderr
 
 
-def ssp(controller: str) -> Path:
-    """The packed closed loop of TwrPlant and `controller`; a test fails if it is missing."""
-    path = FMU_DIR / f"TwrPlant-{controller}.ssp"
+def ssp(controller: str, platform: bool = False) -> Path:
+    """The packed closed loop of TwrPlant and `controller` (with `platform`, the loop with
+    the robot's hardware); a test fails if it is missing."""
+    path = FMU_DIR / (f"TwrPlant-{controller}-platform.ssp" if platform else f"TwrPlant-{controller}.ssp")
     if not path.is_file():
         pytest.fail(f"{path} not found; {BUILD_HINT}")
     return path

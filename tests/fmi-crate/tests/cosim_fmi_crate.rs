@@ -128,6 +128,12 @@ impl Component {
                 _ => {}
             }
         }
+        // The columns as fmpy's recorder (and twr's) writes them: Reals, Integers, Booleans.
+        outputs.sort_by_key(|(_, _, kind)| match kind {
+            Kind::Real => 0,
+            Kind::Integer => 1,
+            Kind::Boolean => 2,
+        });
         let instance = import.instantiate_cs(role, false, false).unwrap();
         Component {
             role,

@@ -15,8 +15,8 @@
 //!   importer, bit for bit the same through both standards.
 //!
 //! The crate's 3.0 schema (fmi-schema 0.8) parses `<Float64>` strictly but without the
-//! standard's `quantity`, `unit` and `displayUnit` (fmi3RealVariableAttributes): it rejects
-//! our descriptions. [`Import3`] removes them for it (only attributes of the standard it
+//! standard's `quantity`, `unit` and `displayUnit` (fmi3RealVariableAttributes), and
+//! `<BaseUnit>` with `a` for the standard's `A` (the ampere): it rejects our descriptions. [`Import3`] removes them for it (only attributes of the standard it
 //! lacks: [`ATTRIBUTES_THE_CRATE_LACKS`]); the first test prints the crate's error.
 //!
 //! The crate's 3.0 model-description schema (fmi-schema 0.8) has no `<Enumeration>`
@@ -182,6 +182,9 @@ const ATTRIBUTES_THE_CRATE_LACKS: &[(&str, &str, &str)] = &[
     ("FmiFloat64", "Float64", "relativeQuantity"),
     ("FmiFloat64", "Float64", "unbounded"),
     ("FmiFloat64", "Float64", "nominal"),
+    // The ampere exponent of <BaseUnit> (fmi3Unit.xsd: `A`; the crate spells it `a`):
+    // the drive's units.
+    ("BaseUnit", "BaseUnit", "A"),
 ];
 
 /// The fmi crate's FMI 3.0 import, extracted by the crate (`fmi::import::from_path`), with
@@ -540,7 +543,8 @@ fn do_step3(
 fn every_fmi3_archive_opens_and_runs_like_its_fmi2_twin() {
     init_logger();
     let entries: Vec<&RegistryEntry> = REGISTRY.iter().collect();
-    assert_eq!(entries.len(), 5);
+    // The robot, its four controllers and the three parts of its hardware.
+    assert_eq!(entries.len(), 8);
     let (paths, _packed) = archives(&entries, "all");
     for (e, (fmi2, fmi3)) in entries.iter().zip(&paths) {
         let id = e.model_identifier;

@@ -1616,6 +1616,23 @@ fn bad_directional_derivative_arguments_are_refused() {
         let (u, k) = (fmu.real_output(), fmu.real_input());
         let (seed, mut out) = ([1.0, 1.0], [f64::NAN; 2]);
         let function = "fmi3GetDirectionalDerivative";
+        let provides = fmu
+            .md
+            .co_simulation
+            .as_ref()
+            .is_some_and(|c| c.provides_directional_derivative);
+        if !provides {
+            // Not declared (the hardware's sample-and-hold parts): refused, saying why.
+            let before = raw.state_bytes();
+            raw.refused(
+                dd(&u, 1, &k, 1, seed.as_ptr(), 1, out.as_mut_ptr(), 1),
+                function,
+                &["not supported", "providesDirectionalDerivative"],
+            );
+            assert!(raw.state_bytes() == before, "{}", fmu.id);
+            raw.ok(raw.step(1e-3), "fmi3DoStep");
+            continue;
+        }
         raw.ok(
             dd(&u, 1, &k, 1, seed.as_ptr(), 1, out.as_mut_ptr(), 1),
             "a good call",

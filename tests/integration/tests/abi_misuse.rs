@@ -1185,8 +1185,17 @@ fn terminate_is_accepted_after_a_refused_exit_initialization_mode() {
                 }
             }
         }
-        let (raw, name) =
-            failed.unwrap_or_else(|| panic!("{}: no parameter fails the start", fmu.id()));
+        // The hardware's rules are all declared bounds (fmi2SetReal refuses what would
+        // fail): no single value fails its start, and the core it shares is tested here
+        // through the others.
+        let Some((raw, name)) = failed else {
+            assert!(
+                matches!(fmu.entry.kind, twr_pack::registry::FmuKind::Hardware(_)),
+                "{}: no parameter fails the start",
+                fmu.id()
+            );
+            continue;
+        };
         raw.take_log();
         raw.ok(
             raw.terminate(),

@@ -353,8 +353,8 @@ fn directional_derivative_arguments_are_checked() {
             "a valid call after refusals",
         );
     }
-    // Every controller provides them.
-    for fmu in fmus() {
+    // Every controller provides them (the hardware's sample-and-hold parts do not).
+    for fmu in fmus().into_iter().filter(|f| f.entry.kind.is_controller()) {
         let cs = fmu.md.co_simulation.as_ref().unwrap();
         assert!(cs.provides_directional_derivative, "{}", fmu.id());
     }
@@ -363,13 +363,13 @@ fn directional_derivative_arguments_are_checked() {
 /// The controllers' directional derivatives: every Real output along every input equals
 /// the Richardson-extrapolated central difference of fmi2GetReal after
 /// fmi2SetReal, at random inputs (torque limit not binding, and binding), for the gain
-/// schedule with the measured alpha and with the wheel odometry on the bump, and the
-/// LFBC off its design slope (the construction moving with alpha).
+/// schedule and the LFBC with the measured alpha and with the wheel odometry on the bump
+/// (the LFBC off its design slope: the construction moving with alpha).
 #[test]
 fn controller_directional_derivatives_match_differences_of_the_outputs() {
     use twr_import::model_description::{BaseType, Causality};
     let mut rng = Lcg(11);
-    let (mut worst, mut checked) = (0f64, 0);
+    let (mut worst, mut checked, mut kinks) = (0f64, 0, 0);
     for fmu in fmus() {
         let cs = fmu.md.co_simulation.as_ref().unwrap();
         if fmu.is_plant() || !cs.provides_directional_derivative {
@@ -389,7 +389,7 @@ fn controller_directional_derivatives_match_differences_of_the_outputs() {
         // The odometry starts on the bump's flank; phi stays within one RK4 substep of
         // the start (0.02 rad): beyond, the substep count changes with phi and the map
         // jumps by the RK4 error, which a difference quotient across it would measure.
-        let setups: Vec<Vec<(&str, i32)>> = if fmu.id() == "TwrGainScheduled" {
+        let setups: Vec<Vec<(&str, i32)>> = if matches!(fmu.id(), "TwrGainScheduled" | "TwrLfbc") {
             vec![
                 vec![],
                 vec![("alpha_source", 2), ("terrain", 3), ("preset", 3)],
@@ -447,6 +447,14 @@ fn controller_directional_derivatives_match_differences_of_the_outputs() {
                             // Below 1e-5 of the value, the quotient's rounding (about
                             // 1e-12 of the value at these steps) is what one would measure.
                             let scale = e.abs().max(1e-5 * at[i].abs().max(1.0));
+                            // Two Richardson estimates that disagree: a kink (the torque
+                            // limit, a knot of a table) inside the window of +-1e-3, where
+                            // no difference quotient measures the derivative. Counted,
+                            // and bounded below.
+                            if (r1 - r2).abs() > 1e-4 * scale {
+                                kinks += 1;
+                                continue;
+                            }
                             worst = worst.max((e - numeric).abs() / scale);
                             checked += 1;
                         }
@@ -456,9 +464,13 @@ fn controller_directional_derivatives_match_differences_of_the_outputs() {
         }
     }
     assert!(checked > 0);
+    assert!(
+        kinks * 50 <= checked,
+        "{kinks} kinks in {checked} derivatives: more than 2 % not smooth"
+    );
     assert!(worst < 1e-7, "worst relative difference {worst:e}");
     eprintln!(
-        "controller directional derivatives vs differences: worst {worst:.2e} over {checked} entries"
+        "controller directional derivatives vs differences: worst {worst:.2e} over {checked} entries ({kinks} with a kink in the window, skipped)"
     );
 }
 

@@ -65,7 +65,10 @@ fn closed_loop(plant: &Fmu, controller: &Fmu, theta0: f64) -> Vec<u64> {
 fn sixteen_instances_on_eight_threads_match_the_serial_runs() {
     let fmus = fmus();
     let plant = fmus.iter().find(|f| f.is_plant()).unwrap();
-    let controllers: Vec<&Fmu> = fmus.iter().filter(|f| !f.is_plant()).collect();
+    let controllers: Vec<&Fmu> = fmus
+        .iter()
+        .filter(|f| f.entry.kind.is_controller())
+        .collect();
     assert!(!controllers.is_empty());
     let runs: Vec<(&Fmu, f64)> = (0..8)
         .map(|i| {

@@ -142,9 +142,25 @@ fn a_tuned_parameter_acts_as_if_it_had_been_set_from_the_start() {
 #[test]
 fn a_refused_tuning_keeps_the_old_value_and_the_run() {
     for fmu in fmus() {
-        // Beyond a declared min (every FMU has a tunable T_max > 0), and for the LFBC a
-        // value its own rule refuses (guard < k1 - 1 = 0.5).
-        let mut refusals = vec![("T_max", 0.0, "minimum")];
+        // Beyond a declared min (the robot's FMUs have a tunable T_max > 0, the hardware
+        // its first tunable with a minimum), and for the LFBC a value its own rule
+        // refuses (guard < k1 - 1 = 0.5).
+        let below_min = fmu
+            .vars()
+            .iter()
+            .filter(|v| {
+                v.causality == Causality::Parameter && v.variability == Variability::Tunable
+            })
+            .find_map(|v| match v.kind {
+                VariableKind::Real { min: Some(min), .. }
+                    if v.name == "T_max" || !fmu.md.variables.iter().any(|w| w.name == "T_max") =>
+                {
+                    Some((v.name.as_str(), min - 1.0))
+                }
+                _ => None,
+            })
+            .unwrap_or_else(|| panic!("{}: no tunable parameter with a minimum", fmu.id()));
+        let mut refusals = vec![(below_min.0, below_min.1, "minimum")];
         if fmu.id() == "TwrLfbc" {
             refusals.push(("guard", 0.75, "guard"));
         }
@@ -175,7 +191,19 @@ fn fixed_parameters_stay_fixed_after_initialization() {
     for fmu in fmus() {
         let raw = fmu.instance("fixed");
         raw.start();
-        let s = raw.set_real(fmu.vr("M"), 50.0);
-        raw.refused(s, "fmi2SetReal", &["M"]);
+        // The robot's mass, or the first fixed Real parameter.
+        let fixed = fmu
+            .vars()
+            .iter()
+            .filter(|v| {
+                v.causality == Causality::Parameter
+                    && v.variability == Variability::Fixed
+                    && v.kind.base_type() == BaseType::Real
+            })
+            .map(|v| v.name.as_str())
+            .find(|n| *n == "M" || fmu.md.find("M").is_none())
+            .unwrap_or_else(|| panic!("{}: no fixed Real parameter", fmu.id()));
+        let s = raw.set_real(fmu.vr(fixed), 0.5);
+        raw.refused(s, "fmi2SetReal", &[fixed]);
     }
 }

@@ -13,7 +13,7 @@ use twr_cosim::Trajectory;
 use twr_cosim::cosim::{ComponentSpec, CosimSpec, Scheme, Signal, cosimulate};
 use twr_cosim::simulate;
 use twr_import::OpenedFmu;
-use twr_pack::registry::{FmuKind, REGISTRY, fmi3_dir};
+use twr_pack::registry::{FmuKind, Part, REGISTRY, fmi3_dir};
 
 fn open(id: &str, version: u8) -> OpenedFmu {
     let dir = common::fmu_dir();
@@ -54,6 +54,19 @@ fn every_fmu_alone_gives_the_same_trajectory_through_both_standards() {
                 // Falls inside the run: the end inside a step is reported the same way.
                 FmuKind::Plant => vec![("theta0".into(), "0.1".into())],
                 FmuKind::Controller(_) => vec![("theta".into(), "0.05".into())],
+                // Inputs held; the drive's current loop and the sensors' sampling and noise
+                // on, so that their states move.
+                FmuKind::Hardware(Part::Drive) => vec![
+                    ("T_command".into(), "1.5".into()),
+                    ("omega_left".into(), "2.0".into()),
+                    ("current_time_constant".into(), "0.05".into()),
+                ],
+                FmuKind::Hardware(Part::Imu) => vec![("theta".into(), "0.05".into())],
+                FmuKind::Hardware(Part::Encoder) => vec![
+                    ("phi".into(), "0.3".into()),
+                    ("counts_per_rev".into(), "1024".into()),
+                    ("sample_period".into(), "0.02".into()),
+                ],
             },
             ..SimulationOptions::default()
         };

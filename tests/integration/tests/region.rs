@@ -59,6 +59,7 @@ fn try_sweep(
         run,
         plant: &plant,
         controller: &controller,
+        hardware: None,
         x: x.parse().unwrap(),
         y: y.parse().unwrap(),
         criterion,

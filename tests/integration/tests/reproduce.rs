@@ -17,6 +17,7 @@ fn reproduce_writes_every_figure_and_the_claims_table() {
         criterion: criterion_with_horizon(6.0),
         headline: None,
         threads: Some(2),
+        seeds: 2,
     })
     .unwrap();
     // Two odd resolutions (0 on the grid), two horizons, two criteria.
@@ -27,6 +28,7 @@ fn reproduce_writes_every_figure_and_the_claims_table() {
         criterion: criterion_with_horizon(6.0),
         headline: None,
         threads: None,
+        seeds: 2,
     };
     let v = variants(&o);
     assert_eq!(v.len(), 8);
@@ -109,4 +111,59 @@ fn reproduce_writes_every_figure_and_the_claims_table() {
         row.robust
     );
     assert!(report.contains("verdicts are robust"));
+
+    // Chapter 7: a row per observation with its rate over the seeds, the figures of Figs
+    // 7-8 to 7-20 and the chapter-4 maps on both loops.
+    assert_eq!(
+        result.chapter7.len(),
+        twr_studies::chapter7::OBSERVATIONS.len()
+    );
+    for c in &result.chapter7 {
+        assert_eq!(c.platform.len(), 2, "{}", c.observation.run);
+        assert!(
+            report.contains(c.observation.thesis),
+            "{}",
+            c.observation.thesis
+        );
+        for v in std::iter::once(&c.ideal).chain(&c.platform) {
+            assert!(
+                !matches!(
+                    v,
+                    twr_studies::metrics::Verdict::Failed(_)
+                        | twr_studies::metrics::Verdict::Infeasible(_)
+                ),
+                "{}: {v}",
+                c.observation.run
+            );
+        }
+        let (rate, (lo, hi)) = c.rate();
+        assert!(lo <= rate && rate <= hi, "{}", c.observation.run);
+    }
+    // The hardware decides Fig. 7-10's fall: the ideal loop holds 10°, the platform not.
+    let ten = result
+        .chapter7
+        .iter()
+        .find(|c| c.observation.run == "ch7-baseline-10deg")
+        .unwrap();
+    assert!(!ten.ideal_agrees() && ten.platform_agrees());
+    assert!(report.contains("rate over 2 seeds"));
+    for stem in [
+        "fig-7-8-9",
+        "fig-7-10",
+        "fig-7-11-13",
+        "table-7-1",
+        "fig-7-20",
+    ] {
+        assert!(
+            out.path().join(format!("transients/{stem}.png")).is_file(),
+            "{stem}"
+        );
+    }
+    for map in ["baseline", "lfbc"] {
+        for loop_name in ["ideal", "platform"] {
+            let stem = format!("regions/ch7-region-{map}-{loop_name}");
+            assert!(out.path().join(format!("{stem}.png")).is_file(), "{stem}");
+            assert!(report.contains(&format!("{stem}.csv")), "{stem}");
+        }
+    }
 }

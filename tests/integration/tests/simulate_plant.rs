@@ -49,6 +49,7 @@ fn torque_table() -> InputTable {
 
 #[test]
 fn the_default_experiment_holds_the_upright_equilibrium() {
+    // The columns as fmpy's recorder has them: the Reals, then the Booleans.
     let trajectory = run(&SimulationOptions::default()).unwrap();
     assert_eq!(trajectory.ended, EndReason::StopTime);
     // DefaultExperiment: 5 s at 1 ms, doubled (as fmpy) to at most 1000 steps: 8 ms.
@@ -76,6 +77,7 @@ fn the_default_experiment_holds_the_upright_equilibrium() {
             "P_motor",
             "N",
             "F_t",
+            "omega_rel",
             "fallen",
             "lifted",
             "slipping"

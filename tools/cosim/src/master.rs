@@ -144,10 +144,13 @@ fn describe(components: &[(String, &OpenedFmu)], w: &Wire) -> String {
     format!("{from} -> {}", name(w.component, w.vr, Causality::Input))
 }
 
-/// The wires into one component from one source, set with one batched call per step
-/// (one get and one set instead of one pair per variable).
+/// The wires into one component from one source, read with one batched call per step
+/// (one get instead of one per variable); the Real batches into one target are set
+/// together ([`SetGroup`]).
 struct Batch {
     target: usize,
+    /// A Real batch's group and where its values start in the group's buffer.
+    group: Option<(usize, usize)>,
     from: BatchSource,
     /// The target's input value references.
     vrs: Vec<u32>,
@@ -272,6 +275,7 @@ fn batches(wires: Vec<Wire>) -> Result<(Vec<Batch>, Vec<SignalSlot>)> {
                 };
                 out.push(Batch {
                     target: w.component,
+                    group: None,
                     from,
                     vrs: vec![w.vr],
                     invalidates: Invalidation::default(),
@@ -280,6 +284,39 @@ fn batches(wires: Vec<Wire>) -> Result<(Vec<Batch>, Vec<SignalSlot>)> {
         }
     }
     Ok((out, slots))
+}
+
+/// Groups the consecutive Real batches of each target whose sources are other
+/// components (a self-connection keeps its own set: its source may read its target's
+/// inputs).
+fn set_groups(batches: &mut [Batch]) -> Vec<SetGroup> {
+    let mut groups: Vec<SetGroup> = Vec::new();
+    for (b, batch) in batches.iter_mut().enumerate() {
+        let BatchSource::Reals { component, .. } = &batch.from else {
+            continue;
+        };
+        if *component == batch.target {
+            continue;
+        }
+        let joins = groups
+            .last()
+            .is_some_and(|g| g.target == batch.target && g.last + 1 == b);
+        if !joins {
+            groups.push(SetGroup {
+                target: batch.target,
+                last: b,
+                vrs: Vec::new(),
+                values: Vec::new(),
+            });
+        }
+        let index = groups.len() - 1;
+        let g = &mut groups[index];
+        batch.group = Some((index, g.vrs.len()));
+        g.last = b;
+        g.vrs.extend_from_slice(&batch.vrs);
+        g.values.resize(g.vrs.len(), 0.0);
+    }
+    groups
 }
 
 fn split(path: &str) -> Result<(&str, &str)> {
@@ -417,10 +454,22 @@ pub struct Propagated {
     index: usize,
 }
 
+/// The consecutive Real batches into one target from other components: one fmi2SetReal
+/// of all their inputs per exchange (a controller fed by two sensors and the plant gets
+/// one call, not three).
+struct SetGroup {
+    target: usize,
+    /// The last batch of the group: its values are set after it is read.
+    last: usize,
+    vrs: Vec<u32>,
+    values: Vec<f64>,
+}
+
 /// Instances of the components, wired.
 pub struct Master<'a> {
     components: Vec<Component<'a>>,
     batches: Vec<Batch>,
+    groups: Vec<SetGroup>,
     /// Where each signal input's value sits: (batch, position), by "component.input".
     signal_slots: Vec<(String, usize, usize)>,
     /// What the wiring does that a user should know (algebraic loops, self-connections).
@@ -613,7 +662,8 @@ impl<'a> Master<'a> {
             }
         }
         let warnings = loop_warnings(components, &wires);
-        let (batches, signal_slots) = batches(wires)?;
+        let (mut batches, signal_slots) = batches(wires)?;
+        let groups = set_groups(&mut batches);
 
         let mut live = Vec::new();
         for (name, fmu) in components {
@@ -629,6 +679,7 @@ impl<'a> Master<'a> {
         let mut master = Master {
             components: live,
             batches,
+            groups,
             signal_slots,
             warnings,
             used: false,
@@ -841,7 +892,7 @@ impl<'a> Master<'a> {
                 }
             }
         }
-        for batch in &mut self.batches {
+        for (b, batch) in self.batches.iter_mut().enumerate() {
             match &mut batch.from {
                 BatchSource::Signals {
                     signals,
@@ -879,7 +930,18 @@ impl<'a> Master<'a> {
                         let c = &mut live[*component];
                         c.reals.read(&c.instance, plan, buffer)?;
                     }
-                    live[batch.target].instance.set_real(&batch.vrs, buffer)?;
+                    match batch.group {
+                        None => live[batch.target].instance.set_real(&batch.vrs, buffer)?,
+                        Some((g, at)) => {
+                            let group = &mut self.groups[g];
+                            group.values[at..at + buffer.len()].copy_from_slice(buffer);
+                            if group.last == b {
+                                live[group.target]
+                                    .instance
+                                    .set_real(&group.vrs, &group.values)?;
+                            }
+                        }
+                    }
                 }
                 BatchSource::Other {
                     component,

@@ -307,7 +307,9 @@ pub struct Recorder {
 }
 
 impl Recorder {
-    /// Outputs in model-description order; String outputs are skipped (as fmpy does).
+    /// Every output as fmpy's recorder has them: the Reals, then the Integers
+    /// (Enumerations among them), then the Booleans, each in model-description order;
+    /// String outputs are skipped (as fmpy does).
     pub fn new(md: &ModelDescription) -> Self {
         let mut recorder = Recorder {
             names: vec!["time".to_owned()],
@@ -316,16 +318,20 @@ impl Recorder {
             boolean: Default::default(),
             row: Vec::new(),
         };
-        for v in md.output_variables().filter(|v| v.name != "time") {
-            let column = recorder.names.len();
-            let vr = v.value_reference;
-            match v.kind.base_type() {
-                BaseType::Real => push3(&mut recorder.real, vr, column, 0.0),
-                BaseType::Integer => push3(&mut recorder.integer, vr, column, 0),
-                BaseType::Boolean => push3(&mut recorder.boolean, vr, column, false),
-                BaseType::String => continue,
+        for base in [BaseType::Real, BaseType::Integer, BaseType::Boolean] {
+            for v in md
+                .output_variables()
+                .filter(|v| v.name != "time" && v.kind.base_type() == base)
+            {
+                let column = recorder.names.len();
+                let vr = v.value_reference;
+                match base {
+                    BaseType::Real => push3(&mut recorder.real, vr, column, 0.0),
+                    BaseType::Integer => push3(&mut recorder.integer, vr, column, 0),
+                    _ => push3(&mut recorder.boolean, vr, column, false),
+                }
+                recorder.names.push(v.name.clone());
             }
-            recorder.names.push(v.name.clone());
         }
         recorder
     }

@@ -1,6 +1,7 @@
-//! The closed loops as `.ssp` archives: one per plant + controller pair, with one
-//! parameter set per thesis scenario run of that controller (see [`twr_cosim::ssp`] for
-//! what the documents hold).
+//! The closed loops as `.ssp` archives: one per plant + controller pair, and one per
+//! controller with the robot's hardware (plant, drive, controller, encoder, IMU), each
+//! with one parameter set per thesis scenario run of that controller (see
+//! [`twr_cosim::ssp`] for what the documents hold).
 
 use std::collections::BTreeMap;
 use std::fs::{self, File};
@@ -10,8 +11,8 @@ use std::path::{Path, PathBuf};
 use anyhow::{Context, Result};
 use twr_cosim::signal::Signal;
 use twr_cosim::ssp::{
-    ParameterSet, ParameterValue, component_part, component_set_source, parameter_values, portable,
-    system_structure, typed,
+    Element, ParameterSet, ParameterValue, component_part, component_set_source, parameter_values,
+    portable, system_structure, system_structure_of, typed,
 };
 use twr_import::model_description::ModelDescription;
 use zip::CompressionMethod;
@@ -73,6 +74,17 @@ pub fn parameter_sets(
     Ok(order.into_iter().filter_map(|n| sets.remove(&n)).collect())
 }
 
+fn read_md(fmu: &Path) -> Result<(ModelDescription, String)> {
+    let file = File::open(fmu).with_context(|| format!("cannot open {}", fmu.display()))?;
+    let mut zip = zip::ZipArchive::new(io::BufReader::new(file))
+        .with_context(|| format!("{} is not a zip archive", fmu.display()))?;
+    let mut text = String::new();
+    io::Read::read_to_string(&mut zip.by_name("modelDescription.xml")?, &mut text)?;
+    let md = ModelDescription::parse(&text)?;
+    let id = md.model_identifier()?.to_owned();
+    Ok((md, id))
+}
+
 /// Writes `out_dir/<plant>-<controller>.ssp` holding the two `.fmu` archives (as packed),
 /// the system structure and the parameter sets of `suites`; returns its path.
 pub fn pack_closed_loop(
@@ -81,16 +93,6 @@ pub fn pack_closed_loop(
     suites: &[(&str, &str)],
     out_dir: &Path,
 ) -> Result<PathBuf> {
-    let read_md = |fmu: &Path| -> Result<(ModelDescription, String)> {
-        let file = File::open(fmu).with_context(|| format!("cannot open {}", fmu.display()))?;
-        let mut zip = zip::ZipArchive::new(io::BufReader::new(file))
-            .with_context(|| format!("{} is not a zip archive", fmu.display()))?;
-        let mut text = String::new();
-        io::Read::read_to_string(&mut zip.by_name("modelDescription.xml")?, &mut text)?;
-        let md = ModelDescription::parse(&text)?;
-        let id = md.model_identifier()?.to_owned();
-        Ok((md, id))
-    };
     let (plant, plant_id) = read_md(plant_fmu)?;
     let (controller, controller_id) = read_md(controller_fmu)?;
     let sets = parameter_sets(&plant, &controller, suites)?;
@@ -104,10 +106,141 @@ pub fn pack_closed_loop(
         sets.first(),
         (stop_time, step),
     );
+    write_ssp(
+        &format!("{plant_id}-{controller_id}.ssp"),
+        &ssd,
+        &[("plant", plant_fmu), ("controller", controller_fmu)],
+        &sets,
+        out_dir,
+    )
+}
+
+/// The FMUs of a loop with the robot's hardware ([`twr_studies::platform`]).
+#[derive(Clone, Copy, Debug)]
+pub struct PlatformFmus<'a> {
+    /// TwrPlant.
+    pub plant: &'a Path,
+    /// The controller.
+    pub controller: &'a Path,
+    /// TwrDrive.
+    pub drive: &'a Path,
+    /// TwrImu.
+    pub imu: &'a Path,
+    /// TwrEncoder.
+    pub encoder: &'a Path,
+}
+
+/// The name of a set with every hardware effect off.
+pub fn ideal_set_name(set: &str) -> String {
+    format!("{set}-ideal")
+}
+
+/// Writes `out_dir/<plant>-<controller>-platform.ssp`: the five FMUs wired as
+/// [`twr_studies::platform`] has them, with the parameter sets of the two-FMU loop (the
+/// hardware at its FMUs' start values) and, for each, `<set>-ideal` with every hardware
+/// effect off ([`twr_studies::platform::IDEAL`]: the two-FMU loop bit for bit under
+/// Gauss-Seidel); returns its path.
+pub fn pack_platform_loop(
+    fmus: PlatformFmus,
+    suites: &[(&str, &str)],
+    out_dir: &Path,
+) -> Result<PathBuf> {
+    let paths = [
+        fmus.plant,
+        fmus.drive,
+        fmus.controller,
+        fmus.encoder,
+        fmus.imu,
+    ];
+    let mut mds = Vec::new();
+    for path in paths {
+        mds.push(read_md(path)?);
+    }
+    let [(plant, plant_id), _, (controller, controller_id), ..] = &mds[..] else {
+        unreachable!("five descriptions were read");
+    };
+    let mut sets = Vec::new();
+    for set in parameter_sets(plant, controller, suites)? {
+        let mut ideal = set.clone();
+        ideal.name = ideal_set_name(&set.name);
+        for (name, value) in twr_studies::platform::IDEAL {
+            let (element, variable) = name.split_once('.').expect("element.variable");
+            let index = twr_studies::platform::ELEMENTS
+                .iter()
+                .position(|e| *e == element)
+                .expect("an element of the loop");
+            let md = &mds[index].0;
+            let (variable, value) = portable(md, variable, typed(md, variable, value)?);
+            ideal
+                .parameters
+                .push((format!("{element}.{variable}"), value));
+        }
+        sets.push(set);
+        sets.push(ideal);
+    }
+    let stop_time = controller.default_experiment.stop_time.unwrap_or(10.0);
+    let step = controller.default_experiment.step_size.unwrap_or(1e-3);
+    let sources: Vec<String> = mds
+        .iter()
+        .map(|(_, id)| format!("resources/{id}.fmu"))
+        .collect();
+    let elements: Vec<Element> = twr_studies::platform::ELEMENTS
+        .iter()
+        .zip(&mds)
+        .zip(&sources)
+        .map(|((name, (md, _)), source)| Element { name, md, source })
+        .collect();
+    let connections: Vec<_> = twr_studies::platform::connections(controller)
+        .into_iter()
+        .map(|(from, to)| {
+            let split = |s: &str| {
+                let (e, v) = s.split_once('.').expect("element.variable");
+                (e.to_owned(), v.to_owned())
+            };
+            (split(&from), split(&to))
+        })
+        .collect();
+    let name = format!("{plant_id}_{controller_id}_platform");
+    let ssd = system_structure_of(
+        (
+            &name,
+            "The robot with its hardware (thesis ch. 7.1): the plant, the drive (both wheel motors), the controller, the wheel encoder and the IMU; the controller reads the sensors, the drive turns its torque into the plant's",
+        ),
+        &elements,
+        &connections,
+        sets.first(),
+        (stop_time, step),
+    );
+    let files: Vec<(&str, &Path)> = twr_studies::platform::ELEMENTS
+        .iter()
+        .copied()
+        .zip(paths)
+        .collect();
+    write_ssp(
+        &format!("{plant_id}-{controller_id}-platform.ssp"),
+        &ssd,
+        &files,
+        &sets,
+        out_dir,
+    )
+}
+
+/// Writes the archive `out_dir/name`: the system structure, each element's FMU under
+/// `resources/<id>.fmu`, every set whole and split by element.
+fn write_ssp(
+    name: &str,
+    ssd: &str,
+    elements: &[(&str, &Path)],
+    sets: &[ParameterSet],
+    out_dir: &Path,
+) -> Result<PathBuf> {
     fs::create_dir_all(out_dir).with_context(|| format!("cannot create {}", out_dir.display()))?;
-    let name = format!("{plant_id}-{controller_id}.ssp");
-    let destination = out_dir.join(&name);
+    let destination = out_dir.join(name);
     let partial = out_dir.join(format!(".{name}.partial"));
+    let mut sources = Vec::new();
+    for (_, fmu) in elements {
+        sources.push(format!("resources/{}.fmu", read_md(fmu)?.1));
+    }
     crate::fmu_archive::write_zip(&partial, &destination, |zip| {
         let deflated = SimpleFileOptions::default()
             .compression_method(CompressionMethod::Deflated)
@@ -116,23 +249,20 @@ pub fn pack_closed_loop(
         let stored = deflated.compression_method(CompressionMethod::Stored);
         zip.start_file("SystemStructure.ssd", deflated)?;
         zip.write_all(ssd.as_bytes())?;
-        for (source, fmu) in [
-            (&plant_source, plant_fmu),
-            (&controller_source, controller_fmu),
-        ] {
+        for (source, (_, fmu)) in sources.iter().zip(elements) {
             zip.start_file(source.as_str(), stored)?;
             zip.write_all(&fs::read(fmu)?)?;
         }
-        for set in &sets {
+        for set in sets {
             zip.start_file(format!("resources/{}.ssv", set.name), deflated)?;
             zip.write_all(parameter_values(set).as_bytes())?;
         }
         // Every set once more, split by component under the FMU's own names: the
         // first is bound on the components; the others are there for readers that take
-        // only component bindings (libcosim: point the two bindings at another set).
-        for set in &sets {
-            for element in ["plant", "controller"] {
-                // Written even when empty, so that each set has both parts.
+        // only component bindings (libcosim: point the bindings at another set).
+        for set in sets {
+            for (element, _) in elements {
+                // Written even when empty, so that each set has every part.
                 zip.start_file(component_set_source(&set.name, element), deflated)?;
                 zip.write_all(parameter_values(&component_part(set, element)).as_bytes())?;
             }

@@ -116,16 +116,68 @@ pub fn documentation(
 
 /// The wiring table: for a controller, where each input comes from and where its outputs
 /// go; for the plant, which of its outputs each controller reads.
+/// The loop element of a hardware FMU (`drive`, `imu`, `encoder`), None for the others.
+fn hardware_element(md: &ModelDescription) -> Option<&'static str> {
+    use twr_registry::{FmuKind, Part, RegistryEntry};
+    match RegistryEntry::find(md.model_identifier().ok()?)?.kind {
+        FmuKind::Hardware(Part::Drive) => Some("drive"),
+        FmuKind::Hardware(Part::Imu) => Some("imu"),
+        FmuKind::Hardware(Part::Encoder) => Some("encoder"),
+        _ => None,
+    }
+}
+
+/// Whether `md` is a registered controller's (else: no `theta0` and not hardware).
+fn is_controller(md: &ModelDescription) -> bool {
+    match md
+        .model_identifier()
+        .ok()
+        .and_then(twr_registry::RegistryEntry::find)
+    {
+        Some(e) => e.kind.is_controller(),
+        None => !md.variables.iter().any(|v| v.name == "theta0") && hardware_element(md).is_none(),
+    }
+}
+
+/// The wiring of a hardware FMU in the loop with the robot's hardware: its connections.
+fn hardware_wiring(md: &ModelDescription, element: &str, family: &[&ModelDescription]) -> String {
+    let mut h = String::new();
+    let Some(controller) = family.iter().find(|m| is_controller(m)) else {
+        return "<p>No controller FMU was packed beside it.</p>
+"
+        .to_owned();
+    };
+    let id = md.model_identifier().unwrap_or_default();
+    let _ = writeln!(
+        h,
+        "<p>{} sits between the plant and the controller in the loop with the robot's hardware (the <code>TwrPlant-&lt;controller&gt;-platform.ssp</code> files beside the FMUs: plant, drive, controller, encoder, IMU). Its connections there:</p>\n<table>\n<tr><th>from</th><th>to</th></tr>",
+        escape(id)
+    );
+    let prefix = format!("{element}.");
+    for (from, to) in twr_studies::platform::connections(controller) {
+        if from.starts_with(&prefix) || to.starts_with(&prefix) {
+            let _ = writeln!(
+                h,
+                "<tr><td><code>{}</code></td><td><code>{}</code></td></tr>",
+                escape(&from),
+                escape(&to)
+            );
+        }
+    }
+    h.push_str("</table>\n");
+    h
+}
+
 fn wiring(md: &ModelDescription, family: &[&ModelDescription], is_plant: bool) -> String {
+    if let Some(element) = hardware_element(md) {
+        return hardware_wiring(md, element, family);
+    }
     let mut h = String::new();
     let id = md.model_identifier().unwrap_or_default();
     let plant = family
         .iter()
         .find(|m| m.variables.iter().any(|v| v.name == "theta0"));
-    let controllers: Vec<&&ModelDescription> = family
-        .iter()
-        .filter(|m| !m.variables.iter().any(|v| v.name == "theta0"))
-        .collect();
+    let controllers: Vec<&&ModelDescription> = family.iter().filter(|m| is_controller(m)).collect();
     let name = |m: &ModelDescription| m.model_identifier().unwrap_or_default().to_owned();
     if is_plant {
         h.push_str("<p>Each controller reads plant outputs of the same name and drives the plant's input <code>T</code> with its output <code>T</code> (the <code>.ssp</code> files beside the FMUs hold these loops, with their parameter sets):</p>\n<table>\n<tr><th>plant output</th>");
@@ -217,6 +269,37 @@ fn fmpy_example(
     family: &[&ModelDescription],
     is_plant: bool,
 ) -> String {
+    if hardware_element(md).is_some() {
+        // Alone, every Real input held at a small constant: what the part makes of it.
+        let inputs: Vec<String> = md
+            .variables
+            .iter()
+            .filter(|v| v.causality == Causality::Input)
+            .enumerate()
+            .map(|(k, v)| format!("'{}': {:?}", v.name, 0.05 * (k + 1) as f64))
+            .collect();
+        let outputs: Vec<&str> = md
+            .variables
+            .iter()
+            .filter(|v| v.causality == Causality::Output)
+            .map(|v| v.name.as_str())
+            .take(2)
+            .collect();
+        let shown: Vec<String> = outputs
+            .iter()
+            .map(|n| format!("{n} = {{result[\"{n}\"][-1]:.6f}}"))
+            .collect();
+        return format!(
+            "from fmpy import simulate_fmu\n\n\
+             # {id} alone, its inputs held (in a loop they come from the plant and the\n\
+             # controller: TwrPlant-<controller>-platform.ssp).\n\
+             result = simulate_fmu('{id}.fmu', start_values={{{}}},\n\
+             \x20                     stop_time=1.0, output_interval=1e-3, output={outputs:?})\n\
+             print(f'{id} after 1 s: {}')\n",
+            inputs.join(", "),
+            shown.join(", ")
+        );
+    }
     if is_plant {
         return format!(
             "from fmpy import simulate_fmu\n\n\

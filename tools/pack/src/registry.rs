@@ -9,7 +9,7 @@ use anyhow::{Context, Result, bail, ensure};
 use twr_fmi_core::FmuArtifacts;
 
 use crate::fmu_archive;
-pub use twr_registry::{ControlLaw, FmuKind, REGISTRY, RegistryEntry, list};
+pub use twr_registry::{ControlLaw, FmuKind, Part, REGISTRY, RegistryEntry, list};
 
 /// The `cargo build` arguments that build every registered FMU (and `twr` with
 /// `with_twr`): one command for the demo, the tests and the scripts alike, so that
@@ -90,18 +90,33 @@ pub fn pack_closed_loops(packed: &[PathBuf], out_dir: &Path) -> Result<Vec<PathB
             .find(|p| p.file_stem().is_some_and(|s| s == entry.model_identifier))
     };
     let suites = scenario_suites();
+    let part = |p: Part| archive(RegistryEntry::of_part(p));
+    let parts = (part(Part::Drive), part(Part::Imu), part(Part::Encoder));
     let mut out = Vec::new();
     for plant in REGISTRY.iter().filter(|e| e.kind == FmuKind::Plant) {
         let Some(plant_fmu) = archive(plant) else {
             continue;
         };
         for controller in REGISTRY.iter().filter(|e| e.kind.is_controller()) {
-            if let Some(controller_fmu) = archive(controller) {
-                out.push(crate::closed_loops::pack_closed_loop(
-                    plant_fmu,
-                    controller_fmu,
-                    &suites,
-                    out_dir,
+            let Some(controller_fmu) = archive(controller) else {
+                continue;
+            };
+            out.push(crate::closed_loops::pack_closed_loop(
+                plant_fmu,
+                controller_fmu,
+                &suites,
+                out_dir,
+            )?);
+            if let (Some(drive), Some(imu), Some(encoder)) = parts {
+                let fmus = crate::closed_loops::PlatformFmus {
+                    plant: plant_fmu,
+                    controller: controller_fmu,
+                    drive,
+                    imu,
+                    encoder,
+                };
+                out.push(crate::closed_loops::pack_platform_loop(
+                    fmus, &suites, out_dir,
                 )?);
             }
         }

@@ -9,6 +9,8 @@
 //! let lfbc = RegistryEntry::of_law(ControlLaw::Lfbc);
 //! assert_eq!(lfbc.kind, FmuKind::Controller(ControlLaw::Lfbc));
 //! assert_eq!(REGISTRY.iter().filter(|e| e.kind == FmuKind::Plant).count(), 1);
+//! let imu = RegistryEntry::of_part(twr_registry::Part::Imu);
+//! assert_eq!(imu.model_identifier, "TwrImu");
 //! ```
 
 #![warn(missing_docs)]
@@ -28,6 +30,19 @@ pub enum ControlLaw {
     Pd,
 }
 
+/// A part of the experimental robot (thesis ch. 7.1) between the plant and the
+/// controller.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Part {
+    /// `twr_hardware::Drive`: the two wheel motors with their drivers and gearbox
+    /// (torque command in, wheel torque out).
+    Drive,
+    /// `twr_hardware::Imu`: pitch and pitch rate as the IMU measures them.
+    Imu,
+    /// `twr_hardware::Encoder`: wheel angle and speed as the encoder measures them.
+    Encoder,
+}
+
 /// What an FMU is for.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum FmuKind {
@@ -35,14 +50,17 @@ pub enum FmuKind {
     Plant,
     /// A controller: the plant's outputs in, `T` out.
     Controller(ControlLaw),
+    /// A part of the experimental robot: the drive or a sensor.
+    Hardware(Part),
 }
 
 impl FmuKind {
-    /// `plant` or `controller`.
+    /// `plant`, `controller` or `hardware`.
     pub fn as_str(self) -> &'static str {
         match self {
             FmuKind::Plant => "plant",
             FmuKind::Controller(_) => "controller",
+            FmuKind::Hardware(_) => "hardware",
         }
     }
 
@@ -152,13 +170,21 @@ impl RegistryEntry {
     pub fn law_of(model_identifier: &str) -> Option<ControlLaw> {
         match Self::find(model_identifier)?.kind {
             FmuKind::Controller(law) => Some(law),
-            FmuKind::Plant => None,
+            FmuKind::Plant | FmuKind::Hardware(_) => None,
         }
+    }
+
+    /// The entry of the hardware part `part`.
+    pub fn of_part(part: Part) -> &'static RegistryEntry {
+        REGISTRY
+            .iter()
+            .find(|e| e.kind == FmuKind::Hardware(part))
+            .expect("the registry holds every part")
     }
 }
 
 use ControlLaw::{Baseline, GainScheduled, Lfbc, Pd};
-use FmuKind::{Controller, Plant};
+use FmuKind::{Controller, Hardware, Plant};
 
 /// Every FMU of the workspace: the one list (`twr list` prints it; the scripts, the
 /// cross-checks, the fuzz targets and the tests take it from here). Adding an FMU is one
@@ -171,6 +197,12 @@ pub const REGISTRY: &[RegistryEntry] = &[
     RegistryEntry::new("TwrGainScheduled", "twr_gain_scheduled", Controller(GainScheduled), "Gain-scheduled LQR over the wheel-terrain contact angle for the two-wheeled robot"),
     RegistryEntry::new("TwrLfbc", "twr_lfbc", Controller(Lfbc), "Corrected control-Lyapunov-function controller (LFBC) for the two-wheeled robot"),
     RegistryEntry::new("TwrPd", "twr_pd", Controller(Pd), "PD control of the pitch of the two-wheeled robot (model validation)"),
+    RegistryEntry::new("TwrDrive", "twr_drive", Hardware(Part::Drive), "The two wheel motors of the two-wheeled robot with their drivers and gearbox (current loop, limits, back-EMF, supply, power)"),
+    RegistryEntry::new("TwrImu", "twr_imu", Hardware(Part::Imu), "Pitch and pitch rate of the two-wheeled robot as an IMU measures them (rate, latency, noise, bias, quantization, mounting offset)"),
+    // The angle's sawtooth (it jumps back by a count) fails the cross-check's band
+    // validation (fmpy's validate_signal) even against itself: the speed only.
+    RegistryEntry::new("TwrEncoder", "twr_encoder", Hardware(Part::Encoder), "Wheel angle and speed of the two-wheeled robot as a wheel encoder measures them (counts, differencing at the sample rate)")
+        .crosscheck(&["x_dot_measured"]),
 ];
 
 /// `twr list`: the registry as a table, or as tab-separated `id package lib kind

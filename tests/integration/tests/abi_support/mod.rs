@@ -744,8 +744,7 @@ pub fn call_valid(fmu: &Fmu, raw: &Raw, function: Function) -> Fmi2Status {
     let output = fmu.real_output();
     let int_vr = fmu
         .first(BaseType::Integer, Causality::Parameter)
-        .unwrap()
-        .value_reference;
+        .map(|v| v.value_reference);
     let bool_vr = fmu
         .vars()
         .iter()
@@ -770,7 +769,12 @@ pub fn call_valid(fmu: &Fmu, raw: &Raw, function: Function) -> Fmi2Status {
         F::Terminate => raw.terminate(),
         F::Reset => raw.reset(),
         F::GetReal => raw.get_real(output).0,
-        F::GetInteger => raw.get_integer(int_vr).0,
+        F::GetInteger => match int_vr {
+            Some(vr) => raw.get_integer(vr).0,
+            None => st(raw.call(|f, c| unsafe {
+                (f.get_integer)(c, std::ptr::null(), 0, std::ptr::null_mut())
+            })),
+        },
         F::GetBoolean => match bool_vr {
             Some(vr) => raw.get_boolean(vr).0,
             None => st(raw.call(|f, c| unsafe {
@@ -785,7 +789,11 @@ pub fn call_valid(fmu: &Fmu, raw: &Raw, function: Function) -> Fmi2Status {
             }
         },
         F::SetReal => raw.set_real(input, 0.0),
-        F::SetInteger => raw.set_integer(int_vr, 1),
+        F::SetInteger => match int_vr {
+            Some(vr) => raw.set_integer(vr, 1),
+            None => st(raw
+                .call(|f, c| unsafe { (f.set_integer)(c, std::ptr::null(), 0, std::ptr::null()) })),
+        },
         F::SetBoolean => match bool_vr {
             Some(vr) => raw.set_boolean(vr, FMI2_FALSE),
             None => st(raw

@@ -454,9 +454,8 @@ pub fn convert_unit(
                 .or_else(|| fmu_unit(name))
                 .and_then(|u| u.base_unit)
                 .or_else(|| {
-                    twr_fmi_core::units::unit_named(name).map(|u| BaseUnit {
-                        exponents: [u.base.kg, u.base.m, u.base.s, 0, 0, 0, 0, u.base.rad]
-                            .map(i32::from),
+                    twr_fmi_core::units::base_unit(name).map(|b| BaseUnit {
+                        exponents: b.exponents(),
                         factor: 1.0,
                         offset: 0.0,
                     })
@@ -706,6 +705,44 @@ impl OpenedSsp {
             }
         }
         Ok(out)
+    }
+
+    /// The system as a co-simulation: every component recording all its outputs, started
+    /// with the set `parameter_set` (a name or path, see [`OpenedSsp::parameter_set`]) or
+    /// else the bound sets, wired by the system's connections alone, from its start time
+    /// to its stop time (else 10 s later) at `step` \[s\], Gauss-Seidel. The caller may
+    /// change any field (`twr cosim X.ssp` does for its options).
+    pub fn cosim_spec(
+        &self,
+        parameter_set: Option<&str>,
+        step: f64,
+    ) -> Result<crate::cosim::CosimSpec<'_>> {
+        let sets = match parameter_set {
+            Some(name) => vec![self.parameter_set(name)?],
+            None => self.bound_sets()?,
+        };
+        let names: Vec<String> = self
+            .system
+            .components
+            .iter()
+            .map(|c| c.name.clone())
+            .collect();
+        let start_time = self.system.start_time.unwrap_or(0.0);
+        Ok(crate::cosim::CosimSpec {
+            components: crate::cosim::ComponentSpec::recording_all(
+                &names,
+                &self.component_fmus(),
+                self.start_values(&sets)?,
+            ),
+            connections: self.connections(),
+            signals: Vec::new(),
+            start_time,
+            stop_time: self.system.stop_time.unwrap_or(start_time + 10.0),
+            step,
+            yes: false,
+            scheme: crate::master::Scheme::GaussSeidel,
+            wire_by_name: false,
+        })
     }
 
     /// The connections as the master takes them (`"element.connector"` pairs).

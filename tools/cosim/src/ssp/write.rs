@@ -126,6 +126,18 @@ pub fn portable(
     }
 }
 
+/// One component to write: its element name, its model description and its FMU's path
+/// in the archive.
+#[derive(Clone, Copy, Debug)]
+pub struct Element<'a> {
+    /// The element name (`plant`, `controller`, `imu`).
+    pub name: &'a str,
+    /// The FMU's model description.
+    pub md: &'a ModelDescription,
+    /// `resources/<id>.fmu`.
+    pub source: &'a str,
+}
+
 /// `SystemStructure.ssd` of the closed loop of `plant` and `controller`, with the
 /// default parameter set `default_set` (hierarchical names) bound on the components,
 /// each its part ([`component_part`], at [`component_set_source`], possibly empty).
@@ -133,7 +145,7 @@ pub fn system_structure(
     plant: (&ModelDescription, &str),
     controller: (&ModelDescription, &str),
     default_set: Option<&ParameterSet>,
-    (stop_time, step): (f64, f64),
+    experiment: (f64, f64),
 ) -> String {
     let connections = closed_loop_connections(plant.0, controller.0);
     let name = format!(
@@ -141,6 +153,46 @@ pub fn system_structure(
         plant.0.model_name.replace(' ', "_"),
         controller.0.model_name.replace(' ', "_")
     );
+    let elements = [
+        Element {
+            name: "plant",
+            md: plant.0,
+            source: plant.1,
+        },
+        Element {
+            name: "controller",
+            md: controller.0,
+            source: controller.1,
+        },
+    ];
+    system_structure_of(
+        (
+            &name,
+            "The plant and the controller, each controller input fed by the plant output of the same name, the plant's torque T by the controller",
+        ),
+        &elements,
+        &connections,
+        default_set,
+        experiment,
+    )
+}
+
+/// `SystemStructure.ssd` named `name` (the system `closed_loop`, described by
+/// `description`) of `elements` wired by `connections`, with the default parameter set
+/// `default_set` (hierarchical names) bound on the components, each its part
+/// ([`component_part`], at [`component_set_source`], possibly empty).
+pub fn system_structure_of(
+    (name, description): (&str, &str),
+    elements: &[Element],
+    connections: &[SspConnection],
+    default_set: Option<&ParameterSet>,
+    (stop_time, step): (f64, f64),
+) -> String {
+    let wired = |element: &str, variable: &str| {
+        connections.iter().any(|(f, t)| {
+            (f.0 == element && f.1 == variable) || (t.0 == element && t.1 == variable)
+        })
+    };
     document(|w| {
         open(
             w,
@@ -149,34 +201,25 @@ pub fn system_structure(
                 ("xmlns:ssc", NS_SSC),
                 ("xmlns:ssd", NS_SSD),
                 ("version", "1.0"),
-                ("name", &name),
+                ("name", name),
                 ("generationTool", concat!("twr ", env!("CARGO_PKG_VERSION"))),
             ],
         )?;
         open(
             w,
             "ssd:System",
-            &[
-                ("name", "closed_loop"),
-                (
-                    "description",
-                    "The plant and the controller, each controller input fed by the plant output of the same name, the plant's torque T by the controller",
-                ),
-            ],
+            &[("name", "closed_loop"), ("description", description)],
         )?;
         open(w, "ssd:Elements", &[])?;
-        for (element, (md, source)) in [("plant", plant), ("controller", controller)] {
+        for e in elements {
+            let (element, md, source) = (e.name, e.md, e.source);
             open(
                 w,
                 "ssd:Component",
                 &[("name", element), ("type", FMU_TYPE), ("source", source)],
             )?;
             open(w, "ssd:Connectors", &[])?;
-            for v in md.variables.iter().filter(|v| {
-                connections.iter().any(|(f, t)| {
-                    (f.0 == element && f.1 == v.name) || (t.0 == element && t.1 == v.name)
-                })
-            }) {
+            for v in md.variables.iter().filter(|v| wired(element, &v.name)) {
                 let kind = if v.causality == Causality::Input {
                     "input"
                 } else {
@@ -215,7 +258,7 @@ pub fn system_structure(
         }
         close(w, "ssd:Elements")?;
         open(w, "ssd:Connections", &[])?;
-        for ((fe, fc), (te, tc)) in &connections {
+        for ((fe, fc), (te, tc)) in connections {
             empty(
                 w,
                 "ssd:Connection",
@@ -229,17 +272,13 @@ pub fn system_structure(
         }
         close(w, "ssd:Connections")?;
         close(w, "ssd:System")?;
-        let units: Vec<String> = [("plant", plant.0), ("controller", controller.0)]
-            .into_iter()
-            .flat_map(|(element, md)| {
-                md.variables
+        let units: Vec<String> = elements
+            .iter()
+            .flat_map(|e| {
+                e.md.variables
                     .iter()
-                    .filter(|v| {
-                        connections.iter().any(|(f, t)| {
-                            (f.0 == element && f.1 == v.name) || (t.0 == element && t.1 == v.name)
-                        })
-                    })
-                    .filter_map(|v| unit_of(md, &v.name))
+                    .filter(|v| wired(e.name, &v.name))
+                    .filter_map(|v| unit_of(e.md, &v.name))
                     .collect::<Vec<_>>()
             })
             .collect();
@@ -285,14 +324,20 @@ fn units_element(w: &mut Out, element: &str, names: &[String]) -> io::Result<()>
     let known: Vec<_> = names
         .iter()
         .filter_map(|n| twr_fmi_core::units::unit_named(n))
+        .filter(|u| u.base.is_some())
         .collect();
     if known.is_empty() {
         return Ok(());
     }
     open(w, element, &[])?;
     for unit in known {
-        let b = unit.base;
-        let exponents: Vec<(&str, String)> = [("kg", b.kg), ("m", b.m), ("s", b.s), ("rad", b.rad)]
+        // SSP's Unit requires a BaseUnit: a unit without whole exponents is left out
+        // (its values are then taken as they are written).
+        let Some(b) = unit.base else {
+            continue;
+        };
+        let exponents: Vec<(&str, String)> = b
+            .named_exponents()
             .into_iter()
             .filter(|(_, e)| *e != 0)
             .map(|(n, e)| (n, e.to_string()))
