@@ -424,6 +424,29 @@ pub enum Command {
         #[arg(short = 'o', long)]
         out: Option<PathBuf>,
     },
+    /// Identify the chapter-7 platform and check every chapter-7 observation on it.
+    ///
+    /// Stage one: Table 7-1 by weighted least squares under every reading (the preset
+    /// segway-p133 is the fit from the vertical, at both motor shafts). Stage two: the
+    /// baseline's flat-ground observations as constraints over the current limit, its
+    /// speed-integral weight and the timing. Then every observation of
+    /// tools/scenarios/ch7-platform.toml on the ideal loop and on the platform over IMU
+    /// noise seeds, with success rates and their 95 % intervals.
+    #[command(after_help = "Example:\n  twr fit --seeds 100 -o target/fit.md")]
+    Fit {
+        /// IMU noise seeds per observation on the platform.
+        #[arg(long, default_value_t = 100)]
+        seeds: usize,
+        /// Worker threads [default: the number of cores].
+        #[arg(long)]
+        threads: Option<usize>,
+        /// Use the packed FMUs of this directory instead of building and packing them.
+        #[arg(long)]
+        fmu_dir: Option<PathBuf>,
+        /// Also write the report to this markdown file.
+        #[arg(short = 'o', long)]
+        out: Option<PathBuf>,
+    },
     /// Regenerate the thesis' figures and REPORT.md with its claims table.
     ///
     /// Region maps of Figs 3-5, 5-4..5-7, 5-10, 5-14 and the transients of chapters 4-6;
@@ -450,6 +473,9 @@ pub enum Command {
         /// Speed tolerance |x_dot - v_ref| [m/s] of the full criterion.
         #[arg(long, default_value_t = 0.05)]
         tol_speed: f64,
+        /// IMU noise seeds per chapter-7 observation on the fitted platform.
+        #[arg(long, default_value_t = 100)]
+        seeds: usize,
         /// Worker threads [default: the number of cores].
         #[arg(long)]
         threads: Option<usize>,

@@ -391,10 +391,7 @@ fn run(cli: Cli) -> Result<()> {
             out,
         } => {
             let target = target_dir();
-            let fmu_dir = match fmu_dir {
-                Some(dir) => dir,
-                None => build_and_pack(&target, "release")?,
-            };
+            let fmu_dir = fmu_dir_or_packed(fmu_dir, &target)?;
             let python = if no_fmpy {
                 None
             } else {
@@ -424,6 +421,33 @@ fn run(cli: Cli) -> Result<()> {
             }
             Ok(())
         }
+        Command::Fit {
+            seeds,
+            threads,
+            fmu_dir,
+            out,
+        } => {
+            let target = target_dir();
+            let fmu_dir = fmu_dir_or_packed(fmu_dir, &target)?;
+            anyhow::ensure!(seeds >= 1, "--seeds {seeds}: at least one");
+            let threads = threads
+                .map(|t| twr_common::limits::threads(t, "--threads"))
+                .transpose()?;
+            let mut fmus = twr_studies::report::FmuCache::new(&fmu_dir);
+            let md = twr_studies::chapter7::fit_report(
+                &mut fmus,
+                &twr_studies::chapter7::FitOptions {
+                    seeds,
+                    threads,
+                    ..Default::default()
+                },
+            )?;
+            println!("{md}");
+            if let Some(out) = out {
+                twr_common::output::write_text(&out, &md)?;
+            }
+            Ok(())
+        }
         Command::Reproduce {
             out,
             grid,
@@ -431,14 +455,12 @@ fn run(cli: Cli) -> Result<()> {
             hold,
             criterion,
             tol_speed,
+            seeds,
             threads,
             fmu_dir,
         } => {
             let target = target_dir();
-            let fmu_dir = match fmu_dir {
-                Some(dir) => dir,
-                None => build_and_pack(&target, "release")?,
-            };
+            let fmu_dir = fmu_dir_or_packed(fmu_dir, &target)?;
             let out = out.unwrap_or_else(|| target.join("reproduce"));
             anyhow::ensure!(grid >= 2, "--grid {grid}: at least 2 points per axis");
             let threads = threads
@@ -456,6 +478,7 @@ fn run(cli: Cli) -> Result<()> {
                 },
                 headline: criterion.map(|c| c.parse()).transpose()?,
                 threads,
+                seeds,
             })?;
             println!("wrote {}", out.join("REPORT.md").display());
             Ok(())
@@ -567,10 +590,9 @@ fn cosim_command(
     use twr_cosim::cosim::{ComponentSpec, CosimSpec, cosimulate_to};
     use twr_cosim::ssp::OpenedSsp;
     use twr_import::OpenedFmu;
-    // The components (name, FMU), their start values, connections, stop time.
     let pair: Vec<OpenedFmu>;
     let ssp: OpenedSsp;
-    let (names, fmus, mut start, connections, start_time, default_stop, by_name) = match system {
+    let mut spec = match system {
         CosimSystem::Pair {
             plant,
             controller,
@@ -585,40 +607,29 @@ fn cosim_command(
                         .ok_or_else(|| anyhow!("--connect {c}: expected FROM=TO"))
                 })
                 .collect::<Result<Vec<_>>>()?;
-            (
-                vec!["plant".into(), "controller".into()],
-                pair.iter().collect::<Vec<&OpenedFmu>>(),
-                vec![Vec::<(String, String)>::new(), Vec::new()],
+            let names = ["plant".to_owned(), "controller".to_owned()];
+            let fmus: Vec<&OpenedFmu> = pair.iter().collect();
+            CosimSpec {
+                components: ComponentSpec::recording_all(&names, &fmus, vec![Vec::new(); 2]),
                 connections,
-                0.0,
-                None,
-                true,
-            )
+                signals: Vec::new(),
+                start_time: 0.0,
+                stop_time: 10.0,
+                step,
+                yes,
+                scheme,
+                wire_by_name: true,
+            }
         }
         CosimSystem::Ssp {
             path,
             parameter_set,
         } => {
             ssp = OpenedSsp::open(path)?;
-            let sets = match parameter_set {
-                Some(name) => vec![ssp.parameter_set(name)?],
-                None => ssp.bound_sets()?,
-            };
-            (
-                ssp.system
-                    .components
-                    .iter()
-                    .map(|c| c.name.clone())
-                    .collect(),
-                ssp.component_fmus(),
-                ssp.start_values(&sets)?,
-                ssp.connections(),
-                ssp.system.start_time.unwrap_or(0.0),
-                ssp.system.stop_time,
-                false,
-            )
+            ssp.cosim_spec(parameter_set.as_deref(), step)?
         }
     };
+    let names: Vec<String> = spec.components.iter().map(|c| c.name.clone()).collect();
     for s in set {
         let (path, value) = s
             .split_once('=')
@@ -632,26 +643,26 @@ fn cosim_command(
                 names.join(" or ")
             )
         })?;
-        start[i].push(twr_cosim::simulate::start_value_arg(&format!(
-            "{name}={value}"
-        ))?);
+        spec.components[i]
+            .start_values
+            .push(twr_cosim::simulate::start_value_arg(&format!(
+                "{name}={value}"
+            ))?);
     }
     // A speed reference signal: given, or 0 for a pair (an SSP's set holds its own).
-    let connected = connections.iter().any(|(_, to)| to == "controller.v_ref");
+    let by_name = spec.wire_by_name;
+    let connected = spec
+        .connections
+        .iter()
+        .any(|(_, to)| to == "controller.v_ref");
     let v_ref = v_ref.or((by_name && !connected).then_some(0.0));
-    let signals = twr_cosim::cosim::speed_reference(&names, &fmus, v_ref);
-    let spec = CosimSpec {
-        components: ComponentSpec::recording_all(&names, &fmus, start),
-        connections,
-        signals,
-        start_time,
-        // The system's stop time, else 10 s of simulated time from its start.
-        stop_time: stop.or(default_stop).unwrap_or(start_time + 10.0),
-        step,
-        yes,
-        scheme,
-        wire_by_name: by_name,
-    };
+    let fmus: Vec<&OpenedFmu> = spec.components.iter().map(|c| c.fmu).collect();
+    spec.signals = twr_cosim::cosim::speed_reference(&names, &fmus, v_ref);
+    // --stop wins over the system's stop time (or its 10 s default).
+    if let Some(stop) = stop {
+        spec.stop_time = stop;
+    }
+    (spec.step, spec.yes, spec.scheme) = (step, yes, scheme);
     let mut csv = CsvStream::create(out)?;
     let ended = cosimulate_to(&spec, &mut csv)?;
     let rows = csv.finish()?;
@@ -670,6 +681,14 @@ fn default_out(fmu: &Path) -> PathBuf {
         .file_stem()
         .map_or_else(|| "result".into(), |s| s.to_string_lossy().into_owned());
     PathBuf::from(format!("{stem}_out.csv"))
+}
+
+/// `--fmu-dir` if given, else the FMUs built and packed in release into `target`.
+fn fmu_dir_or_packed(fmu_dir: Option<PathBuf>, target: &Path) -> Result<PathBuf> {
+    match fmu_dir {
+        Some(dir) => Ok(dir),
+        None => build_and_pack(target, "release"),
+    }
 }
 
 #[cfg(test)]

@@ -259,3 +259,22 @@ fn crossing_lists_both_laws_certified_starts() {
     let bad = twr().args(["crossing", "--v-ref", "9"]).output().unwrap();
     assert!(!bad.status.success());
 }
+
+/// `twr fit` refuses a count of seeds that leaves no rate, and names a missing FMU
+/// directory before it runs anything.
+#[test]
+fn fit_refuses_no_seeds_and_a_missing_fmu_dir() {
+    let none = twr()
+        .args(["fit", "--seeds", "0", "--fmu-dir", "."])
+        .output()
+        .unwrap();
+    assert!(!none.status.success());
+    assert!(String::from_utf8_lossy(&none.stderr).contains("--seeds 0: at least one"));
+    let missing = twr()
+        .args(["fit", "--seeds", "1", "--fmu-dir", "no/such/dir"])
+        .output()
+        .unwrap();
+    assert!(!missing.status.success());
+    let err = String::from_utf8_lossy(&missing.stderr);
+    assert!(err.contains("no/such/dir"), "{err}");
+}

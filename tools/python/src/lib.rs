@@ -344,6 +344,7 @@ struct Prepared {
     run: Run,
     plant: OpenedFmu,
     controller: OpenedFmu,
+    hardware: Option<twr_studies::platform::HardwareFmus>,
     grid: Grid,
     criterion: Criterion,
     setup: StudySetup,
@@ -356,6 +357,7 @@ impl Prepared {
             run: self.run.clone(),
             plant: &self.plant,
             controller: &self.controller,
+            hardware: self.hardware.as_ref(),
             grid: self.grid.clone(),
             criterion: self.criterion,
         }
@@ -405,12 +407,14 @@ fn prepared(args: &StudyArgs) -> Result<Arc<Prepared>> {
             .ok_or_else(|| anyhow!("no FMU folder given and none bundled"))?,
     };
     let (plant, controller) = region::open_fmus(&run, &fmu_dir)?;
+    let hardware = region::open_hardware(&run, &fmu_dir)?;
     let grid = Grid::parse(&args.dims)?;
     let criterion = args.criterion.options()?.criterion();
     let study = Study {
         run: run.clone(),
         plant: &plant,
         controller: &controller,
+        hardware: hardware.as_ref(),
         grid: grid.clone(),
         criterion,
     };
@@ -419,6 +423,7 @@ fn prepared(args: &StudyArgs) -> Result<Arc<Prepared>> {
         run,
         plant,
         controller,
+        hardware,
         grid,
         criterion,
         setup,
@@ -612,6 +617,12 @@ impl StudySpec {
                         out.set_item("factors", factors)?;
                         out.set_item("nominal", nominal)?;
                     }
+                    Dimension::Seeds(s) => {
+                        out.set_item("unit", "")?;
+                        out.set_item("label", format!("noise seed sample ({s})"))?;
+                        out.set_item("values", (0..s.n as u64).collect::<Vec<_>>())?;
+                        out.set_item("seeds", (0..s.n).map(|i| s.seed_of(i)).collect::<Vec<_>>())?;
+                    }
                 }
                 Ok(out)
             })
@@ -648,6 +659,27 @@ impl StudySpec {
     }
 }
 
+/// The Wilson score interval of `successes[i]` in `n[i]` trials at the normal quantile
+/// `z` (`twr_studies::region::wilson`): (lows, highs).
+#[pyfunction]
+fn wilson_interval(successes: Vec<usize>, n: Vec<usize>, z: f64) -> PyResult<(Vec<f64>, Vec<f64>)> {
+    if successes.len() != n.len() || successes.iter().zip(&n).any(|(k, n)| k > n) {
+        return Err(TwrError::new_err(
+            "wilson_interval: one count of trials per count of successes, each at least as large",
+        ));
+    }
+    if !(z.is_finite() && z > 0.0) {
+        return Err(TwrError::new_err(format!(
+            "wilson_interval: z = {z} must be > 0"
+        )));
+    }
+    Ok(successes
+        .iter()
+        .zip(&n)
+        .map(|(&k, &n)| twr_studies::region::wilson(k, n, z))
+        .unzip())
+}
+
 /// The grid-size limits: points above which `yes` is needed, and at most per call.
 #[pyfunction]
 fn point_limits() -> (u64, u64) {
@@ -662,6 +694,7 @@ fn _twr(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(region_map, m)?)?;
     m.add_function(wrap_pyfunction!(verdicts, m)?)?;
     m.add_function(wrap_pyfunction!(point_limits, m)?)?;
+    m.add_function(wrap_pyfunction!(wilson_interval, m)?)?;
     m.add_function(wrap_pyfunction!(set_bundle_dir, m)?)?;
     m.add_class::<StudySpec>()?;
     Ok(())

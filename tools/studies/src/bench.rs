@@ -25,6 +25,7 @@ use twr_model::stepper::{StepEnd, Stepper};
 use twr_model::terrain::{Kind, TerrainSpec};
 use twr_model::{NanMax, Preset, Robot, State, TerrainKind};
 
+use crate::platform::HardwareFmus;
 use crate::region::{Criterion, SweepSpec, Verdict, select_run, sweep};
 use crate::scenario::ScenarioFile;
 use twr_common::limits;
@@ -277,11 +278,7 @@ pub fn through_fmus(
                 fmu: plant,
                 start_values: plant_start_values(case),
                 // What the in-process run yields: the state; the torque below.
-                record: Some(
-                    ["x", "x_dot", "theta", "theta_dot", "phi"]
-                        .map(String::from)
-                        .to_vec(),
-                ),
+                record: Some(recorded_state()),
             },
             ComponentSpec {
                 name: "controller".into(),
@@ -299,7 +296,18 @@ pub fn through_fmus(
         scheme: Default::default(),
         wire_by_name: true,
     };
-    let trajectory = cosimulate(&spec)?;
+    final_state(&cosimulate(&spec)?)
+}
+
+/// What the plant records in b and e: its state (the torque is the controller's).
+fn recorded_state() -> Vec<String> {
+    ["x", "x_dot", "theta", "theta_dot", "phi"]
+        .map(String::from)
+        .to_vec()
+}
+
+/// The plant's state at the end of `trajectory`: x, ẋ, θ, θ̇, φ.
+fn final_state(trajectory: &twr_cosim::trajectory::Trajectory) -> Result<[f64; 5]> {
     let last = |name: &str| -> Result<f64> {
         trajectory
             .column(name)
@@ -313,6 +321,130 @@ pub fn through_fmus(
         last("plant.theta_dot")?,
         last("plant.phi")?,
     ])
+}
+
+/// e: the loop with the robot's hardware ([`crate::platform`]) through the `twr` master,
+/// the hardware at its FMUs' start values or, with `ideal`, every effect off (then it is
+/// b bit for bit); records what b records and returns the final plant state and the
+/// steps done (fewer when the robot falls).
+pub fn through_platform(
+    case: &Case,
+    plant: &OpenedFmu,
+    controller: &OpenedFmu,
+    hardware: &HardwareFmus,
+    duration: f64,
+    ideal: bool,
+) -> Result<([f64; 5], usize)> {
+    let fmus = crate::platform::element_fmus(plant, controller, |e| {
+        hardware.of(e).context("an element of the hardware")
+    })?;
+    let mut start: Vec<Vec<(String, String)>> = crate::platform::ELEMENTS
+        .iter()
+        .map(|&e| match e {
+            "plant" => plant_start_values(case),
+            "controller" => vec![("preset".into(), case.preset.name().into())],
+            _ => Vec::new(),
+        })
+        .collect();
+    for (name, value) in crate::platform::IDEAL.iter().filter(|_| ideal) {
+        let (element, variable) = name.split_once('.').expect("element.variable");
+        let i = crate::platform::ELEMENTS
+            .iter()
+            .position(|e| *e == element)
+            .expect("an element of the loop");
+        start[i].push((variable.to_owned(), (*value).to_owned()));
+    }
+    let record = |element: &str| -> Option<Vec<String>> {
+        match element {
+            "plant" => Some(recorded_state()),
+            "controller" => Some(vec!["T".into()]),
+            _ => Some(Vec::new()),
+        }
+    };
+    let spec = CosimSpec {
+        components: fmus
+            .into_iter()
+            .zip(start)
+            .map(|((name, fmu), start_values)| ComponentSpec {
+                name: name.to_owned(),
+                fmu,
+                start_values,
+                record: record(name),
+            })
+            .collect(),
+        connections: crate::platform::connections(&controller.model_description),
+        signals: vec![("controller.v_ref".into(), Signal::Constant(case.v_ref))],
+        start_time: 0.0,
+        stop_time: duration,
+        step: STEP,
+        yes: false,
+        scheme: Default::default(),
+        wire_by_name: false,
+    };
+    let trajectory = cosimulate(&spec)?;
+    Ok((final_state(&trajectory)?, trajectory.steps()))
+}
+
+/// The rows of e against b, measured in one loop (b, e with the hardware, e ideal in
+/// every repetition), or a line saying why they are missing.
+fn platform_rows(
+    o: &BenchOptions,
+    plant: &OpenedFmu,
+    fmu: &dyn Fn(&str) -> Result<OpenedFmu>,
+    steps: u64,
+) -> Result<String> {
+    use twr_registry::Part;
+    let part = |p: Part| fmu(RegistryEntry::of_part(p).model_identifier);
+    let hardware = match (part(Part::Drive), part(Part::Imu), part(Part::Encoder)) {
+        (Ok(drive), Ok(imu), Ok(encoder)) => HardwareFmus {
+            drive,
+            imu,
+            encoder,
+        },
+        (Err(e), ..) | (_, Err(e), _) | (.., Err(e)) => {
+            return Ok(format!("\nThe loop with the hardware: skipped ({e:#}).\n"));
+        }
+    };
+    let mut md = String::from(
+        "\nThe loop with the robot's hardware (e: plant, drive, controller, encoder, IMU through the twr master, recording what b records) beside b, in one loop per repetition: steps per second × 10⁶ (of the steps done: with the hardware the robot may fall before the end).\n\n\
+         | case | b two FMUs [M/s] | e five FMUs, hardware [M/s] | e five FMUs, every effect off [M/s] | e/b hardware | e/b effects off | e effects off, b end states |\n\
+         |---|---|---|---|---|---|---|\n",
+    );
+    for case in &CASES {
+        let controller = fmu(case.controller())?;
+        let (mut b, mut on, mut off) = (Vec::new(), Vec::new(), Vec::new());
+        let (mut end_b, mut end_off) = ([0.0f64; 5], [0.0f64; 5]);
+        for _ in 0..o.repeats {
+            let (tb, yb) = timed(|| through_fmus(case, plant, &controller, o.duration))?;
+            let (ton, (_, steps_on)) =
+                timed(|| through_platform(case, plant, &controller, &hardware, o.duration, false))?;
+            let (toff, (yoff, steps_off)) =
+                timed(|| through_platform(case, plant, &controller, &hardware, o.duration, true))?;
+            b.push(steps as f64 / tb);
+            on.push(steps_on as f64 / ton);
+            off.push(steps_off as f64 / toff);
+            (end_b, end_off) = (yb, yoff);
+        }
+        let (b, on, off) = (Stat::of(&b), Stat::of(&on), Stat::of(&off));
+        let same = end_b
+            .iter()
+            .zip(&end_off)
+            .all(|(p, q)| p.to_bits() == q.to_bits());
+        let row = format!(
+            "| {} | {} | {} | {} | {:.2} | {:.2} | {} |",
+            case.name,
+            b.show(1e6),
+            on.show(1e6),
+            off.show(1e6),
+            on.median / b.median,
+            off.median / b.median,
+            if same { "identical" } else { "differ" }
+        );
+        twr_common::progress!("{row}");
+        md.push_str(&row);
+        md.push('\n');
+    }
+    Ok(md)
 }
 
 fn timed<T>(f: impl FnOnce() -> Result<T>) -> Result<(f64, T)> {
@@ -573,6 +705,8 @@ pub fn run(o: &BenchOptions) -> Result<String> {
     }
     md.push_str(".\n");
 
+    md.push_str(&platform_rows(o, &plant, &fmu, steps)?);
+
     if let Some(laws) = &o.plant_laws {
         md.push_str(&verify_speed(
             &o.fmu_dir.join("TwrPlant.fmu"),
@@ -617,6 +751,7 @@ pub fn run(o: &BenchOptions) -> Result<String> {
                         run: run.clone(),
                         plant: &plant,
                         controller: &controller,
+                        hardware: None,
                         x: format!("theta0_deg:-90:90:{}", o.grid).parse()?,
                         y: format!("theta_dot0:-5:5:{}", o.grid).parse()?,
                         criterion: Criterion {
@@ -695,7 +830,7 @@ pub fn run(o: &BenchOptions) -> Result<String> {
         md.push_str(&study_rows(&plant, o.study, o.study_prove, &fmu)?);
     }
 
-    md.push_str("\nTargets (benchmarks, not tests): b at least 50 × c; a/b ≤ 1.5; the sweep under 2 s on 2 cores; the plant within 1e-6 of the tight run.\n");
+    md.push_str("\nTargets (benchmarks, not tests): b at least 50 × c; a/b ≤ 1.5; e/b ≥ 0.5; the sweep under 2 s on 2 cores; the plant within 1e-6 of the tight run.\n");
     Ok(md)
 }
 
@@ -736,6 +871,7 @@ fn study_rows(
             run: run.clone(),
             plant,
             controller: &controller,
+            hardware: None,
             grid: grid.clone(),
             criterion: Criterion {
                 certified_stop,

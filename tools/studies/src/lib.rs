@@ -18,8 +18,11 @@
 #![warn(missing_docs)]
 
 pub mod bench;
+pub mod chapter7;
 pub mod crossing;
+pub mod fit;
 pub mod metrics;
+pub mod platform;
 pub mod plot;
 pub mod prove;
 pub mod region;

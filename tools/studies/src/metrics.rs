@@ -129,7 +129,8 @@ pub fn theta_e(params: &Params, alpha: f64) -> f64 {
     }
 }
 
-/// Computes the metrics of a co-simulation trajectory with columns `plant.*` and
+/// Computes the metrics of a co-simulation trajectory with columns `plant.*` and the
+/// torque on the wheels, `drive.T` in a loop with the robot's hardware, else
 /// `controller.T` (trapezoidal integrals over the recorded rows).
 pub fn metrics(
     tr: &Trajectory,
@@ -144,7 +145,8 @@ pub fn metrics(
         col("plant.theta"),
         col("plant.alpha"),
     );
-    let (power, torque) = (col("plant.P_motor"), col("controller.T"));
+    let torque = tr.column("drive.T").unwrap_or_else(|| col("controller.T"));
+    let power = col("plant.P_motor");
     let (fallen, lifted, slipping) = (
         col("plant.fallen"),
         col("plant.lifted"),

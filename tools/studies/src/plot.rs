@@ -116,7 +116,20 @@ pub fn plot_runs(
     panels: &[Panel],
     runs: &[RunSeries],
 ) -> Result<(PathBuf, PathBuf)> {
-    let figure = Figure::prepare(title, panels, runs)?;
+    plot_runs_against(stem, title, "time t [s]", panels, runs)
+}
+
+/// [`plot_runs`] with another abscissa: each run's `time` holds its values (a position
+/// on the bump, say), `x_label` names them.
+pub fn plot_runs_against(
+    stem: &Path,
+    title: &str,
+    x_label: &str,
+    panels: &[Panel],
+    runs: &[RunSeries],
+) -> Result<(PathBuf, PathBuf)> {
+    let mut figure = Figure::prepare(title, panels, runs)?;
+    figure.x_label = x_label;
     register_embedded_font()?;
     let layout = Layout::new(&figure)?;
 
@@ -168,6 +181,7 @@ pub(crate) fn register_embedded_font() -> Result<()> {
 /// Everything to draw, checked and reduced once for both backends.
 struct Figure<'a> {
     title: &'a str,
+    x_label: &'a str,
     run_labels: Vec<&'a str>,
     time: Range<f64>,
     panels: Vec<PanelData<'a>>,
@@ -254,6 +268,7 @@ impl<'a> Figure<'a> {
         }
         Ok(Self {
             title,
+            x_label: "time t [s]",
             run_labels: runs.iter().map(|r| r.label).collect(),
             time: padded_range_tight(t_lo, t_hi),
             panels: panel_data,
@@ -485,7 +500,7 @@ fn draw<DB: DrawingBackend>(
             .y_labels(Y_TICKS)
             .y_label_formatter(&y_fmt);
         if is_last {
-            mesh.x_desc("time t [s]").x_label_formatter(&t_fmt);
+            mesh.x_desc(figure.x_label).x_label_formatter(&t_fmt);
         } else {
             mesh.x_label_formatter(&blank);
         }

@@ -46,6 +46,11 @@ impl FmuCache {
         }
     }
 
+    /// The directory the FMUs come from.
+    pub fn dir(&self) -> &Path {
+        &self.dir
+    }
+
     /// Opens `<dir>/<id>.fmu` unless it is open.
     pub fn load(&mut self, id: &str) -> Result<()> {
         if !self.opened.contains_key(id) {
@@ -79,6 +84,19 @@ impl FmuCache {
                 fmu.model_description.guid
             );
             self.opened.insert(id.to_owned(), fmu);
+        }
+        Ok(())
+    }
+
+    /// Loads every FMU `run` needs: the plant, its controller and, if it has the
+    /// hardware, the drive, IMU and encoder.
+    pub fn load_run(&mut self, run: &Run) -> Result<()> {
+        self.load(RegistryEntry::plant().model_identifier)?;
+        self.load(&run.controller)?;
+        if run.hardware.is_some() {
+            for part in ["drive", "imu", "encoder"] {
+                self.load(part_id(part))?;
+            }
         }
         Ok(())
     }
@@ -216,51 +234,105 @@ pub fn run_scenario(
     Ok(results)
 }
 
-/// One run through the FMUs: its trajectory (also written to `csv`) and metrics.
+/// The modelIdentifier of the hardware element `element` (`drive`, `imu`, `encoder`).
+fn part_id(element: &str) -> &'static str {
+    use twr_registry::Part;
+    let part = match element {
+        "drive" => Part::Drive,
+        "imu" => Part::Imu,
+        _ => Part::Encoder,
+    };
+    RegistryEntry::of_part(part).model_identifier
+}
+
+/// One run through the FMUs (with the robot's hardware if the run has it): its
+/// trajectory (also written to `csv`) and metrics.
 fn simulate_run(
     run: &Run,
     fmus: &mut FmuCache,
     csv: &Path,
     yes: bool,
 ) -> Result<(Trajectory, Metrics)> {
-    fmus.load(RegistryEntry::plant().model_identifier)?;
-    fmus.load(&run.controller)?;
+    fmus.load_run(run)?;
+    let (trajectory, m) = simulate(run, fmus, yes)?;
+    trajectory.write_csv_file(csv)?;
+    Ok((trajectory, m))
+}
+
+/// One run through the FMUs of `fmus` (loaded for it: [`FmuCache::load_run`]), with
+/// the robot's hardware if the run has it: its trajectory and metrics, nothing written.
+pub fn simulate(run: &Run, fmus: &FmuCache, yes: bool) -> Result<(Trajectory, Metrics)> {
     let (plant, controller) = (
         fmus.opened(RegistryEntry::plant().model_identifier)?,
         fmus.opened(&run.controller)?,
     );
     run.check(&plant.model_description, &controller.model_description)?;
+    let signals = if controller.model_description.find("v_ref").is_some() {
+        vec![("controller.v_ref".into(), run.v_ref.clone())]
+    } else {
+        Vec::new()
+    };
+    let (components, connections, by_name) = match &run.hardware {
+        None => (
+            vec![
+                ComponentSpec {
+                    name: "plant".into(),
+                    fmu: plant,
+                    start_values: run.plant.clone(),
+                    record: None,
+                },
+                ComponentSpec {
+                    name: "controller".into(),
+                    fmu: controller,
+                    start_values: run.controller_parameters.clone(),
+                    record: None,
+                },
+            ],
+            Vec::new(),
+            true,
+        ),
+        Some(hardware) => {
+            let elements: Vec<ComponentSpec> =
+                crate::platform::element_fmus(plant, controller, |part| {
+                    fmus.opened(part_id(part))
+                })?
+                .into_iter()
+                .map(|(element, fmu)| ComponentSpec {
+                    name: element.to_owned(),
+                    fmu,
+                    start_values: match element {
+                        "plant" => run.plant.clone(),
+                        "controller" => run.controller_parameters.clone(),
+                        part => hardware.start_values(part),
+                    },
+                    record: None,
+                })
+                .collect();
+            let mds: Vec<(&str, &twr_import::model_description::ModelDescription)> = elements
+                .iter()
+                .map(|c| (c.name.as_str(), &c.fmu.model_description))
+                .collect();
+            run.check_hardware(&mds)?;
+            (
+                elements,
+                crate::platform::connections(&controller.model_description),
+                false,
+            )
+        }
+    };
     let spec = CosimSpec {
-        components: vec![
-            ComponentSpec {
-                name: "plant".into(),
-                fmu: plant,
-                start_values: run.plant.clone(),
-                record: None,
-            },
-            ComponentSpec {
-                name: "controller".into(),
-                fmu: controller,
-                start_values: run.controller_parameters.clone(),
-                record: None,
-            },
-        ],
-        connections: Vec::new(),
-        signals: if controller.model_description.find("v_ref").is_some() {
-            vec![("controller.v_ref".into(), run.v_ref.clone())]
-        } else {
-            Vec::new()
-        },
+        components,
+        connections,
+        signals,
         start_time: 0.0,
         stop_time: run.stop_time,
         step: run.step,
         yes,
         scheme: Default::default(),
-        wire_by_name: true,
+        wire_by_name: by_name,
     };
     let trajectory = cosimulate(&spec).with_context(|| format!("run {}", run.name))?;
     let m = metrics(&trajectory, &run.params, run.distance, run.settle_tolerance);
-    trajectory.write_csv_file(csv)?;
     Ok((trajectory, m))
 }
 

@@ -82,6 +82,15 @@ run_keys! {
     plant: BTreeMap<String, toml::Value>,
     /// Controller start values; a key ending in `_deg` is given in degrees.
     controller_parameters: BTreeMap<String, toml::Value>,
+    /// Run the loop with the robot's hardware (drive, encoder, IMU); implied by a
+    /// `drive`, `imu` or `encoder` table.
+    hardware: Option<bool>,
+    /// TwrDrive start values.
+    drive: BTreeMap<String, toml::Value>,
+    /// TwrImu start values.
+    imu: BTreeMap<String, toml::Value>,
+    /// TwrEncoder start values.
+    encoder: BTreeMap<String, toml::Value>,
 }
 
 const DEFAULT_STOP_TIME: f64 = 10.0;
@@ -169,6 +178,41 @@ pub struct Run {
     pub origin: Origin,
     /// `Some(reason)` if the run cannot succeed for this robot (decided before simulating).
     pub infeasible: Option<String>,
+    /// The robot's hardware between plant and controller, if the run has it.
+    pub hardware: Option<Hardware>,
+}
+
+/// The start values of the hardware of a run ([`crate::platform`]): each element's
+/// settings, the FMUs' own start values for the rest.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Hardware {
+    /// TwrDrive's.
+    pub drive: Vec<Setting>,
+    /// TwrImu's.
+    pub imu: Vec<Setting>,
+    /// TwrEncoder's.
+    pub encoder: Vec<Setting>,
+}
+
+impl Hardware {
+    /// The settings of the element `element` (`drive`, `imu`, `encoder`; none for the
+    /// others).
+    pub fn settings(&self, element: &str) -> &[Setting] {
+        match element {
+            "drive" => &self.drive,
+            "imu" => &self.imu,
+            "encoder" => &self.encoder,
+            _ => &[],
+        }
+    }
+
+    /// The start values (NAME, text) of `element`.
+    pub fn start_values(&self, element: &str) -> Vec<(String, String)> {
+        self.settings(element)
+            .iter()
+            .map(|s| (s.name.clone(), s.text.clone()))
+            .collect()
+    }
 }
 
 impl Run {
@@ -212,6 +256,22 @@ impl Run {
             for s in settings {
                 check_setting(s, md).with_context(|| {
                     format!("{}: run {:?}, {table}.{}", s.origin, self.name, s.key)
+                })?;
+            }
+        }
+        Ok(())
+    }
+
+    /// [`Run::check`] for the hardware's settings, against each element's description
+    /// (`(element, md)`).
+    pub fn check_hardware(&self, elements: &[(&str, &ModelDescription)]) -> Result<()> {
+        let Some(hardware) = &self.hardware else {
+            return Ok(());
+        };
+        for (element, md) in elements {
+            for s in hardware.settings(element) {
+                check_setting(s, md).with_context(|| {
+                    format!("{}: run {:?}, {element}.{}", s.origin, self.name, s.key)
                 })?;
             }
         }
@@ -510,6 +570,63 @@ fn resolve(reader: &Reader, d: &RunSpec, r: &RunSpec, i: usize) -> Result<Run> {
             .map(|s| (s.name.clone(), s.text.clone())),
     );
 
+    let hardware_tables = [
+        ("drive", &d.drive, &r.drive),
+        ("imu", &d.imu, &r.imu),
+        ("encoder", &d.encoder, &r.encoder),
+    ];
+    let mut parts: Vec<Vec<Setting>> = Vec::new();
+    for (table, defaults, own) in hardware_tables {
+        parts.push(settings(reader, table, defaults, own, i)?);
+    }
+    let tables = parts.iter().any(|p| !p.is_empty());
+    let own_tables = [&r.drive, &r.imu, &r.encoder].iter().any(|t| !t.is_empty());
+    // A run's `hardware` wins; the file's `hardware = false` yields to a run's own
+    // tables; without either, any table (the file's or the run's) brings the hardware.
+    let hardware = match (r.hardware, d.hardware) {
+        (Some(false), _) if own_tables => {
+            return Err(reader.error(
+                &[Seg::Key("run"), Seg::Index(i), Seg::Key("hardware")],
+                "hardware = false with a drive, imu or encoder table of the run: remove one of the two",
+            ));
+        }
+        (Some(on), _) => on,
+        (None, Some(false)) => own_tables,
+        (None, Some(true)) => true,
+        (None, None) => tables,
+    };
+    let hardware = hardware.then(|| {
+        let mut parts = parts.into_iter();
+        let mut next = |element: &str| {
+            // The preset's own hardware first (segway-p133's fitted values); the tables
+            // replace any of them.
+            let own = parts.next().unwrap_or_default();
+            let mut merged: Vec<Setting> = crate::platform::preset_hardware(preset)
+                .iter()
+                .filter_map(|(target, value)| {
+                    let (e, name) = target.split_once('.')?;
+                    (e == element && own.iter().all(|s| s.name != name)).then(|| Setting {
+                        key: name.to_owned(),
+                        name: name.to_owned(),
+                        text: (*value).to_owned(),
+                        degrees: false,
+                        origin: Origin {
+                            file: format!("preset {}", preset.name()),
+                            line: None,
+                        },
+                    })
+                })
+                .collect();
+            merged.extend(own);
+            merged
+        };
+        Hardware {
+            drive: next("drive"),
+            imu: next("imu"),
+            encoder: next("encoder"),
+        }
+    });
+
     let params = robot_params(&plant);
     let infeasible = feasibility(&params, &plant, &controller_parameters);
     Ok(Run {
@@ -528,6 +645,7 @@ fn resolve(reader: &Reader, d: &RunSpec, r: &RunSpec, i: usize) -> Result<Run> {
         controller_settings,
         origin,
         infeasible,
+        hardware,
     })
 }
 

@@ -1,6 +1,6 @@
 //! The thesis' scenario files (`tools/scenarios/`), embedded so that every command and
 //! the Python package work from any directory: the demo suite, the transient figures of
-//! chapters 4-6 and the base runs of the region figures.
+//! chapters 4-6, the base runs of the region figures and the chapter-7 platform's runs.
 
 /// The demo suite: every controller on flat ground, on a feasible slope and over the bump.
 pub const DEMO: [(&str, &str); 3] = [
@@ -40,13 +40,16 @@ pub const TRANSIENTS: [(&str, &str); 8] = [
 /// The base runs of the region maps.
 pub const REGION_RUNS: &str = include_str!("../scenarios/thesis-regions.toml");
 
-/// Every embedded scenario file by name (its file stem): the demo's, the chapters', and
-/// `thesis-regions`.
+/// The chapter-7 experiments on the fitted platform ([`crate::chapter7`]).
+pub const CHAPTER_7: &str = include_str!("../scenarios/ch7-platform.toml");
+
+/// Every embedded scenario file by name (its file stem): the demo's, the chapters',
+/// `thesis-regions` and `ch7-platform`.
 pub fn all() -> Vec<(&'static str, &'static str)> {
     DEMO.iter()
         .chain(TRANSIENTS.iter())
         .copied()
-        .chain(std::iter::once(("thesis-regions", REGION_RUNS)))
+        .chain([("thesis-regions", REGION_RUNS), ("ch7-platform", CHAPTER_7)])
         .collect()
 }
 

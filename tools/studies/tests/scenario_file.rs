@@ -240,3 +240,96 @@ fn feasibility_is_judged_with_the_runs_own_parameters() {
         .collect();
     assert_eq!(preset, [&("preset".to_owned(), "custom".to_owned())]);
 }
+
+/// The robot's hardware: `hardware = true` or any part's table brings it; a run's
+/// `hardware = false` drops the file's tables and contradicts its own; the parts' start
+/// values are checked against their FMUs like the plant's.
+#[test]
+fn the_hardware_is_chosen_per_run_and_its_values_checked() {
+    let text = format!(
+        "{HEAD}[imu]\nlatency = 0.01\n[[run]]\nname = \"with\"\n[[run]]\nname = \"without\"\nhardware = false\n[[run]]\nname = \"drive\"\ndrive = {{ gear = 4 }}\n"
+    );
+    let file = ScenarioFile::parse_named(&text, "s.toml").unwrap();
+    let runs = file.runs().unwrap();
+    let with = runs[0]
+        .hardware
+        .as_ref()
+        .expect("the file's imu table brings it");
+    assert_eq!(
+        with.start_values("imu"),
+        vec![("latency".into(), "0.01".into())]
+    );
+    assert!(runs[1].hardware.is_none());
+    let drive = runs[2].hardware.as_ref().unwrap();
+    assert_eq!(
+        drive.start_values("drive"),
+        vec![("gear".into(), "4".into())]
+    );
+    assert_eq!(drive.start_values("imu").len(), 1, "the file's table stays");
+    let plain = ScenarioFile::parse_named(&format!("{HEAD}[[run]]\n"), "s.toml").unwrap();
+    assert!(plain.runs().unwrap()[0].hardware.is_none());
+    let on = ScenarioFile::parse_named(&format!("{HEAD}hardware = true\n[[run]]\n"), "s.toml");
+    assert!(on.unwrap().runs().unwrap()[0].hardware.is_some());
+
+    let both = error(&format!(
+        "{HEAD}[[run]]\nhardware = false\nimu = {{ latency = 0.01 }}\n"
+    ));
+    assert!(
+        both.contains("s.toml") && both.contains("remove one of the two"),
+        "{both}"
+    );
+    let bad = ScenarioFile::parse_named(
+        &format!("{HEAD}[[run]]\nencoder = {{ counts = 10 }}\n"),
+        "s.toml",
+    )
+    .unwrap();
+    let run = &bad.runs().unwrap()[0];
+    let e = run
+        .check_hardware(&[("encoder", &md("TwrEncoder"))])
+        .unwrap_err();
+    let e = format!("{e:#}");
+    assert!(
+        e.contains("encoder.counts") && e.contains("counts_per_rev"),
+        "{e}"
+    );
+}
+
+/// The fitted platform's preset brings its drive values before the tables, which replace
+/// them; without the hardware it brings none, and other presets bring nothing.
+#[test]
+fn the_segway_preset_brings_its_drive_and_tables_replace_it() {
+    let file = ScenarioFile::parse(
+        r#"
+title = "t"
+controller = "TwrBaseline"
+preset = "segway-p133"
+[[run]]
+name = "fitted"
+hardware = true
+[[run]]
+name = "geared"
+drive = { gear = 2.0 }
+[[run]]
+name = "ideal"
+[[run]]
+name = "table"
+preset = "table-2-1"
+hardware = true
+"#,
+    )
+    .unwrap();
+    let runs = file.runs().unwrap();
+    let drive = |i: usize| -> Vec<(String, String)> {
+        runs[i].hardware.as_ref().unwrap().start_values("drive")
+    };
+    let pairs = |v: &[(&str, &str)]| -> Vec<(String, String)> {
+        v.iter()
+            .map(|(a, b)| ((*a).to_owned(), (*b).to_owned()))
+            .collect()
+    };
+    assert_eq!(drive(0), pairs(&[("gear", "4.222"), ("i_max", "5.0")]));
+    assert_eq!(drive(1), pairs(&[("i_max", "5.0"), ("gear", "2.0")]));
+    assert!(runs[2].hardware.is_none());
+    assert!(drive(3).is_empty());
+    assert_eq!(runs[0].params.l, twr_model::Params::SEGWAY_P133.l);
+}

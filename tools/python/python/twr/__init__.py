@@ -32,8 +32,8 @@ from . import _twr
 from ._twr import StudySpec, TwrError
 
 __all__ = [
-    "NOT_COMPUTED", "VERDICTS", "Study", "TwrError", "Trajectory", "converged", "cosim", "fmu_dir",
-    "fmu_path", "region", "scenario", "scenarios", "simulate", "to_netcdf",
+    "NOT_COMPUTED", "VERDICTS", "Study", "TwrError", "Trajectory", "Z95", "converged", "cosim", "fmu_dir",
+    "fmu_path", "region", "scenario", "scenarios", "simulate", "success_rate", "to_netcdf",
 ]
 
 #: The verdict words; a point's verdict code is the position of its word.
@@ -254,7 +254,10 @@ class Study:
     """A region study over any grid: ``axes`` are ``VAR:MIN:MAX:N`` (``theta0``,
     ``theta_dot0``, ``x_dot0``, ``x0``, ``v_ref``, ``slope``; ``_deg`` for angles) or
     ``robots:N:SPREAD:SEED`` (N random robots: the plant's ``M``, ``I_p`` and ``l`` each
-    scaled by a factor uniform in 1 ± SPREAD; the controller keeps its design). Points
+    scaled by a factor uniform in 1 ± SPREAD; the controller keeps its design) or
+    ``seeds:N:SEED`` (N noise seeds of the IMU, for a run with the robot's hardware:
+    ``hardware = true`` or a ``drive``/``imu``/``encoder`` table in the scenario; the
+    success rate over them is :func:`success_rate`). Points
     are numbered over the Cartesian product with the first axis fastest (a 2-D study
     numbers them as ``twr region``); each point is a pure function of its number, so
     any range can be computed anywhere, again, and the pieces join bit for bit.
@@ -314,6 +317,9 @@ class Study:
             dims.append(name)
             coords[name] = (name, np.asarray(c["values"]),
                             {"units": c["unit"], "long_name": c["label"]})
+            if "seeds" in c:
+                coords["imu_seed"] = (name, np.asarray(c["seeds"], dtype=np.int32),
+                                      {"long_name": "the IMU's seed of each sample"})
             for p, factors in c.get("factors", {}).items():
                 coords[p] = (name, c["nominal"][p] * np.asarray(factors),
                              {"long_name": f"sampled plant {p} (nominal {c['nominal'][p]!r})"})
@@ -336,6 +342,34 @@ def converged(ds) -> "object":
     """Where the verdict is converged or certified (a boolean DataArray)."""
     codes = [VERDICTS.index("converged"), VERDICTS.index("certified")]
     return ds["verdict"].isin(codes)
+
+
+Z95 = 1.959963984540054
+"""The standard normal quantile of a two-sided 95 % interval."""
+
+
+def success_rate(ds, over: str = "seed", z: float = Z95):
+    """The success probability over the dimension ``over`` (``seed``: the noise seeds,
+    or ``robot``) at every point of the others: a Dataset of ``rate`` (converged or
+    certified, of ``n``), ``successes``, ``n`` and the Wilson score interval ``low``,
+    ``high`` at the normal quantile ``z`` (95 % by default)."""
+    import xarray as xr
+    if over not in ds.dims:
+        raise TwrError(f"success_rate: the study has no dimension {over!r} (dimensions: {list(ds.dims)})")
+    ok = converged(ds)
+    successes = ok.sum(over)
+    n = ok.sizes[over]
+    flat = successes.values.ravel().tolist()
+    low, high = _twr.wilson_interval(flat, [n] * len(flat), z)
+    shape = successes.shape
+    out = xr.Dataset({
+        "successes": successes,
+        "rate": successes / n,
+        "low": (successes.dims, np.asarray(low).reshape(shape)),
+        "high": (successes.dims, np.asarray(high).reshape(shape)),
+    })
+    out.attrs.update(ds.attrs, n=n, confidence=f"Wilson score interval, z = {z}")
+    return out
 
 
 def to_netcdf(ds, path: PathLike) -> str:

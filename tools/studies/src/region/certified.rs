@@ -90,6 +90,12 @@ pub fn scope(dims: &[Dimension]) -> Result<Scope, String> {
             Dimension::Robots(_) => {
                 return Err("the sampled robots change the loop at every point".to_owned());
             }
+            Dimension::Seeds(_) => {
+                return Err(
+                    "the certified sets are the ideal loop's, not the loop with the hardware's noise"
+                        .to_owned(),
+                );
+            }
         }
     }
     Ok(if slope { Scope::PerSlope } else { Scope::One })

@@ -59,6 +59,32 @@ impl fmt::Display for RobotSamples {
     }
 }
 
+/// Noise seeds: the IMU's `seed` of a run with the robot's hardware, one per sample,
+/// drawn from `seed` and the sample number (a Monte Carlo dimension: the success rate
+/// over it, with its confidence interval, is [`super::rates::success_rates`]).
+///
+/// Written `seeds:N:SEED`, e.g. `seeds:100:1`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct NoiseSeeds {
+    /// Number of samples.
+    pub n: usize,
+    /// Seed of the draws.
+    pub seed: u64,
+}
+
+impl NoiseSeeds {
+    /// The IMU seed of sample `i`: an FMI Integer (the FMU takes it as 32 bits).
+    pub fn seed_of(&self, i: usize) -> i32 {
+        splitmix64(self.seed ^ splitmix64(i as u64 ^ 0x5eed)) as u32 as i32
+    }
+}
+
+impl fmt::Display for NoiseSeeds {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(f, "seeds:{}:{}", self.n, self.seed)
+    }
+}
+
 /// One dimension of a grid.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum Dimension {
@@ -66,6 +92,8 @@ pub enum Dimension {
     Range(Axis),
     /// Random robots (`robots:N:SPREAD:SEED`).
     Robots(RobotSamples),
+    /// Noise seeds of the hardware (`seeds:N:SEED`).
+    Seeds(NoiseSeeds),
 }
 
 impl Dimension {
@@ -74,6 +102,7 @@ impl Dimension {
         match self {
             Dimension::Range(a) => a.n,
             Dimension::Robots(s) => s.n,
+            Dimension::Seeds(s) => s.n,
         }
     }
 
@@ -87,6 +116,7 @@ impl Dimension {
         match self {
             Dimension::Range(a) => a.column(),
             Dimension::Robots(_) => "robot".to_owned(),
+            Dimension::Seeds(_) => "seed".to_owned(),
         }
     }
 }
@@ -95,6 +125,23 @@ impl FromStr for Dimension {
     type Err = anyhow::Error;
 
     fn from_str(s: &str) -> Result<Self> {
+        if let Some(rest) = s.strip_prefix("seeds:") {
+            let parts: Vec<&str> = rest.split(':').collect();
+            let [n, seed] = parts[..] else {
+                bail!("dimension \"{s}\": expected seeds:N:SEED, e.g. seeds:100:1");
+            };
+            let n: usize = n
+                .trim()
+                .parse()
+                .ok()
+                .filter(|&n| n >= 1)
+                .ok_or_else(|| anyhow!("dimension \"{s}\": N = \"{n}\" is not a count >= 1"))?;
+            let seed: u64 = seed
+                .trim()
+                .parse()
+                .map_err(|_| anyhow!("dimension \"{s}\": SEED = \"{seed}\" is not a count"))?;
+            return Ok(Dimension::Seeds(NoiseSeeds { n, seed }));
+        }
         let Some(rest) = s.strip_prefix("robots:") else {
             return Ok(Dimension::Range(s.parse()?));
         };
@@ -128,6 +175,7 @@ impl fmt::Display for Dimension {
         match self {
             Dimension::Range(a) => a.fmt(f),
             Dimension::Robots(s) => s.fmt(f),
+            Dimension::Seeds(s) => s.fmt(f),
         }
     }
 }
@@ -146,6 +194,8 @@ pub struct PointValues {
     pub vars: Vec<(Var, f64)>,
     /// The robot's factors for [`SAMPLED_PARAMETERS`], if robots are sampled.
     pub robot: Option<[f64; 3]>,
+    /// The IMU's seed, if seeds are sampled.
+    pub noise_seed: Option<i32>,
 }
 
 impl Grid {
@@ -156,7 +206,8 @@ impl Grid {
             for b in &dims[..i] {
                 let same = match (a, b) {
                     (Dimension::Range(a), Dimension::Range(b)) => a.var == b.var,
-                    (Dimension::Robots(_), Dimension::Robots(_)) => true,
+                    (Dimension::Robots(_), Dimension::Robots(_))
+                    | (Dimension::Seeds(_), Dimension::Seeds(_)) => true,
                     _ => false,
                 };
                 ensure!(
@@ -165,6 +216,7 @@ impl Grid {
                     match a {
                         Dimension::Range(a) => a.var.name(),
                         Dimension::Robots(_) => "robots",
+                        Dimension::Seeds(_) => "seeds",
                     }
                 );
             }
@@ -207,14 +259,21 @@ impl Grid {
         let mut values = PointValues {
             vars: Vec::new(),
             robot: None,
+            noise_seed: None,
         };
         for (d, i) in self.dims.iter().zip(self.coords(index)) {
             match d {
                 Dimension::Range(a) => values.vars.push((a.var, a.si(i))),
                 Dimension::Robots(s) => values.robot = Some(s.factors(i)),
+                Dimension::Seeds(s) => values.noise_seed = Some(s.seed_of(i)),
             }
         }
         values
+    }
+
+    /// Noise seeds are sampled.
+    pub fn samples_seeds(&self) -> bool {
+        self.dims.iter().any(|d| matches!(d, Dimension::Seeds(_)))
     }
 
     /// The range axes sweeping `var`, with its position.
@@ -316,6 +375,28 @@ mod tests {
                 prop_assert!(f[0] != f[1] || f[1] != f[2]);
             }
         }
+    }
+
+    /// Seeds: parsed and refused as robots are, one per sample, distinct, a function of
+    /// the seed and the sample alone.
+    #[test]
+    fn noise_seeds_are_distinct_per_sample() {
+        let d: Dimension = "seeds:1000:7".parse().unwrap();
+        let Dimension::Seeds(s) = d else {
+            panic!("{d:?}")
+        };
+        assert_eq!(d.to_string(), "seeds:1000:7");
+        let mut seen: Vec<i32> = (0..s.n).map(|i| s.seed_of(i)).collect();
+        seen.sort_unstable();
+        seen.dedup();
+        assert_eq!(seen.len(), 1000, "two samples share a seed");
+        assert_ne!(s.seed_of(3), NoiseSeeds { seed: 8, ..s }.seed_of(3));
+        let g = grid(&["theta0:0:1:2", "seeds:3:7"]);
+        assert_eq!(g.values(1 + 2 * 2).noise_seed, Some(s.seed_of(2)));
+        for bad in ["seeds:0:1", "seeds:3", "seeds:3:x", "seeds:-1:2"] {
+            assert!(bad.parse::<Dimension>().is_err(), "{bad}");
+        }
+        assert!(Grid::parse(&["seeds:3:1", "seeds:4:2"]).is_err());
     }
 
     /// The draws are uniform: over 20 000 samples each factor's mean is within 1 % of the

@@ -12,14 +12,16 @@ pub mod criterion;
 pub mod csv;
 pub mod grid;
 pub mod map;
+pub mod rates;
 pub mod sweep;
 
 pub use axis::{Axis, Var};
 pub use certified::CertifiedSet;
 pub use criterion::{Criterion, CriterionOptions, Kind, Verdict};
 pub use csv::{CertifiedSlice, LfbcSetup, Point, RegionCsv, RegionHeader, merge};
-pub use grid::{Dimension, Grid, RobotSamples};
+pub use grid::{Dimension, Grid, NoiseSeeds, RobotSamples};
 pub use map::plot_map;
+pub use rates::{SuccessRate, Z95, success_rates, wilson};
 pub use sweep::{Study, StudyChunk, StudySetup, SweepResult, SweepSpec, SweepStats, sweep};
 
 use std::path::{Path, PathBuf};
@@ -132,6 +134,14 @@ pub fn open_fmus(run: &Run, fmu_dir: &Path) -> Result<(OpenedFmu, OpenedFmu)> {
     ))
 }
 
+/// The hardware FMUs of `run`, opened from `fmu_dir`, if it has the robot's hardware.
+pub fn open_hardware(run: &Run, fmu_dir: &Path) -> Result<Option<crate::platform::HardwareFmus>> {
+    run.hardware
+        .as_ref()
+        .map(|_| crate::platform::HardwareFmus::open(fmu_dir))
+        .transpose()
+}
+
 /// The sweep of `o` over `run` with FMUs opened from `o.fmu_dir`; `cancel`, set from
 /// another thread, stops it with an error.
 pub fn sweep_run(
@@ -142,11 +152,13 @@ pub fn sweep_run(
 ) -> Result<SweepResult> {
     let shard = o.shard.as_deref().map_or(Ok((0, 1)), parse_shard)?;
     let (plant, controller) = open_fmus(&run, &o.fmu_dir)?;
+    let hardware = open_hardware(&run, &o.fmu_dir)?;
     sweep(&SweepSpec {
         scenario: o.scenario.display().to_string(),
         run,
         plant: &plant,
         controller: &controller,
+        hardware: hardware.as_ref(),
         x: o.x.parse()?,
         y: o.y.parse()?,
         criterion: o.criterion.criterion(),

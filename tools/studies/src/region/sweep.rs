@@ -25,6 +25,7 @@ use super::criterion::{Criterion, Kind, Verdict};
 use super::csv::{CertifiedSlice, LfbcSetup, Point, RegionCsv, RegionHeader};
 use super::grid::{Dimension, Grid, PointValues, SAMPLED_PARAMETERS};
 use crate::metrics::theta_e;
+use crate::platform::HardwareFmus;
 use crate::scenario::Run;
 use twr_common::limits;
 use twr_cosim::master::{Master, Propagated, parse_start_values};
@@ -59,6 +60,8 @@ pub struct SweepSpec<'a> {
     pub plant: &'a OpenedFmu,
     /// The controller FMU.
     pub controller: &'a OpenedFmu,
+    /// The robot's hardware, for a run with it ([`Run::hardware`]; required then).
+    pub hardware: Option<&'a HardwareFmus>,
     /// x axis.
     pub x: Axis,
     /// y axis.
@@ -90,6 +93,8 @@ pub struct SweepResult {
 struct PointSetup {
     plant: Vec<(String, StartValue)>,
     controller: Vec<(String, StartValue)>,
+    /// The hardware's, in the master's order (drive, encoder, imu), with the hardware.
+    hardware: Option<[Vec<(String, StartValue)>; 3]>,
     v_ref: f64,
     /// The body starts on the ground (|θ0 + α| ≥ π/2): not simulated.
     on_ground: bool,
@@ -103,6 +108,7 @@ fn point_setup(
     run: &Run,
     pmd: &ModelDescription,
     cmd: &ModelDescription,
+    hardware: Option<&HardwareFmus>,
     values: &PointValues,
 ) -> Result<Option<PointSetup>> {
     let mut params = run.params;
@@ -166,10 +172,34 @@ fn point_setup(
         0.0
     };
     let theta0 = Run::real(&plant, "theta0").unwrap_or(0.0);
+    let hardware = match (&run.hardware, hardware) {
+        (Some(settings), Some(fmus)) => {
+            let of = |element: &str| -> Result<Vec<(String, StartValue)>> {
+                let mut start = settings.start_values(element);
+                if element == "imu"
+                    && let Some(seed) = values.noise_seed
+                {
+                    start.push(("seed".to_owned(), seed.to_string()));
+                }
+                let md = &fmus
+                    .of(element)
+                    .expect("an element of the hardware")
+                    .model_description;
+                parse_start_values(md, &dedup(start))
+            };
+            Some([of("drive")?, of("encoder")?, of("imu")?])
+        }
+        (Some(_), None) => bail!(
+            "run {:?} has the robot's hardware: its FMUs are not open",
+            run.name
+        ),
+        (None, _) => None,
+    };
     Ok(Some(PointSetup {
         on_ground: fall_margin(theta0, slope) >= 0.0,
         plant: parse_start_values(pmd, &plant)?,
         controller: parse_start_values(cmd, &dedup(controller))?,
+        hardware,
         v_ref,
         params,
     }))
@@ -240,10 +270,13 @@ struct Worker<'w> {
     /// The probe's Reals that no input feeds: read with one fmi2GetReal per step.
     own_reals: Vec<u32>,
     has_v_ref: bool,
+    /// The controller's place in the master (after the drive in the loop with the
+    /// hardware).
+    controller: usize,
 }
 
 impl<'w> Worker<'w> {
-    fn new(master: Master<'w>, probe: &'w Probe, has_v_ref: bool) -> Self {
+    fn new(master: Master<'w>, probe: &'w Probe, has_v_ref: bool, controller: usize) -> Self {
         let mut own_reals = Vec::new();
         let sources = probe.reals.map(|vr| match master.propagated(0, vr) {
             Some(p) => RealSource::Propagated(p),
@@ -258,6 +291,7 @@ impl<'w> Worker<'w> {
             sources,
             own_reals,
             has_v_ref,
+            controller,
         }
     }
 }
@@ -285,7 +319,12 @@ impl Worker<'_> {
             self.master.set_signal(V_REF, v_ref.clone())?;
         }
         let m = &mut self.master;
-        m.enter_initialization(vec![setup.plant, setup.controller], 0.0, c.horizon)?;
+        let start = match setup.hardware {
+            // The master's order: plant, drive, controller, encoder, imu.
+            Some([drive, encoder, imu]) => vec![setup.plant, drive, setup.controller, encoder, imu],
+            None => vec![setup.plant, setup.controller],
+        };
+        m.enter_initialization(start, 0.0, c.horizon)?;
         if m.propagate(0.0)
             .and_then(|()| m.exit_initialization())
             .is_err()
@@ -354,7 +393,8 @@ impl Worker<'_> {
             }
             if let Some(end) = self.master.step(t, h)? {
                 if end.component != 0 {
-                    bail!("the controller ended the run at t = {t} s");
+                    let name = &self.master.components()[end.component].name;
+                    bail!("the {name} ended the run at t = {t} s");
                 }
                 return Ok(Outcome::at(Verdict::Fell, end.time, k + 1));
             }
@@ -383,7 +423,9 @@ impl Worker<'_> {
             bail!("the controller has no output T for the certified set's check");
         };
         let mut fmu = [0.0];
-        self.master.instance(1).get_real(&[vr], &mut fmu)?;
+        self.master
+            .instance(self.controller)
+            .get_real(&[vr], &mut fmu)?;
         let library = set.torque(&Measurement {
             x_dot,
             theta,
@@ -421,10 +463,27 @@ impl StudySetup {
         run: &Run,
         plant: &OpenedFmu,
         controller: &OpenedFmu,
+        hardware: Option<&HardwareFmus>,
         grid: &Grid,
         criterion: Criterion,
     ) -> Result<Self> {
         run.check(&plant.model_description, &controller.model_description)?;
+        match (&run.hardware, hardware) {
+            (Some(_), None) => bail!(
+                "run {:?} has the robot's hardware: open its FMUs (TwrDrive, TwrImu, TwrEncoder) for the study",
+                run.name
+            ),
+            (Some(_), Some(fmus)) => run.check_hardware(&[
+                ("drive", &fmus.drive.model_description),
+                ("imu", &fmus.imu.model_description),
+                ("encoder", &fmus.encoder.model_description),
+            ])?,
+            (None, _) => ensure!(
+                !grid.samples_seeds(),
+                "a seeds dimension samples the IMU's noise: run {:?} has no hardware (hardware = true, or an imu table)",
+                run.name
+            ),
+        }
         let mut c = criterion;
         for (name, value) in [
             ("--tol-theta-deg", c.tol_theta),
@@ -459,6 +518,10 @@ impl StudySetup {
         };
         let (certified, certificate_note, slope_sets) = if c.uses_certificate() {
             match scope(&grid.dims) {
+                _ if run.hardware.is_some() => refuse(
+                    "the certified sets are the ideal loop's, not the loop with the robot's hardware"
+                        .to_owned(),
+                )?,
                 Ok(Scope::One) => match CertifiedSet::of_run(run, &grid.dims, c.prove) {
                     Ok(set) => (Some(set), None, false),
                     Err(why) => refuse(why)?,
@@ -511,6 +574,7 @@ struct Engine<'a> {
     run: &'a Run,
     plant: &'a OpenedFmu,
     controller: &'a OpenedFmu,
+    hardware: Option<&'a HardwareFmus>,
     grid: &'a Grid,
     setup: &'a StudySetup,
     probe: Probe,
@@ -536,8 +600,7 @@ struct Execution<'a> {
 impl<'a> Engine<'a> {
     fn new(
         run: &'a Run,
-        plant: &'a OpenedFmu,
-        controller: &'a OpenedFmu,
+        (plant, controller, hardware): (&'a OpenedFmu, &'a OpenedFmu, Option<&'a HardwareFmus>),
         grid: &'a Grid,
         setup: &'a StudySetup,
     ) -> Result<Self> {
@@ -545,6 +608,7 @@ impl<'a> Engine<'a> {
             run,
             plant,
             controller,
+            hardware: run.hardware.as_ref().and(hardware),
             grid,
             setup,
             probe: Probe::new(&plant.model_description, &controller.model_description)?,
@@ -598,19 +662,39 @@ impl<'a> Engine<'a> {
         type PerThread = (Vec<(u64, Outcome)>, u64, usize);
         let per_thread: Vec<Result<PerThread>> = pool.broadcast(|_| {
             let run = || -> Result<PerThread> {
-                let components = [
-                    ("plant".to_owned(), spec.plant),
-                    ("controller".to_owned(), spec.controller),
-                ];
                 let signals = if spec.setup.has_v_ref {
                     vec![(V_REF.to_owned(), spec.run.v_ref.clone())]
                 } else {
                     Vec::new()
                 };
-                let master = Master::new(&components, &[], &signals)?;
+                let (master, controller_index) = match spec.hardware {
+                    None => {
+                        let components = [
+                            ("plant".to_owned(), spec.plant),
+                            ("controller".to_owned(), spec.controller),
+                        ];
+                        (Master::new(&components, &[], &signals)?, 1)
+                    }
+                    Some(hw) => {
+                        let components: Vec<(String, &OpenedFmu)> =
+                            crate::platform::element_fmus(spec.plant, spec.controller, |e| {
+                                hw.of(e).context("an element of the hardware")
+                            })?
+                            .into_iter()
+                            .map(|(e, fmu)| (e.to_owned(), fmu))
+                            .collect();
+                        let connections =
+                            crate::platform::connections(&spec.controller.model_description);
+                        (
+                            Master::wired(&components, &connections, &signals, false)?,
+                            crate::platform::CONTROLLER,
+                        )
+                    }
+                };
                 plant_count.fetch_add(1, Ordering::Relaxed);
                 ctrl_count.fetch_add(1, Ordering::Relaxed);
-                let mut worker = Worker::new(master, &spec.probe, spec.setup.has_v_ref);
+                let mut worker =
+                    Worker::new(master, &spec.probe, spec.setup.has_v_ref, controller_index);
                 let (mut outcomes, mut steps, mut simulated) = (Vec::new(), 0, 0);
                 while !abort.load(Ordering::Relaxed) {
                     if how.cancel.is_some_and(|c| c.load(Ordering::Relaxed)) {
@@ -630,6 +714,7 @@ impl<'a> Engine<'a> {
                         spec.run,
                         &spec.plant.model_description,
                         &spec.controller.model_description,
+                        spec.hardware,
                         &values,
                     )?;
                     let outcome = match setup {
@@ -692,6 +777,7 @@ impl<'a> Engine<'a> {
             .map(|(d, i)| match d {
                 Dimension::Range(a) => format!("{} = {}", a.column(), a.value(i)),
                 Dimension::Robots(_) => format!("robot = {i}"),
+                Dimension::Seeds(s) => format!("seed = {} (sample {i})", s.seed_of(i)),
             })
             .collect();
         format!("at {}", parts.join(", "))
@@ -717,10 +803,16 @@ pub fn sweep(spec: &SweepSpec) -> Result<SweepResult> {
         &spec.run,
         spec.plant,
         spec.controller,
+        spec.hardware,
         &grid,
         spec.criterion,
     )?;
-    let engine = Engine::new(&spec.run, spec.plant, spec.controller, &grid, &setup)?;
+    let engine = Engine::new(
+        &spec.run,
+        (spec.plant, spec.controller, spec.hardware),
+        &grid,
+        &setup,
+    )?;
     let threads = match spec.threads {
         Some(t) => limits::threads(t, "threads =")?,
         None => rayon::current_num_threads(),
@@ -791,6 +883,8 @@ pub struct Study<'a> {
     pub plant: &'a OpenedFmu,
     /// The controller FMU.
     pub controller: &'a OpenedFmu,
+    /// The robot's hardware, for a run with it ([`Run::hardware`]; required then).
+    pub hardware: Option<&'a HardwareFmus>,
     /// The grid.
     pub grid: Grid,
     /// Success criterion (its certified stop applies where [`CertifiedSet`] has a set:
@@ -821,6 +915,7 @@ impl Study<'_> {
             &self.run,
             self.plant,
             self.controller,
+            self.hardware,
             &self.grid,
             self.criterion,
         )
@@ -856,7 +951,12 @@ impl Study<'_> {
             range.end - range.start,
             limits::num(limits::MAX_POINTS as f64)
         );
-        let engine = Engine::new(&self.run, self.plant, self.controller, &self.grid, setup)?;
+        let engine = Engine::new(
+            &self.run,
+            (self.plant, self.controller, self.hardware),
+            &self.grid,
+            setup,
+        )?;
         let indices: Vec<u64> = range.clone().collect();
         let done = engine.evaluate(
             &indices,

@@ -8,6 +8,7 @@
 mod claims;
 mod evidence;
 mod figures;
+mod platform;
 mod rows;
 
 pub use claims::{CLAIMS, Claim, VariantEvidence};
@@ -48,6 +49,8 @@ pub struct ReproduceOptions {
     pub headline: Option<Kind>,
     /// Worker threads of the sweeps.
     pub threads: Option<usize>,
+    /// IMU noise seeds per chapter-7 observation on the fitted platform.
+    pub seeds: usize,
 }
 
 /// The thesis' own horizon: "stabilized within 5 s with zero steady-state error", judged
@@ -119,6 +122,8 @@ pub struct Reproduction {
     pub report: String,
     /// The claims table.
     pub claims: Vec<ClaimRow>,
+    /// The chapter-7 observations, checked on the ideal loop and the fitted platform.
+    pub chapter7: Vec<crate::chapter7::Checked>,
 }
 
 /// `twr reproduce`: runs the figure set into `o.out` and writes `REPORT.md`.
@@ -133,7 +138,7 @@ pub fn run(o: &ReproduceOptions) -> Result<Reproduction> {
     let mut runs = HashMap::new();
     let mut transient_md = String::new();
     let variants = variants(o);
-    let steps = TRANSIENTS.len() + variants.len() * REGION_FIGURES.len();
+    let steps = TRANSIENTS.len() + variants.len() * REGION_FIGURES.len() + 1;
     let mut step = 0;
     let mut counter = || {
         step += 1;
@@ -172,6 +177,7 @@ pub fn run(o: &ReproduceOptions) -> Result<Reproduction> {
                 scenario: "thesis-regions.toml".into(),
                 plant: fmus.opened(RegistryEntry::plant().model_identifier)?,
                 controller: fmus.opened(&run.controller)?,
+                hardware: None,
                 run,
                 x: format!("{}:{}", fig.x, variant.grid).parse()?,
                 y: format!("{}:{}", fig.y, variant.grid).parse()?,
@@ -212,6 +218,26 @@ pub fn run(o: &ReproduceOptions) -> Result<Reproduction> {
         variant_maps.push(maps);
     }
 
+    twr_common::progress!(
+        "{} chapter 7: {} observations × {} seeds, figures, regions",
+        counter(),
+        crate::chapter7::OBSERVATIONS.len(),
+        o.seeds
+    );
+    let chapter7 = platform::section(
+        &o.out,
+        &mut fmus,
+        o.seeds,
+        o.grid,
+        &Criterion {
+            kind: variants[0].kind,
+            horizon: variants[0].horizon,
+            hold: variants[0].hold,
+            ..o.criterion
+        },
+        o.threads,
+    )?;
+
     let evidence: Vec<VariantEvidence> = variants
         .iter()
         .zip(&variant_maps)
@@ -232,6 +258,7 @@ pub fn run(o: &ReproduceOptions) -> Result<Reproduction> {
         &evidence[0].evidence,
         &rows,
         &transient_md,
+        &chapter7.markdown,
         started.elapsed().as_secs_f64(),
     );
     let path = o.out.join("REPORT.md");
@@ -239,6 +266,7 @@ pub fn run(o: &ReproduceOptions) -> Result<Reproduction> {
     Ok(Reproduction {
         report,
         claims: rows,
+        chapter7: chapter7.checked,
     })
 }
 
@@ -248,6 +276,7 @@ fn report_markdown(
     ev: &Evidence,
     rows: &[ClaimRow],
     transient_md: &str,
+    chapter7_md: &str,
     seconds: f64,
 ) -> String {
     let agrees = rows.iter().filter(|r| r.finding == Finding::Agrees).count();
@@ -356,6 +385,7 @@ fn report_markdown(
         }
     }
     let _ = writeln!(s, "## Transient figures (chapters 4-6)\n\n{transient_md}");
+    s.push_str(chapter7_md);
     s
 }
 
