@@ -13,7 +13,7 @@ fn in_process_and_fmu_runs_end_in_the_same_state() {
     for case in &CASES {
         let controller = twr_import::open(&dir.join(format!("{}.fmu", case.controller()))).unwrap();
         let a = in_process(case, 1500).unwrap();
-        let b = through_fmus(case, &plant, &controller, 1.5).unwrap();
+        let b = through_fmus(case, &plant, &controller, 1.5).unwrap().end;
         for (i, (p, q)) in a.iter().zip(&b).enumerate() {
             assert!(
                 (p - q).abs() <= 1e-12 * (1.0 + p.abs()),

@@ -29,8 +29,9 @@ use crate::platform::HardwareFmus;
 use crate::region::{Criterion, SweepSpec, Verdict, select_run, sweep};
 use crate::scenario::ScenarioFile;
 use twr_common::limits;
-use twr_cosim::cosim::{ComponentSpec, CosimSpec, Signal, cosimulate};
+use twr_cosim::cosim::{ComponentSpec, CosimSpec, Signal, cosimulate_to};
 use twr_cosim::simulate::{SimulationOptions, simulate};
+use twr_cosim::trajectory::{RowSink, Trajectory};
 use twr_import::{OpenedFmu, open};
 use twr_registry::{ControlLaw, RegistryEntry};
 
@@ -264,13 +265,70 @@ fn plant_start_values(case: &Case) -> Vec<(String, String)> {
     ]
 }
 
-/// b: the FMUs through the `twr` master; returns the final plant state.
+/// One co-simulation of b or e, its communication-step loop timed.
+#[derive(Clone, Copy, Debug)]
+pub struct LoopRun {
+    /// The plant's state at the end: x, ẋ, θ, θ̇, φ.
+    pub end: [f64; 5],
+    /// Communication steps done (fewer than asked when the robot falls and the plant
+    /// ends the run).
+    pub steps: usize,
+    /// Wall time of the steps \[s\]: from the first recorded row (the initialized
+    /// loop) until the master has returned (terminated and freed every FMU). Outside it
+    /// are the instantiation and initialization, whose fixed cost would otherwise be
+    /// spread over fewer steps in a run that ends early.
+    pub loop_seconds: f64,
+}
+
+impl LoopRun {
+    fn of(spec: &CosimSpec) -> Result<LoopRun> {
+        let mut sink = ClockedTrajectory {
+            trajectory: Trajectory::empty(),
+            first_row: None,
+        };
+        sink.trajectory.ended = cosimulate_to(spec, &mut sink)?;
+        let done = Instant::now();
+        let first = sink
+            .first_row
+            .context("the co-simulation recorded no row")?;
+        Ok(LoopRun {
+            end: final_state(&sink.trajectory)?,
+            steps: sink.trajectory.steps(),
+            loop_seconds: (done - first).as_secs_f64(),
+        })
+    }
+
+    /// Communication steps per second of the step loop.
+    pub fn steps_per_second(&self) -> f64 {
+        self.steps as f64 / self.loop_seconds
+    }
+}
+
+/// A trajectory that notes when its first row (the initialized state) arrived.
+struct ClockedTrajectory {
+    trajectory: Trajectory,
+    first_row: Option<Instant>,
+}
+
+impl RowSink for ClockedTrajectory {
+    fn columns(&mut self, names: &[String]) -> Result<()> {
+        RowSink::columns(&mut self.trajectory, names)
+    }
+    fn row(&mut self, row: &[f64]) -> Result<()> {
+        if self.first_row.is_none() {
+            self.first_row = Some(Instant::now());
+        }
+        RowSink::row(&mut self.trajectory, row)
+    }
+}
+
+/// b: the FMUs through the `twr` master.
 pub fn through_fmus(
     case: &Case,
     plant: &OpenedFmu,
     controller: &OpenedFmu,
     duration: f64,
-) -> Result<[f64; 5]> {
+) -> Result<LoopRun> {
     let spec = CosimSpec {
         components: vec![
             ComponentSpec {
@@ -296,7 +354,7 @@ pub fn through_fmus(
         scheme: Default::default(),
         wire_by_name: true,
     };
-    final_state(&cosimulate(&spec)?)
+    LoopRun::of(&spec)
 }
 
 /// What the plant records in b and e: its state (the torque is the controller's).
@@ -307,7 +365,7 @@ fn recorded_state() -> Vec<String> {
 }
 
 /// The plant's state at the end of `trajectory`: x, ẋ, θ, θ̇, φ.
-fn final_state(trajectory: &twr_cosim::trajectory::Trajectory) -> Result<[f64; 5]> {
+fn final_state(trajectory: &Trajectory) -> Result<[f64; 5]> {
     let last = |name: &str| -> Result<f64> {
         trajectory
             .column(name)
@@ -325,8 +383,7 @@ fn final_state(trajectory: &twr_cosim::trajectory::Trajectory) -> Result<[f64; 5
 
 /// e: the loop with the robot's hardware ([`crate::platform`]) through the `twr` master,
 /// the hardware at its FMUs' start values or, with `ideal`, every effect off (then it is
-/// b bit for bit); records what b records and returns the final plant state and the
-/// steps done (fewer when the robot falls).
+/// b bit for bit); records what b records.
 pub fn through_platform(
     case: &Case,
     plant: &OpenedFmu,
@@ -334,7 +391,7 @@ pub fn through_platform(
     hardware: &HardwareFmus,
     duration: f64,
     ideal: bool,
-) -> Result<([f64; 5], usize)> {
+) -> Result<LoopRun> {
     let fmus = crate::platform::element_fmus(plant, controller, |e| {
         hardware.of(e).context("an element of the hardware")
     })?;
@@ -381,8 +438,7 @@ pub fn through_platform(
         scheme: Default::default(),
         wire_by_name: false,
     };
-    let trajectory = cosimulate(&spec)?;
-    Ok((final_state(&trajectory)?, trajectory.steps()))
+    LoopRun::of(&spec)
 }
 
 /// The rows of e against b, measured in one loop (b, e with the hardware, e ideal in
@@ -391,7 +447,6 @@ fn platform_rows(
     o: &BenchOptions,
     plant: &OpenedFmu,
     fmu: &dyn Fn(&str) -> Result<OpenedFmu>,
-    steps: u64,
 ) -> Result<String> {
     use twr_registry::Part;
     let part = |p: Part| fmu(RegistryEntry::of_part(p).model_identifier);
@@ -406,39 +461,49 @@ fn platform_rows(
         }
     };
     let mut md = String::from(
-        "\nThe loop with the robot's hardware (e: plant, drive, controller, encoder, IMU through the twr master, recording what b records) beside b, in one loop per repetition: steps per second × 10⁶ (of the steps done: with the hardware the robot may fall before the end).\n\n\
-         | case | b two FMUs [M/s] | e five FMUs, hardware [M/s] | e five FMUs, every effect off [M/s] | e/b hardware | e/b effects off | e effects off, b end states |\n\
-         |---|---|---|---|---|---|---|\n",
+        "\nThe loop with the robot's hardware (e: plant, drive, controller, encoder, IMU through the twr master, recording what b records) beside b, in one loop per repetition: steps per second × 10⁶ of the step loop (first recorded row to the master's return; the instantiation and initialization are outside it). With every effect off e is b's loop (the same steps, checked: end states identical). With the hardware the robot may fall and the plant end the run early: that e is compared with b over the same steps (b run again for as long), since the steps of a run differ in cost along the motion (on the bump the plant's steps cost more).\n\n\
+         | case | b two FMUs [M/s] | e five FMUs, every effect off [M/s] | e/b effects off | e effects off, b end states | e steps with the hardware | e five FMUs, hardware [M/s] | b over those steps [M/s] | e/b hardware |\n\
+         |---|---|---|---|---|---|---|---|---|\n",
     );
     for case in &CASES {
         let controller = fmu(case.controller())?;
-        let (mut b, mut on, mut off) = (Vec::new(), Vec::new(), Vec::new());
-        let (mut end_b, mut end_off) = ([0.0f64; 5], [0.0f64; 5]);
+        let (mut b, mut on, mut b_on, mut off) = (Vec::new(), Vec::new(), Vec::new(), Vec::new());
+        let (mut end_b, mut end_off, mut steps_on, mut steps) = ([0.0f64; 5], [0.0f64; 5], 0, 0);
         for _ in 0..o.repeats {
-            let (tb, yb) = timed(|| through_fmus(case, plant, &controller, o.duration))?;
-            let (ton, (_, steps_on)) =
-                timed(|| through_platform(case, plant, &controller, &hardware, o.duration, false))?;
-            let (toff, (yoff, steps_off)) =
-                timed(|| through_platform(case, plant, &controller, &hardware, o.duration, true))?;
-            b.push(steps as f64 / tb);
-            on.push(steps_on as f64 / ton);
-            off.push(steps_off as f64 / toff);
-            (end_b, end_off) = (yb, yoff);
+            let two = through_fmus(case, plant, &controller, o.duration)?;
+            let ideal = through_platform(case, plant, &controller, &hardware, o.duration, true)?;
+            let with = through_platform(case, plant, &controller, &hardware, o.duration, false)?;
+            let two_as_long = if with.steps < two.steps {
+                through_fmus(case, plant, &controller, with.steps.max(1) as f64 * STEP)?
+            } else {
+                two
+            };
+            b.push(two.steps_per_second());
+            off.push(ideal.steps_per_second());
+            on.push(with.steps_per_second());
+            b_on.push(two_as_long.steps_per_second());
+            (end_b, end_off, steps_on, steps) = (two.end, ideal.end, with.steps, two.steps);
         }
-        let (b, on, off) = (Stat::of(&b), Stat::of(&on), Stat::of(&off));
+        let (b, on, b_on, off) = (Stat::of(&b), Stat::of(&on), Stat::of(&b_on), Stat::of(&off));
         let same = end_b
             .iter()
             .zip(&end_off)
             .all(|(p, q)| p.to_bits() == q.to_bits());
         let row = format!(
-            "| {} | {} | {} | {} | {:.2} | {:.2} | {} |",
+            "| {} | {} | {} | {:.2} | {} | {} | {} | {} | {:.2} |",
             case.name,
             b.show(1e6),
-            on.show(1e6),
             off.show(1e6),
-            on.median / b.median,
             off.median / b.median,
-            if same { "identical" } else { "differ" }
+            if same { "identical" } else { "differ" },
+            if steps_on < steps {
+                format!("{steps_on} of {steps} (fell)")
+            } else {
+                format!("{steps_on}")
+            },
+            on.show(1e6),
+            b_on.show(1e6),
+            on.median / b_on.median,
         );
         twr_common::progress!("{row}");
         md.push_str(&row);
@@ -622,6 +687,7 @@ pub fn run(o: &BenchOptions) -> Result<String> {
         for _ in 0..o.repeats {
             let (ta, ya) = timed(|| in_process(case, steps))?;
             let (tb, yb) = timed(|| through_fmus(case, &plant, &controller, o.duration))?;
+            let yb = yb.end;
             a.push(steps as f64 / ta);
             b.push(steps as f64 / tb);
             (end_a, end_b) = (ya, yb);
@@ -705,7 +771,7 @@ pub fn run(o: &BenchOptions) -> Result<String> {
     }
     md.push_str(".\n");
 
-    md.push_str(&platform_rows(o, &plant, &fmu, steps)?);
+    md.push_str(&platform_rows(o, &plant, &fmu)?);
 
     if let Some(laws) = &o.plant_laws {
         md.push_str(&verify_speed(
