@@ -329,32 +329,59 @@ pub fn through_fmus(
     controller: &OpenedFmu,
     duration: f64,
 ) -> Result<LoopRun> {
-    let spec = CosimSpec {
-        components: vec![
-            ComponentSpec {
-                name: "plant".into(),
-                fmu: plant,
-                start_values: plant_start_values(case),
-                // What the in-process run yields: the state; the torque below.
-                record: Some(recorded_state()),
-            },
-            ComponentSpec {
-                name: "controller".into(),
-                fmu: controller,
-                start_values: vec![("preset".into(), case.preset.name().into())],
-                record: Some(vec!["T".into()]),
-            },
-        ],
-        connections: Vec::new(),
+    let components = vec![
+        component(case, "plant", plant, Vec::new()),
+        component(case, "controller", controller, Vec::new()),
+    ];
+    run_loop(case, components, None, duration)
+}
+
+/// The element `name` of b or e with its start values (the case's, then `more`) and what
+/// it records: the plant its state (what the in-process run yields), the controller T,
+/// the hardware nothing.
+fn component<'a>(
+    case: &Case,
+    name: &str,
+    fmu: &'a OpenedFmu,
+    mut more: Vec<(String, String)>,
+) -> ComponentSpec<'a> {
+    let (mut start_values, record) = match name {
+        "plant" => (plant_start_values(case), recorded_state()),
+        "controller" => (
+            vec![("preset".into(), case.preset.name().into())],
+            vec!["T".into()],
+        ),
+        _ => (Vec::new(), Vec::new()),
+    };
+    start_values.append(&mut more);
+    ComponentSpec {
+        name: name.to_owned(),
+        fmu,
+        start_values,
+        record: Some(record),
+    }
+}
+
+/// Runs `components` over the case for `duration`, wired by `connections` (`None`: by
+/// name, as the two-FMU loop is).
+fn run_loop(
+    case: &Case,
+    components: Vec<ComponentSpec<'_>>,
+    connections: Option<Vec<(String, String)>>,
+    duration: f64,
+) -> Result<LoopRun> {
+    let wire_by_name = connections.is_none();
+    LoopRun::of(&CosimSpec {
+        components,
+        connections: connections.unwrap_or_default(),
         signals: vec![("controller.v_ref".into(), Signal::Constant(case.v_ref))],
         start_time: 0.0,
         stop_time: duration,
         step: STEP,
         yes: false,
         scheme: Default::default(),
-        wire_by_name: true,
-    };
-    LoopRun::of(&spec)
+        wire_by_name,
+    })
 }
 
 /// What the plant records in b and e: its state (the torque is the controller's).
@@ -395,50 +422,22 @@ pub fn through_platform(
     let fmus = crate::platform::element_fmus(plant, controller, |e| {
         hardware.of(e).context("an element of the hardware")
     })?;
-    let mut start: Vec<Vec<(String, String)>> = crate::platform::ELEMENTS
-        .iter()
-        .map(|&e| match e {
-            "plant" => plant_start_values(case),
-            "controller" => vec![("preset".into(), case.preset.name().into())],
-            _ => Vec::new(),
+    let components = fmus
+        .into_iter()
+        .map(|(name, fmu)| {
+            let ideal_values = crate::platform::IDEAL
+                .iter()
+                .filter(|_| ideal)
+                .filter_map(|(n, value)| {
+                    let (element, variable) = n.split_once('.')?;
+                    (element == name).then(|| (variable.to_owned(), (*value).to_owned()))
+                })
+                .collect();
+            component(case, name, fmu, ideal_values)
         })
         .collect();
-    for (name, value) in crate::platform::IDEAL.iter().filter(|_| ideal) {
-        let (element, variable) = name.split_once('.').expect("element.variable");
-        let i = crate::platform::ELEMENTS
-            .iter()
-            .position(|e| *e == element)
-            .expect("an element of the loop");
-        start[i].push((variable.to_owned(), (*value).to_owned()));
-    }
-    let record = |element: &str| -> Option<Vec<String>> {
-        match element {
-            "plant" => Some(recorded_state()),
-            "controller" => Some(vec!["T".into()]),
-            _ => Some(Vec::new()),
-        }
-    };
-    let spec = CosimSpec {
-        components: fmus
-            .into_iter()
-            .zip(start)
-            .map(|((name, fmu), start_values)| ComponentSpec {
-                name: name.to_owned(),
-                fmu,
-                start_values,
-                record: record(name),
-            })
-            .collect(),
-        connections: crate::platform::connections(&controller.model_description),
-        signals: vec![("controller.v_ref".into(), Signal::Constant(case.v_ref))],
-        start_time: 0.0,
-        stop_time: duration,
-        step: STEP,
-        yes: false,
-        scheme: Default::default(),
-        wire_by_name: false,
-    };
-    LoopRun::of(&spec)
+    let connections = crate::platform::connections(&controller.model_description);
+    run_loop(case, components, Some(connections), duration)
 }
 
 /// The rows of e against b, measured in one loop (b, e with the hardware, e ideal in
